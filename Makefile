@@ -1,0 +1,188 @@
+# HyQ reflex firmware: top-level build. See docs/architecture.md and docs/build.md.
+#
+# Everything is built out of tree in $(O) (default build/). One configuration per tree:
+#   make                    native, -O2          -> build/
+#   make SAN=1 O=build/san  ASan+UBSan           -> build/san/   (make test does this for units)
+#   make cross              aarch64-linux-gnu    -> build/aarch64/
+# Each folder adds its libraries, programs, tests and benchmarks in its own module.mk with the
+# macros below; nothing else needs to change in this file to add a module.
+
+O    ?= build
+ARCH ?= native
+SAN  ?= 0
+V    ?= 0
+
+TOP  := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST)))))
+GEN  := $(TOP)/build/gen
+DEPS_STAMP := $(TOP)/build/.deps-ok
+SYSROOT := $(TOP)/build/sysroot-aarch64
+
+ifeq ($(V),0)
+  Q := @
+else
+  Q :=
+endif
+
+ifeq ($(ARCH),aarch64)
+  CROSS   := aarch64-linux-gnu-
+  PKGCONF := PKG_CONFIG_SYSROOT_DIR=$(SYSROOT) \
+             PKG_CONFIG_LIBDIR=$(SYSROOT)/usr/lib/aarch64-linux-gnu/pkgconfig:$(SYSROOT)/usr/share/pkgconfig \
+             pkg-config
+  SYS_FLAGS := -I$(SYSROOT)/usr/include -L$(SYSROOT)/usr/lib/aarch64-linux-gnu \
+               -Wl,-rpath-link,$(SYSROOT)/usr/lib/aarch64-linux-gnu
+  # How to run an aarch64 program here (tests, the cross-check trial).
+  RUN := qemu-aarch64 -L /usr/aarch64-linux-gnu -E LD_LIBRARY_PATH=$(SYSROOT)/usr/lib/aarch64-linux-gnu
+else ifeq ($(ARCH),native)
+  CROSS   :=
+  PKGCONF := pkg-config
+  SYS_FLAGS :=
+  RUN :=
+else
+  $(error ARCH must be native or aarch64, not '$(ARCH)')
+endif
+
+CC  := $(CROSS)gcc
+CXX := $(CROSS)g++
+AR  := $(CROSS)ar
+
+WARN := -Wall -Wextra -Werror -Wconversion -Wsign-conversion -Wshadow -Wdouble-promotion \
+        -Wformat=2 -Wundef -Wcast-qual -Wpointer-arith -Wvla
+CWARN   := $(WARN) -Wstrict-prototypes -Wmissing-prototypes -Wold-style-definition -Wpedantic
+CXXWARN := $(WARN) -Wno-sign-conversion
+
+ifeq ($(SAN),1)
+  OPT := -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+  SAN_LD := -fsanitize=address,undefined
+else
+  OPT := -O2 -g
+  SAN_LD :=
+endif
+
+CPPFLAGS := -I$(TOP) -I$(GEN)/lcm -MMD -MP -D_DEFAULT_SOURCE -D_GNU_SOURCE
+CFLAGS   := -std=c11 $(OPT) $(CWARN)
+CXXFLAGS := -std=c++17 $(OPT) $(CXXWARN)
+LDFLAGS  := $(SAN_LD) $(SYS_FLAGS)
+
+# Third-party flags, only where used (pkg-config knows the sysroot when cross-compiling).
+LCM_CFLAGS   := $(shell $(PKGCONF) --cflags lcm 2>/dev/null)
+LCM_LIBS     := $(shell $(PKGCONF) --libs lcm 2>/dev/null)
+ODE_CFLAGS   := $(shell $(PKGCONF) --cflags ode 2>/dev/null)
+ODE_LIBS     := $(shell $(PKGCONF) --libs ode 2>/dev/null) -lccd
+CMOCKA_LIBS  := -lcmocka
+EIGEN_CFLAGS := -isystem /usr/include/eigen3
+
+# ---------------------------------------------------------------------------------------------
+# Module macros. NAME is a bare name; LIBS are library names defined with hyq_lib (link order:
+# dependent first); EXTRA are extra link flags.
+#   $(eval $(call hyq_lib,NAME,SOURCES[,CFLAGS]))          -> $(O)/lib/libNAME.a
+#   $(eval $(call hyq_bin,NAME,SOURCES,LIBS,EXTRA))        -> $(O)/bin/NAME
+#   $(eval $(call hyq_test,NAME,SOURCES,LIBS,EXTRA))       -> $(O)/tests/NAME (cmocka, run by `make unit`)
+#   $(eval $(call hyq_bench,NAME,SOURCES,LIBS,EXTRA))      -> $(O)/bench/NAME (run by `make bench`)
+# Integration checks (native only, need the programs): append a script to INTEG_CHECKS; it is
+# run from $(TOP) with O, BIN and RUN in its environment and must exit 0 to pass.
+# Extra per-source flags: set <source>_FLAGS (e.g. sim_rig/model.cc_FLAGS := $(ODE_CFLAGS)).
+
+objs = $(patsubst $(GEN)/%,$(O)/obj/gen/%.o,$(filter $(GEN)/%,$(1))) \
+       $(patsubst %,$(O)/obj/%.o,$(filter-out $(GEN)/%,$(1)))
+libpaths = $(foreach l,$(1),$(O)/lib/lib$(l).a)
+
+LIB_TARGETS :=
+BIN_TARGETS :=
+UNIT_TESTS  :=
+BENCHES     :=
+INTEG_CHECKS :=
+FIGURES     :=
+
+define hyq_lib
+LIB_TARGETS += $(O)/lib/lib$(1).a
+$(O)/lib/lib$(1).a: $(call objs,$(2))
+	@mkdir -p $$(@D)
+	$$(Q)rm -f $$@ && $$(AR) rcs $$@ $$^
+$(foreach s,$(2),$(eval $(s)_FLAGS += $(3)))
+endef
+
+define hyq_link
+$(2): $(call objs,$(3)) $(call libpaths,$(4))
+	@mkdir -p $$(@D)
+	@echo "  LD    $$@"
+	$$(Q)$$(CXX) $$(LDFLAGS) -o $$@ $$(filter %.o,$$^) $(call libpaths,$(4)) $(5) -lm
+endef
+
+define hyq_bin
+BIN_TARGETS += $(O)/bin/$(1)
+$(call hyq_link,$(1),$(O)/bin/$(1),$(2),$(3),$(4))
+endef
+
+define hyq_test
+UNIT_TESTS += $(O)/tests/$(1)
+$(call hyq_link,$(1),$(O)/tests/$(1),$(2),$(3),$(4) $(CMOCKA_LIBS))
+endef
+
+define hyq_bench
+BENCHES += $(O)/bench/$(1)
+$(call hyq_link,$(1),$(O)/bench/$(1),$(2),$(3),$(4))
+endef
+
+# ---------------------------------------------------------------------------------------------
+.DEFAULT_GOAL := all
+.PHONY: all deps unit integ test bench cross demo trials figures spy format format-check clean \
+        lcm-types help
+
+include $(sort $(wildcard $(TOP)/*/module.mk))
+
+all: $(LIB_TARGETS) $(BIN_TARGETS) $(UNIT_TESTS) $(BENCHES)
+
+# Objects. Sources are named relative to $(TOP); generated sources live under $(GEN).
+$(O)/obj/%.c.o: %.c | $(DEPS_STAMP) lcm-types
+	@mkdir -p $(@D)
+	@echo "  CC    $<"
+	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) $($<_FLAGS) -c -o $@ $<
+$(O)/obj/%.cc.o: %.cc | $(DEPS_STAMP) lcm-types
+	@mkdir -p $(@D)
+	@echo "  CXX   $<"
+	$(Q)$(CXX) $(CPPFLAGS) $(CXXFLAGS) $($<_FLAGS) -c -o $@ $<
+# Generated LCM C: lcm-gen's output is not -Wconversion clean; it is not ours to fix.
+$(O)/obj/gen/%.c.o: $(GEN)/%.c | lcm-types
+	@mkdir -p $(@D)
+	@echo "  CC    $(notdir $<)"
+	$(Q)$(CC) $(CPPFLAGS) -std=c11 $(OPT) -Wall -Werror $(LCM_CFLAGS) -c -o $@ $<
+
+-include $(shell find $(O)/obj -name '*.d' 2>/dev/null)
+
+# Dependencies: installed by tools/deps.sh whenever the stamp is missing or the script changed.
+$(DEPS_STAMP): $(TOP)/tools/deps.sh
+	$(Q)$(TOP)/tools/deps.sh
+	@mkdir -p $(@D) && touch $@
+deps: $(DEPS_STAMP)
+
+# Unit tests: every cmocka binary, under $(RUN) (qemu for aarch64). Summary on the last line.
+unit: $(UNIT_TESTS)
+	$(Q)$(TOP)/tools/run-tests.sh "$(RUN)" $(UNIT_TESTS)
+
+integ: all
+	$(Q)O=$(O) BIN=$(O)/bin RUN="$(RUN)" $(TOP)/tools/run-checks.sh $(INTEG_CHECKS)
+
+# Everything: sanitizer units, native build + integration, aarch64 units under qemu, format.
+test: $(DEPS_STAMP)
+	$(Q)$(TOP)/tools/test-all.sh
+
+bench: $(BENCHES)
+	$(Q)for b in $(BENCHES); do echo "== $$b"; $(RUN) $$b || exit 1; done
+
+cross: $(DEPS_STAMP)
+	$(Q)$(MAKE) --no-print-directory O=$(TOP)/build/aarch64 ARCH=aarch64 all
+
+figures: $(FIGURES)
+
+format:
+	$(Q)clang-format -i $$(git -C $(TOP) ls-files '*.c' '*.h' '*.cc' '*.hh')
+format-check:
+	$(Q)clang-format --dry-run -Werror $$(git -C $(TOP) ls-files '*.c' '*.h' '*.cc' '*.hh') \
+	  && echo "format-check: clean"
+
+clean:
+	rm -rf $(TOP)/build/san $(TOP)/build/aarch64 $(TOP)/build/obj $(TOP)/build/lib \
+	       $(TOP)/build/bin $(TOP)/build/tests $(TOP)/build/bench $(TOP)/build/gen $(TOP)/build/java
+
+help:
+	@sed -n '1,12p' $(TOP)/Makefile

@@ -1,0 +1,31 @@
+# LCM message types: one .lcm per type. C goes to build/gen/lcm (compiled into libhyqlcm.a),
+# Java to build/java/hyq_types.jar (for lcm-spy). Generated code never enters git.
+
+LCM_DEFS  := $(sort $(wildcard $(TOP)/lcm_types/*.lcm))
+LCM_NAMES := $(basename $(notdir $(LCM_DEFS)))
+LCM_CSRC  := $(foreach n,$(LCM_NAMES),$(GEN)/lcm/hyq_$(n).c)
+LCM_JAR   := $(TOP)/build/java/hyq_types.jar
+LCM_STAMP := $(GEN)/lcm/.stamp
+
+lcm-types: $(LCM_STAMP)
+$(LCM_CSRC): $(LCM_STAMP)
+$(LCM_STAMP): $(LCM_DEFS) $(TOP)/lcm_types/module.mk | $(DEPS_STAMP)
+	@mkdir -p $(GEN)/lcm
+	@echo "  LCMGEN $(words $(LCM_DEFS)) types"
+	$(Q)rm -f $(GEN)/lcm/hyq_*.[ch]
+	$(Q)lcm-gen -c --c-cpath $(GEN)/lcm --c-hpath $(GEN)/lcm $(LCM_DEFS)
+	$(Q)touch $@
+
+$(eval $(call hyq_lib,hyqlcm,$(LCM_CSRC)))
+
+# The Java types jar, for lcm-spy and the decode check.
+$(LCM_JAR): $(LCM_DEFS) | $(DEPS_STAMP)
+	@echo "  JAR   $@"
+	$(Q)rm -rf $(GEN)/java && mkdir -p $(GEN)/java/src $(GEN)/java/classes $(@D)
+	$(Q)lcm-gen -j --jpath $(GEN)/java/src $(LCM_DEFS)
+	$(Q)javac -nowarn -d $(GEN)/java/classes -cp /usr/share/java/lcm.jar \
+	      $$(find $(GEN)/java/src -name '*.java')
+	$(Q)jar cf $@ -C $(GEN)/java/classes .
+ifeq ($(ARCH),native)
+BIN_TARGETS += $(LCM_JAR)
+endif

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# `make test`: every test, in the order that fails fastest.
+#   1. unit tests under ASan+UBSan (build/san)
+#   2. native build, integration checks (closed loop, LCM, HIL on vcan)  (build/)
+#   3. aarch64 cross build, unit tests under qemu-aarch64               (build/aarch64)
+#   4. format check
+# The last line sums the counts of all stages: "test: N passed, M failed".
+set -u
+top=$(cd "$(dirname "$0")/.." && pwd); cd "$top"
+export TEST_COUNTS; TEST_COUNTS=$(mktemp); trap 'rm -f "$TEST_COUNTS"' EXIT
+jobs=-j$(nproc)
+status=0
+stage() { echo; echo "######## $1"; }
+
+stage "unit tests, ASan+UBSan (build/san)"
+make --no-print-directory $jobs O=build/san SAN=1 unit || status=1
+stage "native build and integration checks (build/)"
+{ make --no-print-directory $jobs O=build all && make --no-print-directory O=build integ; } || status=1
+stage "aarch64 unit tests under qemu (build/aarch64)"
+make --no-print-directory $jobs O=build/aarch64 ARCH=aarch64 unit || status=1
+stage "format check"
+if make --no-print-directory format-check; then echo "1 0" >> "$TEST_COUNTS"
+else echo "0 1" >> "$TEST_COUNTS"; status=1; fi
+
+read -r p f < <(awk '{p+=$1; f+=$2} END {print p+0, f+0}' "$TEST_COUNTS")
+# A stage that died before counting anything must still fail the run.
+(( status != 0 && f == 0 )) && f=1
+echo
+echo "test: $p passed, $f failed"
+exit $status
