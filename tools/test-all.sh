@@ -12,6 +12,10 @@ jobs=-j$(nproc)
 status=0
 stage() { echo; echo "######## $1"; }
 
+# Installs what is missing (quiet, under a second, when everything is there).
+tools/deps.sh || { echo "test: 0 passed, 1 failed"; exit 1; }
+mkdir -p build && touch build/.deps-ok
+
 stage "unit tests, ASan+UBSan (build/san)"
 make --no-print-directory $jobs O=build/san SAN=1 unit || status=1
 stage "native build and integration checks (build/)"
