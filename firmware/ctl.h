@@ -69,4 +69,124 @@ typedef struct {
     ctl_event_t ev[CTL_MAX_EVENTS];
 } ctl_events_t;
 
+/* ---- Configuration ---------------------------------------------------------------------
+ * Every key of the text config (ctl_config_parse) is a field here; ctl_default_config() gives
+ * the paper's experiment (trot 0.1 m/s, Hs 9 cm, 1.7 Hz, r_max 13 cm, theta0 135 deg).
+ * docs/hyqctl.conf is ctl_config_format()'s output for the defaults. */
+typedef struct {
+    /* gait at start-up (operator commands change these within the ranges below) */
+    double speed_m_s;
+    double step_height_m;
+    double step_length_m; /* 0: derived, Ls = speed * duty / frequency */
+    double frequency_hz;
+    double duty_factor;
+    int reflex_enable;
+    int adapt_enable;
+    /* operator command ranges */
+    double speed_min_m_s, speed_max_m_s;
+    double step_height_min_m, step_height_max_m;
+    double step_length_min_m, step_length_max_m;
+    double frequency_min_hz, frequency_max_hz;
+    /* posture: ellipse origins under the hips, horizontal frame */
+    double stand_height_m; /* hip (HAA axis) to foot centre, vertical */
+    double stand_x_m;      /* foot x relative to the hip */
+    double stand_y_m;      /* foot y outward of the hip (sign per side) */
+    double stand_ramp_s;   /* time to move from the measured pose to the stand pose */
+    /* joint PD (per joint kind HAA, HFE, KFE) */
+    double kp_nm_rad[3];
+    double kd_nm_s_rad[3];
+    double qd_filter_s; /* low-pass on the desired joint velocity (kills reference steps) */
+    /* trunk virtual model over the stance legs */
+    double trunk_roll_kp_nm_rad, trunk_roll_kd_nm_s_rad;
+    double trunk_pitch_kp_nm_rad, trunk_pitch_kd_nm_s_rad;
+    double trunk_mass_kg; /* weight carried by the stance legs */
+    /* contact */
+    double touchdown_force_n;
+    double impact_force_n;
+    /* reflex (paper section 2) */
+    double reflex_r_max_m;
+    double reflex_theta0_deg;
+    double reflex_beta_lo_deg; /* trigger if beta < lo ... */
+    double reflex_beta_hi_deg; /* ... or beta > hi */
+    double reflex_t_ret_frac;  /* t_ret as a fraction of t_rfx */
+    /* safety */
+    double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state */
+    double stale_timeout_s; /* no new state sample for this long: safe command */
+} ctl_config_t;
+
+/* ---- Status: mirrors lcm_types/ctl_status_t.lcm field by field ------------------------- */
+typedef struct {
+    int64_t t_us;
+    int8_t ctl_state; /* enum ctl_state */
+    int8_t gait_running;
+    int8_t reflex_enabled;
+    int8_t adapt_enabled;
+    double speed_m_s;
+    double step_height_m;
+    double step_length_m;
+    double frequency_hz;
+    double alpha_rad[HYQ_N_LEGS];
+    int8_t swing[HYQ_N_LEGS];
+    double grf_trunk_n[3 * HYQ_N_LEGS];
+    double grf_horiz_n[3 * HYQ_N_LEGS];
+    int8_t grf_valid[HYQ_N_LEGS];
+    int8_t touchdown[HYQ_N_LEGS];
+    int8_t impact[HYQ_N_LEGS];
+    int8_t reflex_active[HYQ_N_LEGS];
+    double reflex_offset_m[3 * HYQ_N_LEGS];
+    double foot_ref_m[3 * HYQ_N_LEGS];
+    double foot_meas_m[3 * HYQ_N_LEGS];
+    double roll_rad;
+    double pitch_rad;
+    int32_t overruns;    /* filled by the caller (hyqctl), 0 from ctl_step */
+    double step_time_us; /* filled by the caller (hyqctl), 0 from ctl_step */
+} ctl_status_t;
+
+/* ---- Controller state (caller-allocated, e.g. on the stack; no heap anywhere) ---------- */
+typedef struct {
+    ctl_config_t cfg;
+    int state; /* enum ctl_state */
+    /* operator-set gait */
+    double speed_m_s, step_height_m, step_length_m, frequency_hz;
+    int reflex_enable, adapt_enable;
+    /* bookkeeping */
+    int have_state;
+    int64_t last_t_us, last_seq, cmd_seq;
+    double t_s;     /* controller time */
+    double stale_s; /* time since the last new sample */
+    double ramp_s;  /* stand ramp progress */
+    int have_ramp0;
+    double q_ramp0_rad[HYQ_N_JOINTS];
+    double q_des_prev_rad[HYQ_N_JOINTS];
+    double qd_des_filt_rad_s[HYQ_N_JOINTS];
+    int pending_start, pending_stop;
+    ctl_events_t pending; /* events raised outside ctl_step (gait commands) */
+} ctl_t;
+
+/* Paper's experiment. */
+void ctl_default_config(ctl_config_t *cfg);
+/* 0 if every field is in range and consistent; else -EINVAL and err names the key. */
+int ctl_check_config(const ctl_config_t *cfg, char *err, size_t n);
+/* Applies `key = value` lines (# comments, blank lines) on top of *cfg. Unknown key, bad value
+ * or a failing ctl_check_config -> -EINVAL, err names the line and key; *cfg unchanged. */
+int ctl_config_parse(ctl_config_t *cfg, const char *text, char *err, size_t n);
+/* Writes the config as a documented config file (every key with its comment and range).
+ * Returns the length it needs (like snprintf); output truncated if >= n. */
+int ctl_config_format(const ctl_config_t *cfg, char *buf, size_t n);
+
+/* Checks cfg and starts in the idle state (hold the stand pose). 0 or -EINVAL (err says why). */
+int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n);
+/* Operator command: every field named in set_mask and the action are validated first; if any
+ * is refused, nothing changes, err names the field, a CMD_REFUSED event is queued and -EINVAL
+ * is returned. Accepted: applied, GAIT_CHANGED event queued, 0. Start only from idle; stop
+ * from anywhere (it is also the way out of the safe state). */
+int ctl_gait_command(ctl_t *c, const ctl_gait_cmd_t *cmd, char *err, size_t n);
+/* One control tick. in: this period's state; out: the command answering it; status, events:
+ * optional (NULL allowed). dt_s: control period (the time since the previous tick). */
+void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *status,
+              ctl_events_t *events, double dt_s);
+/* The command to send when nothing better is known (stale or NaN state, fault): every joint
+ * in the valve safe state (damping), NaN-free even if in is NULL or garbage. */
+void ctl_safe_command(const ctl_config_t *cfg, const hyq_state_t *in, hyq_cmd_t *out);
+
 #endif

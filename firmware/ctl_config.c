@@ -1,0 +1,386 @@
+/* ctl_config: the controller's text configuration. One table names every key, its field, its
+ * range and its comment, so parsing, checking and the documented file can never disagree. */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "firmware/ctl.h"
+
+enum key_type { KEY_DOUBLE, KEY_BOOL };
+
+typedef struct {
+    const char *key;
+    enum key_type type;
+    size_t offset;
+    double min, max;
+    const char *doc;
+} cfg_key_t;
+
+#define D(k, f, lo, hi, doc)                                                                       \
+    {                                                                                              \
+        k, KEY_DOUBLE, offsetof(ctl_config_t, f), lo, hi, doc                                      \
+    }
+#define B(k, f, doc)                                                                               \
+    {                                                                                              \
+        k, KEY_BOOL, offsetof(ctl_config_t, f), 0, 1, doc                                          \
+    }
+
+static const cfg_key_t keys[] = {
+    D("gait.speed_m_s", speed_m_s, 0.0, 1.0, "forward speed at start-up, m/s (paper: 0.1)"),
+    D("gait.step_height_m", step_height_m, 0.01, 0.25, "step height Hs, m (paper: 0.09)"),
+    D("gait.step_length_m", step_length_m, 0.0, 0.40,
+      "step length Ls, m; 0 = derived as speed * duty / frequency (the paper's 5 cm does not "
+      "fit 0.1 m/s, 1.7 Hz and a trot's duty 0.5: see docs/closed-loop.md)"),
+    D("gait.frequency_hz", frequency_hz, 0.3, 3.0, "step frequency, Hz (paper: 1.7)"),
+    D("gait.duty_factor", duty_factor, 0.3, 0.9, "stance fraction of the cycle (trot: 0.5)"),
+    B("gait.reflex", reflex_enable, "elevator reflex on (1) or off (0) at start-up"),
+    B("gait.adapt", adapt_enable,
+      "ellipse origins follow the terrain elevation estimated from the stance feet (1)"),
+    D("limits.speed_min_m_s", speed_min_m_s, 0.0, 1.0, "operator speed range, lower end"),
+    D("limits.speed_max_m_s", speed_max_m_s, 0.0, 1.0, "operator speed range, upper end"),
+    D("limits.step_height_min_m", step_height_min_m, 0.0, 0.25, "operator Hs range, lower"),
+    D("limits.step_height_max_m", step_height_max_m, 0.0, 0.25, "operator Hs range, upper"),
+    D("limits.step_length_min_m", step_length_min_m, 0.0, 0.40,
+      "operator Ls range, lower (0 is always accepted: derived)"),
+    D("limits.step_length_max_m", step_length_max_m, 0.0, 0.40, "operator Ls range, upper"),
+    D("limits.frequency_min_hz", frequency_min_hz, 0.3, 3.0, "operator frequency range, lower"),
+    D("limits.frequency_max_hz", frequency_max_hz, 0.3, 3.0, "operator frequency range, upper"),
+    D("posture.stand_height_m", stand_height_m, 0.35, 0.70,
+      "ellipse origin depth: hip (HAA axis) to foot centre, vertical, m"),
+    D("posture.stand_x_m", stand_x_m, -0.2, 0.2, "ellipse origin x relative to the hip, m"),
+    D("posture.stand_y_m", stand_y_m, -0.1, 0.3, "foot y outward of the hip, m"),
+    D("posture.stand_ramp_s", stand_ramp_s, 0.0, 10.0,
+      "time to blend from the measured pose to the stand pose in idle, s"),
+    D("jctl.kp_haa_nm_rad", kp_nm_rad[0], 0.0, 2000.0, "joint PD position gain, HAA"),
+    D("jctl.kp_hfe_nm_rad", kp_nm_rad[1], 0.0, 2000.0, "joint PD position gain, HFE"),
+    D("jctl.kp_kfe_nm_rad", kp_nm_rad[2], 0.0, 2000.0, "joint PD position gain, KFE"),
+    D("jctl.kd_haa_nm_s_rad", kd_nm_s_rad[0], 0.0, 100.0, "joint PD damping, HAA"),
+    D("jctl.kd_hfe_nm_s_rad", kd_nm_s_rad[1], 0.0, 100.0, "joint PD damping, HFE"),
+    D("jctl.kd_kfe_nm_s_rad", kd_nm_s_rad[2], 0.0, 100.0, "joint PD damping, KFE"),
+    D("jctl.qd_filter_s", qd_filter_s, 0.0, 0.1,
+      "low-pass time constant on the desired joint velocity (reference steps gave 190-340 N m "
+      "knee spikes unfiltered), s"),
+    D("trunk.roll_kp_nm_rad", trunk_roll_kp_nm_rad, 0.0, 5000.0, "trunk roll stiffness"),
+    D("trunk.roll_kd_nm_s_rad", trunk_roll_kd_nm_s_rad, 0.0, 500.0, "trunk roll damping"),
+    D("trunk.pitch_kp_nm_rad", trunk_pitch_kp_nm_rad, 0.0, 5000.0, "trunk pitch stiffness"),
+    D("trunk.pitch_kd_nm_s_rad", trunk_pitch_kd_nm_s_rad, 0.0, 500.0, "trunk pitch damping"),
+    D("trunk.mass_kg", trunk_mass_kg, 0.0, 200.0,
+      "mass carried by the stance legs' vertical force split, kg"),
+    D("contact.touchdown_force_n", touchdown_force_n, 5.0, 1000.0,
+      "estimated normal foot force that means touchdown, N"),
+    D("contact.impact_force_n", impact_force_n, 5.0, 1000.0,
+      "estimated foot force magnitude that counts as an impact in the reflex area, N"),
+    D("reflex.r_max_m", reflex_r_max_m, 0.0, 0.3, "maximum retraction r_max, m (paper: 0.13)"),
+    D("reflex.theta0_deg", reflex_theta0_deg, 90.0, 180.0,
+      "retraction angle theta0 in the X-Z plane, deg (paper: 135)"),
+    D("reflex.beta_lo_deg", reflex_beta_lo_deg, -180.0, 0.0,
+      "frontal impact if beta < beta_lo (paper: -150)"),
+    D("reflex.beta_hi_deg", reflex_beta_hi_deg, 0.0, 180.0, "... or beta > beta_hi (paper: 120)"),
+    D("reflex.t_ret_frac", reflex_t_ret_frac, 0.01, 1.0,
+      "retraction pulse t_ret as a fraction of the reflex duration t_rfx"),
+    D("safety.tilt_deg", safe_tilt_deg, 5.0, 90.0,
+      "|roll| or |pitch| beyond this: safe state (damping), deg"),
+    D("safety.stale_timeout_s", stale_timeout_s, 0.0005, 1.0,
+      "no new state sample for this long: safe command, s"),
+};
+enum { N_KEYS = (int)(sizeof keys / sizeof keys[0]) };
+
+static double *dfield(ctl_config_t *cfg, const cfg_key_t *k)
+{
+    return (double *)(void *)((char *)cfg + k->offset);
+}
+static double dget(const ctl_config_t *cfg, const cfg_key_t *k)
+{
+    return *(const double *)(const void *)((const char *)cfg + k->offset);
+}
+static int *ifield(ctl_config_t *cfg, const cfg_key_t *k)
+{
+    return (int *)(void *)((char *)cfg + k->offset);
+}
+static int iget(const ctl_config_t *cfg, const cfg_key_t *k)
+{
+    return *(const int *)(const void *)((const char *)cfg + k->offset);
+}
+
+__attribute__((format(printf, 3, 4))) static void set_err(char *err, size_t n, const char *fmt, ...)
+{
+    if (!err || n == 0) {
+        return;
+    }
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, n, fmt, ap);
+    va_end(ap);
+}
+
+void ctl_default_config(ctl_config_t *cfg)
+{
+    memset(cfg, 0, sizeof *cfg);
+    cfg->speed_m_s = 0.1;
+    cfg->step_height_m = 0.09;
+    cfg->step_length_m = 0.0;
+    cfg->frequency_hz = 1.7;
+    cfg->duty_factor = 0.5;
+    cfg->reflex_enable = 1;
+    cfg->adapt_enable = 0;
+    cfg->speed_min_m_s = 0.0;
+    cfg->speed_max_m_s = 0.3;
+    cfg->step_height_min_m = 0.03;
+    cfg->step_height_max_m = 0.15;
+    cfg->step_length_min_m = 0.0;
+    cfg->step_length_max_m = 0.15;
+    cfg->frequency_min_hz = 1.0;
+    cfg->frequency_max_hz = 2.5;
+    cfg->stand_height_m = 0.57;
+    cfg->stand_x_m = 0.0;
+    cfg->stand_y_m = 0.12;
+    cfg->stand_ramp_s = 1.0;
+    cfg->kp_nm_rad[0] = 400.0;
+    cfg->kp_nm_rad[1] = 400.0;
+    cfg->kp_nm_rad[2] = 400.0;
+    cfg->kd_nm_s_rad[0] = 10.0;
+    cfg->kd_nm_s_rad[1] = 10.0;
+    cfg->kd_nm_s_rad[2] = 10.0;
+    cfg->qd_filter_s = 0.01;
+    cfg->trunk_roll_kp_nm_rad = 700.0;
+    cfg->trunk_roll_kd_nm_s_rad = 70.0;
+    cfg->trunk_pitch_kp_nm_rad = 700.0;
+    cfg->trunk_pitch_kd_nm_s_rad = 70.0;
+    cfg->trunk_mass_kg = 84.8;
+    cfg->touchdown_force_n = 50.0;
+    cfg->impact_force_n = 25.0;
+    cfg->reflex_r_max_m = 0.13;
+    cfg->reflex_theta0_deg = 135.0;
+    cfg->reflex_beta_lo_deg = -150.0;
+    cfg->reflex_beta_hi_deg = 120.0;
+    cfg->reflex_t_ret_frac = 0.15;
+    cfg->safe_tilt_deg = 30.0;
+    cfg->stale_timeout_s = 0.05;
+}
+
+static int check_pair(double lo, double hi, const char *klo, const char *khi, char *err, size_t n)
+{
+    if (lo > hi) {
+        set_err(err, n, "%s (%g) is above %s (%g)", klo, lo, khi, hi);
+        return -EINVAL;
+    }
+    return 0;
+}
+
+int ctl_check_config(const ctl_config_t *cfg, char *err, size_t n)
+{
+    if (!cfg) {
+        set_err(err, n, "no config");
+        return -EINVAL;
+    }
+    for (int i = 0; i < N_KEYS; i++) {
+        const cfg_key_t *k = &keys[i];
+        if (k->type == KEY_BOOL) {
+            int v = iget(cfg, k);
+            if (v != 0 && v != 1) {
+                set_err(err, n, "%s = %d: must be 0 or 1", k->key, v);
+                return -EINVAL;
+            }
+        } else {
+            double v = dget(cfg, k);
+            if (!isfinite(v) || v < k->min || v > k->max) {
+                set_err(err, n, "%s = %g: out of range [%g, %g]", k->key, v, k->min, k->max);
+                return -EINVAL;
+            }
+        }
+    }
+    if (check_pair(cfg->speed_min_m_s, cfg->speed_max_m_s, "limits.speed_min_m_s",
+                   "limits.speed_max_m_s", err, n) ||
+        check_pair(cfg->step_height_min_m, cfg->step_height_max_m, "limits.step_height_min_m",
+                   "limits.step_height_max_m", err, n) ||
+        check_pair(cfg->step_length_min_m, cfg->step_length_max_m, "limits.step_length_min_m",
+                   "limits.step_length_max_m", err, n) ||
+        check_pair(cfg->frequency_min_hz, cfg->frequency_max_hz, "limits.frequency_min_hz",
+                   "limits.frequency_max_hz", err, n)) {
+        return -EINVAL;
+    }
+    /* The start-up gait must itself be a command the operator could give. */
+    struct {
+        double v, lo, hi;
+        const char *key;
+    } in_range[] = {
+        {cfg->speed_m_s, cfg->speed_min_m_s, cfg->speed_max_m_s, "gait.speed_m_s"},
+        {cfg->step_height_m, cfg->step_height_min_m, cfg->step_height_max_m, "gait.step_height_m"},
+        {cfg->frequency_hz, cfg->frequency_min_hz, cfg->frequency_max_hz, "gait.frequency_hz"},
+    };
+    for (size_t i = 0; i < sizeof in_range / sizeof in_range[0]; i++) {
+        if (in_range[i].v < in_range[i].lo || in_range[i].v > in_range[i].hi) {
+            set_err(err, n, "%s = %g: outside its limits [%g, %g]", in_range[i].key, in_range[i].v,
+                    in_range[i].lo, in_range[i].hi);
+            return -EINVAL;
+        }
+    }
+    if (cfg->step_length_m != 0.0 && (cfg->step_length_m < cfg->step_length_min_m ||
+                                      cfg->step_length_m > cfg->step_length_max_m)) {
+        set_err(err, n, "gait.step_length_m = %g: outside its limits [%g, %g]", cfg->step_length_m,
+                cfg->step_length_min_m, cfg->step_length_max_m);
+        return -EINVAL;
+    }
+    return 0;
+}
+
+static const cfg_key_t *find_key(const char *name, size_t len)
+{
+    for (int i = 0; i < N_KEYS; i++) {
+        if (strlen(keys[i].key) == len && memcmp(keys[i].key, name, len) == 0) {
+            return &keys[i];
+        }
+    }
+    return NULL;
+}
+
+static int is_space(char ch)
+{
+    return ch == ' ' || ch == '\t' || ch == '\r';
+}
+
+int ctl_config_parse(ctl_config_t *cfg, const char *text, char *err, size_t n)
+{
+    if (!cfg || !text) {
+        set_err(err, n, "no config or no text");
+        return -EINVAL;
+    }
+    ctl_config_t tmp = *cfg; /* all or nothing */
+    int line_no = 0;
+    const char *p = text;
+    while (*p) {
+        line_no++;
+        const char *eol = strchr(p, '\n');
+        size_t len = eol ? (size_t)(eol - p) : strlen(p);
+        char line[512];
+        if (len >= sizeof line) {
+            set_err(err, n, "line %d: too long", line_no);
+            return -EINVAL;
+        }
+        memcpy(line, p, len);
+        line[len] = '\0';
+        p = eol ? eol + 1 : p + len;
+
+        char *hash = strchr(line, '#');
+        if (hash) {
+            *hash = '\0';
+        }
+        char *s = line;
+        while (is_space(*s)) {
+            s++;
+        }
+        size_t sl = strlen(s);
+        while (sl > 0 && is_space(s[sl - 1])) {
+            s[--sl] = '\0';
+        }
+        if (sl == 0) {
+            continue;
+        }
+        char *eq = strchr(s, '=');
+        if (!eq) {
+            set_err(err, n, "line %d: expected 'key = value', got '%s'", line_no, s);
+            return -EINVAL;
+        }
+        char *kend = eq;
+        while (kend > s && is_space(kend[-1])) {
+            kend--;
+        }
+        char *val = eq + 1;
+        while (is_space(*val)) {
+            val++;
+        }
+        const cfg_key_t *k = find_key(s, (size_t)(kend - s));
+        if (!k) {
+            *kend = '\0';
+            set_err(err, n, "line %d: unknown key '%s'", line_no, s);
+            return -EINVAL;
+        }
+        if (*val == '\0') {
+            set_err(err, n, "line %d: %s: missing value", line_no, k->key);
+            return -EINVAL;
+        }
+        errno = 0;
+        char *end = NULL;
+        double v = strtod(val, &end);
+        if (errno != 0 || end == val || *end != '\0' || !isfinite(v)) {
+            set_err(err, n, "line %d: %s: bad value '%s'", line_no, k->key, val);
+            return -EINVAL;
+        }
+        if (k->type == KEY_BOOL) {
+            if (v != 0.0 && v != 1.0) {
+                set_err(err, n, "line %d: %s: bad value '%s' (0 or 1)", line_no, k->key, val);
+                return -EINVAL;
+            }
+            *ifield(&tmp, k) = v != 0.0;
+        } else {
+            if (v < k->min || v > k->max) {
+                set_err(err, n, "line %d: %s: bad value '%s' (range [%g, %g])", line_no, k->key,
+                        val, k->min, k->max);
+                return -EINVAL;
+            }
+            *dfield(&tmp, k) = v;
+        }
+    }
+    int rc = ctl_check_config(&tmp, err, n);
+    if (rc) {
+        return rc;
+    }
+    *cfg = tmp;
+    return 0;
+}
+
+/* snprintf into buf at *used, tracking the total length needed even past n. */
+__attribute__((format(printf, 4, 5))) static void emit(char *buf, size_t n, size_t *used,
+                                                       const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    char *dst = (buf && *used < n) ? buf + *used : NULL;
+    size_t room = (buf && *used < n) ? n - *used : 0;
+    int w = vsnprintf(dst, room, fmt, ap);
+    va_end(ap);
+    if (w > 0) {
+        *used += (size_t)w;
+    }
+}
+
+int ctl_config_format(const ctl_config_t *cfg, char *buf, size_t n)
+{
+    size_t used = 0;
+    if (buf && n > 0) {
+        buf[0] = '\0';
+    }
+    emit(buf, n, &used,
+         "# hyqctl configuration: `key = value`, '#' starts a comment. Unknown keys and\n"
+         "# out-of-range values are refused with the key named. Defaults: the paper's\n"
+         "# experiment (Focchi et al., trot 0.1 m/s, Hs 9 cm, 1.7 Hz, r_max 13 cm, 135 deg).\n");
+    const char *section = "";
+    size_t section_len = 0;
+    for (int i = 0; i < N_KEYS; i++) {
+        const cfg_key_t *k = &keys[i];
+        const char *dot = strchr(k->key, '.');
+        size_t sl = dot ? (size_t)(dot - k->key) : 0;
+        if (section_len != sl || strncmp(section, k->key, sl) != 0) {
+            emit(buf, n, &used, "\n# ---- %.*s\n", (int)sl, k->key);
+            section = k->key;
+            section_len = sl;
+        }
+        if (k->type == KEY_BOOL) {
+            emit(buf, n, &used, "# %s (0 or 1)\n%s = %d\n", k->doc, k->key, iget(cfg, k));
+        } else {
+            /* Shortest form that reads back to the same double: a file written from a config
+             * parses to exactly that config. */
+            double v = dget(cfg, k);
+            char num[32];
+            snprintf(num, sizeof num, "%.15g", v);
+            if (strtod(num, NULL) != v) {
+                snprintf(num, sizeof num, "%.17g", v);
+            }
+            emit(buf, n, &used, "# %s [%g, %g]\n%s = %s\n", k->doc, k->min, k->max, k->key, num);
+        }
+    }
+    return used > (size_t)0x7fffffff ? 0x7fffffff : (int)used;
+}
