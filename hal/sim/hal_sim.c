@@ -1,0 +1,326 @@
+/* HAL sim backend (hal/sim/hal_sim.h): hyq_state_t from HYQ_STATE, hyq_cmd_t to HYQ_CMD. */
+#include "hal/sim/hal_sim.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "hyq_joint_cmd_t.h"
+#include "hyq_robot_state_t.h"
+#include "lcm_types/hyq_channels.h"
+
+/* Messages handled per hal_wait call before it looks at the clock again: a sender faster than
+ * us must not keep hal_wait past its timeout. */
+enum { SIM_DRAIN_MAX = 64 };
+
+typedef struct {
+    lcm_t *lcm;
+    int own_lcm; /* 1: created by open, destroyed by close */
+    lcm_subscription_t *sub;
+    hyq_state_t latest;   /* last accepted state */
+    int have_state;       /* latest is valid */
+    int fresh;            /* latest not yet returned by hal_read */
+    int64_t read_seq;     /* seq of the state last returned by hal_read (-1: none) */
+    int64_t read_t_us;    /* its time */
+    int64_t next_cmd_seq; /* for safe commands: one past the last seq sent */
+    hal_sim_counters_t n;
+} sim_ctx_t;
+
+static int64_t mono_us(void)
+{
+    struct timespec ts;
+    /* CLOCK_MONOTONIC cannot fail with a valid pointer; no check needed beyond that. */
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int all_finite(const double *v, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (!isfinite(v[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* 1 if the message is a usable state. */
+static int state_ok(const hyq_robot_state_t *m)
+{
+    if (!all_finite(m->q_rad, HYQ_N_JOINTS) || !all_finite(m->qd_rad_s, HYQ_N_JOINTS) ||
+        !all_finite(m->tau_nm, HYQ_N_JOINTS) || !all_finite(m->imu_quat_wxyz, 4) ||
+        !all_finite(m->imu_gyro_rad_s, 3) || !all_finite(m->imu_acc_m_s2, 3)) {
+        return 0;
+    }
+    /* A quaternion far from unit length is a sender bug, not an orientation. */
+    double n2 = 0.0;
+    for (int i = 0; i < 4; i++) {
+        n2 += m->imu_quat_wxyz[i] * m->imu_quat_wxyz[i];
+    }
+    return n2 > 0.81 && n2 < 1.21;
+}
+
+static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    sim_ctx_t *c = user;
+    hyq_robot_state_t m;
+    if (rbuf->data_size > INT32_MAX) {
+        c->n.malformed++;
+        return;
+    }
+    int len = (int)rbuf->data_size;
+    /* Exactly one whole message: a shorter buffer fails decode, a longer one is not ours. */
+    if (hyq_robot_state_t_decode(rbuf->data, 0, len, &m) != len || !state_ok(&m)) {
+        c->n.malformed++;
+        return;
+    }
+    if (c->have_state && m.seq <= c->latest.seq) {
+        c->n.stale++;
+        return;
+    }
+    if (c->fresh) {
+        c->n.states_skipped++;
+    }
+    hyq_state_t *s = &c->latest;
+    s->t_us = m.utime;
+    s->seq = m.seq;
+    memcpy(s->q_rad, m.q_rad, sizeof s->q_rad);
+    memcpy(s->qd_rad_s, m.qd_rad_s, sizeof s->qd_rad_s);
+    memcpy(s->tau_nm, m.tau_nm, sizeof s->tau_nm);
+    memcpy(s->imu_quat_wxyz, m.imu_quat_wxyz, sizeof s->imu_quat_wxyz);
+    memcpy(s->imu_gyro_rad_s, m.imu_gyro_rad_s, sizeof s->imu_gyro_rad_s);
+    memcpy(s->imu_acc_m_s2, m.imu_acc_m_s2, sizeof s->imu_acc_m_s2);
+    s->fault_mask = (uint32_t)m.joint_fault_mask;
+    c->have_state = 1;
+    c->fresh = 1;
+    c->n.states_accepted++;
+}
+
+static int sim_attach(sim_ctx_t *c, lcm_t *lcm, int own)
+{
+    memset(c, 0, sizeof *c);
+    c->lcm = lcm;
+    c->own_lcm = own;
+    c->read_seq = -1;
+    c->sub = lcm_subscribe(lcm, HYQ_CH_STATE, on_state, c);
+    if (c->sub == NULL) {
+        fprintf(stderr, "hal_sim: lcm_subscribe(%s) failed\n", HYQ_CH_STATE);
+        return -EIO;
+    }
+    return 0;
+}
+
+static int sim_open(void **ctx, const char *rest)
+{
+    if (ctx == NULL || rest == NULL) {
+        return -EINVAL;
+    }
+    const char *url = rest[0] == '\0' ? HYQ_LCM_DEFAULT_URL : rest;
+    if (strstr(url, "://") == NULL) {
+        fprintf(stderr, "hal_sim: '%s' is not an LCM URL (udpm://..., memq://)\n", rest);
+        return -EINVAL;
+    }
+    sim_ctx_t *c = malloc(sizeof *c);
+    if (c == NULL) {
+        fprintf(stderr, "hal_sim: malloc: out of memory\n");
+        return -ENOMEM;
+    }
+    lcm_t *lcm = lcm_create(url);
+    if (lcm == NULL) {
+        fprintf(stderr, "hal_sim: lcm_create(%s) failed (no multicast route?)\n", url);
+        free(c);
+        return -EIO;
+    }
+    int rc = sim_attach(c, lcm, 1);
+    if (rc < 0) {
+        lcm_destroy(lcm);
+        free(c);
+        return rc;
+    }
+    *ctx = c;
+    return 0;
+}
+
+static int sim_wait(void *ctx, int64_t timeout_us)
+{
+    sim_ctx_t *c = ctx;
+    int64_t deadline_us = mono_us() + (timeout_us > 0 ? timeout_us : 0);
+    for (;;) {
+        /* Take everything already there, so that the newest state wins. */
+        for (int i = 0; i < SIM_DRAIN_MAX; i++) {
+            int rc = lcm_handle_timeout(c->lcm, 0);
+            if (rc < 0) {
+                c->n.lcm_errors++;
+                return -EIO;
+            }
+            if (rc == 0) {
+                break;
+            }
+        }
+        if (c->fresh) {
+            return 1;
+        }
+        int64_t left_us = deadline_us - mono_us();
+        if (left_us <= 0) {
+            return 0;
+        }
+        /* Round up: waking early would only spin. */
+        int64_t left_ms = (left_us + 999) / 1000;
+        int rc = lcm_handle_timeout(c->lcm, left_ms > 1000000 ? 1000000 : (int)left_ms);
+        if (rc < 0) {
+            c->n.lcm_errors++;
+            return -EIO;
+        }
+    }
+}
+
+static int sim_read(void *ctx, hyq_state_t *out)
+{
+    sim_ctx_t *c = ctx;
+    if (out == NULL) {
+        return -EINVAL;
+    }
+    if (!c->have_state) {
+        return -EAGAIN;
+    }
+    *out = c->latest;
+    if (c->fresh) {
+        c->n.states_read++;
+    }
+    c->fresh = 0;
+    c->read_seq = c->latest.seq;
+    c->read_t_us = c->latest.t_us;
+    return 0;
+}
+
+static int cmd_ok(const hyq_cmd_t *cmd)
+{
+    for (int i = 0; i < HYQ_N_JOINTS; i++) {
+        if (cmd->mode[i] > HYQ_MODE_PD) {
+            return 0;
+        }
+    }
+    return all_finite(cmd->q_des_rad, HYQ_N_JOINTS) &&
+           all_finite(cmd->qd_des_rad_s, HYQ_N_JOINTS) &&
+           all_finite(cmd->tau_ff_nm, HYQ_N_JOINTS) && all_finite(cmd->kp_nm_rad, HYQ_N_JOINTS) &&
+           all_finite(cmd->kd_nm_s_rad, HYQ_N_JOINTS);
+}
+
+static int publish_cmd(sim_ctx_t *c, const hyq_cmd_t *cmd)
+{
+    hyq_joint_cmd_t m;
+    memset(&m, 0, sizeof m);
+    /* The pairing is the backend's: the lockstep simulator steps on the state we last read. */
+    m.utime = c->read_t_us;
+    m.seq = cmd->seq;
+    m.state_seq = c->read_seq;
+    for (int i = 0; i < HYQ_N_JOINTS; i++) {
+        m.mode[i] = (int8_t)cmd->mode[i];
+    }
+    memcpy(m.q_des_rad, cmd->q_des_rad, sizeof m.q_des_rad);
+    memcpy(m.qd_des_rad_s, cmd->qd_des_rad_s, sizeof m.qd_des_rad_s);
+    memcpy(m.tau_ff_nm, cmd->tau_ff_nm, sizeof m.tau_ff_nm);
+    memcpy(m.kp_nm_rad, cmd->kp_nm_rad, sizeof m.kp_nm_rad);
+    memcpy(m.kd_nm_s_rad, cmd->kd_nm_s_rad, sizeof m.kd_nm_s_rad);
+    if (hyq_joint_cmd_t_publish(c->lcm, HYQ_CH_CMD, &m) != 0) {
+        c->n.publish_errors++;
+        return -EIO;
+    }
+    c->n.cmds_sent++;
+    if (cmd->seq >= c->next_cmd_seq) {
+        c->next_cmd_seq = cmd->seq + 1;
+    }
+    return 0;
+}
+
+static int sim_write(void *ctx, const hyq_cmd_t *cmd)
+{
+    sim_ctx_t *c = ctx;
+    if (cmd == NULL || !cmd_ok(cmd)) {
+        c->n.cmds_refused++;
+        return -EINVAL;
+    }
+    if (cmd->state_seq != c->read_seq) {
+        c->n.cmd_seq_mismatch++;
+    }
+    return publish_cmd(c, cmd);
+}
+
+static int sim_safe(void *ctx)
+{
+    sim_ctx_t *c = ctx;
+    hyq_cmd_t cmd;
+    /* All zero: MODE_SAFE (the simulator applies its own safe damping), no gains, no torque. */
+    memset(&cmd, 0, sizeof cmd);
+    cmd.seq = c->next_cmd_seq;
+    cmd.state_seq = c->read_seq;
+    return publish_cmd(c, &cmd);
+}
+
+static void sim_close(void *ctx)
+{
+    sim_ctx_t *c = ctx;
+    if (c == NULL) {
+        return;
+    }
+    if (c->sub != NULL && lcm_unsubscribe(c->lcm, c->sub) != 0) {
+        fprintf(stderr, "hal_sim: lcm_unsubscribe(%s) failed\n", HYQ_CH_STATE);
+    }
+    if (c->own_lcm) {
+        lcm_destroy(c->lcm);
+    }
+    free(c);
+}
+
+const hal_ops_t hal_sim_ops = {
+    .scheme = "sim",
+    .open = sim_open,
+    .wait = sim_wait,
+    .read = sim_read,
+    .write = sim_write,
+    .safe = sim_safe,
+    .close = sim_close,
+};
+
+int hal_sim_open_lcm(hal_t *h, lcm_t *lcm)
+{
+    if (h == NULL || lcm == NULL) {
+        return -EINVAL;
+    }
+    h->ops = NULL;
+    h->ctx = NULL;
+    sim_ctx_t *c = malloc(sizeof *c);
+    if (c == NULL) {
+        fprintf(stderr, "hal_sim: malloc: out of memory\n");
+        return -ENOMEM;
+    }
+    int rc = sim_attach(c, lcm, 0);
+    if (rc < 0) {
+        free(c);
+        return rc;
+    }
+    h->ops = &hal_sim_ops;
+    h->ctx = c;
+    return 0;
+}
+
+lcm_t *hal_sim_get_lcm(const hal_t *h)
+{
+    if (h == NULL || h->ops != &hal_sim_ops || h->ctx == NULL) {
+        return NULL;
+    }
+    return ((const sim_ctx_t *)h->ctx)->lcm;
+}
+
+int hal_sim_get_counters(const hal_t *h, hal_sim_counters_t *out)
+{
+    if (h == NULL || out == NULL || h->ops != &hal_sim_ops || h->ctx == NULL) {
+        return -EINVAL;
+    }
+    *out = ((const sim_ctx_t *)h->ctx)->n;
+    return 0;
+}

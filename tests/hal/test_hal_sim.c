@@ -1,0 +1,357 @@
+/* HAL sim backend on memq://: the state conversion, malformed and stale states counted and
+ * dropped, commands paired with the state read, safe commands, bad commands refused, timeout,
+ * and the borrowed-LCM open used by the in-process trial. hal_sim_ops is driven directly (not
+ * through hal_open), so that this binary does not need the CAN backend. */
+#include <errno.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+#include <time.h>
+
+#include <cmocka.h>
+#include <lcm/lcm.h>
+
+#include "hal/sim/hal_sim.h"
+#include "hyq_joint_cmd_t.h"
+#include "hyq_robot_state_t.h"
+#include "lcm_types/hyq_channels.h"
+
+typedef struct {
+    hal_t h;
+    lcm_t *lcm;
+    hyq_joint_cmd_t_subscription_t *sub;
+    int n_cmds;
+    hyq_joint_cmd_t last_cmd;
+} fixture_t;
+
+static void on_cmd(const lcm_recv_buf_t *rbuf, const char *channel, const hyq_joint_cmd_t *msg,
+                   void *user)
+{
+    (void)rbuf;
+    (void)channel;
+    fixture_t *f = user;
+    f->n_cmds++;
+    f->last_cmd = *msg;
+}
+
+static int setup(void **state)
+{
+    static fixture_t f;
+    memset(&f, 0, sizeof f);
+    void *ctx = NULL;
+    if (hal_sim_ops.open(&ctx, "memq://") != 0) {
+        return -1;
+    }
+    f.h.ops = &hal_sim_ops;
+    f.h.ctx = ctx;
+    f.lcm = hal_sim_get_lcm(&f.h);
+    if (f.lcm == NULL) {
+        return -1;
+    }
+    f.sub = hyq_joint_cmd_t_subscribe(f.lcm, HYQ_CH_CMD, on_cmd, &f);
+    *state = &f;
+    return f.sub == NULL ? -1 : 0;
+}
+
+static int teardown(void **state)
+{
+    fixture_t *f = *state;
+    hyq_joint_cmd_t_unsubscribe(f->lcm, f->sub);
+    /* hal_close would need hal.c and with it the CAN backend; call the op directly. */
+    hal_sim_ops.close(f->h.ctx);
+    return 0;
+}
+
+static hyq_robot_state_t make_state(int64_t seq)
+{
+    hyq_robot_state_t s;
+    memset(&s, 0, sizeof s);
+    s.utime = 1000 * seq;
+    s.seq = seq;
+    for (int i = 0; i < 12; i++) {
+        s.q_rad[i] = 0.1 * i - 0.6;
+        s.qd_rad_s[i] = 0.01 * i;
+        s.tau_nm[i] = -2.0 * i;
+    }
+    s.imu_quat_wxyz[0] = 1.0;
+    s.imu_gyro_rad_s[1] = 0.25;
+    s.imu_acc_m_s2[2] = 9.81;
+    s.joint_fault_mask = 0x801;
+    return s;
+}
+
+static hal_sim_counters_t counters(fixture_t *f)
+{
+    hal_sim_counters_t n;
+    assert_int_equal(hal_sim_get_counters(&f->h, &n), 0);
+    return n;
+}
+
+static void test_state_conversion(void **state)
+{
+    fixture_t *f = *state;
+    hyq_robot_state_t m = make_state(5);
+    assert_int_equal(hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m), 0);
+    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 10000), 1);
+    hyq_state_t s;
+    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+    assert_int_equal(s.seq, 5);
+    assert_int_equal(s.t_us, 5000);
+    assert_memory_equal(s.q_rad, m.q_rad, sizeof s.q_rad);
+    assert_memory_equal(s.qd_rad_s, m.qd_rad_s, sizeof s.qd_rad_s);
+    assert_memory_equal(s.tau_nm, m.tau_nm, sizeof s.tau_nm);
+    assert_memory_equal(s.imu_quat_wxyz, m.imu_quat_wxyz, sizeof s.imu_quat_wxyz);
+    assert_memory_equal(s.imu_gyro_rad_s, m.imu_gyro_rad_s, sizeof s.imu_gyro_rad_s);
+    assert_memory_equal(s.imu_acc_m_s2, m.imu_acc_m_s2, sizeof s.imu_acc_m_s2);
+    assert_int_equal(s.fault_mask, 0x801);
+    /* Read once: the next wait has nothing new. */
+    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 0), 0);
+    assert_int_equal(counters(f).states_accepted, 1);
+    assert_int_equal(counters(f).states_read, 1);
+}
+
+static void test_malformed_dropped(void **state)
+{
+    fixture_t *f = *state;
+    hyq_robot_state_t good = make_state(10);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
+    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 10000), 1);
+    hyq_state_t s;
+    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+
+    hyq_robot_state_t bad = make_state(11);
+    bad.q_rad[3] = NAN;
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &bad);
+    bad = make_state(12);
+    bad.imu_acc_m_s2[0] = INFINITY;
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &bad);
+    bad = make_state(13);
+    bad.imu_quat_wxyz[0] = 0.0; /* not a rotation */
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &bad);
+    /* Wrong sizes: truncated, one byte too many, and another type on the channel. */
+    uint8_t buf[1024];
+    bad = make_state(14);
+    int n = hyq_robot_state_t_encode(buf, 0, (int)sizeof buf, &bad);
+    assert_true(n > 0);
+    assert_int_equal(lcm_publish(f->lcm, HYQ_CH_STATE, buf, (unsigned)n - 8), 0);
+    assert_int_equal(lcm_publish(f->lcm, HYQ_CH_STATE, buf, (unsigned)n + 1), 0);
+    hyq_joint_cmd_t foreign;
+    memset(&foreign, 0, sizeof foreign);
+    hyq_joint_cmd_t_publish(f->lcm, HYQ_CH_STATE, &foreign);
+    /* Not newer than the state already taken. */
+    hyq_robot_state_t old = make_state(10);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &old);
+    old = make_state(3);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &old);
+
+    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 2000), 0);
+    hal_sim_counters_t c = counters(f);
+    assert_int_equal(c.malformed, 6);
+    assert_int_equal(c.stale, 2);
+    assert_int_equal(c.states_accepted, 1);
+    /* The last good state is still what read returns. */
+    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+    assert_int_equal(s.seq, 10);
+    assert_true(isfinite(s.q_rad[3]));
+
+    /* The stream goes on after garbage. */
+    good = make_state(15);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
+    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 10000), 1);
+    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+    assert_int_equal(s.seq, 15);
+}
+
+static hyq_cmd_t make_cmd(int64_t seq, int64_t state_seq)
+{
+    hyq_cmd_t c;
+    memset(&c, 0, sizeof c);
+    c.seq = seq;
+    c.state_seq = state_seq;
+    for (int i = 0; i < HYQ_N_JOINTS; i++) {
+        c.mode[i] = HYQ_MODE_PD;
+        c.q_des_rad[i] = 0.05 * i;
+        c.qd_des_rad_s[i] = -0.5;
+        c.tau_ff_nm[i] = 1.5 * i;
+        c.kp_nm_rad[i] = 300.0;
+        c.kd_nm_s_rad[i] = 8.0;
+    }
+    return c;
+}
+
+static void test_cmd_pairing(void **state)
+{
+    fixture_t *f = *state;
+    /* Several states before a read: the newest wins; the command answers it. */
+    for (int64_t seq = 20; seq <= 22; seq++) {
+        hyq_robot_state_t m = make_state(seq);
+        hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+    }
+    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 10000), 1);
+    hyq_state_t s;
+    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+    assert_int_equal(s.seq, 22);
+    assert_int_equal(counters(f).states_skipped, 2);
+
+    hyq_cmd_t cmd = make_cmd(7, s.seq);
+    assert_int_equal(hal_sim_ops.write(f->h.ctx, &cmd), 0);
+    while (lcm_handle_timeout(f->lcm, 0) > 0) {
+    }
+    assert_int_equal(f->n_cmds, 1);
+    assert_int_equal(f->last_cmd.state_seq, 22);
+    assert_int_equal(f->last_cmd.utime, 22000);
+    assert_int_equal(f->last_cmd.seq, 7);
+    for (int i = 0; i < HYQ_N_JOINTS; i++) {
+        assert_int_equal(f->last_cmd.mode[i], HYQ_MODE_PD);
+        assert_true(f->last_cmd.q_des_rad[i] == cmd.q_des_rad[i]);
+        assert_true(f->last_cmd.qd_des_rad_s[i] == cmd.qd_des_rad_s[i]);
+        assert_true(f->last_cmd.tau_ff_nm[i] == cmd.tau_ff_nm[i]);
+        assert_true(f->last_cmd.kp_nm_rad[i] == cmd.kp_nm_rad[i]);
+        assert_true(f->last_cmd.kd_nm_s_rad[i] == cmd.kd_nm_s_rad[i]);
+    }
+    assert_int_equal(counters(f).cmd_seq_mismatch, 0);
+
+    /* A safe command answers the same state, with the next seq, everything zero. */
+    assert_int_equal(hal_sim_ops.safe(f->h.ctx), 0);
+    while (lcm_handle_timeout(f->lcm, 0) > 0) {
+    }
+    assert_int_equal(f->n_cmds, 2);
+    assert_int_equal(f->last_cmd.state_seq, 22);
+    assert_int_equal(f->last_cmd.seq, 8);
+    for (int i = 0; i < HYQ_N_JOINTS; i++) {
+        assert_int_equal(f->last_cmd.mode[i], HYQ_JOINT_CMD_T_MODE_SAFE);
+        assert_true(f->last_cmd.kp_nm_rad[i] == 0.0);
+        assert_true(f->last_cmd.tau_ff_nm[i] == 0.0);
+    }
+    assert_int_equal(counters(f).cmds_sent, 2);
+}
+
+static void test_bad_cmd_refused(void **state)
+{
+    fixture_t *f = *state;
+    hyq_cmd_t cmd = make_cmd(1, -1);
+    cmd.tau_ff_nm[4] = NAN;
+    assert_int_equal(hal_sim_ops.write(f->h.ctx, &cmd), -EINVAL);
+    cmd = make_cmd(2, -1);
+    cmd.mode[0] = 7;
+    assert_int_equal(hal_sim_ops.write(f->h.ctx, &cmd), -EINVAL);
+    assert_int_equal(hal_sim_ops.write(f->h.ctx, NULL), -EINVAL);
+    while (lcm_handle_timeout(f->lcm, 0) > 0) {
+    }
+    assert_int_equal(f->n_cmds, 0);
+    assert_int_equal(counters(f).cmds_refused, 3);
+    /* Before any state: nothing to read. */
+    hyq_state_t s;
+    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), -EAGAIN);
+}
+
+static int64_t mono_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static void test_wait_timeout(void **state)
+{
+    fixture_t *f = *state;
+    int64_t t0 = mono_us();
+    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 20000), 0);
+    int64_t dt = mono_us() - t0;
+    /* Not before the timeout; the upper bound is loose (no wall-clock assertions beyond sanity). */
+    assert_true(dt >= 19000);
+    assert_true(dt < 2000000);
+    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 0), 0);
+}
+
+/* The in-process trial's shape: one memq:// LCM in one thread; the "simulator" answers each
+ * command with the next state from inside its handler, and hal_wait drives it. */
+typedef struct {
+    lcm_t *lcm;
+    int64_t seq;
+    int64_t answered;
+} fake_sim_t;
+
+static void fake_sim_on_cmd(const lcm_recv_buf_t *rbuf, const char *channel,
+                            const hyq_joint_cmd_t *msg, void *user)
+{
+    (void)rbuf;
+    (void)channel;
+    fake_sim_t *sim = user;
+    if (msg->state_seq != sim->seq) {
+        return; /* lockstep: only the answer to the last state steps the simulator */
+    }
+    sim->answered++;
+    sim->seq++;
+    hyq_robot_state_t m = make_state(sim->seq);
+    hyq_robot_state_t_publish(sim->lcm, HYQ_CH_STATE, &m);
+}
+
+static void test_borrowed_lcm_lockstep(void **unused)
+{
+    (void)unused;
+    lcm_t *lcm = lcm_create("memq://");
+    assert_non_null(lcm);
+    hal_t h;
+    assert_int_equal(hal_sim_open_lcm(&h, lcm), 0);
+    assert_ptr_equal(hal_sim_get_lcm(&h), lcm);
+    fake_sim_t sim = {lcm, 1, 0};
+    hyq_joint_cmd_t_subscription_t *sub =
+        hyq_joint_cmd_t_subscribe(lcm, HYQ_CH_CMD, fake_sim_on_cmd, &sim);
+    assert_non_null(sub);
+    hyq_robot_state_t m = make_state(1);
+    hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
+    for (int64_t k = 1; k <= 100; k++) {
+        assert_int_equal(hal_sim_ops.wait(h.ctx, 5000), 1);
+        hyq_state_t s;
+        assert_int_equal(hal_sim_ops.read(h.ctx, &s), 0);
+        assert_int_equal(s.seq, k);
+        hyq_cmd_t cmd = make_cmd(k, s.seq);
+        assert_int_equal(hal_sim_ops.write(h.ctx, &cmd), 0);
+    }
+    /* The last command is delivered by the next handle, as the next hal_wait would. */
+    while (lcm_handle_timeout(lcm, 0) > 0) {
+    }
+    assert_int_equal(sim.answered, 100);
+    hal_sim_counters_t c;
+    assert_int_equal(hal_sim_get_counters(&h, &c), 0);
+    assert_int_equal(c.states_skipped, 0);
+    assert_int_equal(c.cmds_sent, 100);
+    hal_sim_ops.close(h.ctx);
+    /* Borrowed: still usable after close. */
+    assert_int_equal(hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m), 0);
+    hyq_joint_cmd_t_unsubscribe(lcm, sub);
+    lcm_destroy(lcm);
+}
+
+static void test_bad_urls_and_handles(void **unused)
+{
+    (void)unused;
+    void *ctx = NULL;
+    assert_int_equal(hal_sim_ops.open(&ctx, "can0"), -EINVAL);
+    assert_null(ctx);
+    assert_int_equal(hal_sim_ops.open(&ctx, "nosuch://x"), -EIO);
+    assert_null(ctx);
+    hal_t other = {NULL, NULL};
+    hal_sim_counters_t c;
+    assert_null(hal_sim_get_lcm(&other));
+    assert_int_equal(hal_sim_get_counters(&other, &c), -EINVAL);
+    assert_int_equal(hal_sim_open_lcm(&other, NULL), -EINVAL);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_state_conversion, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_malformed_dropped, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_cmd_pairing, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_bad_cmd_refused, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_wait_timeout, setup, teardown),
+        cmocka_unit_test(test_borrowed_lcm_lockstep),
+        cmocka_unit_test(test_bad_urls_and_handles),
+    };
+    return cmocka_run_group_tests_name("hal_sim", tests, NULL, NULL);
+}
