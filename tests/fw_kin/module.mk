@@ -1,0 +1,9 @@
+# fw_kin: kinematics, GRF estimate, trunk virtual model and joint control (firmware/kin.c,
+# grf.c, trunk.c, jctl.c). The tests link the module sources directly, not libhyqfw, so that
+# another module's work in progress cannot break them. oracle.cc is an independent Eigen chain
+# built from the URDF file itself (HYQ_URDF, default ../shared/data/hyq/hyq.urdf).
+FWK_SRC := firmware/kin.c firmware/hyq_model.c
+HYQ_URDF ?= $(abspath $(TOP)/../shared/data/hyq/hyq.urdf)
+tests/fw_kin/oracle.cc_FLAGS := $(EIGEN_CFLAGS) -DHYQ_URDF_DEFAULT='"$(HYQ_URDF)"'
+
+$(eval $(call hyq_test,test_kin,tests/fw_kin/test_kin.c tests/fw_kin/oracle.cc $(FWK_SRC),,))

@@ -1,0 +1,211 @@
+// Independent kinematics oracle: reads the URDF file itself, builds each leg as a chain of
+// Eigen::Isometry3d (joint origin xyz/rpy, then rotation about the joint axis) and computes foot
+// position, the geometric foot Jacobian and the gravity torques from the link COMs through
+// their own geometric Jacobians. Shares no code or numbers with firmware/kin.c.
+#include "tests/fw_kin/oracle.h"
+
+#include <Eigen/Geometry>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+
+namespace
+{
+
+struct Joint {
+    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+    std::string child;
+    double lower = 0, upper = 0;
+};
+struct Link {
+    double mass = 0;
+    Eigen::Vector3d com = Eigen::Vector3d::Zero();
+};
+
+std::map<std::string, Joint> joints;
+std::map<std::string, Link> links;
+bool loaded = false;
+
+std::string attr(const std::string &tag, const std::string &name)
+{
+    std::smatch m;
+    std::regex re("\\b" + name + "=\"([^\"]*)\"");
+    return std::regex_search(tag, m, re) ? m[1].str() : std::string();
+}
+
+Eigen::Vector3d vec3(const std::string &s)
+{
+    std::istringstream is(s);
+    Eigen::Vector3d v = Eigen::Vector3d::Zero();
+    is >> v.x() >> v.y() >> v.z();
+    return v;
+}
+
+std::string first_tag(const std::string &body, const std::string &tag)
+{
+    std::smatch m;
+    std::regex re("<" + tag + "\\b[^>]*>");
+    return std::regex_search(body, m, re) ? m[0].str() : std::string();
+}
+
+Eigen::Isometry3d origin_of(const std::string &tag)
+{
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    if (tag.empty()) {
+        return t;
+    }
+    Eigen::Vector3d xyz = vec3(attr(tag, "xyz"));
+    Eigen::Vector3d rpy = vec3(attr(tag, "rpy"));
+    // URDF: R = Rz(yaw) Ry(pitch) Rx(roll)
+    t.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+    t.translation() = xyz;
+    return t;
+}
+
+const char *const leg_prefix[4] = {"lf", "rf", "lh", "rh"};
+
+struct Chain {
+    Eigen::Vector3d foot;
+    Eigen::Vector3d axis[3], org[3]; // joint axes and origins in the trunk frame
+    Eigen::Vector3d com[3];
+    double mass[3];
+};
+
+Chain chain(int leg, const double q[3])
+{
+    std::string p = leg_prefix[leg];
+    const char *jn[3] = {"_haa_joint", "_hfe_joint", "_kfe_joint"};
+    Chain c;
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    for (int j = 0; j < 3; j++) {
+        const Joint &jt = joints.at(p + jn[j]);
+        t = t * jt.origin;
+        c.axis[j] = t.linear() * jt.axis;
+        c.org[j] = t.translation();
+        t = t * Eigen::AngleAxisd(q[j], jt.axis);
+        const Link &l = links.at(jt.child);
+        c.com[j] = t * l.com;
+        c.mass[j] = l.mass;
+    }
+    c.foot = (t * joints.at(p + "_foot_joint").origin).translation();
+    return c;
+}
+
+} // namespace
+
+extern "C" int oracle_load(const char *path)
+{
+    if (path == nullptr) {
+        const char *env = std::getenv("HYQ_URDF");
+        path = env ? env : HYQ_URDF_DEFAULT;
+    }
+    std::ifstream f(path);
+    if (!f) {
+        return -1;
+    }
+    std::stringstream ss;
+    ss << f.rdbuf();
+    std::string s = ss.str();
+    joints.clear();
+    links.clear();
+    std::regex jre("<joint\\s+name=\"([^\"]+)\"[^>]*>([\\s\\S]*?)</joint>");
+    for (std::sregex_iterator it(s.begin(), s.end(), jre), end; it != end; ++it) {
+        std::string body = (*it)[2].str();
+        Joint j;
+        j.origin = origin_of(first_tag(body, "origin"));
+        std::string ax = first_tag(body, "axis");
+        if (!ax.empty()) {
+            j.axis = vec3(attr(ax, "xyz")).normalized();
+        }
+        j.child = attr(first_tag(body, "child"), "link");
+        std::string lim = first_tag(body, "limit");
+        if (!lim.empty()) {
+            j.lower = std::atof(attr(lim, "lower").c_str());
+            j.upper = std::atof(attr(lim, "upper").c_str());
+        }
+        // <joint name=...> inside <transmission> has no child: keep the real one.
+        if (!j.child.empty()) {
+            joints[(*it)[1].str()] = j;
+        }
+    }
+    std::regex lre("<link\\s+name=\"([^\"]+)\"\\s*>([\\s\\S]*?)</link>");
+    for (std::sregex_iterator it(s.begin(), s.end(), lre), end; it != end; ++it) {
+        std::string body = (*it)[2].str();
+        Link l;
+        std::smatch m;
+        std::regex ire("<inertial>([\\s\\S]*?)</inertial>");
+        if (std::regex_search(body, m, ire)) {
+            std::string in = m[1].str();
+            l.com = vec3(attr(first_tag(in, "origin"), "xyz"));
+            l.mass = std::atof(attr(first_tag(in, "mass"), "value").c_str());
+        }
+        links[(*it)[1].str()] = l;
+    }
+    for (int leg = 0; leg < 4; leg++) {
+        std::string p = leg_prefix[leg];
+        for (const char *n : {"_haa_joint", "_hfe_joint", "_kfe_joint", "_foot_joint"}) {
+            if (!joints.count(p + n) || !links.count(joints[p + n].child)) {
+                return -2;
+            }
+        }
+    }
+    loaded = true;
+    return 0;
+}
+
+extern "C" int oracle_leg(int leg, const double q[3], const double g[3], double p[3],
+                          double jac[3][3], double tau_g[3])
+{
+    if (!loaded || leg < 0 || leg > 3) {
+        return -1;
+    }
+    Chain c = chain(leg, q);
+    Eigen::Vector3d gv(g[0], g[1], g[2]);
+    Eigen::Vector3d tau = Eigen::Vector3d::Zero();
+    for (int j = 0; j < 3; j++) {
+        Eigen::Vector3d col = c.axis[j].cross(c.foot - c.org[j]);
+        for (int r = 0; r < 3; r++) {
+            jac[r][j] = col[r];
+        }
+        // h_j = -sum_i m_i (a_j x (c_i - o_j)) . g over the links moved by joint j
+        for (int i = j; i < 3; i++) {
+            tau[j] -= c.mass[i] * c.axis[j].cross(c.com[i] - c.org[j]).dot(gv);
+        }
+    }
+    for (int r = 0; r < 3; r++) {
+        p[r] = c.foot[r];
+        tau_g[r] = tau[r];
+    }
+    return 0;
+}
+
+extern "C" int oracle_range(int leg, int joint, double *lower, double *upper)
+{
+    if (!loaded || leg < 0 || leg > 3 || joint < 0 || joint > 2) {
+        return -1;
+    }
+    const char *jn[3] = {"_haa_joint", "_hfe_joint", "_kfe_joint"};
+    const Joint &j = joints.at(std::string(leg_prefix[leg]) + jn[joint]);
+    *lower = j.lower;
+    *upper = j.upper;
+    return 0;
+}
+
+extern "C" double oracle_leg_mass(int leg)
+{
+    if (!loaded || leg < 0 || leg > 3) {
+        return -1.0;
+    }
+    double m = 0;
+    for (const char *n : {"_haa_joint", "_hfe_joint", "_kfe_joint"}) {
+        m += links.at(joints.at(std::string(leg_prefix[leg]) + n).child).mass;
+    }
+    return m;
+}
