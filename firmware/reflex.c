@@ -1,0 +1,228 @@
+#include "firmware/reflex.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define REFLEX_PI 3.14159265358979323846
+
+static int refuse(char *err, size_t n, const char *what)
+{
+    if (err && n) {
+        snprintf(err, n, "%s", what);
+    }
+    return -EINVAL;
+}
+
+static int pos_finite(double v)
+{
+    return isfinite(v) && v > 0.0;
+}
+
+void reflex_default_config(reflex_config_t *cfg)
+{
+    cfg->t_rfx_swing_ratio = 1.0;
+    cfg->t_rfx_min_s = 0.1;
+    cfg->t_rfx_max_s = 1.0;
+    cfg->r_max_per_hs = 0.13 / 0.09;
+    cfg->theta0_rad = 135.0 * REFLEX_PI / 180.0;
+    cfg->t_ret_frac = 0.1;
+    cfg->r_end_m = 1e-4;
+}
+
+int reflex_check_config(const reflex_config_t *c, char *err, size_t n)
+{
+    if (!c) {
+        return refuse(err, n, "reflex config: NULL");
+    }
+    if (!pos_finite(c->t_rfx_swing_ratio)) {
+        return refuse(err, n, "reflex t_rfx_swing_ratio: must be finite and > 0");
+    }
+    if (!pos_finite(c->t_rfx_min_s)) {
+        return refuse(err, n, "reflex t_rfx_min_s: must be finite and > 0");
+    }
+    if (!pos_finite(c->t_rfx_max_s) || c->t_rfx_max_s < c->t_rfx_min_s) {
+        return refuse(err, n, "reflex t_rfx_max_s: must be finite and >= t_rfx_min_s");
+    }
+    if (!pos_finite(c->r_max_per_hs) || c->r_max_per_hs > 10.0) {
+        return refuse(err, n, "reflex r_max_per_hs: must be in (0, 10]");
+    }
+    if (!(isfinite(c->theta0_rad) && c->theta0_rad > 0.0 && c->theta0_rad <= REFLEX_PI)) {
+        return refuse(err, n, "reflex theta0_rad: must be in (0, pi]");
+    }
+    if (!pos_finite(c->t_ret_frac) || c->t_ret_frac > 2.0) {
+        return refuse(err, n, "reflex t_ret_frac: must be in (0, 2]");
+    }
+    if (!pos_finite(c->r_end_m) || c->r_end_m > 0.01) {
+        return refuse(err, n, "reflex r_end_m: must be in (0, 0.01] m");
+    }
+    return 0;
+}
+
+int reflex_init(reflex_t *s, const reflex_config_t *cfg, char *err, size_t n)
+{
+    memset(s, 0, sizeof *s);
+    reflex_default_config(&s->cfg);
+    int rc = reflex_check_config(cfg, err, n);
+    if (rc) {
+        return rc;
+    }
+    s->cfg = *cfg;
+    return 0;
+}
+
+double reflex_schedule_t_rfx_s(const reflex_config_t *cfg, double alpha_rad, double swing_time_s)
+{
+    double left = alpha_rad / REFLEX_PI;
+    left = left < 0.0 ? 0.0 : (left > 1.0 ? 1.0 : left);
+    double t = cfg->t_rfx_swing_ratio * swing_time_s * left;
+    if (!(t >= cfg->t_rfx_min_s)) { /* also catches NaN */
+        t = cfg->t_rfx_min_s;
+    }
+    return t > cfg->t_rfx_max_s ? cfg->t_rfx_max_s : t;
+}
+
+/* f(s) = (1 + s) e^{-s}: the unit step response of the double pole is (1 - f(p t)) / p^2. */
+static double f_step(double s)
+{
+    return (1.0 + s) * exp(-s);
+}
+
+double reflex_force_for_peak(double t_rfx_s, double r_max_m, double t_ret_s, double *t_peak_s)
+{
+    if (!(pos_finite(t_rfx_s) && pos_finite(r_max_m) && pos_finite(t_ret_s))) {
+        return NAN;
+    }
+    /* Derivation in firmware/README.md: r' = F [t e^{-pt} - (t - t_ret) e^{-p (t - t_ret)}]
+     * vanishes at t_peak = t_ret / (1 - e^{-p t_ret}); r_max = F/p^2 [f(p(t_peak - t_ret)) -
+     * f(p t_peak)]. expm1 keeps t_peak exact for short pulses. */
+    double p = 4.6 / t_rfx_s;
+    double tp = -t_ret_s / expm1(-p * t_ret_s);
+    double a = f_step(p * (tp - t_ret_s)) - f_step(p * tp);
+    if (t_peak_s) {
+        *t_peak_s = tp;
+    }
+    return r_max_m * p * p / a;
+}
+
+int reflex_start(reflex_t *s, double t_rfx_s, double r_max_m, double theta0_rad, double t_ret_s,
+                 char *err, size_t n)
+{
+    if (!pos_finite(t_rfx_s)) {
+        return refuse(err, n, "reflex t_rfx: must be finite and > 0");
+    }
+    if (!pos_finite(r_max_m)) {
+        return refuse(err, n, "reflex r_max: must be finite and > 0");
+    }
+    if (!isfinite(theta0_rad)) {
+        return refuse(err, n, "reflex theta0: must be finite");
+    }
+    if (!pos_finite(t_ret_s)) {
+        return refuse(err, n, "reflex t_ret: must be finite and > 0");
+    }
+    double tp = 0.0;
+    double f = reflex_force_for_peak(t_rfx_s, r_max_m, t_ret_s, &tp);
+    if (!pos_finite(f)) { /* extreme ratios under- or overflow */
+        return refuse(err, n, "reflex t_ret: out of range for this t_rfx");
+    }
+    s->active = 1;
+    s->p_1_s = 4.6 / t_rfx_s;
+    s->f_m_s2 = f;
+    s->t_ret_s = t_ret_s;
+    s->t_peak_s = tp;
+    s->t_rfx_s = t_rfx_s;
+    s->r_max_m = r_max_m;
+    s->t_s = 0.0;
+    s->r_m = s->rd_m_s = s->thd_rad_s = 0.0;
+    s->th_rad = theta0_rad;
+    s->h_s = 0.0; /* p changed: recompute the transition */
+    return 0;
+}
+
+/* Transition of the double pole -p over h (see reflex_t). */
+static void transition(double p, double h, double phi[4], double gam[2])
+{
+    double e = exp(-p * h);
+    double ph = p * h;
+    phi[0] = e * (1.0 + ph);
+    phi[1] = e * h;
+    phi[2] = -e * p * ph;
+    phi[3] = e * (1.0 - ph);
+    gam[0] = -(expm1(-ph) + ph * e) / (p * p); /* 1 - (1+ph) e^{-ph}, without cancellation */
+    gam[1] = e * h;
+}
+
+static void advance(const double phi[4], const double gam[2], double u, double *x, double *xd)
+{
+    double x0 = *x, v0 = *xd;
+    *x = phi[0] * x0 + phi[1] * v0 + gam[0] * u;
+    *xd = phi[2] * x0 + phi[3] * v0 + gam[1] * u;
+}
+
+void reflex_output(const reflex_t *s, reflex_out_t *out)
+{
+    memset(out, 0, sizeof *out);
+    out->active = s->active;
+    if (!s->active) {
+        return;
+    }
+    double c = cos(s->th_rad), sn = sin(s->th_rad);
+    out->r_m = s->r_m;
+    out->theta_rad = s->th_rad;
+    out->x_m = s->r_m * c;
+    out->z_m = s->r_m * sn;
+    out->xd_m_s = s->rd_m_s * c - s->r_m * sn * s->thd_rad_s;
+    out->zd_m_s = s->rd_m_s * sn + s->r_m * c * s->thd_rad_s;
+    out->t_s = s->t_s;
+    out->t_rfx_s = s->t_rfx_s;
+    out->r_max_m = s->r_max_m;
+}
+
+int reflex_step(reflex_t *s, const reflex_in_t *in, reflex_out_t *out, double dt_s)
+{
+    int started = 0, ended = 0;
+    if (in && in->trigger && !s->active && pos_finite(in->swing_time_s) &&
+        pos_finite(in->step_height_m) && isfinite(in->alpha_rad)) {
+        double t_rfx = reflex_schedule_t_rfx_s(&s->cfg, in->alpha_rad, in->swing_time_s);
+        started = reflex_start(s, t_rfx, s->cfg.r_max_per_hs * in->step_height_m, s->cfg.theta0_rad,
+                               s->cfg.t_ret_frac * t_rfx, NULL, 0) == 0;
+    }
+    if (!pos_finite(dt_s)) {
+        reflex_output(s, out);
+        out->started = started;
+        return -EINVAL;
+    }
+    if (s->active) {
+        double p = s->p_1_s;
+        if (dt_s != s->h_s) {
+            s->h_s = dt_s;
+            transition(p, dt_s, s->phi, s->gam);
+        }
+        double t0 = s->t_s, t1 = t0 + dt_s;
+        if (t0 < s->t_ret_s && t1 > s->t_ret_s) {
+            /* The pulse ends inside this step: hold it for the first part only. Once per
+             * reflex, so the two extra transitions (exp) are not a per-tick cost. */
+            double h1 = s->t_ret_s - t0, phi1[4], gam1[2], phi2[4], gam2[2];
+            transition(p, h1, phi1, gam1);
+            transition(p, dt_s - h1, phi2, gam2);
+            advance(phi1, gam1, s->f_m_s2, &s->r_m, &s->rd_m_s);
+            advance(phi2, gam2, 0.0, &s->r_m, &s->rd_m_s);
+        } else {
+            advance(s->phi, s->gam, t0 < s->t_ret_s ? s->f_m_s2 : 0.0, &s->r_m, &s->rd_m_s);
+        }
+        advance(s->phi, s->gam, 0.0, &s->th_rad, &s->thd_rad_s);
+        s->t_s = t1;
+        if (t1 > s->t_peak_s && fabs(s->r_m) < s->cfg.r_end_m) {
+            ended = 1;
+        }
+    }
+    reflex_output(s, out);
+    if (ended) { /* this tick still shows the last (tiny) sample; zero from the next one */
+        s->active = 0;
+        out->active = 0;
+    }
+    out->started = started;
+    out->ended = ended;
+    return 0;
+}

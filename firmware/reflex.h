@@ -1,0 +1,100 @@
+/* reflex: the local elevator reflex of one foot (Focchi et al., section 2, eqs. 1-8).
+ *
+ * A unit mass in polar coordinates (r, theta) in the X-Z plane of the horizontal frame
+ * (x forward, z up, origin at the foot's CPG reference):
+ *     r''     + Kd r'     + Kp r     = Fr(t)   Fr = |Fr| for 0 <= t < t_ret, else 0
+ *     theta'' + Kd theta' + Kp theta = 0       r(0) = 0, theta(0) = theta0, rates 0
+ * with Kd = 9.2 / t_rfx and Kp = Kd^2 / 4: a double pole at -p, p = 4.6 / t_rfx, for both
+ * coordinates, so r and theta share their settling time. The offset added to the CPG
+ * reference is P_rfx = (r cos theta, 0, r sin theta). |Fr| is set in closed form so that the
+ * peak of r is r_max (derivation in firmware/README.md, "Reflex: closed form for |Fr|").
+ *
+ * Discretisation: the exact state transition of the critically damped system with a zero-order
+ * hold on the pulse (the pulse edge is honoured inside the step where it falls), so every
+ * sample lies on the continuous solution at any dt. No exp() per tick while dt stays the same.
+ *
+ * Continuity: the reflex starts with r = r' = 0 (no jump) and ends when t > t_peak and
+ * r < r_end_m (default 1e-4 m = 0.1 mm): the last jump is below r_end_m. Until it ends a new
+ * trigger is ignored (the running trajectory is never restarted mid-way).
+ *
+ * Units: s, m, rad; Fr in m/s^2 (unit mass). Pure: no I/O, no globals, no allocation. */
+#ifndef REFLEX_H
+#define REFLEX_H
+
+#include <stddef.h>
+
+/* Schedule used by reflex_step() at a trigger (paper section 3: t_rfx from the CPG phase,
+ * r_max tied to the step height). */
+typedef struct {
+    double t_rfx_swing_ratio; /* t_rfx = ratio * swing time left, ratio > 0 (default 1)     */
+    double t_rfx_min_s;       /* clamp of t_rfx, 0 < min <= max (default 0.1 s)             */
+    double t_rfx_max_s;       /* (default 1.0 s)                                            */
+    double r_max_per_hs;      /* r_max = ratio * step height, > 0 (default 13/9, the paper's) */
+    double theta0_rad;        /* retraction direction from +x, in (0, pi] (default 135 deg)   */
+    double t_ret_frac;        /* t_ret = frac * t_rfx, in (0, 2] (default 0.1)             */
+    double r_end_m;           /* end threshold on r after the peak, > 0 (default 1e-4 m)      */
+} reflex_config_t;
+
+/* Input of one tick. */
+typedef struct {
+    int trigger;          /* frontal impact seen this tick (contact_): start if idle       */
+    double alpha_rad;     /* CPG phase of this leg at the trigger, (pi/2, pi] expected     */
+    double swing_time_s;  /* whole swing duration of the gait, (1 - Df) / f                */
+    double step_height_m; /* current Hs                                                    */
+} reflex_in_t;
+
+typedef struct {
+    double x_m, z_m;       /* P_rfx, horizontal frame, add to the CPG reference            */
+    double xd_m_s, zd_m_s; /* its time derivative (exact)                                   */
+    double r_m, theta_rad; /* polar state                                                  */
+    int active;            /* a reflex is running (output may be non-zero)                  */
+    int started;           /* a reflex started in this tick                                 */
+    int ended;             /* ended in this tick: last sample (r < r_end_m), 0 from the next */
+    double t_s;            /* time since the start of the running reflex                   */
+    double t_rfx_s;        /* its parameters (valid while active)                          */
+    double r_max_m;
+} reflex_out_t;
+
+typedef struct {
+    reflex_config_t cfg;
+    int active;
+    /* running reflex */
+    double p_1_s;   /* 4.6 / t_rfx: the double pole is at -p */
+    double f_m_s2;  /* |Fr| */
+    double t_ret_s; /* pulse length */
+    double t_peak_s;
+    double t_rfx_s, r_max_m;
+    double t_s;
+    double r_m, rd_m_s, th_rad, thd_rad_s;
+    /* transition over the cached step h: Phi = e^{-ph} [[1+ph, h], [-p^2 h, 1-ph]],
+     * Gamma = [(1 - (1+ph) e^{-ph}) / p^2, h e^{-ph}] (zero-order hold) */
+    double h_s;
+    double phi[4], gam[2];
+} reflex_t;
+
+/* Paper's experiment: theta0 135 deg, r_max 13 cm at Hs 9 cm, t_rfx in [0.1, 1] s. */
+void reflex_default_config(reflex_config_t *cfg);
+/* 0 if valid; -EINVAL and err names the field otherwise. err may be NULL. */
+int reflex_check_config(const reflex_config_t *cfg, char *err, size_t n);
+/* Idle reflex with this schedule. 0 or -EINVAL (state left idle with defaults). */
+int reflex_init(reflex_t *s, const reflex_config_t *cfg, char *err, size_t n);
+/* Schedule: t_rfx for a trigger at phase alpha_rad with the given swing duration:
+ * clamp(ratio * swing_time * alpha / pi, min, max). alpha / pi is the part of the swing left
+ * (alpha runs from pi at lift-off to 0 at the nominal touchdown), so a trigger near the apex
+ * gets a shorter, faster reflex. */
+double reflex_schedule_t_rfx_s(const reflex_config_t *cfg, double alpha_rad, double swing_time_s);
+/* |Fr| (m/s^2) giving a peak r_max for settling time t_rfx and pulse t_ret; the peak time
+ * goes to *t_peak_s if not NULL. NaN if an argument is not > 0 (callers check first). */
+double reflex_force_for_peak(double t_rfx_s, double r_max_m, double t_ret_s, double *t_peak_s);
+/* Starts a reflex with explicit parameters (tools, tests). All > 0 and finite, theta0 finite;
+ * else -EINVAL, err names the parameter, state unchanged. Restarts even if active. */
+int reflex_start(reflex_t *s, double t_rfx_s, double r_max_m, double theta0_rad, double t_ret_s,
+                 char *err, size_t n);
+/* Current output without advancing time. */
+void reflex_output(const reflex_t *s, reflex_out_t *out);
+/* One tick: start on in->trigger if idle (parameters from the schedule; invalid inputs such as
+ * a non-positive swing time or step height: no start), then advance by dt_s and write the
+ * output at the new time. dt_s <= 0 or not finite: time does not advance, -EINVAL; else 0. */
+int reflex_step(reflex_t *s, const reflex_in_t *in, reflex_out_t *out, double dt_s);
+
+#endif
