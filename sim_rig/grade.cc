@@ -1,0 +1,164 @@
+/* Trial grading from ground truth: see sim_rig/grade.h. */
+#include "sim_rig/grade.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+namespace
+{
+constexpr double kFootRadius_m = 0.02175;
+
+void roll_pitch(const double q[4], double *roll, double *pitch)
+{
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    *roll = std::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    const double s = std::max(-1.0, std::min(1.0, 2.0 * (w * y - z * x)));
+    *pitch = std::asin(s);
+}
+
+int onset(uint8_t now, uint8_t before)
+{
+    return now && !before ? 1 : 0;
+}
+} // namespace
+
+extern "C" double hyq_grade_sphere_edge_clearance(const double c[3], double r, double edge_x,
+                                                  double edge_z, double half_width)
+{
+    const double y = std::max(-half_width, std::min(half_width, c[1]));
+    const double dx = c[0] - edge_x, dy = c[1] - y, dz = c[2] - edge_z;
+    return std::sqrt(dx * dx + dy * dy + dz * dz) - r;
+}
+
+extern "C" void hyq_grade_init(hyq_grade_t *g, const hyq_sim_t *sim)
+{
+    std::memset(g, 0, sizeof *g);
+    const hyq_sim_config_t *c = hyq_sim_get_config(sim);
+    g->obstacle_height_m = c->obstacle_height_m;
+    g->obstacle_x_m = c->obstacle_distance_m;
+    g->obstacle_half_width_m = 0.5 * c->obstacle_width_m;
+    hyq_sim_truth_t t;
+    hyq_sim_get_truth(sim, &t);
+    g->start_trunk_x_m = t.trunk_pos_m[0];
+    g->trunk_x_m = t.trunk_pos_m[0];
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        g->edge_clearance_m[leg] = INFINITY;
+    }
+    hyq_sim_get_contacts(sim, &g->prev);
+}
+
+extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
+{
+    hyq_sim_truth_t t;
+    hyq_sim_contacts_t c;
+    hyq_sim_stats_t st;
+    hyq_sim_get_truth(sim, &t);
+    hyq_sim_get_contacts(sim, &c);
+    hyq_sim_get_stats(sim, &st);
+    g->sim_time_s = st.sim_time_s;
+    g->refused_joint_cmds = st.refused_joint_cmds;
+    g->trunk_x_m = t.trunk_pos_m[0];
+    double roll, pitch;
+    roll_pitch(t.trunk_quat_wxyz, &roll, &pitch);
+    g->max_abs_roll_rad = std::max(g->max_abs_roll_rad, std::fabs(roll));
+    g->max_abs_pitch_rad = std::max(g->max_abs_pitch_rad, std::fabs(pitch));
+
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        const double *p = &t.foot_pos_m[3 * leg];
+        if (g->obstacle_height_m > 0.0 &&
+            std::fabs(p[0] - g->obstacle_x_m) <= HYQ_GRADE_EDGE_WINDOW_M) {
+            const double d = hyq_grade_sphere_edge_clearance(
+                p, kFootRadius_m, g->obstacle_x_m, g->obstacle_height_m, g->obstacle_half_width_m);
+            g->edge_clearance_m[leg] = std::min(g->edge_clearance_m[leg], d);
+            g->edge_passed[leg] = 1;
+        }
+        /* Platform wins if a foot touches both in one period (standing on the edge line). */
+        if (c.foot[leg] & HYQ_SIM_TOUCH_PLATFORM) {
+            g->last_surface[leg] = HYQ_SIM_TOUCH_PLATFORM;
+        } else if (c.foot[leg] & HYQ_SIM_TOUCH_GROUND) {
+            g->last_surface[leg] = HYQ_SIM_TOUCH_GROUND;
+        }
+        g->shank_contacts += onset(c.shank[leg], g->prev.shank[leg]);
+        g->shank_platform_contacts += onset(c.shank[leg] & HYQ_SIM_TOUCH_PLATFORM,
+                                            g->prev.shank[leg] & HYQ_SIM_TOUCH_PLATFORM);
+        g->hip_contacts += onset(c.hip[leg], g->prev.hip[leg]);
+        g->upper_leg_contacts += onset(c.upper_leg[leg], g->prev.upper_leg[leg]);
+        if ((c.shank[leg] | c.hip[leg] | c.upper_leg[leg]) & HYQ_SIM_TOUCH_PLATFORM) {
+            g->nonfoot_touched_platform = 1;
+        }
+        if ((c.hip[leg] | c.upper_leg[leg]) & HYQ_SIM_TOUCH_GROUND) {
+            g->body_touched_ground = 1;
+        }
+    }
+    g->trunk_contacts += onset(c.trunk, g->prev.trunk);
+    if (c.trunk & HYQ_SIM_TOUCH_GROUND) {
+        g->trunk_touched_ground = 1;
+    }
+    if (c.trunk & HYQ_SIM_TOUCH_PLATFORM) {
+        g->trunk_touched_platform = 1;
+        g->nonfoot_touched_platform = 1;
+    }
+    g->prev = c;
+}
+
+extern "C" int hyq_grade_feet_on_platform(const hyq_grade_t *g)
+{
+    int n = 0;
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        n += g->last_surface[leg] == HYQ_SIM_TOUCH_PLATFORM;
+    }
+    return n;
+}
+
+extern "C" int hyq_grade_fell(const hyq_grade_t *g)
+{
+    return g->trunk_touched_ground || g->trunk_touched_platform || g->body_touched_ground ||
+           g->max_abs_roll_rad > HYQ_GRADE_MAX_TILT_RAD ||
+           g->max_abs_pitch_rad > HYQ_GRADE_MAX_TILT_RAD;
+}
+
+extern "C" int hyq_grade_success(const hyq_grade_t *g)
+{
+    if (hyq_grade_fell(g)) {
+        return 0;
+    }
+    return g->obstacle_height_m > 0.0 ? hyq_grade_feet_on_platform(g) == HYQ_N_LEGS : 1;
+}
+
+extern "C" int hyq_grade_write_json(const hyq_grade_t *g, int reflex_triggers, double wall_time_s,
+                                    FILE *f)
+{
+    const double deg = 180.0 / M_PI;
+    char clear[4][32];
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        if (g->edge_passed[leg] && std::isfinite(g->edge_clearance_m[leg])) {
+            std::snprintf(clear[leg], sizeof clear[leg], "%.5f", g->edge_clearance_m[leg]);
+        } else {
+            std::snprintf(clear[leg], sizeof clear[leg], "null");
+        }
+    }
+    const char *tf[2] = {"false", "true"};
+    const int r = std::fprintf(
+        f,
+        "{\"success\": %s, \"fell\": %s, \"feet_on_platform\": %d, \"reflex_triggers\": %d, "
+        "\"shank_contacts\": %d, \"shank_platform_contacts\": %d, \"hip_contacts\": %d, "
+        "\"upper_leg_contacts\": %d, \"trunk_contacts\": %d, \"nonfoot_touched_platform\": %s, "
+        "\"trunk_touched_ground\": %s, \"trunk_touched_platform\": %s, "
+        "\"max_abs_pitch_deg\": %.3f, \"max_abs_roll_deg\": %.3f, \"distance_m\": %.4f, "
+        "\"sim_time_s\": %.3f, \"wall_time_s\": %.3f, "
+        "\"edge_clearance_m\": {\"LF\": %s, \"RF\": %s, \"LH\": %s, \"RH\": %s}, "
+        "\"last_surface\": {\"LF\": %d, \"RF\": %d, \"LH\": %d, \"RH\": %d}, "
+        "\"obstacle_height_m\": %.4f, \"obstacle_x_m\": %.4f, \"start_x_m\": %.5f, "
+        "\"refused_joint_cmds\": %lld}\n",
+        tf[hyq_grade_success(g)], tf[hyq_grade_fell(g)], hyq_grade_feet_on_platform(g),
+        reflex_triggers, g->shank_contacts, g->shank_platform_contacts, g->hip_contacts,
+        g->upper_leg_contacts, g->trunk_contacts, tf[g->nonfoot_touched_platform != 0],
+        tf[g->trunk_touched_ground != 0], tf[g->trunk_touched_platform != 0],
+        g->max_abs_pitch_rad * deg, g->max_abs_roll_rad * deg, g->trunk_x_m - g->start_trunk_x_m,
+        g->sim_time_s, wall_time_s, clear[0], clear[1], clear[2], clear[3], g->last_surface[0],
+        g->last_surface[1], g->last_surface[2], g->last_surface[3], g->obstacle_height_m,
+        g->obstacle_x_m, g->start_trunk_x_m, static_cast<long long>(g->refused_joint_cmds));
+    return r < 0 ? -1 : 0;
+}

@@ -1,0 +1,9 @@
+# Simulation rig: HyQ in ODE (library hyqsim, C API in sim_rig/sim.h and sim_rig/grade.h) and
+# hyq-sim, the LCM server. See sim_rig/README.md.
+SIM_SRC := sim_rig/sim.cc sim_rig/grade.cc
+sim_rig/sim.cc_FLAGS := $(ODE_CFLAGS) $(EIGEN_CFLAGS) $(LCM_CFLAGS)
+sim_rig/grade.cc_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_lib,hyqsim,$(SIM_SRC)))
+
+sim_rig/hyq_sim_main.cc_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_bin,hyq-sim,sim_rig/hyq_sim_main.cc,hyqsim hyqfw hyqlcm,$(ODE_LIBS) $(LCM_LIBS)))

@@ -1,0 +1,755 @@
+/* HyQ in ODE: 13 rigid bodies from the URDF table, valve model, sensors, terrain.
+ * See sim_rig/README.md for the choices and the measured figures. */
+#include "sim_rig/sim.h"
+
+#include <ode/ode.h>
+
+#include <Eigen/Dense>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+
+namespace
+{
+
+using Eigen::Matrix3d;
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+
+/* ---- The URDF, as a table (sim_rig/gen_urdf_table.py) ---------------------------------- */
+struct urdf_inertial_t {
+    double mass_kg;
+    double com_m[3];   /* in the link frame */
+    double inertia[6]; /* ixx ixy ixz iyy iyz izz about the COM, link-frame axes */
+};
+struct urdf_joint_t {
+    double xyz_m[3];
+    double rpy_rad[3];
+    double axis[3];
+    double lower_rad;
+    double upper_rad;
+};
+struct urdf_leg_t {
+    urdf_inertial_t link[3]; /* hip assembly, upper leg, lower leg */
+    urdf_joint_t joint[3];   /* HAA, HFE, KFE */
+    urdf_joint_t foot;       /* fixed, lower leg -> foot centre */
+};
+#include "sim_rig/urdf_table.inc"
+
+constexpr double kGravity_m_s2 = 9.81;
+constexpr double kFootRadius_m = 0.02175;
+constexpr double kShankRadius_m = 0.02;
+/* Shank capsule axis from the knee to 0.31 m: it stops short of the foot sphere (centre at
+ * 0.341 m) so that a foot on an edge is not also counted as a shank contact. */
+constexpr double kShankAxisLength_m = 0.31;
+constexpr double kUpperLegRadius_m = 0.03;
+constexpr double kHipRadius_m = 0.05;
+/* Trunk box: see README (HAA axes at x +-0.3735, y +-0.207; housings beyond). */
+constexpr double kTrunkBox_m[3] = {1.0, 0.4, 0.2};
+constexpr double kTrunkBoxZ_m = -0.0082; /* the URDF's trunk collision origin */
+constexpr int kMaxContactsPerPair = 4;
+constexpr int kMaxContacts = 96;
+
+enum part_kind {
+    PART_TRUNK,
+    PART_HIP,
+    PART_UPPER,
+    PART_SHANK,
+    PART_FOOT,
+    PART_GROUND,
+    PART_PLATFORM
+};
+struct geom_tag {
+    int kind;
+    int leg;
+};
+
+/* Deterministic, portable random numbers (xoshiro256**, seeded by splitmix64). */
+struct rng_t {
+    uint64_t s[4];
+    void seed(uint64_t x)
+    {
+        for (auto &v : s) {
+            x += 0x9e3779b97f4a7c15ULL;
+            uint64_t z = x;
+            z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+            z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+            v = z ^ (z >> 31);
+        }
+    }
+    static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+    uint64_t next()
+    {
+        uint64_t r = rotl(s[1] * 5, 7) * 9;
+        uint64_t t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = rotl(s[3], 45);
+        return r;
+    }
+    double uniform() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
+    /* Box-Muller; one value per call keeps the stream simple to reason about. */
+    double gauss(double sigma)
+    {
+        if (!(sigma > 0.0)) {
+            return 0.0;
+        }
+        double u1 = uniform();
+        double u2 = uniform();
+        if (u1 < 1e-300) {
+            u1 = 1e-300;
+        }
+        return sigma * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+    }
+};
+
+Matrix3d rpy_matrix(const double rpy[3])
+{
+    /* URDF fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll). */
+    return (Eigen::AngleAxisd(rpy[2], Vector3d::UnitZ()) *
+            Eigen::AngleAxisd(rpy[1], Vector3d::UnitY()) *
+            Eigen::AngleAxisd(rpy[0], Vector3d::UnitX()))
+        .toRotationMatrix();
+}
+
+struct frame_t {
+    Matrix3d R = Matrix3d::Identity();
+    Vector3d p = Vector3d::Zero();
+};
+
+frame_t child_frame(const frame_t &parent, const urdf_joint_t &j, double q_rad)
+{
+    frame_t f;
+    f.R = parent.R * rpy_matrix(j.rpy_rad) *
+          Eigen::AngleAxisd(q_rad, Vector3d(j.axis[0], j.axis[1], j.axis[2])).toRotationMatrix();
+    f.p = parent.p + parent.R * Vector3d(j.xyz_m[0], j.xyz_m[1], j.xyz_m[2]);
+    return f;
+}
+
+/* Link frames of the robot for a trunk frame and joint angles. */
+struct robot_frames_t {
+    frame_t trunk;
+    frame_t link[HYQ_N_LEGS][3];
+    Vector3d foot[HYQ_N_LEGS];
+};
+
+robot_frames_t robot_fk(const frame_t &trunk, const double q_rad[HYQ_N_JOINTS])
+{
+    robot_frames_t fr;
+    fr.trunk = trunk;
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        frame_t f = trunk;
+        for (int j = 0; j < 3; ++j) {
+            f = child_frame(f, urdf_legs[leg].joint[j], q_rad[3 * leg + j]);
+            fr.link[leg][j] = f;
+        }
+        const double *x = urdf_legs[leg].foot.xyz_m;
+        fr.foot[leg] = f.p + f.R * Vector3d(x[0], x[1], x[2]);
+    }
+    return fr;
+}
+
+Vector3d com_of(const urdf_inertial_t &in)
+{
+    return Vector3d(in.com_m[0], in.com_m[1], in.com_m[2]);
+}
+
+void to_ode_matrix(const Matrix3d &R, dMatrix3 out)
+{
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+            out[4 * r + c] = R(r, c);
+        }
+        out[4 * r + 3] = 0.0;
+    }
+}
+
+Matrix3d from_ode_matrix(const dReal *m)
+{
+    Matrix3d R;
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+            R(r, c) = m[4 * r + c];
+        }
+    }
+    return R;
+}
+
+Vector3d v3(const dReal *v)
+{
+    return Vector3d(v[0], v[1], v[2]);
+}
+
+bool finite_all(const double *v, int n)
+{
+    for (int i = 0; i < n; ++i) {
+        if (!std::isfinite(v[i])) {
+            return false;
+        }
+    }
+    return true;
+}
+
+std::once_flag ode_init_once;
+
+} // namespace
+
+struct hyq_sim {
+    hyq_sim_config_t cfg;
+    dWorldID world = nullptr;
+    dSpaceID robot_space = nullptr;
+    dSpaceID terrain_space = nullptr;
+    dJointGroupID contact_group = nullptr;
+    dBodyID trunk = nullptr;
+    dBodyID body[HYQ_N_LEGS][3] = {};
+    dJointID hinge[HYQ_N_JOINTS] = {};
+    std::array<geom_tag, 32> tags{};
+    int n_tags = 0;
+
+    /* Per physics substep, contact bookkeeping. */
+    std::array<dJointFeedback, kMaxContacts> feedback{};
+    std::array<int, kMaxContacts> contact_tag{};     /* robot part index into tags */
+    std::array<int, kMaxContacts> contact_terrain{}; /* PART_GROUND or PART_PLATFORM */
+    int n_contacts = 0;
+    double soft_erp = 0.0;
+    double soft_cfm = 0.0;
+
+    double valve_alpha = 1.0; /* lag update factor per physics step */
+    double tau_applied_nm[HYQ_N_JOINTS] = {};
+
+    /* Sample (after the last step). */
+    int64_t steps = 0;
+    int64_t refused = 0;
+    hyq_state_t state{};
+    hyq_sim_contacts_t contacts{};
+    hyq_sim_contacts_t contacts_acc{};
+    double foot_force_n[HYQ_N_LEGS][3] = {};
+    double contact_fz_sum_n = 0.0;
+    double foot_pen_m = 0.0;
+    double max_foot_pen_m = 0.0;
+    double trunk_vel_prev[3] = {};
+    double total_mass_kg = 0.0;
+    double start_x_m = 0.0;
+    double stand_height_m = 0.0;
+    rng_t rng_noise{};
+
+    void collide();
+    void physics_step(const hyq_cmd_t *cmd, const bool refused_joint[HYQ_N_JOINTS]);
+    void sample();
+};
+
+extern "C" void hyq_sim_config_default(hyq_sim_config_t *c)
+{
+    std::memset(c, 0, sizeof *c);
+    c->control_period_s = 0.001;
+    c->physics_substeps = 1;
+    c->obstacle_height_m = 0.0;
+    c->obstacle_distance_m = 1.0;
+    c->obstacle_width_m = 2.0;
+    c->obstacle_length_m = 5.0;
+    c->friction_mu = 0.8;
+    c->contact_stiffness_n_m = 5e5;
+    c->contact_damping_n_s_m = 2e3;
+    c->valve_time_constant_s = 0.005;
+    c->torque_limit_nm = HYQ_TORQUE_LIMIT_NM;
+    c->safe_damping_nm_s_rad = 20.0;
+    c->joint_viscous_nm_s_rad = 0.1;
+    c->start_x_m = 0.0;
+    c->start_x_jitter_m = 0.0;
+    c->start_drop_m = 0.0;
+    c->seed = 1;
+    c->noise_q_rad = 1e-4;
+    c->noise_qd_rad_s = 5e-3;
+    c->noise_tau_nm = 0.5;
+    c->noise_imu_angle_rad = 1e-3;
+    c->noise_gyro_rad_s = 5e-3;
+    c->noise_acc_m_s2 = 0.05;
+}
+
+extern "C" int hyq_sim_config_check(const hyq_sim_config_t *c, char *msg, size_t msg_len)
+{
+    const char *bad = nullptr;
+    auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
+    auto nonneg = [](double v) { return std::isfinite(v) && v >= 0.0; };
+    if (!pos(c->control_period_s) || c->control_period_s > 0.1) {
+        bad = "control_period_s must be in (0, 0.1] s";
+    } else if (c->physics_substeps < 1 || c->physics_substeps > 100) {
+        bad = "physics_substeps must be 1..100";
+    } else if (!nonneg(c->obstacle_height_m) || c->obstacle_height_m > 0.5) {
+        bad = "obstacle_height_m must be in [0, 0.5] m";
+    } else if (!std::isfinite(c->obstacle_distance_m)) {
+        bad = "obstacle_distance_m must be finite";
+    } else if (!pos(c->obstacle_width_m)) {
+        bad = "obstacle_width_m must be > 0";
+    } else if (!pos(c->obstacle_length_m)) {
+        bad = "obstacle_length_m must be > 0";
+    } else if (!nonneg(c->friction_mu)) {
+        bad = "friction_mu must be >= 0";
+    } else if (!pos(c->contact_stiffness_n_m)) {
+        bad = "contact_stiffness_n_m must be > 0";
+    } else if (!nonneg(c->contact_damping_n_s_m)) {
+        bad = "contact_damping_n_s_m must be >= 0";
+    } else if (!nonneg(c->valve_time_constant_s) || c->valve_time_constant_s > 1.0) {
+        bad = "valve_time_constant_s must be in [0, 1] s";
+    } else if (!pos(c->torque_limit_nm)) {
+        bad = "torque_limit_nm must be > 0";
+    } else if (!nonneg(c->safe_damping_nm_s_rad)) {
+        bad = "safe_damping_nm_s_rad must be >= 0";
+    } else if (!nonneg(c->joint_viscous_nm_s_rad)) {
+        bad = "joint_viscous_nm_s_rad must be >= 0";
+    } else if (!std::isfinite(c->start_x_m)) {
+        bad = "start_x_m must be finite";
+    } else if (!nonneg(c->start_x_jitter_m)) {
+        bad = "start_x_jitter_m must be >= 0";
+    } else if (!nonneg(c->start_drop_m) || c->start_drop_m > 2.0) {
+        bad = "start_drop_m must be in [0, 2] m";
+    } else if (!nonneg(c->noise_q_rad)) {
+        bad = "noise_q_rad must be >= 0";
+    } else if (!nonneg(c->noise_qd_rad_s)) {
+        bad = "noise_qd_rad_s must be >= 0";
+    } else if (!nonneg(c->noise_tau_nm)) {
+        bad = "noise_tau_nm must be >= 0";
+    } else if (!nonneg(c->noise_imu_angle_rad)) {
+        bad = "noise_imu_angle_rad must be >= 0";
+    } else if (!nonneg(c->noise_gyro_rad_s)) {
+        bad = "noise_gyro_rad_s must be >= 0";
+    } else if (!nonneg(c->noise_acc_m_s2)) {
+        bad = "noise_acc_m_s2 must be >= 0";
+    }
+    if (msg && msg_len > 0) {
+        std::snprintf(msg, msg_len, "%s", bad ? bad : "ok");
+    }
+    return bad ? -1 : 0;
+}
+
+extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
+{
+    if (!cfg || hyq_sim_config_check(cfg, nullptr, 0) != 0) {
+        return nullptr;
+    }
+    std::call_once(ode_init_once, [] { dInitODE2(0); });
+    dAllocateODEDataForThread(dAllocateMaskAll);
+
+    hyq_sim_t *s = new (std::nothrow) hyq_sim_t;
+    if (!s) {
+        return nullptr;
+    }
+    s->cfg = *cfg;
+    const double h_s = cfg->control_period_s / cfg->physics_substeps;
+    s->soft_erp = h_s * cfg->contact_stiffness_n_m /
+                  (h_s * cfg->contact_stiffness_n_m + cfg->contact_damping_n_s_m);
+    s->soft_cfm = 1.0 / (h_s * cfg->contact_stiffness_n_m + cfg->contact_damping_n_s_m);
+    s->valve_alpha =
+        cfg->valve_time_constant_s > 0.0 ? 1.0 - std::exp(-h_s / cfg->valve_time_constant_s) : 1.0;
+    s->rng_noise.seed(cfg->seed);
+    rng_t rng_start;
+    rng_start.seed(cfg->seed ^ 0x5354415254ULL); /* its own stream: jitter never moves noise */
+
+    s->world = dWorldCreate();
+    dWorldSetGravity(s->world, 0.0, 0.0, -kGravity_m_s2);
+    dWorldSetAutoDisableFlag(s->world, 0);
+    s->robot_space = dSimpleSpaceCreate(nullptr);
+    s->terrain_space = dSimpleSpaceCreate(nullptr);
+    s->contact_group = dJointGroupCreate(0);
+
+    auto tag = [s](int kind, int leg) {
+        geom_tag *t = &s->tags[static_cast<size_t>(s->n_tags++)];
+        t->kind = kind;
+        t->leg = leg;
+        return t;
+    };
+    dGeomID ground = dCreatePlane(s->terrain_space, 0.0, 0.0, 1.0, 0.0);
+    dGeomSetData(ground, tag(PART_GROUND, -1));
+    if (cfg->obstacle_height_m > 0.0) {
+        dGeomID box = dCreateBox(s->terrain_space, cfg->obstacle_length_m, cfg->obstacle_width_m,
+                                 cfg->obstacle_height_m);
+        dGeomSetPosition(box, cfg->obstacle_distance_m + 0.5 * cfg->obstacle_length_m, 0.0,
+                         0.5 * cfg->obstacle_height_m);
+        dGeomSetData(box, tag(PART_PLATFORM, -1));
+    }
+
+    /* Bodies are created at the URDF zero pose (all q = 0, trunk level at the origin) so that
+     * every hinge reads the URDF angle directly (ODE's hinge reads zero at its creation pose),
+     * then moved to the standing pose. */
+    double q_zero[HYQ_N_JOINTS] = {};
+    double q_stand[HYQ_N_JOINTS];
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        q_stand[j] = hyq_stand_pose_rad(j);
+    }
+    frame_t origin;
+    const robot_frames_t zero = robot_fk(origin, q_zero);
+    const robot_frames_t stand0 = robot_fk(origin, q_stand);
+    double foot_z_min = 0.0;
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        foot_z_min = std::min(foot_z_min, stand0.foot[leg].z());
+    }
+    s->stand_height_m = kFootRadius_m - foot_z_min;
+    s->start_x_m = cfg->start_x_m;
+    if (cfg->start_x_jitter_m > 0.0) {
+        s->start_x_m += cfg->start_x_jitter_m * rng_start.uniform();
+    }
+    frame_t start;
+    start.p = Vector3d(s->start_x_m, 0.0, s->stand_height_m + cfg->start_drop_m);
+    const robot_frames_t stand = robot_fk(start, q_stand);
+
+    auto make_body = [s](const urdf_inertial_t &in, const frame_t &f) {
+        dBodyID b = dBodyCreate(s->world);
+        dMass m;
+        const double *I = in.inertia;
+        dMassSetParameters(&m, in.mass_kg, 0.0, 0.0, 0.0, I[0], I[3], I[5], I[1], I[2], I[4]);
+        dBodySetMass(b, &m);
+        const Vector3d c = f.p + f.R * com_of(in);
+        dBodySetPosition(b, c.x(), c.y(), c.z());
+        dMatrix3 R;
+        to_ode_matrix(f.R, R);
+        dBodySetRotation(b, R);
+        s->total_mass_kg += in.mass_kg;
+        return b;
+    };
+    /* A geom fixed to a link: pose given in the link frame; ODE bodies sit at the COM. */
+    auto attach = [](dGeomID g, dBodyID b, const urdf_inertial_t &in, const Vector3d &p_link,
+                     const Matrix3d &R_link) {
+        dGeomSetBody(g, b);
+        const Vector3d off = p_link - com_of(in);
+        dGeomSetOffsetPosition(g, off.x(), off.y(), off.z());
+        dMatrix3 R;
+        to_ode_matrix(R_link, R);
+        dGeomSetOffsetRotation(g, R);
+    };
+    /* ODE capsules lie along their z axis; the leg links along their x axis. */
+    const Matrix3d z_to_x = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix();
+
+    s->trunk = make_body(urdf_trunk, zero.trunk);
+    dGeomID tbox = dCreateBox(s->robot_space, kTrunkBox_m[0], kTrunkBox_m[1], kTrunkBox_m[2]);
+    attach(tbox, s->trunk, urdf_trunk, Vector3d(0, 0, kTrunkBoxZ_m), Matrix3d::Identity());
+    dGeomSetData(tbox, tag(PART_TRUNK, -1));
+
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        const urdf_leg_t &L = urdf_legs[leg];
+        dBodyID parent = s->trunk;
+        for (int j = 0; j < 3; ++j) {
+            const frame_t &f = zero.link[leg][j];
+            dBodyID b = make_body(L.link[j], f);
+            s->body[leg][j] = b;
+            dJointID h = dJointCreateHinge(s->world, nullptr);
+            /* Child first: the angle, its rate and the torque then follow the URDF axis. */
+            dJointAttach(h, b, parent);
+            dJointSetHingeAnchor(h, f.p.x(), f.p.y(), f.p.z());
+            const Vector3d ax =
+                f.R * Vector3d(L.joint[j].axis[0], L.joint[j].axis[1], L.joint[j].axis[2]);
+            dJointSetHingeAxis(h, ax.x(), ax.y(), ax.z());
+            /* Lo first: ODE ignores a lo stop above the current hi stop. */
+            dJointSetHingeParam(h, dParamLoStop, L.joint[j].lower_rad);
+            dJointSetHingeParam(h, dParamHiStop, L.joint[j].upper_rad);
+            dJointSetHingeParam(h, dParamBounce, 0.0);
+            s->hinge[3 * leg + j] = h;
+            parent = b;
+        }
+        dGeomID hip = dCreateSphere(s->robot_space, kHipRadius_m);
+        attach(hip, s->body[leg][0], L.link[0], Vector3d(L.joint[1].xyz_m[0], 0, 0),
+               Matrix3d::Identity());
+        dGeomSetData(hip, tag(PART_HIP, leg));
+        const double ul0 = 0.04, ul1 = L.joint[2].xyz_m[0] - 0.02; /* HFE housing .. knee */
+        dGeomID upper = dCreateCapsule(s->robot_space, kUpperLegRadius_m, ul1 - ul0);
+        attach(upper, s->body[leg][1], L.link[1], Vector3d(0.5 * (ul0 + ul1), 0, 0), z_to_x);
+        dGeomSetData(upper, tag(PART_UPPER, leg));
+        dGeomID shank = dCreateCapsule(s->robot_space, kShankRadius_m, kShankAxisLength_m);
+        attach(shank, s->body[leg][2], L.link[2], Vector3d(0.5 * kShankAxisLength_m, 0, 0), z_to_x);
+        dGeomSetData(shank, tag(PART_SHANK, leg));
+        dGeomID foot = dCreateSphere(s->robot_space, kFootRadius_m);
+        attach(foot, s->body[leg][2], L.link[2], Vector3d(L.foot.xyz_m[0], 0, 0),
+               Matrix3d::Identity());
+        dGeomSetData(foot, tag(PART_FOOT, leg));
+    }
+
+    /* Move every body to the standing start pose. */
+    auto place = [](dBodyID b, const urdf_inertial_t &in, const frame_t &f) {
+        const Vector3d c = f.p + f.R * com_of(in);
+        dBodySetPosition(b, c.x(), c.y(), c.z());
+        dMatrix3 R;
+        to_ode_matrix(f.R, R);
+        dBodySetRotation(b, R);
+        dBodySetLinearVel(b, 0, 0, 0);
+        dBodySetAngularVel(b, 0, 0, 0);
+    };
+    place(s->trunk, urdf_trunk, stand.trunk);
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        for (int j = 0; j < 3; ++j) {
+            place(s->body[leg][j], urdf_legs[leg].link[j], stand.link[leg][j]);
+        }
+    }
+    s->collide(); /* contacts of the start pose, for the first sample */
+    s->contacts = s->contacts_acc;
+    dJointGroupEmpty(s->contact_group);
+    s->sample();
+    return s;
+}
+
+extern "C" void hyq_sim_destroy(hyq_sim_t *s)
+{
+    if (!s) {
+        return;
+    }
+    dJointGroupDestroy(s->contact_group);
+    dSpaceDestroy(s->robot_space);
+    dSpaceDestroy(s->terrain_space);
+    dWorldDestroy(s->world);
+    delete s;
+}
+
+namespace
+{
+struct collide_ctx {
+    hyq_sim_t *s;
+};
+
+void near_callback(void *data, dGeomID a, dGeomID b)
+{
+    hyq_sim_t *s = static_cast<collide_ctx *>(data)->s;
+    dGeomID robot = dGeomGetBody(a) ? a : b;
+    dGeomID terrain = robot == a ? b : a;
+    if (!dGeomGetBody(robot) || dGeomGetBody(terrain)) {
+        return; /* only robot against terrain; no self-collision */
+    }
+    dContactGeom cg[kMaxContactsPerPair];
+    const int n = dCollide(robot, terrain, kMaxContactsPerPair, cg, sizeof cg[0]);
+    const geom_tag *rt = static_cast<const geom_tag *>(dGeomGetData(robot));
+    const geom_tag *tt = static_cast<const geom_tag *>(dGeomGetData(terrain));
+    const uint8_t bit = tt->kind == PART_PLATFORM ? HYQ_SIM_TOUCH_PLATFORM : HYQ_SIM_TOUCH_GROUND;
+    for (int i = 0; i < n && s->n_contacts < kMaxContacts; ++i) {
+        dContact c;
+        std::memset(&c, 0, sizeof c);
+        c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
+        c.surface.mu = s->cfg.friction_mu;
+        c.surface.soft_erp = s->soft_erp;
+        c.surface.soft_cfm = s->soft_cfm;
+        c.geom = cg[i];
+        dJointID j = dJointCreateContact(s->world, s->contact_group, &c);
+        dJointAttach(j, dGeomGetBody(robot), nullptr);
+        const size_t k = static_cast<size_t>(s->n_contacts++);
+        dJointSetFeedback(j, &s->feedback[k]);
+        s->contact_tag[k] = static_cast<int>(rt - s->tags.data());
+        s->contact_terrain[k] = tt->kind;
+        switch (rt->kind) {
+        case PART_TRUNK: s->contacts_acc.trunk |= bit; break;
+        case PART_HIP: s->contacts_acc.hip[rt->leg] |= bit; break;
+        case PART_UPPER: s->contacts_acc.upper_leg[rt->leg] |= bit; break;
+        case PART_SHANK: s->contacts_acc.shank[rt->leg] |= bit; break;
+        case PART_FOOT:
+            s->contacts_acc.foot[rt->leg] |= bit;
+            s->foot_pen_m = std::max(s->foot_pen_m, cg[i].depth);
+            break;
+        default: break;
+        }
+    }
+}
+} // namespace
+
+void hyq_sim::collide()
+{
+    n_contacts = 0;
+    collide_ctx ctx{this};
+    dSpaceCollide2(reinterpret_cast<dGeomID>(robot_space), reinterpret_cast<dGeomID>(terrain_space),
+                   &ctx, near_callback);
+}
+
+namespace
+{
+/* The command a joint's valve board computes, before the lag. */
+double joint_torque_cmd(const hyq_cmd_t *cmd, int j, bool refused, double q, double qd,
+                        double kd_safe)
+{
+    if (!cmd || refused || cmd->mode[j] == HYQ_MODE_SAFE) {
+        return -kd_safe * qd;
+    }
+    if (cmd->mode[j] == HYQ_MODE_TORQUE) {
+        return cmd->tau_ff_nm[j];
+    }
+    return cmd->tau_ff_nm[j] + cmd->kp_nm_rad[j] * (cmd->q_des_rad[j] - q) +
+           cmd->kd_nm_s_rad[j] * (cmd->qd_des_rad_s[j] - qd);
+}
+
+bool joint_cmd_valid(const hyq_cmd_t *cmd, int j)
+{
+    switch (cmd->mode[j]) {
+    case HYQ_MODE_SAFE: return true;
+    case HYQ_MODE_TORQUE: return std::isfinite(cmd->tau_ff_nm[j]);
+    case HYQ_MODE_PD: {
+        const double v[5] = {cmd->q_des_rad[j], cmd->qd_des_rad_s[j], cmd->tau_ff_nm[j],
+                             cmd->kp_nm_rad[j], cmd->kd_nm_s_rad[j]};
+        return finite_all(v, 5) && v[3] >= 0.0 && v[4] >= 0.0;
+    }
+    default: return false;
+    }
+}
+} // namespace
+
+void hyq_sim::physics_step(const hyq_cmd_t *cmd, const bool refused_joint[HYQ_N_JOINTS])
+{
+    const double lim = cfg.torque_limit_nm;
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        const double q = dJointGetHingeAngle(hinge[j]);
+        const double qd = dJointGetHingeAngleRate(hinge[j]);
+        double t = joint_torque_cmd(cmd, j, refused_joint[j], q, qd, cfg.safe_damping_nm_s_rad);
+        t = std::min(lim, std::max(-lim, t));
+        /* Valve and local torque loop as a first-order lag (exact discretisation). */
+        tau_applied_nm[j] += valve_alpha * (t - tau_applied_nm[j]);
+        dJointAddHingeTorque(hinge[j], tau_applied_nm[j] - cfg.joint_viscous_nm_s_rad * qd);
+    }
+    collide();
+    dWorldStep(world, cfg.control_period_s / cfg.physics_substeps);
+
+    contact_fz_sum_n = 0.0;
+    std::memset(foot_force_n, 0, sizeof foot_force_n);
+    for (size_t k = 0; k < static_cast<size_t>(n_contacts); ++k) {
+        const dJointFeedback &fb = feedback[k];
+        contact_fz_sum_n += fb.f1[2];
+        const geom_tag &t = tags[static_cast<size_t>(contact_tag[k])];
+        if (t.kind == PART_FOOT) {
+            for (int i = 0; i < 3; ++i) {
+                foot_force_n[t.leg][i] += fb.f1[i];
+            }
+        }
+    }
+    dJointGroupEmpty(contact_group);
+}
+
+extern "C" int hyq_sim_step(hyq_sim_t *s, const hyq_cmd_t *cmd)
+{
+    bool refused_joint[HYQ_N_JOINTS] = {};
+    int n_refused = 0;
+    if (cmd) {
+        for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+            if (!joint_cmd_valid(cmd, j)) {
+                refused_joint[j] = true;
+                ++n_refused;
+            }
+        }
+    }
+    s->refused += n_refused;
+    std::memset(&s->contacts_acc, 0, sizeof s->contacts_acc);
+    s->foot_pen_m = 0.0;
+    for (int i = 0; i < s->cfg.physics_substeps; ++i) {
+        s->physics_step(cmd, refused_joint);
+    }
+    s->contacts = s->contacts_acc;
+    s->max_foot_pen_m = std::max(s->max_foot_pen_m, s->foot_pen_m);
+    ++s->steps;
+    s->sample();
+    return n_refused;
+}
+
+void hyq_sim::sample()
+{
+    const hyq_sim_config_t &c = cfg;
+    state.t_us =
+        static_cast<int64_t>(std::llround(static_cast<double>(steps) * c.control_period_s * 1e6));
+    state.seq = steps;
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        state.q_rad[j] = dJointGetHingeAngle(hinge[j]) + rng_noise.gauss(c.noise_q_rad);
+        state.qd_rad_s[j] = dJointGetHingeAngleRate(hinge[j]) + rng_noise.gauss(c.noise_qd_rad_s);
+        state.tau_nm[j] = tau_applied_nm[j] + rng_noise.gauss(c.noise_tau_nm);
+    }
+    const dReal *qw = dBodyGetQuaternion(trunk);
+    Quaterniond q(qw[0], qw[1], qw[2], qw[3]);
+    const Vector3d dth(rng_noise.gauss(c.noise_imu_angle_rad),
+                       rng_noise.gauss(c.noise_imu_angle_rad),
+                       rng_noise.gauss(c.noise_imu_angle_rad));
+    if (dth.norm() > 0.0) {
+        q = q * Quaterniond(Eigen::AngleAxisd(dth.norm(), dth.normalized()));
+    }
+    q.normalize();
+    state.imu_quat_wxyz[0] = q.w();
+    state.imu_quat_wxyz[1] = q.x();
+    state.imu_quat_wxyz[2] = q.y();
+    state.imu_quat_wxyz[3] = q.z();
+    const Matrix3d R = from_ode_matrix(dBodyGetRotation(trunk));
+    const Vector3d w = R.transpose() * v3(dBodyGetAngularVel(trunk));
+    /* IMU at the trunk COM; acceleration by differencing over the control period. */
+    const Vector3d v = v3(dBodyGetLinearVel(trunk));
+    const Vector3d a =
+        steps > 0 ? Vector3d((v - v3(trunk_vel_prev)) / c.control_period_s) : Vector3d::Zero();
+    const Vector3d f = R.transpose() * (a + Vector3d(0, 0, kGravity_m_s2));
+    for (int i = 0; i < 3; ++i) {
+        state.imu_gyro_rad_s[i] = w[i] + rng_noise.gauss(c.noise_gyro_rad_s);
+        state.imu_acc_m_s2[i] = f[i] + rng_noise.gauss(c.noise_acc_m_s2);
+        trunk_vel_prev[i] = v[i];
+    }
+    state.fault_mask = 0;
+}
+
+extern "C" void hyq_sim_get_state(const hyq_sim_t *s, hyq_state_t *state)
+{
+    *state = s->state;
+}
+
+extern "C" void hyq_sim_get_truth(const hyq_sim_t *s, hyq_sim_truth_t *t)
+{
+    std::memset(t, 0, sizeof *t);
+    t->utime = s->state.t_us;
+    const Matrix3d R = from_ode_matrix(dBodyGetRotation(s->trunk));
+    const Vector3d com_w = v3(dBodyGetPosition(s->trunk));
+    const Vector3d origin = com_w - R * com_of(urdf_trunk);
+    dVector3 vel;
+    dBodyGetPointVel(s->trunk, origin.x(), origin.y(), origin.z(), vel);
+    const dReal *qw = dBodyGetQuaternion(s->trunk);
+    const dReal *w = dBodyGetAngularVel(s->trunk);
+    for (int i = 0; i < 3; ++i) {
+        t->trunk_pos_m[i] = origin[i];
+        t->trunk_vel_m_s[i] = vel[i];
+        t->trunk_omega_rad_s[i] = w[i];
+    }
+    for (int i = 0; i < 4; ++i) {
+        t->trunk_quat_wxyz[i] = qw[i];
+    }
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        const urdf_leg_t &L = urdf_legs[leg];
+        const Vector3d rel =
+            Vector3d(L.foot.xyz_m[0], L.foot.xyz_m[1], L.foot.xyz_m[2]) - com_of(L.link[2]);
+        dVector3 p;
+        dBodyGetRelPointPos(s->body[leg][2], rel.x(), rel.y(), rel.z(), p);
+        for (int i = 0; i < 3; ++i) {
+            t->foot_pos_m[3 * leg + i] = p[i];
+            t->foot_force_n[3 * leg + i] = s->foot_force_n[leg][i];
+        }
+        t->foot_contact[leg] = s->contacts.foot[leg] != 0;
+        t->shank_contact[leg] = s->contacts.shank[leg] != 0;
+        if (s->contacts.hip[leg] || s->contacts.upper_leg[leg]) {
+            t->body_contact = 1;
+        }
+    }
+    if (s->contacts.trunk) {
+        t->body_contact = 1;
+    }
+    t->obstacle_height_m = s->cfg.obstacle_height_m;
+    t->obstacle_x_m = s->cfg.obstacle_distance_m;
+}
+
+extern "C" void hyq_sim_get_contacts(const hyq_sim_t *s, hyq_sim_contacts_t *c)
+{
+    *c = s->contacts;
+}
+
+extern "C" void hyq_sim_get_stats(const hyq_sim_t *s, hyq_sim_stats_t *st)
+{
+    std::memset(st, 0, sizeof *st);
+    st->sim_time_s = static_cast<double>(s->steps) * s->cfg.control_period_s;
+    st->steps = s->steps;
+    st->refused_joint_cmds = s->refused;
+    st->total_mass_kg = s->total_mass_kg;
+    st->contact_fz_sum_n = s->contact_fz_sum_n;
+    st->foot_penetration_m = s->foot_pen_m;
+    st->max_foot_penetration_m = s->max_foot_pen_m;
+    st->start_x_m = s->start_x_m;
+    st->stand_height_m = s->stand_height_m;
+}
+
+extern "C" const hyq_sim_config_t *hyq_sim_get_config(const hyq_sim_t *s)
+{
+    return &s->cfg;
+}

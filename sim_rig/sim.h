@@ -1,0 +1,113 @@
+/* HyQ simulation rig: ODE model of the robot, its valves and sensors, and the terrain.
+ *
+ * C API over a C++ implementation (sim_rig/sim.cc). The controller side of the rig is exactly
+ * firmware/hyq_io.h: hyq_sim_step() takes a hyq_cmd_t for one control period, and
+ * hyq_sim_get_state() gives the hyq_state_t the controller may see. Ground truth (for
+ * monitoring and grading only) comes from hyq_sim_get_truth() and hyq_sim_get_contacts().
+ * Same config (seed included) and same commands give bit-identical results.
+ */
+#ifndef HYQ_SIM_H
+#define HYQ_SIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" { /* firmware/hyq_model.h has no C++ guards of its own */
+#endif
+
+#include "firmware/hyq_io.h"
+#include "hyq_sim_truth_t.h"
+
+typedef struct hyq_sim hyq_sim_t;
+
+typedef struct {
+    /* Timing. Physics runs dWorldStep at control_period_s / physics_substeps; the valve model
+     * (PD law and torque lag) is evaluated at the physics rate. */
+    double control_period_s; /* 0.001 */
+    int physics_substeps;    /* 1 */
+
+    /* Terrain: ground plane z = 0 and, if obstacle_height_m > 0, a platform box whose front
+     * face is at world x = obstacle_distance_m, centred on y = 0. */
+    double obstacle_height_m;   /* 0 = flat ground only */
+    double obstacle_distance_m; /* world x of the front face */
+    double obstacle_width_m;    /* along y */
+    double obstacle_length_m;   /* along x */
+    double friction_mu;         /* Coulomb, every contact */
+
+    /* Contact as a spring-damper through soft ERP/CFM, per contact point. */
+    double contact_stiffness_n_m;
+    double contact_damping_n_s_m;
+
+    /* Valves: torque = first-order lag of the commanded torque, saturated. */
+    double valve_time_constant_s;  /* 0.005 (about 30 Hz torque bandwidth) */
+    double torque_limit_nm;        /* 150 (URDF effort limit) */
+    double safe_damping_nm_s_rad;  /* MODE_SAFE: tau = -safe_damping * qd */
+    double joint_viscous_nm_s_rad; /* URDF <dynamics damping>, always acting, not measured */
+
+    /* Start: standing pose, feet on the ground, trunk origin at (start_x_m, 0, h_stand +
+     * start_drop_m). start_x_jitter_m > 0 adds a seeded uniform offset in [0, jitter). */
+    double start_x_m;
+    double start_x_jitter_m;
+    double start_drop_m;
+
+    /* Sensor noise, standard deviations (0 = exact). Seeded by seed. */
+    uint64_t seed;
+    double noise_q_rad;
+    double noise_qd_rad_s;
+    double noise_tau_nm;
+    double noise_imu_angle_rad; /* small-angle rotation noise on the orientation */
+    double noise_gyro_rad_s;
+    double noise_acc_m_s2;
+} hyq_sim_config_t;
+
+/* Contact bits per body part: what it touches this control period. */
+enum { HYQ_SIM_TOUCH_GROUND = 1, HYQ_SIM_TOUCH_PLATFORM = 2 };
+
+typedef struct {
+    uint8_t foot[HYQ_N_LEGS];
+    uint8_t shank[HYQ_N_LEGS]; /* lower leg except the foot sphere */
+    uint8_t upper_leg[HYQ_N_LEGS];
+    uint8_t hip[HYQ_N_LEGS];
+    uint8_t trunk;
+} hyq_sim_contacts_t;
+
+typedef struct {
+    double sim_time_s;
+    int64_t steps;              /* control periods done */
+    int64_t refused_joint_cmds; /* joint commands refused (went to safe), total */
+    double total_mass_kg;
+    double contact_fz_sum_n;       /* vertical contact force on the robot, last period */
+    double foot_penetration_m;     /* deepest foot contact, last period */
+    double max_foot_penetration_m; /* deepest foot contact since creation */
+    double start_x_m;              /* trunk origin x at the start, jitter included */
+    double stand_height_m;         /* trunk origin height of the standing start pose */
+} hyq_sim_stats_t;
+
+/* Defaults (documented in sim_rig/README.md). */
+void hyq_sim_config_default(hyq_sim_config_t *cfg);
+/* 0 if cfg is usable; else -1 and a message naming the bad field in msg (NUL-terminated). */
+int hyq_sim_config_check(const hyq_sim_config_t *cfg, char *msg, size_t msg_len);
+
+/* NULL if the config is bad (see hyq_sim_config_check) or allocation fails. */
+struct hyq_sim *hyq_sim_create(const hyq_sim_config_t *cfg);
+void hyq_sim_destroy(struct hyq_sim *sim);
+
+/* Applies cmd for one control period and advances the physics. cmd NULL: every joint safe.
+ * Joints whose command is invalid (unknown mode, NaN/inf, negative gain) go to the safe mode
+ * for this period and are counted. Returns the number of joints refused this period. */
+int hyq_sim_step(struct hyq_sim *sim, const hyq_cmd_t *cmd);
+
+/* The controller's view: joints and IMU with noise, t_us and seq of the current sample. */
+void hyq_sim_get_state(const struct hyq_sim *sim, hyq_state_t *state);
+/* Ground truth of the current sample (not for the controller). */
+void hyq_sim_get_truth(const struct hyq_sim *sim, hyq_sim_truth_t *truth);
+void hyq_sim_get_contacts(const struct hyq_sim *sim, hyq_sim_contacts_t *contacts);
+void hyq_sim_get_stats(const struct hyq_sim *sim, hyq_sim_stats_t *stats);
+const hyq_sim_config_t *hyq_sim_get_config(const struct hyq_sim *sim);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

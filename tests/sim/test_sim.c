@@ -1,0 +1,476 @@
+/* Unit tests of the simulation rig (sim_rig/sim.h, sim_rig/grade.h) through its C API. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "sim_rig/grade.h"
+#include "sim_rig/sim.h"
+
+#define G_M_S2 9.81
+
+/* ---- Independent kinematics, straight from the URDF joint origins --------------------- */
+typedef struct {
+    double m[3][3];
+} mat3;
+
+static mat3 mat_mul(mat3 a, mat3 b)
+{
+    mat3 r;
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            r.m[i][j] = a.m[i][0] * b.m[0][j] + a.m[i][1] * b.m[1][j] + a.m[i][2] * b.m[2][j];
+        }
+    }
+    return r;
+}
+
+static void mat_vec(mat3 a, const double v[3], double out[3])
+{
+    for (int i = 0; i < 3; ++i) {
+        out[i] = a.m[i][0] * v[0] + a.m[i][1] * v[1] + a.m[i][2] * v[2];
+    }
+}
+
+static mat3 rot_x(double t)
+{
+    mat3 r = {{{1, 0, 0}, {0, cos(t), -sin(t)}, {0, sin(t), cos(t)}}};
+    return r;
+}
+static mat3 rot_y(double t)
+{
+    mat3 r = {{{cos(t), 0, sin(t)}, {0, 1, 0}, {-sin(t), 0, cos(t)}}};
+    return r;
+}
+static mat3 rot_z(double t)
+{
+    mat3 r = {{{cos(t), -sin(t), 0}, {sin(t), cos(t), 0}, {0, 0, 1}}};
+    return r;
+}
+static mat3 rpy(double r, double p, double y)
+{
+    return mat_mul(rot_z(y), mat_mul(rot_y(p), rot_x(r)));
+}
+
+/* Foot centre in the trunk frame. URDF (locosim hyq.urdf): HAA origin (+-0.3735, +-0.207, 0)
+ * rpy (0, pi/2, pi) left / (0, pi/2, 0) right; HFE origin (0.08, 0, 0) rpy (+-pi/2, 0, 0)
+ * left/right; KFE origin (0.35, 0, 0); foot (0.341, 0, 0); every axis z. */
+static void urdf_foot_in_trunk(int leg, const double q[3], double out[3])
+{
+    const int front = leg == 0 || leg == 1, left = leg == 0 || leg == 2;
+    double p[3] = {front ? 0.3735 : -0.3735, left ? 0.207 : -0.207, 0.0};
+    mat3 R = mat_mul(rpy(0, M_PI / 2, left ? M_PI : 0.0), rot_z(q[0]));
+    const double hfe[3] = {0.08, 0, 0}, kfe[3] = {0.35, 0, 0}, foot[3] = {0.341, 0, 0};
+    double d[3];
+    mat_vec(R, hfe, d);
+    for (int i = 0; i < 3; ++i) {
+        p[i] += d[i];
+    }
+    R = mat_mul(R, mat_mul(rpy(left ? M_PI / 2 : -M_PI / 2, 0, 0), rot_z(q[1])));
+    mat_vec(R, kfe, d);
+    for (int i = 0; i < 3; ++i) {
+        p[i] += d[i];
+    }
+    R = mat_mul(R, rot_z(q[2]));
+    mat_vec(R, foot, d);
+    for (int i = 0; i < 3; ++i) {
+        out[i] = p[i] + d[i];
+    }
+}
+
+static mat3 quat_to_mat(const double q[4])
+{
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    mat3 r = {{{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
+               {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
+               {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}}};
+    return r;
+}
+
+/* ---- A standing controller of the test's own: PD on the standing pose plus an integral
+ * term that takes over the gravity load (so the joints end on the pose exactly). --------- */
+typedef struct {
+    double ki_nm_rad_s; /* 0: plain PD */
+    double kd_nm_s_rad;
+    double integral_nm[HYQ_N_JOINTS];
+} stand_ctl_t;
+
+static void stand_cmd(stand_ctl_t *c, const hyq_state_t *s, double dt_s, hyq_cmd_t *cmd)
+{
+    const double ki = c->ki_nm_rad_s;
+    memset(cmd, 0, sizeof *cmd);
+    cmd->seq = s->seq;
+    cmd->state_seq = s->seq;
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        const double q_des = hyq_stand_pose_rad(j);
+        c->integral_nm[j] += ki * (q_des - s->q_rad[j]) * dt_s;
+        cmd->mode[j] = HYQ_MODE_PD;
+        cmd->q_des_rad[j] = q_des;
+        cmd->kp_nm_rad[j] = 500.0;
+        cmd->kd_nm_s_rad[j] = c->kd_nm_s_rad;
+        cmd->tau_ff_nm[j] = c->integral_nm[j];
+    }
+}
+
+static hyq_sim_config_t quiet_config(void)
+{
+    hyq_sim_config_t c;
+    hyq_sim_config_default(&c);
+    c.noise_q_rad = c.noise_qd_rad_s = c.noise_tau_nm = 0.0;
+    c.noise_imu_angle_rad = c.noise_gyro_rad_s = c.noise_acc_m_s2 = 0.0;
+    return c;
+}
+
+static void test_total_mass(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    assert_non_null(sim);
+    hyq_sim_stats_t s;
+    hyq_sim_get_stats(sim, &s);
+    print_message("total mass %.4f kg (URDF 84.756)\n", s.total_mass_kg);
+    assert_true(fabs(s.total_mass_kg - 84.756) <= 0.001 * 84.756);
+    hyq_sim_destroy(sim);
+}
+
+static void test_config_check(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    char msg[128];
+    assert_int_equal(hyq_sim_config_check(&c, msg, sizeof msg), 0);
+    c.friction_mu = -1.0;
+    assert_int_equal(hyq_sim_config_check(&c, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "friction_mu"));
+    assert_null(hyq_sim_create(&c));
+    c = quiet_config();
+    c.contact_stiffness_n_m = NAN;
+    assert_int_equal(hyq_sim_config_check(&c, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "contact_stiffness_n_m"));
+}
+
+/* The start pose: joints read the standing pose, and ODE's feet sit where the test's own URDF
+ * chain puts them (signs and zeros of every joint). */
+static void test_start_pose_matches_urdf(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    c.start_x_m = 0.3;
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    hyq_state_t s;
+    hyq_sim_truth_t t;
+    hyq_sim_get_state(sim, &s);
+    hyq_sim_get_truth(sim, &t);
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        assert_true(fabs(s.q_rad[j] - hyq_stand_pose_rad(j)) < 1e-9);
+    }
+    assert_true(fabs(t.trunk_pos_m[0] - 0.3) < 1e-12);
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        double p[3];
+        urdf_foot_in_trunk(leg, &s.q_rad[3 * leg], p);
+        for (int i = 0; i < 3; ++i) {
+            assert_true(fabs(t.trunk_pos_m[i] + p[i] - t.foot_pos_m[3 * leg + i]) < 1e-9);
+        }
+        assert_true(fabs(t.foot_pos_m[3 * leg + 2] - 0.02175) < 1e-9); /* on the ground */
+    }
+    hyq_sim_destroy(sim);
+}
+
+static void test_standing(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    stand_ctl_t ctl = {1500.0, 10.0, {0}};
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    double fz_sum = 0.0, z_sum = 0.0, pen_max = 0.0;
+    int n = 0;
+    for (int k = 0; k < 4000; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stand_cmd(&ctl, &s, c.control_period_s, &cmd);
+        assert_int_equal(hyq_sim_step(sim, &cmd), 0);
+        if (k >= 3000) {
+            hyq_sim_stats_t ss;
+            hyq_sim_truth_t t;
+            hyq_sim_get_stats(sim, &ss);
+            hyq_sim_get_truth(sim, &t);
+            fz_sum += ss.contact_fz_sum_n;
+            z_sum += t.trunk_pos_m[2];
+            pen_max = fmax(pen_max, ss.foot_penetration_m);
+            ++n;
+        }
+    }
+    hyq_sim_stats_t ss;
+    hyq_sim_get_stats(sim, &ss);
+    const double fz = fz_sum / n, z = z_sum / n, mg = ss.total_mass_kg * G_M_S2;
+    /* Height from the URDF chain at the standing pose, trunk level, foot sphere on z = 0. */
+    double q[3], p[3];
+    for (int j = 0; j < 3; ++j) {
+        q[j] = hyq_stand_pose_rad(j);
+    }
+    urdf_foot_in_trunk(HYQ_LF, q, p);
+    const double z_pred = 0.02175 - p[2];
+    print_message("standing: sum Fz %.2f N vs m g %.2f N (%.3f %%); trunk z %.5f m, predicted "
+                  "%.5f m (%.2f mm); foot penetration %.3f mm\n",
+                  fz, mg, 100.0 * (fz - mg) / mg, z, z_pred, 1e3 * (z - z_pred), 1e3 * pen_max);
+    assert_true(fabs(fz - mg) <= 0.01 * mg);
+    assert_true(fabs(z - z_pred) <= 0.01);
+    assert_true(pen_max <= 0.002);
+
+    /* Foot positions from the measured angles and the trunk pose match ODE's (signs). */
+    hyq_sim_truth_t t;
+    hyq_sim_get_state(sim, &s);
+    hyq_sim_get_truth(sim, &t);
+    const mat3 R = quat_to_mat(t.trunk_quat_wxyz);
+    double worst = 0.0;
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        double pt[3], pw[3];
+        urdf_foot_in_trunk(leg, &s.q_rad[3 * leg], pt);
+        mat_vec(R, pt, pw);
+        for (int i = 0; i < 3; ++i) {
+            worst = fmax(worst, fabs(t.trunk_pos_m[i] + pw[i] - t.foot_pos_m[3 * leg + i]));
+        }
+    }
+    print_message("foot position, kinematics vs ODE: worst %.4f mm\n", 1e3 * worst);
+    assert_true(worst < 1e-4);
+    hyq_sim_destroy(sim);
+}
+
+static void test_drop(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    c.start_drop_m = 0.3;
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    /* Plain PD: an integral term fights itself once the feet land where the pose does not put
+     * them (the four legs close a loop through the ground). */
+    stand_ctl_t ctl = {0.0, 20.0, {0}};
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    hyq_sim_truth_t t;
+    double qd_max = 0.0, v_max = 0.0;
+    for (int k = 0; k < 6000; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stand_cmd(&ctl, &s, c.control_period_s, &cmd);
+        hyq_sim_step(sim, &cmd);
+        hyq_sim_get_state(sim, &s);
+        hyq_sim_get_truth(sim, &t);
+        for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+            assert_true(isfinite(s.q_rad[j]) && isfinite(s.qd_rad_s[j]));
+            qd_max = fmax(qd_max, fabs(s.qd_rad_s[j]));
+        }
+        for (int i = 0; i < 3; ++i) {
+            assert_true(isfinite(t.trunk_pos_m[i]));
+            v_max = fmax(v_max, fabs(t.trunk_vel_m_s[i]));
+        }
+    }
+    hyq_sim_stats_t ss;
+    hyq_sim_get_stats(sim, &ss);
+    double v_end = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        v_end = fmax(v_end, fmax(fabs(t.trunk_vel_m_s[i]), fabs(t.trunk_omega_rad_s[i])));
+    }
+    print_message("drop 0.3 m: max |qd| %.2f rad/s, max |v| %.3f m/s, after 6 s |v|,|w| < %.5f, "
+                  "trunk z %.4f (stand %.4f), max foot penetration %.2f mm\n",
+                  qd_max, v_max, v_end, t.trunk_pos_m[2], ss.stand_height_m,
+                  1e3 * ss.max_foot_penetration_m);
+    assert_true(qd_max < 30.0);
+    assert_true(v_max < 3.5); /* free fall from 0.3 m: 2.43 m/s */
+    assert_true(v_end < 0.01);
+    assert_true(fabs(t.trunk_pos_m[2] - ss.stand_height_m) < 0.03); /* PD sags under load */
+    hyq_sim_destroy(sim);
+}
+
+/* Open-loop diagonal stepping on PD, a deterministic command sequence. */
+static void stepping_cmd(const hyq_state_t *s, hyq_cmd_t *cmd)
+{
+    const double t = (double)s->t_us * 1e-6;
+    memset(cmd, 0, sizeof *cmd);
+    cmd->seq = s->seq;
+    cmd->state_seq = s->seq;
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        const int leg = j / 3, diag = leg == HYQ_LF || leg == HYQ_RH;
+        const double phase = sin(2.0 * M_PI * 1.5 * t + (diag ? 0.0 : M_PI));
+        const double lift = phase > 0.0 ? 0.3 * phase : 0.0;
+        double q = hyq_stand_pose_rad(j);
+        if (j % 3 == HYQ_KFE) {
+            q += hyq_is_front(leg) ? -lift : lift;
+        } else if (j % 3 == HYQ_HFE) {
+            q += hyq_is_front(leg) ? 0.5 * lift : -0.5 * lift;
+        }
+        cmd->mode[j] = HYQ_MODE_PD;
+        cmd->q_des_rad[j] = q;
+        cmd->kp_nm_rad[j] = 500.0;
+        cmd->kd_nm_s_rad[j] = 10.0;
+    }
+}
+
+static void run_stepping(hyq_sim_t *sim, int steps)
+{
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    for (int k = 0; k < steps; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stepping_cmd(&s, &cmd);
+        hyq_sim_step(sim, &cmd);
+    }
+}
+
+static void test_deterministic(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c;
+    hyq_sim_config_default(&c); /* noise on */
+    c.seed = 42;
+    c.start_x_jitter_m = 0.05;
+    c.obstacle_height_m = 0.11;
+    c.obstacle_distance_m = 0.6;
+    hyq_sim_t *a = hyq_sim_create(&c);
+    hyq_sim_t *b = hyq_sim_create(&c);
+    run_stepping(a, 10000);
+    run_stepping(b, 10000);
+    hyq_state_t sa, sb;
+    hyq_sim_truth_t ta, tb;
+    hyq_sim_get_state(a, &sa);
+    hyq_sim_get_state(b, &sb);
+    hyq_sim_get_truth(a, &ta);
+    hyq_sim_get_truth(b, &tb);
+    assert_int_equal(sa.t_us, 10000000);
+    assert_memory_equal(&sa, &sb, sizeof sa);
+    assert_memory_equal(&ta, &tb, sizeof ta);
+
+    c.seed = 43; /* another seed: other noise and another start */
+    hyq_sim_t *d = hyq_sim_create(&c);
+    hyq_sim_stats_t s1, s2;
+    hyq_sim_get_stats(a, &s1);
+    hyq_sim_get_stats(d, &s2);
+    assert_true(s1.start_x_m != s2.start_x_m);
+    assert_true(s1.start_x_m >= 0.0 && s1.start_x_m < 0.05);
+    run_stepping(d, 10);
+    hyq_sim_get_state(d, &sb);
+    hyq_sim_get_state(a, &sa);
+    assert_true(sb.q_rad[0] != sa.q_rad[0]);
+    hyq_sim_destroy(a);
+    hyq_sim_destroy(b);
+    hyq_sim_destroy(d);
+}
+
+static void test_refused_commands(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    hyq_sim_get_state(sim, &s);
+    stepping_cmd(&s, &cmd);
+    cmd.q_des_rad[1] = NAN;
+    cmd.mode[4] = 7;
+    cmd.kd_nm_s_rad[7] = INFINITY;
+    cmd.kp_nm_rad[8] = -5.0;
+    cmd.mode[10] = HYQ_MODE_TORQUE;
+    cmd.tau_ff_nm[10] = NAN;
+    cmd.q_des_rad[11] = NAN; /* ignored: torque mode uses tau_ff only */
+    cmd.mode[11] = HYQ_MODE_TORQUE;
+    assert_int_equal(hyq_sim_step(sim, &cmd), 5);
+    assert_int_equal(hyq_sim_step(sim, &cmd), 5);
+    hyq_sim_stats_t ss;
+    hyq_sim_get_stats(sim, &ss);
+    assert_int_equal(ss.refused_joint_cmds, 10);
+    hyq_sim_get_state(sim, &s);
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        assert_true(isfinite(s.q_rad[j]) && isfinite(s.tau_nm[j]));
+    }
+    hyq_sim_destroy(sim);
+}
+
+/* Measured torque = the valve's lag of the command, saturated at the limit. */
+static void test_valve_lag(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    hyq_cmd_t cmd;
+    memset(&cmd, 0, sizeof cmd);
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        cmd.mode[j] = HYQ_MODE_TORQUE;
+    }
+    cmd.tau_ff_nm[0] = 100.0;
+    cmd.tau_ff_nm[1] = 1000.0; /* saturates */
+    hyq_state_t s;
+    for (int k = 1; k <= 20; ++k) {
+        hyq_sim_step(sim, &cmd);
+        hyq_sim_get_state(sim, &s);
+        const double f = 1.0 - exp(-(double)k * c.control_period_s / c.valve_time_constant_s);
+        assert_true(fabs(s.tau_nm[0] - 100.0 * f) < 1e-9);
+        assert_true(fabs(s.tau_nm[1] - HYQ_TORQUE_LIMIT_NM * f) < 1e-9);
+        if (k == 5) {
+            print_message("valve: %.3f N m after one time constant (63.2 %% of 100)\n",
+                          s.tau_nm[0]);
+        }
+    }
+    hyq_sim_destroy(sim);
+}
+
+static void test_edge_clearance(void **st)
+{
+    (void)st;
+    const double c1[3] = {1.05, 0.1, 0.11};
+    assert_true(fabs(hyq_grade_sphere_edge_clearance(c1, 0.02, 1.0, 0.11, 0.5) - 0.03) < 1e-12);
+    const double c2[3] = {0.97, 0.0, 0.15}; /* 3 cm before, 4 cm above: 5 cm from the edge */
+    assert_true(fabs(hyq_grade_sphere_edge_clearance(c2, 0.02, 1.0, 0.11, 0.5) - 0.03) < 1e-12);
+    const double c3[3] = {1.0, 0.8, 0.11}; /* beyond the end of the edge, 0.3 m along y */
+    assert_true(fabs(hyq_grade_sphere_edge_clearance(c3, 0.0, 1.0, 0.11, 0.5) - 0.3) < 1e-12);
+}
+
+/* A robot standing still on flat ground: graded as not fallen; on a platform scene it has no
+ * feet on the platform, hence no success. */
+static void test_grade_standing(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    c.obstacle_height_m = 0.11;
+    c.obstacle_distance_m = 0.6;
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    hyq_grade_t g;
+    hyq_grade_init(&g, sim);
+    stand_ctl_t ctl = {1500.0, 10.0, {0}};
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    for (int k = 0; k < 500; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stand_cmd(&ctl, &s, c.control_period_s, &cmd);
+        hyq_sim_step(sim, &cmd);
+        hyq_grade_update(&g, sim);
+    }
+    assert_false(hyq_grade_fell(&g));
+    assert_int_equal(hyq_grade_feet_on_platform(&g), 0);
+    assert_false(hyq_grade_success(&g));
+    assert_true(g.max_abs_pitch_rad < 0.01 && g.max_abs_roll_rad < 0.01);
+    assert_int_equal(g.shank_contacts, 0);
+    assert_true(fabs(g.sim_time_s - 0.5) < 1e-9);
+    hyq_sim_destroy(sim);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_total_mass),
+        cmocka_unit_test(test_config_check),
+        cmocka_unit_test(test_start_pose_matches_urdf),
+        cmocka_unit_test(test_standing),
+        cmocka_unit_test(test_drop),
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_refused_commands),
+        cmocka_unit_test(test_valve_lag),
+        cmocka_unit_test(test_edge_clearance),
+        cmocka_unit_test(test_grade_standing),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
