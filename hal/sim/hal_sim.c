@@ -20,12 +20,13 @@ typedef struct {
     lcm_t *lcm;
     int own_lcm; /* 1: created by open, destroyed by close */
     lcm_subscription_t *sub;
-    hyq_state_t latest;   /* last accepted state */
-    int have_state;       /* latest is valid */
-    int fresh;            /* latest not yet returned by hal_read */
-    int64_t read_seq;     /* seq of the state last returned by hal_read (-1: none) */
-    int64_t read_t_us;    /* its time */
-    int64_t next_cmd_seq; /* for safe commands: one past the last seq sent */
+    hyq_state_t latest;    /* last accepted state */
+    int have_state;        /* latest is valid */
+    int fresh;             /* latest not yet returned by hal_read */
+    int64_t read_seq;      /* seq of the state last returned by hal_read (-1: none) */
+    int64_t read_t_us;     /* its time */
+    int64_t next_cmd_seq;  /* for safe commands: one past the last seq sent */
+    uint8_t cmd_buf[1024]; /* encoded HYQ_CMD (524 B): no allocation per period */
     hal_sim_counters_t n;
 } sim_ctx_t;
 
@@ -172,6 +173,9 @@ static int sim_wait(void *ctx, int64_t timeout_us)
         int64_t left_ms = (left_us + 999) / 1000;
         int rc = lcm_handle_timeout(c->lcm, left_ms > 1000000 ? 1000000 : (int)left_ms);
         if (rc < 0) {
+            if (errno == EINTR) {
+                return -EINTR; /* a signal (hyqctl's SIGTERM): let the caller look */
+            }
             c->n.lcm_errors++;
             return -EIO;
         }
@@ -226,7 +230,8 @@ static int publish_cmd(sim_ctx_t *c, const hyq_cmd_t *cmd)
     memcpy(m.tau_ff_nm, cmd->tau_ff_nm, sizeof m.tau_ff_nm);
     memcpy(m.kp_nm_rad, cmd->kp_nm_rad, sizeof m.kp_nm_rad);
     memcpy(m.kd_nm_s_rad, cmd->kd_nm_s_rad, sizeof m.kd_nm_s_rad);
-    if (hyq_joint_cmd_t_publish(c->lcm, HYQ_CH_CMD, &m) != 0) {
+    int len = hyq_joint_cmd_t_encode(c->cmd_buf, 0, (int)sizeof c->cmd_buf, &m);
+    if (len < 0 || lcm_publish(c->lcm, HYQ_CH_CMD, c->cmd_buf, (unsigned)len) != 0) {
         c->n.publish_errors++;
         return -EIO;
     }

@@ -1,0 +1,214 @@
+/* hyq-lcm-probe: the integration checks' eyes (and, with --feed, a fake robot) on one LCM.
+ *
+ *   hyq-lcm-probe --lcm URL --duration S [--feed] [--feed-for S]
+ *
+ * Listens to HYQ_EVENT, HYQ_STATUS and HYQ_CMD for S seconds of wall time. Prints each event as
+ * it comes ("event kind=K code=C leg=L text=..."), then a summary:
+ *   status n=N ctl_state=S running=R speed=V step_height=H reflex=X adapt=A
+ *   cmd n=N pd_seen=P last_all_safe=Z last_state_seq=Q
+ *   state n=N
+ * --feed: be a lockstep robot standing still at the stand pose: publish state k+1 when the
+ * command answering state k arrives, or after 20 ms without one (so a controller that starts
+ * late, or misses a message, still gets a stream). --feed-for S: stop feeding after S seconds
+ * (the lost-stream check) but keep listening. Malformed messages are counted and dropped. */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <lcm/lcm.h>
+
+#include "firmware/hyq_model.h"
+#include "hyq_ctl_status_t.h"
+#include "hyq_event_t.h"
+#include "hyq_joint_cmd_t.h"
+#include "hyq_robot_state_t.h"
+#include "lcm_types/hyq_channels.h"
+
+enum { FEED_RESEND_US = 20000 };
+
+typedef struct {
+    lcm_t *lcm;
+    int feed;
+    int64_t seq;     /* last state fed */
+    int64_t sent_us; /* when it was fed */
+    int64_t n_status, n_cmd, n_event, n_state, malformed;
+    int pd_seen;
+    int last_all_safe;
+    int64_t last_state_seq;
+    hyq_ctl_status_t last_status;
+} probe_t;
+
+static int64_t mono_us(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static void feed_state(probe_t *p)
+{
+    hyq_robot_state_t m;
+    memset(&m, 0, sizeof m);
+    p->seq++;
+    m.seq = p->seq;
+    m.utime = p->seq * 1000; /* 1 kHz simulated clock */
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        m.q_rad[j] = hyq_stand_pose_rad(j);
+    }
+    m.imu_quat_wxyz[0] = 1.0;
+    m.imu_acc_m_s2[2] = 9.81;
+    if (hyq_robot_state_t_publish(p->lcm, HYQ_CH_STATE, &m) != 0) {
+        fprintf(stderr, "hyq-lcm-probe: publishing %s failed\n", HYQ_CH_STATE);
+    }
+    p->sent_us = mono_us();
+}
+
+static int exact_len(const lcm_recv_buf_t *rbuf)
+{
+    return rbuf->data_size > 1000000 ? -1 : (int)rbuf->data_size;
+}
+
+static void on_event(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
+{
+    (void)ch;
+    probe_t *p = user;
+    hyq_event_t m;
+    int len = exact_len(rbuf);
+    if (len < 0 || hyq_event_t_decode(rbuf->data, 0, len, &m) != len) {
+        p->malformed++;
+        return;
+    }
+    p->n_event++;
+    char text[sizeof m.text + 1];
+    memcpy(text, m.text, sizeof m.text);
+    text[sizeof m.text] = '\0';
+    printf("event kind=%d code=%d leg=%d text=%s\n", m.kind, m.code, m.leg, text);
+    fflush(stdout);
+}
+
+static void on_status(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
+{
+    (void)ch;
+    probe_t *p = user;
+    int len = exact_len(rbuf);
+    if (len < 0 || hyq_ctl_status_t_decode(rbuf->data, 0, len, &p->last_status) != len) {
+        p->malformed++;
+        return;
+    }
+    p->n_status++;
+}
+
+static void on_cmd(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
+{
+    (void)ch;
+    probe_t *p = user;
+    hyq_joint_cmd_t m;
+    int len = exact_len(rbuf);
+    if (len < 0 || hyq_joint_cmd_t_decode(rbuf->data, 0, len, &m) != len) {
+        p->malformed++;
+        return;
+    }
+    p->n_cmd++;
+    int all_safe = 1;
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        if (m.mode[j] != HYQ_JOINT_CMD_T_MODE_SAFE) {
+            all_safe = 0;
+        }
+        if (m.mode[j] == HYQ_JOINT_CMD_T_MODE_PD) {
+            p->pd_seen = 1;
+        }
+    }
+    p->last_all_safe = all_safe;
+    p->last_state_seq = m.state_seq;
+    if (p->feed && m.state_seq == p->seq) {
+        feed_state(p); /* lockstep: the answer to the last state steps the "robot" */
+    }
+}
+
+static void on_state(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
+{
+    (void)rbuf;
+    (void)ch;
+    probe_t *p = user;
+    p->n_state++;
+}
+
+int main(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"lcm", required_argument, NULL, 'l'},
+        {"duration", required_argument, NULL, 'd'},
+        {"feed", no_argument, NULL, 'f'},
+        {"feed-for", required_argument, NULL, 'F'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *url = NULL;
+    double duration_s = 0.0, feed_for_s = INFINITY;
+    probe_t p;
+    memset(&p, 0, sizeof p);
+    int ch;
+    while ((ch = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
+        switch (ch) {
+        case 'l': url = optarg; break;
+        case 'd': duration_s = strtod(optarg, NULL); break;
+        case 'f': p.feed = 1; break;
+        case 'F': feed_for_s = strtod(optarg, NULL); break;
+        default:
+            fprintf(stderr,
+                    "usage: hyq-lcm-probe --lcm URL --duration S [--feed] [--feed-for S]\n");
+            return 2;
+        }
+    }
+    if (url == NULL || !(duration_s > 0.0)) {
+        fprintf(stderr, "hyq-lcm-probe: --lcm URL and --duration S > 0 are required\n");
+        return 2;
+    }
+    p.lcm = lcm_create(url);
+    if (p.lcm == NULL) {
+        fprintf(stderr, "hyq-lcm-probe: lcm_create(%s) failed\n", url);
+        return 1;
+    }
+    if (!lcm_subscribe(p.lcm, HYQ_CH_EVENT, on_event, &p) ||
+        !lcm_subscribe(p.lcm, HYQ_CH_STATUS, on_status, &p) ||
+        !lcm_subscribe(p.lcm, HYQ_CH_CMD, on_cmd, &p) ||
+        !lcm_subscribe(p.lcm, HYQ_CH_STATE, on_state, &p)) {
+        fprintf(stderr, "hyq-lcm-probe: lcm_subscribe failed\n");
+        return 1;
+    }
+    int64_t t0 = mono_us();
+    int64_t t_end = t0 + (int64_t)(duration_s * 1e6);
+    int64_t t_feed_end = isfinite(feed_for_s) ? t0 + (int64_t)(feed_for_s * 1e6) : INT64_MAX;
+    if (p.feed) {
+        feed_state(&p);
+    }
+    while (mono_us() < t_end) {
+        if (lcm_handle_timeout(p.lcm, 5) < 0) {
+            fprintf(stderr, "hyq-lcm-probe: lcm_handle_timeout failed\n");
+            return 1;
+        }
+        int64_t now = mono_us();
+        if (p.feed && now >= t_feed_end) {
+            p.feed = 0;
+            printf("feed stopped at seq=%lld\n", (long long)p.seq);
+            fflush(stdout);
+        }
+        if (p.feed && now - p.sent_us > FEED_RESEND_US) {
+            feed_state(&p);
+        }
+    }
+    const hyq_ctl_status_t *s = &p.last_status;
+    printf("status n=%lld ctl_state=%d running=%d speed=%.6g step_height=%.6g reflex=%d "
+           "adapt=%d\n",
+           (long long)p.n_status, s->ctl_state, s->gait_running, s->speed_m_s, s->step_height_m,
+           s->reflex_enabled, s->adapt_enabled);
+    printf("cmd n=%lld pd_seen=%d last_all_safe=%d last_state_seq=%lld\n", (long long)p.n_cmd,
+           p.pd_seen, p.last_all_safe, (long long)p.last_state_seq);
+    printf("state n=%lld fed=%lld malformed=%lld events=%lld\n", (long long)p.n_state,
+           (long long)p.seq, (long long)p.malformed, (long long)p.n_event);
+    lcm_destroy(p.lcm);
+    return 0;
+}

@@ -1,0 +1,148 @@
+/* hyq-gait: publishes one operator gait command (hyq_gait_cmd_t on HYQ_GAIT_CMD) for hyqctl.
+ *
+ *   hyq-gait start|stop|set [--speed M/S] [--step-height M] [--step-length M] [--frequency HZ]
+ *                           [--reflex on|off] [--adapt on|off] [--lcm URL]
+ *
+ * Only the syntax is checked here. The ranges are the controller's (its config sets them), so
+ * any number, even nan or 5 m/s, is sent as given: hyqctl refuses what is out of its range with
+ * a KIND_CMD_REFUSED event on HYQ_EVENT that names the field, and changes nothing. */
+#include <errno.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <lcm/lcm.h>
+
+#include "hyq_gait_cmd_t.h"
+#include "lcm_types/hyq_channels.h"
+
+enum { EXIT_USAGE = 2 };
+
+static void usage(FILE *f)
+{
+    fputs("usage: hyq-gait start|stop|set [--speed M/S] [--step-height M] [--step-length M]\n"
+          "                [--frequency HZ] [--reflex on|off] [--adapt on|off] [--lcm URL]\n"
+          "  start: begin trotting (from idle); stop: stand (also leaves the safe state);\n"
+          "  set: only change the given parameters. --step-length 0: derived from the speed.\n"
+          "  --lcm URL: default " HYQ_LCM_DEFAULT_URL " (this host only)\n"
+          "  The controller checks the ranges; watch HYQ_EVENT for GAIT_CHANGED or CMD_REFUSED.\n",
+          f);
+}
+
+/* Any number strtod reads, the whole argument (nan and inf included: the controller judges). */
+static int parse_number(const char *opt, const char *s, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno == ERANGE || end == s || *end != '\0') {
+        fprintf(stderr, "hyq-gait: %s '%s': not a number\n", opt, s);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int parse_onoff(const char *opt, const char *s, int8_t *out)
+{
+    if (strcmp(s, "on") == 0 || strcmp(s, "1") == 0) {
+        *out = 1;
+    } else if (strcmp(s, "off") == 0 || strcmp(s, "0") == 0) {
+        *out = 0;
+    } else {
+        fprintf(stderr, "hyq-gait: %s '%s': expected on or off\n", opt, s);
+        return -1;
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"speed", required_argument, NULL, 's'},
+        {"step-height", required_argument, NULL, 'H'},
+        {"step-length", required_argument, NULL, 'L'},
+        {"frequency", required_argument, NULL, 'f'},
+        {"reflex", required_argument, NULL, 'r'},
+        {"adapt", required_argument, NULL, 'a'},
+        {"lcm", required_argument, NULL, 'l'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    hyq_gait_cmd_t m;
+    memset(&m, 0, sizeof m);
+    const char *url = HYQ_LCM_DEFAULT_URL;
+    int ch, bad = 0;
+    opterr = 0;
+    while ((ch = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
+        const char *opt = argv[optind - 1];
+        switch (ch) {
+        case 's':
+            bad |= parse_number(opt, optarg, &m.speed_m_s);
+            m.set_mask |= HYQ_GAIT_CMD_T_SET_SPEED;
+            break;
+        case 'H':
+            bad |= parse_number(opt, optarg, &m.step_height_m);
+            m.set_mask |= HYQ_GAIT_CMD_T_SET_STEP_HEIGHT;
+            break;
+        case 'L':
+            bad |= parse_number(opt, optarg, &m.step_length_m);
+            m.set_mask |= HYQ_GAIT_CMD_T_SET_STEP_LENGTH;
+            break;
+        case 'f':
+            bad |= parse_number(opt, optarg, &m.frequency_hz);
+            m.set_mask |= HYQ_GAIT_CMD_T_SET_FREQUENCY;
+            break;
+        case 'r':
+            bad |= parse_onoff(opt, optarg, &m.reflex_enable);
+            m.set_mask |= HYQ_GAIT_CMD_T_SET_REFLEX;
+            break;
+        case 'a':
+            bad |= parse_onoff(opt, optarg, &m.adapt_enable);
+            m.set_mask |= HYQ_GAIT_CMD_T_SET_ADAPT;
+            break;
+        case 'l': url = optarg; break;
+        case 'h': usage(stdout); return 0;
+        default:
+            fprintf(stderr, "hyq-gait: %s '%s'\n", optopt ? "missing value for" : "unknown option",
+                    opt);
+            bad = 1;
+        }
+    }
+    if (optind != argc - 1) {
+        fprintf(stderr, "hyq-gait: expected one of start, stop, set\n");
+        bad = 1;
+    } else if (strcmp(argv[optind], "start") == 0) {
+        m.action = HYQ_GAIT_CMD_T_ACTION_START;
+    } else if (strcmp(argv[optind], "stop") == 0) {
+        m.action = HYQ_GAIT_CMD_T_ACTION_STOP;
+    } else if (strcmp(argv[optind], "set") == 0) {
+        m.action = HYQ_GAIT_CMD_T_ACTION_NONE;
+    } else {
+        fprintf(stderr, "hyq-gait: '%s': expected start, stop or set\n", argv[optind]);
+        bad = 1;
+    }
+    if (bad) {
+        usage(stderr);
+        return EXIT_USAGE;
+    }
+    struct timespec ts;
+    if (clock_gettime(CLOCK_REALTIME, &ts) != 0) {
+        perror("hyq-gait: clock_gettime");
+        return 1;
+    }
+    m.utime = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+    lcm_t *lcm = lcm_create(url);
+    if (lcm == NULL) {
+        fprintf(stderr, "hyq-gait: lcm_create(%s) failed\n", url);
+        return 1;
+    }
+    int rc = hyq_gait_cmd_t_publish(lcm, HYQ_CH_GAIT_CMD, &m);
+    if (rc != 0) {
+        fprintf(stderr, "hyq-gait: publishing on %s failed\n", HYQ_CH_GAIT_CMD);
+    }
+    lcm_destroy(lcm);
+    return rc == 0 ? 0 : 1;
+}
