@@ -1,3 +1,4 @@
 # Unit tests of the gait modules cpg_, contact_, reflex_ (firmware/README.md). Each test links
 # its module's source directly rather than libhyqfw, so a module is tested on its own.
 $(eval $(call hyq_test,test_reflex,tests/fw_gait/test_reflex.c firmware/reflex.c,,))
+$(eval $(call hyq_test,test_contact,tests/fw_gait/test_contact.c firmware/contact.c,,))

@@ -1,0 +1,138 @@
+#include "firmware/contact.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define CONTACT_PI     3.14159265358979323846
+#define CONTACT_DEG(d) ((d) * (CONTACT_PI / 180.0))
+
+static int refuse(char *err, size_t n, const char *what)
+{
+    if (err && n) {
+        snprintf(err, n, "%s", what);
+    }
+    return -EINVAL;
+}
+
+void contact_default_config(contact_config_t *cfg)
+{
+    cfg->td_force_n = 50.0;
+    cfg->td_alpha_min_rad = -CONTACT_PI / 2.0;
+    cfg->td_alpha_max_rad = CONTACT_PI / 2.0;
+    cfg->td_min_samples = 2;
+    cfg->impact_force_n = 40.0;
+    cfg->impact_alpha_min_rad = CONTACT_PI / 2.0;
+    cfg->beta_hi_rad = CONTACT_DEG(120.0);
+    cfg->beta_lo_rad = CONTACT_DEG(-150.0);
+    cfg->impact_min_samples = 2;
+    cfg->liftoff_blank_s = 0.05;
+}
+
+int contact_check_config(const contact_config_t *c, char *err, size_t n)
+{
+    if (!c) {
+        return refuse(err, n, "contact config: NULL");
+    }
+    if (!(isfinite(c->td_force_n) && c->td_force_n > 0.0)) {
+        return refuse(err, n, "contact td_force_n: must be finite and > 0");
+    }
+    if (!(isfinite(c->td_alpha_min_rad) && c->td_alpha_min_rad >= -CONTACT_PI)) {
+        return refuse(err, n, "contact td_alpha_min_rad: must be >= -pi");
+    }
+    if (!(isfinite(c->td_alpha_max_rad) && c->td_alpha_max_rad > c->td_alpha_min_rad)) {
+        return refuse(err, n, "contact td_alpha_max_rad: must be > td_alpha_min_rad");
+    }
+    if (c->td_min_samples < 1) {
+        return refuse(err, n, "contact td_min_samples: must be >= 1");
+    }
+    if (!(isfinite(c->impact_force_n) && c->impact_force_n > 0.0)) {
+        return refuse(err, n, "contact impact_force_n: must be finite and > 0");
+    }
+    if (!(isfinite(c->impact_alpha_min_rad) && c->impact_alpha_min_rad >= 0.0 &&
+          c->impact_alpha_min_rad < CONTACT_PI)) {
+        return refuse(err, n, "contact impact_alpha_min_rad: must be in [0, pi)");
+    }
+    if (c->td_alpha_max_rad > c->impact_alpha_min_rad) {
+        return refuse(err, n,
+                      "contact td_alpha_max_rad: must be <= impact_alpha_min_rad (the touchdown "
+                      "and reflex areas must not overlap)");
+    }
+    if (!(isfinite(c->beta_hi_rad) && c->beta_hi_rad > 0.0 && c->beta_hi_rad <= CONTACT_PI)) {
+        return refuse(err, n, "contact beta_hi_rad: must be in (0, pi]");
+    }
+    if (!(isfinite(c->beta_lo_rad) && c->beta_lo_rad >= -CONTACT_PI && c->beta_lo_rad < 0.0)) {
+        return refuse(err, n, "contact beta_lo_rad: must be in [-pi, 0)");
+    }
+    if (c->impact_min_samples < 1) {
+        return refuse(err, n, "contact impact_min_samples: must be >= 1");
+    }
+    if (!(isfinite(c->liftoff_blank_s) && c->liftoff_blank_s >= 0.0)) {
+        return refuse(err, n, "contact liftoff_blank_s: must be finite and >= 0");
+    }
+    return 0;
+}
+
+int contact_init(contact_t *s, const contact_config_t *cfg, char *err, size_t n)
+{
+    memset(s, 0, sizeof *s);
+    contact_default_config(&s->cfg);
+    int rc = contact_check_config(cfg, err, n);
+    if (rc == 0) {
+        s->cfg = *cfg;
+    }
+    return rc;
+}
+
+int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, double dt_s)
+{
+    memset(out, 0, sizeof *out);
+    int ok = isfinite(dt_s) && dt_s > 0.0;
+    const contact_config_t *c = &s->cfg;
+    for (int i = 0; i < HYQ_N_LEGS; i++) {
+        int swing = in->swing[i] != 0;
+        if (swing && !s->was_swing[i]) { /* a new swing: restart the clock and the latch */
+            s->swing_time_s[i] = 0.0;
+            s->impact_latched[i] = 0;
+            s->td_count[i] = s->impact_count[i] = 0;
+        } else if (swing && ok) {
+            s->swing_time_s[i] += dt_s;
+        }
+        s->was_swing[i] = swing;
+
+        double fx = in->grf_n[i][0], fz = in->grf_n[i][2], a = in->alpha_rad[i];
+        int valid = ok && swing && in->grf_valid[i] && isfinite(fx) && isfinite(fz) && isfinite(a);
+        if (!valid) {
+            s->td_count[i] = s->impact_count[i] = 0;
+            continue;
+        }
+        double beta = atan2(fz, fx);
+        out->beta_rad[i] = beta;
+
+        int td_win = a > c->td_alpha_min_rad && a < c->td_alpha_max_rad;
+        out->td_window[i] = td_win;
+        s->td_count[i] = (td_win && fz > c->td_force_n) ? s->td_count[i] + 1 : 0;
+        if (s->td_count[i] >= c->td_min_samples) {
+            out->touchdown[i] = 1;
+            s->td_count[i] = 0;
+        }
+
+        /* Blanking measured from the first swing tick (swing time 0 there); the 1 ns slack
+         * keeps a window of N ticks from depending on how dt sums up. */
+        int imp_win =
+            a > c->impact_alpha_min_rad && s->swing_time_s[i] >= c->liftoff_blank_s - 1e-9;
+        out->impact_window[i] = imp_win;
+        double fxz2 = fx * fx + fz * fz;
+        int frontal = beta > c->beta_hi_rad || beta < c->beta_lo_rad;
+        int hit = imp_win && !s->impact_latched[i] &&
+                  fxz2 > c->impact_force_n * c->impact_force_n && frontal;
+        s->impact_count[i] = hit ? s->impact_count[i] + 1 : 0;
+        if (s->impact_count[i] >= c->impact_min_samples) {
+            out->impact[i] = 1;
+            s->impact_latched[i] = 1;
+            s->impact_count[i] = 0;
+        }
+    }
+    return ok ? 0 : -EINVAL;
+}

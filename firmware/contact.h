@@ -1,0 +1,76 @@
+/* contact: touchdown and frontal-impact detection per leg from the estimated ground reaction
+ * force (Focchi et al., section 2 and Fig. 2 left).
+ *
+ * Frame: horizontal frame (x forward, z up). The force is the one of the environment on the
+ * foot (a frontal hit pushes back: Fx < 0; the ground pushes up: Fz > 0).
+ *
+ * Only swing legs are examined; alpha is the CPG phase (cpg_: angle of the foot reference
+ * about the ellipse centre from +x; the swing runs from about pi over the apex pi/2 to 0).
+ *   touchdown: td_alpha_min < alpha < td_alpha_max (the descending side) and Fz > td_force_n
+ *   impact:    alpha > impact_alpha_min (the ascending swing, before the apex),
+ *              |(Fx, Fz)| > impact_force_n and beta = atan2(Fz, Fx) > beta_hi or < beta_lo,
+ *              and at least liftoff_blank_s since the swing started (the lift-off transient
+ *              reads 75-108 N in swing and gave false reflexes in the prototype).
+ * td_alpha_max <= impact_alpha_min is enforced, so the two areas never overlap. Defaults:
+ * touchdown in (-pi/2, pi/2), the whole descending semi-ellipse of the paper's Fig. 2, so a
+ * foot that finds no ground at z = 0 (step down) still gets a touchdown below the centre line;
+ * set td_alpha_min_rad = 0 for the strict "descending half of the swing above the centre".
+ * Each condition must hold for min_samples consecutive valid samples (debounce); an invalid
+ * sample resets the counts. One impact per swing at most (latched until the next swing).
+ * Boundaries are open: alpha exactly on a limit, force exactly on a threshold, beta exactly
+ * on beta_hi/beta_lo do not detect. Pure: no I/O, no globals, no allocation. */
+#ifndef CONTACT_H
+#define CONTACT_H
+
+#include <stddef.h>
+
+#include "firmware/hyq_model.h"
+
+typedef struct {
+    double td_force_n;           /* > 0 (default 50 N, locosim)                                */
+    double td_alpha_min_rad;     /* >= -pi (default -pi/2)                                     */
+    double td_alpha_max_rad;     /* > min, <= impact_alpha_min_rad (default pi/2)              */
+    int td_min_samples;          /* >= 1 (default 2)                                           */
+    double impact_force_n;       /* > 0 (default 40 N)                                         */
+    double impact_alpha_min_rad; /* in [0, pi) (default pi/2)                                */
+    double beta_hi_rad;          /* in (0, pi] (default 120 deg)                               */
+    double beta_lo_rad;          /* in [-pi, 0) (default -150 deg; the prototype's friction   */
+                                 /*  gave -120..-145 deg: lower it to about -115 deg there)    */
+    int impact_min_samples;      /* >= 1 (default 2)                                           */
+    double liftoff_blank_s;      /* >= 0 (default 0.05 s)                                      */
+} contact_config_t;
+
+typedef struct {
+    double alpha_rad[HYQ_N_LEGS]; /* CPG phase per leg                                   */
+    int swing[HYQ_N_LEGS];        /* CPG says swing                                      */
+    double grf_n[HYQ_N_LEGS][3];  /* force on the foot, horizontal frame (x, y, z)       */
+    int grf_valid[HYQ_N_LEGS];    /* estimate usable (joints healthy, Jacobian regular)  */
+} contact_in_t;
+
+typedef struct {
+    int touchdown[HYQ_N_LEGS];     /* touchdown confirmed this tick (feed cpg_in_t.touchdown) */
+    int impact[HYQ_N_LEGS];        /* frontal impact confirmed this tick (reflex trigger)     */
+    double beta_rad[HYQ_N_LEGS];   /* atan2(Fz, Fx) of this sample (0 if invalid)          */
+    int td_window[HYQ_N_LEGS];     /* leg is in the touchdown area now                     */
+    int impact_window[HYQ_N_LEGS]; /* leg is in the reflex area now (after blanking)     */
+} contact_out_t;
+
+typedef struct {
+    contact_config_t cfg;
+    int was_swing[HYQ_N_LEGS];
+    double swing_time_s[HYQ_N_LEGS]; /* time since the swing started */
+    int td_count[HYQ_N_LEGS];
+    int impact_count[HYQ_N_LEGS];
+    int impact_latched[HYQ_N_LEGS];
+} contact_t;
+
+void contact_default_config(contact_config_t *cfg);
+/* 0 if valid; -EINVAL and err names the field otherwise. err may be NULL. */
+int contact_check_config(const contact_config_t *cfg, char *err, size_t n);
+/* 0 or -EINVAL (state initialised with the defaults then). */
+int contact_init(contact_t *s, const contact_config_t *cfg, char *err, size_t n);
+/* One tick. dt_s (> 0, finite) advances the blanking clocks; if it is not, nothing is
+ * detected this tick, out is all zero and -EINVAL is returned. */
+int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, double dt_s);
+
+#endif

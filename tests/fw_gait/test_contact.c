@@ -1,0 +1,352 @@
+/* contact_: touchdown and frontal-impact areas at and around every boundary (alpha 0, +-90,
+ * 180 deg; beta 120, -150 deg; force thresholds), debounce, lift-off blanking, one impact per
+ * swing, no overlap of the two areas, refusals. */
+#include <errno.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "firmware/contact.h"
+
+#define PI  3.14159265358979323846
+#define DEG (PI / 180.0)
+#define DT  1e-3
+
+static contact_config_t cfg_with(int td_samples, int imp_samples, double blank_s)
+{
+    contact_config_t c;
+    contact_default_config(&c);
+    c.td_min_samples = td_samples;
+    c.impact_min_samples = imp_samples;
+    c.liftoff_blank_s = blank_s;
+    return c;
+}
+
+static contact_t make(const contact_config_t *c)
+{
+    contact_t s;
+    assert_int_equal(contact_init(&s, c, NULL, 0), 0);
+    return s;
+}
+
+/* One tick with leg 0 (LF) in swing at alpha_deg, force (fx, 0, fz); other legs in stance. */
+static contact_out_t tick(contact_t *s, double alpha_rad, double fx, double fz)
+{
+    contact_in_t in;
+    memset(&in, 0, sizeof in);
+    in.alpha_rad[0] = alpha_rad;
+    in.swing[0] = 1;
+    in.grf_n[0][0] = fx;
+    in.grf_n[0][2] = fz;
+    in.grf_valid[0] = 1;
+    for (int i = 1; i < HYQ_N_LEGS; i++) { /* stance legs loaded: must never detect */
+        in.alpha_rad[i] = alpha_rad;
+        in.grf_n[i][0] = fx;
+        in.grf_n[i][2] = fz;
+        in.grf_valid[i] = 1;
+    }
+    contact_out_t o;
+    assert_int_equal(contact_step(s, &in, &o, DT), 0);
+    for (int i = 1; i < HYQ_N_LEGS; i++) {
+        assert_false(o.touchdown[i] || o.impact[i]);
+    }
+    return o;
+}
+
+/* Fresh detector, leg 0 in swing, single-sample detection, no blanking. */
+static int td_at(double alpha_rad, double fz)
+{
+    contact_config_t c = cfg_with(1, 1, 0.0);
+    contact_t s = make(&c);
+    return tick(&s, alpha_rad, 0.0, fz).touchdown[0];
+}
+
+static int impact_at(double alpha_rad, double fx, double fz)
+{
+    contact_config_t c = cfg_with(1, 1, 0.0);
+    contact_t s = make(&c);
+    return tick(&s, alpha_rad, fx, fz).impact[0];
+}
+
+static void test_touchdown_alpha_boundaries(void **unused)
+{
+    (void)unused;
+    const double e = 0.01 * DEG, f = 200.0;
+    /* upper end: the apex */
+    assert_false(td_at(90 * DEG, f));
+    assert_true(td_at(90 * DEG - e, f));
+    assert_false(td_at(90 * DEG + e, f));
+    /* zero: inside the default area (-90, 90) */
+    assert_true(td_at(0.0, f));
+    assert_true(td_at(e, f));
+    assert_true(td_at(-e, f));
+    /* lower end of the default area */
+    assert_false(td_at(-90 * DEG, f));
+    assert_true(td_at(-90 * DEG + e, f));
+    assert_false(td_at(-90 * DEG - e, f));
+    /* rear half: never */
+    assert_false(td_at(180 * DEG, f));
+    assert_false(td_at(135 * DEG, f));
+    assert_false(td_at(-135 * DEG, f));
+
+    /* The strict "above the centre line" area (0, 90): alpha = 0 is outside. */
+    contact_config_t c = cfg_with(1, 1, 0.0);
+    c.td_alpha_min_rad = 0.0;
+    contact_t s = make(&c);
+    assert_false(tick(&s, 0.0, 0.0, f).touchdown[0]);
+    assert_false(tick(&s, -e, 0.0, f).touchdown[0]);
+    assert_true(tick(&s, e, 0.0, f).touchdown[0]);
+}
+
+static void test_touchdown_force_threshold(void **unused)
+{
+    (void)unused;
+    contact_config_t c;
+    contact_default_config(&c);
+    double th = c.td_force_n;
+    assert_false(td_at(45 * DEG, th));
+    assert_true(td_at(45 * DEG, th + 0.01));
+    assert_false(td_at(45 * DEG, th - 0.01));
+    assert_false(td_at(45 * DEG, -500.0)); /* pulled down: not a ground contact */
+}
+
+static void test_touchdown_debounce(void **unused)
+{
+    (void)unused;
+    contact_config_t c = cfg_with(3, 1, 0.0);
+    contact_t s = make(&c);
+    assert_false(tick(&s, 45 * DEG, 0, 100).touchdown[0]);
+    assert_false(tick(&s, 44 * DEG, 0, 100).touchdown[0]);
+    assert_false(tick(&s, 43 * DEG, 0, 10).touchdown[0]); /* a gap restarts the count */
+    assert_false(tick(&s, 42 * DEG, 0, 100).touchdown[0]);
+    assert_false(tick(&s, 41 * DEG, 0, 100).touchdown[0]);
+    assert_true(tick(&s, 40 * DEG, 0, 100).touchdown[0]);
+    /* invalid sample in between resets too */
+    contact_t s2 = make(&c);
+    tick(&s2, 45 * DEG, 0, 100);
+    tick(&s2, 45 * DEG, 0, 100);
+    contact_in_t in;
+    memset(&in, 0, sizeof in);
+    in.swing[0] = 1;
+    in.alpha_rad[0] = 45 * DEG;
+    in.grf_n[0][2] = 100;
+    in.grf_valid[0] = 0;
+    contact_out_t o;
+    contact_step(&s2, &in, &o, DT);
+    assert_false(o.touchdown[0]);
+    assert_false(tick(&s2, 45 * DEG, 0, 100).touchdown[0]);
+    assert_false(tick(&s2, 45 * DEG, 0, 100).touchdown[0]);
+    assert_true(tick(&s2, 45 * DEG, 0, 100).touchdown[0]);
+}
+
+static void test_impact_alpha_boundaries(void **unused)
+{
+    (void)unused;
+    const double e = 0.01 * DEG;
+    /* frontal push, beta = 180 deg */
+    assert_false(impact_at(90 * DEG, -200, 0));
+    assert_true(impact_at(90 * DEG + e, -200, 0));
+    assert_false(impact_at(90 * DEG - e, -200, 0));
+    assert_true(impact_at(180 * DEG, -200, 0));
+    assert_true(impact_at(180 * DEG - e, -200, 0));
+    assert_false(impact_at(-180 * DEG + e, -200, 0)); /* rear, below the centre line */
+    assert_false(impact_at(0.0, -200, 0));
+    assert_false(impact_at(45 * DEG, -200, 0));
+}
+
+static void test_impact_beta_boundaries(void **unused)
+{
+    (void)unused;
+    const double a = 135 * DEG, f = 100.0, e = 0.01 * DEG;
+    /* around 120 deg */
+    assert_true(impact_at(a, f * cos(120 * DEG + e), f * sin(120 * DEG + e)));
+    assert_false(impact_at(a, f * cos(120 * DEG - e), f * sin(120 * DEG - e)));
+    /* around -150 deg */
+    assert_true(impact_at(a, f * cos(-150 * DEG - e), f * sin(-150 * DEG - e)));
+    assert_false(impact_at(a, f * cos(-150 * DEG + e), f * sin(-150 * DEG + e)));
+    /* between -150 and 120 the long way round: not frontal */
+    assert_false(impact_at(a, 0, f));          /* 90: pushed up */
+    assert_false(impact_at(a, f, 0));          /* 0: pushed forward */
+    assert_false(impact_at(a, -f, -0.58 * f)); /* beta -149.9 deg: just not beyond -150 */
+    /* exactly on the limit: open boundary. Configure beta_hi to the beta of the force used. */
+    contact_config_t c = cfg_with(1, 1, 0.0);
+    double fx = -60.0, fz = 80.0;
+    c.beta_hi_rad = atan2(fz, fx);
+    contact_t s = make(&c);
+    assert_false(tick(&s, a, fx, fz).impact[0]);
+    c.beta_hi_rad = atan2(80.0, 60.0); /* 53 deg: now 127 deg is beyond it */
+    s = make(&c);
+    assert_true(tick(&s, a, fx, fz).impact[0]);
+    c = cfg_with(1, 1, 0.0);
+    fx = -80.0;
+    fz = -45.0;
+    c.beta_lo_rad = atan2(fz, fx);
+    s = make(&c);
+    assert_false(tick(&s, a, fx, fz).impact[0]);
+    /* The prototype's friction case: beta -135 deg; detected only with beta_lo lowered. */
+    assert_false(impact_at(a, f * cos(-135 * DEG), f * sin(-135 * DEG)));
+    c = cfg_with(1, 1, 0.0);
+    c.beta_lo_rad = -115 * DEG;
+    s = make(&c);
+    assert_true(tick(&s, a, f * cos(-135 * DEG), f * sin(-135 * DEG)).impact[0]);
+}
+
+static void test_impact_force_threshold(void **unused)
+{
+    (void)unused;
+    contact_config_t c;
+    contact_default_config(&c);
+    double th = c.impact_force_n, b = 160 * DEG;
+    assert_false(impact_at(135 * DEG, th * cos(b), th * sin(b)));
+    double g = th + 0.01;
+    assert_true(impact_at(135 * DEG, g * cos(b), g * sin(b)));
+    g = th - 0.01;
+    assert_false(impact_at(135 * DEG, g * cos(b), g * sin(b)));
+}
+
+static void test_liftoff_blanking_and_latch(void **unused)
+{
+    (void)unused;
+    contact_config_t c = cfg_with(1, 2, 0.05);
+    contact_t s = make(&c);
+    int first = -1, n_imp = 0;
+    for (int k = 0; k < 200; k++) {
+        contact_out_t o = tick(&s, 170 * DEG - k * 0.2 * DEG, -100.0, 0.0);
+        if (o.impact[0]) {
+            n_imp++;
+            if (first < 0) {
+                first = k;
+            }
+        }
+    }
+    /* the window opens at 0.05 s (tick 50, the first swing tick being 0); two samples */
+    assert_int_equal(first, 51);
+    assert_int_equal(n_imp, 1); /* latched for the rest of the swing */
+    /* a stance tick and a new swing re-arm, with a new blanking window */
+    contact_in_t in;
+    memset(&in, 0, sizeof in);
+    contact_out_t o;
+    contact_step(&s, &in, &o, DT);
+    first = -1;
+    for (int k = 0; k < 100; k++) {
+        o = tick(&s, 150 * DEG, -100.0, 0.0);
+        if (o.impact[0] && first < 0) {
+            first = k;
+        }
+    }
+    assert_int_equal(first, 51);
+}
+
+static void test_areas_never_overlap(void **unused)
+{
+    (void)unused;
+    contact_config_t c = cfg_with(1, 1, 0.0);
+    /* a force that satisfies both force rules: Fz 60 > 50 N, beta 149 deg, |F| 117 N */
+    for (int k = -3600; k <= 3600; k++) {
+        double a = k * 0.05 * DEG;
+        contact_t s = make(&c);
+        contact_out_t o = tick(&s, a, -100.0, 60.0);
+        assert_false(o.td_window[0] && o.impact_window[0]);
+        assert_false(o.touchdown[0] && o.impact[0]);
+        /* and each area is where it should be */
+        assert_int_equal(o.touchdown[0], a > -PI / 2 && a < PI / 2);
+        assert_int_equal(o.impact[0], a > PI / 2);
+    }
+    /* a config that would overlap is refused */
+    c.td_alpha_max_rad = 100 * DEG;
+    char err[160] = "";
+    assert_int_equal(contact_check_config(&c, err, sizeof err), -EINVAL);
+    assert_non_null(strstr(err, "td_alpha_max_rad"));
+}
+
+static void test_stance_and_invalid_ignored(void **unused)
+{
+    (void)unused;
+    contact_config_t c = cfg_with(1, 1, 0.0);
+    contact_t s = make(&c);
+    contact_in_t in;
+    memset(&in, 0, sizeof in);
+    for (int i = 0; i < HYQ_N_LEGS; i++) {
+        in.alpha_rad[i] = 45 * DEG;
+        in.grf_n[i][2] = 500.0;
+        in.grf_valid[i] = 1;
+    }
+    contact_out_t o;
+    contact_step(&s, &in, &o, DT);
+    for (int i = 0; i < HYQ_N_LEGS; i++) {
+        assert_false(o.touchdown[i]);
+    }
+    in.swing[2] = 1;
+    in.grf_n[2][2] = NAN;
+    contact_step(&s, &in, &o, DT);
+    assert_false(o.touchdown[2]);
+    in.grf_n[2][2] = 500.0;
+    assert_int_equal(contact_step(&s, &in, &o, NAN), -EINVAL);
+    assert_false(o.touchdown[2]);
+    assert_int_equal(contact_step(&s, &in, &o, DT), 0);
+    assert_true(o.touchdown[2]);
+}
+
+static void test_config_refused(void **unused)
+{
+    (void)unused;
+    struct {
+        size_t off;
+        double v;
+        const char *name;
+    } cases[] = {
+        {offsetof(contact_config_t, td_force_n), 0.0, "td_force_n"},
+        {offsetof(contact_config_t, td_force_n), NAN, "td_force_n"},
+        {offsetof(contact_config_t, td_alpha_min_rad), -4.0, "td_alpha_min_rad"},
+        {offsetof(contact_config_t, td_alpha_max_rad), -2.0, "td_alpha_max_rad"},
+        {offsetof(contact_config_t, impact_force_n), -1.0, "impact_force_n"},
+        {offsetof(contact_config_t, impact_alpha_min_rad), 3.2, "impact_alpha_min_rad"},
+        {offsetof(contact_config_t, beta_hi_rad), 0.0, "beta_hi_rad"},
+        {offsetof(contact_config_t, beta_hi_rad), 3.2, "beta_hi_rad"},
+        {offsetof(contact_config_t, beta_lo_rad), 0.1, "beta_lo_rad"},
+        {offsetof(contact_config_t, beta_lo_rad), -3.2, "beta_lo_rad"},
+        {offsetof(contact_config_t, liftoff_blank_s), -0.01, "liftoff_blank_s"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        contact_config_t c;
+        contact_default_config(&c);
+        assert_int_equal(contact_check_config(&c, NULL, 0), 0);
+        memcpy((char *)&c + cases[i].off, &cases[i].v, sizeof(double));
+        char err[160] = "";
+        assert_int_equal(contact_check_config(&c, err, sizeof err), -EINVAL);
+        assert_non_null(strstr(err, cases[i].name));
+    }
+    contact_config_t c;
+    contact_default_config(&c);
+    c.td_min_samples = 0;
+    char err[160] = "";
+    assert_int_equal(contact_check_config(&c, err, sizeof err), -EINVAL);
+    assert_non_null(strstr(err, "td_min_samples"));
+    contact_default_config(&c);
+    c.impact_min_samples = -1;
+    contact_t s;
+    assert_int_equal(contact_init(&s, &c, err, sizeof err), -EINVAL);
+    assert_non_null(strstr(err, "impact_min_samples"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_touchdown_alpha_boundaries),
+        cmocka_unit_test(test_touchdown_force_threshold),
+        cmocka_unit_test(test_touchdown_debounce),
+        cmocka_unit_test(test_impact_alpha_boundaries),
+        cmocka_unit_test(test_impact_beta_boundaries),
+        cmocka_unit_test(test_impact_force_threshold),
+        cmocka_unit_test(test_liftoff_blanking_and_latch),
+        cmocka_unit_test(test_areas_never_overlap),
+        cmocka_unit_test(test_stance_and_invalid_ignored),
+        cmocka_unit_test(test_config_refused),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
