@@ -475,6 +475,25 @@ int kin_attitude(const double quat_wxyz[4], double g_m_s2, kin_att_t *out)
     return KIN_OK;
 }
 
+int kin_attitude_ok(const kin_att_t *att)
+{
+    if (att == NULL || !finite3(att->g_trunk_m_s2) || !isfinite(att->roll_rad) ||
+        !isfinite(att->pitch_rad)) {
+        return 0;
+    }
+    for (int r = 0; r < 3; r++) {
+        if (!finite3(att->r_ht.m[r])) {
+            return 0;
+        }
+        const double *v = att->r_ht.m[r];
+        double n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        if (!(fabs(n2 - 1.0) < 1e-9)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 void kin_trunk_to_h(const kin_att_t *att, const double v_t[3], double v_h[3])
 {
     kin_mul_jv(&att->r_ht, v_t, v_h);

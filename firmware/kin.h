@@ -99,6 +99,9 @@ int kin_solve(const kin_mat3_t *j, const double b[3], double x[3]);
 /* Roll, pitch, horizontal <- trunk rotation and gravity in the trunk frame from the IMU
  * quaternion (w, x, y, z; world <- trunk; normalised here) and the gravity magnitude. */
 int kin_attitude(const double quat_wxyz[4], double g_m_s2, kin_att_t *out);
+/* 1 if att holds a finite rotation (as kin_attitude returns on success), 0 otherwise (e.g. the
+ * zeroed output of a failed kin_attitude). */
+int kin_attitude_ok(const kin_att_t *att);
 /* v_h = r_ht v_t and back (v_t = r_ht^T v_h). In and out may not alias. */
 void kin_trunk_to_h(const kin_att_t *att, const double v_t[3], double v_h[3]);
 void kin_h_to_trunk(const kin_att_t *att, const double v_h[3], double v_t[3]);

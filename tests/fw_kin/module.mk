@@ -7,3 +7,4 @@ HYQ_URDF ?= $(abspath $(TOP)/../shared/data/hyq/hyq.urdf)
 tests/fw_kin/oracle.cc_FLAGS := $(EIGEN_CFLAGS) -DHYQ_URDF_DEFAULT='"$(HYQ_URDF)"'
 
 $(eval $(call hyq_test,test_kin,tests/fw_kin/test_kin.c tests/fw_kin/oracle.cc $(FWK_SRC),,))
+$(eval $(call hyq_test,test_grf,tests/fw_kin/test_grf.c tests/fw_kin/oracle.cc firmware/grf.c $(FWK_SRC),,))

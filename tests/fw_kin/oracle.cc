@@ -5,6 +5,9 @@
 #include "tests/fw_kin/oracle.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -208,4 +211,17 @@ extern "C" double oracle_leg_mass(int leg)
         m += links.at(joints.at(std::string(leg_prefix[leg]) + n).child).mass;
     }
     return m;
+}
+
+extern "C" double oracle_sigma_min(double jac[3][3])
+{
+    Eigen::Matrix3d m;
+    for (int r = 0; r < 3; r++) {
+        for (int c = 0; c < 3; c++) {
+            m(r, c) = jac[r][c];
+        }
+    }
+    // eigenvalues of J^T J (ascending) = squared singular values
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(m.transpose() * m, Eigen::EigenvaluesOnly);
+    return std::sqrt(std::max(0.0, es.eigenvalues().minCoeff()));
 }

@@ -15,6 +15,8 @@ int oracle_leg(int leg, const double q[3], const double g[3], double p[3], doubl
 int oracle_range(int leg, int joint, double *lower, double *upper);
 /* Sum of the leg's link masses in the URDF. */
 double oracle_leg_mass(int leg);
+/* Smallest singular value of a 3x3 matrix (Eigen JacobiSVD). */
+double oracle_sigma_min(double jac[3][3]);
 
 #ifdef __cplusplus
 }
