@@ -1,0 +1,319 @@
+#include "hal/canbus/valve_emu.h"
+
+#include <errno.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "hal/canbus/can_sock.h"
+
+struct vemu {
+    vemu_config_t cfg;
+    can_sock_t bus[CANBUS_MAX_BUSES];
+    vnode_t node[CANBUS_N_NODES];
+    bool mute[CANBUS_N_NODES];
+    canbus_cmd_t applied[CANBUS_N_NODES];
+    /* The cycle being gathered: SYNC counter, buses that sent it, deadline. */
+    bool pending;
+    uint8_t pending_counter;
+    uint32_t pending_mask;
+    int64_t pending_deadline_us;
+    hyq_cmd_t cmd;
+    hyq_state_t state;
+    vemu_stats_t st;
+};
+
+static int64_t mono_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+void vemu_config_default(vemu_config_t *cfg)
+{
+    memset(cfg, 0, sizeof *cfg);
+    cfg->period_us = 1000;
+    cfg->node.wd_cycles = 20;
+    cfg->node.wd_us = 50000;
+    cfg->node.hb_us = 100000;
+    cfg->sync_gather_us = 20000;
+}
+
+static void log_frames(vemu_t *e, int joint, const vnode_out_t *out)
+{
+    if (e->cfg.log == NULL) {
+        return;
+    }
+    for (int i = 0; i < out->n; i++) {
+        canbus_msg_t m;
+        if (canbus_decode(&out->f[i], &m) != 0) {
+            continue;
+        }
+        char text[96];
+        if (m.kind == CANBUS_MSG_EMCY) {
+            snprintf(text, sizeof text, "%s: EMCY 0x%04x err 0x%02x (%s), detail %u",
+                     hyq_joint_name(joint), m.u.emcy.code, m.u.emcy.err_reg,
+                     canbus_node_state_name(m.u.emcy.node_state), m.u.emcy.detail);
+            e->cfg.log(e->cfg.user, joint, m.u.emcy.code, text);
+        }
+    }
+}
+
+/* Sends a board's frames on its bus, unless the board is muted. */
+static void send_out(vemu_t *e, int joint, const vnode_out_t *out)
+{
+    if (e->mute[joint]) {
+        return;
+    }
+    can_sock_t *s = &e->bus[canbus_bus_of_joint(joint, e->cfg.n_buses)];
+    for (int i = 0; i < out->n; i++) {
+        if (can_sock_send(s, &out->f[i]) == 0) {
+            e->st.tx_frames++;
+        } else {
+            e->st.tx_errors++;
+        }
+    }
+    log_frames(e, joint, out);
+}
+
+int vemu_open(vemu_t **out, const vemu_config_t *cfg)
+{
+    *out = NULL;
+    if (cfg->n_buses < 1 || cfg->n_buses > CANBUS_MAX_BUSES || cfg->step == NULL ||
+        cfg->period_us <= 0 || cfg->node.wd_cycles < 1) {
+        fprintf(stderr, "vemu: bad configuration\n");
+        return -EINVAL;
+    }
+    vemu_t *e = calloc(1, sizeof *e);
+    if (e == NULL) {
+        fprintf(stderr, "vemu: calloc failed\n");
+        return -ENOMEM;
+    }
+    e->cfg = *cfg;
+    for (int b = 0; b < CANBUS_MAX_BUSES; b++) {
+        e->bus[b].fd = -1;
+    }
+    /* The boards listen to NMT, SYNC and commands; the rest never reaches user space. */
+    const can_sock_filter_t filt[] = {
+        {CANBUS_ID_NMT, 0x7ff}, {CANBUS_ID_SYNC, 0x7ff}, {CANBUS_ID_CMD, 0x780}};
+    for (int b = 0; b < cfg->n_buses; b++) {
+        int rc = can_sock_open(&e->bus[b], cfg->buses[b], filt, 3, true);
+        if (rc < 0) {
+            vemu_close(e);
+            return rc;
+        }
+    }
+    int64_t now = mono_us();
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        vnode_init(&e->node[j], (uint8_t)canbus_node_of_joint(j), &cfg->node);
+        vnode_out_t o = {.n = 0};
+        vnode_reset(&e->node[j], now, &o);
+        send_out(e, j, &o);
+    }
+    *out = e;
+    return 0;
+}
+
+void vemu_close(vemu_t *e)
+{
+    if (e == NULL) {
+        return;
+    }
+    for (int b = 0; b < CANBUS_MAX_BUSES; b++) {
+        can_sock_close(&e->bus[b]);
+    }
+    free(e);
+}
+
+void vemu_set_mute(vemu_t *e, int joint, bool mute)
+{
+    if (joint >= 0 && joint < CANBUS_N_NODES) {
+        e->mute[joint] = mute;
+    }
+}
+
+int vemu_node_state(const vemu_t *e, int joint)
+{
+    return (joint >= 0 && joint < CANBUS_N_NODES) ? e->node[joint].state : -1;
+}
+
+void vemu_get_stats(const vemu_t *e, vemu_stats_t *out)
+{
+    *out = e->st;
+    out->wd_trips = out->cmds_ok = out->cmds_stale = out->cmds_refused = 0;
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        out->wd_trips += e->node[j].cnt.wd_trips;
+        out->cmds_ok += e->node[j].cnt.cmds_ok;
+        out->cmds_stale += e->node[j].cnt.cmds_stale;
+        out->cmds_refused += e->node[j].cnt.cmds_refused;
+    }
+    out->rx_overflow = 0;
+    for (int b = 0; b < e->cfg.n_buses; b++) {
+        out->rx_overflow += e->bus[b].cnt.rx_overflow;
+    }
+}
+
+/* One physics period for the gathered SYNC: watchdogs, step(), state frames. */
+static int run_cycle(vemu_t *e, int64_t now)
+{
+    uint32_t all = (1u << e->cfg.n_buses) - 1u;
+    if (e->pending_mask != all) {
+        e->st.partial_cycles++;
+    }
+    memset(&e->cmd, 0, sizeof e->cmd);
+    e->cmd.seq = (int64_t)e->st.cycles;
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        int b = canbus_bus_of_joint(j, e->cfg.n_buses);
+        if (e->pending_mask & (1u << b)) {
+            vnode_out_t o = {.n = 0};
+            vnode_on_sync(&e->node[j], e->pending_counter, now, &e->applied[j], &o);
+            send_out(e, j, &o);
+        }
+        e->cmd.mode[j] = e->applied[j].mode == CANBUS_MODE_TORQUE ? HYQ_MODE_TORQUE : HYQ_MODE_SAFE;
+        e->cmd.tau_ff_nm[j] = e->cmd.mode[j] == HYQ_MODE_TORQUE ? e->applied[j].tau_ff_nm : 0.0;
+    }
+    e->state.seq = (int64_t)e->st.cycles;
+    e->state.t_us = (int64_t)(e->st.cycles + 1) * e->cfg.period_us;
+    int rc = e->cfg.step(e->cfg.user, &e->cmd, &e->state);
+    e->st.cycles++;
+    e->pending = false;
+    if (rc != 0) {
+        return -ECANCELED;
+    }
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        int b = canbus_bus_of_joint(j, e->cfg.n_buses);
+        if (!(e->pending_mask & (1u << b)) || e->mute[j]) {
+            continue;
+        }
+        canbus_frame_t f;
+        vnode_state_frame(&e->node[j], e->state.q_rad[j], e->state.qd_rad_s[j], e->state.tau_nm[j],
+                          &f);
+        vnode_out_t o = {.f = {f}, .n = 1};
+        send_out(e, j, &o);
+    }
+    return 1;
+}
+
+static int handle_frame(vemu_t *e, int b, const canbus_frame_t *f, int64_t now)
+{
+    if (f->flags & CANBUS_F_ERR) {
+        return 0; /* counted by can_sock; a board does not act on the bus state */
+    }
+    e->st.rx_frames++;
+    canbus_msg_t m;
+    int rc = canbus_decode(f, &m);
+    canbus_count(&e->st.decode, rc);
+    if (rc != 0) {
+        /* A command id of one of this bus's boards that did not decode: the board says so. */
+        uint32_t node = f->id & 0x7fu;
+        if ((f->id & 0x780u) == CANBUS_ID_CMD && node >= 1 && node <= CANBUS_N_NODES &&
+            canbus_bus_of_joint((int)node - 1, e->cfg.n_buses) == b && !(f->flags)) {
+            vnode_on_bad_cmd(&e->node[node - 1]);
+        }
+        return 0;
+    }
+    int steps = 0;
+    switch (m.kind) {
+    case CANBUS_MSG_SYNC:
+        if (e->pending && m.u.sync_counter != e->pending_counter) {
+            steps = run_cycle(e, now); /* a new cycle began before the old one completed */
+            if (steps < 0) {
+                return steps;
+            }
+        }
+        if (!e->pending) {
+            e->pending = true;
+            e->pending_counter = m.u.sync_counter;
+            e->pending_mask = 0;
+            e->pending_deadline_us = now + e->cfg.sync_gather_us;
+        }
+        e->pending_mask |= 1u << b;
+        if (e->pending_mask == (1u << e->cfg.n_buses) - 1u) {
+            int r = run_cycle(e, now);
+            return r < 0 ? r : steps + r;
+        }
+        return steps;
+    case CANBUS_MSG_NMT:
+    case CANBUS_MSG_CMD:
+        for (int j = 0; j < CANBUS_N_NODES; j++) {
+            if (canbus_bus_of_joint(j, e->cfg.n_buses) != b) {
+                continue;
+            }
+            vnode_out_t o = {.n = 0};
+            vnode_on_msg(&e->node[j], &m, now, &o);
+            send_out(e, j, &o);
+        }
+        if (m.kind == CANBUS_MSG_CMD &&
+            canbus_bus_of_joint(canbus_joint_of_node(m.node), e->cfg.n_buses) != b) {
+            e->st.foreign_node++;
+        }
+        return 0;
+    default: return 0; /* filtered out by the kernel; nothing to do if it slips through */
+    }
+}
+
+int vemu_poll(vemu_t *e, int64_t timeout_us)
+{
+    struct pollfd pfd[CANBUS_MAX_BUSES];
+    int n = e->cfg.n_buses;
+    int64_t now = mono_us();
+    if (e->pending) {
+        int64_t left = e->pending_deadline_us - now;
+        if (left < timeout_us) {
+            timeout_us = left < 0 ? 0 : left;
+        }
+    }
+    for (int b = 0; b < n; b++) {
+        pfd[b].fd = e->bus[b].fd;
+        pfd[b].events = POLLIN;
+        pfd[b].revents = 0;
+    }
+    int timeout_ms = (int)((timeout_us + 999) / 1000);
+    int pr = poll(pfd, (nfds_t)n, timeout_ms);
+    if (pr < 0 && errno != EINTR) {
+        int err = errno;
+        fprintf(stderr, "vemu: poll: %s\n", strerror(err));
+        return -err;
+    }
+    int steps = 0;
+    now = mono_us();
+    for (int b = 0; b < n && pr > 0; b++) {
+        if (!(pfd[b].revents & POLLIN)) {
+            continue;
+        }
+        for (int k = 0; k < 64; k++) { /* bounded: one bus cannot starve the others */
+            canbus_frame_t f;
+            int64_t t_us;
+            int rc = can_sock_recv(&e->bus[b], &f, &t_us);
+            if (rc == 0) {
+                break;
+            }
+            if (rc < 0) {
+                fprintf(stderr, "vemu: %s: recvmsg: %s\n", e->bus[b].ifname, strerror(-rc));
+                return rc;
+            }
+            rc = handle_frame(e, b, &f, now);
+            if (rc < 0) {
+                return rc;
+            }
+            steps += rc;
+        }
+    }
+    now = mono_us();
+    if (e->pending && now >= e->pending_deadline_us) {
+        int rc = run_cycle(e, now);
+        if (rc < 0) {
+            return rc;
+        }
+        steps += rc;
+    }
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        vnode_out_t o = {.n = 0};
+        vnode_poll(&e->node[j], now, &o);
+        send_out(e, j, &o);
+    }
+    return steps;
+}

@@ -1,0 +1,73 @@
+/* Valve-board emulator: the 12 joint boards on real SocketCAN interfaces (vcan in tests).
+ *
+ * Each board runs the state machine and command watchdog of valve_node.h. The cycle is driven
+ * by the controller's SYNC: when the SYNC with a new counter has arrived on every bus (or
+ * sync_gather_us after the first one, if a bus stays silent), the emulator hands the commands
+ * the boards apply to the step callback, which advances the physics by period_us, and answers
+ * with the state frames. Simulated time therefore follows the controller (lockstep): the
+ * emulator never runs ahead and never needs a wall-clock deadline, except the boards' clock
+ * watchdog (wd_us), which catches a controller that died and sends no SYNC at all.
+ *
+ * hyq-sim hooks its physics in through step(); valve-emu (tools/can/) has a toy model.
+ * Returns: 0 or counts on success, -errno on failure (messages on stderr name the call). */
+#ifndef VALVE_EMU_H
+#define VALVE_EMU_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "firmware/hyq_io.h"
+#include "hal/canbus/canbus.h"
+#include "hal/canbus/valve_node.h"
+
+/* One period of physics. cmd: what each valve applies (mode HYQ_MODE_SAFE or
+ * HYQ_MODE_TORQUE, tau_ff_nm; seq = cycle). state: t_us and seq preset; fill q_rad,
+ * qd_rad_s, tau_nm (a non-finite value is reported as a sensor fault). Nonzero return: the
+ * emulator stops (vemu_poll returns -ECANCELED). */
+typedef int (*vemu_step_fn)(void *user, const hyq_cmd_t *cmd, hyq_state_t *state);
+/* A board event (emergency, reset, state change), for logs or LCM. joint -1: the emulator. */
+typedef void (*vemu_log_fn)(void *user, int joint, uint16_t emcy_code, const char *text);
+
+typedef struct {
+    const char *buses[CANBUS_MAX_BUSES];
+    int n_buses;            /* joint j on bus canbus_bus_of_joint(j, n_buses) */
+    int64_t period_us;      /* simulated time per SYNC (1000) */
+    vnode_config_t node;    /* watchdog and heartbeat of every board */
+    int64_t sync_gather_us; /* how long to wait for the other buses' SYNC (clock time) */
+    vemu_step_fn step;
+    vemu_log_fn log; /* may be NULL */
+    void *user;
+} vemu_config_t;
+
+typedef struct {
+    uint64_t cycles;         /* physics steps */
+    uint64_t partial_cycles; /* steps taken without every bus's SYNC */
+    uint64_t rx_frames;
+    uint64_t tx_frames;
+    uint64_t tx_errors;
+    uint64_t rx_overflow;
+    canbus_counters_t decode; /* unknown / malformed frames, counted and dropped */
+    uint64_t foreign_node;    /* a command for a node that is not on that bus */
+    uint64_t wd_trips;
+    uint64_t cmds_ok;
+    uint64_t cmds_stale;
+    uint64_t cmds_refused;
+} vemu_stats_t;
+
+typedef struct vemu vemu_t;
+
+/* Defaults: period 1000 us, watchdog 20 cycles / 50 ms, heartbeat 100 ms, gather 20 ms. */
+void vemu_config_default(vemu_config_t *cfg);
+/* Opens the buses and boots every board (boot-up heartbeats on the bus). */
+int vemu_open(vemu_t **out, const vemu_config_t *cfg);
+/* Waits up to timeout_us for frames and handles them. Returns the number of physics steps
+ * taken (0 or 1), -ECANCELED if step() asked to stop, or -errno of a failed poll/recv. */
+int vemu_poll(vemu_t *e, int64_t timeout_us);
+/* Fault injection: a muted board sends nothing (a dead or unplugged node). */
+void vemu_set_mute(vemu_t *e, int joint, bool mute);
+/* Board state of a joint (enum canbus_node_state), -1 if out of range. */
+int vemu_node_state(const vemu_t *e, int joint);
+void vemu_get_stats(const vemu_t *e, vemu_stats_t *out);
+void vemu_close(vemu_t *e);
+
+#endif

@@ -1,0 +1,614 @@
+#include "hal/socketcan/socketcan.h"
+
+#include <errno.h>
+#include <math.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <lcm/lcm.h>
+
+#include "hal/canbus/can_sock.h"
+#include "hal/socketcan/sc_url.h"
+#include "hyq_bus_stats_t.h"
+#include "lcm_types/hyq_channels.h"
+#include "hyq_event_t.h"
+
+enum { SC_STATS_EVERY_CYCLES = 100 };
+
+typedef struct {
+    sc_url_t url;
+    can_sock_t bus[CANBUS_MAX_BUSES];
+    lcm_t *lcm;
+    uint8_t sync_counter;
+    hyq_state_t state;
+    bool seen[CANBUS_N_NODES];
+    bool lost[CANBUS_N_NODES];
+    bool fault_reported[CANBUS_N_NODES];
+    int32_t age[CANBUS_N_NODES];
+    int8_t node_state[CANBUS_N_NODES];
+    uint8_t status[CANBUS_N_NODES];
+    int64_t node_seq_errors[CANBUS_N_NODES];
+    canbus_counters_t decode[CANBUS_MAX_BUSES];
+    int bus_state_reported[CANBUS_MAX_BUSES];
+    int64_t next_sync_us; /* pace=1: CLOCK_MONOTONIC deadline of the next SYNC */
+    int64_t sync_sent_us; /* CLOCK_REALTIME, the clock of the receive stamps */
+    int64_t last_rx_us;
+    int64_t latency_sum_us;
+    int64_t latency_n;
+    uint64_t window_bits[CANBUS_MAX_BUSES];
+    int64_t window_cycles;
+    double load_pct[CANBUS_MAX_BUSES];
+    hal_socketcan_info_t info;
+} sc_t;
+
+static int64_t mono_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int bus_of(const sc_t *sc, int joint)
+{
+    return canbus_bus_of_joint(joint, sc->url.n_buses);
+}
+
+/* Prints the event and publishes it on HYQ_EVENT (if LCM is on). */
+static void sc_event(sc_t *sc, int32_t kind, int joint, int32_t code, const char *text)
+{
+    fprintf(stderr, "hal_socketcan: %s\n", text);
+    if (sc->lcm == NULL) {
+        return;
+    }
+    hyq_event_t ev;
+    memset(&ev, 0, sizeof ev);
+    ev.utime = sc->state.t_us;
+    ev.kind = kind;
+    ev.joint = (int8_t)joint;
+    ev.leg = (int8_t)(joint >= 0 ? joint / 3 : -1);
+    ev.code = code;
+    snprintf((char *)ev.text, sizeof ev.text, "%s", text);
+    if (hyq_event_t_publish(sc->lcm, HYQ_CH_EVENT, &ev) < 0) {
+        fprintf(stderr, "hal_socketcan: lcm publish %s failed\n", HYQ_CH_EVENT);
+    }
+}
+
+static void send_all(sc_t *sc, int b, const canbus_frame_t *f)
+{
+    (void)can_sock_send(&sc->bus[b], f); /* failures are counted in tx_errors */
+}
+
+static void send_safe_cmds(sc_t *sc)
+{
+    canbus_cmd_t c = {.mode = CANBUS_MODE_SAFE, .seq6 = sc->sync_counter & 0x3fu, .tau_ff_nm = 0};
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        canbus_frame_t f;
+        if (canbus_encode_cmd((uint8_t)canbus_node_of_joint(j), &c, &f) == 0) {
+            send_all(sc, bus_of(sc, j), &f);
+        }
+    }
+}
+
+/* The robot's safe state, latched: every valve safe, every node out of OPERATIONAL. */
+static void latch_safe(sc_t *sc, int joint, const char *why)
+{
+    if (sc->info.safe_latched) {
+        return;
+    }
+    sc->info.safe_latched = true;
+    snprintf(sc->info.safe_reason, sizeof sc->info.safe_reason, "%s", why);
+    send_safe_cmds(sc);
+    canbus_frame_t f;
+    (void)canbus_encode_nmt(CANBUS_NMT_ENTER_PREOP, 0, &f);
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        send_all(sc, b, &f);
+    }
+    char text[96];
+    snprintf(text, sizeof text, "safe state: %s", why);
+    sc_event(sc, HYQ_EVENT_T_KIND_SAFE_STATE, joint, 0, text);
+}
+
+static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
+{
+    if (f->flags & CANBUS_F_ERR) {
+        int st = sc->bus[b].bus_state;
+        if (st != sc->bus_state_reported[b]) {
+            char text[96];
+            snprintf(text, sizeof text, "bus %s: %s (error class 0x%03x)", sc->bus[b].ifname,
+                     can_sock_bus_state_name(st), (unsigned)f->id);
+            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, st, text);
+            sc->bus_state_reported[b] = st;
+            if (st == CAN_SOCK_BUS_OFF) {
+                latch_safe(sc, -1, text);
+            }
+        }
+        return;
+    }
+    canbus_msg_t m;
+    int rc = canbus_decode(f, &m);
+    canbus_count(&sc->decode[b], rc);
+    if (rc != 0) {
+        return;
+    }
+    if (m.kind == CANBUS_MSG_SYNC || m.kind == CANBUS_MSG_NMT || m.kind == CANBUS_MSG_CMD) {
+        sc->info.foreign++; /* another master on the bus: count, never obey */
+        return;
+    }
+    int j = canbus_joint_of_node(m.node);
+    if (bus_of(sc, j) != b) {
+        sc->info.foreign++;
+        return;
+    }
+    switch (m.kind) {
+    case CANBUS_MSG_STATE:
+        if (m.u.state.seq != sc->sync_counter || sc->seen[j]) {
+            sc->info.seq_errors++;
+            sc->node_seq_errors[j]++;
+            return;
+        }
+        sc->seen[j] = true;
+        sc->state.q_rad[j] = m.u.state.q_rad;
+        sc->state.qd_rad_s[j] = m.u.state.qd_rad_s;
+        sc->state.tau_nm[j] = m.u.state.tau_nm;
+        sc->status[j] = m.u.state.status;
+        sc->node_state[j] = (int8_t)(m.u.state.status & CANBUS_ST_NODE_MASK);
+        if (t_us > sc->last_rx_us) {
+            sc->last_rx_us = t_us;
+        }
+        return;
+    case CANBUS_MSG_HB: sc->node_state[j] = (int8_t)m.u.hb_state; return;
+    case CANBUS_MSG_EMCY: {
+        char text[96];
+        snprintf(text, sizeof text, "node %d (%s): EMCY 0x%04x err 0x%02x %s detail %u", m.node,
+                 hyq_joint_name(j), m.u.emcy.code, m.u.emcy.err_reg,
+                 canbus_node_state_name(m.u.emcy.node_state), m.u.emcy.detail);
+        sc->node_state[j] = (int8_t)m.u.emcy.node_state;
+        sc_event(sc, HYQ_EVENT_T_KIND_FAULT, j, m.u.emcy.code, text);
+        return;
+    }
+    default: return;
+    }
+}
+
+/* Receives until pred() holds or the CLOCK_MONOTONIC deadline passes. */
+static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
+{
+    struct pollfd pfd[CANBUS_MAX_BUSES];
+    int n = sc->url.n_buses;
+    while (!pred(sc)) {
+        int64_t left = deadline_us - mono_us();
+        if (left <= 0) {
+            return 0;
+        }
+        for (int b = 0; b < n; b++) {
+            pfd[b].fd = sc->bus[b].fd;
+            pfd[b].events = POLLIN;
+            pfd[b].revents = 0;
+        }
+        /* ppoll: a 1 ms granularity would cost a whole cycle */
+        struct timespec ts = {.tv_sec = left / 1000000, .tv_nsec = (left % 1000000) * 1000};
+        int pr = ppoll(pfd, (nfds_t)n, &ts, NULL);
+        if (pr < 0) {
+            if (errno == EINTR) {
+                continue;
+            }
+            int e = errno;
+            fprintf(stderr, "hal_socketcan: ppoll: %s\n", strerror(e));
+            return -e;
+        }
+        for (int b = 0; b < n; b++) {
+            if (pfd[b].revents & (POLLERR | POLLHUP | POLLNVAL)) {
+                sc->bus[b].bus_state = CAN_SOCK_BUS_DOWN;
+            }
+            if (!(pfd[b].revents & POLLIN)) {
+                continue;
+            }
+            for (int k = 0; k < 64; k++) {
+                canbus_frame_t f;
+                int64_t t_us;
+                int rc = can_sock_recv(&sc->bus[b], &f, &t_us);
+                if (rc == 0) {
+                    break;
+                }
+                if (rc < 0) {
+                    fprintf(stderr, "hal_socketcan: %s: recvmsg: %s\n", sc->bus[b].ifname,
+                            strerror(-rc));
+                    break; /* bus state already DOWN if the interface went away */
+                }
+                handle_frame(sc, b, &f, t_us);
+            }
+        }
+    }
+    return 1;
+}
+
+static bool all_live_seen(const sc_t *sc)
+{
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        if (!sc->lost[j] && !sc->seen[j]) {
+            return false;
+        }
+    }
+    return true;
+}
+
+static bool all_booted(const sc_t *sc)
+{
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        if (sc->node_state[j] < 0) {
+            return false;
+        }
+    }
+    return true;
+}
+
+static bool all_operational(const sc_t *sc)
+{
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        if (sc->node_state[j] != CANBUS_NODE_OPERATIONAL) {
+            return false;
+        }
+    }
+    return true;
+}
+
+static void name_missing(const sc_t *sc, const char *what, int want)
+{
+    fprintf(stderr, "hal_socketcan: no %s from:", what);
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        if (want < 0 ? sc->node_state[j] < 0 : sc->node_state[j] != want) {
+            fprintf(stderr, " node %d (%s on %s)", canbus_node_of_joint(j), hyq_joint_name(j),
+                    sc->bus[bus_of(sc, j)].ifname);
+        }
+    }
+    fprintf(stderr, "\n");
+}
+
+static void sc_close(void *ctx)
+{
+    sc_t *sc = ctx;
+    if (sc == NULL) {
+        return;
+    }
+    canbus_frame_t f;
+    (void)canbus_encode_nmt(CANBUS_NMT_ENTER_PREOP, 0, &f);
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        if (sc->bus[b].fd >= 0) {
+            send_all(sc, b, &f);
+        }
+        can_sock_close(&sc->bus[b]);
+    }
+    if (sc->lcm) {
+        lcm_destroy(sc->lcm);
+    }
+    free(sc);
+}
+
+static int sc_open(void **ctx, const char *rest)
+{
+    *ctx = NULL;
+    sc_t *sc = calloc(1, sizeof *sc);
+    if (sc == NULL) {
+        return -ENOMEM;
+    }
+    for (int b = 0; b < CANBUS_MAX_BUSES; b++) {
+        sc->bus[b].fd = -1;
+    }
+    int rc = sc_url_parse(rest, &sc->url);
+    if (rc < 0) {
+        free(sc);
+        return rc;
+    }
+    if (sc->url.lcm_url[0] != '\0') {
+        sc->lcm = lcm_create(sc->url.lcm_url);
+        if (sc->lcm == NULL) {
+            fprintf(stderr, "hal_socketcan: lcm_create(%s) failed (multicast route?)\n",
+                    sc->url.lcm_url);
+            sc_close(sc);
+            return -EIO;
+        }
+    }
+    const can_sock_filter_t filt[] = {
+        {CANBUS_ID_EMCY, 0x780}, {CANBUS_ID_STATE, 0x780}, {CANBUS_ID_HB, 0x780}};
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        rc = can_sock_open(&sc->bus[b], sc->url.ifname[b], filt, 3, true);
+        if (rc < 0) {
+            sc_close(sc);
+            return rc;
+        }
+    }
+    /* Bring-up: reset every node, wait for all boot-ups, start, wait for OPERATIONAL. */
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        sc->node_state[j] = -1;
+    }
+    canbus_frame_t f;
+    (void)canbus_encode_nmt(CANBUS_NMT_RESET, 0, &f);
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        if ((rc = can_sock_send(&sc->bus[b], &f)) < 0) {
+            fprintf(stderr, "hal_socketcan: %s: write(NMT reset): %s\n", sc->bus[b].ifname,
+                    strerror(-rc));
+            sc_close(sc);
+            return rc;
+        }
+    }
+    int64_t deadline = mono_us() + (int64_t)sc->url.boot_ms * 1000;
+    if ((rc = collect(sc, deadline, all_booted)) <= 0) {
+        if (rc == 0) {
+            name_missing(sc, "boot-up heartbeat", -1);
+        }
+        sc_close(sc);
+        return rc < 0 ? rc : -EHOSTUNREACH;
+    }
+    (void)canbus_encode_nmt(CANBUS_NMT_START, 0, &f);
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        send_all(sc, b, &f);
+    }
+    if ((rc = collect(sc, deadline, all_operational)) <= 0) {
+        if (rc == 0) {
+            name_missing(sc, "operational heartbeat", CANBUS_NODE_OPERATIONAL);
+        }
+        sc_close(sc);
+        return rc < 0 ? rc : -EHOSTUNREACH;
+    }
+    sc->state.imu_quat_wxyz[0] = 1.0; /* no IMU on the joint bus (header) */
+    sc->state.imu_acc_m_s2[2] = 9.81;
+    sc->state.seq = -1;
+    sc->next_sync_us = mono_us();
+    *ctx = sc;
+    return 0;
+}
+
+static void publish_stats(sc_t *sc)
+{
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        uint64_t bits = sc->bus[b].cnt.rx_bits + sc->bus[b].cnt.tx_bits;
+        /* Load at the nominal cycle rate: the figure the real bus sees when paced, and the
+         * meaningful one in lockstep, where wall-clock time runs slower. */
+        double t_s = (double)sc->window_cycles * (double)sc->url.period_us * 1e-6;
+        sc->load_pct[b] =
+            t_s > 0 ? 100.0 * (double)(bits - sc->window_bits[b]) / ((double)sc->url.bitrate * t_s)
+                    : 0.0;
+        sc->window_bits[b] = bits;
+    }
+    sc->window_cycles = 0;
+    if (sc->lcm == NULL) {
+        return;
+    }
+    hyq_bus_stats_t m;
+    memset(&m, 0, sizeof m);
+    m.utime = sc->state.t_us;
+    m.n_buses = (int8_t)sc->url.n_buses;
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        const can_sock_counters_t *c = &sc->bus[b].cnt;
+        m.rx_frames[b] = (int64_t)c->rx_frames;
+        m.tx_frames[b] = (int64_t)c->tx_frames;
+        m.tx_errors[b] = (int64_t)c->tx_errors;
+        m.rx_overflow[b] = (int64_t)(c->rx_overflow + c->ctrl_overflow);
+        m.malformed[b] =
+            (int64_t)(sc->decode[b].unknown_id + sc->decode[b].bad_len + sc->decode[b].bad_value);
+        m.error_frames[b] = (int64_t)c->error_frames;
+        m.bus_state[b] = (int8_t)sc->bus[b].bus_state;
+        m.load_pct[b] = sc->load_pct[b];
+    }
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        m.node_state[j] = sc->lost[j] ? HYQ_BUS_STATS_T_NODE_LOST : sc->node_state[j];
+        m.node_age_cycles[j] = sc->age[j];
+        m.node_seq_errors[j] = sc->node_seq_errors[j];
+    }
+    if (hyq_bus_stats_t_publish(sc->lcm, HYQ_CH_BUS_STATS, &m) < 0) {
+        fprintf(stderr, "hal_socketcan: lcm publish %s failed\n", HYQ_CH_BUS_STATS);
+    }
+}
+
+static int sc_wait(void *ctx, int64_t timeout_us)
+{
+    sc_t *sc = ctx;
+    if (sc->url.pace) {
+        int64_t now = mono_us();
+        if (now < sc->next_sync_us) {
+            struct timespec ts = {.tv_sec = sc->next_sync_us / 1000000,
+                                  .tv_nsec = (sc->next_sync_us % 1000000) * 1000};
+            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
+            }
+            sc->next_sync_us += sc->url.period_us;
+        } else {
+            if (now - sc->next_sync_us > sc->url.period_us) {
+                sc->info.overruns++;
+            }
+            sc->next_sync_us = now + sc->url.period_us;
+        }
+    }
+    sc->sync_counter++;
+    memset(sc->seen, 0, sizeof sc->seen);
+    canbus_frame_t f;
+    (void)canbus_encode_sync(sc->sync_counter, &f);
+    sc->sync_sent_us = can_sock_now_us();
+    sc->last_rx_us = 0;
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        int rc = can_sock_send(&sc->bus[b], &f);
+        if (rc < 0 && sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN &&
+            sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
+            char text[96];
+            snprintf(text, sizeof text, "bus %s down: write(SYNC): %s", sc->bus[b].ifname,
+                     strerror(-rc));
+            sc->bus_state_reported[b] = CAN_SOCK_BUS_DOWN;
+            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, CAN_SOCK_BUS_DOWN, text);
+            latch_safe(sc, -1, text);
+        }
+    }
+    sc->info.cycles++;
+    sc->window_cycles++;
+    if (timeout_us < sc->url.wait_us) {
+        timeout_us = sc->url.wait_us;
+    }
+    int rc = collect(sc, mono_us() + (timeout_us > 0 ? timeout_us : 0), all_live_seen);
+    if (rc < 0) {
+        return rc;
+    }
+    sc->state.seq++;
+    sc->state.t_us = sc->state.seq * sc->url.period_us;
+    sc->state.fault_mask = 0;
+    int answered = 0;
+    bool missed = false;
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        if (sc->seen[j]) {
+            answered++;
+            sc->age[j] = 0;
+        } else {
+            sc->age[j]++;
+            sc->node_seq_errors[j]++;
+            if (!sc->lost[j]) {
+                missed = true;
+            }
+            if (!sc->lost[j] && sc->age[j] >= sc->url.lost_cycles) {
+                sc->lost[j] = true;
+                sc->info.lost_mask |= 1u << j;
+                char text[96];
+                snprintf(text, sizeof text, "node %d (%s on %s) lost: no state for %d cycles",
+                         canbus_node_of_joint(j), hyq_joint_name(j), sc->bus[bus_of(sc, j)].ifname,
+                         sc->age[j]);
+                sc_event(sc, HYQ_EVENT_T_KIND_FAULT, j, 0, text);
+                latch_safe(sc, j, text);
+            }
+        }
+        uint8_t faults = sc->status[j] & (CANBUS_ST_WATCHDOG | CANBUS_ST_SENSOR | CANBUS_ST_SUPPLY);
+        bool in_fault = sc->node_state[j] == CANBUS_NODE_FAULT || faults != 0;
+        if (in_fault && !sc->fault_reported[j]) {
+            sc->fault_reported[j] = true;
+            char text[96];
+            snprintf(text, sizeof text, "node %d (%s) in fault, status 0x%02x",
+                     canbus_node_of_joint(j), hyq_joint_name(j), sc->status[j]);
+            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, j, sc->status[j], text);
+            latch_safe(sc, j, text);
+        }
+        if (!sc->seen[j] || sc->lost[j] || in_fault ||
+            sc->node_state[j] != CANBUS_NODE_OPERATIONAL) {
+            sc->state.fault_mask |= 1u << j;
+        }
+    }
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        int st = sc->bus[b].bus_state;
+        if (st == CAN_SOCK_BUS_DOWN && sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
+            char text[96];
+            snprintf(text, sizeof text, "bus %s down", sc->bus[b].ifname);
+            sc->bus_state_reported[b] = st;
+            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, st, text);
+            latch_safe(sc, -1, text);
+        }
+    }
+    if (missed) {
+        sc->info.missed_cycles++;
+    }
+    if (sc->last_rx_us > 0 && answered > 0) {
+        int64_t lat = sc->last_rx_us - sc->sync_sent_us;
+        sc->info.last_latency_us = lat;
+        if (lat > sc->info.max_latency_us) {
+            sc->info.max_latency_us = lat;
+        }
+        sc->latency_sum_us += lat;
+        sc->latency_n++;
+    }
+    if (sc->info.cycles % SC_STATS_EVERY_CYCLES == 0) {
+        publish_stats(sc);
+    }
+    return answered > 0 ? 1 : 0;
+}
+
+static int sc_read(void *ctx, hyq_state_t *out)
+{
+    const sc_t *sc = ctx;
+    *out = sc->state;
+    return 0;
+}
+
+static int sc_write(void *ctx, const hyq_cmd_t *cmd)
+{
+    sc_t *sc = ctx;
+    canbus_frame_t f[CANBUS_N_NODES];
+    int refused = 0;
+    int nsat = 0;
+    for (int j = 0; j < CANBUS_N_NODES && refused == 0; j++) {
+        canbus_cmd_t c = {.mode = CANBUS_MODE_SAFE, .seq6 = sc->sync_counter & 0x3fu};
+        switch (cmd->mode[j]) {
+        case HYQ_MODE_SAFE: break;
+        case HYQ_MODE_TORQUE:
+            c.mode = CANBUS_MODE_TORQUE;
+            c.tau_ff_nm = cmd->tau_ff_nm[j];
+            break;
+        case HYQ_MODE_PD:
+            /* Closed here on this cycle's sample: the law the board would run, one frame. */
+            c.mode = CANBUS_MODE_TORQUE;
+            c.tau_ff_nm = cmd->tau_ff_nm[j] +
+                          cmd->kp_nm_rad[j] * (cmd->q_des_rad[j] - sc->state.q_rad[j]) +
+                          cmd->kd_nm_s_rad[j] * (cmd->qd_des_rad_s[j] - sc->state.qd_rad_s[j]);
+            break;
+        default: refused = -EINVAL; continue;
+        }
+        if (sc->info.safe_latched) {
+            c.mode = CANBUS_MODE_SAFE;
+            c.tau_ff_nm = 0.0;
+        }
+        int rc = canbus_encode_cmd((uint8_t)canbus_node_of_joint(j), &c, &f[j]);
+        if (rc < 0) {
+            refused = rc;
+        } else if (rc == CANBUS_SATURATED) {
+            nsat++;
+        }
+    }
+    if (refused != 0) {
+        sc->info.cmd_refused++;
+        if (sc->info.cmd_refused == 1 || sc->info.cmd_refused % 1000 == 0) {
+            char text[96];
+            snprintf(text, sizeof text,
+                     "command %lld refused (%s), joints safe this cycle; %lld so far",
+                     (long long)cmd->seq, refused == -EDOM ? "non-finite value" : "bad mode",
+                     (long long)sc->info.cmd_refused);
+            sc_event(sc, HYQ_EVENT_T_KIND_CMD_REFUSED, -1, -refused, text);
+        }
+        send_safe_cmds(sc);
+        return refused;
+    }
+    sc->info.cmd_saturated += nsat;
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        send_all(sc, bus_of(sc, j), &f[j]);
+    }
+    return 0;
+}
+
+static int sc_safe(void *ctx)
+{
+    send_safe_cmds(ctx);
+    return 0;
+}
+
+int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out)
+{
+    const sc_t *sc = ctx;
+    if (sc == NULL || out == NULL) {
+        return -EINVAL;
+    }
+    *out = sc->info;
+    memset(&out->decode, 0, sizeof out->decode);
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        out->decode.ok += sc->decode[b].ok;
+        out->decode.unknown_id += sc->decode[b].unknown_id;
+        out->decode.bad_len += sc->decode[b].bad_len;
+        out->decode.bad_value += sc->decode[b].bad_value;
+    }
+    out->mean_latency_us =
+        sc->latency_n > 0 ? (double)sc->latency_sum_us / (double)sc->latency_n : 0.0;
+    return 0;
+}
+
+const hal_ops_t hal_socketcan_ops = {
+    .scheme = "socketcan",
+    .open = sc_open,
+    .wait = sc_wait,
+    .read = sc_read,
+    .write = sc_write,
+    .safe = sc_safe,
+    .close = sc_close,
+};

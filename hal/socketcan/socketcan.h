@@ -1,0 +1,54 @@
+/* SocketCAN HAL backend: the 12 valve boards on 1..8 SocketCAN buses.
+ *
+ *   socketcan://can0,can1,can2,can3[?opts]     (URL options: hal/socketcan/sc_url.h)
+ *
+ * open:  raw socket per bus (filters: EMCY, STATE, heartbeat; all error classes), NMT reset
+ *        of every node, waits for the boot-up heartbeats, NMT start, waits until every node
+ *        says OPERATIONAL. A node missing at open: -EHOSTUNREACH, and the message names it.
+ * wait:  sends SYNC (counter c) on every bus, collects the state frames answering c until
+ *        every live node answered or the timeout; 1 if any node answered, 0 if none did.
+ *        A node that misses a cycle has its fault_mask bit set for that cycle; after `lost`
+ *        cycles in a row it is LOST.
+ * write: one command frame per joint (MODE_PD is closed here, on this cycle's state, and sent
+ *        as torque: the bus budget has no room for PD frames). A command holding a non-finite
+ *        value or an unknown mode is refused as a whole (-EDOM/-EINVAL) and every joint gets
+ *        a SAFE command for the cycle instead.
+ * safe:  a SAFE command for every joint now.
+ * Lost node, bus-off, interface down, a node in FAULT: the backend latches the safe state
+ * (NMT enter-preop to every node, SAFE commands from then on, fault_mask bits set), prints it
+ * and publishes a KIND_FAULT and a KIND_SAFE_STATE event on HYQ_EVENT; it stays safe until
+ * closed. Bus statistics (hyq_bus_stats_t) go on HYQ_BUS_STATS every 100 cycles.
+ * The joint bus carries no IMU: the state's IMU fields read identity / +9.81 z. */
+#ifndef HAL_SOCKETCAN_H
+#define HAL_SOCKETCAN_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "hal/canbus/canbus.h"
+#include "hal/hal.h"
+
+extern const hal_ops_t hal_socketcan_ops;
+
+/* What the tools and HIL checks read beyond the HAL interface. */
+typedef struct {
+    int64_t cycles;           /* hal_wait calls that sent a SYNC */
+    int64_t missed_cycles;    /* cycles in which some live node did not answer in time */
+    int64_t overruns;         /* paced cycles that started late */
+    int64_t cmd_refused;      /* commands refused as a whole (NaN, bad mode) */
+    int64_t cmd_saturated;    /* joint commands clamped to the torque limit */
+    int64_t seq_errors;       /* state frames with a stale seq, and missed answers */
+    int64_t foreign;          /* frames of a node that is not on that bus */
+    canbus_counters_t decode; /* all buses */
+    int64_t last_latency_us;  /* SYNC sent -> last state frame received (kernel stamps) */
+    int64_t max_latency_us;
+    double mean_latency_us;
+    bool safe_latched;
+    uint32_t lost_mask; /* bit j: joint j lost */
+    char safe_reason[96];
+} hal_socketcan_info_t;
+
+/* ctx: the hal_t's ctx of a socketcan backend. 0 or -EINVAL. */
+int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out);
+
+#endif
