@@ -1,3 +1,8 @@
 # Simulation rig tests: cmocka units (test_sim), the hyq-sim LCM check, the benchmark.
 tests/sim/test_sim.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_test,test_sim,tests/sim/test_sim.c,hyqsim hyqfw,$(ODE_LIBS)))
+
+# A tiny PD controller over LCM, for the hyq-sim checks.
+tests/sim/sim_pd_client.c_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_bin,hyq-sim-pdclient,tests/sim/sim_pd_client.c,hyqfw hyqlcm,$(LCM_LIBS)))
+INTEG_CHECKS += $(TOP)/tests/sim/check_hyq_sim_lcm.sh

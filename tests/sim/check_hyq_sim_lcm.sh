@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# hyq-sim over LCM: --lockstep with a tiny PD client (hyq-sim-pdclient) for 1 s of sim time;
+# the last stdout line must be the JSON result (parsed), the robot standing, and a second run
+# with the same seed must give the same result (wall time aside). Then a client that stalls
+# for 0.6 s: hyq-sim must go safe, free-run, take the client back and still finish.
+# Run from the top with BIN set (run-checks.sh does); exit 0 pass, 77 skip, else fail.
+set -u
+BIN=${BIN:-build/bin}
+for b in hyq-sim hyq-sim-pdclient; do
+  [[ -x $BIN/$b ]] || { echo "FAIL: $BIN/$b missing"; exit 1; }
+done
+command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+# A port of its own so that parallel checks on this host do not hear each other.
+port=$((7700 + RANDOM % 250))
+url="udpm://239.255.76.67:$port?ttl=0"
+
+run() { # run NAME SIM_ARGS... -- CLIENT_ARGS...
+  local name=$1; shift
+  local sim_args=() cl_args=()
+  while [[ $1 != -- ]]; do sim_args+=("$1"); shift; done; shift
+  cl_args=("$@")
+  "$BIN/hyq-sim-pdclient" --lcm "$url" "${cl_args[@]}" 2>"$tmp/$name.client" &
+  local cpid=$!
+  timeout 60 "$BIN/hyq-sim" --lcm "$url" "${sim_args[@]}" >"$tmp/$name.out" 2>"$tmp/$name.err"
+  local rc=$?
+  wait "$cpid"; local crc=$?
+  if grep -q "cannot create LCM" "$tmp/$name.err"; then
+    echo "SKIP: LCM udpm unusable here: $(cat "$tmp/$name.err")"; exit 77
+  fi
+  (( rc == 0 )) || { echo "FAIL: hyq-sim ($name) exit $rc"; cat "$tmp/$name.err"; exit 1; }
+  (( crc == 0 )) || { echo "FAIL: pd client ($name) exit $crc"; cat "$tmp/$name.client"; exit 1; }
+}
+
+run a --lockstep --duration 1 --seed 3 -- --until 1.0
+run b --lockstep --duration 1 --seed 3 -- --until 1.0
+run stall --lockstep --duration 1 --seed 3 --cmd-timeout 0.2 -- --until 1.0 --stall-at 0.5 --stall-for 0.6
+
+python3 - "$tmp" <<'PY' || exit 1
+import json, sys
+tmp = sys.argv[1]
+def last_json(name):
+    lines = open(f"{tmp}/{name}.out").read().strip().splitlines()
+    return json.loads(lines[-1])
+a, b, s = last_json("a"), last_json("b"), last_json("stall")
+need = ["success", "fell", "feet_on_platform", "reflex_triggers", "shank_contacts",
+        "max_abs_pitch_deg", "max_abs_roll_deg", "distance_m", "sim_time_s", "wall_time_s"]
+missing = [k for k in need if k not in a]
+assert not missing, f"fields missing: {missing}"
+assert abs(a["sim_time_s"] - 1.0) < 1e-6, a["sim_time_s"]
+assert a["success"] is True and a["fell"] is False, a
+assert a["feet_on_platform"] == 0 and a["shank_contacts"] == 0, a
+assert a["max_abs_pitch_deg"] < 2.0 and a["max_abs_roll_deg"] < 2.0, a
+assert abs(a["distance_m"]) < 0.01, a
+assert 0.0 <= a["start_x_m"] < 0.06, a  # seeded start offset within the default span
+a.pop("wall_time_s"); b.pop("wall_time_s")
+assert a == b, f"same seed, different results:\n{a}\n{b}"
+assert abs(s["sim_time_s"] - 1.0) < 1e-6, s
+print(f"lockstep 1 s: wall {last_json('a')['wall_time_s']:.3f} s, pitch {a['max_abs_pitch_deg']:.3f} deg;"
+      f" stalled client: wall {s['wall_time_s']:.3f} s, fell {s['fell']}")
+PY
+grep -q "free-running" "$tmp/stall.err" && grep -q "back to lockstep" "$tmp/stall.err" || {
+  echo "FAIL: the stalled run did not go safe and come back"; cat "$tmp/stall.err"; exit 1; }
+echo "hyq-sim LCM check: ok"
