@@ -2,11 +2,10 @@
  *
  *   hyq-lcm-probe --lcm URL --duration S [--feed] [--feed-for S]
  *
- * Listens to HYQ_EVENT, HYQ_STATUS and HYQ_CMD for S seconds of wall time. Prints each event as
- * it comes ("event kind=K code=C leg=L text=..."), then a summary:
- *   status n=N ctl_state=S running=R speed=V step_height=H reflex=X adapt=A
- *   cmd n=N pd_seen=P last_all_safe=Z last_state_seq=Q
- *   state n=N
+ * Listens to HYQ_EVENT, HYQ_STATUS and HYQ_CMD for S seconds of wall time (or until SIGTERM).
+ * Prints each event as it comes ("event kind=K code=C leg=L text=..."), then a summary: status n=N
+ * ctl_state=S running=R speed=V step_height=H reflex=X adapt=A cmd n=N pd_seen=P last_all_safe=Z
+ * last_state_seq=Q state n=N
  * --feed: be a lockstep robot standing still at the stand pose: publish state k+1 when the
  * command answering state k arrives, or after 20 ms without one (so a controller that starts
  * late, or misses a message, still gets a stream). --feed-for S: stop feeding after S seconds
@@ -14,6 +13,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -29,6 +29,14 @@
 #include "lcm_types/hyq_channels.h"
 
 enum { FEED_RESEND_US = 20000 };
+
+/* SIGTERM/SIGINT end the listening early (the summary is still printed). */
+static volatile sig_atomic_t stop_signal;
+
+static void on_signal(int sig)
+{
+    stop_signal = sig;
+}
 
 typedef struct {
     lcm_t *lcm;
@@ -167,6 +175,14 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-lcm-probe: --lcm URL and --duration S > 0 are required\n");
         return 2;
     }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    if (sigemptyset(&sa.sa_mask) != 0 || sigaction(SIGINT, &sa, NULL) != 0 ||
+        sigaction(SIGTERM, &sa, NULL) != 0) {
+        perror("hyq-lcm-probe: sigaction");
+        return 1;
+    }
     p.lcm = lcm_create(url);
     if (p.lcm == NULL) {
         fprintf(stderr, "hyq-lcm-probe: lcm_create(%s) failed\n", url);
@@ -185,8 +201,8 @@ int main(int argc, char **argv)
     if (p.feed) {
         feed_state(&p);
     }
-    while (mono_us() < t_end) {
-        if (lcm_handle_timeout(p.lcm, 5) < 0) {
+    while (!stop_signal && mono_us() < t_end) {
+        if (lcm_handle_timeout(p.lcm, 5) < 0 && !stop_signal) {
             fprintf(stderr, "hyq-lcm-probe: lcm_handle_timeout failed\n");
             return 1;
         }

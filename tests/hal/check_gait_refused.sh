@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Refused operator commands: speed 5 m/s, a NaN step height and a start while trotting, sent with
+# hyq-gait to a running hyqctl (sim backend, fake lockstep robot), each give a KIND_CMD_REFUSED
+# event naming the field, and the gait stays as it was (HYQ_STATUS); an accepted command after
+# them (reflex off) shows the path works.
+. "$(dirname "$0")/lib.sh"
+need hyqctl hyq-gait hyq-lcm-probe
+url=$(pick_url)
+start_loop --autostart
+gait() { $RUN "$BIN/hyq-gait" "$@" --lcm "$url" || fail "hyq-gait $* failed"; }
+gait set --speed 5
+wait_grep "$tmp/probe.log" "^event kind=6 code=1 .*speed_m_s" 5 || fail "no refusal of speed 5"
+gait set --step-height nan
+wait_grep "$tmp/probe.log" "^event kind=6 code=2 .*step_height_m" 5 || fail "no refusal of NaN Hs"
+gait start
+wait_grep "$tmp/probe.log" "^event kind=6 .*start" 5 || fail "no refusal of start while trotting"
+gait set --reflex off
+wait_grep "$tmp/probe.log" "^event kind=8 .*mask 0x10" 5 || fail "reflex off not accepted"
+sleep 0.2 # a few more status messages after the last change
+stop TERM "$ctl"
+[[ $rc == 0 ]] || fail "hyqctl exit status $rc after SIGTERM"
+stop TERM "$probe"
+s=$tmp/probe.log
+[[ $(grep -c '^event kind=6 ' "$s") == 3 ]] || fail "expected 3 CMD_REFUSED events"
+[[ $(field status n "$s") -gt 100 ]] || fail "too few HYQ_STATUS messages"
+[[ $(field status running "$s") == 1 ]] || fail "gait no longer running"
+[[ $(field status speed "$s") == 0.1 ]] || fail "speed changed: $(field status speed "$s")"
+[[ $(field status step_height "$s") == 0.09 ]] || fail "step height changed"
+[[ $(field status reflex "$s") == 0 ]] || fail "accepted reflex off not applied"
+echo "ok: 3 commands refused with reasons, gait unchanged (0.1 m/s, Hs 0.09 m), reflex off applied"
+grep '^event kind=6 ' "$s"

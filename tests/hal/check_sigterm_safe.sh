@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# SIGTERM (and SIGINT) end hyqctl in the safe state: exit 0, a KIND_SAFE_STATE event naming the
+# signal, and the last joint commands on HYQ_CMD are all MODE_SAFE, after PD commands before.
+. "$(dirname "$0")/lib.sh"
+need hyqctl hyq-lcm-probe
+for sig in TERM INT; do
+  url=$(pick_url)
+  start_loop --autostart
+  sleep 0.3
+  stop "$sig" "$ctl"
+  [[ $rc == 0 ]] || fail "hyqctl exit status $rc after SIG$sig"
+  sleep 0.1 # the last messages reach the probe
+  stop TERM "$probe"
+  s=$tmp/probe.log
+  grep -q "^event kind=7 .*SIG$sig: safe state" "$s" || fail "no SAFE_STATE event for SIG$sig"
+  [[ $(field cmd pd_seen "$s") == 1 ]] || fail "no PD command before SIG$sig"
+  [[ $(field cmd last_all_safe "$s") == 1 ]] || fail "last command not MODE_SAFE after SIG$sig"
+  [[ $(field cmd last_state_seq "$s") -gt 0 ]] || fail "last command answers no state"
+  echo "ok: SIG$sig -> exit 0, SAFE_STATE event, last of $(field cmd n "$s") commands MODE_SAFE"
+  pids=()
+done

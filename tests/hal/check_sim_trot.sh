@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Two processes over LCM on loopback: hyqctl --hal sim://URL --autostart and hyq-sim --lockstep
+# --duration 5 on a multicast port of this run only. Passes if hyq-sim's final JSON line says the
+# robot did not fall in 5 s of simulated time, hyqctl started the trot and answered every state
+# (none skipped), and it ends in the safe state on SIGTERM (exit 0).
+. "$(dirname "$0")/lib.sh"
+need hyqctl hyq-lcm-probe
+[[ -x $BIN/hyq-sim ]] || skip "$BIN/hyq-sim is not built yet (sim_rig/)"
+url=$(pick_url)
+$RUN "$BIN/hyq-lcm-probe" --lcm "$url" --duration 120 >"$tmp/probe.log" 2>&1 &
+probe=$!; pids+=("$probe")
+$RUN "$BIN/hyqctl" --hal "sim://$url" --autostart >"$tmp/hyqctl.log" 2>&1 &
+ctl=$!; pids+=("$ctl")
+wait_grep "$tmp/hyqctl.log" "loop" 10 || fail "hyqctl did not start"
+# The simulator waits for each answer (lockstep), so wall time does not matter; 120 s is a hang.
+timeout 120 $RUN "$BIN/hyq-sim" --lockstep --duration 5 --lcm "$url" >"$tmp/hyq-sim.log" 2>"$tmp/hyq-sim.err"
+sim_rc=$?
+[[ $sim_rc == 0 ]] || fail "hyq-sim exit status $sim_rc"
+stop TERM "$ctl"
+[[ $rc == 0 ]] || fail "hyqctl exit status $rc after SIGTERM"
+sleep 0.1
+stop TERM "$probe"
+json=$(tail -n 1 "$tmp/hyq-sim.log")
+python3 - "$json" <<'PY' || fail "hyq-sim's result: $json"
+import json, sys
+r = json.loads(sys.argv[1])
+ok = r["fell"] is False and r["sim_time_s"] >= 4.99 and r["refused_joint_cmds"] == 0
+print("hyq-sim: fell=%s sim_time_s=%.3f distance_m=%.3f max pitch %.1f deg, roll %.1f deg, "
+      "wall %.1f s" % (r["fell"], r["sim_time_s"], r["distance_m"], r["max_abs_pitch_deg"],
+                       r["max_abs_roll_deg"], r["wall_time_s"]))
+sys.exit(0 if ok else 1)
+PY
+s=$tmp/probe.log
+[[ $(field status n "$s") -gt 4000 ]] || fail "only $(field status n "$s") HYQ_STATUS messages in 5 s"
+grep -q "^event kind=8 .*action 1" "$s" || fail "no start (GAIT_CHANGED) event"
+# Lockstep: every state the simulator sent was read and answered, none skipped. (The stream
+# does end when hyq-sim exits, so a lost-stream event after that is expected, not checked.)
+read_n=$(sed -n 's/.* \([0-9]*\) read, \([0-9]*\) skipped.*/\1 \2/p' "$tmp/hyqctl.log")
+[[ ${read_n% *} -ge 4990 && ${read_n#* } == 0 ]] || fail "hyqctl read/skipped states: $read_n"
+grep -q "^event kind=7 .*SIGTERM" "$s" || fail "no SAFE_STATE event on SIGTERM"
+[[ $(field cmd last_all_safe "$s") == 1 ]] || fail "last command not MODE_SAFE"
+echo "ok: 5 s lockstep over LCM, no fall, $(field status n "$s") status messages, safe at the end"
