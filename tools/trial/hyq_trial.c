@@ -1,0 +1,653 @@
+/* hyq-trial: one closed-loop trial, controller and sim rig in lockstep in one process.
+ *
+ * Both sides talk through the same path as on the robot bench: the sim side publishes
+ * HYQ_STATE on an in-process LCM (memq://), the controller side reads it through the HAL sim
+ * backend (hal_sim_open_lcm), runs ctl_step and answers with HYQ_CMD, which the sim side
+ * decodes and applies for one period. HYQ_STATUS, HYQ_EVENT and HYQ_SIM_TRUTH go on the same
+ * LCM, and --log writes every message to an LCM log (lcm-logplayer replays it).
+ * Deterministic per seed: simulated time only, no threads, no wall clock in the loop.
+ *
+ * The last stdout line is one JSON object with the grading (see usage()). */
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <lcm/eventlog.h>
+#include <lcm/lcm.h>
+
+#include "firmware/ctl.h"
+#include "hal/sim/hal_sim.h"
+#include "hyq_ctl_status_t.h"
+#include "hyq_event_t.h"
+#include "hyq_joint_cmd_t.h"
+#include "hyq_robot_state_t.h"
+#include "hyq_sim_truth_t.h"
+#include "lcm_types/hyq_channels.h"
+#include "sim_rig/grade.h"
+#include "sim_rig/sim.h"
+#include "tools/trial/grade.h"
+
+typedef struct {
+    double obstacle_height_m;
+    double obstacle_distance_m;
+    double obstacle_length_m;
+    double duration_s; /* 0: long enough for all four feet at the speed asked */
+    double settle_s;   /* idle (stand) time before the trot starts */
+    double jitter_m;
+    uint64_t seed;
+    const char *log_path;
+    const char *trace_path;
+    const char *config_path;
+    int print_config;
+    int quiet;
+    /* gait overrides (NAN: keep the config's) */
+    double step_height_m, step_length_m, speed_m_s, frequency_hz;
+    int reflex, adapt; /* -1: keep */
+} opts_t;
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: hyq-trial [options]\n"
+            "  --obstacle-height M    platform height, 0 = flat ground (default 0.11)\n"
+            "  --obstacle-distance M  world x of the platform face (default 0.65; trunk starts "
+            "near x = 0)\n"
+            "  --obstacle-length M    platform length along x (default 6)\n"
+            "  --step-height M        CPG step height Hs\n"
+            "  --step-length M        step length Ls (0 = derived from speed, duty, frequency)\n"
+            "  --speed M/S            forward speed\n"
+            "  --frequency HZ         step frequency\n"
+            "  --reflex on|off        elevator reflex\n"
+            "  --adapt on|off         ellipse origins follow the terrain\n"
+            "  --duration S           simulated time (default: enough for all four feet)\n"
+            "  --settle S             stand time before the trot starts (default 1)\n"
+            "  --seed N               seeds the start position (CPG phase at the step) and noise\n"
+            "  --jitter M             start x jitter range for the seed (default 0.12)\n"
+            "  --log FILE             LCM log of every channel (lcm-logplayer replays it)\n"
+            "  --trace FILE           CSV trace for the Fig. 4 script\n"
+            "  --config FILE          controller config (docs/hyqctl.conf format)\n"
+            "  --print-config         print the documented config (after --config and options)\n"
+            "  --quiet                only the JSON line\n"
+            "Last stdout line: JSON {success, fell, feet_on_platform, reflex_triggers, "
+            "shank_contacts, max_abs_pitch_deg, max_abs_roll_deg, distance_m, sim_time_s, "
+            "wall_time_s, ...}\n");
+}
+
+static int parse_double(const char *s, double *v)
+{
+    char *end = NULL;
+    errno = 0;
+    double d = strtod(s, &end);
+    if (errno || end == s || *end || !isfinite(d)) {
+        return -1;
+    }
+    *v = d;
+    return 0;
+}
+
+static int parse_onoff(const char *s, int *v)
+{
+    if (!strcmp(s, "on") || !strcmp(s, "1")) {
+        *v = 1;
+    } else if (!strcmp(s, "off") || !strcmp(s, "0")) {
+        *v = 0;
+    } else {
+        return -1;
+    }
+    return 0;
+}
+
+static int parse_opts(int argc, char **argv, opts_t *o)
+{
+    static const struct option lo[] = {
+        {"obstacle-height", required_argument, 0, 'H'},
+        {"obstacle-distance", required_argument, 0, 'D'},
+        {"obstacle-length", required_argument, 0, 'L'},
+        {"step-height", required_argument, 0, 'h'},
+        {"step-length", required_argument, 0, 'l'},
+        {"speed", required_argument, 0, 'v'},
+        {"frequency", required_argument, 0, 'f'},
+        {"reflex", required_argument, 0, 'r'},
+        {"adapt", required_argument, 0, 'a'},
+        {"duration", required_argument, 0, 't'},
+        {"settle", required_argument, 0, 'S'},
+        {"seed", required_argument, 0, 's'},
+        {"jitter", required_argument, 0, 'j'},
+        {"log", required_argument, 0, 'g'},
+        {"trace", required_argument, 0, 'T'},
+        {"config", required_argument, 0, 'c'},
+        {"print-config", no_argument, 0, 'P'},
+        {"quiet", no_argument, 0, 'q'},
+        {"help", no_argument, 0, '?'},
+        {0, 0, 0, 0},
+    };
+    *o = (opts_t){.obstacle_height_m = 0.11,
+                  .obstacle_distance_m = 0.65,
+                  .obstacle_length_m = 6.0,
+                  .settle_s = 1.0,
+                  .jitter_m = 0.12,
+                  .step_height_m = NAN,
+                  .step_length_m = NAN,
+                  .speed_m_s = NAN,
+                  .frequency_hz = NAN,
+                  .reflex = -1,
+                  .adapt = -1};
+    opterr = 0;
+    int ch;
+    while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
+        double d = 0.0;
+        int bad = 0;
+        const char *name = optind > 1 ? argv[optind - 1] : "?";
+        switch (ch) {
+        case 'H':
+            bad = parse_double(optarg, &d) || d < 0.0 || d > 0.4;
+            o->obstacle_height_m = d;
+            break;
+        case 'D':
+            bad = parse_double(optarg, &d) || d < 0.45 || d > 20.0;
+            o->obstacle_distance_m = d;
+            break;
+        case 'L':
+            bad = parse_double(optarg, &d) || d < 1.0 || d > 100.0;
+            o->obstacle_length_m = d;
+            break;
+        case 'h':
+            bad = parse_double(optarg, &d) || d <= 0.0;
+            o->step_height_m = d;
+            break;
+        case 'l':
+            bad = parse_double(optarg, &d) || d < 0.0;
+            o->step_length_m = d;
+            break;
+        case 'v':
+            bad = parse_double(optarg, &d) || d < 0.0;
+            o->speed_m_s = d;
+            break;
+        case 'f':
+            bad = parse_double(optarg, &d) || d <= 0.0;
+            o->frequency_hz = d;
+            break;
+        case 'r': bad = parse_onoff(optarg, &o->reflex); break;
+        case 'a': bad = parse_onoff(optarg, &o->adapt); break;
+        case 't':
+            bad = parse_double(optarg, &d) || d <= 0.0 || d > 3600.0;
+            o->duration_s = d;
+            break;
+        case 'S':
+            bad = parse_double(optarg, &d) || d < 0.2 || d > 60.0;
+            o->settle_s = d;
+            break;
+        case 'j':
+            bad = parse_double(optarg, &d) || d < 0.0 || d > 1.0;
+            o->jitter_m = d;
+            break;
+        case 's': {
+            char *end = NULL;
+            errno = 0;
+            unsigned long long s = strtoull(optarg, &end, 10);
+            bad = errno || end == optarg || *end || optarg[0] == '-';
+            o->seed = (uint64_t)s;
+            break;
+        }
+        case 'g': o->log_path = optarg; break;
+        case 'T': o->trace_path = optarg; break;
+        case 'c': o->config_path = optarg; break;
+        case 'P': o->print_config = 1; break;
+        case 'q': o->quiet = 1; break;
+        default:
+            if (optopt == 0 && ch == '?' && !strcmp(name, "--help")) {
+                usage(stdout);
+                exit(0);
+            }
+            fprintf(stderr, "hyq-trial: unknown option or missing value: %s\n", name);
+            usage(stderr);
+            return -1;
+        }
+        if (bad) {
+            fprintf(stderr, "hyq-trial: bad value for %s: '%s'\n", name, optarg);
+            return -1;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "hyq-trial: unexpected argument '%s'\n", argv[optind]);
+        return -1;
+    }
+    return 0;
+}
+
+static char *read_file(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        return NULL;
+    }
+    size_t cap = 4096, len = 0;
+    char *buf = malloc(cap);
+    while (buf) {
+        size_t r = fread(buf + len, 1, cap - len - 1, f);
+        len += r;
+        if (r == 0) {
+            break;
+        }
+        if (len + 1 >= cap) {
+            char *nb = realloc(buf, cap * 2);
+            if (!nb) {
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            buf = nb;
+            cap *= 2;
+        }
+    }
+    fclose(f);
+    if (buf) {
+        buf[len] = '\0';
+    }
+    return buf;
+}
+
+/* ---- sim side of the LCM ----------------------------------------------------------------- */
+typedef struct {
+    hyq_cmd_t cmd;
+    int have_cmd;
+    int64_t bad_cmds;
+    lcm_eventlog_t *log;
+    int64_t log_events;
+    int64_t log_t_us;
+    grade_t *grade;
+} rig_t;
+
+static void on_cmd(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    rig_t *r = user;
+    hyq_joint_cmd_t m;
+    if (rbuf->data_size > INT32_MAX ||
+        hyq_joint_cmd_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) != (int)rbuf->data_size) {
+        r->bad_cmds++;
+        return;
+    }
+    hyq_cmd_t *c = &r->cmd;
+    c->seq = m.seq;
+    c->state_seq = m.state_seq;
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        c->mode[j] = (uint8_t)m.mode[j];
+        c->q_des_rad[j] = m.q_des_rad[j];
+        c->qd_des_rad_s[j] = m.qd_des_rad_s[j];
+        c->tau_ff_nm[j] = m.tau_ff_nm[j];
+        c->kp_nm_rad[j] = m.kp_nm_rad[j];
+        c->kd_nm_s_rad[j] = m.kd_nm_s_rad[j];
+    }
+    r->have_cmd = 1;
+}
+
+static void on_any(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    rig_t *r = user;
+    if (!r->log) {
+        return;
+    }
+    lcm_eventlog_event_t e = {0};
+    e.eventnum = r->log_events++;
+    e.timestamp = r->log_t_us; /* simulated time: a replay runs at simulated speed */
+    e.channellen = (int32_t)strlen(channel);
+    e.datalen = (int32_t)rbuf->data_size;
+    e.channel = (char *)(uintptr_t)channel;
+    e.data = rbuf->data;
+    lcm_eventlog_write_event(r->log, &e);
+}
+
+static void publish_state(lcm_t *lcm, const hyq_state_t *s)
+{
+    hyq_robot_state_t m;
+    memset(&m, 0, sizeof m);
+    m.utime = s->t_us;
+    m.seq = s->seq;
+    memcpy(m.q_rad, s->q_rad, sizeof m.q_rad);
+    memcpy(m.qd_rad_s, s->qd_rad_s, sizeof m.qd_rad_s);
+    memcpy(m.tau_nm, s->tau_nm, sizeof m.tau_nm);
+    memcpy(m.imu_quat_wxyz, s->imu_quat_wxyz, sizeof m.imu_quat_wxyz);
+    memcpy(m.imu_gyro_rad_s, s->imu_gyro_rad_s, sizeof m.imu_gyro_rad_s);
+    memcpy(m.imu_acc_m_s2, s->imu_acc_m_s2, sizeof m.imu_acc_m_s2);
+    m.joint_fault_mask = (int32_t)s->fault_mask;
+    hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
+}
+
+static void publish_status(lcm_t *lcm, const ctl_status_t *s)
+{
+    hyq_ctl_status_t m;
+    memset(&m, 0, sizeof m);
+    m.utime = s->t_us;
+    m.ctl_state = s->ctl_state;
+    m.gait_running = s->gait_running;
+    m.reflex_enabled = s->reflex_enabled;
+    m.adapt_enabled = s->adapt_enabled;
+    m.speed_m_s = s->speed_m_s;
+    m.step_height_m = s->step_height_m;
+    m.step_length_m = s->step_length_m;
+    m.frequency_hz = s->frequency_hz;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        m.alpha_rad[l] = s->alpha_rad[l];
+        m.swing[l] = s->swing[l];
+        m.grf_valid[l] = s->grf_valid[l];
+        m.touchdown[l] = s->touchdown[l];
+        m.impact[l] = s->impact[l];
+        m.reflex_active[l] = s->reflex_active[l];
+    }
+    for (int i = 0; i < 3 * HYQ_N_LEGS; i++) {
+        m.grf_trunk_n[i] = s->grf_trunk_n[i];
+        m.grf_horiz_n[i] = s->grf_horiz_n[i];
+        m.reflex_offset_m[i] = s->reflex_offset_m[i];
+        m.foot_ref_m[i] = s->foot_ref_m[i];
+        m.foot_meas_m[i] = s->foot_meas_m[i];
+    }
+    m.roll_rad = s->roll_rad;
+    m.pitch_rad = s->pitch_rad;
+    m.overruns = s->overruns;
+    m.step_time_us = s->step_time_us;
+    hyq_ctl_status_t_publish(lcm, HYQ_CH_STATUS, &m);
+}
+
+static void publish_events(lcm_t *lcm, const ctl_events_t *ev)
+{
+    for (int i = 0; i < ev->n; i++) {
+        const ctl_event_t *e = &ev->ev[i];
+        hyq_event_t m;
+        memset(&m, 0, sizeof m);
+        m.utime = e->t_us;
+        m.kind = e->kind;
+        m.leg = e->leg;
+        m.joint = e->joint;
+        m.code = e->code;
+        memcpy(m.value, e->value, sizeof m.value);
+        memcpy(m.text, e->text, sizeof m.text < sizeof e->text ? sizeof m.text : sizeof e->text);
+        hyq_event_t_publish(lcm, HYQ_CH_EVENT, &m);
+    }
+}
+
+static double wall_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int main(int argc, char **argv)
+{
+    opts_t o;
+    if (parse_opts(argc, argv, &o)) {
+        return 2;
+    }
+    char err[256] = "";
+    ctl_config_t cfg;
+    ctl_default_config(&cfg);
+    if (o.config_path) {
+        char *text = read_file(o.config_path);
+        if (!text) {
+            fprintf(stderr, "hyq-trial: cannot read %s: %s\n", o.config_path, strerror(errno));
+            return 2;
+        }
+        int rc = ctl_config_parse(&cfg, text, err, sizeof err);
+        free(text);
+        if (rc) {
+            fprintf(stderr, "hyq-trial: %s: %s\n", o.config_path, err);
+            return 2;
+        }
+    }
+    if (!isnan(o.step_height_m)) {
+        cfg.step_height_m = o.step_height_m;
+    }
+    if (!isnan(o.step_length_m)) {
+        cfg.step_length_m = o.step_length_m;
+    }
+    if (!isnan(o.speed_m_s)) {
+        cfg.speed_m_s = o.speed_m_s;
+    }
+    if (!isnan(o.frequency_hz)) {
+        cfg.frequency_hz = o.frequency_hz;
+    }
+    if (o.reflex >= 0) {
+        cfg.reflex_enable = o.reflex;
+    }
+    if (o.adapt >= 0) {
+        cfg.adapt_enable = o.adapt;
+    }
+    if (ctl_check_config(&cfg, err, sizeof err)) {
+        fprintf(stderr, "hyq-trial: bad controller settings: %s\n", err);
+        return 2;
+    }
+    if (o.print_config) {
+        int len = ctl_config_format(&cfg, NULL, 0);
+        char *buf = malloc((size_t)len + 1);
+        if (!buf) {
+            return 1;
+        }
+        ctl_config_format(&cfg, buf, (size_t)len + 1);
+        fputs(buf, stdout);
+        free(buf);
+        return 0;
+    }
+
+    /* Sim rig. */
+    hyq_sim_config_t sc;
+    hyq_sim_config_default(&sc);
+    sc.obstacle_height_m = o.obstacle_height_m;
+    sc.obstacle_distance_m = o.obstacle_distance_m;
+    sc.obstacle_length_m = o.obstacle_length_m;
+    if (sc.obstacle_width_m < 3.0) {
+        sc.obstacle_width_m = 3.0;
+    }
+    sc.seed = o.seed;
+    sc.start_x_m = 0.0;
+    sc.start_x_jitter_m = o.jitter_m;
+    if (hyq_sim_config_check(&sc, err, sizeof err)) {
+        fprintf(stderr, "hyq-trial: sim config: %s\n", err);
+        return 2;
+    }
+    const double dt_s = sc.control_period_s;
+    double duration_s = o.duration_s;
+    if (duration_s <= 0.0) {
+        /* The hind feet start about 0.37 m behind the trunk origin and must end past the face;
+         * allow for a walking speed well below the one asked (slip, treading at the step). */
+        double v = cfg.speed_m_s > 0.02 ? cfg.speed_m_s : 0.02;
+        double travel_m = o.obstacle_height_m > 0.0 ? o.obstacle_distance_m + 0.37 + 0.25 : 1.0;
+        duration_s = o.settle_s + 1.6 * travel_m / v + 2.0;
+    }
+
+    hyq_sim_t *sim = hyq_sim_create(&sc);
+    if (!sim) {
+        fprintf(stderr, "hyq-trial: hyq_sim_create failed\n");
+        return 1;
+    }
+    lcm_t *lcm = lcm_create("memq://");
+    if (!lcm) {
+        fprintf(stderr, "hyq-trial: lcm_create(memq://) failed\n");
+        hyq_sim_destroy(sim);
+        return 1;
+    }
+    hyq_grade_t hg;
+    hyq_grade_init(&hg, sim);
+    grade_t grade;
+    grade_init(&grade, o.obstacle_height_m, o.obstacle_distance_m, o.obstacle_length_m);
+    rig_t rig = {.grade = &grade};
+    if (o.log_path) {
+        rig.log = lcm_eventlog_create(o.log_path, "w");
+        if (!rig.log) {
+            fprintf(stderr, "hyq-trial: cannot write %s\n", o.log_path);
+            return 2;
+        }
+    }
+    lcm_subscribe(lcm, HYQ_CH_CMD, on_cmd, &rig);
+    lcm_subscribe(lcm, ".*", on_any, &rig);
+    FILE *trace = NULL;
+    if (o.trace_path) {
+        trace = fopen(o.trace_path, "w");
+        if (!trace) {
+            fprintf(stderr, "hyq-trial: cannot write %s\n", o.trace_path);
+            return 2;
+        }
+        fprintf(trace, "t_s,state");
+        for (int l = 0; l < HYQ_N_LEGS; l++) {
+            const char *n = hyq_leg_name(l);
+            fprintf(trace,
+                    ",%s_ref_x,%s_ref_z,%s_meas_x,%s_meas_z,%s_rfx_x,%s_rfx_z,%s_rfx,%s_swing,"
+                    "%s_td,%s_alpha,%s_world_x,%s_world_z,%s_fz",
+                    n, n, n, n, n, n, n, n, n, n, n, n, n);
+        }
+        fprintf(trace, ",trunk_x,trunk_z,pitch_deg,roll_deg\n");
+    }
+
+    /* Controller side: the HAL sim backend on the same LCM. */
+    hal_t hal;
+    int rc = hal_sim_open_lcm(&hal, lcm);
+    if (rc) {
+        fprintf(stderr, "hyq-trial: hal_sim_open_lcm: %s\n", strerror(-rc));
+        return 1;
+    }
+    static ctl_t ctl; /* large: keep it off the stack */
+    if (ctl_init(&ctl, &cfg, err, sizeof err)) {
+        fprintf(stderr, "hyq-trial: ctl_init: %s\n", err);
+        return 2;
+    }
+
+    const double t0_wall = wall_s();
+    const int64_t n_steps = (int64_t)llround(duration_s / dt_s);
+    int started = 0, exit_code = 0;
+    int64_t lockstep_errors = 0;
+    for (int64_t k = 0; k < n_steps; k++) {
+        hyq_state_t s;
+        hyq_sim_get_state(sim, &s);
+        hyq_sim_truth_t truth;
+        hyq_sim_get_truth(sim, &truth);
+        hyq_sim_contacts_t contacts;
+        hyq_sim_get_contacts(sim, &contacts);
+        rig.log_t_us = s.t_us;
+        publish_state(lcm, &s);
+        hyq_sim_truth_t_publish(lcm, HYQ_CH_SIM_TRUTH, &truth);
+
+        /* Controller: the same cycle as hyqctl. */
+        if (!started && (double)k * dt_s >= o.settle_s) {
+            ctl_gait_cmd_t gc = {.action = CTL_ACTION_START};
+            if (ctl_gait_command(&ctl, &gc, err, sizeof err)) {
+                fprintf(stderr, "hyq-trial: start refused: %s\n", err);
+                exit_code = 1;
+                break;
+            }
+            started = 1;
+        }
+        hyq_state_t in;
+        hyq_cmd_t cmd;
+        ctl_status_t status;
+        ctl_events_t events;
+        if (hal_wait(&hal, 100000) == 1 && hal_read(&hal, &in) == 0) {
+            ctl_step(&ctl, &in, &cmd, &status, &events, dt_s);
+        } else {
+            lockstep_errors++;
+            ctl_step(&ctl, NULL, &cmd, &status, &events, dt_s);
+        }
+        if (hal_write(&hal, &cmd) != 0) {
+            lockstep_errors++;
+        }
+        publish_status(lcm, &status);
+        publish_events(lcm, &events);
+        for (int i = 0; i < events.n; i++) {
+            grade_event(&grade, &events.ev[i]);
+            if (!o.quiet && events.ev[i].kind != CTL_EV_TOUCHDOWN &&
+                events.ev[i].kind != CTL_EV_LIFTOFF) {
+                printf("%8.3f %s\n", (double)s.t_us * 1e-6, events.ev[i].text);
+            }
+        }
+
+        /* Sim side: take the command that answers this state, step. */
+        rig.have_cmd = 0;
+        for (int i = 0; i < 64 && !rig.have_cmd; i++) {
+            if (lcm_handle_timeout(lcm, 0) < 0) {
+                break;
+            }
+        }
+        if (!rig.have_cmd || rig.cmd.state_seq != s.seq) {
+            lockstep_errors++;
+            hyq_sim_step(sim, NULL);
+        } else {
+            hyq_sim_step(sim, &rig.cmd);
+        }
+        hyq_grade_update(&hg, sim);
+        grade_sample(&grade, &truth, &contacts, (double)s.t_us * 1e-6, started);
+        if (trace && k % 5 == 0) {
+            fprintf(trace, "%.4f,%d", (double)s.t_us * 1e-6, status.ctl_state);
+            for (int l = 0; l < HYQ_N_LEGS; l++) {
+                fprintf(trace, ",%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%d,%d,%.4f,%.5f,%.5f,%.1f",
+                        status.foot_ref_m[3 * l], status.foot_ref_m[3 * l + 2],
+                        status.foot_meas_m[3 * l], status.foot_meas_m[3 * l + 2],
+                        status.reflex_offset_m[3 * l], status.reflex_offset_m[3 * l + 2],
+                        status.reflex_active[l], status.swing[l], status.touchdown[l],
+                        status.alpha_rad[l], truth.foot_pos_m[3 * l], truth.foot_pos_m[3 * l + 2],
+                        truth.foot_force_n[3 * l + 2]);
+            }
+            fprintf(trace, ",%.5f,%.5f,%.3f,%.3f\n", truth.trunk_pos_m[0], truth.trunk_pos_m[2],
+                    grade.pitch_deg, grade.roll_deg);
+        }
+        if (hyq_grade_fell(&hg) && !grade.fell) {
+            grade.fell = 1;
+            grade.fell_t_s = (double)s.t_us * 1e-6;
+        }
+        if (grade.fell && (double)s.t_us * 1e-6 > grade.fell_t_s + 1.0) {
+            break; /* a second after a fall there is nothing more to learn */
+        }
+    }
+    hyq_sim_truth_t truth;
+    hyq_sim_get_truth(sim, &truth);
+    hyq_sim_contacts_t contacts;
+    hyq_sim_get_contacts(sim, &contacts);
+    hyq_sim_stats_t st;
+    hyq_sim_get_stats(sim, &st);
+    grade_finish(&grade, &truth, &contacts);
+
+    if (trace) {
+        fclose(trace);
+    }
+    hal_sim_counters_t hc;
+    hal_sim_get_counters(&hal, &hc);
+    hal_close(&hal);
+    if (rig.log) {
+        lcm_eventlog_destroy(rig.log);
+    }
+    lcm_destroy(lcm);
+    hyq_sim_destroy(sim);
+
+    /* The JSON line: the sim rig's grading, then what it does not know. */
+    char *hj = NULL;
+    size_t hj_len = 0;
+    FILE *mf = open_memstream(&hj, &hj_len);
+    if (!mf || hyq_grade_write_json(&hg, grade.reflex_triggers, wall_s() - t0_wall, mf) != 0) {
+        fprintf(stderr, "hyq-trial: grading output failed\n");
+        return 1;
+    }
+    fclose(mf);
+    while (hj_len > 0 && (hj[hj_len - 1] == '\n' || hj[hj_len - 1] == '}')) {
+        hj[--hj_len] = '\0';
+    }
+    char extra[1024];
+    grade_json(&grade, extra, sizeof extra);
+    if (!o.quiet) {
+        printf("lockstep errors %" PRId64 ", hal: read %" PRId64 " malformed %" PRId64
+               " refused %" PRId64 ", sim refused joint cmds %" PRId64 "\n",
+               lockstep_errors, hc.states_read, hc.malformed, hc.cmds_refused,
+               st.refused_joint_cmds);
+    }
+    printf("%s, %s, \"seed\": %" PRIu64 ", \"obstacle_distance_m\": %.4f, "
+           "\"step_height_m\": %.4f, \"step_length_m\": %.4f, \"speed_m_s\": %.4f, "
+           "\"frequency_hz\": %.3f, \"reflex\": %d, \"adapt\": %d, "
+           "\"lockstep_errors\": %" PRId64 "}\n",
+           hj, extra, o.seed, o.obstacle_distance_m, cfg.step_height_m, cfg.step_length_m,
+           cfg.speed_m_s, cfg.frequency_hz, cfg.reflex_enable, cfg.adapt_enable, lockstep_errors);
+    free(hj);
+    (void)exit_code;
+    return exit_code;
+}
