@@ -6,3 +6,6 @@ $(eval $(call hyq_test,test_sim,tests/sim/test_sim.c,hyqsim hyqfw,$(ODE_LIBS)))
 tests/sim/sim_pd_client.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_bin,hyq-sim-pdclient,tests/sim/sim_pd_client.c,hyqfw hyqlcm,$(LCM_LIBS)))
 INTEG_CHECKS += $(TOP)/tests/sim/check_hyq_sim_lcm.sh
+
+# Benchmark: wall time per simulated second while stepping in place.
+$(eval $(call hyq_bench,bench_sim,tests/sim/bench_sim.c,hyqsim hyqfw,$(ODE_LIBS)))
