@@ -8,3 +8,4 @@ tests/fw_kin/oracle.cc_FLAGS := $(EIGEN_CFLAGS) -DHYQ_URDF_DEFAULT='"$(HYQ_URDF)
 
 $(eval $(call hyq_test,test_kin,tests/fw_kin/test_kin.c tests/fw_kin/oracle.cc $(FWK_SRC),,))
 $(eval $(call hyq_test,test_grf,tests/fw_kin/test_grf.c tests/fw_kin/oracle.cc firmware/grf.c $(FWK_SRC),,))
+$(eval $(call hyq_test,test_jctl,tests/fw_kin/test_jctl.c firmware/jctl.c firmware/hyq_model.c,,))
