@@ -281,8 +281,37 @@ options parse_options(int argc, char **argv)
     }
     char msg[160];
     if (hyq_sim_config_check(&c, msg, sizeof msg) != 0) {
-        std::fprintf(stderr, "hyq-sim: bad option: %s\n", msg);
-        std::exit(2);
+        /* The check names the config field; say which option sets it. */
+        static const char *const field_option[][2] = {
+            {"control_period_s", "period"},
+            {"physics_substeps", "substeps"},
+            {"obstacle_height_m", "obstacle-height"},
+            {"obstacle_distance_m", "obstacle-distance"},
+            {"obstacle_width_m", "obstacle-width"},
+            {"obstacle_length_m", "obstacle-length"},
+            {"friction_mu", "friction"},
+            {"contact_stiffness_n_m", "contact-stiffness"},
+            {"contact_damping_n_s_m", "contact-damping"},
+            {"valve_time_constant_s", "valve-tau"},
+            {"safe_damping_nm_s_rad", "safe-damping"},
+            {"start_x_m", "start-x"},
+            {"start_x_jitter_m", "start-x-span"},
+            {"start_drop_m", "drop"},
+            {"noise_q_rad", "noise-q"},
+            {"noise_qd_rad_s", "noise-qd"},
+            {"noise_tau_nm", "noise-tau"},
+            {"noise_imu_angle_rad", "noise-imu-angle"},
+            {"noise_gyro_rad_s", "noise-gyro"},
+            {"noise_acc_m_s2", "noise-acc"},
+        };
+        const char *opt_name = "?";
+        for (const auto &fo : field_option) {
+            const size_t n = std::strlen(fo[0]);
+            if (std::strncmp(msg, fo[0], n) == 0 && msg[n] == ' ') {
+                opt_name = fo[1];
+            }
+        }
+        bad_option(opt_name, msg);
     }
     return o;
 }
@@ -511,8 +540,10 @@ int main(int argc, char **argv)
         return 1;
     }
     hyq_grade_init(&s.grade, s.sim);
-    hyq_joint_cmd_t_subscribe(s.lcm, HYQ_CH_CMD, on_cmd, &s);
-    hyq_event_t_subscribe(s.lcm, HYQ_CH_EVENT, on_event, &s);
+    hyq_joint_cmd_t_subscription_t *sub_cmd =
+        hyq_joint_cmd_t_subscribe(s.lcm, HYQ_CH_CMD, on_cmd, &s);
+    hyq_event_t_subscription_t *sub_event =
+        hyq_event_t_subscribe(s.lcm, HYQ_CH_EVENT, on_event, &s);
     hyq_sim_stats_t st;
     hyq_sim_get_stats(s.sim, &st);
     if (!s.opt.quiet) {
@@ -544,6 +575,8 @@ int main(int argc, char **argv)
     hyq_grade_write_json(&s.grade, s.reflex_triggers, wall, stdout);
     std::fflush(stdout);
     hyq_sim_destroy(s.sim);
+    hyq_joint_cmd_t_unsubscribe(s.lcm, sub_cmd);
+    hyq_event_t_unsubscribe(s.lcm, sub_event);
     lcm_destroy(s.lcm);
     close(s.sig_fd);
     return 0;

@@ -94,7 +94,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-sim-pdclient: cannot create LCM for %s\n", url);
         return 1;
     }
-    hyq_robot_state_t_subscribe(c.lcm, HYQ_CH_STATE, on_state, &c);
+    hyq_robot_state_t_subscription_t *sub =
+        hyq_robot_state_t_subscribe(c.lcm, HYQ_CH_STATE, on_state, &c);
     double last = now_s();
     while (!c.done) {
         const int fd = lcm_get_fileno(c.lcm);
@@ -107,11 +108,13 @@ int main(int argc, char **argv)
             last = now_s();
         } else if (now_s() - last > 5.0) {
             fprintf(stderr, "hyq-sim-pdclient: no state for 5 s, %ld answered\n", c.answered);
+            hyq_robot_state_t_unsubscribe(c.lcm, sub);
             lcm_destroy(c.lcm);
             return 1;
         }
     }
     fprintf(stderr, "hyq-sim-pdclient: %ld commands sent\n", c.answered);
+    hyq_robot_state_t_unsubscribe(c.lcm, sub);
     lcm_destroy(c.lcm);
     return 0;
 }
