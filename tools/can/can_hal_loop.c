@@ -1,0 +1,187 @@
+/* hyq-canhal: drives the SocketCAN HAL backend like hyqctl does (wait, read, write), without
+ * the controller, and reports what the HIL checks grade: cycles, missed cycles, latency,
+ * safe state, and the LCM events and bus statistics it received from the backend.
+ *
+ *   hyq-canhal [--cycles N] [--timeout-us N] [--nan-at C] URL
+ * Command: PD towards the stand pose (kp 300, kd 8) plus a 5 N*m, 2 Hz feed-forward wave, so
+ * that the HAL closes PD and every joint moves. --nan-at C: cycle C's command holds a NaN
+ * (must be refused as a whole). Last stdout line: key=value figures. Exit 0 unless the HAL
+ * failed to open or returned an error. */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <lcm/lcm.h>
+
+#include "firmware/hyq_model.h"
+#include "hal/socketcan/socketcan.h"
+#include "hal/socketcan/sc_url.h"
+#include "hyq_bus_stats_t.h"
+#include "hyq_event_t.h"
+#include "lcm_types/hyq_channels.h"
+
+typedef struct {
+    long events;
+    long safe_events;
+    long stats;
+    double max_load_pct;
+} lcm_seen_t;
+
+static void on_event(const lcm_recv_buf_t *rbuf, const char *ch, const hyq_event_t *ev, void *u)
+{
+    (void)rbuf;
+    (void)ch;
+    lcm_seen_t *s = u;
+    s->events++;
+    if (ev->kind == HYQ_EVENT_T_KIND_SAFE_STATE) {
+        s->safe_events++;
+    }
+}
+
+static void on_stats(const lcm_recv_buf_t *rbuf, const char *ch, const hyq_bus_stats_t *m, void *u)
+{
+    (void)rbuf;
+    (void)ch;
+    lcm_seen_t *s = u;
+    s->stats++;
+    for (int b = 0; b < m->n_buses && b < 8; b++) {
+        if (m->load_pct[b] > s->max_load_pct) {
+            s->max_load_pct = m->load_pct[b];
+        }
+    }
+}
+
+static int64_t mono_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+int main(int argc, char **argv)
+{
+    long cycles = 1000, timeout_us = 200000, nan_at = -1;
+    const char *url = NULL;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--cycles") == 0 && i + 1 < argc) {
+            cycles = atol(argv[++i]);
+        } else if (strcmp(argv[i], "--timeout-us") == 0 && i + 1 < argc) {
+            timeout_us = atol(argv[++i]);
+        } else if (strcmp(argv[i], "--nan-at") == 0 && i + 1 < argc) {
+            nan_at = atol(argv[++i]);
+        } else if (argv[i][0] != '-' && url == NULL) {
+            url = argv[i];
+        } else {
+            url = NULL;
+            break;
+        }
+    }
+    if (url == NULL || strncmp(url, "socketcan://", 12) != 0 || cycles < 1) {
+        fprintf(stderr, "usage: hyq-canhal [--cycles N] [--timeout-us N] [--nan-at C] "
+                        "socketcan://IF[,IF...][?opts]\n");
+        return 2;
+    }
+    /* Our own LCM on the backend's URL, to see what it publishes. */
+    sc_url_t u;
+    if (sc_url_parse(url + 12, &u) < 0) {
+        return 2;
+    }
+    lcm_seen_t seen = {0, 0, 0, 0.0};
+    lcm_t *lcm = NULL;
+    if (u.lcm_url[0] != '\0') {
+        lcm = lcm_create(u.lcm_url);
+        if (lcm == NULL) {
+            fprintf(stderr, "hyq-canhal: lcm_create(%s) failed\n", u.lcm_url);
+            return 1;
+        }
+        hyq_event_t_subscribe(lcm, HYQ_CH_EVENT, on_event, &seen);
+        hyq_bus_stats_t_subscribe(lcm, HYQ_CH_BUS_STATS, on_stats, &seen);
+    }
+    hal_t h;
+    int64_t t_open = mono_us();
+    int rc = hal_open(&h, url);
+    if (rc < 0) {
+        fprintf(stderr, "hyq-canhal: open %s: %s\n", url, strerror(-rc));
+        return 1;
+    }
+    fprintf(stderr, "hyq-canhal: open took %.1f ms\n", (double)(mono_us() - t_open) * 1e-3);
+    hyq_cmd_t cmd;
+    memset(&cmd, 0, sizeof cmd);
+    hyq_state_t st;
+    long timeouts = 0, errors = 0, refused = 0;
+    int64_t t0 = mono_us();
+    for (long c = 0; c < cycles; c++) {
+        rc = hal_wait(&h, timeout_us);
+        if (rc < 0) {
+            fprintf(stderr, "hyq-canhal: hal_wait: %s\n", strerror(-rc));
+            errors++;
+            break;
+        }
+        if (rc == 0) {
+            timeouts++;
+            continue;
+        }
+        if (hal_read(&h, &st) < 0) {
+            errors++;
+            break;
+        }
+        cmd.seq = c;
+        cmd.state_seq = st.seq;
+        for (int j = 0; j < HYQ_N_JOINTS; j++) {
+            cmd.mode[j] = HYQ_MODE_PD;
+            cmd.q_des_rad[j] = hyq_stand_pose_rad(j);
+            cmd.qd_des_rad_s[j] = 0.0;
+            cmd.kp_nm_rad[j] = 300.0;
+            cmd.kd_nm_s_rad[j] = 8.0;
+            cmd.tau_ff_nm[j] = 5.0 * sin(2.0 * M_PI * 2.0 * (double)st.t_us * 1e-6 + j);
+        }
+        if (c == nan_at) {
+            cmd.tau_ff_nm[4] = NAN;
+        }
+        rc = hal_write(&h, &cmd);
+        if (rc == -EDOM || rc == -EINVAL) {
+            refused++;
+        } else if (rc < 0) {
+            fprintf(stderr, "hyq-canhal: hal_write: %s\n", strerror(-rc));
+            errors++;
+            break;
+        }
+        if (lcm != NULL) {
+            lcm_handle_timeout(lcm, 0);
+        }
+    }
+    double wall_us = (double)(mono_us() - t0);
+    hal_socketcan_info_t info;
+    hal_socketcan_info(h.ctx, &info);
+    double q_err = 0.0;
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        double e = fabs(st.q_rad[j] - hyq_stand_pose_rad(j));
+        q_err = e > q_err ? e : q_err;
+    }
+    hal_close(&h);
+    if (lcm != NULL) {
+        int64_t until = mono_us() + 200000; /* events published in close, late stats */
+        while (mono_us() < until) {
+            lcm_handle_timeout(lcm, 20);
+        }
+        lcm_destroy(lcm);
+    }
+    printf("cycles=%lld missed=%lld timeouts=%ld errors=%ld refused=%ld hal_refused=%lld "
+           "saturated=%lld seq_errors=%lld foreign=%lld ok=%llu unknown=%llu bad_len=%llu "
+           "bad_value=%llu lat_mean_us=%.0f lat_max_us=%lld wall_per_cycle_us=%.0f "
+           "safe=%d lost_mask=0x%03x fault_mask=0x%03x q_err_max_rad=%.4f lcm_events=%ld "
+           "lcm_safe_events=%ld lcm_stats=%ld max_load_pct=%.1f\n",
+           (long long)info.cycles, (long long)info.missed_cycles, timeouts, errors, refused,
+           (long long)info.cmd_refused, (long long)info.cmd_saturated, (long long)info.seq_errors,
+           (long long)info.foreign, (unsigned long long)info.decode.ok,
+           (unsigned long long)info.decode.unknown_id, (unsigned long long)info.decode.bad_len,
+           (unsigned long long)info.decode.bad_value, info.mean_latency_us,
+           (long long)info.max_latency_us, wall_us / (double)cycles, info.safe_latched ? 1 : 0,
+           info.lost_mask, st.fault_mask, q_err, seen.events, seen.safe_events, seen.stats,
+           seen.max_load_pct);
+    return errors ? 1 : 0;
+}

@@ -1,0 +1,254 @@
+/* hyq-canmon: per-joint state of the HyQ joint bus, live or from a candump -l log.
+ *
+ *   hyq-canmon [-e N] [--dump] IF [IF...]     live (Ctrl-C ends)
+ *   hyq-canmon [-e N] [--dump] -l FILE        candump -l log ("-" = stdin)
+ * -e N: print the joint table every N SYNCs (default 1000; 0: only at the end).
+ * --dump: one line per decoded frame, physical units (what tests/can/dbc_check.py compares
+ * with cantools' decoding of the same log).
+ * At the end: frame counts per kind, and the frames dropped as unknown or malformed. */
+#include <errno.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "firmware/hyq_model.h"
+#include "hal/canbus/can_sock.h"
+#include "hal/canbus/canbus.h"
+
+typedef struct {
+    bool have[CANBUS_N_NODES];
+    canbus_state_t st[CANBUS_N_NODES];
+    int node_state[CANBUS_N_NODES];
+    uint16_t last_emcy[CANBUS_N_NODES];
+    canbus_cmd_t cmd[CANBUS_N_NODES];
+    uint64_t kinds[6];
+    uint64_t error_frames;
+    canbus_counters_t cnt;
+    uint64_t syncs;
+    long every;
+    bool dump;
+} mon_t;
+
+static volatile sig_atomic_t stop_requested;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop_requested = 1;
+}
+
+static void print_table(const mon_t *m, double t_s)
+{
+    printf("t=%.6f syncs=%llu\n", t_s, (unsigned long long)m->syncs);
+    printf("  joint   node state        q_rad   qd_rad_s   tau_nm status seq  cmd_mode tau_ff_nm "
+           "emcy\n");
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        const canbus_state_t *s = &m->st[j];
+        if (!m->have[j]) {
+            printf("  %-7s %4d %-11s (no state frame)\n", hyq_joint_name(j), j + 1,
+                   canbus_node_state_name(m->node_state[j]));
+            continue;
+        }
+        printf("  %-7s %4d %-11s %8.4f %10.3f %8.2f   0x%02x %3u  %-8s %9.2f 0x%04x\n",
+               hyq_joint_name(j), j + 1, canbus_node_state_name(s->status & CANBUS_ST_NODE_MASK),
+               s->q_rad, s->qd_rad_s, s->tau_nm, s->status, s->seq,
+               m->cmd[j].mode == CANBUS_MODE_TORQUE ? "torque" : "safe", m->cmd[j].tau_ff_nm,
+               m->last_emcy[j]);
+    }
+    fflush(stdout);
+}
+
+static void handle(mon_t *m, const canbus_frame_t *f, const char *ifname, double t_s)
+{
+    if (f->flags & CANBUS_F_ERR) {
+        m->error_frames++;
+        if (m->dump) {
+            printf("%.6f %s ERROR class=0x%03x\n", t_s, ifname, (unsigned)f->id);
+        }
+        return;
+    }
+    canbus_msg_t msg;
+    int rc = canbus_decode(f, &msg);
+    canbus_count(&m->cnt, rc);
+    if (rc != 0) {
+        if (m->dump) {
+            printf("%.6f %s DROP id=0x%03x len=%u (%s)\n", t_s, ifname, (unsigned)f->id, f->len,
+                   strerror(-rc));
+        }
+        return;
+    }
+    m->kinds[msg.kind]++;
+    int j = msg.node - 1;
+    switch (msg.kind) {
+    case CANBUS_MSG_SYNC:
+        m->syncs++;
+        if (m->dump) {
+            printf("%.6f %s SYNC counter=%u\n", t_s, ifname, msg.u.sync_counter);
+        }
+        if (m->every > 0 && m->syncs % (uint64_t)m->every == 0) {
+            print_table(m, t_s);
+        }
+        break;
+    case CANBUS_MSG_NMT:
+        if (m->dump) {
+            printf("%.6f %s NMT cmd=0x%02x node=%u\n", t_s, ifname, msg.u.nmt.cmd, msg.node);
+        }
+        break;
+    case CANBUS_MSG_STATE:
+        m->have[j] = true;
+        m->st[j] = msg.u.state;
+        m->node_state[j] = msg.u.state.status & CANBUS_ST_NODE_MASK;
+        if (m->dump) {
+            printf("%.6f %s STATE node=%u q_rad=%.4f qd_rad_s=%.3f tau_nm=%.2f status=%u "
+                   "seq=%u\n",
+                   t_s, ifname, msg.node, msg.u.state.q_rad, msg.u.state.qd_rad_s,
+                   msg.u.state.tau_nm, msg.u.state.status, msg.u.state.seq);
+        }
+        break;
+    case CANBUS_MSG_CMD:
+        m->cmd[j] = msg.u.cmd;
+        if (m->dump) {
+            printf("%.6f %s CMD node=%u mode=%u seq6=%u tau_ff_nm=%.2f\n", t_s, ifname, msg.node,
+                   msg.u.cmd.mode, msg.u.cmd.seq6, msg.u.cmd.tau_ff_nm);
+        }
+        break;
+    case CANBUS_MSG_HB:
+        m->node_state[j] = msg.u.hb_state;
+        if (m->dump) {
+            printf("%.6f %s HB node=%u state=%u\n", t_s, ifname, msg.node, msg.u.hb_state);
+        }
+        break;
+    case CANBUS_MSG_EMCY:
+        m->last_emcy[j] = msg.u.emcy.code;
+        m->node_state[j] = msg.u.emcy.node_state;
+        if (m->dump) {
+            printf("%.6f %s EMCY node=%u code=0x%04x err_reg=%u state=%u detail=%u\n", t_s, ifname,
+                   msg.node, msg.u.emcy.code, msg.u.emcy.err_reg, msg.u.emcy.node_state,
+                   msg.u.emcy.detail);
+        }
+        break;
+    }
+}
+
+static int run_log(mon_t *m, const char *path)
+{
+    FILE *fp = strcmp(path, "-") == 0 ? stdin : fopen(path, "r");
+    if (fp == NULL) {
+        fprintf(stderr, "hyq-canmon: fopen %s: %s\n", path, strerror(errno));
+        return 1;
+    }
+    char line[512];
+    uint64_t bad_lines = 0;
+    double t_s = 0.0;
+    while (fgets(line, sizeof line, fp) != NULL) {
+        canbus_frame_t f;
+        char ifname[32];
+        if (canbus_parse_log_line(line, &f, ifname, (int)sizeof ifname, &t_s) < 0) {
+            bad_lines++;
+            continue;
+        }
+        handle(m, &f, ifname, t_s);
+    }
+    if (ferror(fp)) {
+        fprintf(stderr, "hyq-canmon: read %s: %s\n", path, strerror(errno));
+    }
+    if (fp != stdin) {
+        fclose(fp);
+    }
+    if (bad_lines) {
+        printf("lines not in candump -l classic format: %llu\n", (unsigned long long)bad_lines);
+    }
+    print_table(m, t_s);
+    return 0;
+}
+
+static int run_live(mon_t *m, char **ifs, int n)
+{
+    can_sock_t s[CANBUS_MAX_BUSES];
+    struct pollfd pfd[CANBUS_MAX_BUSES];
+    if (n > CANBUS_MAX_BUSES) {
+        fprintf(stderr, "hyq-canmon: at most %d interfaces\n", CANBUS_MAX_BUSES);
+        return 2;
+    }
+    for (int b = 0; b < n; b++) {
+        if (can_sock_open(&s[b], ifs[b], NULL, 0, true) < 0) {
+            return 1;
+        }
+        pfd[b].fd = s[b].fd;
+        pfd[b].events = POLLIN;
+    }
+    double t_s = 0.0;
+    while (!stop_requested) {
+        int pr = poll(pfd, (nfds_t)n, 200);
+        if (pr < 0) {
+            if (errno == EINTR) {
+                continue;
+            }
+            fprintf(stderr, "hyq-canmon: poll: %s\n", strerror(errno));
+            return 1;
+        }
+        for (int b = 0; b < n; b++) {
+            canbus_frame_t f;
+            int64_t t_us;
+            while ((pfd[b].revents & POLLIN) && can_sock_recv(&s[b], &f, &t_us) > 0) {
+                t_s = (double)t_us * 1e-6;
+                handle(m, &f, s[b].ifname, t_s);
+            }
+        }
+    }
+    print_table(m, t_s);
+    for (int b = 0; b < n; b++) {
+        printf("bus %s: rx %llu, kernel drops %llu, error frames %llu, state %s\n", s[b].ifname,
+               (unsigned long long)s[b].cnt.rx_frames, (unsigned long long)s[b].cnt.rx_overflow,
+               (unsigned long long)s[b].cnt.error_frames, can_sock_bus_state_name(s[b].bus_state));
+        can_sock_close(&s[b]);
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    mon_t m;
+    memset(&m, 0, sizeof m);
+    m.every = 1000;
+    const char *log = NULL;
+    char *ifs[CANBUS_MAX_BUSES + 1];
+    int n_ifs = 0;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "-e") == 0 && i + 1 < argc) {
+            m.every = atol(argv[++i]);
+        } else if (strcmp(argv[i], "--dump") == 0) {
+            m.dump = true;
+        } else if (strcmp(argv[i], "-l") == 0 && i + 1 < argc) {
+            log = argv[++i];
+        } else if (argv[i][0] != '-' && n_ifs <= CANBUS_MAX_BUSES) {
+            ifs[n_ifs++] = argv[i];
+        } else {
+            n_ifs = -1;
+            break;
+        }
+    }
+    if (n_ifs < 0 || (log == NULL) == (n_ifs == 0)) {
+        fprintf(stderr, "usage: hyq-canmon [-e N] [--dump] (-l FILE | IF [IF...])\n");
+        return 2;
+    }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    if (sigaction(SIGINT, &sa, NULL) < 0 || sigaction(SIGTERM, &sa, NULL) < 0) {
+        perror("hyq-canmon: sigaction");
+        return 1;
+    }
+    int rc = log ? run_log(&m, log) : run_live(&m, ifs, n_ifs);
+    printf(
+        "frames: sync %llu nmt %llu state %llu cmd %llu heartbeat %llu emcy %llu "
+        "error %llu; dropped: unknown %llu bad_len %llu bad_value %llu\n",
+        (unsigned long long)m.kinds[CANBUS_MSG_SYNC], (unsigned long long)m.kinds[CANBUS_MSG_NMT],
+        (unsigned long long)m.kinds[CANBUS_MSG_STATE], (unsigned long long)m.kinds[CANBUS_MSG_CMD],
+        (unsigned long long)m.kinds[CANBUS_MSG_HB], (unsigned long long)m.kinds[CANBUS_MSG_EMCY],
+        (unsigned long long)m.error_frames, (unsigned long long)m.cnt.unknown_id,
+        (unsigned long long)m.cnt.bad_len, (unsigned long long)m.cnt.bad_value);
+    return rc;
+}

@@ -1,0 +1,227 @@
+/* valve-emu: the 12 HyQ valve boards on SocketCAN, with a toy joint model, for testing the
+ * HAL backend end to end (hyq-sim --bus does the same with the real physics).
+ *
+ *   valve-emu [options] IF[,IF...]
+ *     --wd-cycles N   command watchdog in SYNC cycles (default 20)
+ *     --wd-ms N       command watchdog in clock ms (default 50)
+ *     --hb-ms N       heartbeat period (default 100, 0: off)
+ *     --mute J@C      joint J's board goes silent at cycle C (fault injection; repeatable)
+ *     --cycles N      exit after N cycles
+ *     --idle-exit-ms N  exit after N ms without a SYNC once cycles ran (default 0: never)
+ *     --quiet
+ * Model per joint: J qdd = tau - b qd (J 0.2 kg m^2, b 2 N m s/rad), the valve's safe state
+ * is damping (tau = -20 qd), hard stops at the URDF range. Prints the counters at exit. */
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "firmware/hyq_model.h"
+#include "hal/canbus/valve_emu.h"
+
+enum { MAX_MUTES = 16 };
+
+typedef struct {
+    double q_rad[HYQ_N_JOINTS];
+    double qd_rad_s[HYQ_N_JOINTS];
+    double dt_s;
+    int64_t max_cycles;
+    int64_t cycles;
+} toy_model_t;
+
+static volatile sig_atomic_t stop_requested;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop_requested = 1;
+}
+
+static int toy_step(void *user, const hyq_cmd_t *cmd, hyq_state_t *st)
+{
+    toy_model_t *m = user;
+    const double inertia = 0.2, damping = 2.0, kd_safe = 20.0;
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        double tau =
+            cmd->mode[j] == HYQ_MODE_TORQUE ? cmd->tau_ff_nm[j] : -kd_safe * m->qd_rad_s[j];
+        m->qd_rad_s[j] += m->dt_s * (tau - damping * m->qd_rad_s[j]) / inertia;
+        m->q_rad[j] += m->dt_s * m->qd_rad_s[j];
+        hyq_range_t r = hyq_joint_range(j);
+        if (m->q_rad[j] < r.lower_rad || m->q_rad[j] > r.upper_rad) {
+            m->q_rad[j] = m->q_rad[j] < r.lower_rad ? r.lower_rad : r.upper_rad;
+            m->qd_rad_s[j] = 0.0;
+        }
+        st->q_rad[j] = m->q_rad[j];
+        st->qd_rad_s[j] = m->qd_rad_s[j];
+        st->tau_nm[j] = tau;
+    }
+    m->cycles++;
+    return (m->max_cycles > 0 && m->cycles >= m->max_cycles) ? 1 : 0;
+}
+
+static void log_event(void *user, int joint, uint16_t code, const char *text)
+{
+    (void)user;
+    (void)joint;
+    (void)code;
+    fprintf(stderr, "valve-emu: %s\n", text);
+}
+
+static int64_t mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+static int usage(void)
+{
+    fprintf(stderr, "usage: valve-emu [--wd-cycles N] [--wd-ms N] [--hb-ms N] [--mute J@CYCLE]"
+                    " [--cycles N] [--idle-exit-ms N] [--quiet] IF[,IF...]\n");
+    return 2;
+}
+
+static int parse_long(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno != 0 || end == s || *end != '\0' || v < lo || v > hi) {
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    vemu_config_t cfg;
+    vemu_config_default(&cfg);
+    toy_model_t model;
+    memset(&model, 0, sizeof model);
+    model.dt_s = (double)cfg.period_us * 1e-6;
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        model.q_rad[j] = hyq_stand_pose_rad(j);
+    }
+    int mute_joint[MAX_MUTES], n_mutes = 0;
+    long mute_cycle[MAX_MUTES];
+    long idle_exit_ms = 0;
+    int quiet = 0;
+    char *buses = NULL;
+    for (int i = 1; i < argc; i++) {
+        long v;
+        const char *a = argv[i];
+        const char *next = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(a, "--quiet") == 0) {
+            quiet = 1;
+        } else if (next == NULL && a[0] == '-') {
+            return usage();
+        } else if (strcmp(a, "--wd-cycles") == 0 && parse_long(next, 1, 100000, &v) == 0) {
+            cfg.node.wd_cycles = (uint32_t)v;
+            i++;
+        } else if (strcmp(a, "--wd-ms") == 0 && parse_long(next, 1, 100000, &v) == 0) {
+            cfg.node.wd_us = v * 1000;
+            i++;
+        } else if (strcmp(a, "--hb-ms") == 0 && parse_long(next, 0, 100000, &v) == 0) {
+            cfg.node.hb_us = v * 1000;
+            i++;
+        } else if (strcmp(a, "--cycles") == 0 && parse_long(next, 1, 1000000000, &v) == 0) {
+            model.max_cycles = v;
+            i++;
+        } else if (strcmp(a, "--idle-exit-ms") == 0 && parse_long(next, 0, 1000000, &v) == 0) {
+            idle_exit_ms = v;
+            i++;
+        } else if (strcmp(a, "--mute") == 0 && n_mutes < MAX_MUTES) {
+            int j;
+            long c;
+            if (sscanf(next, "%d@%ld", &j, &c) != 2 || j < 0 || j >= HYQ_N_JOINTS || c < 0) {
+                return usage();
+            }
+            mute_joint[n_mutes] = j;
+            mute_cycle[n_mutes++] = c;
+            i++;
+        } else if (a[0] != '-' && buses == NULL) {
+            buses = strdup(a);
+        } else {
+            return usage();
+        }
+    }
+    if (buses == NULL) {
+        return usage();
+    }
+    for (char *save = NULL, *t = strtok_r(buses, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+        if (cfg.n_buses == CANBUS_MAX_BUSES) {
+            return usage();
+        }
+        cfg.buses[cfg.n_buses++] = t;
+    }
+    cfg.step = toy_step;
+    cfg.user = &model;
+    cfg.log = quiet ? NULL : log_event;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    if (sigaction(SIGINT, &sa, NULL) < 0 || sigaction(SIGTERM, &sa, NULL) < 0) {
+        perror("valve-emu: sigaction");
+        return 1;
+    }
+    vemu_t *e;
+    int rc = vemu_open(&e, &cfg);
+    if (rc < 0) {
+        fprintf(stderr, "valve-emu: vemu_open: %s\n", strerror(-rc));
+        return 1;
+    }
+    if (!quiet) {
+        fprintf(stderr, "valve-emu: 12 boards on %d bus(es), watchdog %u cycles / %lld ms\n",
+                cfg.n_buses, cfg.node.wd_cycles, (long long)(cfg.node.wd_us / 1000));
+    }
+    int64_t last_sync_ms = mono_ms();
+    int status = 0;
+    while (!stop_requested) {
+        rc = vemu_poll(e, 5000);
+        if (rc == -ECANCELED) {
+            break;
+        }
+        if (rc < 0) {
+            status = 1;
+            break;
+        }
+        int64_t now = mono_ms();
+        if (rc > 0) {
+            last_sync_ms = now;
+            for (int k = 0; k < n_mutes; k++) {
+                if (model.cycles == mute_cycle[k]) {
+                    vemu_set_mute(e, mute_joint[k], true);
+                    fprintf(stderr, "valve-emu: joint %d (%s) muted at cycle %lld\n", mute_joint[k],
+                            hyq_joint_name(mute_joint[k]), (long long)model.cycles);
+                }
+            }
+        } else if (idle_exit_ms > 0 && model.cycles > 0 && now - last_sync_ms > idle_exit_ms) {
+            break;
+        }
+    }
+    vemu_stats_t s;
+    vemu_get_stats(e, &s);
+    printf("valve-emu: cycles %llu partial %llu rx %llu tx %llu tx_errors %llu rx_overflow %llu "
+           "ok %llu unknown %llu bad_len %llu bad_value %llu foreign %llu cmds_ok %llu "
+           "stale %llu refused %llu wd_trips %llu\n",
+           (unsigned long long)s.cycles, (unsigned long long)s.partial_cycles,
+           (unsigned long long)s.rx_frames, (unsigned long long)s.tx_frames,
+           (unsigned long long)s.tx_errors, (unsigned long long)s.rx_overflow,
+           (unsigned long long)s.decode.ok, (unsigned long long)s.decode.unknown_id,
+           (unsigned long long)s.decode.bad_len, (unsigned long long)s.decode.bad_value,
+           (unsigned long long)s.foreign_node, (unsigned long long)s.cmds_ok,
+           (unsigned long long)s.cmds_stale, (unsigned long long)s.cmds_refused,
+           (unsigned long long)s.wd_trips);
+    printf("valve-emu: node states");
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        printf(" %s", canbus_node_state_name(vemu_node_state(e, j)));
+    }
+    printf("\n");
+    fflush(stdout);
+    vemu_close(e);
+    free(buses);
+    return status;
+}
