@@ -458,6 +458,49 @@ static void test_grade_standing(void **st)
     hyq_sim_destroy(sim);
 }
 
+/* Dropped with the hind feet 3 cm before the face of an 11 cm platform that reaches under the
+ * front feet: the front feet end on the top, the hind feet on the ground, and the hind shanks
+ * (knees forward) land on the edge, which the contact classes and the grade must see. */
+static void test_grade_shank_on_edge(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    c.obstacle_height_m = 0.11;
+    c.start_drop_m = 0.16;
+    hyq_sim_t *probe = hyq_sim_create(&c);
+    hyq_sim_truth_t t;
+    hyq_sim_get_truth(probe, &t);
+    c.obstacle_distance_m = t.foot_pos_m[3 * HYQ_LH] + 0.03;
+    hyq_sim_destroy(probe);
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    hyq_grade_t g;
+    hyq_grade_init(&g, sim);
+    stand_ctl_t ctl = {0.0, 20.0, {0}};
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    for (int k = 0; k < 2000; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stand_cmd(&ctl, &s, c.control_period_s, &cmd);
+        hyq_sim_step(sim, &cmd);
+        hyq_grade_update(&g, sim);
+    }
+    print_message("shank on edge: %d shank contacts (%d on the platform), feet on platform %d, "
+                  "hind clearance %.2f mm\n",
+                  g.shank_contacts, g.shank_platform_contacts, hyq_grade_feet_on_platform(&g),
+                  1e3 * g.edge_clearance_m[HYQ_LH]);
+    assert_true(g.shank_platform_contacts >= 2);
+    assert_true(g.nonfoot_touched_platform);
+    assert_int_equal(g.last_surface[HYQ_LF], HYQ_SIM_TOUCH_PLATFORM);
+    assert_int_equal(g.last_surface[HYQ_RF], HYQ_SIM_TOUCH_PLATFORM);
+    assert_int_equal(g.last_surface[HYQ_LH], HYQ_SIM_TOUCH_GROUND);
+    assert_int_equal(g.last_surface[HYQ_RH], HYQ_SIM_TOUCH_GROUND);
+    assert_int_equal(hyq_grade_feet_on_platform(&g), 2);
+    assert_true(g.edge_passed[HYQ_LH] && g.edge_clearance_m[HYQ_LH] > 0.0);
+    assert_false(g.edge_passed[HYQ_LF]); /* front feet start 0.7 m past the face */
+    assert_false(hyq_grade_success(&g));
+    hyq_sim_destroy(sim);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -471,6 +514,7 @@ int main(void)
         cmocka_unit_test(test_valve_lag),
         cmocka_unit_test(test_edge_clearance),
         cmocka_unit_test(test_grade_standing),
+        cmocka_unit_test(test_grade_shank_on_edge),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
