@@ -6,6 +6,7 @@
 . "$(dirname "$0")/lib.sh"
 need hyqctl hyq-gait hyq-lcm-probe
 url=$(pick_url)
+need_udpm "$url"
 start_loop --autostart
 gait() { $RUN "$BIN/hyq-gait" "$@" --lcm "$url" || fail "hyq-gait $* failed"; }
 gait set --speed 5

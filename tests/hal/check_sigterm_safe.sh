@@ -5,6 +5,7 @@
 need hyqctl hyq-lcm-probe
 for sig in TERM INT; do
   url=$(pick_url)
+need_udpm "$url"
   start_loop --autostart
   sleep 0.3
   stop "$sig" "$ctl"

@@ -5,6 +5,7 @@
 . "$(dirname "$0")/lib.sh"
 need hyqctl hyq-lcm-probe
 url=$(pick_url)
+need_udpm "$url"
 PROBE_ARGS="--feed-for 1" start_loop --autostart
 wait_grep "$tmp/probe.log" "^feed stopped" 10 || fail "the probe did not stop feeding"
 wait_grep "$tmp/probe.log" "^event kind=5 .*state stream lost" 5 || fail "no stream-lost event"

@@ -36,6 +36,13 @@ pick_url() {
   echo "udpm://239.255.76.67:$port?ttl=0"
 }
 
+# need_udpm URL: skip if this machine cannot open LCM multicast (a network namespace without a
+# multicast route: `ip route add 224.0.0.0/4 dev lo` fixes it).
+need_udpm() {
+  $RUN "$BIN/hyq-lcm-probe" --lcm "$1" --duration 0.01 >"$tmp/udpm.log" 2>&1 ||
+    skip "LCM cannot open $1 here (no multicast route?): $(head -n 1 "$tmp/udpm.log")"
+}
+
 # wait_grep FILE PATTERN SECONDS: until PATTERN appears in FILE (0) or the time is up (1).
 wait_grep() {
   local i
