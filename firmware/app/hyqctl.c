@@ -612,6 +612,10 @@ int main(int argc, char **argv)
         return 1;
     }
 
+    /* Before any LCM or HAL thread exists: threads inherit the policy (the LCM receive thread
+     * the loop waits on must not run below it), and their memory gets locked too. */
+    char why[128];
+    const char *mode = try_realtime(a->opt.no_rt, why, sizeof why);
     int rc = hal_open(&a->hal, a->opt.hal_url);
     if (rc < 0) {
         fprintf(stderr, "hyqctl: hal_open(%s): %s%s\n", a->opt.hal_url, strerror(-rc),
@@ -650,8 +654,6 @@ int main(int argc, char **argv)
         }
     }
 
-    char why[128];
-    const char *mode = try_realtime(a->opt.no_rt, why, sizeof why);
     fprintf(stderr, "hyqctl: %s (%s); hal %s, %s%s; %s\n", mode, why, a->opt.hal_url,
             a->own_lcm ? "LCM " : "LCM shared with the sim backend",
             a->own_lcm ? (a->opt.lcm_url ? a->opt.lcm_url : HYQ_LCM_DEFAULT_URL) : "",
