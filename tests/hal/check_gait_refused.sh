@@ -1,21 +1,26 @@
 #!/usr/bin/env bash
 # Refused operator commands: speed 5 m/s, a NaN step height and a start while trotting, sent with
 # hyq-gait to a running hyqctl (sim backend, fake lockstep robot), each give a KIND_CMD_REFUSED
-# event naming the field, and the gait stays as it was (HYQ_STATUS); an accepted command after
-# them (reflex off) shows the path works.
+# event naming the field (seen by the probe and by hyq-gait --wait, exit 1), and the gait stays as
+# it was (HYQ_STATUS); an accepted command after them (reflex off, exit 0) shows the path works.
 . "$(dirname "$0")/lib.sh"
 need hyqctl hyq-gait hyq-lcm-probe
 url=$(pick_url)
 need_udpm "$url"
 start_loop --autostart
-gait() { $RUN "$BIN/hyq-gait" "$@" --lcm "$url" || fail "hyq-gait $* failed"; }
-gait set --speed 5
+# ask ARGS...: one command with --wait; the controller's answer in $out, hyq-gait's status in $grc.
+ask() { grc=0; out=$($RUN "$BIN/hyq-gait" "$@" --lcm "$url" --wait) || grc=$?; }
+ask set --speed 5
+[[ $grc == 1 && $out == "refused: "*speed_m_s* ]] || fail "speed 5: hyq-gait said '$out' ($grc)"
 wait_grep "$tmp/probe.log" "^event kind=6 code=1 .*speed_m_s" 5 || fail "no refusal of speed 5"
-gait set --step-height nan
+ask set --step-height nan
+[[ $grc == 1 && $out == "refused: "*step_height_m* ]] || fail "NaN Hs: hyq-gait said '$out' ($grc)"
 wait_grep "$tmp/probe.log" "^event kind=6 code=2 .*step_height_m" 5 || fail "no refusal of NaN Hs"
-gait start
+ask start
+[[ $grc == 1 && $out == "refused: "*start* ]] || fail "start: hyq-gait said '$out' ($grc)"
 wait_grep "$tmp/probe.log" "^event kind=6 .*start" 5 || fail "no refusal of start while trotting"
-gait set --reflex off
+ask set --reflex off
+[[ $grc == 0 && $out == "accepted: "* ]] || fail "reflex off: hyq-gait said '$out' ($grc)"
 wait_grep "$tmp/probe.log" "^event kind=8 .*mask 0x10" 5 || fail "reflex off not accepted"
 sleep 0.2 # a few more status messages after the last change
 stop TERM "$ctl"

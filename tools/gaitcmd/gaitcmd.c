@@ -1,11 +1,14 @@
 /* hyq-gait: publishes one operator gait command (hyq_gait_cmd_t on HYQ_GAIT_CMD) for hyqctl.
  *
  *   hyq-gait start|stop|set [--speed M/S] [--step-height M] [--step-length M] [--frequency HZ]
- *                           [--reflex on|off] [--adapt on|off] [--lcm URL]
+ *                           [--reflex on|off] [--adapt on|off] [--lcm URL] [--wait]
  *
  * Only the syntax is checked here. The ranges are the controller's (its config sets them), so
  * any number, even nan or 5 m/s, is sent as given: hyqctl refuses what is out of its range with
- * a KIND_CMD_REFUSED event on HYQ_EVENT that names the field, and changes nothing. */
+ * a KIND_CMD_REFUSED event on HYQ_EVENT that names the field, and changes nothing.
+ * --wait: listen for that answer (the first GAIT_CHANGED or CMD_REFUSED event within 1 s), print
+ * it, and exit 0 (accepted), 1 (refused) or 3 (no answer). Events carry no command id, so with
+ * several operators at once the answer may be someone else's. */
 #include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
@@ -15,10 +18,38 @@
 
 #include <lcm/lcm.h>
 
+#include "hyq_event_t.h"
 #include "hyq_gait_cmd_t.h"
 #include "lcm_types/hyq_channels.h"
 
-enum { EXIT_USAGE = 2 };
+enum { EXIT_USAGE = 2, EXIT_NO_ANSWER = 3, WAIT_MS = 1000 };
+
+typedef struct {
+    int answered; /* 0 none yet, 1 accepted, 2 refused */
+    char text[sizeof((hyq_event_t *)0)->text + 1];
+} answer_t;
+
+static void on_event(const lcm_recv_buf_t *rbuf, const char *channel, const hyq_event_t *m,
+                     void *user)
+{
+    (void)rbuf;
+    (void)channel;
+    answer_t *a = user;
+    if (a->answered ||
+        (m->kind != HYQ_EVENT_T_KIND_GAIT_CHANGED && m->kind != HYQ_EVENT_T_KIND_CMD_REFUSED)) {
+        return;
+    }
+    a->answered = m->kind == HYQ_EVENT_T_KIND_GAIT_CHANGED ? 1 : 2;
+    memcpy(a->text, m->text, sizeof m->text);
+    a->text[sizeof m->text] = '\0';
+}
+
+static int64_t mono_ms(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
 
 static void usage(FILE *f)
 {
@@ -27,6 +58,7 @@ static void usage(FILE *f)
           "  start: begin trotting (from idle); stop: stand (also leaves the safe state);\n"
           "  set: only change the given parameters. --step-length 0: derived from the speed.\n"
           "  --lcm URL: default " HYQ_LCM_DEFAULT_URL " (this host only)\n"
+          "  --wait: print the controller's answer (1 s): exit 0 accepted, 1 refused, 3 none\n"
           "  The controller checks the ranges; watch HYQ_EVENT for GAIT_CHANGED or CMD_REFUSED.\n",
           f);
 }
@@ -69,12 +101,13 @@ int main(int argc, char **argv)
         {"adapt", required_argument, NULL, 'a'},
         {"lcm", required_argument, NULL, 'l'},
         {"help", no_argument, NULL, 'h'},
+        {"wait", no_argument, NULL, 'w'},
         {NULL, 0, NULL, 0},
     };
     hyq_gait_cmd_t m;
     memset(&m, 0, sizeof m);
     const char *url = HYQ_LCM_DEFAULT_URL;
-    int ch, bad = 0;
+    int ch, bad = 0, wait = 0;
     opterr = 0;
     while ((ch = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
         const char *opt = argv[optind - 1];
@@ -104,6 +137,7 @@ int main(int argc, char **argv)
             m.set_mask |= HYQ_GAIT_CMD_T_SET_ADAPT;
             break;
         case 'l': url = optarg; break;
+        case 'w': wait = 1; break;
         case 'h': usage(stdout); return 0;
         default:
             fprintf(stderr, "hyq-gait: %s '%s'\n", optopt ? "missing value for" : "unknown option",
@@ -139,10 +173,45 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-gait: lcm_create(%s) failed\n", url);
         return 1;
     }
-    int rc = hyq_gait_cmd_t_publish(lcm, HYQ_CH_GAIT_CMD, &m);
+    answer_t ans;
+    memset(&ans, 0, sizeof ans);
+    hyq_event_t_subscription_t *sub = NULL;
+    if (wait) {
+        /* Subscribed before publishing, so a fast answer is not missed. */
+        sub = hyq_event_t_subscribe(lcm, HYQ_CH_EVENT, on_event, &ans);
+        if (sub == NULL) {
+            fprintf(stderr, "hyq-gait: subscribing to %s failed\n", HYQ_CH_EVENT);
+            lcm_destroy(lcm);
+            return 1;
+        }
+    }
+    int rc = hyq_gait_cmd_t_publish(lcm, HYQ_CH_GAIT_CMD, &m) == 0 ? 0 : 1;
     if (rc != 0) {
         fprintf(stderr, "hyq-gait: publishing on %s failed\n", HYQ_CH_GAIT_CMD);
+    } else if (wait) {
+        int64_t deadline_ms = mono_ms() + WAIT_MS;
+        while (!ans.answered) {
+            int64_t left_ms = deadline_ms - mono_ms();
+            if (left_ms <= 0) {
+                break;
+            }
+            if (lcm_handle_timeout(lcm, (int)left_ms) < 0) {
+                fprintf(stderr, "hyq-gait: lcm_handle_timeout failed\n");
+                break;
+            }
+        }
+        if (ans.answered) {
+            printf("%s: %s\n", ans.answered == 1 ? "accepted" : "refused", ans.text);
+            rc = ans.answered == 1 ? 0 : 1;
+        } else {
+            fprintf(stderr, "hyq-gait: no answer in %d ms (hyqctl running, state stream up?)\n",
+                    WAIT_MS);
+            rc = EXIT_NO_ANSWER;
+        }
+    }
+    if (sub != NULL) {
+        hyq_event_t_unsubscribe(lcm, sub);
     }
     lcm_destroy(lcm);
-    return rc == 0 ? 0 : 1;
+    return rc;
 }
