@@ -91,8 +91,9 @@ static mat3 quat_to_mat(const double q[4])
     return r;
 }
 
-/* ---- A standing controller of the test's own: PD on the standing pose plus an integral
- * term that takes over the gravity load (so the joints end on the pose exactly). --------- */
+/* ---- A standing controller of the test's own: PD on the standing pose plus a slow integral
+ * term that takes over the gravity load (so the joints end on the pose exactly). A fast one
+ * (ki 1500) makes the legs fight each other through the ground: a fore-aft oscillation. -- */
 typedef struct {
     double ki_nm_rad_s; /* 0: plain PD */
     double kd_nm_s_rad;
@@ -186,16 +187,16 @@ static void test_standing(void **st)
     (void)st;
     hyq_sim_config_t c = quiet_config();
     hyq_sim_t *sim = hyq_sim_create(&c);
-    stand_ctl_t ctl = {1500.0, 10.0, {0}};
+    stand_ctl_t ctl = {300.0, 10.0, {0}};
     hyq_state_t s;
     hyq_cmd_t cmd;
     double fz_sum = 0.0, z_sum = 0.0, pen_max = 0.0;
     int n = 0;
-    for (int k = 0; k < 4000; ++k) {
+    for (int k = 0; k < 6000; ++k) {
         hyq_sim_get_state(sim, &s);
         stand_cmd(&ctl, &s, c.control_period_s, &cmd);
         assert_int_equal(hyq_sim_step(sim, &cmd), 0);
-        if (k >= 3000) {
+        if (k >= 5000) {
             hyq_sim_stats_t ss;
             hyq_sim_truth_t t;
             hyq_sim_get_stats(sim, &ss);
@@ -390,6 +391,146 @@ static void test_refused_commands(void **st)
     hyq_sim_destroy(sim);
 }
 
+/* A refused joint command is the safe mode: bit-identical to commanding MODE_SAFE there. */
+static void test_refused_is_safe(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c;
+    hyq_sim_config_default(&c);
+    hyq_sim_t *a = hyq_sim_create(&c);
+    hyq_sim_t *b = hyq_sim_create(&c);
+    hyq_state_t sa, sb;
+    hyq_cmd_t ca, cb;
+    for (int k = 0; k < 500; ++k) {
+        hyq_sim_get_state(a, &sa);
+        hyq_sim_get_state(b, &sb);
+        stepping_cmd(&sa, &ca);
+        stepping_cmd(&sb, &cb);
+        ca.mode[2] = 9;        /* unknown mode */
+        ca.tau_ff_nm[7] = NAN; /* PD with a NaN */
+        cb.mode[2] = HYQ_MODE_SAFE;
+        cb.mode[7] = HYQ_MODE_SAFE;
+        assert_int_equal(hyq_sim_step(a, &ca), 2);
+        assert_int_equal(hyq_sim_step(b, &cb), 0);
+    }
+    hyq_sim_get_state(a, &sa);
+    hyq_sim_get_state(b, &sb);
+    assert_memory_equal(&sa, &sb, sizeof sa);
+    hyq_sim_destroy(a);
+    hyq_sim_destroy(b);
+}
+
+/* MODE_SAFE everywhere: the robot sinks on the damped joints (no free fall), and the
+ * measured torque is the damping torque -d qd through the valve lag. */
+static void test_safe_mode_sinks_damped(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    hyq_state_t s;
+    hyq_sim_truth_t t;
+    double vz_min = 0.0;
+    for (int k = 0; k < 300; ++k) {
+        hyq_sim_step(sim, NULL);
+        hyq_sim_get_truth(sim, &t);
+        vz_min = fmin(vz_min, t.trunk_vel_m_s[2]);
+    }
+    hyq_sim_get_state(sim, &s);
+    print_message("safe mode: trunk sinks at up to %.3f m/s, z %.3f m after 0.3 s; knee LF "
+                  "qd %.3f rad/s, tau %.2f N m\n",
+                  vz_min, t.trunk_pos_m[2], s.qd_rad_s[2], s.tau_nm[2]);
+    assert_true(vz_min > -1.0);  /* free fall would be -2.9 m/s after 0.3 s */
+    assert_true(vz_min < -0.01); /* but it does sink */
+    /* Damping opposes the motion. */
+    assert_true(s.tau_nm[2] * s.qd_rad_s[2] < 0.0);
+    hyq_sim_destroy(sim);
+}
+
+/* IMU at rest: specific force +g along trunk z, no rate, level; noise sd as configured. */
+static void test_imu_and_noise(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    stand_ctl_t ctl = {300.0, 10.0, {0}};
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    for (int k = 0; k < 4000; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stand_cmd(&ctl, &s, c.control_period_s, &cmd);
+        hyq_sim_step(sim, &cmd);
+    }
+    hyq_sim_get_state(sim, &s);
+    print_message("IMU at rest: acc (%.4f %.4f %.4f) m/s^2, gyro |%.2e| rad/s, quat w %.6f\n",
+                  s.imu_acc_m_s2[0], s.imu_acc_m_s2[1], s.imu_acc_m_s2[2],
+                  fabs(s.imu_gyro_rad_s[0]) + fabs(s.imu_gyro_rad_s[1]) + fabs(s.imu_gyro_rad_s[2]),
+                  s.imu_quat_wxyz[0]);
+    assert_true(fabs(s.imu_acc_m_s2[2] - G_M_S2) < 0.02);
+    assert_true(fabs(s.imu_acc_m_s2[0]) < 0.05 && fabs(s.imu_acc_m_s2[1]) < 0.05);
+    assert_true(fabs(s.imu_gyro_rad_s[0]) + fabs(s.imu_gyro_rad_s[1]) < 1e-3);
+    assert_true(fabs(s.imu_quat_wxyz[0] - 1.0) < 1e-4);
+    hyq_sim_destroy(sim);
+
+    /* Noise: a robot hanging still is not needed; the noise is the difference of two sims
+     * with the same physics (noise never feeds back: the valve PD uses true angles). */
+    hyq_sim_config_t cn;
+    hyq_sim_config_default(&cn);
+    hyq_sim_t *noisy = hyq_sim_create(&cn);
+    hyq_sim_t *exact = hyq_sim_create(&c);
+    double sq_q = 0.0, sq_tau = 0.0, sq_acc = 0.0;
+    int n = 0;
+    hyq_state_t sn, se;
+    for (int k = 0; k < 2000; ++k) {
+        hyq_sim_get_state(exact, &se);
+        stepping_cmd(&se, &cmd); /* same command for both: open loop */
+        hyq_sim_step(noisy, &cmd);
+        hyq_sim_step(exact, &cmd);
+        hyq_sim_get_state(noisy, &sn);
+        hyq_sim_get_state(exact, &se);
+        for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+            sq_q += (sn.q_rad[j] - se.q_rad[j]) * (sn.q_rad[j] - se.q_rad[j]);
+            sq_tau += (sn.tau_nm[j] - se.tau_nm[j]) * (sn.tau_nm[j] - se.tau_nm[j]);
+            ++n;
+        }
+        for (int i = 0; i < 3; ++i) {
+            sq_acc += (sn.imu_acc_m_s2[i] - se.imu_acc_m_s2[i]) *
+                      (sn.imu_acc_m_s2[i] - se.imu_acc_m_s2[i]);
+        }
+    }
+    const double sd_q = sqrt(sq_q / n), sd_tau = sqrt(sq_tau / n);
+    const double sd_acc = sqrt(sq_acc / (3.0 * 2000.0));
+    print_message("noise sd: q %.3e rad (set %.1e), tau %.3f N m (set %.2f), acc %.4f m/s^2 "
+                  "(set %.3f)\n",
+                  sd_q, cn.noise_q_rad, sd_tau, cn.noise_tau_nm, sd_acc, cn.noise_acc_m_s2);
+    assert_true(fabs(sd_q / cn.noise_q_rad - 1.0) < 0.05);
+    assert_true(fabs(sd_tau / cn.noise_tau_nm - 1.0) < 0.05);
+    assert_true(fabs(sd_acc / cn.noise_acc_m_s2 - 1.0) < 0.08);
+    hyq_sim_destroy(noisy);
+    hyq_sim_destroy(exact);
+}
+
+/* Two physics substeps per control period: standing still works and gives the same load. */
+static void test_substeps(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    c.physics_substeps = 2;
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    stand_ctl_t ctl = {300.0, 10.0, {0}};
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    for (int k = 0; k < 2000; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stand_cmd(&ctl, &s, c.control_period_s, &cmd);
+        hyq_sim_step(sim, &cmd);
+    }
+    hyq_sim_stats_t ss;
+    hyq_sim_get_stats(sim, &ss);
+    assert_true(fabs(ss.sim_time_s - 2.0) < 1e-9);
+    assert_true(fabs(ss.contact_fz_sum_n - ss.total_mass_kg * G_M_S2) < 0.01 * 831.0);
+    hyq_sim_destroy(sim);
+}
+
 /* Measured torque = the valve's lag of the command, saturated at the limit. */
 static void test_valve_lag(void **st)
 {
@@ -440,7 +581,7 @@ static void test_grade_standing(void **st)
     hyq_sim_t *sim = hyq_sim_create(&c);
     hyq_grade_t g;
     hyq_grade_init(&g, sim);
-    stand_ctl_t ctl = {1500.0, 10.0, {0}};
+    stand_ctl_t ctl = {300.0, 10.0, {0}};
     hyq_state_t s;
     hyq_cmd_t cmd;
     for (int k = 0; k < 500; ++k) {
@@ -515,6 +656,10 @@ int main(void)
         cmocka_unit_test(test_edge_clearance),
         cmocka_unit_test(test_grade_standing),
         cmocka_unit_test(test_grade_shank_on_edge),
+        cmocka_unit_test(test_refused_is_safe),
+        cmocka_unit_test(test_safe_mode_sinks_damped),
+        cmocka_unit_test(test_imu_and_noise),
+        cmocka_unit_test(test_substeps),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
