@@ -299,7 +299,7 @@ static void bs_put(bitstream_t *b, uint32_t value, int nbits, bool crc)
         int bit = (int)((value >> i) & 1u);
         if (crc) {
             int top = (b->crc >> 14) & 1;
-            b->crc = (uint16_t)((b->crc << 1) & 0x7fffu);
+            b->crc = (uint16_t)(((uint32_t)b->crc << 1) & 0x7fffu);
             if (top ^ bit) {
                 b->crc ^= 0x4599u;
             }

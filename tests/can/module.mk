@@ -1,0 +1,5 @@
+# Joint-bus tests (docs/can-bus.md): cmocka units, the fuzz check, and HIL checks on vcan
+# (inside User-mode Linux when this kernel has no SocketCAN: tools/can/uml-run.sh).
+$(eval $(call hyq_test,test_canbus,tests/can/test_canbus.c,,))
+$(eval $(call hyq_test,test_canbus_node,tests/can/test_canbus_node.c,hyqhal hyqcan,))
+INTEG_CHECKS += $(TOP)/tests/can/check_fuzz.sh

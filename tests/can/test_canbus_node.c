@@ -1,0 +1,283 @@
+/* Valve-board state machine and watchdog, the backend's URL parser, and the error-frame
+ * classification of the SocketCAN adapter (pure parts; the sockets are tested on vcan). */
+#include <errno.h>
+#include <linux/can/error.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "hal/canbus/can_sock.h"
+#include "hal/canbus/valve_node.h"
+#include "hal/socketcan/sc_url.h"
+
+static const vnode_config_t cfg = {.wd_cycles = 20, .wd_us = 50000, .hb_us = 100000};
+
+static canbus_msg_t decode(const canbus_frame_t *f)
+{
+    canbus_msg_t m;
+    assert_int_equal(canbus_decode(f, &m), 0);
+    return m;
+}
+
+static canbus_msg_t nmt(uint8_t cmd, uint8_t node)
+{
+    canbus_frame_t f;
+    assert_int_equal(canbus_encode_nmt(cmd, node, &f), 0);
+    return decode(&f);
+}
+
+static canbus_msg_t cmd_msg(uint8_t node, uint8_t seq, double tau)
+{
+    canbus_frame_t f;
+    canbus_cmd_t c = {.mode = CANBUS_MODE_TORQUE, .seq6 = seq, .tau_ff_nm = tau};
+    assert_true(canbus_encode_cmd(node, &c, &f) >= 0);
+    return decode(&f);
+}
+
+/* A node booted and started at t = 0. */
+static void started(vnode_t *n, vnode_out_t *out)
+{
+    vnode_init(n, 5, &cfg);
+    out->n = 0;
+    vnode_reset(n, 0, out);
+    assert_int_equal(out->n, 1); /* boot-up heartbeat */
+    canbus_msg_t hb = decode(&out->f[0]);
+    assert_int_equal(hb.kind, CANBUS_MSG_HB);
+    assert_int_equal(hb.u.hb_state, CANBUS_NODE_BOOT);
+    assert_int_equal(n->state, CANBUS_NODE_PREOP);
+    canbus_msg_t c = cmd_msg(5, 0, 10.0);
+    vnode_on_msg(n, &c, 0, out);
+    assert_int_equal(n->cnt.cmds_refused, 1); /* commands are ignored before START */
+    out->n = 0;
+    canbus_msg_t s = nmt(CANBUS_NMT_START, 0);
+    vnode_on_msg(n, &s, 0, out);
+    assert_int_equal(n->state, CANBUS_NODE_OPERATIONAL);
+    assert_int_equal(out->n, 1);
+}
+
+static void test_node_applies_commands(void **st)
+{
+    (void)st;
+    vnode_t n;
+    vnode_out_t out = {.n = 0};
+    started(&n, &out);
+    canbus_cmd_t applied;
+    vnode_on_sync(&n, 1, 1000, &applied, &out);
+    assert_int_equal(applied.mode, CANBUS_MODE_SAFE); /* nothing commanded yet */
+    canbus_msg_t c = cmd_msg(5, 1, 12.5);
+    vnode_on_msg(&n, &c, 1500, &out);
+    assert_int_equal(n.cnt.cmds_ok, 1);
+    vnode_on_sync(&n, 2, 2000, &applied, &out);
+    assert_int_equal(applied.mode, CANBUS_MODE_TORQUE);
+    assert_true(fabs(applied.tau_ff_nm - 12.5) < 1e-9);
+    assert_true(vnode_status(&n) & CANBUS_ST_ACTIVE);
+    /* a command for another node, or for an old SYNC, changes nothing */
+    canbus_msg_t other = cmd_msg(6, 2, -50.0);
+    vnode_on_msg(&n, &other, 2500, &out);
+    canbus_msg_t stale = cmd_msg(5, 1, -50.0);
+    vnode_on_msg(&n, &stale, 2500, &out);
+    assert_int_equal(n.cnt.cmds_stale, 1);
+    /* a missed cycle holds the last valid command */
+    vnode_on_sync(&n, 3, 3000, &applied, &out);
+    assert_true(fabs(applied.tau_ff_nm - 12.5) < 1e-9);
+    /* the state frame answers the last SYNC */
+    canbus_frame_t f;
+    vnode_state_frame(&n, 0.5, -1.0, 12.5, &f);
+    canbus_msg_t m = decode(&f);
+    assert_int_equal(m.u.state.seq, 3);
+    assert_int_equal(m.u.state.status & CANBUS_ST_NODE_MASK, CANBUS_NODE_OPERATIONAL);
+    /* a sensor giving NaN: zeros and the sensor bit, never a NaN on the bus */
+    vnode_state_frame(&n, NAN, 0.0, 0.0, &f);
+    m = decode(&f);
+    assert_true(m.u.state.status & CANBUS_ST_SENSOR);
+    assert_true(m.u.state.q_rad == 0.0);
+}
+
+static void test_node_cycle_watchdog(void **st)
+{
+    (void)st;
+    vnode_t n;
+    vnode_out_t out = {.n = 0};
+    started(&n, &out);
+    canbus_cmd_t applied;
+    vnode_on_sync(&n, 1, 0, &applied, &out);
+    canbus_msg_t c = cmd_msg(5, 1, 30.0);
+    vnode_on_msg(&n, &c, 0, &out);
+    vnode_on_sync(&n, 2, 0, &applied, &out); /* fresh: counter reset */
+    /* 19 SYNCs without a command: still operational, holding 30 N*m */
+    out.n = 0;
+    for (uint8_t k = 3; k < 3 + 19; k++) {
+        vnode_on_sync(&n, k, 0, &applied, &out);
+    }
+    assert_int_equal(n.state, CANBUS_NODE_OPERATIONAL);
+    assert_int_equal(out.n, 0);
+    assert_true(fabs(applied.tau_ff_nm - 30.0) < 1e-9);
+    /* the 20th: safe, EMCY 0x8250, heartbeat FAULT */
+    vnode_on_sync(&n, 22, 0, &applied, &out);
+    assert_int_equal(n.state, CANBUS_NODE_FAULT);
+    assert_int_equal(applied.mode, CANBUS_MODE_SAFE);
+    assert_int_equal(n.cnt.wd_trips, 1);
+    assert_int_equal(out.n, 2);
+    canbus_msg_t e = decode(&out.f[0]);
+    assert_int_equal(e.kind, CANBUS_MSG_EMCY);
+    assert_int_equal(e.u.emcy.code, CANBUS_EMCY_CMD_TIMEOUT);
+    assert_int_equal(e.u.emcy.node_state, CANBUS_NODE_FAULT);
+    assert_true(e.u.emcy.err_reg & CANBUS_ST_WATCHDOG);
+    /* FAULT ignores commands and START; only a reset leaves it */
+    canbus_msg_t late = cmd_msg(5, 22, 30.0);
+    vnode_on_msg(&n, &late, 0, &out);
+    vnode_on_sync(&n, 23, 0, &applied, &out);
+    assert_int_equal(applied.mode, CANBUS_MODE_SAFE);
+    canbus_msg_t s = nmt(CANBUS_NMT_START, 5);
+    vnode_on_msg(&n, &s, 0, &out);
+    assert_int_equal(n.state, CANBUS_NODE_FAULT);
+    out.n = 0;
+    canbus_msg_t r = nmt(CANBUS_NMT_RESET, 0);
+    vnode_on_msg(&n, &r, 0, &out);
+    assert_int_equal(n.state, CANBUS_NODE_PREOP);
+    assert_int_equal(out.n, 2); /* boot-up heartbeat, EMCY error reset */
+    canbus_msg_t er = decode(&out.f[1]);
+    assert_int_equal(er.u.emcy.code, CANBUS_EMCY_NONE);
+    assert_int_equal(vnode_status(&n) & ~CANBUS_ST_NODE_MASK, 0);
+}
+
+static void test_node_clock_watchdog(void **st)
+{
+    (void)st;
+    vnode_t n;
+    vnode_out_t out = {.n = 0};
+    started(&n, &out);
+    canbus_cmd_t applied;
+    vnode_on_sync(&n, 1, 1000, &applied, &out);
+    canbus_msg_t c = cmd_msg(5, 1, 1.0);
+    vnode_on_msg(&n, &c, 10000, &out);
+    /* the controller died: no SYNC, no command; the clock alone must take the valve safe */
+    out.n = 0;
+    vnode_poll(&n, 10000 + 49999, &out);
+    assert_int_equal(n.state, CANBUS_NODE_OPERATIONAL);
+    vnode_poll(&n, 10000 + 50000, &out);
+    assert_int_equal(n.state, CANBUS_NODE_FAULT);
+    canbus_msg_t e = decode(&out.f[0]);
+    assert_int_equal(e.kind, CANBUS_MSG_EMCY);
+    assert_int_equal(e.u.emcy.detail, 50); /* ms since the last valid command */
+    /* periodic heartbeat */
+    vnode_t h;
+    vnode_init(&h, 1, &cfg);
+    vnode_reset(&h, 0, NULL);
+    out.n = 0;
+    vnode_poll(&h, 99999, &out);
+    assert_int_equal(out.n, 0);
+    vnode_poll(&h, 100000, &out);
+    assert_int_equal(out.n, 1);
+    assert_int_equal(decode(&out.f[0]).u.hb_state, CANBUS_NODE_PREOP);
+}
+
+static void test_node_enter_preop(void **st)
+{
+    (void)st;
+    vnode_t n;
+    vnode_out_t out = {.n = 0};
+    started(&n, &out);
+    canbus_cmd_t applied;
+    vnode_on_sync(&n, 1, 0, &applied, &out);
+    canbus_msg_t c = cmd_msg(5, 1, 5.0);
+    vnode_on_msg(&n, &c, 0, &out);
+    canbus_msg_t p = nmt(CANBUS_NMT_ENTER_PREOP, 6); /* another node: ignored */
+    vnode_on_msg(&n, &p, 0, &out);
+    assert_int_equal(n.state, CANBUS_NODE_OPERATIONAL);
+    p = nmt(CANBUS_NMT_ENTER_PREOP, 5);
+    vnode_on_msg(&n, &p, 0, &out);
+    assert_int_equal(n.state, CANBUS_NODE_PREOP);
+    vnode_on_sync(&n, 2, 0, &applied, &out);
+    assert_int_equal(applied.mode, CANBUS_MODE_SAFE);
+    /* PREOP never trips the watchdog */
+    for (int k = 0; k < 100; k++) {
+        vnode_on_sync(&n, (uint8_t)k, 0, &applied, &out);
+    }
+    vnode_poll(&n, 10000000, &out);
+    assert_int_equal(n.state, CANBUS_NODE_PREOP);
+}
+
+static void test_url(void **st)
+{
+    (void)st;
+    sc_url_t u;
+    assert_int_equal(sc_url_parse("can0,can1,can2,can3", &u), 0);
+    assert_int_equal(u.n_buses, 4);
+    assert_string_equal(u.ifname[3], "can3");
+    assert_int_equal(u.period_us, 1000);
+    assert_int_equal(u.pace, 1);
+    assert_int_equal(u.lost_cycles, 3);
+    assert_string_equal(u.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
+    assert_int_equal(
+        sc_url_parse(
+            "vcan0?pace=0&lost=5&period_us=2000&wait_us=50000&lcm=udpm://1.2.3.4:5?ttl=1&x=y", &u),
+        0);
+    assert_int_equal(u.n_buses, 1);
+    assert_int_equal(u.pace, 0);
+    assert_int_equal(u.lost_cycles, 5);
+    assert_int_equal(u.period_us, 2000);
+    assert_int_equal(u.wait_us, 50000);
+    assert_string_equal(u.lcm_url, "udpm://1.2.3.4:5?ttl=1&x=y"); /* lcm= takes the rest */
+    assert_int_equal(sc_url_parse("vcan0?lcm=none", &u), 0);
+    assert_string_equal(u.lcm_url, "");
+    const char *bad[] = {"",
+                         ",",
+                         "a,,b",
+                         "a,",
+                         "vcan0?bogus=1",
+                         "vcan0?lost=0",
+                         "vcan0?pace=2",
+                         "vcan0?lost",
+                         "vcan0?lost=3x",
+                         "a,b,c,d,e,f,g,h,i",
+                         "averyveryverylongname",
+                         "can0/x"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        if (sc_url_parse(bad[i], &u) != -EINVAL) {
+            fail_msg("accepted \"%s\"", bad[i]);
+        }
+    }
+}
+
+static void test_error_frames(void **st)
+{
+    (void)st;
+    bool ovf;
+    canbus_frame_t f = {.id = CAN_ERR_BUSOFF, .len = 8, .flags = CANBUS_F_ERR, .data = {0}};
+    assert_int_equal(can_sock_error_state(&f, CAN_SOCK_BUS_ACTIVE, &ovf), CAN_SOCK_BUS_OFF);
+    f.id = CAN_ERR_CRTL;
+    f.data[1] = CAN_ERR_CRTL_TX_PASSIVE;
+    assert_int_equal(can_sock_error_state(&f, CAN_SOCK_BUS_ACTIVE, &ovf), CAN_SOCK_BUS_PASSIVE);
+    f.data[1] = CAN_ERR_CRTL_RX_WARNING;
+    assert_int_equal(can_sock_error_state(&f, CAN_SOCK_BUS_ACTIVE, &ovf), CAN_SOCK_BUS_WARNING);
+    assert_false(ovf);
+    f.data[1] = CAN_ERR_CRTL_RX_OVERFLOW;
+    assert_int_equal(can_sock_error_state(&f, CAN_SOCK_BUS_WARNING, &ovf), CAN_SOCK_BUS_WARNING);
+    assert_true(ovf);
+    f.id = CAN_ERR_RESTARTED;
+    assert_int_equal(can_sock_error_state(&f, CAN_SOCK_BUS_OFF, &ovf), CAN_SOCK_BUS_ACTIVE);
+    f.id = CAN_ERR_PROT | CAN_ERR_ACK; /* counted, no state change */
+    assert_int_equal(can_sock_error_state(&f, CAN_SOCK_BUS_PASSIVE, &ovf), CAN_SOCK_BUS_PASSIVE);
+    f.flags = 0;
+    f.id = CAN_ERR_BUSOFF;
+    assert_int_equal(can_sock_error_state(&f, CAN_SOCK_BUS_ACTIVE, &ovf), CAN_SOCK_BUS_ACTIVE);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_node_applies_commands),
+        cmocka_unit_test(test_node_cycle_watchdog),
+        cmocka_unit_test(test_node_clock_watchdog),
+        cmocka_unit_test(test_node_enter_preop),
+        cmocka_unit_test(test_url),
+        cmocka_unit_test(test_error_frames),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
