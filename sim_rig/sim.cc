@@ -93,18 +93,27 @@ struct rng_t {
         return r;
     }
     double uniform() { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
-    /* Box-Muller; one value per call keeps the stream simple to reason about. */
+    /* Box-Muller, both values of a pair used (the second is kept for the next call). */
+    double spare = 0.0;
+    bool has_spare = false;
     double gauss(double sigma)
     {
         if (!(sigma > 0.0)) {
             return 0.0;
         }
+        if (has_spare) {
+            has_spare = false;
+            return sigma * spare;
+        }
         double u1 = uniform();
-        double u2 = uniform();
+        const double u2 = uniform();
         if (u1 < 1e-300) {
             u1 = 1e-300;
         }
-        return sigma * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+        const double r = std::sqrt(-2.0 * std::log(u1));
+        spare = r * std::sin(2.0 * M_PI * u2);
+        has_spare = true;
+        return sigma * r * std::cos(2.0 * M_PI * u2);
     }
 };
 
@@ -219,7 +228,9 @@ struct hyq_sim {
     double soft_erp = 0.0;
     double soft_cfm = 0.0;
 
-    double valve_alpha = 1.0; /* lag update factor per physics step */
+    double valve_alpha = 1.0;           /* lag update factor per physics step */
+    double q_rad[HYQ_N_JOINTS] = {};    /* hinge angles and rates after the last physics step */
+    double qd_rad_s[HYQ_N_JOINTS] = {}; /* (read once: each read is an atan2 in ODE) */
     double tau_applied_nm[HYQ_N_JOINTS] = {};
 
     /* Sample (after the last step). */
@@ -238,6 +249,7 @@ struct hyq_sim {
     double stand_height_m = 0.0;
     rng_t rng_noise{};
 
+    void read_joints();
     void collide();
     void physics_step(const hyq_cmd_t *cmd, const bool refused_joint[HYQ_N_JOINTS]);
     void sample();
@@ -483,6 +495,7 @@ extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
             place(s->body[leg][j], urdf_legs[leg].link[j], stand.link[leg][j]);
         }
     }
+    s->read_joints();
     s->collide(); /* contacts of the start pose, for the first sample */
     s->contacts = s->contacts_acc;
     dJointGroupEmpty(s->contact_group);
@@ -550,6 +563,14 @@ void near_callback(void *data, dGeomID a, dGeomID b)
 }
 } // namespace
 
+void hyq_sim::read_joints()
+{
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        q_rad[j] = dJointGetHingeAngle(hinge[j]);
+        qd_rad_s[j] = dJointGetHingeAngleRate(hinge[j]);
+    }
+}
+
 void hyq_sim::collide()
 {
     n_contacts = 0;
@@ -593,8 +614,8 @@ void hyq_sim::physics_step(const hyq_cmd_t *cmd, const bool refused_joint[HYQ_N_
 {
     const double lim = cfg.torque_limit_nm;
     for (int j = 0; j < HYQ_N_JOINTS; ++j) {
-        const double q = dJointGetHingeAngle(hinge[j]);
-        const double qd = dJointGetHingeAngleRate(hinge[j]);
+        const double q = q_rad[j];
+        const double qd = qd_rad_s[j];
         double t = joint_torque_cmd(cmd, j, refused_joint[j], q, qd, cfg.safe_damping_nm_s_rad);
         t = std::min(lim, std::max(-lim, t));
         /* Valve and local torque loop as a first-order lag (exact discretisation). */
@@ -603,6 +624,7 @@ void hyq_sim::physics_step(const hyq_cmd_t *cmd, const bool refused_joint[HYQ_N_
     }
     collide();
     dWorldStep(world, cfg.control_period_s / cfg.physics_substeps);
+    read_joints();
 
     contact_fz_sum_n = 0.0;
     std::memset(foot_force_n, 0, sizeof foot_force_n);
@@ -651,8 +673,8 @@ void hyq_sim::sample()
         static_cast<int64_t>(std::llround(static_cast<double>(steps) * c.control_period_s * 1e6));
     state.seq = steps;
     for (int j = 0; j < HYQ_N_JOINTS; ++j) {
-        state.q_rad[j] = dJointGetHingeAngle(hinge[j]) + rng_noise.gauss(c.noise_q_rad);
-        state.qd_rad_s[j] = dJointGetHingeAngleRate(hinge[j]) + rng_noise.gauss(c.noise_qd_rad_s);
+        state.q_rad[j] = q_rad[j] + rng_noise.gauss(c.noise_q_rad);
+        state.qd_rad_s[j] = qd_rad_s[j] + rng_noise.gauss(c.noise_qd_rad_s);
         state.tau_nm[j] = tau_applied_nm[j] + rng_noise.gauss(c.noise_tau_nm);
     }
     const dReal *qw = dBodyGetQuaternion(trunk);

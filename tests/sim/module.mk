@@ -11,3 +11,4 @@ INTEG_CHECKS += $(TOP)/tests/sim/check_hyq_sim_lcm.sh
 
 # Benchmark: wall time per simulated second while stepping in place.
 $(eval $(call hyq_bench,bench_sim,tests/sim/bench_sim.c firmware/hyq_model.c,hyqsim,$(ODE_LIBS)))
+INTEG_CHECKS += $(TOP)/tests/sim/check_urdf_table.sh

@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The rig's body table (sim_rig/urdf_table.inc) is what sim_rig/gen_urdf_table.py makes of the
+# URDF: regenerate it from shared/data/hyq/hyq.urdf and compare. Skips if the URDF is absent.
+set -u
+urdf=${HYQ_URDF:-/work/shared/data/hyq/hyq.urdf}
+[[ -r $urdf ]] || { echo "SKIP: $urdf not readable (set HYQ_URDF)"; exit 77; }
+command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
+tmp=$(mktemp); trap 'rm -f "$tmp"' EXIT
+python3 sim_rig/gen_urdf_table.py "$urdf" >"$tmp" || { echo "FAIL: generator"; exit 1; }
+if ! diff -u sim_rig/urdf_table.inc "$tmp"; then
+  echo "FAIL: sim_rig/urdf_table.inc differs from the URDF (regenerate it)"; exit 1
+fi
+echo "urdf table: matches $urdf"
