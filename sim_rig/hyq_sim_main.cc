@@ -39,9 +39,9 @@ struct options {
     double duration_s = 0.0; /* 0: run until a signal */
     bool seed_given = false;
     bool start_x_given = false;
-    double start_x_span_m = 0.06;
-    double cmd_timeout_s = -1.0; /* < 0: the mode's default */
-    double wait_first_s = 0.0;   /* lockstep: 0 = wait for the first command forever */
+    double start_x_span_m = 0.05; /* the paper's step length Ls */
+    double cmd_timeout_s = -1.0;  /* < 0: the mode's default */
+    double wait_first_s = 0.0;    /* lockstep: 0 = wait for the first command forever */
     int truth_every = 1;
     bool quiet = false;
 };
@@ -69,7 +69,7 @@ void usage(FILE *f)
            "  --friction MU            friction coefficient (default 0.8)\n"
            "  --seed N                 noise seed; also a random start offset in [0, span)\n"
            "  --start-x M              trunk start x (default 0; disables the seeded offset)\n"
-           "  --start-x-span M         span of the seeded start offset (default 0.06)\n"
+           "  --start-x-span M         span of the seeded start offset (default 0.05, one step)\n"
            "  --drop M                 start M above the standing height (default 0)\n"
            "  --noise-q RAD            joint position noise sd (default 1e-4)\n"
            "  --noise-qd RAD_S         joint velocity noise sd (default 5e-3)\n"
@@ -435,12 +435,16 @@ bool duration_done(const server *s)
 
 /* Lockstep: a state, then the command answering it, then one step. If no answer comes within
  * cmd_timeout_s of wall time (wait_first_s before the first command ever), the robot goes on
- * in the safe mode, paced to the wall clock, until a command answers the latest state. */
+ * in the safe mode, paced to the wall clock, until a command arrives that answers a state
+ * published since (not necessarily the latest: at 1 kHz the latest has moved on by the time
+ * an answer is back); that command is applied and lockstep resumes. */
 void run_lockstep(server *s)
 {
     const double dt = s->opt.cfg.control_period_s;
     bool free_run = false;
     double next_tick = 0.0;
+    int64_t free_run_seq = 0;
+    int64_t free_run_cmds = 0;
     while (!s->stop && !duration_done(s)) {
         const hyq_cmd_t *use = nullptr;
         if (!free_run) {
@@ -457,10 +461,12 @@ void run_lockstep(server *s)
                 if (timeout > 0.0 && t - t_pub >= timeout) {
                     free_run = true;
                     next_tick = t;
+                    free_run_seq = s->state.seq;
+                    free_run_cmds = s->cmds_received;
                     if (!s->opt.quiet) {
                         std::fprintf(stderr,
-                                     "hyq-sim: no command for %.2f s at t = %.3f s: "
-                                     "joints safe, free-running in real time\n",
+                                     "hyq-sim: no command for %.2f s at t = %.3f s: joints "
+                                     "safe, free-running in real time\n",
                                      timeout, 1e-6 * static_cast<double>(s->state.t_us));
                     }
                     break;
@@ -474,15 +480,21 @@ void run_lockstep(server *s)
             }
         }
         if (free_run) {
-            while (!s->stop && !answered(s) && now_s() < next_tick) {
+            auto rejoined = [s, free_run_seq, free_run_cmds] {
+                return s->cmds_received > free_run_cmds && s->cmd.state_seq >= free_run_seq;
+            };
+            while (!s->stop && !rejoined() && now_s() < next_tick) {
                 poll_once(s, next_tick - now_s());
             }
             next_tick += dt;
-            if (answered(s)) {
+            if (rejoined()) {
                 use = &s->cmd;
                 free_run = false;
                 if (!s->opt.quiet) {
-                    std::fprintf(stderr, "hyq-sim: commands again, back to lockstep\n");
+                    std::fprintf(stderr,
+                                 "hyq-sim: commands again at t = %.3f s, back to "
+                                 "lockstep\n",
+                                 1e-6 * static_cast<double>(s->state.t_us));
                 }
             }
         }

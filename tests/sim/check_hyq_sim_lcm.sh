@@ -34,7 +34,7 @@ run() { # run NAME SIM_ARGS... -- CLIENT_ARGS...
 
 run a --lockstep --duration 1 --seed 3 -- --until 1.0
 run b --lockstep --duration 1 --seed 3 -- --until 1.0
-run stall --lockstep --duration 1 --seed 3 --cmd-timeout 0.2 -- --until 1.0 --stall-at 0.5 --stall-for 0.6
+run stall --lockstep --duration 2 --seed 3 --cmd-timeout 0.2 -- --until 2.0 --stall-at 0.5 --stall-for 0.6
 
 python3 - "$tmp" <<'PY' || exit 1
 import json, sys
@@ -52,10 +52,10 @@ assert a["success"] is True and a["fell"] is False, a
 assert a["feet_on_platform"] == 0 and a["shank_contacts"] == 0, a
 assert a["max_abs_pitch_deg"] < 2.0 and a["max_abs_roll_deg"] < 2.0, a
 assert abs(a["distance_m"]) < 0.01, a
-assert 0.0 <= a["start_x_m"] < 0.06, a  # seeded start offset within the default span
+assert 0.0 <= a["start_x_m"] < 0.05, a  # seeded start offset within the default span
 a.pop("wall_time_s"); b.pop("wall_time_s")
 assert a == b, f"same seed, different results:\n{a}\n{b}"
-assert abs(s["sim_time_s"] - 1.0) < 1e-6, s
+assert abs(s["sim_time_s"] - 2.0) < 1e-6, s
 print(f"lockstep 1 s: wall {last_json('a')['wall_time_s']:.3f} s, pitch {a['max_abs_pitch_deg']:.3f} deg;"
       f" stalled client: wall {s['wall_time_s']:.3f} s, fell {s['fell']}")
 PY
