@@ -184,6 +184,13 @@ int main(int argc, char **argv)
             lcm_destroy(lcm);
             return 1;
         }
+        /* LCM's udpm opens its receive socket lazily, on the first fileno/handle: do it now,
+         * or a fast answer arrives before anyone listens. */
+        if (lcm_get_fileno(lcm) < 0) {
+            fprintf(stderr, "hyq-gait: lcm_get_fileno failed\n");
+            lcm_destroy(lcm);
+            return 1;
+        }
     }
     int rc = hyq_gait_cmd_t_publish(lcm, HYQ_CH_GAIT_CMD, &m) == 0 ? 0 : 1;
     if (rc != 0) {
