@@ -11,7 +11,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 #include <string>
 
@@ -33,11 +32,18 @@ std::map<std::string, Joint> joints;
 std::map<std::string, Link> links;
 bool loaded = false;
 
+// A few string scans are enough for this generated file (std::regex trips GCC 12's
+// -Wmaybe-uninitialized under the sanitizer flags).
 std::string attr(const std::string &tag, const std::string &name)
 {
-    std::smatch m;
-    std::regex re("\\b" + name + "=\"([^\"]*)\"");
-    return std::regex_search(tag, m, re) ? m[1].str() : std::string();
+    std::string key = " " + name + "=\"";
+    size_t p = tag.find(key);
+    if (p == std::string::npos) {
+        return std::string();
+    }
+    p += key.size();
+    size_t e = tag.find('"', p);
+    return e == std::string::npos ? std::string() : tag.substr(p, e - p);
 }
 
 Eigen::Vector3d vec3(const std::string &s)
@@ -48,11 +54,52 @@ Eigen::Vector3d vec3(const std::string &s)
     return v;
 }
 
+// Position of the next "<tag" followed by a blank, '/' or '>'.
+size_t find_tag(const std::string &s, const std::string &tag, size_t from)
+{
+    std::string open = "<" + tag;
+    for (size_t p = s.find(open, from); p != std::string::npos; p = s.find(open, p + 1)) {
+        char c = p + open.size() < s.size() ? s[p + open.size()] : '\0';
+        if (c == ' ' || c == '\n' || c == '\t' || c == '/' || c == '>') {
+            return p;
+        }
+    }
+    return std::string::npos;
+}
+
+// The first opening tag "<tag ...>" in body, or "".
 std::string first_tag(const std::string &body, const std::string &tag)
 {
-    std::smatch m;
-    std::regex re("<" + tag + "\\b[^>]*>");
-    return std::regex_search(body, m, re) ? m[0].str() : std::string();
+    size_t p = find_tag(body, tag, 0);
+    if (p == std::string::npos) {
+        return std::string();
+    }
+    size_t e = body.find('>', p);
+    return e == std::string::npos ? std::string() : body.substr(p, e - p + 1);
+}
+
+// Calls f(opening tag, body) for each <tag ...>body</tag>; self-closing ones get an empty body.
+template <class F> void each_element(const std::string &s, const std::string &tag, F f)
+{
+    std::string close = "</" + tag + ">";
+    for (size_t p = find_tag(s, tag, 0); p != std::string::npos;) {
+        size_t e = s.find('>', p);
+        if (e == std::string::npos) {
+            return;
+        }
+        std::string open = s.substr(p, e - p + 1);
+        if (s[e - 1] == '/') {
+            f(open, std::string());
+            p = find_tag(s, tag, e);
+            continue;
+        }
+        size_t c = s.find(close, e);
+        if (c == std::string::npos) {
+            return;
+        }
+        f(open, s.substr(e + 1, c - e - 1));
+        p = find_tag(s, tag, c);
+    }
 }
 
 Eigen::Isometry3d origin_of(const std::string &tag)
@@ -118,9 +165,7 @@ extern "C" int oracle_load(const char *path)
     std::string s = ss.str();
     joints.clear();
     links.clear();
-    std::regex jre("<joint\\s+name=\"([^\"]+)\"[^>]*>([\\s\\S]*?)</joint>");
-    for (std::sregex_iterator it(s.begin(), s.end(), jre), end; it != end; ++it) {
-        std::string body = (*it)[2].str();
+    each_element(s, "joint", [](const std::string &open, const std::string &body) {
         Joint j;
         j.origin = origin_of(first_tag(body, "origin"));
         std::string ax = first_tag(body, "axis");
@@ -135,22 +180,19 @@ extern "C" int oracle_load(const char *path)
         }
         // <joint name=...> inside <transmission> has no child: keep the real one.
         if (!j.child.empty()) {
-            joints[(*it)[1].str()] = j;
+            joints[attr(open, "name")] = j;
         }
-    }
-    std::regex lre("<link\\s+name=\"([^\"]+)\"\\s*>([\\s\\S]*?)</link>");
-    for (std::sregex_iterator it(s.begin(), s.end(), lre), end; it != end; ++it) {
-        std::string body = (*it)[2].str();
+    });
+    each_element(s, "link", [](const std::string &open, const std::string &body) {
         Link l;
-        std::smatch m;
-        std::regex ire("<inertial>([\\s\\S]*?)</inertial>");
-        if (std::regex_search(body, m, ire)) {
-            std::string in = m[1].str();
+        size_t a = body.find("<inertial>"), b = body.find("</inertial>");
+        if (a != std::string::npos && b != std::string::npos) {
+            std::string in = body.substr(a, b - a);
             l.com = vec3(attr(first_tag(in, "origin"), "xyz"));
             l.mass = std::atof(attr(first_tag(in, "mass"), "value").c_str());
         }
-        links[(*it)[1].str()] = l;
-    }
+        links[attr(open, "name")] = l;
+    });
     for (int leg = 0; leg < 4; leg++) {
         std::string p = leg_prefix[leg];
         for (const char *n : {"_haa_joint", "_hfe_joint", "_kfe_joint", "_foot_joint"}) {
