@@ -547,6 +547,10 @@ static int sc_write(void *ctx, const hyq_cmd_t *cmd)
             break;
         default: refused = -EINVAL; continue;
         }
+        if (!isfinite(c.tau_ff_nm)) {
+            refused = -EDOM; /* refused even when latched safe: the caller must hear of it */
+            continue;
+        }
         if (sc->info.safe_latched) {
             c.mode = CANBUS_MODE_SAFE;
             c.tau_ff_nm = 0.0;
@@ -597,6 +601,10 @@ int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out)
         out->decode.unknown_id += sc->decode[b].unknown_id;
         out->decode.bad_len += sc->decode[b].bad_len;
         out->decode.bad_value += sc->decode[b].bad_value;
+    }
+    out->rx_overflow = 0;
+    for (int b = 0; b < sc->url.n_buses; b++) {
+        out->rx_overflow += (int64_t)(sc->bus[b].cnt.rx_overflow + sc->bus[b].cnt.ctrl_overflow);
     }
     out->mean_latency_us =
         sc->latency_n > 0 ? (double)sc->latency_sum_us / (double)sc->latency_n : 0.0;

@@ -39,6 +39,7 @@ typedef struct {
     int64_t cmd_saturated;    /* joint commands clamped to the torque limit */
     int64_t seq_errors;       /* state frames with a stale seq, and missed answers */
     int64_t foreign;          /* frames of a node that is not on that bus */
+    int64_t rx_overflow;      /* frames the kernel or a controller dropped, all buses */
     canbus_counters_t decode; /* all buses */
     int64_t last_latency_us;  /* SYNC sent -> last state frame received (kernel stamps) */
     int64_t max_latency_us;

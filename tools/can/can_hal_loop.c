@@ -171,13 +171,14 @@ int main(int argc, char **argv)
         lcm_destroy(lcm);
     }
     printf("cycles=%lld missed=%lld timeouts=%ld errors=%ld refused=%ld hal_refused=%lld "
-           "saturated=%lld seq_errors=%lld foreign=%lld ok=%llu unknown=%llu bad_len=%llu "
+           "saturated=%lld rx_overflow=%lld seq_errors=%lld foreign=%lld ok=%llu unknown=%llu "
+           "bad_len=%llu "
            "bad_value=%llu lat_mean_us=%.0f lat_max_us=%lld wall_per_cycle_us=%.0f "
            "safe=%d lost_mask=0x%03x fault_mask=0x%03x q_err_max_rad=%.4f lcm_events=%ld "
            "lcm_safe_events=%ld lcm_stats=%ld max_load_pct=%.1f\n",
            (long long)info.cycles, (long long)info.missed_cycles, timeouts, errors, refused,
-           (long long)info.cmd_refused, (long long)info.cmd_saturated, (long long)info.seq_errors,
-           (long long)info.foreign, (unsigned long long)info.decode.ok,
+           (long long)info.cmd_refused, (long long)info.cmd_saturated, (long long)info.rx_overflow,
+           (long long)info.seq_errors, (long long)info.foreign, (unsigned long long)info.decode.ok,
            (unsigned long long)info.decode.unknown_id, (unsigned long long)info.decode.bad_len,
            (unsigned long long)info.decode.bad_value, info.mean_latency_us,
            (long long)info.max_latency_us, wall_us / (double)cycles, info.safe_latched ? 1 : 0,

@@ -5,6 +5,7 @@
  *     --wd-cycles N   command watchdog in SYNC cycles (default 20)
  *     --wd-ms N       command watchdog in clock ms (default 50)
  *     --hb-ms N       heartbeat period (default 100, 0: off)
+ *     --gather-ms N   wait for the other buses' SYNC (default 20; raise under UML)
  *     --mute J@C      joint J's board goes silent at cycle C (fault injection; repeatable)
  *     --cycles N      exit after N cycles
  *     --idle-exit-ms N  exit after N ms without a SYNC once cycles ran (default 0: never)
@@ -79,7 +80,7 @@ static int64_t mono_ms(void)
 static int usage(void)
 {
     fprintf(stderr, "usage: valve-emu [--wd-cycles N] [--wd-ms N] [--hb-ms N] [--mute J@CYCLE]"
-                    " [--cycles N] [--idle-exit-ms N] [--quiet] IF[,IF...]\n");
+                    " [--gather-ms N] [--cycles N] [--idle-exit-ms N] [--quiet] IF[,IF...]\n");
     return 2;
 }
 
@@ -126,6 +127,9 @@ int main(int argc, char **argv)
             i++;
         } else if (strcmp(a, "--hb-ms") == 0 && parse_long(next, 0, 100000, &v) == 0) {
             cfg.node.hb_us = v * 1000;
+            i++;
+        } else if (strcmp(a, "--gather-ms") == 0 && parse_long(next, 1, 100000, &v) == 0) {
+            cfg.sync_gather_us = v * 1000;
             i++;
         } else if (strcmp(a, "--cycles") == 0 && parse_long(next, 1, 1000000000, &v) == 0) {
             model.max_cycles = v;

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# HIL on vcan: the SocketCAN HAL backend against valve-emu, 4 buses, HIL_CYCLES (3000)
+# cycles in lockstep: no missed cycle, no timeout, PD holds the stand pose, bus statistics
+# arrive on LCM; a NaN command (cycle 1500) is refused and the bus carries SAFE instead; the
+# candump log decodes with the DBC (cantools) to the same values as the C codec.
+set -u
+. tests/can/hil_common.sh
+hil_run lockstep; rc=$?
+(( rc == 77 )) && exit 77
+(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
+failed=0
+n=${HIL_CYCLES:-3000}
+tail -n1 "$dir/hal.out"
+expect "all $n cycles" '(( $(hal_val cycles) == n ))'
+expect "no missed cycle" '(( $(hal_val missed) == 0 && $(hal_val timeouts) == 0 ))'
+expect "no stale or foreign frame, no kernel drop" \
+  '(( $(hal_val seq_errors) == 0 && $(hal_val foreign) == 0 && $(hal_val rx_overflow) == 0 ))'
+expect "no safe state" '(( $(hal_val safe) == 0 ))'
+expect "NaN command refused once" '(( $(hal_val refused) == 1 && $(hal_val hal_refused) == 1 ))'
+expect "PD holds the stand pose within 0.05 rad" \
+  'awk -v e="$(hal_val q_err_max_rad)" "BEGIN {exit !(e < 0.05)}"'
+expect "bus statistics on LCM (10 per 1000 cycles)" '(( $(hal_val lcm_stats) >= n / 100 - 2 ))'
+expect "measured load <= worst-case budget 72.7 %" \
+  'awk -v l="$(hal_val max_load_pct)" "BEGIN {exit !(l > 30 && l <= 72.7)}"'
+expect "emulator stepped $n cycles, none partial, no watchdog trip" \
+  'grep -q "cycles $n partial 0 .* wd_trips 0" "$dir/emu.out"'
+# The log, decoded by the C codec and by the DBC.
+"$BIN/hyq-canmon" --dump -e 0 -l "$dir/bus.log" >"$dir/canmon.dump"
+tail -n1 "$dir/canmon.dump"
+expect "SYNC on 4 buses every cycle" \
+  '(( $(grep -c " SYNC " "$dir/canmon.dump") == 4 * n ))'
+expect "12 state frames per cycle" '(( $(grep -c " STATE " "$dir/canmon.dump") == 12 * n ))'
+expect "nothing dropped" 'grep -q "dropped: unknown 0 bad_len 0 bad_value 0" "$dir/canmon.dump"'
+# the refused NaN cycle: its 12 commands SAFE, and 12 more from hal_close; the rest torque
+expect "the NaN cycle went out as 12 SAFE commands (+12 at close)" \
+  '(( $(grep -c " CMD .* mode=0 " "$dir/canmon.dump") == 24 ))'
+py=build/venv/bin/python
+if [[ -x $py ]] && $py -c "import cantools" 2>/dev/null; then
+  expect "DBC agrees with the C codec on every frame" \
+    '$py tests/can/dbc_check.py hal/canbus/hyq.dbc "$dir/bus.log" "$dir/canmon.dump"'
+  $py -m cantools decode hal/canbus/hyq.dbc <"$dir/bus.log" >"$dir/cantools.out" 2>&1
+  expect "cantools decode: every frame known" \
+    '! grep -qi "unknown\|error" "$dir/cantools.out" && (( $(grep -c "STATE_" "$dir/cantools.out") == 12 * n ))'
+else
+  echo "note: cantools not in build/venv; DBC not checked (tools/deps.sh installs it)"
+fi
+grep -h "open took\|guest up\|ran " "$dir/hal.out" "$dir/guest.out.console" 2>/dev/null
+exit "$failed"

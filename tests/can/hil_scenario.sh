@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Guest side of the HIL checks: runs one scenario on vcan0..3 (inside User-mode Linux or on a
+# kernel with vcan; tools/can/uml-run.sh provides the interfaces). Writes into OUTDIR:
+#   bus.log   candump -L of all four buses     emu.out  valve-emu stdout+stderr
+#   hal.out   hyq-canhal stdout+stderr         the check scripts grade these on the host.
+#   hil_scenario.sh lockstep|watchdog|lostnode|flood OUTDIR
+set -u
+name=$1 outdir=$2
+BIN=${BIN:-${O:-build}/bin}
+buses=vcan0,vcan1,vcan2,vcan3
+url="socketcan://$buses?pace=0"
+mkdir -p "$outdir"
+rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
+
+for b in "$BIN/valve-emu" "$BIN/hyq-canhal" "$(command -v candump)"; do
+  [[ -x $b ]] || { echo "hil: missing $b"; exit 1; }
+done
+
+start_emu() { # extra valve-emu options
+  "$BIN/valve-emu" --idle-exit-ms 1500 "$@" "$buses" >"$outdir/emu.out" 2>&1 &
+  emu_pid=$!
+}
+start_candump() { # a large receive buffer: UML stalls when the host is busy
+  echo 16777216 >/proc/sys/net/core/rmem_max 2>/dev/null
+  candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 >"$outdir/bus.log" 2>"$outdir/candump.err" &
+  dump_pid=$!
+}
+finish() { # waits for the emulator (idle exit), stops candump
+  wait "$emu_pid"; emu_rc=$?
+  sleep 0.2
+  kill -INT "$dump_pid" 2>/dev/null; wait "$dump_pid" 2>/dev/null
+  echo "hil: valve-emu exit $emu_rc"
+  return "$emu_rc"
+}
+
+start_candump
+# Lockstep runs on simulated time; wall-clock limits are generous because a busy host stalls
+# the guest for 100+ ms (measured). The watchdog scenario uses the real 100 ms limit.
+case $name in
+  watchdog) start_emu --wd-ms 100;;
+  lostnode) start_emu --wd-ms 5000 --gather-ms 1000 --mute 4@1000;;
+  *) start_emu --wd-ms 5000 --gather-ms 1000;;
+esac
+sleep 0.3 # both sockets bound before the first NMT
+case $name in
+  lockstep)
+    "$BIN/hyq-canhal" --cycles "${HIL_CYCLES:-3000}" --timeout-us 2000000 --nan-at 1500 "$url" >"$outdir/hal.out" 2>&1
+    echo "hil: hyq-canhal exit $?"
+    ;;
+  watchdog)
+    "$BIN/hyq-canhal" --cycles 1000000000 "$url" >"$outdir/hal.out" 2>&1 &
+    hal_pid=$!
+    sleep 1.5
+    kill -KILL "$hal_pid"; wait "$hal_pid" 2>/dev/null
+    echo "hil: hyq-canhal killed (SIGKILL) after 1.5 s"
+    ;;
+  lostnode)
+    "$BIN/hyq-canhal" --cycles 2000 --timeout-us 200000 "$url" >"$outdir/hal.out" 2>&1
+    echo "hil: hyq-canhal exit $?"
+    ;;
+  flood)
+    "$BIN/hyq-canhal" --cycles 3000 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
+    hal_pid=$!
+    sleep 0.3
+    # random ids, lengths and data on one bus; node 2's state id with random length and data
+    # on its own bus; node 1's state id on a bus it is not on
+    cangen vcan0 -g 2 -I r -L r -D r -n 3000 &
+    g1=$!
+    cangen vcan0 -g 3 -I 182 -L r -D r -n 1000 &
+    g2=$!
+    cangen vcan2 -g 3 -I 181 -L 8 -D r -n 1000 &
+    g3=$!
+    wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
+    kill "$g1" "$g2" "$g3" 2>/dev/null; wait "$g1" "$g2" "$g3" 2>/dev/null
+    ;;
+  *) echo "hil: unknown scenario $name"; exit 2;;
+esac
+finish
