@@ -17,6 +17,8 @@ need_udpm "$url"
   [[ $(field cmd pd_seen "$s") == 1 ]] || fail "no PD command before SIG$sig"
   [[ $(field cmd last_all_safe "$s") == 1 ]] || fail "last command not MODE_SAFE after SIG$sig"
   [[ $(field cmd last_state_seq "$s") -gt 0 ]] || fail "last command answers no state"
+  # One LCM for the sim backend and the status: no echo, every state on it is the robot's own.
+  [[ $(field state n "$s") == $(field state fed "$s") ]] || fail "HYQ_STATE echoed (doubled)"
   echo "ok: SIG$sig -> exit 0, SAFE_STATE event, last of $(field cmd n "$s") commands MODE_SAFE"
   pids=()
 done

@@ -59,14 +59,16 @@ field() {
 }
 
 # Starts the probe (fake lockstep robot with --feed) and hyqctl on $url; waits until the
-# controller's start event is on LCM. Sets probe and ctl pids. Extra hyqctl args: "$@".
+# controller's start event is on LCM (in $EVENT_LOG if set, else the probe's log). Sets probe
+# and ctl pids. Extra hyqctl args: "$@".
 start_loop() {
   $RUN "$BIN/hyq-lcm-probe" --lcm "$url" --feed --duration 60 ${PROBE_ARGS:-} \
     >"$tmp/probe.log" 2>&1 &
   probe=$!; pids+=("$probe")
   $RUN "$BIN/hyqctl" --hal "sim://$url" "$@" >"$tmp/hyqctl.log" 2>&1 &
   ctl=$!; pids+=("$ctl")
-  wait_grep "$tmp/probe.log" "^event kind=8 " 10 || fail "no GAIT_CHANGED event from hyqctl --autostart"
+  wait_grep "${EVENT_LOG:-$tmp/probe.log}" "^event kind=8 " 10 ||
+    fail "no GAIT_CHANGED event from hyqctl --autostart"
 }
 
 # stop SIGNAL PID: signal it and wait; its exit status in $rc (not in a subshell: only this
