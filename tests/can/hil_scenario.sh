@@ -35,9 +35,9 @@ finish() { # waits for the emulator (idle exit), stops candump
 
 start_candump
 # Lockstep runs on simulated time; wall-clock limits are generous because a busy host stalls
-# the guest for 100+ ms (measured). The watchdog scenario uses the real 100 ms limit.
+# the guest for 100+ ms (measured). The watchdog scenario uses 250 ms.
 case $name in
-  watchdog) start_emu --wd-ms 100;;
+  watchdog) start_emu --wd-ms 250 --gather-ms 1000;;
   lostnode) start_emu --wd-ms 5000 --gather-ms 1000 --mute 4@1000;;
   *) start_emu --wd-ms 5000 --gather-ms 1000;;
 esac

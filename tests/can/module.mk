@@ -4,3 +4,6 @@ $(eval $(call hyq_test,test_canbus,tests/can/test_canbus.c,,))
 $(eval $(call hyq_test,test_canbus_node,tests/can/test_canbus_node.c,hyqhal hyqcan,))
 INTEG_CHECKS += $(TOP)/tests/can/check_fuzz.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_lockstep.sh
+INTEG_CHECKS += $(TOP)/tests/can/check_hil_watchdog.sh
+INTEG_CHECKS += $(TOP)/tests/can/check_hil_lostnode.sh
+INTEG_CHECKS += $(TOP)/tests/can/check_hil_flood.sh

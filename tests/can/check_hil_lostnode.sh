@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# HIL on vcan: one board (joint 4, rf_hfe on vcan1) goes silent at cycle 1000. The backend
+# must declare it lost after 3 cycles, put the robot in its safe state (NMT enter-preop to
+# all, SAFE commands from then on), say so on stderr and on LCM (KIND_FAULT, KIND_SAFE_STATE),
+# and keep cycling with the other 11 nodes without waiting for the lost one.
+set -u
+. tests/can/hil_common.sh
+hil_run lostnode; rc=$?
+(( rc == 77 )) && exit 77
+(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
+failed=0
+tail -n1 "$dir/hal.out"
+expect "all 2000 cycles ran" '(( $(hal_val cycles) == 2000 ))'
+expect "joint 4 lost, nothing else" '[[ $(hal_val lost_mask) == 0x010 ]]'
+expect "robot in the safe state" '(( $(hal_val safe) == 1 ))'
+expect "said on stderr" 'grep -q "node 5 (rf_hfe on vcan1) lost: no state for 3 cycles" "$dir/hal.out"'
+expect "said on LCM (fault + safe-state events)" \
+  '(( $(hal_val lcm_events) >= 2 && $(hal_val lcm_safe_events) == 1 ))'
+expect "missed cycles: the 3 before the verdict (+ stalls)" \
+  '(( $(hal_val missed) >= 3 && $(hal_val missed) <= 6 ))'
+expect "the other 11 nodes answered after the loss (timeouts 0)" '(( $(hal_val timeouts) == 0 ))'
+"$BIN/hyq-canmon" --dump -e 0 -l "$dir/bus.log" >"$dir/canmon.dump"
+# After the enter-preop NMT, every command on the bus must be SAFE.
+expect "NMT enter-preop to all on every bus" \
+  '(( $(grep -c " NMT cmd=0x80 node=0" "$dir/canmon.dump") >= 4 ))'
+expect "no torque command after the NMT" \
+  '! awk "/ NMT cmd=0x80 /{p=1} p && / CMD / && !/ mode=0 /{bad=1} END{exit !bad}" "$dir/canmon.dump"'
+expect "boards left operational (preop)" \
+  '(( $(grep -o "node states.*" "$dir/emu.out" | grep -o preop | wc -l) == 12 ))'
+exit "$failed"
