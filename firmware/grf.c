@@ -78,34 +78,24 @@ static int solve_jt(const kin_mat3_t *j, const double b[3], double x[3], double 
     return 1;
 }
 
-int grf_leg(const grf_config_t *cfg, int leg, const double q_rad[3], const double tau_nm[3],
-            const kin_att_t *att, double f_trunk_n[3], double f_h_n[3], double *lever_m)
+static int kin_finite(const kin_leg_t *k)
 {
-    if (lever_m != NULL) {
-        *lever_m = 0.0;
-    }
-    if (f_trunk_n == NULL || f_h_n == NULL) {
-        return GRF_EINVAL;
-    }
-    zero3(f_trunk_n);
-    zero3(f_h_n);
-    if (grf_check_config(cfg, NULL, 0) != 0 || q_rad == NULL || tau_nm == NULL ||
-        !finite3(tau_nm) || !kin_attitude_ok(att)) {
-        return GRF_EINVAL;
-    }
-    kin_leg_t k;
-    double tau_g[3];
-    if (kin_leg(leg, q_rad, &k) != KIN_OK ||
-        kin_gravity_torques(leg, q_rad, att->g_trunk_m_s2, tau_g) != KIN_OK) {
+    return finite3(k->p_m) && finite3(k->jac.m[0]) && finite3(k->jac.m[1]) && finite3(k->jac.m[2]);
+}
+
+/* The estimate from the leg's Jacobian and gravity torques; cfg and att already checked. */
+static int leg_force(const grf_config_t *cfg, const kin_leg_t *k, const double tau_g[3],
+                     const double tau_nm[3], const kin_att_t *att, double f_trunk_n[3],
+                     double f_h_n[3], double *lever_m)
+{
+    if (!finite3(tau_nm) || !finite3(tau_g) || !kin_finite(k)) {
         return GRF_EINVAL;
     }
     /* J^T F = tau_g - tau */
     double b[3] = {tau_g[0] - tau_nm[0], tau_g[1] - tau_nm[1], tau_g[2] - tau_nm[2]};
     double f[3], lever;
-    int ok = solve_jt(&k.jac, b, f, &lever);
-    if (lever_m != NULL) {
-        *lever_m = lever;
-    }
+    int ok = solve_jt(&k->jac, b, f, &lever);
+    *lever_m = lever;
     if (!ok || !(lever >= cfg->min_lever_m)) {
         return GRF_ESINGULAR;
     }
@@ -118,6 +108,72 @@ int grf_leg(const grf_config_t *cfg, int leg, const double q_rad[3], const doubl
     }
     kin_trunk_to_h(att, f, f_h_n);
     return GRF_OK;
+}
+
+int grf_leg(const grf_config_t *cfg, int leg, const double q_rad[3], const double tau_nm[3],
+            const kin_att_t *att, double f_trunk_n[3], double f_h_n[3], double *lever_m)
+{
+    if (lever_m != NULL) {
+        *lever_m = 0.0;
+    }
+    if (f_trunk_n == NULL || f_h_n == NULL) {
+        return GRF_EINVAL;
+    }
+    zero3(f_trunk_n);
+    zero3(f_h_n);
+    if (grf_check_config(cfg, NULL, 0) != 0 || q_rad == NULL || tau_nm == NULL ||
+        !kin_attitude_ok(att)) {
+        return GRF_EINVAL;
+    }
+    kin_leg_t k;
+    double tau_g[3], lever = 0.0;
+    if (kin_leg(leg, q_rad, &k) != KIN_OK ||
+        kin_gravity_torques(leg, q_rad, att->g_trunk_m_s2, tau_g) != KIN_OK) {
+        return GRF_EINVAL;
+    }
+    int st = leg_force(cfg, &k, tau_g, tau_nm, att, f_trunk_n, f_h_n, &lever);
+    if (lever_m != NULL) {
+        *lever_m = lever;
+    }
+    if (st != GRF_OK) {
+        zero3(f_trunk_n);
+        zero3(f_h_n);
+    }
+    return st;
+}
+
+int grf_estimate_kin(const grf_config_t *cfg, const kin_leg_t legs[HYQ_N_LEGS],
+                     const double tau_g_nm[HYQ_N_JOINTS], const double tau_nm[HYQ_N_JOINTS],
+                     const kin_att_t *att, uint32_t fault_mask, grf_out_t *out)
+{
+    if (out == NULL) {
+        return GRF_EINVAL;
+    }
+    int bad = grf_check_config(cfg, NULL, 0) != 0 || legs == NULL || tau_g_nm == NULL ||
+              tau_nm == NULL || !kin_attitude_ok(att);
+    int n_valid = 0;
+    for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+        zero3(out->f_trunk_n[leg]);
+        zero3(out->f_h_n[leg]);
+        out->lever_m[leg] = 0.0;
+        int st;
+        if (bad) {
+            st = GRF_EINVAL;
+        } else if ((fault_mask >> (3 * leg)) & 7u) {
+            st = GRF_EFAULT;
+        } else {
+            st = leg_force(cfg, &legs[leg], &tau_g_nm[3 * leg], &tau_nm[3 * leg], att,
+                           out->f_trunk_n[leg], out->f_h_n[leg], &out->lever_m[leg]);
+            if (st != GRF_OK) {
+                zero3(out->f_trunk_n[leg]);
+                zero3(out->f_h_n[leg]);
+            }
+        }
+        out->status[leg] = st;
+        out->valid[leg] = st == GRF_OK;
+        n_valid += out->valid[leg];
+    }
+    return bad ? GRF_EINVAL : n_valid;
 }
 
 int grf_estimate(const grf_config_t *cfg, const double q_rad[HYQ_N_JOINTS],

@@ -62,6 +62,12 @@ int grf_leg(const grf_config_t *cfg, int leg, const double q_rad[3], const doubl
 int grf_estimate(const grf_config_t *cfg, const double q_rad[HYQ_N_JOINTS],
                  const double tau_nm[HYQ_N_JOINTS], const kin_att_t *att, uint32_t fault_mask,
                  grf_out_t *out);
+/* The same from kinematics already computed this tick (kin_legs_full: legs and tau_g), the
+ * cheap path for the control loop. A leg whose kinematics failed (zeroed by kin_legs_full) has
+ * a zero Jacobian and reads GRF_ESINGULAR. */
+int grf_estimate_kin(const grf_config_t *cfg, const kin_leg_t legs[HYQ_N_LEGS],
+                     const double tau_g_nm[HYQ_N_JOINTS], const double tau_nm[HYQ_N_JOINTS],
+                     const kin_att_t *att, uint32_t fault_mask, grf_out_t *out);
 /* The torques a leg must measure for the foot to feel the force F (trunk frame), statically:
  * tau = tau_g - J^T F (the inverse of the estimate; for tests and simulation checks). */
 int grf_torques_for_force(int leg, const double q_rad[3], const double f_trunk_n[3],

@@ -107,6 +107,47 @@ int kin_hip_position(int leg, double p_m[3])
     return KIN_OK;
 }
 
+/* The trigonometry every quantity of a leg shares. */
+typedef struct {
+    double cphi, sphi; /* of phi = s q_haa */
+    double s2, c2;     /* of q_hfe */
+    double s23, c23;   /* of q_hfe + q_kfe */
+} leg_trig_t;
+
+static void leg_trig(const leg_geom_t *g, const double q[3], leg_trig_t *t)
+{
+    double phi = g->s * q[0];
+    t->cphi = cos(phi);
+    t->sphi = sin(phi);
+    t->s2 = sin(q[1]);
+    t->c2 = cos(q[1]);
+    t->s23 = sin(q[1] + q[2]);
+    t->c23 = cos(q[1] + q[2]);
+}
+
+static void leg_kin(const leg_geom_t *g, const leg_trig_t *t, kin_leg_t *out)
+{
+    const double l1 = KIN_UPPER_LEN_M, l2 = KIN_LOWER_LEN_M;
+    double v[3] = {-l1 * t->s2 - l2 * t->s23, 0.0, -KIN_HIP_LEN_M - l1 * t->c2 - l2 * t->c23};
+    plane_to_trunk(g, t->cphi, t->sphi, v, out->p_m);
+
+    /* HAA column: s * (e_x x (Rx v)) */
+    double col[3];
+    col[0] = 0.0;
+    col[1] = -g->s * out->p_m[2];
+    col[2] = g->s * (out->p_m[1] - g->haa_y_m);
+    double d2[3] = {-l1 * t->c2 - l2 * t->c23, 0.0, l1 * t->s2 + l2 * t->s23};
+    double d3[3] = {-l2 * t->c23, 0.0, l2 * t->s23};
+    double c2t[3], c3t[3];
+    rot_plane(t->cphi, t->sphi, d2, c2t);
+    rot_plane(t->cphi, t->sphi, d3, c3t);
+    for (int r = 0; r < 3; r++) {
+        out->jac.m[r][0] = col[r];
+        out->jac.m[r][1] = c2t[r];
+        out->jac.m[r][2] = c3t[r];
+    }
+}
+
 int kin_leg(int leg, const double q_rad[3], kin_leg_t *out)
 {
     if (out == NULL) {
@@ -117,31 +158,9 @@ int kin_leg(int leg, const double q_rad[3], kin_leg_t *out)
         zero33(&out->jac);
         return KIN_EINVAL;
     }
-    const leg_geom_t *g = &geom[leg];
-    const double l1 = KIN_UPPER_LEN_M, l2 = KIN_LOWER_LEN_M;
-    double phi = g->s * q_rad[0];
-    double cphi = cos(phi), sphi = sin(phi);
-    double s2 = sin(q_rad[1]), c2 = cos(q_rad[1]);
-    double s23 = sin(q_rad[1] + q_rad[2]), c23 = cos(q_rad[1] + q_rad[2]);
-
-    double v[3] = {-l1 * s2 - l2 * s23, 0.0, -KIN_HIP_LEN_M - l1 * c2 - l2 * c23};
-    plane_to_trunk(g, cphi, sphi, v, out->p_m);
-
-    /* HAA column: s * (e_x x (Rx v)) */
-    double col[3];
-    col[0] = 0.0;
-    col[1] = -g->s * out->p_m[2];
-    col[2] = g->s * (out->p_m[1] - g->haa_y_m);
-    double d2[3] = {-l1 * c2 - l2 * c23, 0.0, l1 * s2 + l2 * s23};
-    double d3[3] = {-l2 * c23, 0.0, l2 * s23};
-    double c2t[3], c3t[3];
-    rot_plane(cphi, sphi, d2, c2t);
-    rot_plane(cphi, sphi, d3, c3t);
-    for (int r = 0; r < 3; r++) {
-        out->jac.m[r][0] = col[r];
-        out->jac.m[r][1] = c2t[r];
-        out->jac.m[r][2] = c3t[r];
-    }
+    leg_trig_t t;
+    leg_trig(&geom[leg], q_rad, &t);
+    leg_kin(&geom[leg], &t, out);
     return KIN_OK;
 }
 
@@ -282,11 +301,10 @@ typedef struct {
     double m[3];
 } leg_coms_t;
 
-static void leg_coms(const leg_geom_t *g, const double q[3], leg_coms_t *o)
+static void leg_coms(const leg_geom_t *g, const leg_trig_t *t, leg_coms_t *o)
 {
     const double l1 = KIN_UPPER_LEN_M, d = KIN_HIP_LEN_M;
-    double s2 = sin(q[1]), c2 = cos(q[1]);
-    double s23 = sin(q[1] + q[2]), c23 = cos(q[1] + q[2]);
+    double s2 = t->s2, c2 = t->c2, s23 = t->s23, c23 = t->c23;
     const double *u = g->up_com_m, *w = g->lo_com_m;
 
     o->m[0] = KIN_HIP_MASS_KG;
@@ -317,25 +335,13 @@ static void leg_coms(const leg_geom_t *g, const double q[3], leg_coms_t *o)
     o->dq2[2][2] = l1 * s2 + o->dq3[2][2];
 }
 
-int kin_gravity_torques(int leg, const double q_rad[3], const double g_trunk_m_s2[3],
+static void leg_gravity(const leg_geom_t *g, const leg_trig_t *t, const double gt[3],
                         double tau_nm[3])
 {
-    if (tau_nm == NULL) {
-        return KIN_EINVAL;
-    }
-    zero3(tau_nm);
-    if (!leg_ok(leg) || q_rad == NULL || g_trunk_m_s2 == NULL || !finite3(q_rad) ||
-        !finite3(g_trunk_m_s2)) {
-        return KIN_EINVAL;
-    }
-    const leg_geom_t *g = &geom[leg];
-    double phi = g->s * q_rad[0];
-    double cphi = cos(phi), sphi = sin(phi);
     /* gravity in P: Rx(phi)^T g */
-    const double *gt = g_trunk_m_s2;
-    double gp[3] = {gt[0], cphi * gt[1] + sphi * gt[2], -sphi * gt[1] + cphi * gt[2]};
+    double gp[3] = {gt[0], t->cphi * gt[1] + t->sphi * gt[2], -t->sphi * gt[1] + t->cphi * gt[2]};
     leg_coms_t o;
-    leg_coms(g, q_rad, &o);
+    leg_coms(g, t, &o);
     double t1 = 0.0, t2 = 0.0, t3 = 0.0;
     for (int i = 0; i < 3; i++) {
         /* HAA column of the COM Jacobian in P: s (e_x x c) = s (0, -c_z, c_y) */
@@ -348,7 +354,48 @@ int kin_gravity_torques(int leg, const double q_rad[3], const double g_trunk_m_s
     tau_nm[0] = -t1;
     tau_nm[1] = -t2;
     tau_nm[2] = -t3;
+}
+
+int kin_gravity_torques(int leg, const double q_rad[3], const double g_trunk_m_s2[3],
+                        double tau_nm[3])
+{
+    if (tau_nm == NULL) {
+        return KIN_EINVAL;
+    }
+    zero3(tau_nm);
+    if (!leg_ok(leg) || q_rad == NULL || g_trunk_m_s2 == NULL || !finite3(q_rad) ||
+        !finite3(g_trunk_m_s2)) {
+        return KIN_EINVAL;
+    }
+    leg_trig_t t;
+    leg_trig(&geom[leg], q_rad, &t);
+    leg_gravity(&geom[leg], &t, g_trunk_m_s2, tau_nm);
     return KIN_OK;
+}
+
+int kin_legs_full(const double q_rad[HYQ_N_JOINTS], const double g_trunk_m_s2[3],
+                  kin_leg_t out[HYQ_N_LEGS], double tau_g_nm[HYQ_N_JOINTS])
+{
+    if (out == NULL || tau_g_nm == NULL) {
+        return KIN_EINVAL;
+    }
+    int g_ok = g_trunk_m_s2 != NULL && finite3(g_trunk_m_s2);
+    int rc = KIN_OK;
+    for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+        const double *q = q_rad == NULL ? NULL : &q_rad[3 * leg];
+        if (q == NULL || !finite3(q) || !g_ok) {
+            zero3(out[leg].p_m);
+            zero33(&out[leg].jac);
+            zero3(&tau_g_nm[3 * leg]);
+            rc = KIN_EINVAL;
+            continue;
+        }
+        leg_trig_t t;
+        leg_trig(&geom[leg], q, &t);
+        leg_kin(&geom[leg], &t, &out[leg]);
+        leg_gravity(&geom[leg], &t, g_trunk_m_s2, &tau_g_nm[3 * leg]);
+    }
+    return rc;
 }
 
 int kin_leg_com(int leg, const double q_rad[3], double com_m[3], double *mass_kg)
@@ -364,9 +411,10 @@ int kin_leg_com(int leg, const double q_rad[3], double com_m[3], double *mass_kg
         return KIN_EINVAL;
     }
     const leg_geom_t *g = &geom[leg];
-    double phi = g->s * q_rad[0];
+    leg_trig_t t;
+    leg_trig(g, q_rad, &t);
     leg_coms_t o;
-    leg_coms(g, q_rad, &o);
+    leg_coms(g, &t, &o);
     double sum[3] = {0.0, 0.0, 0.0}, m = 0.0;
     for (int i = 0; i < 3; i++) {
         for (int r = 0; r < 3; r++) {
@@ -377,7 +425,7 @@ int kin_leg_com(int leg, const double q_rad[3], double com_m[3], double *mass_kg
     for (int r = 0; r < 3; r++) {
         sum[r] /= m;
     }
-    plane_to_trunk(g, cos(phi), sin(phi), sum, com_m);
+    plane_to_trunk(g, t.cphi, t.sphi, sum, com_m);
     if (mass_kg != NULL) {
         *mass_kg = m;
     }

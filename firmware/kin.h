@@ -85,6 +85,11 @@ unsigned kin_range_mask(int leg, const double q_rad[3]);
  * M qdd + h = tau + J^T F_ext. Statically, tau = tau_g - J^T F for a foot force F. */
 int kin_gravity_torques(int leg, const double q_rad[3], const double g_trunk_m_s2[3],
                         double tau_nm[3]);
+/* kin_legs and the gravity torques of all legs in one pass (shared trigonometry: the cheap
+ * way for a control tick). A leg with a NaN/inf angle (or any leg, for a bad g) gets zeros and
+ * the call returns KIN_EINVAL; the other legs are still computed. */
+int kin_legs_full(const double q_rad[HYQ_N_JOINTS], const double g_trunk_m_s2[3],
+                  kin_leg_t out[HYQ_N_LEGS], double tau_g_nm[HYQ_N_JOINTS]);
 /* Centre of mass of the leg's links (trunk frame) and their total mass. */
 int kin_leg_com(int leg, const double q_rad[3], double com_m[3], double *mass_kg);
 

@@ -186,11 +186,41 @@ int trunk_step(const trunk_config_t *cfg, const trunk_in_t *in_, const double q_
     if (out == NULL) {
         return TRUNK_EINVAL;
     }
+    kin_leg_t k[HYQ_N_LEGS];
+    if (q_rad == NULL || kin_legs(q_rad, k) != KIN_OK) {
+        zero_out(out);
+        return TRUNK_EINVAL;
+    }
+    return trunk_step_kin(cfg, in_, k, qd_rad_s, gyro_rad_s, att, out);
+}
+
+static int legs_finite(const kin_leg_t k[HYQ_N_LEGS])
+{
+    for (int i = 0; i < HYQ_N_LEGS; i++) {
+        if (!all_finite(k[i].p_m, 3)) {
+            return 0;
+        }
+        for (int r = 0; r < 3; r++) {
+            if (!all_finite(k[i].jac.m[r], 3)) {
+                return 0;
+            }
+        }
+    }
+    return 1;
+}
+
+int trunk_step_kin(const trunk_config_t *cfg, const trunk_in_t *in_, const kin_leg_t k[HYQ_N_LEGS],
+                   const double qd_rad_s[HYQ_N_JOINTS], const double gyro_rad_s[3],
+                   const kin_att_t *att, trunk_out_t *out)
+{
+    if (out == NULL) {
+        return TRUNK_EINVAL;
+    }
     zero_out(out);
-    if (trunk_check_config(cfg, NULL, 0) != 0 || in_ == NULL || q_rad == NULL || qd_rad_s == NULL ||
-        gyro_rad_s == NULL || !all_finite(q_rad, HYQ_N_JOINTS) ||
-        !all_finite(qd_rad_s, HYQ_N_JOINTS) || !all_finite(gyro_rad_s, 3) ||
-        !isfinite(in_->roll_des_rad) || !isfinite(in_->pitch_des_rad) || !kin_attitude_ok(att)) {
+    if (trunk_check_config(cfg, NULL, 0) != 0 || in_ == NULL || k == NULL || qd_rad_s == NULL ||
+        gyro_rad_s == NULL || !legs_finite(k) || !all_finite(qd_rad_s, HYQ_N_JOINTS) ||
+        !all_finite(gyro_rad_s, 3) || !isfinite(in_->roll_des_rad) ||
+        !isfinite(in_->pitch_des_rad) || !kin_attitude_ok(att)) {
         return TRUNK_EINVAL;
     }
     int stance[HYQ_N_LEGS], n = 0;
@@ -210,11 +240,6 @@ int trunk_step(const trunk_config_t *cfg, const trunk_in_t *in_, const double q_
         return TRUNK_NO_STANCE;
     }
 
-    kin_leg_t k[HYQ_N_LEGS];
-    if (kin_legs(q_rad, k) != KIN_OK) {
-        zero_out(out);
-        return TRUNK_EINVAL;
-    }
     double wh[3], com_h[3], px[HYQ_N_LEGS], py[HYQ_N_LEGS];
     kin_trunk_to_h(att, w, wh);
     kin_trunk_to_h(att, cfg->com_trunk_m, com_h);

@@ -79,5 +79,9 @@ int trunk_check_config(const trunk_config_t *cfg, char *err, size_t n);
 int trunk_step(const trunk_config_t *cfg, const trunk_in_t *in, const double q_rad[HYQ_N_JOINTS],
                const double qd_rad_s[HYQ_N_JOINTS], const double gyro_rad_s[3],
                const kin_att_t *att, trunk_out_t *out);
+/* The same from the legs' kinematics already computed this tick (kin_legs / kin_legs_full). */
+int trunk_step_kin(const trunk_config_t *cfg, const trunk_in_t *in,
+                   const kin_leg_t legs[HYQ_N_LEGS], const double qd_rad_s[HYQ_N_JOINTS],
+                   const double gyro_rad_s[3], const kin_att_t *att, trunk_out_t *out);
 
 #endif

@@ -10,3 +10,4 @@ $(eval $(call hyq_test,test_kin,tests/fw_kin/test_kin.c tests/fw_kin/oracle.cc $
 $(eval $(call hyq_test,test_grf,tests/fw_kin/test_grf.c tests/fw_kin/oracle.cc firmware/grf.c $(FWK_SRC),,))
 $(eval $(call hyq_test,test_jctl,tests/fw_kin/test_jctl.c firmware/jctl.c firmware/hyq_model.c,,))
 $(eval $(call hyq_test,test_trunk,tests/fw_kin/test_trunk.c firmware/trunk.c firmware/grf.c $(FWK_SRC),,))
+$(eval $(call hyq_bench,bench_fwk,tests/fw_kin/bench_fwk.c firmware/jctl.c firmware/trunk.c firmware/grf.c $(FWK_SRC),,))

@@ -246,6 +246,46 @@ static void test_bad_inputs(void **state)
     assert_int_equal(grf_leg(&cfg, 4, q, tau, &att, ft, fh, NULL), GRF_EINVAL);
 }
 
+/* The fast path equals the per-leg one; a leg zeroed by kin_legs_full is invalid. */
+static void test_estimate_kin(void **state)
+{
+    (void)state;
+    grf_config_t cfg;
+    grf_default_config(&cfg);
+    uint64_t s = 8;
+    double q[HYQ_N_JOINTS], tau[HYQ_N_JOINTS], tg[HYQ_N_JOINTS], quat[4];
+    tu_quat_rpy(0.1, -0.1, 1.0, quat);
+    kin_att_t att;
+    kin_attitude(quat, KIN_G_M_S2, &att);
+    for (int n = 0; n < 100; n++) {
+        for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+            tu_rand_leg(&s, leg, &q[3 * leg]);
+        }
+        for (int j = 0; j < HYQ_N_JOINTS; j++) {
+            tau[j] = tu_uniform(&s, -100, 100);
+        }
+        kin_leg_t legs[HYQ_N_LEGS];
+        grf_out_t a, b;
+        kin_legs_full(q, att.g_trunk_m_s2, legs, tg);
+        int na = grf_estimate(&cfg, q, tau, &att, 0, &a);
+        int nb = grf_estimate_kin(&cfg, legs, tg, tau, &att, 0, &b);
+        assert_int_equal(na, nb);
+        assert_memory_equal(&a, &b, sizeof a);
+    }
+    q[1] = NAN;
+    kin_leg_t legs[HYQ_N_LEGS];
+    grf_out_t b;
+    kin_legs_full(q, att.g_trunk_m_s2, legs, tg);
+    grf_estimate_kin(&cfg, legs, tg, tau, &att, 1u << 11, &b);
+    assert_false(b.valid[HYQ_LF]);
+    assert_int_equal(b.status[HYQ_RH], GRF_EFAULT);
+    assert_true(b.f_h_n[HYQ_LF][2] == 0 && b.f_h_n[HYQ_RH][2] == 0);
+    tau[3] = NAN;
+    grf_estimate_kin(&cfg, legs, tg, tau, &att, 0, &b);
+    assert_int_equal(b.status[HYQ_RF], GRF_EINVAL);
+    assert_int_equal(grf_estimate_kin(&cfg, NULL, tg, tau, &att, 0, &b), GRF_EINVAL);
+}
+
 static void test_check_config(void **state)
 {
     (void)state;
@@ -277,7 +317,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_recovers_known_force), cmocka_unit_test(test_standing_signs),
         cmocka_unit_test(test_condition_measure),    cmocka_unit_test(test_bad_inputs),
-        cmocka_unit_test(test_check_config),
+        cmocka_unit_test(test_check_config),         cmocka_unit_test(test_estimate_kin),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -430,6 +430,33 @@ static void test_solve_and_products(void **state)
     assert_true(x[0] == 0 && x[1] == 0 && x[2] == 0);
 }
 
+/* kin_legs_full = kin_legs + kin_gravity_torques, bit for bit; a NaN leg is zeroed alone. */
+static void test_legs_full(void **state)
+{
+    (void)state;
+    uint64_t s = 21;
+    double q[HYQ_N_JOINTS], tg[HYQ_N_JOINTS], g[3] = {0.5, -1.0, -9.7};
+    for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+        tu_rand_leg(&s, leg, &q[3 * leg]);
+    }
+    kin_leg_t a[HYQ_N_LEGS], b[HYQ_N_LEGS];
+    assert_int_equal(kin_legs_full(q, g, a, tg), KIN_OK);
+    assert_int_equal(kin_legs(q, b), KIN_OK);
+    for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+        double t[3];
+        kin_gravity_torques(leg, &q[3 * leg], g, t);
+        assert_memory_equal(&a[leg], &b[leg], sizeof a[leg]);
+        assert_memory_equal(t, &tg[3 * leg], sizeof t);
+    }
+    q[4] = NAN;
+    assert_int_equal(kin_legs_full(q, g, a, tg), KIN_EINVAL);
+    assert_true(a[HYQ_RF].p_m[2] == 0 && a[HYQ_RF].jac.m[2][2] == 0 && tg[4] == 0);
+    assert_memory_equal(&a[HYQ_LF], &b[HYQ_LF], sizeof a[0]);
+    g[1] = INFINITY;
+    assert_int_equal(kin_legs_full(q, g, a, tg), KIN_EINVAL);
+    assert_true(a[HYQ_LF].p_m[2] == 0 && tg[0] == 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -446,6 +473,7 @@ int main(void)
         cmocka_unit_test(test_invalid_inputs),
         cmocka_unit_test(test_attitude),
         cmocka_unit_test(test_solve_and_products),
+        cmocka_unit_test(test_legs_full),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

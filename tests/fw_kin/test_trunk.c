@@ -344,6 +344,24 @@ static void test_bad_inputs(void **state)
     assert_int_equal(trunk_step(&f.cfg, &f.in, f.q, f.qd, f.gyro, NULL, &f.out), TRUNK_EINVAL);
 }
 
+static void test_step_kin_same(void **state)
+{
+    (void)state;
+    fx_t f;
+    fx_init(&f, 0.05, 0.02);
+    f.gyro[1] = 0.3;
+    f.in.stance[HYQ_LH] = 0;
+    kin_leg_t legs[HYQ_N_LEGS];
+    kin_legs(f.q, legs);
+    trunk_out_t a;
+    assert_int_equal(fx_step(&f), TRUNK_OK);
+    assert_int_equal(trunk_step_kin(&f.cfg, &f.in, legs, f.qd, f.gyro, &f.att, &a), TRUNK_OK);
+    assert_memory_equal(&a, &f.out, sizeof a);
+    legs[2].jac.m[1][1] = NAN; /* even a swing leg's NaN is refused */
+    assert_int_equal(trunk_step_kin(&f.cfg, &f.in, legs, f.qd, f.gyro, &f.att, &a), TRUNK_EINVAL);
+    assert_true(a.tau_nm[0] == 0.0 && a.f_h_n[0][2] == 0.0);
+}
+
 static void test_check_config(void **state)
 {
     (void)state;
@@ -383,7 +401,7 @@ int main(void)
         cmocka_unit_test(test_roll_restoring), cmocka_unit_test(test_stance_sets),
         cmocka_unit_test(test_trot_pair),      cmocka_unit_test(test_clamp),
         cmocka_unit_test(test_height_rate),    cmocka_unit_test(test_bad_inputs),
-        cmocka_unit_test(test_check_config),
+        cmocka_unit_test(test_check_config),   cmocka_unit_test(test_step_kin_same),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
