@@ -32,6 +32,10 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 enum {
     CANBUS_N_NODES = 12,  /* one valve board per joint */
     CANBUS_MAX_BUSES = 8, /* hyq_bus_stats_t holds 8 */
@@ -212,5 +216,9 @@ int canbus_parse_log_line(const char *line, canbus_frame_t *f, char *ifname, int
                           double *t_s);
 
 const char *canbus_node_state_name(int node_state);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -20,6 +20,10 @@
 #include "hal/canbus/canbus.h"
 #include "hal/canbus/valve_node.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* One period of physics. cmd: what each valve applies (mode HYQ_MODE_SAFE or
  * HYQ_MODE_TORQUE, tau_ff_nm; seq = cycle). state: t_us and seq preset; fill q_rad,
  * qd_rad_s, tau_nm (a non-finite value is reported as a sensor fault). Nonzero return: the
@@ -69,5 +73,9 @@ void vemu_set_mute(vemu_t *e, int joint, bool mute);
 int vemu_node_state(const vemu_t *e, int joint);
 void vemu_get_stats(const vemu_t *e, vemu_stats_t *out);
 void vemu_close(vemu_t *e);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -20,6 +20,10 @@
 
 #include "hal/canbus/canbus.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
     uint32_t wd_cycles; /* SYNCs without a valid command before the valve goes safe */
     int64_t wd_us;      /* clock time without a valid command before the valve goes safe */
@@ -74,5 +78,9 @@ void vnode_state_frame(const vnode_t *n, double q_rad, double qd_rad_s, double t
                        canbus_frame_t *f);
 /* Status byte as the state frame carries it. */
 uint8_t vnode_status(const vnode_t *n);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
