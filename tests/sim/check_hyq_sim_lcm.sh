@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # hyq-sim over LCM: --lockstep with a tiny PD client (hyq-sim-pdclient) for 1 s of sim time;
 # the last stdout line must be the JSON result (parsed), the robot standing, and a second run
-# with the same seed must give the same result (wall time aside). Then a client that stalls
+# with the same seed must give the same result (wall time aside), reflex events heard on
+# HYQ_EVENT counted; --realtime for 0.3 s must take 0.3 s of wall time. Then a client that stalls
 # for 0.6 s: hyq-sim must go safe, free-run, take the client back and still finish.
 # Run from the top with BIN set (run-checks.sh does); exit 0 pass, 77 skip, else fail.
 set -u
@@ -32,8 +33,9 @@ run() { # run NAME SIM_ARGS... -- CLIENT_ARGS...
   (( crc == 0 )) || { echo "FAIL: pd client ($name) exit $crc"; cat "$tmp/$name.client"; exit 1; }
 }
 
-run a --lockstep --duration 1 --seed 3 -- --until 1.0
-run b --lockstep --duration 1 --seed 3 -- --until 1.0
+run a --lockstep --duration 1 --seed 3 -- --until 1.0 --fake-reflex 3
+run b --lockstep --duration 1 --seed 3 -- --until 1.0 --fake-reflex 3
+run rt --realtime --duration 0.3 --no-noise -- --until 0.3
 run stall --lockstep --duration 2 --seed 3 --cmd-timeout 0.2 -- --until 2.0 --stall-at 0.5 --stall-for 0.6
 
 python3 - "$tmp" <<'PY' || exit 1
@@ -42,7 +44,7 @@ tmp = sys.argv[1]
 def last_json(name):
     lines = open(f"{tmp}/{name}.out").read().strip().splitlines()
     return json.loads(lines[-1])
-a, b, s = last_json("a"), last_json("b"), last_json("stall")
+a, b, s, rt = last_json("a"), last_json("b"), last_json("stall"), last_json("rt")
 need = ["success", "fell", "feet_on_platform", "reflex_triggers", "shank_contacts",
         "max_abs_pitch_deg", "max_abs_roll_deg", "distance_m", "sim_time_s", "wall_time_s"]
 missing = [k for k in need if k not in a]
@@ -50,6 +52,9 @@ assert not missing, f"fields missing: {missing}"
 assert abs(a["sim_time_s"] - 1.0) < 1e-6, a["sim_time_s"]
 assert a["success"] is True and a["fell"] is False, a
 assert a["feet_on_platform"] == 0 and a["shank_contacts"] == 0, a
+assert a["reflex_triggers"] == 3, a  # the client's fake KIND_REFLEX_START events
+assert abs(rt["sim_time_s"] - 0.3) < 1e-6 and rt["wall_time_s"] >= 0.29, rt
+assert rt["success"] is True, rt
 assert a["max_abs_pitch_deg"] < 2.0 and a["max_abs_roll_deg"] < 2.0, a
 assert abs(a["distance_m"]) < 0.01, a
 assert 0.0 <= a["start_x_m"] < 0.05, a  # seeded start offset within the default span

@@ -1,8 +1,9 @@
 /* A tiny joint-PD controller over LCM for the hyq-sim checks: answers every HYQ_STATE with a
  * HYQ_CMD holding the standing pose (kp 500, kd 10), paired by state_seq.
- * usage: hyq-sim-pdclient --lcm URL [--until S] [--stall-at S --stall-for S]
+ * usage: hyq-sim-pdclient --lcm URL [--until S] [--stall-at S --stall-for S] [--fake-reflex N]
  * Exits 0 after answering a state with utime >= until, 1 if no state came for 5 s of wall
- * time. --stall-at/--stall-for stop answering for a while (to exercise the sim's timeout). */
+ * time. --stall-at/--stall-for stop answering for a while (to exercise the sim's timeout);
+ * --fake-reflex N publishes N KIND_REFLEX_START events on HYQ_EVENT (hyq-sim counts them). */
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +14,7 @@
 #include <lcm/lcm.h>
 
 #include "firmware/hyq_model.h"
+#include "hyq_event_t.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
@@ -26,6 +28,7 @@ typedef struct {
     int stalled;
     int done;
     long answered;
+    int fake_reflex;
 } client_t;
 
 static double now_s(void)
@@ -65,6 +68,16 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *ch, const hyq_robot
     }
     hyq_joint_cmd_t_publish(c->lcm, HYQ_CH_CMD, &cmd);
     ++c->answered;
+    if (c->fake_reflex > 0 && c->answered % 100 == 50) {
+        hyq_event_t ev;
+        memset(&ev, 0, sizeof ev);
+        ev.utime = m->utime;
+        ev.kind = HYQ_EVENT_T_KIND_REFLEX_START;
+        ev.leg = (int8_t)(c->fake_reflex % 4);
+        ev.joint = -1;
+        hyq_event_t_publish(c->lcm, HYQ_CH_EVENT, &ev);
+        --c->fake_reflex;
+    }
     if (c->until_s > 0.0 && t_s >= c->until_s) {
         c->done = 1;
     }
@@ -74,11 +87,10 @@ int main(int argc, char **argv)
 {
     const char *url = HYQ_LCM_DEFAULT_URL;
     client_t c = {0};
-    static const struct option opts[] = {{"lcm", required_argument, NULL, 'l'},
-                                         {"until", required_argument, NULL, 'u'},
-                                         {"stall-at", required_argument, NULL, 'a'},
-                                         {"stall-for", required_argument, NULL, 'f'},
-                                         {NULL, 0, NULL, 0}};
+    static const struct option opts[] = {
+        {"lcm", required_argument, NULL, 'l'},         {"until", required_argument, NULL, 'u'},
+        {"stall-at", required_argument, NULL, 'a'},    {"stall-for", required_argument, NULL, 'f'},
+        {"fake-reflex", required_argument, NULL, 'r'}, {NULL, 0, NULL, 0}};
     int ch;
     while ((ch = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (ch) {
@@ -86,6 +98,7 @@ int main(int argc, char **argv)
         case 'u': c.until_s = atof(optarg); break;
         case 'a': c.stall_at_s = atof(optarg); break;
         case 'f': c.stall_for_s = atof(optarg); break;
+        case 'r': c.fake_reflex = atoi(optarg); break;
         default: fprintf(stderr, "hyq-sim-pdclient: bad option\n"); return 2;
         }
     }
