@@ -244,6 +244,8 @@ uint32_t jctl_step(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
         double lo = r.lower_rad + m, hi = r.upper_rad - m;
         double f = s->have_prev ? s->qd_filt_rad_s[i] : ref->qd_des_rad_s[i];
         f = (a >= 1.0) ? ref->qd_des_rad_s[i] : f + a * (ref->qd_des_rad_s[i] - f);
+        /* never ask for more than the URDF velocity limit */
+        f = fmax(-HYQ_VELOCITY_LIMIT_RAD_S, fmin(HYQ_VELOCITY_LIMIT_RAD_S, f));
         qdf[i] = f;
         double qd_use = f;
         double qt = ref->q_des_rad[i];

@@ -3,7 +3,8 @@
  * Per joint i, each control period:
  *   q_des'  = q_des clamped to [lower + margin, upper - margin]    (never aim into a limit zone)
  *   qd_des' = first-order low-pass of qd_des (time constant qd_filter_s; dt from the state's
- *             t_us), zeroed if it points out of the range while q_des was clamped
+ *             t_us), held within +-HYQ_VELOCITY_LIMIT_RAD_S, and zeroed if it points out of the
+ *             range while q_des was clamped
  *   tau     = tau_ff + kp (q_des' - q) + kd (qd_des' - qd)
  *   in a limit zone (q beyond upper - margin): tau = min(tau, 0) - k_limit (q - (upper - margin))
  *             (no push further in, a soft spring back; mirrored at the lower end)

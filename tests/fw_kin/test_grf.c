@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -22,6 +23,17 @@ static int setup(void **state)
     have_oracle = oracle_load(NULL) == 0;
     return 0;
 }
+
+/* skipped without the URDF, but a failure in CI (CI=true), where shared/ is always there */
+#define NEED_ORACLE()                                                                              \
+    do {                                                                                           \
+        if (!have_oracle) {                                                                        \
+            if (getenv("CI") != NULL) {                                                            \
+                fail_msg("URDF not found for the oracle (HYQ_URDF)");                              \
+            }                                                                                      \
+            skip();                                                                                \
+        }                                                                                          \
+    } while (0)
 
 /* tau = tau_g - J^T F with the oracle's J and tau_g */
 static void oracle_tau(int leg, const double q[3], const double f[3], const kin_att_t *att,
@@ -43,9 +55,7 @@ static void level(kin_att_t *att)
 static void test_recovers_known_force(void **state)
 {
     (void)state;
-    if (!have_oracle) {
-        skip();
-    }
+    NEED_ORACLE();
     grf_config_t cfg;
     grf_default_config(&cfg);
     uint64_t s = 77;
@@ -94,9 +104,7 @@ static void test_recovers_known_force(void **state)
 static void test_standing_signs(void **state)
 {
     (void)state;
-    if (!have_oracle) {
-        skip();
-    }
+    NEED_ORACLE();
     grf_config_t cfg;
     grf_default_config(&cfg);
     double share = KIN_ROBOT_MASS_KG * KIN_G_M_S2 / 4;
@@ -141,9 +149,7 @@ static void test_standing_signs(void **state)
 static void test_condition_measure(void **state)
 {
     (void)state;
-    if (!have_oracle) {
-        skip();
-    }
+    NEED_ORACLE();
     grf_config_t cfg;
     grf_default_config(&cfg);
     kin_att_t att;

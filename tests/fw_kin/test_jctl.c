@@ -195,6 +195,13 @@ static void test_velocity_filter(void **state)
     f.ref.qd_des_rad_s[5] = -1.0;
     assert_int_equal(fx_step(&f), 0);
     assert_true(f.cmd.qd_des_rad_s[5] == -1.0);
+    /* held at the velocity limit: exactly at it passes, beyond is clipped */
+    f.ref.qd_des_rad_s[5] = HYQ_VELOCITY_LIMIT_RAD_S;
+    f.ref.qd_des_rad_s[6] = -50.0;
+    assert_int_equal(fx_step(&f), 0);
+    assert_true(f.cmd.qd_des_rad_s[5] == HYQ_VELOCITY_LIMIT_RAD_S);
+    assert_true(f.cmd.qd_des_rad_s[6] == -HYQ_VELOCITY_LIMIT_RAD_S);
+    assert_true(fabs(f.cmd.tau_ff_nm[6] - f.cfg.kd_nm_s_rad[6] * -HYQ_VELOCITY_LIMIT_RAD_S) < 1e-9);
 }
 
 static void test_nan_anywhere(void **state)

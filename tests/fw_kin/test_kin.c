@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #include <cmocka.h>
 
@@ -23,9 +24,14 @@ static int setup(void **state)
     return 0;
 }
 
+/* Without the URDF the oracle tests are skipped on a workstation but fail in CI (CI=true), where
+ * shared/ is always beside the clone. */
 #define NEED_ORACLE()                                                                              \
     do {                                                                                           \
         if (!have_oracle) {                                                                        \
+            if (getenv("CI") != NULL) {                                                            \
+                fail_msg("URDF not found for the oracle (HYQ_URDF)");                              \
+            }                                                                                      \
             skip();                                                                                \
         }                                                                                          \
     } while (0)
