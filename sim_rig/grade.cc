@@ -39,6 +39,8 @@ extern "C" void hyq_grade_init(hyq_grade_t *g, const hyq_sim_t *sim)
     g->obstacle_height_m = c->obstacle_height_m;
     g->obstacle_x_m = c->obstacle_distance_m;
     g->obstacle_half_width_m = 0.5 * c->obstacle_width_m;
+    g->obstacle_length_m = c->obstacle_length_m;
+    g->min_trunk_height_m = INFINITY;
     hyq_sim_truth_t t;
     hyq_sim_get_truth(sim, &t);
     g->start_trunk_x_m = t.trunk_pos_m[0];
@@ -64,6 +66,12 @@ extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
     roll_pitch(t.trunk_quat_wxyz, &roll, &pitch);
     g->max_abs_roll_rad = std::max(g->max_abs_roll_rad, std::fabs(roll));
     g->max_abs_pitch_rad = std::max(g->max_abs_pitch_rad, std::fabs(pitch));
+    const double *tp = t.trunk_pos_m;
+    const bool over_top = g->obstacle_height_m > 0.0 && tp[0] >= g->obstacle_x_m &&
+                          tp[0] <= g->obstacle_x_m + g->obstacle_length_m &&
+                          std::fabs(tp[1]) <= g->obstacle_half_width_m;
+    g->min_trunk_height_m =
+        std::min(g->min_trunk_height_m, tp[2] - (over_top ? g->obstacle_height_m : 0.0));
 
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
         const double *p = &t.foot_pos_m[3 * leg];
@@ -116,7 +124,8 @@ extern "C" int hyq_grade_fell(const hyq_grade_t *g)
 {
     return g->trunk_touched_ground || g->trunk_touched_platform || g->body_touched_ground ||
            g->max_abs_roll_rad > HYQ_GRADE_MAX_TILT_RAD ||
-           g->max_abs_pitch_rad > HYQ_GRADE_MAX_TILT_RAD;
+           g->max_abs_pitch_rad > HYQ_GRADE_MAX_TILT_RAD ||
+           g->min_trunk_height_m < HYQ_GRADE_MIN_TRUNK_HEIGHT_M;
 }
 
 extern "C" int hyq_grade_success(const hyq_grade_t *g)
@@ -150,6 +159,7 @@ extern "C" int hyq_grade_write_json(const hyq_grade_t *g, int reflex_triggers, d
         "\"sim_time_s\": %.3f, \"wall_time_s\": %.3f, "
         "\"edge_clearance_m\": {\"LF\": %s, \"RF\": %s, \"LH\": %s, \"RH\": %s}, "
         "\"last_surface\": {\"LF\": %d, \"RF\": %d, \"LH\": %d, \"RH\": %d}, "
+        "\"min_trunk_height_m\": %.4f, \"collapsed\": %s, "
         "\"obstacle_height_m\": %.4f, \"obstacle_x_m\": %.4f, \"start_x_m\": %.5f, "
         "\"refused_joint_cmds\": %lld}\n",
         tf[hyq_grade_success(g)], tf[hyq_grade_fell(g)], hyq_grade_feet_on_platform(g),
@@ -158,7 +168,9 @@ extern "C" int hyq_grade_write_json(const hyq_grade_t *g, int reflex_triggers, d
         tf[g->trunk_touched_ground != 0], tf[g->trunk_touched_platform != 0],
         g->max_abs_pitch_rad * deg, g->max_abs_roll_rad * deg, g->trunk_x_m - g->start_trunk_x_m,
         g->sim_time_s, wall_time_s, clear[0], clear[1], clear[2], clear[3], g->last_surface[0],
-        g->last_surface[1], g->last_surface[2], g->last_surface[3], g->obstacle_height_m,
+        g->last_surface[1], g->last_surface[2], g->last_surface[3],
+        std::isfinite(g->min_trunk_height_m) ? g->min_trunk_height_m : 0.0,
+        tf[g->min_trunk_height_m < HYQ_GRADE_MIN_TRUNK_HEIGHT_M], g->obstacle_height_m,
         g->obstacle_x_m, g->start_trunk_x_m, static_cast<long long>(g->refused_joint_cmds));
     return r < 0 ? -1 : 0;
 }

@@ -5,8 +5,9 @@
  * success: obstacle height > 0: all four feet end on the platform top (the surface each foot
  * touched last is the platform), the trunk never passed 30 deg of roll or pitch and never
  * touched the ground or the platform, and the robot did not fall. Obstacle height 0: did not
- * fall. fell: the trunk touched anything, a hip or upper leg touched the ground, or |roll| or
- * |pitch| passed 30 deg.
+ * fall. fell: the trunk touched anything, a hip or upper leg touched the ground, |roll| or
+ * |pitch| passed 30 deg, or the robot collapsed: the trunk origin came closer than 0.35 m to
+ * the terrain below it (standing: 0.596 m; folded onto the joint stops in safe mode: 0.32 m).
  */
 #ifndef HYQ_SIM_GRADE_H
 #define HYQ_SIM_GRADE_H
@@ -20,7 +21,8 @@
 extern "C" {
 #endif
 
-#define HYQ_GRADE_MAX_TILT_RAD 0.5235987755982988 /* 30 deg */
+#define HYQ_GRADE_MAX_TILT_RAD       0.5235987755982988 /* 30 deg */
+#define HYQ_GRADE_MIN_TRUNK_HEIGHT_M 0.35
 /* A foot is "passing" the edge while its centre is within this x distance of the face. */
 #define HYQ_GRADE_EDGE_WINDOW_M 0.15
 
@@ -35,6 +37,8 @@ typedef struct {
     double trunk_x_m; /* latest */
     double max_abs_roll_rad;
     double max_abs_pitch_rad;
+    double min_trunk_height_m; /* trunk origin above the terrain below it (ground or top) */
+    double obstacle_length_m;
     /* Per foot: smallest distance between the foot sphere and the platform's front top edge
      * while passing it (negative: penetration); valid only if edge_passed. */
     double edge_clearance_m[HYQ_N_LEGS];

@@ -50,7 +50,8 @@ constexpr double kHipRadius_m = 0.05;
 constexpr double kTrunkBox_m[3] = {1.0, 0.4, 0.2};
 constexpr double kTrunkBoxZ_m = -0.0082; /* the URDF's trunk collision origin */
 constexpr int kMaxContactsPerPair = 4;
-constexpr int kMaxContacts = 96;
+/* Every robot geom (1 trunk + 4 x 4 leg parts) against both terrain geoms, 4 points each. */
+constexpr int kMaxContacts = (1 + 4 * HYQ_N_LEGS) * 2 * kMaxContactsPerPair;
 
 enum part_kind {
     PART_TRUNK,

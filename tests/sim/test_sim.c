@@ -443,6 +443,24 @@ static void test_safe_mode_sinks_damped(void **st)
     assert_true(vz_min < -0.01); /* but it does sink */
     /* Damping opposes the motion. */
     assert_true(s.tau_nm[2] * s.qd_rad_s[2] < 0.0);
+
+    /* Left in safe mode the robot collapses: graded as fallen. */
+    hyq_grade_t g;
+    hyq_grade_init(&g, sim);
+    for (int k = 0; k < 3000; ++k) {
+        hyq_sim_step(sim, NULL);
+        hyq_grade_update(&g, sim);
+    }
+    hyq_sim_get_truth(sim, &t);
+    print_message("safe mode, 3.3 s: trunk z %.3f m (lowest %.3f), trunk on the ground %d, "
+                  "fell %d\n",
+                  t.trunk_pos_m[2], g.min_trunk_height_m, g.trunk_touched_ground,
+                  hyq_grade_fell(&g));
+    /* It folds onto the knee stops (trunk about 0.32 m up) instead of lying down: graded as
+     * a fall through the collapse rule. */
+    assert_true(g.min_trunk_height_m < HYQ_GRADE_MIN_TRUNK_HEIGHT_M);
+    assert_true(hyq_grade_fell(&g));
+    assert_false(hyq_grade_success(&g));
     hyq_sim_destroy(sim);
 }
 
