@@ -255,13 +255,18 @@ static void test_drop(void **st)
     hyq_state_t s;
     hyq_cmd_t cmd;
     hyq_sim_truth_t t;
-    double qd_max = 0.0, v_max = 0.0;
+    double qd_max = 0.0, v_max = 0.0, acc_fall_max = 0.0;
     for (int k = 0; k < 6000; ++k) {
         hyq_sim_get_state(sim, &s);
         stand_cmd(&ctl, &s, c.control_period_s, &cmd);
         hyq_sim_step(sim, &cmd);
         hyq_sim_get_state(sim, &s);
         hyq_sim_get_truth(sim, &t);
+        if (k >= 1 && k < 200) { /* free fall (touchdown after 247 ms): specific force 0 */
+            for (int i = 0; i < 3; ++i) {
+                acc_fall_max = fmax(acc_fall_max, fabs(s.imu_acc_m_s2[i]));
+            }
+        }
         for (int j = 0; j < HYQ_N_JOINTS; ++j) {
             assert_true(isfinite(s.q_rad[j]) && isfinite(s.qd_rad_s[j]));
             qd_max = fmax(qd_max, fabs(s.qd_rad_s[j]));
@@ -281,6 +286,8 @@ static void test_drop(void **st)
                   "trunk z %.4f (stand %.4f), max foot penetration %.2f mm\n",
                   qd_max, v_max, v_end, t.trunk_pos_m[2], ss.stand_height_m,
                   1e3 * ss.max_foot_penetration_m);
+    print_message("IMU in free fall: |specific force| <= %.2e m/s^2\n", acc_fall_max);
+    assert_true(acc_fall_max < 1e-6);
     assert_true(qd_max < 30.0);
     assert_true(v_max < 3.5); /* free fall from 0.3 m: 2.43 m/s */
     assert_true(v_end < 0.01);
@@ -527,6 +534,49 @@ static void test_imu_and_noise(void **st)
     hyq_sim_destroy(exact);
 }
 
+/* Gyro = trunk angular velocity in the trunk frame: compare with the rate of the true
+ * orientation, w_body = 2 conj(q) dq/dt, over the open-loop stepping (the trunk rocks). */
+static void test_gyro_frame(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    hyq_state_t s0, s1;
+    hyq_sim_truth_t t0, t1;
+    hyq_cmd_t cmd;
+    double err_max = 0.0, w_max = 0.0;
+    hyq_sim_get_state(sim, &s0);
+    hyq_sim_get_truth(sim, &t0);
+    for (int k = 0; k < 2000; ++k) {
+        stepping_cmd(&s0, &cmd);
+        hyq_sim_step(sim, &cmd);
+        hyq_sim_get_state(sim, &s1);
+        hyq_sim_get_truth(sim, &t1);
+        const double *a = t0.trunk_quat_wxyz, *b = t1.trunk_quat_wxyz;
+        const double dt = c.control_period_s;
+        /* conj(a) * (b - a) / dt, vector part, times 2 */
+        const double dq[4] = {(b[0] - a[0]) / dt, (b[1] - a[1]) / dt, (b[2] - a[2]) / dt,
+                              (b[3] - a[3]) / dt};
+        const double w[3] = {
+            2.0 * (a[0] * dq[1] - a[1] * dq[0] - a[2] * dq[3] + a[3] * dq[2]),
+            2.0 * (a[0] * dq[2] + a[1] * dq[3] - a[2] * dq[0] - a[3] * dq[1]),
+            2.0 * (a[0] * dq[3] - a[1] * dq[2] + a[2] * dq[1] - a[3] * dq[0]),
+        };
+        for (int i = 0; i < 3; ++i) {
+            /* ODE moves the orientation with the new rate: compare with the later sample. */
+            err_max = fmax(err_max, fabs(w[i] - s1.imu_gyro_rad_s[i]));
+            w_max = fmax(w_max, fabs(s1.imu_gyro_rad_s[i]));
+        }
+        s0 = s1;
+        t0 = t1;
+    }
+    print_message("gyro vs orientation rate: worst %.2e rad/s (rates up to %.3f rad/s)\n", err_max,
+                  w_max);
+    assert_true(w_max > 0.05);
+    assert_true(err_max < 1e-6); /* a world-frame rate would be off by tilt x rate, ~1e-3 */
+    hyq_sim_destroy(sim);
+}
+
 /* Two physics substeps per control period: standing still works and gives the same load. */
 static void test_substeps(void **st)
 {
@@ -677,6 +727,7 @@ int main(void)
         cmocka_unit_test(test_refused_is_safe),
         cmocka_unit_test(test_safe_mode_sinks_damped),
         cmocka_unit_test(test_imu_and_noise),
+        cmocka_unit_test(test_gyro_frame),
         cmocka_unit_test(test_substeps),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
