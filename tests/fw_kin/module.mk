@@ -11,3 +11,6 @@ $(eval $(call hyq_test,test_grf,tests/fw_kin/test_grf.c tests/fw_kin/oracle.cc f
 $(eval $(call hyq_test,test_jctl,tests/fw_kin/test_jctl.c firmware/jctl.c firmware/hyq_model.c,,))
 $(eval $(call hyq_test,test_trunk,tests/fw_kin/test_trunk.c firmware/trunk.c firmware/grf.c $(FWK_SRC),,))
 $(eval $(call hyq_bench,bench_fwk,tests/fw_kin/bench_fwk.c firmware/jctl.c firmware/trunk.c firmware/grf.c $(FWK_SRC),,))
+# Closed loop on the ODE rig (needs libhyqsim and ODE; not part of the pure unit tests above).
+tests/fw_kin/test_fwk_sim.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
+$(eval $(call hyq_test,test_fwk_sim,tests/fw_kin/test_fwk_sim.c firmware/jctl.c firmware/trunk.c firmware/grf.c $(FWK_SRC),hyqsim,$(ODE_LIBS)))
