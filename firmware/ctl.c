@@ -1,6 +1,15 @@
 /* ctl: the controller tick. See ctl.h for the contract and docs/closed-loop.md for the design.
- * Build-up stage: idle holds the stand pose (PD, ramped from the measured pose); the trot and
- * the module pipeline grow in as kin, grf, contact, cpg, reflex, jctl and trunk land. */
+ *
+ * Per tick (trot):
+ *   kin (feet, Jacobians, attitude) -> grf (foot forces) -> contact (touchdown, impact; with the
+ *   CPG phase of the previous tick, as the force was measured with that reference commanded)
+ *   -> cpg (cut at touchdown) -> reflex (on a frontal impact) -> foot reference in the
+ *   horizontal frame = ellipse origin + terrain shift + CPG + reflex + step-up + held offsets
+ *   -> IK -> joint PD with gravity and trunk virtual-model feed-forward.
+ * Offsets that the CPG does not know about (reflex, hind step-up) are captured at touchdown and
+ * held through the stance, so that the stance foot does not get pushed into the ground when the
+ * reflex decays; they fade out over the first half of the next swing, while the ellipse origin
+ * moves to the elevation the foot found (terrain shift). */
 #include "firmware/ctl.h"
 
 #include <errno.h>
@@ -8,6 +17,13 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
+
+#include "firmware/kin.h"
+
+#define CTL_PI       3.14159265358979323846
+#define DEG2RAD(d)   ((d) * (CTL_PI / 180.0))
+#define FOOT_RADIUS  KIN_FOOT_RADIUS_M
+#define ELEV_LIMIT_M 0.35
 
 __attribute__((format(printf, 3, 4))) static void set_err(char *err, size_t n, const char *fmt, ...)
 {
@@ -20,15 +36,15 @@ __attribute__((format(printf, 3, 4))) static void set_err(char *err, size_t n, c
     va_end(ap);
 }
 
-__attribute__((format(printf, 5, 6))) static void
+__attribute__((format(printf, 5, 6))) static ctl_event_t *
 push_event(ctl_events_t *evs, int64_t t_us, int kind, int leg, const char *fmt, ...)
 {
     if (!evs) {
-        return;
+        return NULL;
     }
     if (evs->n >= CTL_MAX_EVENTS) {
         evs->dropped++;
-        return;
+        return NULL;
     }
     ctl_event_t *e = &evs->ev[evs->n++];
     memset(e, 0, sizeof *e);
@@ -40,6 +56,75 @@ push_event(ctl_events_t *evs, int64_t t_us, int kind, int leg, const char *fmt, 
     va_start(ap, fmt);
     vsnprintf(e->text, sizeof e->text, fmt, ap);
     va_end(ap);
+    return e;
+}
+
+static double clampd(double v, double lo, double hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
+static double smooth01(double t)
+{
+    t = clampd(t, 0.0, 1.0);
+    return t * t * (3.0 - 2.0 * t);
+}
+
+/* ---- module configs from ours ----------------------------------------------------------- */
+static double step_length_of(const ctl_t *c)
+{
+    if (c->step_length_m > 0.0) {
+        return c->step_length_m;
+    }
+    double ls = cpg_step_length_for_speed(c->speed_m_s, c->cfg.duty_factor, c->frequency_hz);
+    /* Zero speed is a trot in place: the oscillator needs a (tiny) ellipse width. */
+    return ls > 0.002 ? ls : 0.002;
+}
+
+static void make_cpg_config(const ctl_t *c, cpg_config_t *cc)
+{
+    cpg_default_config(cc);
+    cc->step_length_m = step_length_of(c);
+    cc->step_height_m = c->step_height_m;
+    cc->step_freq_hz = c->frequency_hz;
+    cc->duty_factor = c->cfg.duty_factor;
+    cc->soft_landing = c->cfg.soft_landing;
+}
+
+static void make_contact_config(const ctl_config_t *f, contact_config_t *cc)
+{
+    contact_default_config(cc);
+    cc->td_force_n = f->touchdown_force_n;
+    cc->impact_force_n = f->impact_force_n;
+    cc->beta_hi_rad = DEG2RAD(f->reflex_beta_hi_deg);
+    cc->beta_lo_rad = DEG2RAD(f->reflex_beta_lo_deg);
+    cc->liftoff_blank_s = f->liftoff_blank_s;
+}
+
+static void make_reflex_config(const ctl_config_t *f, reflex_config_t *rc)
+{
+    reflex_default_config(rc);
+    rc->t_rfx_swing_ratio = f->reflex_t_rfx_ratio;
+    rc->t_rfx_min_s = f->reflex_t_rfx_min_s;
+    rc->t_rfx_max_s = f->reflex_t_rfx_max_s;
+    rc->r_max_per_hs = f->reflex_r_max_m / f->step_height_m;
+    rc->theta0_rad = DEG2RAD(f->reflex_theta0_deg);
+    rc->t_ret_frac = f->reflex_t_ret_frac;
+}
+
+/* Nominal ellipse origin of a leg, hip-relative, horizontal frame: the stand pose's foot
+ * (x, y) and the configured depth. */
+static void stand_origin(const ctl_config_t *f, int leg, double o[3])
+{
+    double q[3], p[3], hip[3];
+    for (int j = 0; j < 3; j++) {
+        q[j] = hyq_stand_pose_rad(3 * leg + j);
+    }
+    kin_fk(leg, q, p);
+    kin_hip_position(leg, hip);
+    o[0] = p[0] - hip[0] + f->stand_x_m;
+    o[1] = p[1] - hip[1] + (hyq_is_left(leg) ? f->stand_y_m : -f->stand_y_m);
+    o[2] = -f->stand_height_m;
 }
 
 int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
@@ -57,19 +142,38 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
     c->frequency_hz = cfg->frequency_hz;
     c->reflex_enable = cfg->reflex_enable;
     c->adapt_enable = cfg->adapt_enable;
+    c->face_x_m = NAN;
+    grf_default_config(&c->grf_cfg);
+
+    char sub[128];
+    cpg_config_t cc;
+    make_cpg_config(c, &cc);
+    contact_config_t kc;
+    make_contact_config(cfg, &kc);
+    reflex_config_t rfc;
+    make_reflex_config(cfg, &rfc);
+    if (cpg_init(&c->cpg, &cc, sub, sizeof sub) ||
+        contact_init(&c->contact, &kc, sub, sizeof sub)) {
+        set_err(err, n, "config: %s", sub);
+        return -EINVAL;
+    }
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        if (reflex_init(&c->reflex[l], &rfc, sub, sizeof sub)) {
+            set_err(err, n, "config: %s", sub);
+            return -EINVAL;
+        }
+    }
     return 0;
 }
 
+/* ---- operator commands ------------------------------------------------------------------- */
 static int refuse(ctl_t *c, uint32_t field, char *err, size_t n, const char *what)
 {
     set_err(err, n, "%s", what);
-    ctl_event_t *e = NULL;
-    push_event(&c->pending, c->last_t_us, CTL_EV_CMD_REFUSED, -1, "refused: %s", what);
-    if (c->pending.n > 0) {
-        e = &c->pending.ev[c->pending.n - 1];
-        if (e->kind == CTL_EV_CMD_REFUSED) {
-            e->code = (int32_t)field;
-        }
+    ctl_event_t *e =
+        push_event(&c->pending, c->last_t_us, CTL_EV_CMD_REFUSED, -1, "refused: %s", what);
+    if (e) {
+        e->code = (int32_t)field;
     }
     return -EINVAL;
 }
@@ -92,9 +196,9 @@ int ctl_gait_command(ctl_t *c, const ctl_gait_cmd_t *cmd, char *err, size_t n)
         snprintf(why, sizeof why, "action = %d: unknown", cmd->action);
         return refuse(c, 0, err, n, why);
     }
-    if (cmd->action == CTL_ACTION_START && c->state != CTL_IDLE) {
+    if (cmd->action == CTL_ACTION_START && (c->state != CTL_IDLE || c->pending_start)) {
         snprintf(why, sizeof why, "action = start: only from idle (now %s)",
-                 c->state == CTL_TROT ? "trotting" : "safe; stop first");
+                 c->state == CTL_SAFE ? "safe; stop first" : "trotting");
         return refuse(c, 0, err, n, why);
     }
 #define RANGE(bit, field, name, lo, hi)                                                            \
@@ -122,41 +226,62 @@ int ctl_gait_command(ctl_t *c, const ctl_gait_cmd_t *cmd, char *err, size_t n)
         snprintf(why, sizeof why, "adapt_enable = %d: must be 0 or 1", cmd->adapt_enable);
         return refuse(c, CTL_SET_ADAPT, err, n, why);
     }
-
-    /* All checked: apply. */
+    /* The resulting CPG parameters must be valid too (e.g. a step length the CPG refuses). */
+    ctl_t probe_gait = *c;
     if (cmd->set_mask & CTL_SET_SPEED) {
-        c->speed_m_s = cmd->speed_m_s;
+        probe_gait.speed_m_s = cmd->speed_m_s;
     }
     if (cmd->set_mask & CTL_SET_STEP_HEIGHT) {
-        c->step_height_m = cmd->step_height_m;
+        probe_gait.step_height_m = cmd->step_height_m;
     }
     if (cmd->set_mask & CTL_SET_STEP_LENGTH) {
-        c->step_length_m = cmd->step_length_m;
+        probe_gait.step_length_m = cmd->step_length_m;
     }
     if (cmd->set_mask & CTL_SET_FREQUENCY) {
-        c->frequency_hz = cmd->frequency_hz;
+        probe_gait.frequency_hz = cmd->frequency_hz;
     }
+    cpg_config_t cc;
+    make_cpg_config(&probe_gait, &cc);
+    char sub[80];
+    if (cpg_check_config(&cc, sub, sizeof sub)) {
+        snprintf(why, sizeof why, "gait: %s", sub);
+        return refuse(c, cmd->set_mask, err, n, why);
+    }
+
+    /* All checked: apply. */
+    c->speed_m_s = probe_gait.speed_m_s;
+    c->step_height_m = probe_gait.step_height_m;
+    c->step_length_m = probe_gait.step_length_m;
+    c->frequency_hz = probe_gait.frequency_hz;
     if (cmd->set_mask & CTL_SET_REFLEX) {
         c->reflex_enable = cmd->reflex_enable;
     }
     if (cmd->set_mask & CTL_SET_ADAPT) {
         c->adapt_enable = cmd->adapt_enable;
     }
+    if (c->state == CTL_TROT) {
+        cpg_set_config(&c->cpg, &cc, NULL, 0); /* checked above: cannot fail */
+    }
     if (cmd->action == CTL_ACTION_START) {
         c->pending_start = 1;
     } else if (cmd->action == CTL_ACTION_STOP) {
         c->pending_stop = 1;
+        c->pending_start = 0;
     }
-    push_event(&c->pending, c->last_t_us, CTL_EV_GAIT_CHANGED, -1,
-               "gait: action %d mask 0x%x v %.3f Hs %.3f f %.2f rfx %d adapt %d", cmd->action,
-               cmd->set_mask, c->speed_m_s, c->step_height_m, c->frequency_hz, c->reflex_enable,
-               c->adapt_enable);
+    ctl_event_t *e = push_event(&c->pending, c->last_t_us, CTL_EV_GAIT_CHANGED, -1,
+                                "gait: action %d v %.3f Hs %.3f Ls %.3f f %.2f rfx %d adapt %d",
+                                cmd->action, c->speed_m_s, c->step_height_m, cc.step_length_m,
+                                c->frequency_hz, c->reflex_enable, c->adapt_enable);
+    if (e) {
+        e->code = (int32_t)cmd->set_mask;
+    }
     if (err && n) {
         err[0] = '\0';
     }
     return 0;
 }
 
+/* ---- safety ----------------------------------------------------------------------------- */
 static int state_ok(const hyq_state_t *in)
 {
     for (int j = 0; j < HYQ_N_JOINTS; j++) {
@@ -164,13 +289,27 @@ static int state_ok(const hyq_state_t *in)
             return 0;
         }
     }
+    double n2 = 0.0;
     for (int i = 0; i < 4; i++) {
         if (!isfinite(in->imu_quat_wxyz[i])) {
             return 0;
         }
+        n2 += in->imu_quat_wxyz[i] * in->imu_quat_wxyz[i];
     }
     for (int i = 0; i < 3; i++) {
         if (!isfinite(in->imu_gyro_rad_s[i]) || !isfinite(in->imu_acc_m_s2[i])) {
+            return 0;
+        }
+    }
+    return n2 > 0.5 && n2 < 2.0;
+}
+
+static int cmd_ok(const hyq_cmd_t *o)
+{
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        if (!isfinite(o->q_des_rad[j]) || !isfinite(o->qd_des_rad_s[j]) ||
+            !isfinite(o->tau_ff_nm[j]) || !isfinite(o->kp_nm_rad[j]) ||
+            !isfinite(o->kd_nm_s_rad[j])) {
             return 0;
         }
     }
@@ -185,7 +324,7 @@ void ctl_safe_command(const ctl_config_t *cfg, const hyq_state_t *in, hyq_cmd_t 
         out->state_seq = in->seq;
     }
     for (int j = 0; j < HYQ_N_JOINTS; j++) {
-        out->mode[j] = HYQ_MODE_SAFE;
+        out->mode[j] = HYQ_MODE_SAFE; /* the valve's own damping; nothing here can be NaN */
         out->q_des_rad[j] = hyq_stand_pose_rad(j);
     }
 }
@@ -195,6 +334,429 @@ static void enter_safe(ctl_t *c, ctl_events_t *ev, const char *why)
     if (c->state != CTL_SAFE) {
         c->state = CTL_SAFE;
         push_event(ev, c->last_t_us, CTL_EV_SAFE_STATE, -1, "safe state: %s", why);
+    }
+}
+
+/* ---- trunk virtual model: vertical forces over the stance legs ---------------------------
+ * Least squares for f (one vertical force per stance leg, horizontal frame):
+ *   sum f = m g,  sum y_i f_i = Mx,  sum -x_i f_i = My   (moments about the COM)
+ * with Mx, My the roll and pitch PD. A diagonal trot pair cannot make a moment about its own
+ * diagonal; the least squares gives the best it can, and the regularisation keeps f bounded. */
+static void solve_small(int n, double a[4][4], double b[4], double x[4])
+{
+    /* Gaussian elimination with partial pivoting, n <= 4, matrix is SPD + regularised. */
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        for (int i = k + 1; i < n; i++) {
+            if (fabs(a[i][k]) > fabs(a[p][k])) {
+                p = i;
+            }
+        }
+        if (p != k) {
+            for (int j = 0; j < n; j++) {
+                double t = a[k][j];
+                a[k][j] = a[p][j];
+                a[p][j] = t;
+            }
+            double t = b[k];
+            b[k] = b[p];
+            b[p] = t;
+        }
+        double d = a[k][k];
+        if (fabs(d) < 1e-12) {
+            d = 1e-12;
+        }
+        for (int i = k + 1; i < n; i++) {
+            double m = a[i][k] / d;
+            for (int j = k; j < n; j++) {
+                a[i][j] -= m * a[k][j];
+            }
+            b[i] -= m * b[k];
+        }
+    }
+    for (int k = n - 1; k >= 0; k--) {
+        double s = b[k];
+        for (int j = k + 1; j < n; j++) {
+            s -= a[k][j] * x[j];
+        }
+        double d = fabs(a[k][k]) < 1e-12 ? 1e-12 : a[k][k];
+        x[k] = s / d;
+    }
+}
+
+static void trunk_forces(const ctl_t *c, const kin_att_t *att, const double gyro[3],
+                         const double load[HYQ_N_LEGS], double fz[HYQ_N_LEGS])
+{
+    const ctl_config_t *f = &c->cfg;
+    int idx[HYQ_N_LEGS], n = 0;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        fz[l] = 0.0;
+        if (load[l] > 0.0) {
+            idx[n++] = l;
+        }
+    }
+    if (n == 0) {
+        return;
+    }
+    double com_t[3] = {f->trunk_com_x_m, 0.0, 0.0}, com_h[3];
+    kin_trunk_to_h(att, com_t, com_h);
+    double mx = -f->trunk_roll_kp_nm_rad * att->roll_rad - f->trunk_roll_kd_nm_s_rad * gyro[0];
+    double my = -f->trunk_pitch_kp_nm_rad * att->pitch_rad - f->trunk_pitch_kd_nm_s_rad * gyro[1];
+    double b[3] = {f->trunk_mass_kg * KIN_G_M_S2, mx, my};
+    const double wm = 1.0 / (0.3 * 0.3); /* moments weighed as forces at a 0.3 m lever */
+    double w[3] = {1.0, wm, wm};
+    double arow[3][4];
+    for (int k = 0; k < n; k++) {
+        const double *p = c->foot_body_h_m[idx[k]];
+        arow[0][k] = 1.0;
+        arow[1][k] = p[1] - com_h[1];
+        arow[2][k] = -(p[0] - com_h[0]);
+    }
+    double ata[4][4] = {{0}}, atb[4] = {0}, x[4] = {0};
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j < n; j++) {
+            for (int r = 0; r < 3; r++) {
+                ata[i][j] += arow[r][i] * w[r] * arow[r][j];
+            }
+        }
+        ata[i][i] += 1e-4;
+        for (int r = 0; r < 3; r++) {
+            atb[i] += arow[r][i] * w[r] * b[r];
+        }
+    }
+    solve_small(n, ata, atb, x);
+    const double fmax = 2.0 * f->trunk_mass_kg * KIN_G_M_S2;
+    for (int k = 0; k < n; k++) {
+        fz[idx[k]] = clampd(x[k], 0.0, fmax) * load[idx[k]];
+    }
+}
+
+/* ---- terrain: blind elevation of a foothold from the other stance feet ------------------ */
+static void update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS])
+{
+    double sum = 0.0;
+    int n = 0;
+    for (int k = 0; k < HYQ_N_LEGS; k++) {
+        if (k != leg && stance[k]) {
+            sum += c->elev_m[k] + c->foot_body_h_m[leg][2] - c->foot_body_h_m[k][2];
+            n++;
+        }
+    }
+    if (n > 0) {
+        c->elev_m[leg] = clampd(sum / n, -ELEV_LIMIT_M, ELEV_LIMIT_M);
+    }
+}
+
+static double shift_target(const ctl_t *c, int leg)
+{
+    if (c->adapt_enable) {
+        return c->elev_m[leg];
+    }
+    /* The paper's fixed origins, with one guard: a touchdown above the apex would leave the
+     * oscillator below the stance line for ever (no lift-off), so keep min_lift of swing. */
+    double room = c->cpg_out.step_height_m - c->cfg.terrain_min_lift_m;
+    double need = c->elev_m[leg] - (room > 0.0 ? room : 0.0);
+    return need > 0.0 ? need : 0.0;
+}
+
+/* The hind step-up swing: planned at lift-off from the step the front feet felt. */
+static void plan_stepup(ctl_t *c, int leg, ctl_events_t *ev)
+{
+    const ctl_config_t *f = &c->cfg;
+    ctl_stepup_t *su = &c->stepup[leg];
+    memset(su, 0, sizeof *su);
+    if (hyq_is_front(leg) || !f->hind_stepup || !c->front_up || !isfinite(c->face_x_m) ||
+        c->elev_m[leg] > 0.5 * c->step_h_m) {
+        return;
+    }
+    double foot_x = c->odom_x_m + c->foot_body_h_m[leg][0];
+    double d = c->face_x_m - foot_x; /* foot centre to the face */
+    double travel =
+        c->cpg_out.step_freq_hz > 0.0 ? c->cpg_out.speed_m_s / c->cpg_out.step_freq_hz : 0.0;
+    if (d < -0.05 || d - travel > f->hind_shank_reach_m + 0.02) {
+        return; /* already past it, or the next step still lands clear of the edge */
+    }
+    su->active = 1;
+    su->land_m = c->step_h_m;
+    su->bump_m = c->step_h_m + f->hind_clearance_m - 0.5 * c->cpg_out.step_height_m;
+    if (su->bump_m < su->land_m) {
+        su->bump_m = su->land_m;
+    }
+    su->ext_m = clampd(d + f->hind_past_m - travel, 0.0, f->hind_ext_max_m);
+    ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, leg,
+                                "%s step-up swing: face %.3f m ahead, step %.3f m, reach +%.3f m",
+                                hyq_leg_name(leg), d, c->step_h_m, su->ext_m);
+    if (e) {
+        e->value[0] = d;
+        e->value[1] = c->step_h_m;
+        e->value[2] = su->ext_m;
+    }
+}
+
+/* Offset of a step-up swing at swing progress s (0 lift-off, 1 nominal touchdown, > 1 the
+ * swing found nothing and searches downwards). Rise first, then reach forward: the hind shank
+ * must be above the edge before the knee gets there. */
+static void stepup_offset(const ctl_stepup_t *su, double s, double *dx, double *dz)
+{
+    *dx = 0.0;
+    *dz = 0.0;
+    if (!su->active) {
+        return;
+    }
+    *dx = su->ext_m * smooth01((s - 0.15) / 0.6);
+    if (s < 0.6) {
+        *dz = su->bump_m * smooth01(s / 0.3);
+    } else if (s < 1.0) {
+        *dz = su->land_m + (su->bump_m - su->land_m) * (1.0 - smooth01((s - 0.6) / 0.4));
+    } else {
+        *dz = su->land_m * (1.0 - smooth01((s - 1.0) / 0.4));
+    }
+}
+
+/* ---- the tick ----------------------------------------------------------------------------- */
+typedef struct {
+    kin_att_t att;
+    kin_leg_t legs[HYQ_N_LEGS];
+    double hip_t[HYQ_N_LEGS][3];
+    double tau_g[HYQ_N_LEGS][3];
+    grf_out_t grf;
+    double foot_h[HYQ_N_LEGS][3]; /* hip-relative, horizontal frame */
+    double vel_h[HYQ_N_LEGS][3];  /* foot velocity, horizontal frame */
+} sense_t;
+
+static int sense(const ctl_t *c, const hyq_state_t *in, sense_t *s)
+{
+    if (kin_attitude(in->imu_quat_wxyz, KIN_G_M_S2, &s->att) != KIN_OK) {
+        return -1;
+    }
+    if (kin_legs(in->q_rad, s->legs) != KIN_OK) {
+        return -1;
+    }
+    grf_estimate(&c->grf_cfg, in->q_rad, in->tau_nm, &s->att, in->fault_mask, &s->grf);
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        kin_hip_position(l, s->hip_t[l]);
+        kin_gravity_torques(l, &in->q_rad[3 * l], s->att.g_trunk_m_s2, s->tau_g[l]);
+        double rel[3], v_t[3];
+        for (int i = 0; i < 3; i++) {
+            rel[i] = s->legs[l].p_m[i] - s->hip_t[l][i];
+        }
+        kin_trunk_to_h(&s->att, rel, s->foot_h[l]);
+        kin_mul_jv(&s->legs[l].jac, &in->qd_rad_s[3 * l], v_t);
+        kin_trunk_to_h(&s->att, v_t, s->vel_h[l]);
+    }
+    return 0;
+}
+
+static void start_trot(ctl_t *c, ctl_events_t *ev)
+{
+    cpg_config_t cc;
+    make_cpg_config(c, &cc);
+    cpg_init(&c->cpg, &cc, NULL, 0); /* validated with every gait change */
+    cpg_in_t none = {{0}};
+    cpg_step(&c->cpg, &none, &c->cpg_out, 1e-6);
+    contact_init(&c->contact, &c->contact.cfg, NULL, 0);
+    reflex_config_t rfc = c->reflex[0].cfg;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        reflex_init(&c->reflex[l], &rfc, NULL, 0);
+        memset(&c->rfx_out[l], 0, sizeof c->rfx_out[l]);
+        memset(&c->stepup[l], 0, sizeof c->stepup[l]);
+        c->hold_m[l][0] = c->hold_m[l][1] = 0.0;
+        c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
+        c->swing_t_s[l] = 0.0;
+        c->load[l] = c->cpg_out.leg[l].swing ? 0.0 : 1.0;
+    }
+    c->blend_s = 0.0;
+    c->state = CTL_TROT;
+    push_event(ev, c->last_t_us, CTL_EV_INFO, -1, "trot started (Ls %.3f m, Hs %.3f m, %.2f Hz)",
+               cc.step_length_m, cc.step_height_m, cc.step_freq_hz);
+}
+
+/* Foot references of the trot, hip-relative in the horizontal frame. */
+static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_events_t *ev,
+                      double dt_s, double ref[HYQ_N_LEGS][3])
+{
+    const ctl_config_t *f = &c->cfg;
+    contact_in_t ci;
+    memset(&ci, 0, sizeof ci);
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        ci.alpha_rad[l] = c->cpg_out.leg[l].alpha_rad;
+        /* Only a real swing is examined; the start blend is not one yet. */
+        ci.swing[l] = c->cpg_out.leg[l].swing && c->blend_s >= f->start_blend_s;
+        for (int i = 0; i < 3; i++) {
+            ci.grf_n[l][i] = s->grf.f_h_n[l][i];
+        }
+        ci.grf_valid[l] = s->grf.valid[l];
+    }
+    contact_out_t co;
+    contact_step(&c->contact, &ci, &co, dt_s);
+    cpg_in_t cin;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        cin.touchdown[l] = co.touchdown[l];
+    }
+    cpg_step(&c->cpg, &cin, &c->cpg_out, dt_s);
+    const cpg_out_t *cp = &c->cpg_out;
+
+    int stance[HYQ_N_LEGS];
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        stance[l] = !cp->leg[l].swing && !cp->leg[l].touchdown;
+    }
+    /* Odometry: the stance feet move backwards under a trunk moving forwards. */
+    double vx = 0.0;
+    int nst = 0;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        if (stance[l] && c->load[l] >= 1.0) {
+            vx -= s->vel_h[l][0];
+            nst++;
+        }
+    }
+    if (nst > 0) {
+        c->odom_x_m += vx / nst * dt_s;
+    }
+
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        const cpg_leg_out_t *o = &cp->leg[l];
+        if (o->touchdown) {
+            /* Everything the CPG does not know is kept where the foot landed. */
+            c->hold_m[l][0] = c->extra_m[l][0] + c->hold_fade_m[l][0];
+            c->hold_m[l][1] = c->extra_m[l][1] + c->hold_fade_m[l][1];
+            c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
+            if (c->reflex[l].active) {
+                reflex_config_t rc = c->reflex[l].cfg;
+                reflex_init(&c->reflex[l], &rc, NULL, 0);
+                push_event(ev, c->last_t_us, CTL_EV_REFLEX_END, l, "%s reflex end (touchdown)",
+                           hyq_leg_name(l));
+            }
+            memset(&c->rfx_out[l], 0, sizeof c->rfx_out[l]);
+            c->stepup[l].active = 0;
+            double before = c->elev_m[l];
+            update_elevation(c, l, stance);
+            ctl_event_t *e =
+                push_event(ev, c->last_t_us, CTL_EV_TOUCHDOWN, l, "%s touchdown, elevation %.3f m",
+                           hyq_leg_name(l), c->elev_m[l]);
+            if (e) {
+                e->value[0] = c->elev_m[l];
+                e->value[1] = c->elev_m[l] - before;
+            }
+            c->load[l] = 0.0;
+        }
+        if (o->liftoff) {
+            c->hold_fade_m[l][0] = c->hold_m[l][0];
+            c->hold_fade_m[l][1] = c->hold_m[l][1];
+            c->hold_m[l][0] = c->hold_m[l][1] = 0.0;
+            c->shift_from_m[l] = c->shift_z_m[l];
+            c->swing_t_s[l] = 0.0;
+            c->load[l] = 0.0;
+            plan_stepup(c, l, ev);
+            push_event(ev, c->last_t_us, CTL_EV_LIFTOFF, l, "%s lift-off", hyq_leg_name(l));
+        }
+    }
+
+    /* What the front feet found: a step (its height, and where its face was in odometry). */
+    double front = 0.5 * (c->elev_m[HYQ_LF] + c->elev_m[HYQ_RF]);
+    double hind = 0.5 * (c->elev_m[HYQ_LH] + c->elev_m[HYQ_RH]);
+    int up = c->elev_m[HYQ_LF] - hind > f->hind_min_step_m &&
+             c->elev_m[HYQ_RF] - hind > f->hind_min_step_m;
+    if (up && !c->front_up) {
+        c->front_up = 1;
+        c->step_h_m = front - hind;
+        if (!isfinite(c->face_x_m)) {
+            /* No impact felt (the feet swung over it): the face is behind the front footholds. */
+            double xf = fmin(c->foot_body_h_m[HYQ_LF][0], c->foot_body_h_m[HYQ_RF][0]);
+            c->face_x_m = c->odom_x_m + xf - 0.05;
+        }
+        ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, -1,
+                                    "front feet up a %.3f m step, face at odometry x %.3f m",
+                                    c->step_h_m, c->face_x_m);
+        if (e) {
+            e->value[0] = c->step_h_m;
+            e->value[1] = c->face_x_m;
+        }
+    } else if (c->front_up) {
+        if (front - hind > f->hind_min_step_m) {
+            c->step_h_m = front - hind;
+        } else if (front - hind < 0.5 * f->hind_min_step_m) {
+            c->front_up = 0; /* all up (or down again): the next step is a new one */
+            c->face_x_m = NAN;
+        }
+    }
+
+    /* Trunk height follows the mean foothold elevation (adapt) or stays (paper). */
+    double body_target = c->adapt_enable ? 0.5 * (front + hind) : 0.0;
+    double dmax = f->terrain_body_rate_m_s * dt_s;
+    c->body_z_m += clampd(body_target - c->body_z_m, -dmax, dmax);
+
+    double blend = f->start_blend_s > 0.0 ? smooth01(c->blend_s / f->start_blend_s) : 1.0;
+    c->blend_s += dt_s;
+    double t_sw = cp->swing_time_s > 1e-3 ? cp->swing_time_s : 1e-3;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        const cpg_leg_out_t *o = &cp->leg[l];
+        double org[3];
+        stand_origin(f, l, org);
+        /* Reflex: a frontal impact in the ascending swing. */
+        reflex_in_t ri = {.trigger = co.impact[l] && c->reflex_enable && o->swing,
+                          .alpha_rad = o->alpha_rad,
+                          .swing_time_s = cp->swing_time_s,
+                          .step_height_m = cp->step_height_m};
+        reflex_step(&c->reflex[l], &ri, &c->rfx_out[l], dt_s);
+        if (c->rfx_out[l].started) {
+            double fx = s->grf.f_h_n[l][0], fz = s->grf.f_h_n[l][2];
+            ctl_event_t *e =
+                push_event(ev, c->last_t_us, CTL_EV_REFLEX_START, l,
+                           "%s reflex: alpha %.0f beta %.0f deg, t_rfx %.2f s, %.0f N",
+                           hyq_leg_name(l), o->alpha_rad * 180.0 / CTL_PI,
+                           co.beta_rad[l] * 180.0 / CTL_PI, c->rfx_out[l].t_rfx_s, hypot(fx, fz));
+            if (e) {
+                e->value[0] = o->alpha_rad;
+                e->value[1] = co.beta_rad[l];
+                e->value[2] = c->rfx_out[l].t_rfx_s;
+                e->value[3] = hypot(fx, fz);
+            }
+            if (hyq_is_front(l) && !isfinite(c->face_x_m)) {
+                c->face_x_m = c->odom_x_m + c->foot_body_h_m[l][0] + FOOT_RADIUS;
+            }
+        }
+        if (c->rfx_out[l].ended) {
+            push_event(ev, c->last_t_us, CTL_EV_REFLEX_END, l, "%s reflex end", hyq_leg_name(l));
+        }
+
+        double sw = c->swing_t_s[l] / t_sw; /* swing progress */
+        if (o->swing) {
+            c->swing_t_s[l] += dt_s;
+            double fade = 1.0 - smooth01(sw / 0.5);
+            double w = smooth01(sw / 0.5);
+            double target = shift_target(c, l);
+            c->shift_z_m[l] = c->shift_from_m[l] + w * (target - c->shift_from_m[l]);
+            double sx, sz;
+            stepup_offset(&c->stepup[l], sw, &sx, &sz);
+            c->extra_m[l][0] = c->rfx_out[l].x_m + sx;
+            c->extra_m[l][1] = c->rfx_out[l].z_m + sz;
+            ref[l][0] = org[0] + o->x_m + c->extra_m[l][0] + fade * c->hold_fade_m[l][0];
+            ref[l][2] = org[2] + c->shift_z_m[l] - c->body_z_m + o->z_m + c->extra_m[l][1] +
+                        fade * c->hold_fade_m[l][1];
+            if (sw >= 0.5) {
+                c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
+            }
+        } else {
+            c->extra_m[l][0] = c->extra_m[l][1] = 0.0;
+            ref[l][0] = org[0] + o->x_m + c->hold_m[l][0];
+            ref[l][2] = org[2] + c->shift_z_m[l] - c->body_z_m + o->z_m + c->hold_m[l][1];
+            /* Load the leg in over 30 ms: no step in the virtual-model forces. */
+            c->load[l] = c->load[l] + dt_s / 0.03 > 1.0 ? 1.0 : c->load[l] + dt_s / 0.03;
+        }
+        ref[l][1] = org[1];
+        /* Start: blend from the stand pose into the oscillators. */
+        for (int i = 0; i < 3; i++) {
+            ref[l][i] = org[i] + blend * (ref[l][i] - org[i]);
+        }
+        if (status) {
+            status->alpha_rad[l] = o->alpha_rad;
+            status->swing[l] = (int8_t)o->swing;
+            status->touchdown[l] = (int8_t)o->touchdown;
+            status->impact[l] = (int8_t)co.impact_window[l];
+            status->reflex_active[l] = (int8_t)c->rfx_out[l].active;
+            status->reflex_offset_m[3 * l] = c->rfx_out[l].x_m;
+            status->reflex_offset_m[3 * l + 2] = c->rfx_out[l].z_m;
+        }
     }
 }
 
@@ -209,6 +771,9 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
     if (!isfinite(dt_s) || dt_s <= 0.0 || dt_s > 1.0) {
         dt_s = 0.001;
     }
+    if (status) {
+        memset(status, 0, sizeof *status);
+    }
 
     int ok = in && state_ok(in);
     if (ok) {
@@ -220,55 +785,140 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
         c->have_state = 1;
         c->last_seq = in->seq;
         c->last_t_us = in->t_us;
+    } else {
+        c->stale_s += dt_s;
     }
 
     if (c->pending_stop) {
         c->pending_stop = 0;
+        if (c->state != CTL_IDLE) {
+            push_event(ev, c->last_t_us, CTL_EV_INFO, -1, "stop: standing");
+        }
         c->state = CTL_IDLE;
-        c->ramp_s = 0.0;
         c->have_ramp0 = 0;
     }
-    if (c->pending_start) {
-        c->pending_start = 0;
-        if (c->state == CTL_IDLE) {
-            c->state = CTL_TROT;
-        }
+    sense_t s;
+    if (ok && sense(c, in, &s) != 0) {
+        ok = 0;
     }
     if (!ok) {
-        enter_safe(c, ev, in ? "non-finite state" : "no state");
+        enter_safe(c, ev, in ? "non-finite or invalid state" : "no state");
     } else if (c->stale_s > c->cfg.stale_timeout_s) {
         enter_safe(c, ev, "stale state");
     } else if (in->fault_mask) {
         enter_safe(c, ev, "joint fault");
+    } else if (fabs(s.att.roll_rad) > DEG2RAD(c->cfg.safe_tilt_deg) ||
+               fabs(s.att.pitch_rad) > DEG2RAD(c->cfg.safe_tilt_deg)) {
+        char why[64];
+        snprintf(why, sizeof why, "tilt beyond the limit (roll %.1f, pitch %.1f deg)",
+                 s.att.roll_rad * 180.0 / CTL_PI, s.att.pitch_rad * 180.0 / CTL_PI);
+        enter_safe(c, ev, why);
+    }
+    if (ok && c->state != CTL_SAFE) {
+        for (int l = 0; l < HYQ_N_LEGS; l++) {
+            double p_t[3];
+            for (int i = 0; i < 3; i++) {
+                p_t[i] = s.legs[l].p_m[i];
+            }
+            kin_trunk_to_h(&s.att, p_t, c->foot_body_h_m[l]);
+        }
+    }
+    if (c->pending_start) {
+        c->pending_start = 0;
+        if (c->state == CTL_IDLE && ok) {
+            start_trot(c, ev);
+        }
     }
 
     if (c->state == CTL_SAFE || !ok) {
         ctl_safe_command(&c->cfg, ok ? in : NULL, out);
+        c->have_q_prev = 0;
     } else {
-        if (!c->have_ramp0) {
-            memcpy(c->q_ramp0_rad, in->q_rad, sizeof c->q_ramp0_rad);
-            c->have_ramp0 = 1;
-            c->ramp_s = 0.0;
+        const ctl_config_t *f = &c->cfg;
+        double q_des[HYQ_N_JOINTS];
+        double load[HYQ_N_LEGS];
+        if (c->state == CTL_IDLE) {
+            /* Stand: blend in joint space from the pose found to the stand pose. */
+            if (!c->have_ramp0) {
+                memcpy(c->q_ramp0_rad, in->q_rad, sizeof c->q_ramp0_rad);
+                c->have_ramp0 = 1;
+                c->ramp_s = 0.0;
+            }
+            c->ramp_s += dt_s;
+            double w = f->stand_ramp_s > 0.0 ? smooth01(c->ramp_s / f->stand_ramp_s) : 1.0;
+            for (int j = 0; j < HYQ_N_JOINTS; j++) {
+                q_des[j] = c->q_ramp0_rad[j] + w * (hyq_stand_pose_rad(j) - c->q_ramp0_rad[j]);
+            }
+            for (int l = 0; l < HYQ_N_LEGS; l++) {
+                load[l] = 1.0;
+                c->load[l] = 1.0;
+            }
+        } else {
+            double ref[HYQ_N_LEGS][3];
+            trot_refs(c, &s, status, ev, dt_s, ref);
+            for (int l = 0; l < HYQ_N_LEGS; l++) {
+                double p_t[3], rel_t[3];
+                kin_h_to_trunk(&s.att, ref[l], rel_t);
+                for (int i = 0; i < 3; i++) {
+                    p_t[i] = s.hip_t[l][i] + rel_t[i];
+                }
+                double q[3];
+                int rc = kin_ik(l, p_t, q, NULL);
+                for (int j = 0; j < 3; j++) {
+                    q_des[3 * l + j] =
+                        rc == KIN_EINVAL
+                            ? (c->have_q_prev ? c->q_des_prev_rad[3 * l + j] : in->q_rad[3 * l + j])
+                            : q[j];
+                }
+                load[l] = c->load[l];
+                if (status) {
+                    for (int i = 0; i < 3; i++) {
+                        status->foot_ref_m[3 * l + i] = ref[l][i];
+                    }
+                }
+            }
         }
-        c->ramp_s += dt_s;
-        double s = c->cfg.stand_ramp_s > 0.0 ? c->ramp_s / c->cfg.stand_ramp_s : 1.0;
-        s = s > 1.0 ? 1.0 : s;
-        s = s * s * (3.0 - 2.0 * s); /* smooth start and end: no velocity step */
+        double fz[HYQ_N_LEGS];
+        trunk_forces(c, &s.att, in->imu_gyro_rad_s, load, fz);
+
         memset(out, 0, sizeof *out);
         out->state_seq = in->seq;
-        for (int j = 0; j < HYQ_N_JOINTS; j++) {
-            double q_stand = hyq_stand_pose_rad(j);
-            out->mode[j] = HYQ_MODE_PD;
-            out->q_des_rad[j] = c->q_ramp0_rad[j] + s * (q_stand - c->q_ramp0_rad[j]);
-            out->kp_nm_rad[j] = c->cfg.kp_nm_rad[j % 3];
-            out->kd_nm_s_rad[j] = c->cfg.kd_nm_s_rad[j % 3];
+        double k = f->qd_filter_s > 0.0 ? dt_s / (f->qd_filter_s + dt_s) : 1.0;
+        for (int l = 0; l < HYQ_N_LEGS; l++) {
+            double f_h[3] = {0.0, 0.0, fz[l]}, f_t[3], jtf[3];
+            kin_h_to_trunk(&s.att, f_h, f_t);
+            kin_mul_jtf(&s.legs[l].jac, f_t, jtf);
+            for (int jj = 0; jj < 3; jj++) {
+                int j = 3 * l + jj;
+                hyq_range_t r = hyq_joint_range(j);
+                q_des[j] = clampd(q_des[j], r.lower_rad, r.upper_rad);
+                double qd_raw = c->have_q_prev ? (q_des[j] - c->q_des_prev_rad[j]) / dt_s : 0.0;
+                qd_raw = clampd(qd_raw, -HYQ_VELOCITY_LIMIT_RAD_S, HYQ_VELOCITY_LIMIT_RAD_S);
+                c->qd_des_filt_rad_s[j] += k * (qd_raw - c->qd_des_filt_rad_s[j]);
+                if (!c->have_q_prev) {
+                    c->qd_des_filt_rad_s[j] = 0.0;
+                }
+                out->mode[j] = HYQ_MODE_PD;
+                out->q_des_rad[j] = q_des[j];
+                out->qd_des_rad_s[j] = c->qd_des_filt_rad_s[j];
+                out->tau_ff_nm[j] =
+                    clampd(s.tau_g[l][jj] - jtf[jj], -HYQ_TORQUE_LIMIT_NM, HYQ_TORQUE_LIMIT_NM);
+                out->kp_nm_rad[j] = f->kp_nm_rad[jj];
+                out->kd_nm_s_rad[j] = f->kd_nm_s_rad[jj];
+                c->q_des_prev_rad[j] = q_des[j];
+            }
+        }
+        c->have_q_prev = 1;
+        if (!cmd_ok(out)) {
+            enter_safe(c, ev, "non-finite command");
+            ctl_safe_command(&c->cfg, in, out);
+            c->have_q_prev = 0;
         }
     }
     out->seq = ++c->cmd_seq;
     c->t_s += dt_s;
 
     if (status) {
-        memset(status, 0, sizeof *status);
         status->t_us = ok ? in->t_us : c->last_t_us;
         status->ctl_state = (int8_t)c->state;
         status->gait_running = c->state == CTL_TROT;
@@ -276,7 +926,19 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
         status->adapt_enabled = (int8_t)c->adapt_enable;
         status->speed_m_s = c->speed_m_s;
         status->step_height_m = c->step_height_m;
-        status->step_length_m = c->step_length_m;
+        status->step_length_m = step_length_of(c);
         status->frequency_hz = c->frequency_hz;
+        if (ok) {
+            status->roll_rad = s.att.roll_rad;
+            status->pitch_rad = s.att.pitch_rad;
+            for (int l = 0; l < HYQ_N_LEGS; l++) {
+                status->grf_valid[l] = (int8_t)s.grf.valid[l];
+                for (int i = 0; i < 3; i++) {
+                    status->grf_trunk_n[3 * l + i] = s.grf.f_trunk_n[l][i];
+                    status->grf_horiz_n[3 * l + i] = s.grf.f_h_n[l][i];
+                    status->foot_meas_m[3 * l + i] = s.foot_h[l][i];
+                }
+            }
+        }
     }
 }

@@ -17,7 +17,11 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "firmware/contact.h"
+#include "firmware/cpg.h"
+#include "firmware/grf.h"
 #include "firmware/hyq_io.h"
+#include "firmware/reflex.h"
 
 enum ctl_state { CTL_IDLE = 0, CTL_TROT = 1, CTL_SAFE = 2 }; /* as hyq_ctl_status_t STATE_* */
 enum ctl_action { CTL_ACTION_NONE = 0, CTL_ACTION_START = 1, CTL_ACTION_STOP = 2 };
@@ -82,6 +86,8 @@ typedef struct {
     double duty_factor;
     int reflex_enable;
     int adapt_enable;
+    int soft_landing; /* cpg: land at zero vertical speed */
+    double start_blend_s;
     /* operator command ranges */
     double speed_min_m_s, speed_max_m_s;
     double step_height_min_m, step_height_max_m;
@@ -100,18 +106,32 @@ typedef struct {
     double trunk_roll_kp_nm_rad, trunk_roll_kd_nm_s_rad;
     double trunk_pitch_kp_nm_rad, trunk_pitch_kd_nm_s_rad;
     double trunk_mass_kg; /* weight carried by the stance legs */
+    double trunk_com_x_m; /* COM x in the trunk frame (support split) */
     /* contact */
     double touchdown_force_n;
     double impact_force_n;
+    double liftoff_blank_s;
     /* reflex (paper section 2) */
-    double reflex_r_max_m;
+    double reflex_r_max_m; /* at gait.step_height_m; scales with the commanded Hs */
     double reflex_theta0_deg;
     double reflex_beta_lo_deg; /* trigger if beta < lo ... */
     double reflex_beta_hi_deg; /* ... or beta > hi */
     double reflex_t_ret_frac;  /* t_ret as a fraction of t_rfx */
+    double reflex_t_rfx_ratio; /* t_rfx = ratio * swing time left */
+    double reflex_t_rfx_min_s, reflex_t_rfx_max_s;
+    /* terrain: blind elevation estimate from the stance feet */
+    double terrain_min_lift_m;    /* adapt off: keep at least this lift above the last foothold */
+    double terrain_body_rate_m_s; /* adapt on: how fast the trunk follows the mean elevation */
+    /* hind legs: a step-up swing planned from what the front feet felt */
+    int hind_stepup;
+    double hind_clearance_m;   /* apex above the step top */
+    double hind_shank_reach_m; /* foot-to-face distance at which the hind shank meets the edge */
+    double hind_past_m;        /* land the hind foot this far past the face */
+    double hind_ext_max_m;     /* longest extra forward reach of a step-up swing */
+    double hind_min_step_m;    /* a front elevation change above this counts as a step */
     /* safety */
-    double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state */
-    double stale_timeout_s; /* no new state sample for this long: safe command */
+    double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */
+    double stale_timeout_s; /* no new state sample for this long: safe command, s */
 } ctl_config_t;
 
 /* ---- Status: mirrors lcm_types/ctl_status_t.lcm field by field ------------------------- */
@@ -144,12 +164,45 @@ typedef struct {
 
 /* ---- Controller state (caller-allocated, e.g. on the stack; no heap anywhere) ---------- */
 typedef struct {
+    int active;    /* this swing is a step-up swing */
+    double bump_m; /* lift above the nominal ellipse at the apex */
+    double land_m; /* height above the nominal ground to land at */
+    double ext_m;  /* extra forward reach */
+} ctl_stepup_t;
+
+typedef struct {
     ctl_config_t cfg;
     int state; /* enum ctl_state */
     /* operator-set gait */
     double speed_m_s, step_height_m, step_length_m, frequency_hz;
     int reflex_enable, adapt_enable;
-    /* bookkeeping */
+    /* modules */
+    cpg_t cpg;
+    cpg_out_t cpg_out;
+    contact_t contact;
+    reflex_t reflex[HYQ_N_LEGS];
+    reflex_out_t rfx_out[HYQ_N_LEGS];
+    grf_config_t grf_cfg;
+    /* per leg */
+    double hold_m[HYQ_N_LEGS][2]; /* extra offset (x, z) captured at touchdown, held in stance */
+    double hold_fade_m[HYQ_N_LEGS][2]; /* the hold being faded out over the swing */
+    double shift_z_m[HYQ_N_LEGS];      /* ellipse origin shift (terrain), moved only in swing */
+    double shift_from_m[HYQ_N_LEGS];   /* shift at lift-off (for the smooth move) */
+    double elev_m[HYQ_N_LEGS];         /* estimated terrain elevation under the leg */
+    double alpha_lo_rad[HYQ_N_LEGS];   /* phase at lift-off */
+    ctl_stepup_t stepup[HYQ_N_LEGS];
+    double swing_t_s[HYQ_N_LEGS];        /* time since lift-off */
+    double load[HYQ_N_LEGS];             /* stance load factor of the virtual model, 0..1 */
+    double extra_m[HYQ_N_LEGS][2];       /* this tick's extra offset (reflex + step-up) */
+    double foot_body_h_m[HYQ_N_LEGS][3]; /* measured foot, horizontal frame, trunk origin */
+    /* trunk and terrain knowledge */
+    double body_z_m; /* trunk height offset following the mean elevation (adapt) */
+    double odom_x_m; /* blind odometry: trunk x from the stance feet */
+    double face_x_m; /* odometry x of a step face felt by a front foot (NAN: none) */
+    double step_h_m; /* its height (0: none) */
+    int front_up;    /* front feet stand higher than the hind ones by a step */
+    /* trot start blend and bookkeeping */
+    double blend_s;
     int have_state;
     int64_t last_t_us, last_seq, cmd_seq;
     double t_s;     /* controller time */
@@ -159,6 +212,8 @@ typedef struct {
     double q_ramp0_rad[HYQ_N_JOINTS];
     double q_des_prev_rad[HYQ_N_JOINTS];
     double qd_des_filt_rad_s[HYQ_N_JOINTS];
+    int have_q_prev;
+    double ref_prev_h_m[HYQ_N_LEGS][3];
     int pending_start, pending_stop;
     ctl_events_t pending; /* events raised outside ctl_step (gait commands) */
 } ctl_t;

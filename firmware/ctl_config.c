@@ -38,7 +38,12 @@ static const cfg_key_t keys[] = {
     D("gait.duty_factor", duty_factor, 0.3, 0.9, "stance fraction of the cycle (trot: 0.5)"),
     B("gait.reflex", reflex_enable, "elevator reflex on (1) or off (0) at start-up"),
     B("gait.adapt", adapt_enable,
-      "ellipse origins follow the terrain elevation estimated from the stance feet (1)"),
+      "ellipse origins and trunk height follow the terrain elevation estimated blind from the "
+      "stance feet (1); 0 = the paper (origins fixed, ellipses cut at touchdown)"),
+    B("gait.soft_landing", soft_landing,
+      "swing lands at zero vertical speed (1) instead of the ellipse's ~1 m/s (0)"),
+    D("gait.start_blend_s", start_blend_s, 0.0, 5.0,
+      "blend from the stand pose into the CPG reference when the trot starts, s"),
     D("limits.speed_min_m_s", speed_min_m_s, 0.0, 1.0, "operator speed range, lower end"),
     D("limits.speed_max_m_s", speed_max_m_s, 0.0, 1.0, "operator speed range, upper end"),
     D("limits.step_height_min_m", step_height_min_m, 0.0, 0.25, "operator Hs range, lower"),
@@ -69,10 +74,13 @@ static const cfg_key_t keys[] = {
     D("trunk.pitch_kd_nm_s_rad", trunk_pitch_kd_nm_s_rad, 0.0, 500.0, "trunk pitch damping"),
     D("trunk.mass_kg", trunk_mass_kg, 0.0, 200.0,
       "mass carried by the stance legs' vertical force split, kg"),
+    D("trunk.com_x_m", trunk_com_x_m, -0.2, 0.2, "centre of mass x in the trunk frame, m"),
     D("contact.touchdown_force_n", touchdown_force_n, 5.0, 1000.0,
       "estimated normal foot force that means touchdown, N"),
     D("contact.impact_force_n", impact_force_n, 5.0, 1000.0,
       "estimated foot force magnitude that counts as an impact in the reflex area, N"),
+    D("contact.liftoff_blank_s", liftoff_blank_s, 0.0, 0.3,
+      "no impact detection this long after lift-off (the lift-off transient reads 75-108 N), s"),
     D("reflex.r_max_m", reflex_r_max_m, 0.0, 0.3, "maximum retraction r_max, m (paper: 0.13)"),
     D("reflex.theta0_deg", reflex_theta0_deg, 90.0, 180.0,
       "retraction angle theta0 in the X-Z plane, deg (paper: 135)"),
@@ -81,6 +89,26 @@ static const cfg_key_t keys[] = {
     D("reflex.beta_hi_deg", reflex_beta_hi_deg, 0.0, 180.0, "... or beta > beta_hi (paper: 120)"),
     D("reflex.t_ret_frac", reflex_t_ret_frac, 0.01, 1.0,
       "retraction pulse t_ret as a fraction of the reflex duration t_rfx"),
+    D("reflex.t_rfx_ratio", reflex_t_rfx_ratio, 0.1, 5.0,
+      "t_rfx = ratio * the swing time left at the trigger (shorter near the apex)"),
+    D("reflex.t_rfx_min_s", reflex_t_rfx_min_s, 0.02, 2.0, "lower clamp of t_rfx, s"),
+    D("reflex.t_rfx_max_s", reflex_t_rfx_max_s, 0.02, 2.0, "upper clamp of t_rfx, s"),
+    D("terrain.min_lift_m", terrain_min_lift_m, 0.0, 0.2,
+      "adapt off: an ellipse origin is raised only as far as needed to keep this lift above "
+      "the leg's last foothold (else a touchdown above the apex would never lift off), m"),
+    D("terrain.body_rate_m_s", terrain_body_rate_m_s, 0.0, 1.0,
+      "adapt on: rate at which the trunk height follows the mean foothold elevation, m/s"),
+    B("hind.stepup", hind_stepup,
+      "hind legs: plan a step-up swing from the step the front feet felt (1)"),
+    D("hind.clearance_m", hind_clearance_m, 0.0, 0.2,
+      "step-up swing: foot apex above the step top, m"),
+    D("hind.shank_reach_m", hind_shank_reach_m, 0.0, 0.3,
+      "foot-to-face distance at which a hind shank (knee forward) meets the edge, m"),
+    D("hind.past_m", hind_past_m, 0.0, 0.3, "step-up swing lands this far past the face, m"),
+    D("hind.ext_max_m", hind_ext_max_m, 0.0, 0.3,
+      "longest extra forward reach of a step-up swing, m"),
+    D("hind.min_step_m", hind_min_step_m, 0.005, 0.3,
+      "front feet standing this much above the hind ones count as a step, m"),
     D("safety.tilt_deg", safe_tilt_deg, 5.0, 90.0,
       "|roll| or |pitch| beyond this: safe state (damping), deg"),
     D("safety.stale_timeout_s", stale_timeout_s, 0.0005, 1.0,
@@ -126,6 +154,8 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->duty_factor = 0.5;
     cfg->reflex_enable = 1;
     cfg->adapt_enable = 0;
+    cfg->soft_landing = 1;
+    cfg->start_blend_s = 0.5;
     cfg->speed_min_m_s = 0.0;
     cfg->speed_max_m_s = 0.3;
     cfg->step_height_min_m = 0.03;
@@ -150,13 +180,26 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->trunk_pitch_kp_nm_rad = 700.0;
     cfg->trunk_pitch_kd_nm_s_rad = 70.0;
     cfg->trunk_mass_kg = 84.8;
+    cfg->trunk_com_x_m = 0.01;
     cfg->touchdown_force_n = 50.0;
-    cfg->impact_force_n = 25.0;
+    cfg->impact_force_n = 40.0;
+    cfg->liftoff_blank_s = 0.05;
     cfg->reflex_r_max_m = 0.13;
     cfg->reflex_theta0_deg = 135.0;
     cfg->reflex_beta_lo_deg = -150.0;
     cfg->reflex_beta_hi_deg = 120.0;
-    cfg->reflex_t_ret_frac = 0.15;
+    cfg->reflex_t_ret_frac = 0.1;
+    cfg->reflex_t_rfx_ratio = 1.0;
+    cfg->reflex_t_rfx_min_s = 0.1;
+    cfg->reflex_t_rfx_max_s = 1.0;
+    cfg->terrain_min_lift_m = 0.03;
+    cfg->terrain_body_rate_m_s = 0.05;
+    cfg->hind_stepup = 1;
+    cfg->hind_clearance_m = 0.05;
+    cfg->hind_shank_reach_m = 0.09;
+    cfg->hind_past_m = 0.05;
+    cfg->hind_ext_max_m = 0.18;
+    cfg->hind_min_step_m = 0.04;
     cfg->safe_tilt_deg = 30.0;
     cfg->stale_timeout_s = 0.05;
 }
@@ -217,6 +260,10 @@ int ctl_check_config(const ctl_config_t *cfg, char *err, size_t n)
                     in_range[i].lo, in_range[i].hi);
             return -EINVAL;
         }
+    }
+    if (check_pair(cfg->reflex_t_rfx_min_s, cfg->reflex_t_rfx_max_s, "reflex.t_rfx_min_s",
+                   "reflex.t_rfx_max_s", err, n)) {
+        return -EINVAL;
     }
     if (cfg->step_length_m != 0.0 && (cfg->step_length_m < cfg->step_length_min_m ||
                                       cfg->step_length_m > cfg->step_length_max_m)) {
