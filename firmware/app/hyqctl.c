@@ -465,6 +465,10 @@ static void run(app_t *a)
     int64_t t_end_us =
         a->opt.duration_s > 0.0 ? t_start_us + (int64_t)(a->opt.duration_s * 1e6) : INT64_MAX;
     int waiting_said = 0;
+    /* Lost = no state for stale_us of wall time AND that many periods of empty waits: a stall
+     * of the whole machine (seen here: 100 ms VM pauses) passes the first test alone, and the
+     * state that came in meanwhile is then read at the next wait, not taken for a lost stream. */
+    int64_t empty_waits = 0;
     while (!stop_signal && mono_us() < t_end_us) {
         int rc = hal_wait(&a->hal, PERIOD_US);
         int64_t now_us = mono_us();
@@ -487,6 +491,7 @@ static void run(app_t *a)
             }
             a->last_state = s;
             a->have_state = 1;
+            empty_waits = 0;
             a->last_state_mono_us = now_us;
             tick(a, &s, dt_s, now_us);
             report_backend(a);
@@ -497,12 +502,14 @@ static void run(app_t *a)
                 struct timespec ts = {0, PERIOD_US * 1000L};
                 (void)nanosleep(&ts, NULL);
             }
+            empty_waits++;
             if (!a->have_state) {
                 if (!waiting_said && now_us - t_start_us > 1000000) {
                     fprintf(stderr, "hyqctl: no state from %s yet; waiting\n", a->opt.hal_url);
                     waiting_said = 1;
                 }
-            } else if (now_us - a->last_state_mono_us > stale_us) {
+            } else if (now_us - a->last_state_mono_us > stale_us &&
+                       empty_waits * PERIOD_US >= stale_us) {
                 if (!a->lost) {
                     a->lost = 1;
                     a->n.lost_episodes++;

@@ -7,7 +7,7 @@
 need hyqctl hyq-gait hyq-lcm-probe
 url=$(pick_url)
 need_udpm "$url"
-start_loop --autostart
+start_loop --autostart --config "$conf"
 # ask ARGS...: one command with --wait; the controller's answer in $out, hyq-gait's status in $grc.
 ask() { grc=0; out=$($RUN "$BIN/hyq-gait" "$@" --lcm "$url" --wait) || grc=$?; }
 ask set --speed 5

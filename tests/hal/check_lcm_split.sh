@@ -11,7 +11,8 @@ ops=$(pick_url)
 [[ $ops != "$url" ]] || ops=$(pick_url)
 $RUN "$BIN/hyq-lcm-probe" --lcm "$ops" --duration 60 >"$tmp/ops.log" 2>&1 &
 opsp=$!; pids+=("$opsp")
-EVENT_LOG=$tmp/ops.log start_loop --autostart --lcm "$ops"
+wait_grep "$tmp/ops.log" "^listening" 10 || fail "hyq-lcm-probe on --lcm did not start"
+EVENT_LOG=$tmp/ops.log start_loop --autostart --config "$conf" --lcm "$ops"
 grc=0; out=$($RUN "$BIN/hyq-gait" set --speed 5 --lcm "$ops" --wait) || grc=$?
 [[ $grc == 1 && $out == "refused: "*speed_m_s* ]] || fail "gait command on --lcm: '$out' ($grc)"
 sleep 0.3

@@ -6,7 +6,7 @@ need hyqctl hyq-lcm-probe
 for sig in TERM INT; do
   url=$(pick_url)
 need_udpm "$url"
-  start_loop --autostart
+  start_loop --autostart --config "$conf"
   sleep 0.3
   stop "$sig" "$ctl"
   [[ $rc == 0 ]] || fail "hyqctl exit status $rc after SIG$sig"
@@ -18,7 +18,8 @@ need_udpm "$url"
   [[ $(field cmd last_all_safe "$s") == 1 ]] || fail "last command not MODE_SAFE after SIG$sig"
   [[ $(field cmd last_state_seq "$s") -gt 0 ]] || fail "last command answers no state"
   # One LCM for the sim backend and the status: no echo, every state on it is the robot's own.
-  [[ $(field state n "$s") == $(field state fed "$s") ]] || fail "HYQ_STATE echoed (doubled)"
+  # (The probe may stop before the last state it fed comes back to it: <=, not ==.)
+  [[ $(field state n "$s") -le $(field state fed "$s") ]] || fail "HYQ_STATE echoed (doubled)"
   echo "ok: SIG$sig -> exit 0, SAFE_STATE event, last of $(field cmd n "$s") commands MODE_SAFE"
   pids=()
 done

@@ -10,7 +10,8 @@ url=$(pick_url)
 need_udpm "$url"
 $RUN "$BIN/hyq-lcm-probe" --lcm "$url" --duration 120 >"$tmp/probe.log" 2>&1 &
 probe=$!; pids+=("$probe")
-$RUN "$BIN/hyqctl" --hal "sim://$url" --autostart >"$tmp/hyqctl.log" 2>&1 &
+wait_grep "$tmp/probe.log" "^listening" 10 || fail "hyq-lcm-probe did not start"
+$RUN "$BIN/hyqctl" --hal "sim://$url" --autostart --config "$conf" >"$tmp/hyqctl.log" 2>&1 &
 ctl=$!; pids+=("$ctl")
 wait_grep "$tmp/hyqctl.log" "loop" 10 || fail "hyqctl did not start"
 # The simulator waits for each answer (lockstep), so wall time does not matter; 120 s is a hang.

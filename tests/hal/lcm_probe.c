@@ -7,9 +7,10 @@
  * ctl_state=S running=R speed=V step_height=H reflex=X adapt=A cmd n=N pd_seen=P last_all_safe=Z
  * last_state_seq=Q state n=N
  * --feed: be a lockstep robot standing still at the stand pose: publish state k+1 when the
- * command answering state k arrives, or after 20 ms without one (so a controller that starts
- * late, or misses a message, still gets a stream). --feed-for S: stop feeding after S seconds
- * (the lost-stream check) but keep listening. Malformed messages are counted and dropped. */
+ * command answering state k has arrived and 1 ms has passed, or after 20 ms without one (so a
+ * controller that starts late, or misses a message, still gets a stream). --feed-for S: stop
+ * feeding after S seconds (the lost-stream check) but keep listening. Malformed messages are
+ * counted and dropped. */
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
@@ -28,7 +29,10 @@
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
 
-enum { FEED_RESEND_US = 20000 };
+/* The fake robot runs at the real 1 kHz: unpaced lockstep went at 10-15 kHz here, and that
+ * flood of LCM traffic (every socket on the group receives every message) made receivers drop
+ * messages under load. */
+enum { FEED_PERIOD_US = 1000, FEED_RESEND_US = 20000 };
 
 /* SIGTERM/SIGINT end the listening early (the summary is still printed). */
 static volatile sig_atomic_t stop_signal;
@@ -43,6 +47,7 @@ typedef struct {
     int feed;
     int64_t seq;     /* last state fed */
     int64_t sent_us; /* when it was fed */
+    int answered;    /* the command answering it came */
     int64_t n_status, n_cmd, n_event, n_state, malformed;
     int pd_seen;
     int last_all_safe;
@@ -73,6 +78,7 @@ static void feed_state(probe_t *p)
         fprintf(stderr, "hyq-lcm-probe: publishing %s failed\n", HYQ_CH_STATE);
     }
     p->sent_us = mono_us();
+    p->answered = 0;
 }
 
 static int exact_len(const lcm_recv_buf_t *rbuf)
@@ -133,7 +139,7 @@ static void on_cmd(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
     p->last_all_safe = all_safe;
     p->last_state_seq = m.state_seq;
     if (p->feed && m.state_seq == p->seq) {
-        feed_state(p); /* lockstep: the answer to the last state steps the "robot" */
+        p->answered = 1; /* lockstep: the answer to the last state steps the "robot" */
     }
 }
 
@@ -195,6 +201,14 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-lcm-probe: lcm_subscribe failed\n");
         return 1;
     }
+    /* Receive socket open now (udpm opens it lazily), then say so: the checks start the
+     * programs under test only after this line. */
+    if (lcm_get_fileno(p.lcm) < 0) {
+        fprintf(stderr, "hyq-lcm-probe: lcm_get_fileno failed\n");
+        return 1;
+    }
+    printf("listening on %s\n", url);
+    fflush(stdout);
     int64_t t0 = mono_us();
     int64_t t_end = t0 + (int64_t)(duration_s * 1e6);
     int64_t t_feed_end = isfinite(feed_for_s) ? t0 + (int64_t)(feed_for_s * 1e6) : INT64_MAX;
@@ -202,7 +216,12 @@ int main(int argc, char **argv)
         feed_state(&p);
     }
     while (!stop_signal && mono_us() < t_end) {
-        if (lcm_handle_timeout(p.lcm, 5) < 0 && !stop_signal) {
+        int64_t wait_ms = 5;
+        if (p.feed && p.answered) {
+            int64_t due_us = p.sent_us + FEED_PERIOD_US - mono_us();
+            wait_ms = due_us <= 0 ? 0 : (due_us + 999) / 1000;
+        }
+        if (lcm_handle_timeout(p.lcm, (int)wait_ms) < 0 && !stop_signal) {
             fprintf(stderr, "hyq-lcm-probe: lcm_handle_timeout failed\n");
             return 1;
         }
@@ -212,7 +231,8 @@ int main(int argc, char **argv)
             printf("feed stopped at seq=%lld\n", (long long)p.seq);
             fflush(stdout);
         }
-        if (p.feed && now - p.sent_us > FEED_RESEND_US) {
+        if (p.feed && ((p.answered && now - p.sent_us >= FEED_PERIOD_US) ||
+                       now - p.sent_us > FEED_RESEND_US)) {
             feed_state(&p);
         }
     }

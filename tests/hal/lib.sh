@@ -15,6 +15,13 @@ cleanup() {
 }
 trap cleanup EXIT
 
+# hyqctl config for the checks that are not about a lost stream: this machine (2 vCPU VM) pauses
+# SCHED_OTHER processes for 100 ms now and then under load (CFS bandwidth throttling, measured),
+# while a SCHED_FIFO hyqctl runs on; with the default 50 ms the fake robot or hyq-sim pausing
+# would rightly count as a lost stream and end the trot. Also exercises --config.
+conf=$tmp/hyqctl-test.conf
+printf '# integration checks: survive 100 ms pauses of the state source\nsafety.stale_timeout_s = 0.5\n' >"$conf"
+
 fail() {
   echo "FAIL: $*"
   local f
@@ -65,6 +72,7 @@ start_loop() {
   $RUN "$BIN/hyq-lcm-probe" --lcm "$url" --feed --duration 60 ${PROBE_ARGS:-} \
     >"$tmp/probe.log" 2>&1 &
   probe=$!; pids+=("$probe")
+  wait_grep "$tmp/probe.log" "^listening" 10 || fail "hyq-lcm-probe did not start"
   $RUN "$BIN/hyqctl" --hal "sim://$url" "$@" >"$tmp/hyqctl.log" 2>&1 &
   ctl=$!; pids+=("$ctl")
   wait_grep "${EVENT_LOG:-$tmp/probe.log}" "^event kind=8 " 10 ||
