@@ -2,3 +2,4 @@
 # its module's source directly rather than libhyqfw, so a module is tested on its own.
 $(eval $(call hyq_test,test_reflex,tests/fw_gait/test_reflex.c firmware/reflex.c,,))
 $(eval $(call hyq_test,test_contact,tests/fw_gait/test_contact.c firmware/contact.c,,))
+$(eval $(call hyq_test,test_cpg,tests/fw_gait/test_cpg.c firmware/cpg.c,,))
