@@ -21,7 +21,7 @@ ask start
 wait_grep "$tmp/probe.log" "^event kind=6 .*start" 5 || fail "no refusal of start while trotting"
 ask set --reflex off
 [[ $grc == 0 && $out == "accepted: "* ]] || fail "reflex off: hyq-gait said '$out' ($grc)"
-wait_grep "$tmp/probe.log" "^event kind=8 .*mask 0x10" 5 || fail "reflex off not accepted"
+wait_grep "$tmp/probe.log" "^event kind=8 code=16 " 5 || fail "reflex off not accepted (GAIT_CHANGED, code SET_REFLEX)"
 sleep 0.2 # a few more status messages after the last change
 stop TERM "$ctl"
 [[ $rc == 0 ]] || fail "hyqctl exit status $rc after SIGTERM"

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Two processes over LCM on loopback: hyqctl --hal sim://URL --autostart and hyq-sim --lockstep
 # --duration 5 on a multicast port of this run only. Passes if hyq-sim's final JSON line says the
-# robot did not fall in 5 s of simulated time, hyqctl started the trot and answered every state
-# (none skipped), and it ends in the safe state on SIGTERM (exit 0).
+# robot did not fall in 5 s of simulated time and trotted forward more than 0.1 m, hyqctl started
+# the trot and answered every state (none skipped), and it ends in the safe state on SIGTERM
+# (exit 0).
 . "$(dirname "$0")/lib.sh"
 need hyqctl hyq-lcm-probe
 [[ -x $BIN/hyq-sim ]] || skip "$BIN/hyq-sim is not built yet (sim_rig/)"
@@ -26,14 +27,18 @@ json=$(tail -n 1 "$tmp/hyq-sim.log")
 python3 - "$json" <<'PY' || fail "hyq-sim's result: $json"
 import json, sys
 r = json.loads(sys.argv[1])
-ok = r["fell"] is False and r["sim_time_s"] >= 4.99 and r["refused_joint_cmds"] == 0
+# Trotting at 0.1 m/s from a stand: well over 0.1 m in 5 s (measured 0.32 m at the first trot).
+ok = (r["fell"] is False and r["sim_time_s"] >= 4.99 and r["refused_joint_cmds"] == 0
+      and r["distance_m"] > 0.1)
 print("hyq-sim: fell=%s sim_time_s=%.3f distance_m=%.3f max pitch %.1f deg, roll %.1f deg, "
       "wall %.1f s" % (r["fell"], r["sim_time_s"], r["distance_m"], r["max_abs_pitch_deg"],
                        r["max_abs_roll_deg"], r["wall_time_s"]))
 sys.exit(0 if ok else 1)
 PY
 s=$tmp/probe.log
-[[ $(field status n "$s") -gt 4000 ]] || fail "only $(field status n "$s") HYQ_STATUS messages in 5 s"
+# Lockstep runs at several kHz of wall time, and a listener may drop some of that flood: the
+# exact count is hyqctl's (states read, above); here only that status flows.
+[[ $(field status n "$s") -gt 2500 ]] || fail "only $(field status n "$s") HYQ_STATUS messages in 5 s"
 grep -q "^event kind=8 .*action 1" "$s" || fail "no start (GAIT_CHANGED) event"
 # Lockstep: every state the simulator sent was read and answered, none skipped. (The stream
 # does end when hyq-sim exits, so a lost-stream event after that is expected, not checked.)
