@@ -3,6 +3,7 @@
 #include <errno.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdlib.h>
 #include <string.h>
 
 int canbus_bus_of_joint(int joint, int n_buses)
@@ -62,9 +63,15 @@ static bool node_ok(uint8_t node)
     return node >= 1 && node <= CANBUS_N_NODES;
 }
 
+/* Joint boards and the IMU board: NMT, EMCY, heartbeat. */
+static bool any_node_ok(uint8_t node)
+{
+    return node_ok(node) || node == CANBUS_IMU_NODE;
+}
+
 int canbus_encode_nmt(uint8_t cmd, uint8_t node, canbus_frame_t *f)
 {
-    if (f == NULL || (node != 0 && !node_ok(node)) ||
+    if (f == NULL || (node != 0 && !any_node_ok(node)) ||
         (cmd != CANBUS_NMT_START && cmd != CANBUS_NMT_ENTER_PREOP && cmd != CANBUS_NMT_RESET)) {
         return -EINVAL;
     }
@@ -86,7 +93,7 @@ int canbus_encode_sync(uint8_t counter, canbus_frame_t *f)
 
 int canbus_encode_emcy(uint8_t node, const canbus_emcy_t *e, canbus_frame_t *f)
 {
-    if (f == NULL || e == NULL || !node_ok(node) || e->node_state > CANBUS_NODE_FAULT ||
+    if (f == NULL || e == NULL || !any_node_ok(node) || e->node_state > CANBUS_NODE_FAULT ||
         (e->err_reg & CANBUS_ST_RESERVED)) {
         return -EINVAL;
     }
@@ -139,12 +146,75 @@ int canbus_encode_cmd(uint8_t node, const canbus_cmd_t *c, canbus_frame_t *f)
 
 int canbus_encode_hb(uint8_t node, uint8_t node_state, canbus_frame_t *f)
 {
-    if (f == NULL || !node_ok(node) || node_state > CANBUS_NODE_FAULT) {
+    if (f == NULL || !any_node_ok(node) || node_state > CANBUS_NODE_FAULT) {
         return -EINVAL;
     }
     frame_init(f, CANBUS_ID_HB + node, CANBUS_LEN_HB);
     f->data[0] = node_state;
     return 0;
+}
+
+int canbus_encode_imu_quat(const double q_wxyz[4], uint8_t status, uint8_t seq, canbus_frame_t *f)
+{
+    if (f == NULL || q_wxyz == NULL ||
+        (status & (uint8_t) ~(CANBUS_ST_NODE_MASK | CANBUS_ST_SENSOR))) {
+        return -EINVAL;
+    }
+    double n2 = 0.0;
+    for (int i = 0; i < 4; i++) {
+        if (!isfinite(q_wxyz[i])) {
+            return -EDOM;
+        }
+        n2 += q_wxyz[i] * q_wxyz[i];
+    }
+    if (!(n2 > 1e-12)) {
+        return -EDOM;
+    }
+    double k = (q_wxyz[0] < 0.0 ? -1.0 : 1.0) / sqrt(n2);
+    int sat = 0;
+    int32_t raw[3];
+    int64_t s2 = 0;
+    for (int i = 0; i < 3; i++) {
+        raw[i] = scale(q_wxyz[i + 1] * k, CANBUS_QUAT_LSB, 32767, &sat);
+        s2 += (int64_t)raw[i] * raw[i];
+    }
+    /* Rounding may push x^2 + y^2 + z^2 past 1 when w is near 0: the decoder refuses that, so
+     * shrink the largest component until it fits. */
+    while (s2 > (int64_t)32768 * 32768) {
+        int m = 0;
+        for (int i = 1; i < 3; i++) {
+            m = abs(raw[i]) > abs(raw[m]) ? i : m;
+        }
+        s2 -= (int64_t)raw[m] * raw[m];
+        raw[m] += raw[m] > 0 ? -1 : 1;
+        s2 += (int64_t)raw[m] * raw[m];
+    }
+    frame_init(f, CANBUS_ID_IMU_QUAT, CANBUS_LEN_IMU_QUAT);
+    for (int i = 0; i < 3; i++) {
+        put_i16(&f->data[2 * i], (int16_t)raw[i]);
+    }
+    f->data[6] = status;
+    f->data[7] = seq;
+    return 0;
+}
+
+int canbus_encode_imu_vec(canbus_kind_t kind, const double v[3], uint8_t seq, canbus_frame_t *f)
+{
+    if (f == NULL || v == NULL || (kind != CANBUS_MSG_IMU_GYRO && kind != CANBUS_MSG_IMU_ACC)) {
+        return -EINVAL;
+    }
+    if (!isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2])) {
+        return -EDOM;
+    }
+    double lsb = kind == CANBUS_MSG_IMU_GYRO ? CANBUS_GYRO_LSB : CANBUS_ACC_LSB;
+    int sat = 0;
+    frame_init(f, kind == CANBUS_MSG_IMU_GYRO ? CANBUS_ID_IMU_GYRO : CANBUS_ID_IMU_ACC,
+               CANBUS_LEN_IMU_VEC);
+    for (int i = 0; i < 3; i++) {
+        put_i16(&f->data[2 * i], scale(v[i], lsb, 32767, &sat));
+    }
+    f->data[6] = seq;
+    return sat;
 }
 
 static int decode_i16(const uint8_t *p, double lsb, double *out)
@@ -154,6 +224,50 @@ static int decode_i16(const uint8_t *p, double lsb, double *out)
         return -ERANGE;
     }
     *out = raw * lsb;
+    return 0;
+}
+
+static int decode_imu(const canbus_frame_t *f, uint32_t fn, canbus_msg_t *out)
+{
+    const uint8_t *d = f->data;
+    canbus_imu_t *m = &out->u.imu;
+    if (fn == (CANBUS_ID_IMU_QUAT & 0x780u)) {
+        if (f->len != CANBUS_LEN_IMU_QUAT) {
+            return -EMSGSIZE;
+        }
+        int64_t s2 = 0;
+        for (int i = 0; i < 3; i++) {
+            int16_t raw = get_i16(&d[2 * i]);
+            if (raw == CANBUS_RAW_INVALID) {
+                return -ERANGE;
+            }
+            s2 += (int64_t)raw * raw;
+            m->v[i + 1] = raw * CANBUS_QUAT_LSB;
+        }
+        if (s2 > (int64_t)32768 * 32768 ||
+            (d[6] & (uint8_t) ~(CANBUS_ST_NODE_MASK | CANBUS_ST_SENSOR))) {
+            return -ERANGE; /* not a unit quaternion, or reserved status bits */
+        }
+        m->v[0] = sqrt(1.0 - (double)s2 / (32768.0 * 32768.0));
+        m->status = d[6];
+        m->seq = d[7];
+        out->kind = CANBUS_MSG_IMU_QUAT;
+        return 0;
+    }
+    if (fn != (CANBUS_ID_IMU_GYRO & 0x780u) && fn != (CANBUS_ID_IMU_ACC & 0x780u)) {
+        return -ENOENT;
+    }
+    if (f->len != CANBUS_LEN_IMU_VEC) {
+        return -EMSGSIZE;
+    }
+    bool gyro = fn == (CANBUS_ID_IMU_GYRO & 0x780u);
+    for (int i = 0; i < 3; i++) {
+        if (decode_i16(&d[2 * i], gyro ? CANBUS_GYRO_LSB : CANBUS_ACC_LSB, &m->v[i]) < 0) {
+            return -ERANGE;
+        }
+    }
+    m->seq = d[6];
+    out->kind = gyro ? CANBUS_MSG_IMU_GYRO : CANBUS_MSG_IMU_ACC;
     return 0;
 }
 
@@ -175,7 +289,7 @@ int canbus_decode(const canbus_frame_t *f, canbus_msg_t *out)
         }
         if ((d[0] != CANBUS_NMT_START && d[0] != CANBUS_NMT_ENTER_PREOP &&
              d[0] != CANBUS_NMT_RESET) ||
-            d[1] > CANBUS_N_NODES) {
+            d[1] > CANBUS_IMU_NODE) {
             return -ERANGE;
         }
         out->kind = CANBUS_MSG_NMT;
@@ -191,10 +305,13 @@ int canbus_decode(const canbus_frame_t *f, canbus_msg_t *out)
         out->u.sync_counter = d[0];
         return 0;
     }
-    if (node < 1 || node > CANBUS_N_NODES) {
+    if (node < 1 || node > CANBUS_IMU_NODE) {
         return -ENOENT;
     }
     out->node = (uint8_t)node;
+    if (node == CANBUS_IMU_NODE && fn != CANBUS_ID_EMCY && fn != CANBUS_ID_HB) {
+        return decode_imu(f, fn, out);
+    }
     switch (fn) {
     case CANBUS_ID_EMCY:
         if (f->len != CANBUS_LEN_EMCY) {

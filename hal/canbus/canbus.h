@@ -15,6 +15,11 @@
  *   0x180 + node STATE    node -> controller   len 8  [q i16][qd i16][tau i16][status][seq]
  *   0x200 + node CMD      controller -> node   len 3  [mode:2 | seq6:6][tau_ff i16]
  *   0x700 + node HEARTBEAT node -> controller  len 1  [node state]
+ * Optional IMU board, node 13 (CANBUS_IMU_NODE), alone on its own bus (it answers SYNC too):
+ *   0x18d        IMU_QUAT  len 8  [qx i16][qy i16][qz i16][status][seq]  (w >= 0 implied)
+ *   0x28d        IMU_GYRO  len 7  [wx i16][wy i16][wz i16][seq]
+ *   0x38d        IMU_ACC   len 7  [ax i16][ay i16][az i16][seq]
+ * plus its EMCY 0x08d and heartbeat 0x70d.
  * Multi-byte fields are little-endian (DBC byte order @1). Scaled int16 fields are symmetric:
  * raw -32768 is reserved as "invalid" and refused by the decoder.
  *
@@ -40,6 +45,7 @@ enum {
     CANBUS_N_NODES = 12,  /* one valve board per joint */
     CANBUS_MAX_BUSES = 8, /* hyq_bus_stats_t holds 8 */
     CANBUS_SATURATED = 1,
+    CANBUS_IMU_NODE = 13, /* the IMU board: NMT, EMCY, heartbeat like a joint board */
 };
 
 /* Function codes (id = base + node id). */
@@ -50,6 +56,9 @@ enum {
     CANBUS_ID_STATE = 0x180,
     CANBUS_ID_CMD = 0x200,
     CANBUS_ID_HB = 0x700,
+    CANBUS_ID_IMU_QUAT = 0x180 + CANBUS_IMU_NODE,
+    CANBUS_ID_IMU_GYRO = 0x280 + CANBUS_IMU_NODE,
+    CANBUS_ID_IMU_ACC = 0x380 + CANBUS_IMU_NODE,
 };
 
 /* Data lengths (the decoder refuses any other). */
@@ -60,12 +69,17 @@ enum {
     CANBUS_LEN_STATE = 8,
     CANBUS_LEN_CMD = 3,
     CANBUS_LEN_HB = 1,
+    CANBUS_LEN_IMU_QUAT = 8,
+    CANBUS_LEN_IMU_VEC = 7,
 };
 
 /* Resolutions (physical value per LSB). */
-#define CANBUS_Q_RAD_LSB    1e-4 /* +-3.2767 rad */
-#define CANBUS_QD_RAD_S_LSB 1e-3 /* +-32.767 rad/s */
-#define CANBUS_TAU_NM_LSB   1e-2 /* +-327.67 N*m */
+#define CANBUS_Q_RAD_LSB    1e-4            /* +-3.2767 rad */
+#define CANBUS_QD_RAD_S_LSB 1e-3            /* +-32.767 rad/s */
+#define CANBUS_TAU_NM_LSB   1e-2            /* +-327.67 N*m */
+#define CANBUS_QUAT_LSB     (1.0 / 32768.0) /* quaternion x, y, z */
+#define CANBUS_GYRO_LSB     1e-3            /* +-32.767 rad/s */
+#define CANBUS_ACC_LSB      1e-2            /* +-327.67 m/s^2 */
 /* A command torque beyond the joint limit is saturated by the encoder, refused by the node. */
 #define CANBUS_CMD_TAU_MAX_NM 150.0
 enum { CANBUS_RAW_INVALID = -32768, CANBUS_CMD_TAU_RAW_MAX = 15000 };
@@ -143,6 +157,14 @@ typedef struct {
     uint32_t detail;    /* code-specific: CMD_TIMEOUT: ms since the last valid command */
 } canbus_emcy_t;
 
+/* IMU sample: QUAT v = w, x, y, z (unit, w >= 0); GYRO rad/s, ACC m/s^2 in v[0..2], trunk
+ * frame. status (QUAT only): node state in bits 0-1, CANBUS_ST_SENSOR. */
+typedef struct {
+    double v[4];
+    uint8_t status;
+    uint8_t seq;
+} canbus_imu_t;
+
 typedef enum {
     CANBUS_MSG_NMT,
     CANBUS_MSG_SYNC,
@@ -150,11 +172,14 @@ typedef enum {
     CANBUS_MSG_STATE,
     CANBUS_MSG_CMD,
     CANBUS_MSG_HB,
+    CANBUS_MSG_IMU_QUAT,
+    CANBUS_MSG_IMU_GYRO,
+    CANBUS_MSG_IMU_ACC,
 } canbus_kind_t;
 
 typedef struct {
     canbus_kind_t kind;
-    uint8_t node; /* 1..12; 0 for SYNC; NMT: target (0 = all) */
+    uint8_t node; /* 1..13; 0 for SYNC; NMT: target (0 = all) */
     union {
         struct {
             uint8_t cmd;
@@ -164,6 +189,7 @@ typedef struct {
         canbus_state_t state;
         canbus_cmd_t cmd;
         uint8_t hb_state;
+        canbus_imu_t imu;
     } u;
 } canbus_msg_t;
 
@@ -196,6 +222,11 @@ int canbus_encode_state(uint8_t node, const canbus_state_t *s, canbus_frame_t *f
  * (CANBUS_SATURATED). A SAFE command carries tau 0 whatever tau_ff_nm says. */
 int canbus_encode_cmd(uint8_t node, const canbus_cmd_t *c, canbus_frame_t *f);
 int canbus_encode_hb(uint8_t node, uint8_t node_state, canbus_frame_t *f);
+/* q_wxyz is normalised and given w >= 0 (q and -q are the same rotation); zero or non-finite:
+ * -EDOM. status: node state | CANBUS_ST_SENSOR. */
+int canbus_encode_imu_quat(const double q_wxyz[4], uint8_t status, uint8_t seq, canbus_frame_t *f);
+/* kind CANBUS_MSG_IMU_GYRO or CANBUS_MSG_IMU_ACC; non-finite: -EDOM; beyond range: clamped. */
+int canbus_encode_imu_vec(canbus_kind_t kind, const double v[3], uint8_t seq, canbus_frame_t *f);
 
 /* Any frame -> message. On error *out is unspecified. */
 int canbus_decode(const canbus_frame_t *f, canbus_msg_t *out);

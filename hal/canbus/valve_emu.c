@@ -1,6 +1,7 @@
 #include "hal/canbus/valve_emu.h"
 
 #include <errno.h>
+#include <math.h>
 #include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,11 +10,14 @@
 
 #include "hal/canbus/can_sock.h"
 
+enum { IMU = CANBUS_N_NODES }; /* index of the IMU board in node[] and mute[] */
+
 struct vemu {
     vemu_config_t cfg;
-    can_sock_t bus[CANBUS_MAX_BUSES];
-    vnode_t node[CANBUS_N_NODES];
-    bool mute[CANBUS_N_NODES];
+    int n_socks; /* n_buses, + 1 with the IMU bus (the last) */
+    can_sock_t bus[CANBUS_MAX_BUSES + 1];
+    vnode_t node[CANBUS_N_NODES + 1];
+    bool mute[CANBUS_N_NODES + 1];
     canbus_cmd_t applied[CANBUS_N_NODES];
     /* The cycle being gathered: SYNC counter, buses that sent it, deadline. */
     bool pending;
@@ -62,13 +66,24 @@ static void log_frames(vemu_t *e, int joint, const vnode_out_t *out)
     }
 }
 
+/* Bus index of board k (a joint, or IMU). */
+static int bus_of(const vemu_t *e, int k)
+{
+    return k == IMU ? e->cfg.n_buses : canbus_bus_of_joint(k, e->cfg.n_buses);
+}
+
+static int n_boards(const vemu_t *e)
+{
+    return e->cfg.imu_bus ? CANBUS_N_NODES + 1 : CANBUS_N_NODES;
+}
+
 /* Sends a board's frames on its bus, unless the board is muted. */
 static void send_out(vemu_t *e, int joint, const vnode_out_t *out)
 {
     if (e->mute[joint]) {
         return;
     }
-    can_sock_t *s = &e->bus[canbus_bus_of_joint(joint, e->cfg.n_buses)];
+    can_sock_t *s = &e->bus[bus_of(e, joint)];
     for (int i = 0; i < out->n; i++) {
         if (can_sock_send(s, &out->f[i]) == 0) {
             e->st.tx_frames++;
@@ -93,22 +108,28 @@ int vemu_open(vemu_t **out, const vemu_config_t *cfg)
         return -ENOMEM;
     }
     e->cfg = *cfg;
-    for (int b = 0; b < CANBUS_MAX_BUSES; b++) {
+    for (int b = 0; b <= CANBUS_MAX_BUSES; b++) {
         e->bus[b].fd = -1;
     }
+    e->n_socks = cfg->n_buses + (cfg->imu_bus ? 1 : 0);
     /* The boards listen to NMT, SYNC and commands; the rest never reaches user space. */
     const can_sock_filter_t filt[] = {
         {CANBUS_ID_NMT, 0x7ff}, {CANBUS_ID_SYNC, 0x7ff}, {CANBUS_ID_CMD, 0x780}};
-    for (int b = 0; b < cfg->n_buses; b++) {
-        int rc = can_sock_open(&e->bus[b], cfg->buses[b], filt, 3, true);
+    for (int b = 0; b < e->n_socks; b++) {
+        int rc = can_sock_open(&e->bus[b], b < cfg->n_buses ? cfg->buses[b] : cfg->imu_bus, filt, 3,
+                               true);
         if (rc < 0) {
             vemu_close(e);
             return rc;
         }
     }
     int64_t now = mono_us();
-    for (int j = 0; j < CANBUS_N_NODES; j++) {
-        vnode_init(&e->node[j], (uint8_t)canbus_node_of_joint(j), &cfg->node);
+    /* The IMU takes no commands: its watchdog never trips. */
+    const vnode_config_t imu_cfg = {
+        .wd_cycles = UINT32_MAX, .wd_us = INT64_MAX, .hb_us = cfg->node.hb_us};
+    for (int j = 0; j < n_boards(e); j++) {
+        vnode_init(&e->node[j], j == IMU ? CANBUS_IMU_NODE : (uint8_t)canbus_node_of_joint(j),
+                   j == IMU ? &imu_cfg : &cfg->node);
         vnode_out_t o = {.n = 0};
         vnode_reset(&e->node[j], now, &o);
         send_out(e, j, &o);
@@ -122,7 +143,7 @@ void vemu_close(vemu_t *e)
     if (e == NULL) {
         return;
     }
-    for (int b = 0; b < CANBUS_MAX_BUSES; b++) {
+    for (int b = 0; b <= CANBUS_MAX_BUSES; b++) {
         can_sock_close(&e->bus[b]);
     }
     free(e);
@@ -130,14 +151,14 @@ void vemu_close(vemu_t *e)
 
 void vemu_set_mute(vemu_t *e, int joint, bool mute)
 {
-    if (joint >= 0 && joint < CANBUS_N_NODES) {
+    if (joint >= 0 && joint < n_boards(e)) {
         e->mute[joint] = mute;
     }
 }
 
 int vemu_node_state(const vemu_t *e, int joint)
 {
-    return (joint >= 0 && joint < CANBUS_N_NODES) ? e->node[joint].state : -1;
+    return (joint >= 0 && joint < n_boards(e)) ? e->node[joint].state : -1;
 }
 
 void vemu_get_stats(const vemu_t *e, vemu_stats_t *out)
@@ -151,15 +172,42 @@ void vemu_get_stats(const vemu_t *e, vemu_stats_t *out)
         out->cmds_refused += e->node[j].cnt.cmds_refused;
     }
     out->rx_overflow = 0;
-    for (int b = 0; b < e->cfg.n_buses; b++) {
+    for (int b = 0; b < e->n_socks; b++) {
         out->rx_overflow += e->bus[b].cnt.rx_overflow;
     }
+}
+
+/* The IMU board's three frames for this period; a non-finite reading: identity, zeros and
+ * the sensor bit (never a NaN on the bus). */
+static void send_imu(vemu_t *e)
+{
+    const hyq_state_t *st = &e->state;
+    vnode_t *n = &e->node[IMU];
+    uint8_t status = vnode_status(n) & CANBUS_ST_NODE_MASK;
+    vnode_out_t o = {.n = 3};
+    const double one[4] = {1.0, 0.0, 0.0, 0.0}, zero[3] = {0.0, 0.0, 0.0};
+    bool ok = true;
+    for (int i = 0; i < 4; i++) {
+        ok = ok && isfinite(st->imu_quat_wxyz[i]);
+    }
+    for (int i = 0; i < 3; i++) {
+        ok = ok && isfinite(st->imu_gyro_rad_s[i]) && isfinite(st->imu_acc_m_s2[i]);
+    }
+    if (!ok || canbus_encode_imu_quat(st->imu_quat_wxyz, status, n->last_sync, &o.f[0]) < 0) {
+        ok = false;
+        (void)canbus_encode_imu_quat(one, status | CANBUS_ST_SENSOR, n->last_sync, &o.f[0]);
+    }
+    (void)canbus_encode_imu_vec(CANBUS_MSG_IMU_GYRO, ok ? st->imu_gyro_rad_s : zero, n->last_sync,
+                                &o.f[1]);
+    (void)canbus_encode_imu_vec(CANBUS_MSG_IMU_ACC, ok ? st->imu_acc_m_s2 : zero, n->last_sync,
+                                &o.f[2]);
+    send_out(e, IMU, &o);
 }
 
 /* One physics period for the gathered SYNC: watchdogs, step(), state frames. */
 static int run_cycle(vemu_t *e, int64_t now)
 {
-    uint32_t all = (1u << e->cfg.n_buses) - 1u;
+    uint32_t all = (1u << e->n_socks) - 1u;
     if (e->pending_mask != all) {
         e->st.partial_cycles++;
     }
@@ -174,6 +222,12 @@ static int run_cycle(vemu_t *e, int64_t now)
         }
         e->cmd.mode[j] = e->applied[j].mode == CANBUS_MODE_TORQUE ? HYQ_MODE_TORQUE : HYQ_MODE_SAFE;
         e->cmd.tau_ff_nm[j] = e->cmd.mode[j] == HYQ_MODE_TORQUE ? e->applied[j].tau_ff_nm : 0.0;
+    }
+    if (e->cfg.imu_bus && (e->pending_mask & (1u << e->cfg.n_buses))) {
+        canbus_cmd_t unused;
+        vnode_out_t o = {.n = 0};
+        vnode_on_sync(&e->node[IMU], e->pending_counter, now, &unused, &o);
+        send_out(e, IMU, &o);
     }
     e->state.seq = (int64_t)e->st.cycles;
     e->state.t_us = (int64_t)(e->st.cycles + 1) * e->cfg.period_us;
@@ -194,6 +248,9 @@ static int run_cycle(vemu_t *e, int64_t now)
         vnode_out_t o = {.f = {f}, .n = 1};
         send_out(e, j, &o);
     }
+    if (e->cfg.imu_bus && (e->pending_mask & (1u << e->cfg.n_buses)) && !e->mute[IMU]) {
+        send_imu(e);
+    }
     return 1;
 }
 
@@ -210,7 +267,7 @@ static int handle_frame(vemu_t *e, int b, const canbus_frame_t *f, int64_t now)
         /* A command id of one of this bus's boards that did not decode: the board says so. */
         uint32_t node = f->id & 0x7fu;
         if ((f->id & 0x780u) == CANBUS_ID_CMD && node >= 1 && node <= CANBUS_N_NODES &&
-            canbus_bus_of_joint((int)node - 1, e->cfg.n_buses) == b && !(f->flags)) {
+            bus_of(e, (int)node - 1) == b && !(f->flags)) {
             vnode_on_bad_cmd(&e->node[node - 1]);
         }
         return 0;
@@ -231,23 +288,22 @@ static int handle_frame(vemu_t *e, int b, const canbus_frame_t *f, int64_t now)
             e->pending_deadline_us = now + e->cfg.sync_gather_us;
         }
         e->pending_mask |= 1u << b;
-        if (e->pending_mask == (1u << e->cfg.n_buses) - 1u) {
+        if (e->pending_mask == (1u << e->n_socks) - 1u) {
             int r = run_cycle(e, now);
             return r < 0 ? r : steps + r;
         }
         return steps;
     case CANBUS_MSG_NMT:
     case CANBUS_MSG_CMD:
-        for (int j = 0; j < CANBUS_N_NODES; j++) {
-            if (canbus_bus_of_joint(j, e->cfg.n_buses) != b) {
+        for (int j = 0; j < n_boards(e); j++) {
+            if (bus_of(e, j) != b) {
                 continue;
             }
             vnode_out_t o = {.n = 0};
             vnode_on_msg(&e->node[j], &m, now, &o);
             send_out(e, j, &o);
         }
-        if (m.kind == CANBUS_MSG_CMD &&
-            canbus_bus_of_joint(canbus_joint_of_node(m.node), e->cfg.n_buses) != b) {
+        if (m.kind == CANBUS_MSG_CMD && bus_of(e, canbus_joint_of_node(m.node)) != b) {
             e->st.foreign_node++;
         }
         return 0;
@@ -257,8 +313,8 @@ static int handle_frame(vemu_t *e, int b, const canbus_frame_t *f, int64_t now)
 
 int vemu_poll(vemu_t *e, int64_t timeout_us)
 {
-    struct pollfd pfd[CANBUS_MAX_BUSES];
-    int n = e->cfg.n_buses;
+    struct pollfd pfd[CANBUS_MAX_BUSES + 1];
+    int n = e->n_socks;
     int64_t now = mono_us();
     if (e->pending) {
         int64_t left = e->pending_deadline_us - now;
@@ -310,7 +366,7 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
         }
         steps += rc;
     }
-    for (int j = 0; j < CANBUS_N_NODES; j++) {
+    for (int j = 0; j < n_boards(e); j++) {
         vnode_out_t o = {.n = 0};
         vnode_poll(&e->node[j], now, &o);
         send_out(e, j, &o);

@@ -8,6 +8,8 @@
  * emulator never runs ahead and never needs a wall-clock deadline, except the boards' clock
  * watchdog (wd_us), which catches a controller that died and sends no SYNC at all.
  *
+ * With imu_bus, a 13th board (the IMU, node 13) on that bus answers each SYNC with the
+ * orientation, rate and specific force step() wrote into the state.
  * hyq-sim hooks its physics in through step(); valve-emu (tools/can/) has a toy model.
  * Returns: 0 or counts on success, -errno on failure (messages on stderr name the call). */
 #ifndef VALVE_EMU_H
@@ -35,6 +37,7 @@ typedef void (*vemu_log_fn)(void *user, int joint, uint16_t emcy_code, const cha
 typedef struct {
     const char *buses[CANBUS_MAX_BUSES];
     int n_buses;            /* joint j on bus canbus_bus_of_joint(j, n_buses) */
+    const char *imu_bus;    /* NULL, or the IMU board's own bus: it sends state->imu_* */
     int64_t period_us;      /* simulated time per SYNC (1000) */
     vnode_config_t node;    /* watchdog and heartbeat of every board */
     int64_t sync_gather_us; /* how long to wait for the other buses' SYNC (clock time) */

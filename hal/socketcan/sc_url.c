@@ -107,6 +107,14 @@ int sc_url_parse(const char *rest, sc_url_t *out)
             out->boot_ms = (int)v;
         } else if (klen == 7 && strncmp(p, "bitrate", 7) == 0) {
             rc = parse_int(eq + 1, e, 10000, 8000000, &out->bitrate);
+        } else if (klen == 3 && strncmp(p, "imu", 3) == 0) {
+            size_t n = (size_t)(e - eq - 1);
+            if (n == 0 || n >= sizeof out->imu_ifname || out->n_buses == CANBUS_MAX_BUSES) {
+                return bad("bad imu interface (or 8 joint buses already)", rest);
+            }
+            memcpy(out->imu_ifname, eq + 1, n);
+            out->imu_ifname[n] = '\0';
+            rc = 0;
         } else if (klen == 7 && strncmp(p, "wait_us", 7) == 0) {
             rc = parse_int(eq + 1, e, 0, 10000000, &out->wait_us);
         } else {

@@ -18,9 +18,20 @@
 
 enum { SC_STATS_EVERY_CYCLES = 100 };
 
+/* The IMU board's frames: all three make a sample. */
+enum { IMU_QUAT = 1, IMU_GYRO = 2, IMU_ACC = 4, IMU_ALL = 7 };
+
 typedef struct {
     sc_url_t url;
-    can_sock_t bus[CANBUS_MAX_BUSES];
+    int n_socks; /* joint buses, + the IMU bus (last) if imu= */
+    bool imu;
+    uint8_t imu_seen; /* IMU_* of this cycle */
+    int32_t imu_age;
+    bool imu_lost;
+    bool imu_fault_reported;
+    int8_t imu_state;
+    uint8_t imu_status;
+    can_sock_t bus[CANBUS_MAX_BUSES + 1];
     lcm_t *lcm;
     uint8_t sync_counter;
     hyq_state_t state;
@@ -31,16 +42,16 @@ typedef struct {
     int8_t node_state[CANBUS_N_NODES];
     uint8_t status[CANBUS_N_NODES];
     int64_t node_seq_errors[CANBUS_N_NODES];
-    canbus_counters_t decode[CANBUS_MAX_BUSES];
-    int bus_state_reported[CANBUS_MAX_BUSES];
+    canbus_counters_t decode[CANBUS_MAX_BUSES + 1];
+    int bus_state_reported[CANBUS_MAX_BUSES + 1];
     int64_t next_sync_us; /* pace=1: CLOCK_MONOTONIC deadline of the next SYNC */
     int64_t sync_sent_us; /* CLOCK_REALTIME, the clock of the receive stamps */
     int64_t last_rx_us;
     int64_t latency_sum_us;
     int64_t latency_n;
-    uint64_t window_bits[CANBUS_MAX_BUSES];
+    uint64_t window_bits[CANBUS_MAX_BUSES + 1];
     int64_t window_cycles;
-    double load_pct[CANBUS_MAX_BUSES];
+    double load_pct[CANBUS_MAX_BUSES + 1];
     hal_socketcan_info_t info;
 } sc_t;
 
@@ -103,12 +114,53 @@ static void latch_safe(sc_t *sc, int joint, const char *why)
     send_safe_cmds(sc);
     canbus_frame_t f;
     (void)canbus_encode_nmt(CANBUS_NMT_ENTER_PREOP, 0, &f);
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    for (int b = 0; b < sc->n_socks; b++) {
         send_all(sc, b, &f);
     }
     char text[96];
     snprintf(text, sizeof text, "safe state: %s", why);
     sc_event(sc, HYQ_EVENT_T_KIND_SAFE_STATE, joint, 0, text);
+}
+
+static void handle_imu(sc_t *sc, int b, const canbus_msg_t *m, int64_t t_us)
+{
+    if (!sc->imu || b != sc->url.n_buses) {
+        sc->info.foreign++;
+        return;
+    }
+    uint8_t bit = 0;
+    switch (m->kind) {
+    case CANBUS_MSG_HB: sc->imu_state = (int8_t)m->u.hb_state; return;
+    case CANBUS_MSG_EMCY: {
+        char text[96];
+        snprintf(text, sizeof text, "IMU (node 13): EMCY 0x%04x err 0x%02x %s", m->u.emcy.code,
+                 m->u.emcy.err_reg, canbus_node_state_name(m->u.emcy.node_state));
+        sc->imu_state = (int8_t)m->u.emcy.node_state;
+        sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, m->u.emcy.code, text);
+        return;
+    }
+    case CANBUS_MSG_IMU_QUAT: bit = IMU_QUAT; break;
+    case CANBUS_MSG_IMU_GYRO: bit = IMU_GYRO; break;
+    case CANBUS_MSG_IMU_ACC: bit = IMU_ACC; break;
+    default: return;
+    }
+    if (m->u.imu.seq != sc->sync_counter || (sc->imu_seen & bit)) {
+        sc->info.seq_errors++;
+        return;
+    }
+    sc->imu_seen |= bit;
+    const double *v = m->u.imu.v;
+    if (bit == IMU_QUAT) {
+        memcpy(sc->state.imu_quat_wxyz, v, 4 * sizeof v[0]);
+        sc->imu_status = m->u.imu.status;
+        sc->imu_state = (int8_t)(m->u.imu.status & CANBUS_ST_NODE_MASK);
+    } else {
+        memcpy(bit == IMU_GYRO ? sc->state.imu_gyro_rad_s : sc->state.imu_acc_m_s2, v,
+               3 * sizeof v[0]);
+    }
+    if (t_us > sc->last_rx_us) {
+        sc->last_rx_us = t_us;
+    }
 }
 
 static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
@@ -135,6 +187,10 @@ static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
     }
     if (m.kind == CANBUS_MSG_SYNC || m.kind == CANBUS_MSG_NMT || m.kind == CANBUS_MSG_CMD) {
         sc->info.foreign++; /* another master on the bus: count, never obey */
+        return;
+    }
+    if (m.node == CANBUS_IMU_NODE) {
+        handle_imu(sc, b, &m, t_us);
         return;
     }
     int j = canbus_joint_of_node(m.node);
@@ -176,8 +232,8 @@ static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
 /* Receives until pred() holds or the CLOCK_MONOTONIC deadline passes. */
 static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
 {
-    struct pollfd pfd[CANBUS_MAX_BUSES];
-    int n = sc->url.n_buses;
+    struct pollfd pfd[CANBUS_MAX_BUSES + 1];
+    int n = sc->n_socks;
     while (!pred(sc)) {
         int64_t left = deadline_us - mono_us();
         if (left <= 0) {
@@ -227,6 +283,9 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
 
 static bool all_live_seen(const sc_t *sc)
 {
+    if (sc->imu && !sc->imu_lost && sc->imu_seen != IMU_ALL) {
+        return false;
+    }
     for (int j = 0; j < CANBUS_N_NODES; j++) {
         if (!sc->lost[j] && !sc->seen[j]) {
             return false;
@@ -237,6 +296,9 @@ static bool all_live_seen(const sc_t *sc)
 
 static bool all_booted(const sc_t *sc)
 {
+    if (sc->imu && sc->imu_state < 0) {
+        return false;
+    }
     for (int j = 0; j < CANBUS_N_NODES; j++) {
         if (sc->node_state[j] < 0) {
             return false;
@@ -247,6 +309,9 @@ static bool all_booted(const sc_t *sc)
 
 static bool all_operational(const sc_t *sc)
 {
+    if (sc->imu && sc->imu_state != CANBUS_NODE_OPERATIONAL) {
+        return false;
+    }
     for (int j = 0; j < CANBUS_N_NODES; j++) {
         if (sc->node_state[j] != CANBUS_NODE_OPERATIONAL) {
             return false;
@@ -264,6 +329,9 @@ static void name_missing(const sc_t *sc, const char *what, int want)
                     sc->bus[bus_of(sc, j)].ifname);
         }
     }
+    if (sc->imu && (want < 0 ? sc->imu_state < 0 : sc->imu_state != want)) {
+        fprintf(stderr, " node 13 (imu on %s)", sc->url.imu_ifname);
+    }
     fprintf(stderr, "\n");
 }
 
@@ -275,7 +343,7 @@ static void sc_close(void *ctx)
     }
     canbus_frame_t f;
     (void)canbus_encode_nmt(CANBUS_NMT_ENTER_PREOP, 0, &f);
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    for (int b = 0; b < sc->n_socks; b++) {
         if (sc->bus[b].fd >= 0) {
             send_all(sc, b, &f);
         }
@@ -294,7 +362,7 @@ static int sc_open(void **ctx, const char *rest)
     if (sc == NULL) {
         return -ENOMEM;
     }
-    for (int b = 0; b < CANBUS_MAX_BUSES; b++) {
+    for (int b = 0; b <= CANBUS_MAX_BUSES; b++) {
         sc->bus[b].fd = -1;
     }
     int rc = sc_url_parse(rest, &sc->url);
@@ -311,10 +379,19 @@ static int sc_open(void **ctx, const char *rest)
             return -EIO;
         }
     }
-    const can_sock_filter_t filt[] = {
-        {CANBUS_ID_EMCY, 0x780}, {CANBUS_ID_STATE, 0x780}, {CANBUS_ID_HB, 0x780}};
-    for (int b = 0; b < sc->url.n_buses; b++) {
-        rc = can_sock_open(&sc->bus[b], sc->url.ifname[b], filt, 3, true);
+    sc->imu = sc->url.imu_ifname[0] != '\0';
+    sc->n_socks = sc->url.n_buses + (sc->imu ? 1 : 0);
+    sc->imu_state = -1;
+    /* Joint buses: EMCY, STATE, heartbeat; the IMU bus also its gyro and acc frames. */
+    const can_sock_filter_t filt[] = {{CANBUS_ID_EMCY, 0x780},
+                                      {CANBUS_ID_STATE, 0x780},
+                                      {CANBUS_ID_HB, 0x780},
+                                      {CANBUS_ID_IMU_GYRO, 0x7ff},
+                                      {CANBUS_ID_IMU_ACC, 0x7ff}};
+    for (int b = 0; b < sc->n_socks; b++) {
+        bool imu_bus = b == sc->url.n_buses;
+        rc = can_sock_open(&sc->bus[b], imu_bus ? sc->url.imu_ifname : sc->url.ifname[b], filt,
+                           imu_bus ? 5 : 3, true);
         if (rc < 0) {
             sc_close(sc);
             return rc;
@@ -326,7 +403,7 @@ static int sc_open(void **ctx, const char *rest)
     }
     canbus_frame_t f;
     (void)canbus_encode_nmt(CANBUS_NMT_RESET, 0, &f);
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    for (int b = 0; b < sc->n_socks; b++) {
         if ((rc = can_sock_send(&sc->bus[b], &f)) < 0) {
             fprintf(stderr, "hal_socketcan: %s: write(NMT reset): %s\n", sc->bus[b].ifname,
                     strerror(-rc));
@@ -343,7 +420,7 @@ static int sc_open(void **ctx, const char *rest)
         return rc < 0 ? rc : -EHOSTUNREACH;
     }
     (void)canbus_encode_nmt(CANBUS_NMT_START, 0, &f);
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    for (int b = 0; b < sc->n_socks; b++) {
         send_all(sc, b, &f);
     }
     if ((rc = collect(sc, deadline, all_operational)) <= 0) {
@@ -363,7 +440,7 @@ static int sc_open(void **ctx, const char *rest)
 
 static void publish_stats(sc_t *sc)
 {
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    for (int b = 0; b < sc->n_socks; b++) {
         uint64_t bits = sc->bus[b].cnt.rx_bits + sc->bus[b].cnt.tx_bits;
         /* Load at the nominal cycle rate: the figure the real bus sees when paced, and the
          * meaningful one in lockstep, where wall-clock time runs slower. */
@@ -380,8 +457,8 @@ static void publish_stats(sc_t *sc)
     hyq_bus_stats_t m;
     memset(&m, 0, sizeof m);
     m.utime = sc->state.t_us;
-    m.n_buses = (int8_t)sc->url.n_buses;
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    m.n_buses = (int8_t)sc->n_socks;
+    for (int b = 0; b < sc->n_socks; b++) {
         const can_sock_counters_t *c = &sc->bus[b].cnt;
         m.rx_frames[b] = (int64_t)c->rx_frames;
         m.tx_frames[b] = (int64_t)c->tx_frames;
@@ -423,11 +500,12 @@ static int sc_wait(void *ctx, int64_t timeout_us)
     }
     sc->sync_counter++;
     memset(sc->seen, 0, sizeof sc->seen);
+    sc->imu_seen = 0;
     canbus_frame_t f;
     (void)canbus_encode_sync(sc->sync_counter, &f);
     sc->sync_sent_us = can_sock_now_us();
     sc->last_rx_us = 0;
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    for (int b = 0; b < sc->n_socks; b++) {
         int rc = can_sock_send(&sc->bus[b], &f);
         if (rc < 0 && sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN &&
             sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
@@ -449,7 +527,9 @@ static int sc_wait(void *ctx, int64_t timeout_us)
         return rc;
     }
     sc->state.seq++;
-    sc->state.t_us = sc->state.seq * sc->url.period_us;
+    /* The sample answering the k-th SYNC (seq k - 1) ends the k-th period: the emulator's
+     * physics clock, and hyq-sim's. */
+    sc->state.t_us = (sc->state.seq + 1) * sc->url.period_us;
     sc->state.fault_mask = 0;
     int answered = 0;
     bool missed = false;
@@ -489,7 +569,30 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             sc->state.fault_mask |= 1u << j;
         }
     }
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    if (sc->imu) {
+        if (sc->imu_seen == IMU_ALL) {
+            sc->imu_age = 0;
+        } else if (!sc->imu_lost) {
+            missed = true;
+            if (++sc->imu_age >= sc->url.lost_cycles) {
+                sc->imu_lost = true;
+                char text[96];
+                snprintf(text, sizeof text, "IMU (node 13 on %s) lost: no sample for %d cycles",
+                         sc->url.imu_ifname, sc->imu_age);
+                sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, 0, text);
+                latch_safe(sc, -1, text);
+            }
+        }
+        bool bad = sc->imu_state == CANBUS_NODE_FAULT || (sc->imu_status & CANBUS_ST_SENSOR);
+        if (bad && !sc->imu_fault_reported) {
+            sc->imu_fault_reported = true;
+            char text[96];
+            snprintf(text, sizeof text, "IMU (node 13) in fault, status 0x%02x", sc->imu_status);
+            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, sc->imu_status, text);
+            latch_safe(sc, -1, text);
+        }
+    }
+    for (int b = 0; b < sc->n_socks; b++) {
         int st = sc->bus[b].bus_state;
         if (st == CAN_SOCK_BUS_DOWN && sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
             char text[96];
@@ -596,14 +699,14 @@ int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out)
     }
     *out = sc->info;
     memset(&out->decode, 0, sizeof out->decode);
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    for (int b = 0; b < sc->n_socks; b++) {
         out->decode.ok += sc->decode[b].ok;
         out->decode.unknown_id += sc->decode[b].unknown_id;
         out->decode.bad_len += sc->decode[b].bad_len;
         out->decode.bad_value += sc->decode[b].bad_value;
     }
     out->rx_overflow = 0;
-    for (int b = 0; b < sc->url.n_buses; b++) {
+    for (int b = 0; b < sc->n_socks; b++) {
         out->rx_overflow += (int64_t)(sc->bus[b].cnt.rx_overflow + sc->bus[b].cnt.ctrl_overflow);
     }
     out->mean_latency_us =

@@ -18,6 +18,8 @@ clang -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=
 printf '\x00\x81\x01\x08\x10\x27\x00\x00\x00\x00\x02\x05' >"$out/corpus/state"
 printf '\x00\x01\x02\x03\x05\x10\x00' >"$out/corpus/cmd"
 printf '\x00\x00\x00\x02\x01\x00' >"$out/corpus/nmt"
+printf '\x00\x8d\x01\x08\x00\x10\x00\x00\x00\x00\x02\x05' >"$out/corpus/imu_quat"
+printf '\x00\x8d\x03\x07\x10\x00\x00\x00\x51\x03\x05' >"$out/corpus/imu_acc"
 printf '\x01(1700000000.000001) vcan0 181#1027000000000205' >"$out/corpus/log"
 start=$(date +%s.%N)
 "$bin" -runs="$runs" -max_len=128 -print_final_stats=1 "$out/corpus" >"$out/fuzz.log" 2>&1 || {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# HIL on vcan: the SocketCAN HAL backend against valve-emu, 4 buses, HIL_CYCLES (3000)
-# cycles in lockstep: no missed cycle, no timeout, PD holds the stand pose, bus statistics
+# HIL on vcan: the SocketCAN HAL backend against valve-emu, 4 joint buses and the IMU board
+# on a fifth, HIL_CYCLES (3000) cycles in lockstep: no missed cycle, no timeout, PD holds the stand pose, bus statistics
 # arrive on LCM; a NaN command (cycle 1500) is refused and the bus carries SAFE instead; the
 # candump log decodes with the DBC (cantools) to the same values as the C codec.
 set -u
@@ -22,14 +22,20 @@ expect "PD holds the stand pose within 0.05 rad" \
 expect "bus statistics on LCM (10 per 1000 cycles)" '(( $(hal_val lcm_stats) >= n / 100 - 2 ))'
 expect "measured load <= worst-case budget 72.7 %" \
   'awk -v l="$(hal_val max_load_pct)" "BEGIN {exit !(l > 30 && l <= 72.7)}"'
+expect "IMU sample arrives: roll 0.05 sin(1.3 t), its rate, gravity in the trunk frame" \
+  'awk -v t="$(hal_val t_s)" -v r="$(hal_val imu_roll_rad)" -v g="$(hal_val imu_gyro_x)" \
+       -v ay="$(hal_val imu_acc_y)" -v az="$(hal_val imu_acc_z)" "BEGIN {
+     rr = 0.05 * sin(1.3 * t); e1 = r - rr; e2 = g - 0.065 * cos(1.3 * t); e3 = ay - 9.81 * sin(rr)
+     exit !(t > 2.9 && e1 * e1 < 4e-8 && e2 * e2 < 1e-6 && e3 * e3 < 1e-4 && az > 9.7 && az < 9.82)}"'
 expect "emulator stepped $n cycles, none partial, no watchdog trip" \
   'grep -q "cycles $n partial 0 .* wd_trips 0" "$dir/emu.out"'
 # The log, decoded by the C codec and by the DBC.
 "$BIN/hyq-canmon" --dump -e 0 -l "$dir/bus.log" >"$dir/canmon.dump"
 tail -n1 "$dir/canmon.dump"
-expect "SYNC on 4 buses every cycle" \
-  '(( $(grep -c " SYNC " "$dir/canmon.dump") == 4 * n ))'
+expect "SYNC on 5 buses every cycle" \
+  '(( $(grep -c " SYNC " "$dir/canmon.dump") == 5 * n ))'
 expect "12 state frames per cycle" '(( $(grep -c " STATE " "$dir/canmon.dump") == 12 * n ))'
+expect "3 IMU frames per cycle" '(( $(grep -c " IMU_" "$dir/canmon.dump") == 3 * n ))'
 expect "nothing dropped" 'grep -q "dropped: unknown 0 bad_len 0 bad_value 0" "$dir/canmon.dump"'
 # the refused NaN cycle: its 12 commands SAFE, and 12 more from hal_close; the rest torque
 expect "the NaN cycle went out as 12 SAFE commands (+12 at close)" \

@@ -13,7 +13,9 @@ import sys
 
 import cantools
 
-TOL = {"q": 1e-4, "qd": 1e-3, "tau": 1e-2, "tau_ff": 1e-2}
+TOL = {"q": 1e-4, "qd": 1e-3, "tau": 1e-2, "tau_ff": 1e-2, "imu_qx": 1e-5, "imu_qy": 1e-5,
+       "imu_qz": 1e-5, "imu_wx": 1e-3, "imu_wy": 1e-3, "imu_wz": 1e-3, "imu_ax": 1e-2,
+       "imu_ay": 1e-2, "imu_az": 1e-2}
 
 
 def main():
@@ -66,6 +68,9 @@ def main():
             "HB": [("hb_node_state", "state")],
             "EMCY": [("emcy_code", "code"), ("emcy_node_state", "state"), ("emcy_detail", "detail")],
             "NMT": [("nmt_cmd", "cmd"), ("nmt_node", "node")],
+            "IMU_QUAT": [("imu_qx", "v1"), ("imu_qy", "v2"), ("imu_qz", "v3"), ("seq", "seq")],
+            "IMU_GYRO": [("imu_wx", "v0"), ("imu_wy", "v1"), ("imu_wz", "v2"), ("seq", "seq")],
+            "IMU_ACC": [("imu_ax", "v0"), ("imu_ay", "v1"), ("imu_az", "v2"), ("seq", "seq")],
         }[kind]
         for sig, key in pairs:
             cv = float(int(kv[key], 16)) if kv[key].startswith("0x") else float(kv[key])

@@ -35,6 +35,19 @@ static void check_round_trip(const canbus_frame_t *f, const canbus_msg_t *m)
         rc = canbus_encode_cmd(m->node, &m->u.cmd, &g);
         break;
     case CANBUS_MSG_HB: rc = canbus_encode_hb(m->node, m->u.hb_state, &g); break;
+    case CANBUS_MSG_IMU_QUAT: {
+        const double *q = m->u.imu.v;
+        double n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+        if (!(q[0] >= 0.0) || fabs(n2 - 1.0) > 1e-9) {
+            abort();
+        }
+        rc = canbus_encode_imu_quat(q, m->u.imu.status, m->u.imu.seq, &g);
+        break;
+    }
+    case CANBUS_MSG_IMU_GYRO:
+    case CANBUS_MSG_IMU_ACC:
+        rc = canbus_encode_imu_vec(m->kind, m->u.imu.v, m->u.imu.seq, &g);
+        break;
     }
     if (rc != 0 || g.id != f->id || g.len != f->len || memcmp(g.data, f->data, f->len) != 0) {
         abort();

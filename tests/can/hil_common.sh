@@ -12,7 +12,7 @@ hil_run() { # scenario -> sets $dir; returns the guest's status (77: skip)
     [[ -x $BIN/$b ]] || { echo "FAIL: $BIN/$b not built"; return 1; }
   done
   local rc=0
-  tools/can/uml-run.sh -n 4 -t 240 -o "$dir/guest.out" -- \
+  tools/can/uml-run.sh -n 5 -t 240 -o "$dir/guest.out" -- \
     bash tests/can/hil_scenario.sh "$name" "$dir" || rc=$?
   (( rc == 77 )) && { cat "$dir/guest.out" 2>/dev/null; return 77; }
   cat "$dir/guest.out"

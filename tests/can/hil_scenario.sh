@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Guest side of the HIL checks: runs one scenario on vcan0..3 (inside User-mode Linux or on a
+# Guest side of the HIL checks: runs one scenario on vcan0..3 (+ vcan4: IMU, lockstep only) (inside User-mode Linux or on a
 # kernel with vcan; tools/can/uml-run.sh provides the interfaces). Writes into OUTDIR:
-#   bus.log   candump -L of all four buses     emu.out  valve-emu stdout+stderr
+#   bus.log   candump -L of all buses     emu.out  valve-emu stdout+stderr
 #   hal.out   hyq-canhal stdout+stderr         the check scripts grade these on the host.
 #   hil_scenario.sh lockstep|watchdog|lostnode|flood OUTDIR
 set -u
@@ -9,6 +9,11 @@ name=$1 outdir=$2
 BIN=${BIN:-${O:-build}/bin}
 buses=vcan0,vcan1,vcan2,vcan3
 url="socketcan://$buses?pace=0"
+imu=()
+if [[ $name == lockstep ]]; then # the IMU board on its own bus, vcan4
+  url="socketcan://$buses?pace=0&imu=vcan4"
+  imu=(--imu vcan4)
+fi
 mkdir -p "$outdir"
 rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
 
@@ -17,12 +22,12 @@ for b in "$BIN/valve-emu" "$BIN/hyq-canhal" "$(command -v candump)"; do
 done
 
 start_emu() { # extra valve-emu options
-  "$BIN/valve-emu" --idle-exit-ms 1500 "$@" "$buses" >"$outdir/emu.out" 2>&1 &
+  "$BIN/valve-emu" --idle-exit-ms 1500 "${imu[@]}" "$@" "$buses" >"$outdir/emu.out" 2>&1 &
   emu_pid=$!
 }
 start_candump() { # a large receive buffer: UML stalls when the host is busy
   echo 16777216 >/proc/sys/net/core/rmem_max 2>/dev/null
-  candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 >"$outdir/bus.log" 2>"$outdir/candump.err" &
+  candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4 >"$outdir/bus.log" 2>"$outdir/candump.err" &
   dump_pid=$!
 }
 finish() { # waits for the emulator (idle exit), stops candump

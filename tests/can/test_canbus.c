@@ -171,6 +171,54 @@ static void test_other_frames(void **s)
     assert_int_equal(m.u.emcy.detail, 0x01020304u);
 }
 
+static void test_imu_frames(void **s)
+{
+    (void)s;
+    canbus_frame_t f;
+    canbus_msg_t m;
+    /* 0.3 rad about x, given with w < 0 and not unit: normalised, sign flipped to w >= 0 */
+    double q[4] = {-2.0 * cos(0.15), -2.0 * sin(0.15), 0.0, 0.0};
+    assert_int_equal(canbus_encode_imu_quat(q, CANBUS_NODE_OPERATIONAL, 77, &f), 0);
+    assert_int_equal(f.id, 0x18du);
+    assert_int_equal(f.len, 8);
+    assert_int_equal(canbus_decode(&f, &m), 0);
+    assert_int_equal(m.kind, CANBUS_MSG_IMU_QUAT);
+    assert_int_equal(m.node, CANBUS_IMU_NODE);
+    assert_int_equal(m.u.imu.seq, 77);
+    assert_true(fabs(m.u.imu.v[0] - cos(0.15)) < 1e-4);
+    assert_true(fabs(m.u.imu.v[1] - sin(0.15)) < 0.5 / 32768.0 + 1e-12);
+    assert_true(fabs(2.0 * atan2(m.u.imu.v[1], m.u.imu.v[0]) - 0.3) < 1e-4);
+    /* 180 deg about a diagonal: w = 0, rounding must not leave x^2 + y^2 + z^2 > 1 */
+    double half[4] = {0.0, 1.0 / sqrt(3.0), 1.0 / sqrt(3.0), 1.0 / sqrt(3.0)};
+    assert_int_equal(canbus_encode_imu_quat(half, 2, 0, &f), 0);
+    assert_int_equal(canbus_decode(&f, &m), 0);
+    assert_true(m.u.imu.v[0] >= 0.0 && m.u.imu.v[0] < 0.01);
+    double bad[4] = {1.0, NAN, 0.0, 0.0}, zero[4] = {0.0, 0.0, 0.0, 0.0};
+    assert_int_equal(canbus_encode_imu_quat(bad, 2, 0, &f), -EDOM);
+    assert_int_equal(canbus_encode_imu_quat(zero, 2, 0, &f), -EDOM);
+    assert_int_equal(canbus_encode_imu_quat(q, 0x80, 0, &f), -EINVAL);
+    const double acc[3] = {0.5, -1.25, 9.81}, gyro[3] = {40.0, -0.001, 0.0123};
+    assert_int_equal(canbus_encode_imu_vec(CANBUS_MSG_IMU_ACC, acc, 9, &f), 0);
+    assert_int_equal(f.id, 0x38du);
+    assert_int_equal(canbus_decode(&f, &m), 0);
+    assert_int_equal(m.kind, CANBUS_MSG_IMU_ACC);
+    assert_true(fabs(m.u.imu.v[2] - 9.81) < 0.005 + 1e-12 && fabs(m.u.imu.v[1] + 1.25) < 1e-9);
+    assert_int_equal(canbus_encode_imu_vec(CANBUS_MSG_IMU_GYRO, gyro, 9, &f), CANBUS_SATURATED);
+    assert_int_equal(canbus_decode(&f, &m), 0);
+    assert_true(fabs(m.u.imu.v[0] - 32.767) < 1e-9);
+    assert_true(fabs(m.u.imu.v[2] - 0.012) < 0.0005 + 1e-12);
+    const double nan3[3] = {0.0, INFINITY, 0.0};
+    assert_int_equal(canbus_encode_imu_vec(CANBUS_MSG_IMU_GYRO, nan3, 9, &f), -EDOM);
+    assert_int_equal(canbus_encode_imu_vec(CANBUS_MSG_STATE, acc, 9, &f), -EINVAL);
+    /* the IMU board has NMT, heartbeat and EMCY like a joint board */
+    assert_int_equal(canbus_encode_hb(CANBUS_IMU_NODE, CANBUS_NODE_PREOP, &f), 0);
+    assert_int_equal(canbus_decode(&f, &m), 0);
+    assert_int_equal(m.kind, CANBUS_MSG_HB);
+    assert_int_equal(canbus_encode_nmt(CANBUS_NMT_START, CANBUS_IMU_NODE, &f), 0);
+    canbus_cmd_t c = {.mode = CANBUS_MODE_TORQUE, .seq6 = 0, .tau_ff_nm = 1.0};
+    assert_int_equal(canbus_encode_cmd(CANBUS_IMU_NODE, &c, &f), -EINVAL);
+}
+
 static int decode_raw(uint32_t id, uint8_t flags, uint8_t len, const char *hex)
 {
     canbus_frame_t f = {.id = id, .len = len, .flags = flags, .data = {0}};
@@ -198,9 +246,16 @@ static void test_malformed_counted(void **s)
         {0x000, 0, 1, "01", -EMSGSIZE},             /* NMT without node */
         {0x701, 0, 2, "0200", -EMSGSIZE},
         {0x081, 0, 4, "50820802", -EMSGSIZE},
-        {0x18d, 0, 8, "0000000000000000", -ENOENT}, /* node 13 */
-        {0x200, 0, 3, "010000", -ENOENT},           /* node 0 */
-        {0x301, 0, 8, "0000000000000000", -ENOENT}, /* unused function code */
+        {0x18e, 0, 8, "0000000000000000", -ENOENT},   /* node 14 */
+        {0x20d, 0, 3, "010000", -ENOENT},             /* a command to the IMU board */
+        {0x281, 0, 7, "00000000000000", -ENOENT},     /* gyro id of a joint board */
+        {0x28d, 0, 8, "0000000000000000", -EMSGSIZE}, /* IMU gyro, long */
+        {0x18d, 0, 8, "0080000000000000", -ERANGE},   /* IMU quat x raw -32768 */
+        {0x18d, 0, 8, "ff7fff7f00000000", -ERANGE},   /* x^2 + y^2 > 1 */
+        {0x18d, 0, 8, "0000000000008000", -ERANGE},   /* IMU status reserved bits */
+        {0x38d, 0, 7, "00000000000000", 0},           /* IMU acc, zeros */
+        {0x200, 0, 3, "010000", -ENOENT},             /* node 0 */
+        {0x301, 0, 8, "0000000000000000", -ENOENT},   /* unused function code */
         {0x7ff, 0, 8, "0000000000000000", -ENOENT},
         {0x181, CANBUS_F_EXT, 8, "0000000000000000", -EINVAL}, /* 29-bit id */
         {0x181, CANBUS_F_RTR, 8, "0000000000000000", -EINVAL}, /* remote request */
@@ -214,7 +269,7 @@ static void test_malformed_counted(void **s)
         {0x201, 0, 3, "01983a", 0},                            /* tau 15000 raw: the limit */
         {0x701, 0, 1, "04", -ERANGE},                          /* heartbeat state 4 */
         {0x000, 0, 2, "0200", -ERANGE},                        /* NMT stop: not in this protocol */
-        {0x000, 0, 2, "010d", -ERANGE},                        /* NMT to node 13 */
+        {0x000, 0, 2, "010e", -ERANGE},                        /* NMT to node 14 */
         {0x081, 0, 8, "5082080400000000", -ERANGE},            /* EMCY node state 4 */
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
@@ -224,10 +279,10 @@ static void test_malformed_counted(void **s)
         }
         canbus_count(&c, rc);
     }
-    assert_int_equal(c.ok, 2);
-    assert_int_equal(c.bad_len, 6);
-    assert_int_equal(c.unknown_id, 6);
-    assert_int_equal(c.bad_value, 11);
+    assert_int_equal(c.ok, 3);
+    assert_int_equal(c.bad_len, 7);
+    assert_int_equal(c.unknown_id, 8);
+    assert_int_equal(c.bad_value, 14);
 }
 
 static void test_frame_bits(void **s)
@@ -303,6 +358,19 @@ static void test_bus_budget(void **s)
         assert_true(fabs(load - 72.695) < 1e-9);
         assert_true(load <= 80.0);
     }
+    /* the IMU board alone on its bus: SYNC 65 + quat 135 + gyro 125 + acc 125 + hb 0.65 */
+    canbus_frame_t f;
+    double q1[4] = {1, 0, 0, 0}, v3[3] = {0, 0, 0};
+    double imu_bits = canbus_frame_bits_worst(CANBUS_LEN_SYNC) + 65.0 * 1e-3 / 0.1;
+    assert_int_equal(canbus_encode_imu_quat(q1, 2, 0, &f), 0);
+    imu_bits += canbus_frame_bits_worst(f.len);
+    assert_int_equal(canbus_encode_imu_vec(CANBUS_MSG_IMU_GYRO, v3, 0, &f), 0);
+    imu_bits += canbus_frame_bits_worst(f.len);
+    assert_int_equal(canbus_encode_imu_vec(CANBUS_MSG_IMU_ACC, v3, 0, &f), 0);
+    imu_bits += canbus_frame_bits_worst(f.len);
+    assert_true(fabs(imu_bits - 450.65) < 1e-9); /* 45.1 % of 1 Mbit/s */
+    /* ... and on a leg bus it would not fit: 72.7 + 38.5 > 80 */
+    assert_true(bus_load_pct(4, 0, 1e-3, 0.1, 1e6) + (imu_bits - 65.0) / 10.0 > 80.0);
     /* why not fewer: one bus would need 270 %, two 136 % */
     assert_true(bus_load_pct(1, 0, 1e-3, 0.1, 1e6) > 250.0);
     assert_true(bus_load_pct(2, 0, 1e-3, 0.1, 1e6) > 100.0);
@@ -358,6 +426,7 @@ int main(void)
         cmocka_unit_test(test_cmd_saturation_and_refusal),
         cmocka_unit_test(test_state_round_trip_and_saturation),
         cmocka_unit_test(test_other_frames),
+        cmocka_unit_test(test_imu_frames),
         cmocka_unit_test(test_malformed_counted),
         cmocka_unit_test(test_frame_bits),
         cmocka_unit_test(test_bus_budget),

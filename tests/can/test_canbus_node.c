@@ -224,6 +224,10 @@ static void test_url(void **st)
     assert_int_equal(u.period_us, 2000);
     assert_int_equal(u.wait_us, 50000);
     assert_string_equal(u.lcm_url, "udpm://1.2.3.4:5?ttl=1&x=y"); /* lcm= takes the rest */
+    assert_int_equal(sc_url_parse("can0,can1,can2,can3?imu=can4&lcm=none", &u), 0);
+    assert_string_equal(u.imu_ifname, "can4");
+    assert_int_equal(u.n_buses, 4);
+    assert_int_equal(sc_url_parse("a,b,c,d,e,f,g,h?imu=i", &u), -EINVAL); /* 9 sockets */
     assert_int_equal(sc_url_parse("vcan0?lcm=none", &u), 0);
     assert_string_equal(u.lcm_url, "");
     const char *bad[] = {"",

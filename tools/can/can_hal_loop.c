@@ -175,7 +175,8 @@ int main(int argc, char **argv)
            "bad_len=%llu "
            "bad_value=%llu lat_mean_us=%.0f lat_max_us=%lld wall_per_cycle_us=%.0f "
            "safe=%d lost_mask=0x%03x fault_mask=0x%03x q_err_max_rad=%.4f lcm_events=%ld "
-           "lcm_safe_events=%ld lcm_stats=%ld max_load_pct=%.1f\n",
+           "lcm_safe_events=%ld lcm_stats=%ld max_load_pct=%.1f t_s=%.3f imu_roll_rad=%.5f "
+           "imu_gyro_x=%.4f imu_acc_y=%.3f imu_acc_z=%.3f\n",
            (long long)info.cycles, (long long)info.missed_cycles, timeouts, errors, refused,
            (long long)info.cmd_refused, (long long)info.cmd_saturated, (long long)info.rx_overflow,
            (long long)info.seq_errors, (long long)info.foreign, (unsigned long long)info.decode.ok,
@@ -183,6 +184,8 @@ int main(int argc, char **argv)
            (unsigned long long)info.decode.bad_value, info.mean_latency_us,
            (long long)info.max_latency_us, wall_us / (double)cycles, info.safe_latched ? 1 : 0,
            info.lost_mask, st.fault_mask, q_err, seen.events, seen.safe_events, seen.stats,
-           seen.max_load_pct);
+           seen.max_load_pct, (double)st.t_us * 1e-6,
+           2.0 * atan2(st.imu_quat_wxyz[1], st.imu_quat_wxyz[0]), st.imu_gyro_rad_s[0],
+           st.imu_acc_m_s2[1], st.imu_acc_m_s2[2]);
     return errors ? 1 : 0;
 }

@@ -20,8 +20,10 @@
 typedef struct {
     bool have[CANBUS_N_NODES];
     canbus_state_t st[CANBUS_N_NODES];
-    int node_state[CANBUS_N_NODES];
-    uint16_t last_emcy[CANBUS_N_NODES];
+    int node_state[CANBUS_N_NODES + 1]; /* + the IMU board */
+    uint16_t last_emcy[CANBUS_N_NODES + 1];
+    bool have_imu;
+    canbus_imu_t imu[3]; /* quat, gyro, acc */
     canbus_cmd_t cmd[CANBUS_N_NODES];
     uint64_t kinds[6];
     uint64_t error_frames;
@@ -57,6 +59,14 @@ static void print_table(const mon_t *m, double t_s)
                m->cmd[j].mode == CANBUS_MODE_TORQUE ? "torque" : "safe", m->cmd[j].tau_ff_nm,
                m->last_emcy[j]);
     }
+    if (m->have_imu) {
+        printf(
+            "  imu       13 %-11s quat_wxyz %.4f %.4f %.4f %.4f gyro %.3f %.3f %.3f acc %.2f %.2f "
+            "%.2f emcy 0x%04x\n",
+            canbus_node_state_name(m->node_state[CANBUS_N_NODES]), m->imu[0].v[0], m->imu[0].v[1],
+            m->imu[0].v[2], m->imu[0].v[3], m->imu[1].v[0], m->imu[1].v[1], m->imu[1].v[2],
+            m->imu[2].v[0], m->imu[2].v[1], m->imu[2].v[2], m->last_emcy[CANBUS_N_NODES]);
+    }
     fflush(stdout);
 }
 
@@ -79,7 +89,7 @@ static void handle(mon_t *m, const canbus_frame_t *f, const char *ifname, double
         }
         return;
     }
-    m->kinds[msg.kind]++;
+    m->kinds[msg.kind < 6 ? msg.kind : CANBUS_MSG_STATE]++; /* IMU frames count as states */
     int j = msg.node - 1;
     switch (msg.kind) {
     case CANBUS_MSG_SYNC:
@@ -120,6 +130,23 @@ static void handle(mon_t *m, const canbus_frame_t *f, const char *ifname, double
             printf("%.6f %s HB node=%u state=%u\n", t_s, ifname, msg.node, msg.u.hb_state);
         }
         break;
+    case CANBUS_MSG_IMU_QUAT:
+    case CANBUS_MSG_IMU_GYRO:
+    case CANBUS_MSG_IMU_ACC: {
+        int k = msg.kind == CANBUS_MSG_IMU_QUAT ? 0 : msg.kind == CANBUS_MSG_IMU_GYRO ? 1 : 2;
+        m->have_imu = true;
+        m->imu[k] = msg.u.imu;
+        if (k == 0) {
+            m->node_state[CANBUS_N_NODES] = msg.u.imu.status & CANBUS_ST_NODE_MASK;
+        }
+        if (m->dump) {
+            static const char *const names[] = {"IMU_QUAT", "IMU_GYRO", "IMU_ACC"};
+            printf("%.6f %s %s node=13 v0=%.5f v1=%.5f v2=%.5f v3=%.5f status=%u seq=%u\n", t_s,
+                   ifname, names[k], msg.u.imu.v[0], msg.u.imu.v[1], msg.u.imu.v[2], msg.u.imu.v[3],
+                   msg.u.imu.status, msg.u.imu.seq);
+        }
+        break;
+    }
     case CANBUS_MSG_EMCY:
         m->last_emcy[j] = msg.u.emcy.code;
         m->node_state[j] = msg.u.emcy.node_state;

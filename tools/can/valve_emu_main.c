@@ -9,10 +9,14 @@
  *     --mute J@C      joint J's board goes silent at cycle C (fault injection; repeatable)
  *     --cycles N      exit after N cycles
  *     --idle-exit-ms N  exit after N ms without a SYNC once cycles ran (default 0: never)
+ *     --imu IF        the IMU board (node 13) on its own bus IF
  *     --quiet
  * Model per joint: J qdd = tau - b qd (J 0.2 kg m^2, b 2 N m s/rad), the valve's safe state
- * is damping (tau = -20 qd), hard stops at the URDF range. Prints the counters at exit. */
+ * is damping (tau = -20 qd), hard stops at the URDF range. IMU: the trunk rolls as
+ * 0.05 sin(1.3 t) rad (t simulated), so that a check can verify what arrives. Prints the
+ * counters at exit. */
 #include <errno.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -58,6 +62,17 @@ static int toy_step(void *user, const hyq_cmd_t *cmd, hyq_state_t *st)
         st->qd_rad_s[j] = m->qd_rad_s[j];
         st->tau_nm[j] = tau;
     }
+    /* IMU of a trunk rolling 0.05 sin(1.3 t): orientation, rate, gravity in the trunk frame */
+    double t_s = (double)st->t_us * 1e-6, w_rad_s = 1.3;
+    double roll = 0.05 * sin(w_rad_s * t_s);
+    st->imu_quat_wxyz[0] = cos(roll / 2.0);
+    st->imu_quat_wxyz[1] = sin(roll / 2.0);
+    st->imu_quat_wxyz[2] = st->imu_quat_wxyz[3] = 0.0;
+    st->imu_gyro_rad_s[0] = 0.05 * w_rad_s * cos(w_rad_s * t_s);
+    st->imu_gyro_rad_s[1] = st->imu_gyro_rad_s[2] = 0.0;
+    st->imu_acc_m_s2[0] = 0.0;
+    st->imu_acc_m_s2[1] = 9.81 * sin(roll);
+    st->imu_acc_m_s2[2] = 9.81 * cos(roll);
     m->cycles++;
     return (m->max_cycles > 0 && m->cycles >= m->max_cycles) ? 1 : 0;
 }
@@ -79,8 +94,9 @@ static int64_t mono_ms(void)
 
 static int usage(void)
 {
-    fprintf(stderr, "usage: valve-emu [--wd-cycles N] [--wd-ms N] [--hb-ms N] [--mute J@CYCLE]"
-                    " [--gather-ms N] [--cycles N] [--idle-exit-ms N] [--quiet] IF[,IF...]\n");
+    fprintf(stderr,
+            "usage: valve-emu [--wd-cycles N] [--wd-ms N] [--hb-ms N] [--mute J@CYCLE]"
+            " [--gather-ms N] [--imu IF] [--cycles N] [--idle-exit-ms N] [--quiet] IF[,IF...]\n");
     return 2;
 }
 
@@ -127,6 +143,9 @@ int main(int argc, char **argv)
             i++;
         } else if (strcmp(a, "--hb-ms") == 0 && parse_long(next, 0, 100000, &v) == 0) {
             cfg.node.hb_us = v * 1000;
+            i++;
+        } else if (strcmp(a, "--imu") == 0) {
+            cfg.imu_bus = next;
             i++;
         } else if (strcmp(a, "--gather-ms") == 0 && parse_long(next, 1, 100000, &v) == 0) {
             cfg.sync_gather_us = v * 1000;
@@ -178,8 +197,9 @@ int main(int argc, char **argv)
         return 1;
     }
     if (!quiet) {
-        fprintf(stderr, "valve-emu: 12 boards on %d bus(es), watchdog %u cycles / %lld ms\n",
-                cfg.n_buses, cfg.node.wd_cycles, (long long)(cfg.node.wd_us / 1000));
+        fprintf(stderr, "valve-emu: 12 boards on %d bus(es)%s%s, watchdog %u cycles / %lld ms\n",
+                cfg.n_buses, cfg.imu_bus ? ", IMU on " : "", cfg.imu_bus ? cfg.imu_bus : "",
+                cfg.node.wd_cycles, (long long)(cfg.node.wd_us / 1000));
     }
     int64_t last_sync_ms = mono_ms();
     int status = 0;
@@ -220,7 +240,7 @@ int main(int argc, char **argv)
            (unsigned long long)s.cmds_stale, (unsigned long long)s.cmds_refused,
            (unsigned long long)s.wd_trips);
     printf("valve-emu: node states");
-    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+    for (int j = 0; j < HYQ_N_JOINTS + (cfg.imu_bus ? 1 : 0); j++) {
         printf(" %s", canbus_node_state_name(vemu_node_state(e, j)));
     }
     printf("\n");
