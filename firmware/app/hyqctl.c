@@ -36,7 +36,7 @@ enum {
     PERIOD_US = 1000,   /* control period: 1 kHz */
     RT_PRIORITY = 80,   /* SCHED_FIFO priority when permitted (below the kernel's IRQ threads) */
     LCM_DRAIN_MAX = 32, /* own-LCM messages handled per period, so a flood cannot stall the loop */
-    ENC_BUF = 2048,     /* encoded status (about 860 B) and event (about 150 B) messages */
+    ENC_BUF = 2048, /* encoded messages: status 612 B, state 396 B, command 524 B, event 154 B */
 };
 
 /* Set by the signal handler, read by the loop: the signal number, 0 while running. */
@@ -162,8 +162,9 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         case 'n': o->no_rt = 1; break;
         case 'h': usage(stdout); exit(0);
         case 'd':
-            if (parse_double(optarg, &o->duration_s) != 0 || o->duration_s <= 0.0) {
-                fprintf(stderr, "hyqctl: --duration '%s': expected seconds > 0\n", optarg);
+            if (parse_double(optarg, &o->duration_s) != 0 || o->duration_s <= 0.0 ||
+                o->duration_s > 1e9) {
+                fprintf(stderr, "hyqctl: --duration '%s': expected seconds in (0, 1e9]\n", optarg);
                 return -1;
             }
             break;
