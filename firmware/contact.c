@@ -107,8 +107,6 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
             s->td_count[i] = s->impact_count[i] = 0;
             continue;
         }
-        double beta = atan2(fz, fx);
-        out->beta_rad[i] = beta;
 
         int td_win = a > c->td_alpha_min_rad && a < c->td_alpha_max_rad;
         out->td_window[i] = td_win;
@@ -123,10 +121,13 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
         int imp_win =
             a > c->impact_alpha_min_rad && s->swing_time_s[i] >= c->liftoff_blank_s - 1e-9;
         out->impact_window[i] = imp_win;
-        double fxz2 = fx * fx + fz * fz;
-        int frontal = beta > c->beta_hi_rad || beta < c->beta_lo_rad;
-        int hit = imp_win && !s->impact_latched[i] &&
-                  fxz2 > c->impact_force_n * c->impact_force_n && frontal;
+        int hit = 0;
+        if (imp_win && !s->impact_latched[i] &&
+            fx * fx + fz * fz > c->impact_force_n * c->impact_force_n) {
+            double beta = atan2(fz, fx); /* only here: atan2 is most of this module's cost */
+            out->beta_rad[i] = beta;
+            hit = beta > c->beta_hi_rad || beta < c->beta_lo_rad;
+        }
         s->impact_count[i] = hit ? s->impact_count[i] + 1 : 0;
         if (s->impact_count[i] >= c->impact_min_samples) {
             out->impact[i] = 1;

@@ -50,7 +50,8 @@ typedef struct {
 typedef struct {
     int touchdown[HYQ_N_LEGS];     /* touchdown confirmed this tick (feed cpg_in_t.touchdown) */
     int impact[HYQ_N_LEGS];        /* frontal impact confirmed this tick (reflex trigger)     */
-    double beta_rad[HYQ_N_LEGS];   /* atan2(Fz, Fx) of this sample (0 if invalid)          */
+    double beta_rad[HYQ_N_LEGS];   /* atan2(Fz, Fx), computed only in the reflex area with  */
+                                   /* |F_xz| over impact_force_n (else 0)                  */
     int td_window[HYQ_N_LEGS];     /* leg is in the touchdown area now                     */
     int impact_window[HYQ_N_LEGS]; /* leg is in the reflex area now (after blanking)     */
 } contact_out_t;

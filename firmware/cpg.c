@@ -196,10 +196,39 @@ static void shaped_v(double u, double v, double du, double dv, double sl, double
     *dzn = dv + m * (dsv - 1.0) * dv + (sl * dwu * du + dsl * wu) * (sv - v);
 }
 
+/* atan2 in (-pi, pi] without libm (a libm atan2 cost 64 ns here, a third of the tick):
+ * octant reduction, then atan(t) = pi/6 + atan((sqrt3 t - 1) / (sqrt3 + t)) above
+ * tan(pi/12), then the odd series to t^11 on |t| <= tan(pi/12) = 0.268 (next term
+ * t^13 / 13 < 3e-9 rad). Exact at 0, +-pi/2 and pi, so the contact areas' limits are. */
+static double cpg_atan2(double y, double x)
+{
+    double ax = fabs(x), ay = fabs(y);
+    if (ax == 0.0 && ay == 0.0) {
+        return 0.0;
+    }
+    int swap = ay > ax;
+    double t = swap ? ax / ay : ay / ax, base = 0.0;
+    if (t > 0.26794919243112270) { /* 2 - sqrt(3) */
+        t = (1.7320508075688772 * t - 1.0) / (1.7320508075688772 + t);
+        base = CPG_PI / 6.0;
+    }
+    double t2 = t * t;
+    double a =
+        base +
+        t * (1.0 + t2 * (-1.0 / 3 + t2 * (1.0 / 5 + t2 * (-1.0 / 7 + t2 * (1.0 / 9 - t2 / 11)))));
+    if (swap) {
+        a = CPG_PI / 2.0 - a;
+    }
+    if (x < 0.0) {
+        a = CPG_PI - a;
+    }
+    return y < 0.0 ? -a : a;
+}
+
 /* Clockwise phase distance of the normalised state to the apex, in [0, 2 pi). */
 static double apex_dist(double u, double v)
 {
-    double d = atan2(v, u) - CPG_PI / 2.0;
+    double d = cpg_atan2(v, u) - CPG_PI / 2.0;
     return d < 0.0 ? d + 2.0 * CPG_PI : d;
 }
 
@@ -209,7 +238,7 @@ static void set_leg_out(cpg_leg_out_t *o, double x, double z, double xd, double 
     o->z_m = z;
     o->xd_m_s = xd;
     o->zd_m_s = zd;
-    o->alpha_rad = atan2(z, x);
+    o->alpha_rad = cpg_atan2(z, x);
     o->swing = swing;
 }
 
@@ -235,7 +264,7 @@ int cpg_set_phases(cpg_t *s, const double phase_rad[HYQ_N_LEGS])
         double u = cos(phase_rad[i]), v = sin(phase_rad[i]);
         s->u[i] = u;
         s->v[i] = v;
-        s->swing[i] = atan2(v, u) > 0.0; /* (0, pi]: pi (lift-off) swings, 0 (touchdown) not */
+        s->swing[i] = cpg_atan2(v, u) > 0.0; /* (0, pi]: pi (lift-off) swings, 0 (touchdown) not */
         s->blend_dx_m[i] = s->blend_dz_m[i] = s->blend_d0_rad[i] = 0.0;
         s->zo_prev_m[i] = s->hs_m * v;
         if (s->swing[i]) {

@@ -45,11 +45,12 @@
  *
  * alpha: angle of the foot reference (x, z) about the ellipse centre, from +x, atan2(z, x) in
  * (-pi, pi]: the swing runs from about pi over the apex pi/2 to 0 (paper Fig. 2 left).
+ * Computed without libm to within 3e-9 rad, exactly 0, +-pi/2, pi on the axes.
  *
  * Parameter changes (cpg_set_config) are validated as a whole and approached with a first-order
  * filter of time constant param_tau_s, so the reference stays continuous.
  * Pure: no I/O, no globals, no allocation. Cost: 4 legs x 4 RK4 stages, exp() only while a
- * leg is within |b v| < 36 of the centre line, one atan2 per leg. */
+ * leg is within |b v| < 20 of the centre line; about 0.5 us per tick measured (bench_gait). */
 #ifndef CPG_H
 #define CPG_H
 

@@ -3,3 +3,4 @@
 $(eval $(call hyq_test,test_reflex,tests/fw_gait/test_reflex.c firmware/reflex.c,,))
 $(eval $(call hyq_test,test_contact,tests/fw_gait/test_contact.c firmware/contact.c,,))
 $(eval $(call hyq_test,test_cpg,tests/fw_gait/test_cpg.c firmware/cpg.c,,))
+$(eval $(call hyq_bench,bench_gait,tests/fw_gait/bench_gait.c firmware/cpg.c firmware/contact.c firmware/reflex.c,,))

@@ -427,6 +427,14 @@ static void test_alpha_and_speed(void **unused)
     assert_true(fabs(cpg_swing_time_s(&c) - 0.5 / 1.7) < 1e-15);
     cpg_t s = make(&c);
     cpg_out_t o;
+    /* on the axes alpha is exact: RF starts in stance at z = 0 in front (0), then behind (pi) */
+    cpg_step(&s, &no_td, &o, DT);
+    assert_true(!o.leg[1].swing && o.leg[1].z_m == 0.0 && o.leg[1].alpha_rad == 0.0);
+    int g0 = 0;
+    while (o.leg[1].x_m >= 0.0 && g0++ < 1000) {
+        cpg_step(&s, &no_td, &o, DT);
+    }
+    assert_true(!o.leg[1].swing && o.leg[1].alpha_rad == PI);
     /* alpha along a swing of RF (in stance at the start): from about 180 over 90 at the apex
      * to about 0, decreasing */
     o.leg[1].liftoff = 0;
@@ -446,7 +454,7 @@ static void test_alpha_and_speed(void **unused)
                 zmax = l->z_m;
                 a_at_zmax = l->alpha_rad;
             }
-            assert_true(fabs(l->alpha_rad - atan2(l->z_m, l->x_m)) < 1e-15);
+            assert_true(fabs(l->alpha_rad - atan2(l->z_m, l->x_m)) < 3e-9);
         }
         a_prev = l->alpha_rad;
     }
