@@ -1,6 +1,6 @@
 /* hyq-lcm-probe: the integration checks' eyes (and, with --feed, a fake robot) on one LCM.
  *
- *   hyq-lcm-probe --lcm URL --duration S [--feed] [--feed-for S]
+ *   hyq-lcm-probe --lcm URL --duration S [--feed] [--feed-for S] [--junk CHANNEL]
  *
  * Listens to HYQ_EVENT, HYQ_STATUS and HYQ_CMD for S seconds of wall time (or until SIGTERM).
  * Prints each event as it comes ("event kind=K code=C leg=L text=..."), then a summary: status n=N
@@ -25,6 +25,7 @@
 #include "firmware/hyq_model.h"
 #include "hyq_ctl_status_t.h"
 #include "hyq_event_t.h"
+#include "hyq_gait_cmd_t.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
@@ -79,6 +80,42 @@ static void feed_state(probe_t *p)
     }
     p->sent_us = mono_us();
     p->answered = 0;
+}
+
+static void publish_raw(lcm_t *lcm, const char *ch, const uint8_t *buf, int len)
+{
+    if (len < 0 || lcm_publish(lcm, ch, buf, (unsigned)len) != 0) {
+        fprintf(stderr, "hyq-lcm-probe: publishing junk on %s failed\n", ch);
+    }
+}
+
+static void publish_junk(lcm_t *lcm, const char *ch)
+{
+    uint8_t buf[1024];
+    const uint8_t garbage[5] = {0xde, 0xad, 0xbe, 0xef, 0x00};
+    publish_raw(lcm, ch, garbage, (int)sizeof garbage);
+    int n;
+    if (strcmp(ch, HYQ_CH_STATE) == 0) {
+        hyq_robot_state_t m;
+        memset(&m, 0, sizeof m);
+        m.imu_quat_wxyz[0] = 1.0;
+        m.seq = INT64_MAX / 2;
+        n = hyq_robot_state_t_encode(buf, 0, (int)sizeof buf - 1, &m);
+        publish_raw(lcm, ch, buf, n < 0 ? n : n + 1); /* trailing byte */
+        m.q_rad[4] = NAN;
+        n = hyq_robot_state_t_encode(buf, 0, (int)sizeof buf, &m);
+        publish_raw(lcm, ch, buf, n);
+    } else {
+        hyq_gait_cmd_t m;
+        memset(&m, 0, sizeof m);
+        m.action = HYQ_GAIT_CMD_T_ACTION_STOP;
+        n = hyq_gait_cmd_t_encode(buf, 0, (int)sizeof buf - 1, &m);
+        publish_raw(lcm, ch, buf, n < 0 ? n : n + 1); /* trailing byte */
+    }
+    hyq_event_t e; /* another type on the channel: the fingerprint differs */
+    memset(&e, 0, sizeof e);
+    n = hyq_event_t_encode(buf, 0, (int)sizeof buf, &e);
+    publish_raw(lcm, ch, buf, n);
 }
 
 static int exact_len(const lcm_recv_buf_t *rbuf)
@@ -154,13 +191,11 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
 int main(int argc, char **argv)
 {
     static const struct option longopts[] = {
-        {"lcm", required_argument, NULL, 'l'},
-        {"duration", required_argument, NULL, 'd'},
-        {"feed", no_argument, NULL, 'f'},
-        {"feed-for", required_argument, NULL, 'F'},
-        {NULL, 0, NULL, 0},
+        {"lcm", required_argument, NULL, 'l'},  {"duration", required_argument, NULL, 'd'},
+        {"feed", no_argument, NULL, 'f'},       {"feed-for", required_argument, NULL, 'F'},
+        {"junk", required_argument, NULL, 'j'}, {NULL, 0, NULL, 0},
     };
-    const char *url = NULL;
+    const char *url = NULL, *junk = NULL;
     double duration_s = 0.0, feed_for_s = INFINITY;
     probe_t p;
     memset(&p, 0, sizeof p);
@@ -171,9 +206,10 @@ int main(int argc, char **argv)
         case 'd': duration_s = strtod(optarg, NULL); break;
         case 'f': p.feed = 1; break;
         case 'F': feed_for_s = strtod(optarg, NULL); break;
+        case 'j': junk = optarg; break;
         default:
-            fprintf(stderr,
-                    "usage: hyq-lcm-probe --lcm URL --duration S [--feed] [--feed-for S]\n");
+            fprintf(stderr, "usage: hyq-lcm-probe --lcm URL --duration S [--feed] [--feed-for S] "
+                            "[--junk CHANNEL]\n");
             return 2;
         }
     }
@@ -209,6 +245,9 @@ int main(int argc, char **argv)
     }
     printf("listening on %s\n", url);
     fflush(stdout);
+    if (junk != NULL) {
+        publish_junk(p.lcm, junk);
+    }
     int64_t t0 = mono_us();
     int64_t t_end = t0 + (int64_t)(duration_s * 1e6);
     int64_t t_feed_end = isfinite(feed_for_s) ? t0 + (int64_t)(feed_for_s * 1e6) : INT64_MAX;

@@ -9,4 +9,4 @@ $(eval $(call hyq_bin,hyq-lcm-probe,tests/hal/lcm_probe.c,hyqfw hyqlcm,$(LCM_LIB
 # Closed-loop checks over LCM on loopback (each on a multicast port of its own run).
 INTEG_CHECKS += $(TOP)/tests/hal/check_sim_trot.sh $(TOP)/tests/hal/check_gait_refused.sh \
                 $(TOP)/tests/hal/check_sigterm_safe.sh $(TOP)/tests/hal/check_stream_lost.sh \
-                $(TOP)/tests/hal/check_lcm_split.sh
+                $(TOP)/tests/hal/check_lcm_split.sh $(TOP)/tests/hal/check_malformed.sh

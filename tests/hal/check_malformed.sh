@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Malformed LCM messages are counted and dropped, and change nothing: junk on HYQ_STATE (garbage,
+# a trailing byte, another type, a NaN state far ahead in seq) and on HYQ_GAIT_CMD (garbage, a
+# "stop" with a trailing byte, another type) sent to a trotting hyqctl. It keeps trotting on the
+# real states, says so on HYQ_EVENT (KIND_FAULT, the backend's counts) and counts them at exit.
+. "$(dirname "$0")/lib.sh"
+need hyqctl hyq-lcm-probe
+url=$(pick_url)
+need_udpm "$url"
+start_loop --autostart --config "$conf"
+sleep 0.2
+for ch in HYQ_STATE HYQ_GAIT_CMD; do
+  $RUN "$BIN/hyq-lcm-probe" --lcm "$url" --duration 0.05 --junk "$ch" >"$tmp/junk.log" 2>&1 ||
+    fail "hyq-lcm-probe --junk $ch failed"
+done
+wait_grep "$tmp/probe.log" "^event kind=5 .*hal sim: 4 malformed" 5 ||
+  fail "no FAULT event counting 4 malformed states"
+sleep 0.2
+stop TERM "$ctl"
+[[ $rc == 0 ]] || fail "hyqctl exit status $rc"
+stop TERM "$probe"
+l=$tmp/hyqctl.log s=$tmp/probe.log
+grep -q "gait commands 0 accepted, 0 refused, 3 malformed" "$l" || fail "gait junk not counted as 3 malformed"
+grep -q "hal sim: [0-9]* states accepted, [0-9]* read, 0 skipped, 4 malformed, 0 stale" "$l" ||
+  fail "state junk not counted as 4 malformed (or stale states: the NaN state was taken)"
+! grep -q "^event kind=5 .*state stream lost" "$s" || fail "the stream was lost"
+[[ $(field status running "$s") == 1 ]] || fail "the trot stopped (junk stop applied?)"
+echo "ok: 4 malformed states and 3 malformed gait commands counted and dropped; still trotting"
