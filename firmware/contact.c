@@ -88,6 +88,9 @@ int contact_init(contact_t *s, const contact_config_t *cfg, char *err, size_t n)
 int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, double dt_s)
 {
     memset(out, 0, sizeof *out);
+    if (!in) {
+        return -EINVAL;
+    }
     int ok = isfinite(dt_s) && dt_s > 0.0;
     const contact_config_t *c = &s->cfg;
     for (int i = 0; i < HYQ_N_LEGS; i++) {

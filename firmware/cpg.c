@@ -368,8 +368,10 @@ int cpg_step(cpg_t *s, const cpg_in_t *in, cpg_out_t *out, double dt_s)
 
         if (!s->swing[i]) {
             s->x_st_m[i] -= vf * dt_s;
-            /* Lift-off: the oscillator crosses the stance line upwards on its rear half. */
-            if (!td_now[i] && u < 0.0 && s->zo_prev_m[i] < s->z_td_m[i] && zo >= s->z_td_m[i]) {
+            /* Lift-off: the oscillator, rising on its rear half, is at or above the stance line
+             * (normally the tick it crosses it; a line at or below the bottom of the cycle
+             * lets go as soon as the oscillator rises, instead of holding the stance). */
+            if (!td_now[i] && u < 0.0 && zo > s->zo_prev_m[i] && zo >= s->z_td_m[i]) {
                 s->swing[i] = 1;
                 o->liftoff = 1;
                 s->blend_dx_m[i] = s->x_st_m[i] - xo;

@@ -31,17 +31,17 @@
  *   swing:  follows the oscillator. A touchdown (cpg_in_t.touchdown, from contact_) switches to
  *           stance at the reference of the previous tick: its height z_td becomes the stance
  *           line, parallel to the ground, along which the foot moves at -Vf.
- *   stance: x -= Vf dt, z = z_td. Lift-off when the oscillator, on its rear (ascending) half,
- *           crosses z_td upwards. The gap between the stance point and the oscillator at
- *           lift-off (non-zero when z_td != 0: the stance at Vf and the ellipse do not cover
- *           the same x) is added and faded out with a smoothstep over the oscillator phase up
- *           to the apex, so the reference never jumps.
- *   A swing that finds no ground keeps following the oscillator (below the centre line and
- *   around): the foot keeps searching.
- * Soft landing (option, default on): on the front half the swing height is v -> sign(v)(3v^2 -
- * 2|v|^3) (blended in over 0 < u < 0.3 so nothing jumps), which lands at z = 0 with zero vertical
- * and horizontal speed instead of Hs w_swing (about 1 m/s for Hs 9 cm at 1.7 Hz); above
- * v = 0.5 it lies higher than the ellipse, below lower. The apex and the step length are kept.
+ *   stance: x -= Vf dt, z = z_td. Lift-off when the oscillator, rising on its rear half, is
+ *           at or above z_td: the tick it crosses z_td upwards (a stance line below the cycle
+ *           lets go at once; a touchdown flagged on the rear half gives a one-tick stance). The gap
+ * between the stance point and the oscillator at lift-off (non-zero when z_td != 0: the stance at
+ * Vf and the ellipse do not cover the same x) is added and faded out with a smoothstep over the
+ * oscillator phase up to the apex, so the reference never jumps. A swing that finds no ground keeps
+ * following the oscillator (below the centre line and around): the foot keeps searching. Soft
+ * landing (option, default on): on the front half the swing height is v -> sign(v)(3v^2 - 2|v|^3)
+ * (blended in over 0 < u < 0.3 so nothing jumps), which lands at z = 0 with zero vertical and
+ * horizontal speed instead of Hs w_swing (about 1 m/s for Hs 9 cm at 1.7 Hz); above v = 0.5 it lies
+ * higher than the ellipse, below lower. The apex and the step length are kept.
  *
  * alpha: angle of the foot reference (x, z) about the ellipse centre, from +x, atan2(z, x) in
  * (-pi, pi]: the swing runs from about pi over the apex pi/2 to 0 (paper Fig. 2 left).

@@ -285,6 +285,27 @@ static void test_touchdown_cut_any_height(void **unused)
     check_cut(-0.4, 1);
 }
 
+/* A stance line at or below the bottom of the cycle (a touchdown at the very bottom of a
+ * search) must not hold the stance for ever. */
+static void test_stance_below_cycle_lifts_off(void **unused)
+{
+    (void)unused;
+    cpg_config_t c = base_cfg(0);
+    cpg_t s = make(&c);
+    cpg_out_t o;
+    cpg_step(&s, &no_td, &o, DT);
+    assert_false(o.leg[1].swing); /* RF starts in stance */
+    s.z_td_m[1] = -1.01 * c.step_height_m;
+    int k = 0;
+    while (!o.leg[1].swing && k++ < 2000) {
+        cpg_step(&s, &no_td, &o, DT);
+    }
+    assert_true(o.leg[1].swing && o.leg[1].liftoff);
+    /* it lets go at the bottom of the cycle, a quarter period after the start in front */
+    assert_true(fabs(k * DT - 0.25 / c.step_freq_hz) < 5 * DT);
+    assert_true(s.u[1] < 0.0 && s.v[1] < -0.99);
+}
+
 static double max_step(cpg_t *s, int n, const cpg_config_t *change_at_0)
 {
     cpg_out_t o;
@@ -533,6 +554,7 @@ int main(void)
         cmocka_unit_test(test_period_and_swing_time),
         cmocka_unit_test(test_trot_locking),
         cmocka_unit_test(test_touchdown_cut_any_height),
+        cmocka_unit_test(test_stance_below_cycle_lifts_off),
         cmocka_unit_test(test_parameter_change_no_jump),
         cmocka_unit_test(test_velocity_consistent),
         cmocka_unit_test(test_soft_landing),
