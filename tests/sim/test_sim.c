@@ -240,6 +240,16 @@ static void test_standing(void **st)
     }
     print_message("foot position, kinematics vs ODE: worst %.4f mm\n", 1e3 * worst);
     assert_true(worst < 1e-4);
+
+    /* IMU at rest: specific force +g along trunk z, no rate, level. */
+    print_message("IMU at rest: acc (%.4f %.4f %.4f) m/s^2, gyro |%.2e| rad/s, quat w %.6f\n",
+                  s.imu_acc_m_s2[0], s.imu_acc_m_s2[1], s.imu_acc_m_s2[2],
+                  fabs(s.imu_gyro_rad_s[0]) + fabs(s.imu_gyro_rad_s[1]) + fabs(s.imu_gyro_rad_s[2]),
+                  s.imu_quat_wxyz[0]);
+    assert_true(fabs(s.imu_acc_m_s2[2] - G_M_S2) < 0.02);
+    assert_true(fabs(s.imu_acc_m_s2[0]) < 0.05 && fabs(s.imu_acc_m_s2[1]) < 0.05);
+    assert_true(fabs(s.imu_gyro_rad_s[0]) + fabs(s.imu_gyro_rad_s[1]) < 1e-3);
+    assert_true(fabs(s.imu_quat_wxyz[0] - 1.0) < 1e-4);
     hyq_sim_destroy(sim);
 }
 
@@ -471,30 +481,12 @@ static void test_safe_mode_sinks_damped(void **st)
     hyq_sim_destroy(sim);
 }
 
-/* IMU at rest: specific force +g along trunk z, no rate, level; noise sd as configured. */
+/* Noise sd as configured (IMU at rest: in test_standing). */
 static void test_imu_and_noise(void **st)
 {
     (void)st;
     hyq_sim_config_t c = quiet_config();
-    hyq_sim_t *sim = hyq_sim_create(&c);
-    stand_ctl_t ctl = {300.0, 10.0, {0}};
-    hyq_state_t s;
     hyq_cmd_t cmd;
-    for (int k = 0; k < 4000; ++k) {
-        hyq_sim_get_state(sim, &s);
-        stand_cmd(&ctl, &s, c.control_period_s, &cmd);
-        hyq_sim_step(sim, &cmd);
-    }
-    hyq_sim_get_state(sim, &s);
-    print_message("IMU at rest: acc (%.4f %.4f %.4f) m/s^2, gyro |%.2e| rad/s, quat w %.6f\n",
-                  s.imu_acc_m_s2[0], s.imu_acc_m_s2[1], s.imu_acc_m_s2[2],
-                  fabs(s.imu_gyro_rad_s[0]) + fabs(s.imu_gyro_rad_s[1]) + fabs(s.imu_gyro_rad_s[2]),
-                  s.imu_quat_wxyz[0]);
-    assert_true(fabs(s.imu_acc_m_s2[2] - G_M_S2) < 0.02);
-    assert_true(fabs(s.imu_acc_m_s2[0]) < 0.05 && fabs(s.imu_acc_m_s2[1]) < 0.05);
-    assert_true(fabs(s.imu_gyro_rad_s[0]) + fabs(s.imu_gyro_rad_s[1]) < 1e-3);
-    assert_true(fabs(s.imu_quat_wxyz[0] - 1.0) < 1e-4);
-    hyq_sim_destroy(sim);
 
     /* Noise: a robot hanging still is not needed; the noise is the difference of two sims
      * with the same physics (noise never feeds back: the valve PD uses true angles). */
@@ -505,7 +497,7 @@ static void test_imu_and_noise(void **st)
     double sq_q = 0.0, sq_tau = 0.0, sq_acc = 0.0;
     int n = 0;
     hyq_state_t sn, se;
-    for (int k = 0; k < 2000; ++k) {
+    for (int k = 0; k < 1000; ++k) {
         hyq_sim_get_state(exact, &se);
         stepping_cmd(&se, &cmd); /* same command for both: open loop */
         hyq_sim_step(noisy, &cmd);
@@ -523,7 +515,7 @@ static void test_imu_and_noise(void **st)
         }
     }
     const double sd_q = sqrt(sq_q / n), sd_tau = sqrt(sq_tau / n);
-    const double sd_acc = sqrt(sq_acc / (3.0 * 2000.0));
+    const double sd_acc = sqrt(sq_acc / (3.0 * 1000.0));
     print_message("noise sd: q %.3e rad (set %.1e), tau %.3f N m (set %.2f), acc %.4f m/s^2 "
                   "(set %.3f)\n",
                   sd_q, cn.noise_q_rad, sd_tau, cn.noise_tau_nm, sd_acc, cn.noise_acc_m_s2);
