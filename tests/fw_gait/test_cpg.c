@@ -60,6 +60,12 @@ static void check_ellipse(double ls, double hs, double f, double df)
     c.step_freq_hz = f;
     c.duty_factor = df;
     cpg_t s = make(&c);
+    /* start well off the cycle: inside for the front legs, outside for the hind ones */
+    for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+        double g = leg < 2 ? 0.3 : 1.8;
+        s.u[leg] *= g;
+        s.v[leg] = g * (leg == 0 ? 0.2 : s.v[leg]);
+    }
     cpg_out_t o;
     int n_settle = (int)(5.0 / DT), n_meas = (int)(3.0 / f / DT);
     for (int k = 0; k < n_settle; k++) {
