@@ -81,7 +81,7 @@ void usage(FILE *f)
            "  --contact-stiffness N_M  contact spring (default 5e5)\n"
            "  --contact-damping N_S_M  contact damper (default 2e3)\n"
            "  --valve-tau S            valve torque lag time constant (default 0.005)\n"
-           "  --safe-damping NM_S_RAD  safe-mode damping (default 20)\n"
+           "  --safe-damping NM_S_RAD  safe-mode damping (default 50)\n"
            "  --substeps N             physics steps per control period (default 1)\n"
            "  --period S               control period (default 0.001)\n"
            "  --cmd-timeout S          wall time without an answer before the joints go safe\n"

@@ -270,7 +270,7 @@ extern "C" void hyq_sim_config_default(hyq_sim_config_t *c)
     c->contact_damping_n_s_m = 2e3;
     c->valve_time_constant_s = 0.005;
     c->torque_limit_nm = HYQ_TORQUE_LIMIT_NM;
-    c->safe_damping_nm_s_rad = 20.0;
+    c->safe_damping_nm_s_rad = 50.0;
     c->joint_viscous_nm_s_rad = 0.1;
     c->start_x_m = 0.0;
     c->start_x_jitter_m = 0.0;
