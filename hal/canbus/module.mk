@@ -4,4 +4,6 @@
 # bus tools: link "hyqcan hyqfw" (hyqcan before hyqhal if both).
 CANBUS_SRC := hal/canbus/canbus.c hal/canbus/can_sock.c
 HAL_SRC += $(CANBUS_SRC)
-$(eval $(call hyq_lib,hyqcan,$(CANBUS_SRC) hal/canbus/valve_node.c hal/canbus/valve_emu.c))
+# (sc_url.c: the emulator takes the backend's URL syntax.)
+$(eval $(call hyq_lib,hyqcan,$(CANBUS_SRC) hal/canbus/valve_node.c hal/canbus/valve_emu.c \
+                            hal/socketcan/sc_url.c))

@@ -9,6 +9,7 @@
 #include <time.h>
 
 #include "hal/canbus/can_sock.h"
+#include "hal/socketcan/sc_url.h"
 
 enum { IMU = CANBUS_N_NODES }; /* index of the IMU board in node[] and mute[] */
 
@@ -44,6 +45,32 @@ void vemu_config_default(vemu_config_t *cfg)
     cfg->node.wd_us = 50000;
     cfg->node.hb_us = 100000;
     cfg->sync_gather_us = 20000;
+}
+
+int vemu_config_parse_url(vemu_config_t *cfg, const char *url)
+{
+    const char *scheme = "socketcan://";
+    if (url == NULL || strncmp(url, scheme, strlen(scheme)) != 0) {
+        fprintf(stderr, "vemu: bus URL must start with %s\n", scheme);
+        return -EINVAL;
+    }
+    sc_url_t u;
+    int rc = sc_url_parse(url + strlen(scheme), &u);
+    if (rc < 0) {
+        return rc;
+    }
+    cfg->n_buses = u.n_buses;
+    for (int b = 0; b < u.n_buses; b++) {
+        memcpy(cfg->name_store[b], u.ifname[b], sizeof cfg->name_store[b]);
+        cfg->buses[b] = cfg->name_store[b];
+    }
+    cfg->imu_bus = NULL;
+    if (u.imu_ifname[0] != '\0') {
+        memcpy(cfg->name_store[CANBUS_MAX_BUSES], u.imu_ifname, sizeof cfg->name_store[0]);
+        cfg->imu_bus = cfg->name_store[CANBUS_MAX_BUSES];
+    }
+    cfg->period_us = u.period_us;
+    return 0;
 }
 
 static void log_frames(vemu_t *e, int joint, const vnode_out_t *out)
@@ -108,6 +135,19 @@ int vemu_open(vemu_t **out, const vemu_config_t *cfg)
         return -ENOMEM;
     }
     e->cfg = *cfg;
+    /* Own copies of the names: the caller's config (and its name_store) may go away. */
+    for (int b = 0; b < cfg->n_buses + 1; b++) {
+        const char *name = b < cfg->n_buses ? cfg->buses[b] : cfg->imu_bus;
+        if (name == NULL) {
+            continue;
+        }
+        snprintf(e->cfg.name_store[b], sizeof e->cfg.name_store[b], "%s", name);
+        if (b < cfg->n_buses) {
+            e->cfg.buses[b] = e->cfg.name_store[b];
+        } else {
+            e->cfg.imu_bus = e->cfg.name_store[b];
+        }
+    }
     for (int b = 0; b <= CANBUS_MAX_BUSES; b++) {
         e->bus[b].fd = -1;
     }

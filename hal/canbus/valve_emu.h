@@ -44,6 +44,7 @@ typedef struct {
     vemu_step_fn step;
     vemu_log_fn log; /* may be NULL */
     void *user;
+    char name_store[CANBUS_MAX_BUSES + 1][16]; /* vemu_config_parse_url keeps the names here */
 } vemu_config_t;
 
 typedef struct {
@@ -65,6 +66,10 @@ typedef struct vemu vemu_t;
 
 /* Defaults: period 1000 us, watchdog 20 cycles / 50 ms, heartbeat 100 ms, gather 20 ms. */
 void vemu_config_default(vemu_config_t *cfg);
+/* Sets buses, n_buses and imu_bus from the HAL's URL syntax, "socketcan://IF[,IF...][?...]"
+ * (hal/socketcan/sc_url.h; imu=IF is used, the controller-side options are ignored), so that
+ * the emulator and the controller take the same URL. 0, or -EINVAL with a message. */
+int vemu_config_parse_url(vemu_config_t *cfg, const char *url);
 /* Opens the buses and boots every board (boot-up heartbeats on the bus). */
 int vemu_open(vemu_t **out, const vemu_config_t *cfg);
 /* Waits up to timeout_us for frames and handles them. Returns the number of physics steps

@@ -7,3 +7,4 @@ INTEG_CHECKS += $(TOP)/tests/can/check_hil_lockstep.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_watchdog.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_lostnode.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_flood.sh
+INTEG_CHECKS += $(TOP)/tests/can/check_hil_trot.sh

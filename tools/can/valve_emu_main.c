@@ -2,6 +2,7 @@
  * HAL backend end to end (hyq-sim --bus does the same with the real physics).
  *
  *   valve-emu [options] IF[,IF...]
+ *   valve-emu [options] socketcan://IF[,IF...][?imu=IF...]   (the HAL's URL; imu= used)
  *     --wd-cycles N   command watchdog in SYNC cycles (default 20)
  *     --wd-ms N       command watchdog in clock ms (default 50)
  *     --hb-ms N       heartbeat period (default 100, 0: off)
@@ -118,7 +119,7 @@ int main(int argc, char **argv)
     vemu_config_default(&cfg);
     toy_model_t model;
     memset(&model, 0, sizeof model);
-    model.dt_s = (double)cfg.period_us * 1e-6;
+
     for (int j = 0; j < HYQ_N_JOINTS; j++) {
         model.q_rad[j] = hyq_stand_pose_rad(j);
     }
@@ -174,12 +175,22 @@ int main(int argc, char **argv)
     if (buses == NULL) {
         return usage();
     }
-    for (char *save = NULL, *t = strtok_r(buses, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
-        if (cfg.n_buses == CANBUS_MAX_BUSES) {
+    if (strncmp(buses, "socketcan://", 12) == 0) {
+        const char *imu = cfg.imu_bus; /* --imu wins over the URL's */
+        if (vemu_config_parse_url(&cfg, buses) < 0) {
             return usage();
         }
-        cfg.buses[cfg.n_buses++] = t;
+        cfg.imu_bus = imu ? imu : cfg.imu_bus;
+    } else {
+        for (char *save = NULL, *t = strtok_r(buses, ",", &save); t;
+             t = strtok_r(NULL, ",", &save)) {
+            if (cfg.n_buses == CANBUS_MAX_BUSES) {
+                return usage();
+            }
+            cfg.buses[cfg.n_buses++] = t;
+        }
     }
+    model.dt_s = (double)cfg.period_us * 1e-6;
     cfg.step = toy_step;
     cfg.user = &model;
     cfg.log = quiet ? NULL : log_event;
