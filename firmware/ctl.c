@@ -431,19 +431,19 @@ static void trunk_forces(const ctl_t *c, const kin_att_t *att, const double gyro
     }
 }
 
-/* ---- terrain: blind elevation of a foothold from the other stance feet ------------------ */
-static void update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS])
+/* ---- terrain: blind elevation of a foothold -------------------------------------------
+ * Vertical odometry: while feet stand still on the ground, the trunk moves by minus their
+ * velocity relative to it, so odom_z (trunk height over the start ground) integrates that over
+ * the loaded stance feet. A foothold's elevation is then odom_z + the foot's z below the trunk,
+ * taken once per stance when the leg carries load (an early "touchdown" from swing dynamics, the
+ * foot still in the air, must not count). */
+static void update_elevation(ctl_t *c, int leg)
 {
-    double sum = 0.0;
-    int n = 0;
-    for (int k = 0; k < HYQ_N_LEGS; k++) {
-        if (k != leg && stance[k]) {
-            sum += c->elev_m[k] + c->foot_body_h_m[leg][2] - c->foot_body_h_m[k][2];
-            n++;
-        }
-    }
-    if (n > 0) {
-        c->elev_m[leg] = clampd(sum / n, -ELEV_LIMIT_M, ELEV_LIMIT_M);
+    double e = c->odom_z_m + c->foot_body_h_m[leg][2];
+    /* A dead band: small errors would random-walk the legs' elevations apart over many steps;
+     * a step is far larger. */
+    if (fabs(e - c->elev_m[leg]) > c->cfg.terrain_deadband_m) {
+        c->elev_m[leg] = clampd(e, -ELEV_LIMIT_M, ELEV_LIMIT_M);
     }
 }
 
@@ -560,10 +560,20 @@ static void start_trot(ctl_t *c, ctl_events_t *ev)
         reflex_init(&c->reflex[l], &rfc, NULL, 0);
         memset(&c->rfx_out[l], 0, sizeof c->rfx_out[l]);
         memset(&c->stepup[l], 0, sizeof c->stepup[l]);
+        c->td_pending[l] = 0;
+        c->shift_z_m[l] = 0.0;
+        c->zs_m[l] = 0.0;
         c->hold_m[l][0] = c->hold_m[l][1] = 0.0;
         c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
         c->swing_t_s[l] = 0.0;
         c->load[l] = c->cpg_out.leg[l].swing ? 0.0 : 1.0;
+    }
+    /* the feet stand on the start ground: elevation 0 */
+    c->odom_z_m = 0.0;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        c->odom_z_m -= 0.25 * c->foot_body_h_m[l][2];
+        c->elev_m[l] = 0.0;
+        c->elev_done[l] = 1;
     }
     c->blend_s = 0.0;
     c->state = CTL_TROT;
@@ -589,9 +599,30 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
     }
     contact_out_t co;
     contact_step(&c->contact, &ci, &co, dt_s);
+
+    /* A touchdown high in the ellipse would become a stance line the oscillator never climbs
+     * back over (no lift-off). The foot is held where it touched, and the CPG hears of the
+     * touchdown only once its own reference is down to td_max. */
+    const double td_max = 0.5 * c->cpg_out.step_height_m;
     cpg_in_t cin;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        cin.touchdown[l] = co.touchdown[l];
+        const cpg_leg_out_t *o = &c->cpg_out.leg[l];
+        if (co.touchdown[l] && o->swing && !c->td_pending[l]) {
+            c->td_pending[l] = 1;
+            /* held at the reference of the previous tick (the force was felt with it
+             * commanded); a hold at the measured foot would ratchet the trunk down by its sag */
+            for (int i = 0; i < 3; i++) {
+                c->td_ref_m[l][i] = c->ref_prev_h_m[l][i];
+            }
+            if (c->reflex[l].active) {
+                reflex_config_t rc = c->reflex[l].cfg;
+                reflex_init(&c->reflex[l], &rc, NULL, 0);
+                push_event(ev, c->last_t_us, CTL_EV_REFLEX_END, l, "%s reflex end (touchdown)",
+                           hyq_leg_name(l));
+            }
+            memset(&c->rfx_out[l], 0, sizeof c->rfx_out[l]);
+        }
+        cin.touchdown[l] = c->td_pending[l] && (o->z_m <= td_max || !o->swing);
     }
     cpg_step(&c->cpg, &cin, &c->cpg_out, dt_s);
     const cpg_out_t *cp = &c->cpg_out;
@@ -600,50 +631,61 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         stance[l] = !cp->leg[l].swing && !cp->leg[l].touchdown;
     }
-    /* Odometry: the stance feet move backwards under a trunk moving forwards. */
-    double vx = 0.0;
+    /* Odometry: the stance feet move backwards (and down) under a trunk moving forwards (up). */
+    double vx = 0.0, vz = 0.0;
     int nst = 0;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         if (stance[l] && c->load[l] >= 1.0) {
             vx -= s->vel_h[l][0];
+            vz -= s->vel_h[l][2];
             nst++;
         }
     }
     if (nst > 0) {
         c->odom_x_m += vx / nst * dt_s;
+        c->odom_z_m += vz / nst * dt_s;
+    }
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        if (stance[l] && c->load[l] >= 1.0 && !c->elev_done[l] &&
+            s->grf.f_h_n[l][2] > f->terrain_load_n) {
+            double before = c->elev_m[l];
+            update_elevation(c, l);
+            c->elev_done[l] = 1;
+            if (c->elev_m[l] != before) {
+                ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, l,
+                                            "%s foothold elevation %.3f m (was %.3f)",
+                                            hyq_leg_name(l), c->elev_m[l], before);
+                if (e) {
+                    e->value[0] = c->elev_m[l];
+                    e->value[1] = before;
+                }
+            }
+        }
     }
 
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         const cpg_leg_out_t *o = &cp->leg[l];
+        double org[3];
+        stand_origin(f, l, org);
         if (o->touchdown) {
-            /* Everything the CPG does not know is kept where the foot landed. */
-            c->hold_m[l][0] = c->extra_m[l][0] + c->hold_fade_m[l][0];
-            c->hold_m[l][1] = c->extra_m[l][1] + c->hold_fade_m[l][1];
+            /* Stance starts where the foot was held; from there its height settles to the
+             * terrain target (kinematic trunk height control, below). */
+            c->hold_m[l][0] = c->td_ref_m[l][0] - (org[0] + o->x_m);
+            c->zs_m[l] = c->td_ref_m[l][2] - org[2];
             c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
-            if (c->reflex[l].active) {
-                reflex_config_t rc = c->reflex[l].cfg;
-                reflex_init(&c->reflex[l], &rc, NULL, 0);
-                push_event(ev, c->last_t_us, CTL_EV_REFLEX_END, l, "%s reflex end (touchdown)",
-                           hyq_leg_name(l));
-            }
-            memset(&c->rfx_out[l], 0, sizeof c->rfx_out[l]);
+            c->td_pending[l] = 0;
             c->stepup[l].active = 0;
-            double before = c->elev_m[l];
-            update_elevation(c, l, stance);
-            ctl_event_t *e =
-                push_event(ev, c->last_t_us, CTL_EV_TOUCHDOWN, l, "%s touchdown, elevation %.3f m",
-                           hyq_leg_name(l), c->elev_m[l]);
-            if (e) {
-                e->value[0] = c->elev_m[l];
-                e->value[1] = c->elev_m[l] - before;
-            }
+            c->elev_done[l] = 0;
             c->load[l] = 0.0;
+            push_event(ev, c->last_t_us, CTL_EV_TOUCHDOWN, l, "%s touchdown", hyq_leg_name(l));
         }
         if (o->liftoff) {
+            /* The swing's ellipse is centred on the terrain target; the gap from the stance
+             * height (and the held x) fades out over the first half of the swing. */
+            c->shift_z_m[l] = shift_target(c, l);
             c->hold_fade_m[l][0] = c->hold_m[l][0];
-            c->hold_fade_m[l][1] = c->hold_m[l][1];
-            c->hold_m[l][0] = c->hold_m[l][1] = 0.0;
-            c->shift_from_m[l] = c->shift_z_m[l];
+            c->hold_fade_m[l][1] = c->zs_m[l] - (c->shift_z_m[l] - c->body_z_m + o->z_m);
+            c->hold_m[l][0] = 0.0;
             c->swing_t_s[l] = 0.0;
             c->load[l] = 0.0;
             plan_stepup(c, l, ev);
@@ -693,7 +735,8 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         double org[3];
         stand_origin(f, l, org);
         /* Reflex: a frontal impact in the ascending swing. */
-        reflex_in_t ri = {.trigger = co.impact[l] && c->reflex_enable && o->swing,
+        reflex_in_t ri = {.trigger =
+                              co.impact[l] && c->reflex_enable && o->swing && !c->td_pending[l],
                           .alpha_rad = o->alpha_rad,
                           .swing_time_s = cp->swing_time_s,
                           .step_height_m = cp->step_height_m};
@@ -719,13 +762,10 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             push_event(ev, c->last_t_us, CTL_EV_REFLEX_END, l, "%s reflex end", hyq_leg_name(l));
         }
 
-        double sw = c->swing_t_s[l] / t_sw; /* swing progress */
         if (o->swing) {
+            double sw = c->swing_t_s[l] / t_sw; /* swing progress */
             c->swing_t_s[l] += dt_s;
             double fade = 1.0 - smooth01(sw / 0.5);
-            double w = smooth01(sw / 0.5);
-            double target = shift_target(c, l);
-            c->shift_z_m[l] = c->shift_from_m[l] + w * (target - c->shift_from_m[l]);
             double sx, sz;
             stepup_offset(&c->stepup[l], sw, &sx, &sz);
             c->extra_m[l][0] = c->rfx_out[l].x_m + sx;
@@ -733,13 +773,19 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             ref[l][0] = org[0] + o->x_m + c->extra_m[l][0] + fade * c->hold_fade_m[l][0];
             ref[l][2] = org[2] + c->shift_z_m[l] - c->body_z_m + o->z_m + c->extra_m[l][1] +
                         fade * c->hold_fade_m[l][1];
-            if (sw >= 0.5) {
-                c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
+            if (c->td_pending[l]) {
+                /* touched down, the CPG not told yet: the foot stays, the trunk moves on */
+                c->td_ref_m[l][0] -= cp->speed_m_s * dt_s;
+                ref[l][0] = c->td_ref_m[l][0];
+                ref[l][2] = c->td_ref_m[l][2];
             }
         } else {
             c->extra_m[l][0] = c->extra_m[l][1] = 0.0;
+            double target = shift_target(c, l) - c->body_z_m;
+            double k = dt_s / (f->terrain_stance_tau_s + dt_s);
+            c->zs_m[l] += k * (target - c->zs_m[l]);
             ref[l][0] = org[0] + o->x_m + c->hold_m[l][0];
-            ref[l][2] = org[2] + c->shift_z_m[l] - c->body_z_m + o->z_m + c->hold_m[l][1];
+            ref[l][2] = org[2] + c->zs_m[l];
             /* Load the leg in over 30 ms: no step in the virtual-model forces. */
             c->load[l] = c->load[l] + dt_s / 0.03 > 1.0 ? 1.0 : c->load[l] + dt_s / 0.03;
         }
@@ -747,6 +793,7 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         /* Start: blend from the stand pose into the oscillators. */
         for (int i = 0; i < 3; i++) {
             ref[l][i] = org[i] + blend * (ref[l][i] - org[i]);
+            c->ref_prev_h_m[l][i] = ref[l][i];
         }
         if (status) {
             status->alpha_rad[l] = o->alpha_rad;

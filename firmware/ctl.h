@@ -122,6 +122,9 @@ typedef struct {
     /* terrain: blind elevation estimate from the stance feet */
     double terrain_min_lift_m;    /* adapt off: keep at least this lift above the last foothold */
     double terrain_body_rate_m_s; /* adapt on: how fast the trunk follows the mean elevation */
+    double terrain_load_n;        /* a stance foot carrying this much gives an elevation */
+    double terrain_deadband_m;    /* elevation changes smaller than this are ignored */
+    double terrain_stance_tau_s;  /* stance height settles to the terrain target with this */
     /* hind legs: a step-up swing planned from what the front feet felt */
     int hind_stepup;
     double hind_clearance_m;   /* apex above the step top */
@@ -186,17 +189,21 @@ typedef struct {
     /* per leg */
     double hold_m[HYQ_N_LEGS][2]; /* extra offset (x, z) captured at touchdown, held in stance */
     double hold_fade_m[HYQ_N_LEGS][2]; /* the hold being faded out over the swing */
-    double shift_z_m[HYQ_N_LEGS];      /* ellipse origin shift (terrain), moved only in swing */
-    double shift_from_m[HYQ_N_LEGS];   /* shift at lift-off (for the smooth move) */
+    double zs_m[HYQ_N_LEGS];           /* stance foot height relative to the nominal origin */
+    double shift_z_m[HYQ_N_LEGS];      /* swing ellipse origin shift (terrain), set at lift-off */
     double elev_m[HYQ_N_LEGS];         /* estimated terrain elevation under the leg */
     double alpha_lo_rad[HYQ_N_LEGS];   /* phase at lift-off */
     ctl_stepup_t stepup[HYQ_N_LEGS];
     double swing_t_s[HYQ_N_LEGS];        /* time since lift-off */
+    int td_pending[HYQ_N_LEGS];          /* touchdown felt, not yet passed to the CPG */
+    double td_ref_m[HYQ_N_LEGS][3];      /* where that foot is held meanwhile (hip-relative) */
     double load[HYQ_N_LEGS];             /* stance load factor of the virtual model, 0..1 */
     double extra_m[HYQ_N_LEGS][2];       /* this tick's extra offset (reflex + step-up) */
     double foot_body_h_m[HYQ_N_LEGS][3]; /* measured foot, horizontal frame, trunk origin */
     /* trunk and terrain knowledge */
     double body_z_m; /* trunk height offset following the mean elevation (adapt) */
+    double odom_z_m; /* blind odometry: trunk height over the start ground */
+    int elev_done[HYQ_N_LEGS];
     double odom_x_m; /* blind odometry: trunk x from the stance feet */
     double face_x_m; /* odometry x of a step face felt by a front foot (NAN: none) */
     double step_h_m; /* its height (0: none) */
