@@ -330,6 +330,7 @@ int cpg_step(cpg_t *s, const cpg_in_t *in, cpg_out_t *out, double dt_s)
             s->z_td_m[i] = s->z_prev_m[i];
             s->x_st_m[i] = s->x_prev_m[i];
             s->blend_dx_m[i] = s->blend_dz_m[i] = s->blend_d0_rad[i] = 0.0;
+            s->rear_seen[i] = 0;
             td_now[i] = 1;
         }
     }
@@ -371,7 +372,14 @@ int cpg_step(cpg_t *s, const cpg_in_t *in, cpg_out_t *out, double dt_s)
             /* Lift-off: the oscillator, rising on its rear half, is at or above the stance line
              * (normally the tick it crosses it; a line at or below the bottom of the cycle
              * lets go as soon as the oscillator rises, instead of holding the stance). */
-            if (!td_now[i] && u < 0.0 && zo > s->zo_prev_m[i] && zo >= s->z_td_m[i]) {
+            if (u < 0.0) {
+                s->rear_seen[i] = 1;
+            }
+            /* Safety net: a line the oscillator never reaches (above its rear half) lets go
+             * when the oscillator passes the apex. */
+            int over_apex = s->rear_seen[i] && u >= 0.0 && v > 0.0;
+            if (!td_now[i] &&
+                ((u < 0.0 && zo > s->zo_prev_m[i] && zo >= s->z_td_m[i]) || over_apex)) {
                 s->swing[i] = 1;
                 o->liftoff = 1;
                 s->blend_dx_m[i] = s->x_st_m[i] - xo;

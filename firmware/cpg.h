@@ -33,7 +33,9 @@
  *           line, parallel to the ground, along which the foot moves at -Vf.
  *   stance: x -= Vf dt, z = z_td. Lift-off when the oscillator, rising on its rear half, is
  *           at or above z_td: the tick it crosses z_td upwards (a stance line below the cycle
- *           lets go at once; a touchdown flagged on the rear half gives a one-tick stance). The gap
+ *           lets go at once; a touchdown flagged on the rear half gives a one-tick stance; a
+ *           line above the rear half lets go when the oscillator passes the apex, so a stance
+ *           never lasts more than about one period). The gap
  * between the stance point and the oscillator at lift-off (non-zero when z_td != 0: the stance at
  * Vf and the ellipse do not cover the same x) is added and faded out with a smoothstep over the
  * oscillator phase up to the apex, so the reference never jumps. A swing that finds no ground keeps
@@ -100,6 +102,7 @@ typedef struct {
     double zo_prev_m[HYQ_N_LEGS];                      /* oscillator height of the previous tick */
     double x_prev_m[HYQ_N_LEGS], z_prev_m[HYQ_N_LEGS]; /* reference of the previous tick */
     double blend_dx_m[HYQ_N_LEGS], blend_dz_m[HYQ_N_LEGS], blend_d0_rad[HYQ_N_LEGS];
+    int rear_seen[HYQ_N_LEGS]; /* oscillator was on its rear half during this stance */
 } cpg_t;
 
 void cpg_default_config(cpg_config_t *cfg);

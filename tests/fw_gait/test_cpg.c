@@ -312,6 +312,30 @@ static void test_stance_below_cycle_lifts_off(void **unused)
     assert_true(s.u[1] < 0.0 && s.v[1] < -0.99);
 }
 
+/* ... nor one above the rear half of the cycle (safety net: lift-off at the apex). */
+static void test_stance_above_cycle_lifts_off(void **unused)
+{
+    (void)unused;
+    cpg_config_t c = base_cfg(1);
+    cpg_t s = make(&c);
+    cpg_out_t o;
+    cpg_step(&s, &no_td, &o, DT);
+    assert_false(o.leg[1].swing);
+    s.z_td_m[1] = 1.05 * c.step_height_m;
+    cpg_leg_out_t prev = o.leg[1];
+    int k = 0;
+    while (!o.leg[1].swing && k++ < 3000) {
+        prev = o.leg[1];
+        cpg_step(&s, &no_td, &o, DT);
+    }
+    assert_true(o.leg[1].swing && o.leg[1].liftoff);
+    /* three quarters of a period after the start in front: at the apex */
+    assert_true(fabs(k * DT - 0.75 / c.step_freq_hz) < 5 * DT);
+    assert_true(s.u[1] >= 0.0 && s.v[1] > 0.99);
+    /* and without a jump */
+    assert_true(hypot(o.leg[1].x_m - prev.x_m, o.leg[1].z_m - prev.z_m) < 1e-3);
+}
+
 static double max_step(cpg_t *s, int n, const cpg_config_t *change_at_0)
 {
     cpg_out_t o;
@@ -561,6 +585,7 @@ int main(void)
         cmocka_unit_test(test_trot_locking),
         cmocka_unit_test(test_touchdown_cut_any_height),
         cmocka_unit_test(test_stance_below_cycle_lifts_off),
+        cmocka_unit_test(test_stance_above_cycle_lifts_off),
         cmocka_unit_test(test_parameter_change_no_jump),
         cmocka_unit_test(test_velocity_consistent),
         cmocka_unit_test(test_soft_landing),
