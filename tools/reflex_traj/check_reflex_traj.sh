@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # reflex-traj: header, first row (r = 0, theta = theta0), peak of r = r_max within 0.1 % for a
-# few settings, the peak after the pulse, one row per dt; exit status 2 on bad input.
+# few settings, the peak after the pulse, one row per dt, theta falling, x^2 + z^2 = r^2; exit
+# status 2 on bad input.
 set -u
 tool=${BIN:-build/bin}/reflex-traj
 [[ -x $tool ]] || { echo "FAIL: $tool missing"; exit 1; }
@@ -17,7 +18,10 @@ for set in "0.5 0.1 150 0.05 0.001" "0.1 0.13 135 0.02 0.001" "1.0 0.05 120 0.2 
     NR == 2 { if ($1 != 0 || $2 != 0 || $3 != th) { print "first row " $0; bad = 1 } }
     NR > 1 { n++; if ($2 > m) { m = $2; tm = $1 }
              if (NR > 2 && ($1 - prev) - dt > 1e-9 * dt + 1e-12) { print "gap at " $1; bad = 1 }
-             prev = $1 }
+             if (NR > 2 && $3 > pth + 1e-9) { print "theta rises at " $1; bad = 1 }
+             e = $4 * $4 + $5 * $5 - $2 * $2; if (e < 0) e = -e
+             if (e > 1e-7 * rmax * rmax) { print "x^2 + z^2 != r^2 at " $1; bad = 1 }
+             prev = $1; pth = $3 }
     END {
       rel = (m - rmax) / rmax; if (rel < 0) rel = -rel
       if (rel > 1e-3) { print "peak " m " vs " rmax; bad = 1 }
