@@ -240,7 +240,8 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
             return 0;
         }
         for (int b = 0; b < n; b++) {
-            pfd[b].fd = sc->bus[b].fd;
+            /* a bus that is down keeps POLLERR set: leave it out rather than spin on it */
+            pfd[b].fd = sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN ? -1 : sc->bus[b].fd;
             pfd[b].events = POLLIN;
             pfd[b].revents = 0;
         }
@@ -281,17 +282,26 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
     return 1;
 }
 
+/* Every node not yet lost has answered. With every node lost there is nothing to wait for,
+ * but the cycle still takes its timeout: a caller looping on hal_wait must not spin. */
 static bool all_live_seen(const sc_t *sc)
 {
-    if (sc->imu && !sc->imu_lost && sc->imu_seen != IMU_ALL) {
-        return false;
-    }
-    for (int j = 0; j < CANBUS_N_NODES; j++) {
-        if (!sc->lost[j] && !sc->seen[j]) {
+    int live = 0;
+    if (sc->imu && !sc->imu_lost) {
+        live++;
+        if (sc->imu_seen != IMU_ALL) {
             return false;
         }
     }
-    return true;
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        if (!sc->lost[j]) {
+            live++;
+            if (!sc->seen[j]) {
+                return false;
+            }
+        }
+    }
+    return live > 0;
 }
 
 static bool all_booted(const sc_t *sc)
