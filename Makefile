@@ -28,14 +28,17 @@ ifeq ($(ARCH),aarch64)
   PKGCONF := PKG_CONFIG_SYSROOT_DIR=$(SYSROOT) \
              PKG_CONFIG_LIBDIR=$(SYSROOT)/usr/lib/aarch64-linux-gnu/pkgconfig:$(SYSROOT)/usr/share/pkgconfig \
              pkg-config
-  SYS_FLAGS := -I$(SYSROOT)/usr/include -L$(SYSROOT)/usr/lib/aarch64-linux-gnu \
+  SYS_FLAGS := -L$(SYSROOT)/usr/lib/aarch64-linux-gnu \
                -Wl,-rpath-link,$(SYSROOT)/usr/lib/aarch64-linux-gnu
   # How to run an aarch64 program here (tests, the cross-check trial).
+  # -isystem: warnings inside the sysroot's headers (LCM, glib) are not ours to fix.
+  SYS_INC := -isystem $(SYSROOT)/usr/include
   RUN := qemu-aarch64 -L /usr/aarch64-linux-gnu -E LD_LIBRARY_PATH=$(SYSROOT)/usr/lib/aarch64-linux-gnu
 else ifeq ($(ARCH),native)
   CROSS   :=
   PKGCONF := pkg-config
   SYS_FLAGS :=
+  SYS_INC :=
   RUN :=
 else
   $(error ARCH must be native or aarch64, not '$(ARCH)')
@@ -58,7 +61,7 @@ else
   SAN_LD :=
 endif
 
-CPPFLAGS := -I$(TOP) -I$(GEN)/lcm -MMD -MP -D_DEFAULT_SOURCE -D_GNU_SOURCE
+CPPFLAGS := -I$(TOP) -I$(GEN)/lcm $(SYS_INC) -MMD -MP -D_DEFAULT_SOURCE -D_GNU_SOURCE
 CFLAGS   := -std=c11 $(OPT) $(CWARN)
 CXXFLAGS := -std=c++17 $(OPT) $(CXXWARN)
 LDFLAGS  := $(SAN_LD) $(SYS_FLAGS)

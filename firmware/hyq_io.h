@@ -4,6 +4,10 @@
 #ifndef HYQ_IO_H
 #define HYQ_IO_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #include <stdint.h>
 
 #include "firmware/hyq_model.h"
@@ -38,5 +42,9 @@ typedef struct {
     double kp_nm_rad[HYQ_N_JOINTS];
     double kd_nm_s_rad[HYQ_N_JOINTS];
 } hyq_cmd_t;
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -9,6 +9,10 @@
 #ifndef HYQ_MODEL_H
 #define HYQ_MODEL_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 enum { HYQ_N_LEGS = 4, HYQ_N_LEG_JOINTS = 3, HYQ_N_JOINTS = 12 };
 enum hyq_leg { HYQ_LF = 0, HYQ_RF = 1, HYQ_LH = 2, HYQ_RH = 3 };
 enum hyq_leg_joint { HYQ_HAA = 0, HYQ_HFE = 1, HYQ_KFE = 2 };
@@ -37,5 +41,9 @@ static inline int hyq_is_left(int leg)
 {
     return leg == HYQ_LF || leg == HYQ_LH;
 }
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
