@@ -432,19 +432,30 @@ static void trunk_forces(const ctl_t *c, const kin_att_t *att, const double gyro
 }
 
 /* ---- terrain: blind elevation of a foothold -------------------------------------------
- * Vertical odometry: while feet stand still on the ground, the trunk moves by minus their
- * velocity relative to it, so odom_z (trunk height over the start ground) integrates that over
- * the loaded stance feet. A foothold's elevation is then odom_z + the foot's z below the trunk,
- * taken once per stance when the leg carries load (an early "touchdown" from swing dynamics, the
- * foot still in the air, must not count). */
-static void update_elevation(ctl_t *c, int leg)
+ * Taken once per stance, when the leg carries load (an early "touchdown" from swing dynamics,
+ * the foot still in the air, must not count), relative to the other loaded stance feet whose
+ * elevation is known: e_l = mean_k (e_k + z_l - z_k), z in the horizontal frame, all at the
+ * same instant (no integration, so no drift). */
+static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS])
 {
-    double e = c->odom_z_m + c->foot_body_h_m[leg][2];
+    double sum = 0.0;
+    int n = 0;
+    for (int k = 0; k < HYQ_N_LEGS; k++) {
+        if (k != leg && stance[k] && c->load[k] >= 1.0) {
+            sum += c->elev_m[k] + c->foot_body_h_m[leg][2] - c->foot_body_h_m[k][2];
+            n++;
+        }
+    }
+    if (n == 0) {
+        return 0;
+    }
     /* A dead band: small errors would random-walk the legs' elevations apart over many steps;
      * a step is far larger. */
+    double e = sum / n;
     if (fabs(e - c->elev_m[leg]) > c->cfg.terrain_deadband_m) {
         c->elev_m[leg] = clampd(e, -ELEV_LIMIT_M, ELEV_LIMIT_M);
     }
+    return 1;
 }
 
 static double shift_target(const ctl_t *c, int leg)
@@ -631,26 +642,33 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         stance[l] = !cp->leg[l].swing && !cp->leg[l].touchdown;
     }
-    /* Odometry: the stance feet move backwards (and down) under a trunk moving forwards (up). */
-    double vx = 0.0, vz = 0.0;
+    /* Odometry: a loaded stance foot stands still, so the trunk moved by minus the change of
+     * its position in the horizontal frame (differences of positions, so the trunk's rotation
+     * is accounted for exactly). */
+    double dx = 0.0, dz = 0.0;
     int nst = 0;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        if (stance[l] && c->load[l] >= 1.0) {
-            vx -= s->vel_h[l][0];
-            vz -= s->vel_h[l][2];
+        if (stance[l] && c->load[l] >= 1.0 && c->odo_ok[l]) {
+            dx -= c->foot_body_h_m[l][0] - c->foot_prev_h_m[l][0];
+            dz -= c->foot_body_h_m[l][2] - c->foot_prev_h_m[l][2];
             nst++;
         }
     }
     if (nst > 0) {
-        c->odom_x_m += vx / nst * dt_s;
-        c->odom_z_m += vz / nst * dt_s;
+        c->odom_x_m += dx / nst;
+        c->odom_z_m += dz / nst;
+    }
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        c->odo_ok[l] = stance[l] && c->load[l] >= 1.0;
+        for (int i = 0; i < 3; i++) {
+            c->foot_prev_h_m[l][i] = c->foot_body_h_m[l][i];
+        }
     }
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         if (stance[l] && c->load[l] >= 1.0 && !c->elev_done[l] &&
             s->grf.f_h_n[l][2] > f->terrain_load_n) {
             double before = c->elev_m[l];
-            update_elevation(c, l);
-            c->elev_done[l] = 1;
+            c->elev_done[l] = update_elevation(c, l, stance);
             if (c->elev_m[l] != before) {
                 ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, l,
                                             "%s foothold elevation %.3f m (was %.3f)",

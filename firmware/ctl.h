@@ -203,6 +203,8 @@ typedef struct {
     /* trunk and terrain knowledge */
     double body_z_m; /* trunk height offset following the mean elevation (adapt) */
     double odom_z_m; /* blind odometry: trunk height over the start ground */
+    double foot_prev_h_m[HYQ_N_LEGS][3]; /* foot_body_h_m of the previous tick */
+    int odo_ok[HYQ_N_LEGS];              /* that foot was a loaded stance foot then */
     int elev_done[HYQ_N_LEGS];
     double odom_x_m; /* blind odometry: trunk x from the stance feet */
     double face_x_m; /* odometry x of a step face felt by a front foot (NAN: none) */

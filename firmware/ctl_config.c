@@ -98,6 +98,14 @@ static const cfg_key_t keys[] = {
       "the leg's last foothold (else a touchdown above the apex would never lift off), m"),
     D("terrain.body_rate_m_s", terrain_body_rate_m_s, 0.0, 1.0,
       "adapt on: rate at which the trunk height follows the mean foothold elevation, m/s"),
+    D("terrain.load_n", terrain_load_n, 10.0, 1000.0,
+      "a stance foot's elevation is measured once it carries this estimated force, N"),
+    D("terrain.deadband_m", terrain_deadband_m, 0.0, 0.2,
+      "a foothold elevation estimate moves only if it changes by more than this (stops the "
+      "estimates' small errors from random-walking the legs apart), m"),
+    D("terrain.stance_tau_s", terrain_stance_tau_s, 0.01, 5.0,
+      "a stance foot's height settles from where it touched to the terrain target with this "
+      "time constant (kinematic trunk height control), s"),
     B("hind.stepup", hind_stepup,
       "hind legs: plan a step-up swing from the step the front feet felt (1)"),
     D("hind.clearance_m", hind_clearance_m, 0.0, 0.2,
@@ -194,6 +202,9 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->reflex_t_rfx_max_s = 1.0;
     cfg->terrain_min_lift_m = 0.03;
     cfg->terrain_body_rate_m_s = 0.05;
+    cfg->terrain_stance_tau_s = 0.15;
+    cfg->terrain_deadband_m = 0.03;
+    cfg->terrain_load_n = 120.0;
     cfg->hind_stepup = 1;
     cfg->hind_clearance_m = 0.05;
     cfg->hind_shank_reach_m = 0.09;
