@@ -436,12 +436,13 @@ static void trunk_forces(const ctl_t *c, const kin_att_t *att, const double gyro
  * the foot still in the air, must not count), relative to the other loaded stance feet whose
  * elevation is known: e_l = mean_k (e_k + z_l - z_k), z in the horizontal frame, all at the
  * same instant (no integration, so no drift). */
-static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS])
+static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS],
+                            const double fz_n[HYQ_N_LEGS])
 {
     double sum = 0.0;
     int n = 0;
     for (int k = 0; k < HYQ_N_LEGS; k++) {
-        if (k != leg && stance[k] && c->load[k] >= 1.0) {
+        if (k != leg && stance[k] && c->load[k] >= 1.0 && fz_n[k] > c->cfg.terrain_load_n) {
             sum += c->elev_m[k] + c->foot_body_h_m[leg][2] - c->foot_body_h_m[k][2];
             n++;
         }
@@ -664,11 +665,15 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             c->foot_prev_h_m[l][i] = c->foot_body_h_m[l][i];
         }
     }
+    double fz_now[HYQ_N_LEGS];
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        fz_now[l] = s->grf.valid[l] ? s->grf.f_h_n[l][2] : 0.0;
+    }
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         if (stance[l] && c->load[l] >= 1.0 && !c->elev_done[l] &&
             s->grf.f_h_n[l][2] > f->terrain_load_n) {
             double before = c->elev_m[l];
-            c->elev_done[l] = update_elevation(c, l, stance);
+            c->elev_done[l] = update_elevation(c, l, stance, fz_now);
             if (c->elev_m[l] != before) {
                 ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, l,
                                             "%s foothold elevation %.3f m (was %.3f)",
@@ -753,8 +758,12 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         double org[3];
         stand_origin(f, l, org);
         /* Reflex: a frontal impact in the ascending swing. */
-        reflex_in_t ri = {.trigger =
-                              co.impact[l] && c->reflex_enable && o->swing && !c->td_pending[l],
+        /* A frontal obstacle stops the foot: it lags its reference. Swing dynamics read as
+         * 40-60 N "impacts" too, but the foot follows its reference then. */
+        double lag = c->ref_prev_h_m[l][0] - s->foot_h[l][0];
+        int blocked = lag > f->reflex_min_lag_m;
+        reflex_in_t ri = {.trigger = co.impact[l] && blocked && c->reflex_enable && o->swing &&
+                                     !c->td_pending[l],
                           .alpha_rad = o->alpha_rad,
                           .swing_time_s = cp->swing_time_s,
                           .step_height_m = cp->step_height_m};

@@ -119,6 +119,7 @@ typedef struct {
     double reflex_t_ret_frac;  /* t_ret as a fraction of t_rfx */
     double reflex_t_rfx_ratio; /* t_rfx = ratio * swing time left */
     double reflex_t_rfx_min_s, reflex_t_rfx_max_s;
+    double reflex_min_lag_m; /* the foot must lag its reference by this (blocked) */
     /* terrain: blind elevation estimate from the stance feet */
     double terrain_min_lift_m;    /* adapt off: keep at least this lift above the last foothold */
     double terrain_body_rate_m_s; /* adapt on: how fast the trunk follows the mean elevation */

@@ -93,6 +93,9 @@ static const cfg_key_t keys[] = {
       "t_rfx = ratio * the swing time left at the trigger (shorter near the apex)"),
     D("reflex.t_rfx_min_s", reflex_t_rfx_min_s, 0.02, 2.0, "lower clamp of t_rfx, s"),
     D("reflex.t_rfx_max_s", reflex_t_rfx_max_s, 0.02, 2.0, "upper clamp of t_rfx, s"),
+    D("reflex.min_lag_m", reflex_min_lag_m, 0.0, 0.2,
+      "trigger only if the foot lags its reference in x by this much (a blocked foot; swing "
+      "dynamics alone read as 40-60 N impacts while the foot follows), m"),
     D("terrain.min_lift_m", terrain_min_lift_m, 0.0, 0.2,
       "adapt off: an ellipse origin is raised only as far as needed to keep this lift above "
       "the leg's last foothold (else a touchdown above the apex would never lift off), m"),
@@ -200,6 +203,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->reflex_t_rfx_ratio = 1.0;
     cfg->reflex_t_rfx_min_s = 0.1;
     cfg->reflex_t_rfx_max_s = 1.0;
+    cfg->reflex_min_lag_m = 0.02;
     cfg->terrain_min_lift_m = 0.03;
     cfg->terrain_body_rate_m_s = 0.05;
     cfg->terrain_stance_tau_s = 0.15;
