@@ -3,7 +3,7 @@
 # kernel with vcan; tools/can/uml-run.sh provides the interfaces). Writes into OUTDIR:
 #   bus.log   candump -L of all buses     emu.out  valve-emu stdout+stderr
 #   hal.out   hyq-canhal stdout+stderr         the check scripts grade these on the host.
-#   hil_scenario.sh lockstep|watchdog|lostnode|flood OUTDIR
+#   hil_scenario.sh lockstep|watchdog|lostnode|flood|busoff OUTDIR
 set -u
 name=$1 outdir=$2
 BIN=${BIN:-${O:-build}/bin}
@@ -27,7 +27,7 @@ start_emu() { # extra valve-emu options
 }
 start_candump() { # a large receive buffer: UML stalls when the host is busy
   echo 16777216 >/proc/sys/net/core/rmem_max 2>/dev/null
-  candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4 >"$outdir/bus.log" 2>"$outdir/candump.err" &
+  candump -L -r 16777216 vcan0,0:0,#FFFFFFFF vcan1,0:0,#FFFFFFFF vcan2 vcan3 vcan4 >"$outdir/bus.log" 2>"$outdir/candump.err" &
   dump_pid=$!
 }
 finish() { # waits for the emulator (idle exit), stops candump
@@ -77,6 +77,14 @@ case $name in
     g3=$!
     wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
     kill "$g1" "$g2" "$g3" 2>/dev/null; wait "$g1" "$g2" "$g3" 2>/dev/null
+    ;;
+  busoff)
+    "$BIN/hyq-canhal" --cycles 1500 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
+    hal_pid=$!
+    sleep 2
+    # what a controller's driver reports on bus-off (CAN_ERR_FLAG | CAN_ERR_BUSOFF), injected
+    cansend vcan1 20000040#0000000000000000; echo "hil: cansend bus-off exit $?"
+    wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
     ;;
   *) echo "hil: unknown scenario $name"; exit 2;;
 esac

@@ -7,4 +7,5 @@ INTEG_CHECKS += $(TOP)/tests/can/check_hil_lockstep.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_watchdog.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_lostnode.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_flood.sh
+INTEG_CHECKS += $(TOP)/tests/can/check_hil_busoff.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_trot.sh
