@@ -485,16 +485,18 @@ static void plan_stepup(ctl_t *c, int leg, ctl_events_t *ev)
     double d = c->face_x_m - foot_x; /* foot centre to the face */
     double travel =
         c->cpg_out.step_freq_hz > 0.0 ? c->cpg_out.speed_m_s / c->cpg_out.step_freq_hz : 0.0;
-    if (d < -0.05 || d - travel > f->hind_shank_reach_m + 0.02) {
+    /* The odometry over the ~0.75 m between front and hind feet is good to about +-0.15 m
+     * (slip): start early and reach far; a step-up swing that lands short just repeats. */
+    if (d < -0.1 || d - travel > f->hind_shank_reach_m + f->hind_odo_margin_m) {
         return; /* already past it, or the next step still lands clear of the edge */
     }
     su->active = 1;
     su->land_m = c->step_h_m;
-    su->bump_m = c->step_h_m + f->hind_clearance_m - 0.5 * c->cpg_out.step_height_m;
+    su->bump_m = c->step_h_m + f->hind_clearance_m;
     if (su->bump_m < su->land_m) {
         su->bump_m = su->land_m;
     }
-    su->ext_m = clampd(d + f->hind_past_m - travel, 0.0, f->hind_ext_max_m);
+    su->ext_m = clampd(d + f->hind_past_m - travel, 0.5 * f->hind_ext_max_m, f->hind_ext_max_m);
     ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, leg,
                                 "%s step-up swing: face %.3f m ahead, step %.3f m, reach +%.3f m",
                                 hyq_leg_name(leg), d, c->step_h_m, su->ext_m);
@@ -515,11 +517,11 @@ static void stepup_offset(const ctl_stepup_t *su, double s, double *dx, double *
     if (!su->active) {
         return;
     }
-    *dx = su->ext_m * smooth01((s - 0.15) / 0.6);
-    if (s < 0.6) {
-        *dz = su->bump_m * smooth01(s / 0.3);
+    *dx = su->ext_m * smooth01((s - 0.1) / 0.6);
+    if (s < 0.8) {
+        *dz = su->bump_m * smooth01(s / 0.25);
     } else if (s < 1.0) {
-        *dz = su->land_m + (su->bump_m - su->land_m) * (1.0 - smooth01((s - 0.6) / 0.4));
+        *dz = su->land_m + (su->bump_m - su->land_m) * (1.0 - smooth01((s - 0.8) / 0.2));
     } else {
         *dz = su->land_m * (1.0 - smooth01((s - 1.0) / 0.4));
     }
@@ -649,7 +651,7 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
     double dx = 0.0, dz = 0.0;
     int nst = 0;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        if (stance[l] && c->load[l] >= 1.0 && c->odo_ok[l]) {
+        if (stance[l] && c->odo_ok[l]) {
             dx -= c->foot_body_h_m[l][0] - c->foot_prev_h_m[l][0];
             dz -= c->foot_body_h_m[l][2] - c->foot_prev_h_m[l][2];
             nst++;
@@ -660,7 +662,9 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         c->odom_z_m += dz / nst;
     }
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        c->odo_ok[l] = stance[l] && c->load[l] >= 1.0;
+        /* every stance foot counts, also while its load ramps in (leaving those out lost
+         * ~10 % of the distance); a held touchdown does not (the foot may still move) */
+        c->odo_ok[l] = stance[l];
         for (int i = 0; i < 3; i++) {
             c->foot_prev_h_m[l][i] = c->foot_body_h_m[l][i];
         }
@@ -761,7 +765,8 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         /* A frontal obstacle stops the foot: it lags its reference. Swing dynamics read as
          * 40-60 N "impacts" too, but the foot follows its reference then. */
         double lag = c->ref_prev_h_m[l][0] - s->foot_h[l][0];
-        int blocked = lag > f->reflex_min_lag_m;
+        /* a step-up swing reaches far ahead on purpose (it lags), and is the swing-over */
+        int blocked = lag > f->reflex_min_lag_m && !c->stepup[l].active;
         reflex_in_t ri = {.trigger = co.impact[l] && blocked && c->reflex_enable && o->swing &&
                                      !c->td_pending[l],
                           .alpha_rad = o->alpha_rad,

@@ -131,6 +131,7 @@ typedef struct {
     double hind_clearance_m;   /* apex above the step top */
     double hind_shank_reach_m; /* foot-to-face distance at which the hind shank meets the edge */
     double hind_past_m;        /* land the hind foot this far past the face */
+    double hind_odo_margin_m;  /* odometry uncertainty allowed for: plan this much earlier */
     double hind_ext_max_m;     /* longest extra forward reach of a step-up swing */
     double hind_min_step_m;    /* a front elevation change above this counts as a step */
     /* safety */

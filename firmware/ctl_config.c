@@ -116,6 +116,9 @@ static const cfg_key_t keys[] = {
     D("hind.shank_reach_m", hind_shank_reach_m, 0.0, 0.3,
       "foot-to-face distance at which a hind shank (knee forward) meets the edge, m"),
     D("hind.past_m", hind_past_m, 0.0, 0.3, "step-up swing lands this far past the face, m"),
+    D("hind.odo_margin_m", hind_odo_margin_m, 0.0, 0.5,
+      "odometry error allowed for over the front-to-hind distance: step-up swings start this "
+      "much earlier (one that lands short is repeated), m"),
     D("hind.ext_max_m", hind_ext_max_m, 0.0, 0.3,
       "longest extra forward reach of a step-up swing, m"),
     D("hind.min_step_m", hind_min_step_m, 0.005, 0.3,
@@ -211,9 +214,10 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->terrain_load_n = 120.0;
     cfg->hind_stepup = 1;
     cfg->hind_clearance_m = 0.05;
-    cfg->hind_shank_reach_m = 0.09;
-    cfg->hind_past_m = 0.05;
-    cfg->hind_ext_max_m = 0.18;
+    cfg->hind_shank_reach_m = 0.16;
+    cfg->hind_past_m = 0.10;
+    cfg->hind_ext_max_m = 0.25;
+    cfg->hind_odo_margin_m = 0.0;
     cfg->hind_min_step_m = 0.04;
     cfg->safe_tilt_deg = 30.0;
     cfg->stale_timeout_s = 0.05;
