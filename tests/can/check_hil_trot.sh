@@ -3,6 +3,9 @@
 # In UML (or on a kernel with vcan): hyq-sim --bus poses as the 12 valve boards and the IMU on
 # vcan0..4 (lockstep on SYNC), hyqctl runs on the SocketCAN HAL backend, hyq-sim grades.
 # Skips until hyq-sim has --bus (tools/can/hyq-sim-bus.patch). TROT_SEED, TROT_DURATION_S.
+# The boards' clock watchdog is 10 s here (--cmd-timeout): a loaded host stalls the whole guest
+# for a second at times (seen: a 1 s gap tripped all 12 boards at 1 s), which is not the
+# controller's fault; the cycle watchdog (20 SYNCs) still runs in simulated time.
 set -u
 . tests/can/hil_common.sh
 sim=${HYQ_SIM:-$BIN/hyq-sim}
@@ -17,7 +20,7 @@ buses=vcan0,vcan1,vcan2,vcan3
 candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4 >"$dir/bus.log" 2>/dev/null &
 dump=\$!
 "$sim" --bus "socketcan://\$buses?imu=vcan4" --seed ${TROT_SEED:-1} --obstacle-height 0.11 \
-  --obstacle-distance 0.65 --obstacle-length 6 --duration ${TROT_DURATION_S:-12} \
+  --obstacle-distance 0.65 --obstacle-length 6 --duration ${TROT_DURATION_S:-12} --cmd-timeout 10 \
   >"$dir/sim.json" 2>"$dir/sim.err" &
 simpid=\$!
 sleep 0.5
