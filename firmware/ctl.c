@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "firmware/kin.h"
+#include "firmware/trunk.h"
 
 #define CTL_PI       3.14159265358979323846
 #define DEG2RAD(d)   ((d) * (CTL_PI / 180.0))
@@ -144,6 +145,14 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
     c->adapt_enable = cfg->adapt_enable;
     c->face_x_m = NAN;
     grf_default_config(&c->grf_cfg);
+    trunk_default_config(&c->trunk_cfg);
+    c->trunk_cfg.mass_kg = cfg->trunk_mass_kg;
+    c->trunk_cfg.kp_height_n_m = 0.0;
+    c->trunk_cfg.kd_height_n_s_m = cfg->trunk_height_kd_n_s_m;
+    c->trunk_cfg.kp_roll_nm_rad = cfg->trunk_roll_kp_nm_rad;
+    c->trunk_cfg.kd_roll_nm_s_rad = cfg->trunk_roll_kd_nm_s_rad;
+    c->trunk_cfg.kp_pitch_nm_rad = cfg->trunk_pitch_kp_nm_rad;
+    c->trunk_cfg.kd_pitch_nm_s_rad = cfg->trunk_pitch_kd_nm_s_rad;
 
     char sub[128];
     cpg_config_t cc;
@@ -958,7 +967,27 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
             }
         }
         double fz[HYQ_N_LEGS];
-        trunk_forces(c, &s.att, in->imu_gyro_rad_s, load, fz);
+        /* trunk_: attitude virtual model over the stance legs (sum of forces exact, moments
+         * least-norm); the height is held by the kinematic stance references, so the model
+         * only damps vertical motion (kp_height 0). A leg whose load ramps in gets its share
+         * scaled (no force step at touchdown). */
+        trunk_in_t ti = {{0}, 0.0, 0.0};
+        for (int l = 0; l < HYQ_N_LEGS; l++) {
+            ti.stance[l] = load[l] > 0.0;
+        }
+        trunk_out_t to;
+        if (c->cfg.trunk_model == 0) {
+            trunk_forces(c, &s.att, in->imu_gyro_rad_s, load, fz);
+        } else if (trunk_step_kin(&c->trunk_cfg, &ti, s.legs, in->qd_rad_s, in->imu_gyro_rad_s,
+                                  &s.att, &to) == TRUNK_OK) {
+            for (int l = 0; l < HYQ_N_LEGS; l++) {
+                fz[l] = to.f_h_n[l][2] * load[l];
+            }
+        } else {
+            for (int l = 0; l < HYQ_N_LEGS; l++) {
+                fz[l] = 0.0;
+            }
+        }
 
         memset(out, 0, sizeof *out);
         out->state_seq = in->seq;

@@ -22,6 +22,7 @@
 #include "firmware/grf.h"
 #include "firmware/hyq_io.h"
 #include "firmware/reflex.h"
+#include "firmware/trunk.h"
 
 enum ctl_state { CTL_IDLE = 0, CTL_TROT = 1, CTL_SAFE = 2 }; /* as hyq_ctl_status_t STATE_* */
 enum ctl_action { CTL_ACTION_NONE = 0, CTL_ACTION_START = 1, CTL_ACTION_STOP = 2 };
@@ -105,8 +106,10 @@ typedef struct {
     /* trunk virtual model over the stance legs */
     double trunk_roll_kp_nm_rad, trunk_roll_kd_nm_s_rad;
     double trunk_pitch_kp_nm_rad, trunk_pitch_kd_nm_s_rad;
-    double trunk_mass_kg; /* weight carried by the stance legs */
-    double trunk_com_x_m; /* COM x in the trunk frame (support split) */
+    double trunk_mass_kg;         /* weight carried by the stance legs */
+    double trunk_height_kd_n_s_m; /* vertical damping of the virtual model */
+    int trunk_model;              /* 1: trunk_ (exact force sum), 0: ctl's own least squares */
+    double trunk_com_x_m;         /* COM x in the trunk frame (support split) */
     /* contact */
     double touchdown_force_n;
     double impact_force_n;
@@ -188,6 +191,7 @@ typedef struct {
     reflex_t reflex[HYQ_N_LEGS];
     reflex_out_t rfx_out[HYQ_N_LEGS];
     grf_config_t grf_cfg;
+    trunk_config_t trunk_cfg;
     /* per leg */
     double hold_m[HYQ_N_LEGS][2]; /* extra offset (x, z) captured at touchdown, held in stance */
     double hold_fade_m[HYQ_N_LEGS][2]; /* the hold being faded out over the swing */

@@ -74,6 +74,11 @@ static const cfg_key_t keys[] = {
     D("trunk.pitch_kd_nm_s_rad", trunk_pitch_kd_nm_s_rad, 0.0, 500.0, "trunk pitch damping"),
     D("trunk.mass_kg", trunk_mass_kg, 0.0, 200.0,
       "mass carried by the stance legs' vertical force split, kg"),
+    D("trunk.height_kd_n_s_m", trunk_height_kd_n_s_m, 0.0, 5000.0,
+      "vertical damping of the virtual model (height itself: the stance references), N s/m"),
+    B("trunk.model", trunk_model,
+      "1: trunk_ module (force sum exact, moments least-norm); 0: ctl's own weighted least "
+      "squares"),
     D("trunk.com_x_m", trunk_com_x_m, -0.2, 0.2, "centre of mass x in the trunk frame, m"),
     D("contact.touchdown_force_n", touchdown_force_n, 5.0, 1000.0,
       "estimated normal foot force that means touchdown, N"),
@@ -195,6 +200,8 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->trunk_pitch_kd_nm_s_rad = 70.0;
     cfg->trunk_mass_kg = 84.8;
     cfg->trunk_com_x_m = 0.01;
+    cfg->trunk_height_kd_n_s_m = 400.0;
+    cfg->trunk_model = 0;
     cfg->touchdown_force_n = 50.0;
     cfg->impact_force_n = 40.0;
     cfg->liftoff_blank_s = 0.05;

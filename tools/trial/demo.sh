@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# make demo: the paper's experiment (trot 0.1 m/s, Hs 9 cm, 1.7 Hz, 11 cm platform, r_max 13 cm,
+# theta0 135 deg: the controller's defaults, docs/hyqctl.conf), with the LCM log, a CSV trace,
+# the JSON result and a Fig. 4-like PNG in $O/demo/.
+set -eu
+O=${O:-build}
+BIN=${BIN:-$O/bin}
+OUT=$O/demo
+mkdir -p "$OUT"
+SEED=${SEED:-3}
+"$BIN/hyq-trial" --seed "$SEED" --log "$OUT/demo.lcmlog" --trace "$OUT/trace.csv" > "$OUT/run.txt"
+tail -n 1 "$OUT/run.txt" > "$OUT/result.json"
+python3 - "$OUT/result.json" "$OUT/run.txt" <<'PY'
+import json, sys
+d = json.loads(open(sys.argv[1]).read())
+print("demo: trot %.2f m/s, Hs %.3f m, %.2f Hz onto a %.3f m platform (seed %d)" % (
+    d["speed_m_s"], d["step_height_m"], d["frequency_hz"], d["obstacle_height_m"], d["seed"]))
+print("  reflex triggers per leg LF RF LH RH: %s (total %d)" % (d["reflex_per_leg"], d["reflex_triggers"]))
+for line in open(sys.argv[2]):
+    if "reflex:" in line or "step-up" in line or "front feet up" in line:
+        print("   ", line.rstrip())
+print("  feet on the platform %d/4, first on the top at %s s" % (d["feet_on_platform"], d["up_time_s"]))
+print("  success %s, fell %s, max |pitch| %.1f deg, max |roll| %.1f deg, %.2f m walked" % (
+    d["success"], d["fell"], d["max_abs_pitch_deg"], d["max_abs_roll_deg"], d["distance_m"]))
+print("  %.1f s simulated in %.1f s wall" % (d["sim_time_s"], d["wall_time_s"]))
+PY
+/usr/bin/python3 "$(dirname "$0")/fig4.py" "$OUT/trace.csv" "$OUT/fig4.png" \
+  "$(python3 -c "import json;print(json.load(open('$OUT/result.json'))['obstacle_x_m'])")" \
+  "$(python3 -c "import json;print(json.load(open('$OUT/result.json'))['obstacle_height_m'])")"
+echo "log: $OUT/demo.lcmlog (lcm-logplayer $OUT/demo.lcmlog), trace: $OUT/trace.csv"
