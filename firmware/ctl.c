@@ -710,6 +710,11 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             c->zs_m[l] = c->td_ref_m[l][2] - org[2];
             c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
             c->td_pending[l] = 0;
+            if (c->stepup[l].active && c->td_ref_m[l][2] - org[2] > 0.5 * c->stepup[l].land_m) {
+                /* a step-up swing that touched down high landed on the step: say so now, before
+                 * another leg's elevation is taken relative to this one */
+                c->elev_m[l] = c->elev_m[l] + c->stepup[l].land_m;
+            }
             c->stepup[l].active = 0;
             c->elev_done[l] = 0;
             c->load[l] = 0.0;
