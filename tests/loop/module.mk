@@ -7,5 +7,5 @@ LOOP_COMMA := ,
 LOOP_WRAP := $(foreach f,malloc calloc realloc free,-Wl$(LOOP_COMMA)--wrap=$(f))
 $(eval $(call hyq_bench,hyq_bench,tests/loop/bench_ctl.c,hyqfw,$(LOOP_WRAP)))
 
-INTEG_CHECKS += $(TOP)/tests/loop/check_trial_options.sh $(TOP)/tests/loop/check_flat.sh \
+INTEG_CHECKS += $(TOP)/tests/loop/check_conf.sh $(TOP)/tests/loop/check_trial_options.sh $(TOP)/tests/loop/check_flat.sh \
                 $(TOP)/tests/loop/check_step8.sh $(TOP)/tests/loop/check_step11.sh
