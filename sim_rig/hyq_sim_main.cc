@@ -19,6 +19,7 @@
 
 #include <lcm/lcm.h>
 
+#include "hal/canbus/valve_emu.h"
 #include "hyq_event_t.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
@@ -35,6 +36,7 @@ constexpr double kRepublish_s = 0.05; /* lockstep: resend the state while waitin
 struct options {
     hyq_sim_config_t cfg;
     std::string url = HYQ_LCM_DEFAULT_URL;
+    std::string bus; /* --bus socketcan://...: the valve boards on SocketCAN, not LCM */
     bool lockstep = true;
     double duration_s = 0.0; /* 0: run until a signal */
     bool seed_given = false;
@@ -58,6 +60,9 @@ void usage(FILE *f)
     std::fprintf(
         f, "usage: hyq-sim [options]\n"
            "  --lcm URL                LCM URL (default " HYQ_LCM_DEFAULT_URL ")\n"
+           "  --bus URL                pose as the 12 valve boards (and the IMU with ?imu=IF)\n"
+           "                           on SocketCAN, URL socketcan://IF[,IF...][?imu=IF], the\n"
+           "                           controller's HAL URL; steps on each SYNC (lockstep)\n"
            "  --lockstep               step when the command answering the last state arrives "
            "(default)\n"
            "  --realtime               pace to the wall clock, use the latest command\n"
@@ -127,6 +132,7 @@ options parse_options(int argc, char **argv)
     hyq_sim_config_default(&o.cfg);
     enum {
         O_LCM = 256,
+        O_BUS,
         O_LOCKSTEP,
         O_REALTIME,
         O_DURATION,
@@ -160,6 +166,7 @@ options parse_options(int argc, char **argv)
     };
     static const option longopts[] = {
         {"lcm", required_argument, nullptr, O_LCM},
+        {"bus", required_argument, nullptr, O_BUS},
         {"lockstep", no_argument, nullptr, O_LOCKSTEP},
         {"realtime", no_argument, nullptr, O_REALTIME},
         {"duration", required_argument, nullptr, O_DURATION},
@@ -205,6 +212,7 @@ options parse_options(int argc, char **argv)
         const char *a = optarg;
         switch (ch) {
         case O_LCM: o.url = a; break;
+        case O_BUS: o.bus = a; break;
         case O_LOCKSTEP: o.lockstep = true; break;
         case O_REALTIME: o.lockstep = false; break;
         case O_DURATION:
@@ -522,6 +530,75 @@ void run_realtime(server *s)
     }
 }
 
+/* --bus: the valve-board emulator (hal/canbus/valve_emu.h) drives the loop. On each SYNC it
+ * hands over what the boards apply (their watchdogs included) and sends back this state; the
+ * controller's HAL reads it from the bus. HYQ_STATE is not published (the controller is not
+ * listening on LCM for it), ground truth and grading are as in lockstep. */
+int bus_step(void *user, const hyq_cmd_t *cmd, hyq_state_t *state)
+{
+    server *s = static_cast<server *>(user);
+    hyq_sim_step(s->sim, cmd);
+    hyq_grade_update(&s->grade, s->sim);
+    hyq_sim_get_state(s->sim, &s->state);
+    *state = s->state;
+    if (s->state.seq % s->opt.truth_every == 0) {
+        hyq_sim_truth_t t;
+        hyq_sim_get_truth(s->sim, &t);
+        hyq_sim_truth_t_publish(s->lcm, HYQ_CH_SIM_TRUTH, &t);
+    }
+    ++s->cmds_received;
+    return duration_done(s) ? 1 : 0;
+}
+
+void bus_log(void *, int, uint16_t, const char *text)
+{
+    std::fprintf(stderr, "hyq-sim: %s\n", text);
+}
+
+int run_bus(server *s)
+{
+    vemu_config_t cfg;
+    vemu_config_default(&cfg);
+    if (vemu_config_parse_url(&cfg, s->opt.bus.c_str()) < 0) {
+        return -1;
+    }
+    cfg.period_us = static_cast<int64_t>(std::lround(s->opt.cfg.control_period_s * 1e6));
+    cfg.node.wd_us = static_cast<int64_t>(s->opt.cmd_timeout_s * 1e6); /* default 1 s lockstep */
+    cfg.sync_gather_us = 1000000; /* lockstep: a slow host must not split a cycle */
+    cfg.step = bus_step;
+    cfg.log = s->opt.quiet ? nullptr : bus_log;
+    cfg.user = s;
+    vemu_t *e = nullptr;
+    if (vemu_open(&e, &cfg) < 0) {
+        return -1;
+    }
+    while (!s->stop) {
+        const int rc = vemu_poll(e, 5000);
+        if (rc == -ECANCELED) {
+            break; /* duration reached */
+        }
+        if (rc < 0) {
+            vemu_close(e);
+            return -1;
+        }
+        poll_once(s, 0.0); /* signals, reflex events from the controller */
+    }
+    vemu_stats_t st;
+    vemu_get_stats(e, &st);
+    if (!s->opt.quiet) {
+        std::fprintf(stderr,
+                     "hyq-sim: bus: %llu cycles (%llu partial), %llu frames dropped as unknown or "
+                     "malformed, %llu watchdog trips\n",
+                     static_cast<unsigned long long>(st.cycles),
+                     static_cast<unsigned long long>(st.partial_cycles),
+                     static_cast<unsigned long long>(st.decode.unknown_id + st.decode.bad_len +
+                                                     st.decode.bad_value),
+                     static_cast<unsigned long long>(st.wd_trips));
+    }
+    vemu_close(e);
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char **argv)
@@ -568,11 +645,17 @@ int main(int argc, char **argv)
     }
     const double wall0 = now_s();
     hyq_sim_get_state(s.sim, &s.state);
-    publish_state(&s);
-    if (s.opt.lockstep) {
-        run_lockstep(&s);
+    if (!s.opt.bus.empty()) {
+        if (run_bus(&s) < 0) {
+            return 1;
+        }
     } else {
-        run_realtime(&s);
+        publish_state(&s);
+        if (s.opt.lockstep) {
+            run_lockstep(&s);
+        } else {
+            run_realtime(&s);
+        }
     }
     const double wall = now_s() - wall0;
     hyq_sim_get_stats(s.sim, &st);

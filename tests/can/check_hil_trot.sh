@@ -2,7 +2,7 @@
 # The final HIL test: hyqctl trots onto the 11 cm platform with the robot on the joint bus.
 # In UML (or on a kernel with vcan): hyq-sim --bus poses as the 12 valve boards and the IMU on
 # vcan0..4 (lockstep on SYNC), hyqctl runs on the SocketCAN HAL backend, hyq-sim grades.
-# Skips until hyq-sim has --bus (tools/can/hyq-sim-bus.patch). TROT_SEED, TROT_DURATION_S.
+# TROT_SEED, TROT_DURATION_S.
 # The boards' clock watchdog is 10 s here (--cmd-timeout): a loaded host stalls the whole guest
 # for a second at times (seen: a 1 s gap tripped all 12 boards at 1 s), which is not the
 # controller's fault; the cycle watchdog (20 SYNCs) still runs in simulated time.
@@ -11,7 +11,7 @@ set -u
 sim=${HYQ_SIM:-$BIN/hyq-sim}
 [[ -x $sim && -x $BIN/hyqctl ]] || { echo "SKIP: $sim or $BIN/hyqctl not built"; exit 77; }
 "$sim" --help 2>&1 | grep -q -- "--bus" ||
-  { echo "SKIP: hyq-sim has no --bus yet (apply tools/can/hyq-sim-bus.patch)"; exit 77; }
+  { echo "FAIL: $sim has no --bus"; exit 1; }
 dir=$O/can-hil/trot
 mkdir -p "$dir"
 cat >"$dir/guest.sh" <<GUEST
