@@ -546,6 +546,7 @@ static int sc_wait(void *ctx, int64_t timeout_us)
     for (int j = 0; j < CANBUS_N_NODES; j++) {
         if (sc->seen[j]) {
             answered++;
+            sc->info.answered[j]++;
             sc->age[j] = 0;
         } else {
             sc->age[j]++;

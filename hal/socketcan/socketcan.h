@@ -45,7 +45,8 @@ typedef struct {
     int64_t max_latency_us;
     double mean_latency_us;
     bool safe_latched;
-    uint32_t lost_mask; /* bit j: joint j lost */
+    uint32_t lost_mask;               /* bit j: joint j lost */
+    int64_t answered[CANBUS_N_NODES]; /* per joint: cycles whose state arrived in time */
     char safe_reason[96];
 } hal_socketcan_info_t;
 

@@ -5,8 +5,10 @@
  *   hyq-canhal [--cycles N] [--timeout-us N] [--nan-at C] URL
  * Command: PD towards the stand pose (kp 300, kd 8) plus a 5 N*m, 2 Hz feed-forward wave, so
  * that the HAL closes PD and every joint moves. --nan-at C: cycle C's command holds a NaN
- * (must be refused as a whole). Last stdout line: key=value figures. Exit 0 unless the HAL
- * failed to open or returned an error. */
+ * (must be refused as a whole). Last stdout line: key=value figures; after_loss_* count the
+ * cycles after the first node was declared lost and, over the nodes still live, the fewest
+ * of them each answered in time (-1 if no node was lost). Exit 0 unless the HAL failed to
+ * open or returned an error. */
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -113,9 +115,20 @@ int main(int argc, char **argv)
     memset(&cmd, 0, sizeof cmd);
     hyq_state_t st;
     long timeouts = 0, errors = 0, refused = 0;
+    /* The counters at the cycle the first node was declared lost. */
+    hal_socketcan_info_t at_loss;
+    bool lost_seen = false;
     int64_t t0 = mono_us();
     for (long c = 0; c < cycles; c++) {
         rc = hal_wait(&h, timeout_us);
+        if (!lost_seen && rc >= 0) {
+            hal_socketcan_info_t now;
+            hal_socketcan_info(h.ctx, &now);
+            if (now.lost_mask != 0) {
+                at_loss = now;
+                lost_seen = true;
+            }
+        }
         if (rc < 0) {
             fprintf(stderr, "hyq-canhal: hal_wait: %s\n", strerror(-rc));
             errors++;
@@ -157,6 +170,16 @@ int main(int argc, char **argv)
     double wall_us = (double)(mono_us() - t0);
     hal_socketcan_info_t info;
     hal_socketcan_info(h.ctx, &info);
+    long long after_cycles = -1, after_min = -1;
+    if (lost_seen) {
+        after_cycles = (long long)(info.cycles - at_loss.cycles);
+        for (int j = 0; j < HYQ_N_JOINTS; j++) {
+            long long a = (long long)(info.answered[j] - at_loss.answered[j]);
+            if (!(info.lost_mask & (1u << j)) && (after_min < 0 || a < after_min)) {
+                after_min = a;
+            }
+        }
+    }
     double q_err = 0.0;
     for (int j = 0; j < HYQ_N_JOINTS; j++) {
         double e = fabs(st.q_rad[j] - hyq_stand_pose_rad(j));
@@ -176,7 +199,8 @@ int main(int argc, char **argv)
            "bad_value=%llu lat_mean_us=%.0f lat_max_us=%lld wall_per_cycle_us=%.0f "
            "safe=%d lost_mask=0x%03x fault_mask=0x%03x q_err_max_rad=%.4f lcm_events=%ld "
            "lcm_safe_events=%ld lcm_stats=%ld max_load_pct=%.1f t_s=%.3f imu_roll_rad=%.5f "
-           "imu_gyro_x=%.4f imu_acc_y=%.3f imu_acc_z=%.3f\n",
+           "imu_gyro_x=%.4f imu_acc_y=%.3f imu_acc_z=%.3f after_loss_cycles=%lld "
+           "after_loss_min_answered=%lld\n",
            (long long)info.cycles, (long long)info.missed_cycles, timeouts, errors, refused,
            (long long)info.cmd_refused, (long long)info.cmd_saturated, (long long)info.rx_overflow,
            (long long)info.seq_errors, (long long)info.foreign, (unsigned long long)info.decode.ok,
@@ -186,6 +210,6 @@ int main(int argc, char **argv)
            info.lost_mask, st.fault_mask, q_err, seen.events, seen.safe_events, seen.stats,
            seen.max_load_pct, (double)st.t_us * 1e-6,
            2.0 * atan2(st.imu_quat_wxyz[1], st.imu_quat_wxyz[0]), st.imu_gyro_rad_s[0],
-           st.imu_acc_m_s2[1], st.imu_acc_m_s2[2]);
+           st.imu_acc_m_s2[1], st.imu_acc_m_s2[2], after_cycles, after_min);
     return errors ? 1 : 0;
 }
