@@ -16,11 +16,12 @@ pkgs=(
   libode-dev libccd-dev libeigen3-dev libcmocka-dev          # physics, oracle, unit tests
   can-utils iproute2 kmod                                    # candump/cansend/cangen, ip
   libjchart2d-java default-jdk-headless                      # lcm-spy, types jar (javac, jar)
+  default-jre                                                # lcm-spy's window: AWT for X11
   gcc-aarch64-linux-gnu g++-aarch64-linux-gnu qemu-user      # cross build, aarch64 tests
   user-mode-linux busybox-static                             # real SocketCAN (vcan) for HIL tests
   clang clang-format libclang-rt-14-dev                      # format check, libFuzzer
   python3 python3-venv python3-pip python3-matplotlib python3-numpy  # figures, cantools
-  xvfb                                                       # lcm-spy screenshot check
+  xvfb xauth                                                 # lcm-spy check (xvfb-run needs xauth)
 )
 # arm64 .debs unpacked (not installed: arm64 liblcm would replace the amd64 one) into the sysroot.
 arm64_debs=(liblcm1 liblcm-dev libglib2.0-0 libglib2.0-dev libpcre2-8-0 libcmocka0 libcmocka-dev
@@ -36,27 +37,49 @@ for p in "${pkgs[@]}"; do
 done
 need_sysroot=0; [[ -f $sysroot/.complete ]] || need_sysroot=1
 need_venv=0; [[ -x $build/venv/bin/cantools ]] || need_venv=1
+# apt-get download of the arm64 .debs needs arm64 in dpkg's architecture list (root to add).
+need_arch=0
+if (( need_sysroot )) && ! dpkg --print-foreign-architectures | grep -qx arm64; then need_arch=1; fi
 
 if [[ ${1:-} == --check ]]; then
   (( ${#missing[@]} )) && say "missing Debian packages: ${missing[*]}"
   (( need_sysroot )) && say "missing aarch64 sysroot: $sysroot"
   (( need_venv )) && say "missing Python venv with cantools: $build/venv"
+  (( ${#missing[@]} + need_sysroot + need_venv )) && say "to install them: tools/deps.sh"
   (( ${#missing[@]} + need_sysroot + need_venv == 0 )); exit
 fi
 
-SUDO=()
+# Root (or sudo) only for dpkg/apt-get; the sysroot and the venv are built as the caller, so
+# build/ stays theirs. Without sudo: say what root must run, then run this script again.
+export DEBIAN_FRONTEND=noninteractive DEBCONF_NOWARNINGS=yes  # no apt-utils on a minimal system
+asroot=(sudo DEBIAN_FRONTEND=noninteractive DEBCONF_NOWARNINGS=yes)  # sudo resets the environment
+SUDO=() can_root=1
 if (( EUID != 0 )); then
-  if command -v sudo >/dev/null && sudo -n true 2>/dev/null; then SUDO=(sudo)
-  elif (( ${#missing[@]} )) || ! dpkg --print-foreign-architectures | grep -qx arm64; then
-    say "not root and no sudo. As root, run:"
-    say "  dpkg --add-architecture arm64 && apt-get update && apt-get install -y ${missing[*]:-}"
-    exit 1
+  if command -v sudo >/dev/null && sudo -n true 2>/dev/null; then SUDO=("${asroot[@]}")
+  elif (( ${#missing[@]} + need_arch )); then
+    # sudo that asks for a password: ask, at a terminal.
+    if command -v sudo >/dev/null && [[ -t 0 ]] && say "apt-get needs root: asking sudo" &&
+       sudo -v; then SUDO=("${asroot[@]}")
+    else
+      cmd="apt-get update"
+      (( need_arch )) && cmd="dpkg --add-architecture arm64 && $cmd"
+      (( ${#missing[@]} )) && cmd+=" && apt-get install -y --no-install-recommends ${missing[*]}"
+      if command -v sudo >/dev/null; then say "not root, and sudo did not work here. As root, run:"
+      else say "not root and no sudo. As root, run:"; fi
+      say "  $cmd"
+      say "then run tools/deps.sh again as $(id -un) (it builds $sysroot and $build/venv)"
+      exit 1
+    fi
+  else can_root=0
   fi
 fi
 
-export DEBIAN_FRONTEND=noninteractive
 updated=0
-apt_update() { (( updated )) || { say "apt-get update"; "${SUDO[@]}" apt-get update -qq; updated=1; }; }
+apt_update() { (( updated || ! can_root )) || { say "apt-get update"; "${SUDO[@]}" apt-get update -qq; updated=1; }; }
+
+# Before the first apt-get update, so that one update fetches the arm64 lists too.
+# Nothing arm64 gets installed.
+(( need_arch )) && "${SUDO[@]}" dpkg --add-architecture arm64
 
 if (( ${#missing[@]} )); then
   apt_update
@@ -65,14 +88,13 @@ if (( ${#missing[@]} )); then
 fi
 
 if (( need_sysroot )); then
-  # apt-get download needs arm64 in the architecture list; nothing arm64 gets installed.
-  if ! dpkg --print-foreign-architectures | grep -qx arm64; then
-    "${SUDO[@]}" dpkg --add-architecture arm64; updated=0
-  fi
   apt_update
   say "building aarch64 sysroot in $sysroot"
   tmp=$(mktemp -d); chmod 755 "$tmp"; trap 'rm -rf "$tmp"' EXIT
-  (cd "$tmp" && apt-get download -qq "${arm64_debs[@]/%/:arm64}")
+  # As root, apt downloads as _apt: let it write here (else it warns and downloads as root).
+  (( EUID == 0 )) && id -u _apt >/dev/null 2>&1 && chown _apt "$tmp"
+  (cd "$tmp" && apt-get download -qq "${arm64_debs[@]/%/:arm64}") ||
+    { (( can_root )) || say "as root, run: apt-get update; then tools/deps.sh again"; exit 1; }
   rm -rf "$sysroot"; mkdir -p "$sysroot"
   for d in "$tmp"/*.deb; do dpkg-deb -x "$d" "$sysroot"; done
   # Debian's -dev symlinks are absolute-free already; fix any absolute ones to stay in the sysroot.
