@@ -205,7 +205,9 @@ void vemu_get_stats(const vemu_t *e, vemu_stats_t *out)
 {
     *out = e->st;
     out->wd_trips = out->cmds_ok = out->cmds_stale = out->cmds_refused = 0;
+    out->left_operational = 0;
     for (int j = 0; j < CANBUS_N_NODES; j++) {
+        out->left_operational += e->node[j].cnt.left_operational;
         out->wd_trips += e->node[j].cnt.wd_trips;
         out->cmds_ok += e->node[j].cnt.cmds_ok;
         out->cmds_stale += e->node[j].cnt.cmds_stale;

@@ -60,6 +60,7 @@ typedef struct {
     uint64_t cmds_ok;
     uint64_t cmds_stale;
     uint64_t cmds_refused;
+    uint64_t left_operational; /* joint boards' OPERATIONAL exits (NMT, watchdog), all boards */
 } vemu_stats_t;
 
 typedef struct vemu vemu_t;

@@ -39,6 +39,9 @@ void vnode_init(vnode_t *n, uint8_t node_id, const vnode_config_t *cfg)
 void vnode_reset(vnode_t *n, int64_t now_us, vnode_out_t *out)
 {
     uint8_t had_faults = n->faults;
+    if (n->state == CANBUS_NODE_OPERATIONAL) {
+        n->cnt.left_operational++;
+    }
     n->state = CANBUS_NODE_BOOT;
     n->faults = 0;
     n->have_cmd = false;
@@ -55,6 +58,7 @@ void vnode_reset(vnode_t *n, int64_t now_us, vnode_out_t *out)
 static void trip(vnode_t *n, int64_t now_us, vnode_out_t *out)
 {
     n->state = CANBUS_NODE_FAULT;
+    n->cnt.left_operational++;
     n->faults |= CANBUS_ST_WATCHDOG;
     n->have_cmd = false;
     n->cnt.wd_trips++;
@@ -80,6 +84,7 @@ void vnode_on_msg(vnode_t *n, const canbus_msg_t *m, int64_t now_us, vnode_out_t
         case CANBUS_NMT_ENTER_PREOP:
             if (n->state == CANBUS_NODE_OPERATIONAL) {
                 n->state = CANBUS_NODE_PREOP;
+                n->cnt.left_operational++;
                 n->have_cmd = false;
                 send_hb(n, out);
             }

@@ -36,6 +36,7 @@ typedef struct {
     uint64_t cmds_stale;   /* seq6 not the last SYNC's */
     uint64_t wd_trips;
     uint64_t syncs;
+    uint64_t left_operational; /* OPERATIONAL -> anything: NMT enter-preop or reset, watchdog */
 } vnode_counters_t;
 
 typedef struct {

@@ -273,14 +273,72 @@ static void test_error_frames(void **st)
     assert_int_equal(can_sock_error_state(&f, CAN_SOCK_BUS_ACTIVE, &ovf), CAN_SOCK_BUS_ACTIVE);
 }
 
+/* Junk as the HIL flood sends it (random ids, lengths and data; the master's NMT and SYNC ids
+ * only with content that does not decode), fed the way the emulator does, between the cycles
+ * of a healthy controller: the board stays OPERATIONAL and applies the controller's command. */
+static void test_node_ignores_junk(void **st)
+{
+    (void)st;
+    vnode_t n;
+    vnode_out_t out = {.n = 0};
+    started(&n, &out);
+    uint64_t left0 = n.cnt.left_operational;
+    uint32_t x = 12345u;
+    long junk = 0, bad_cmds = 0;
+    canbus_cmd_t applied;
+    for (int cycle = 0; cycle < 20000; cycle++) {
+        uint8_t seq = (uint8_t)cycle;
+        vnode_on_sync(&n, seq, cycle * 1000, &applied, &out);
+        assert_int_equal(n.state, CANBUS_NODE_OPERATIONAL);
+        if (cycle > 0) {
+            assert_int_equal(applied.mode, CANBUS_MODE_TORQUE);
+        }
+        for (int k = 0; k < 5; k++) {
+            canbus_frame_t f = {.id = 0, .len = 0, .flags = 0};
+            x = x * 1103515245u + 12345u;
+            f.id = (x >> 8) & 0x7ffu;
+            if (k == 0) {
+                f.id = (x >> 20) & 1u ? CANBUS_ID_CMD + 5 : CANBUS_ID_NMT; /* its own ids */
+            }
+            x = x * 1103515245u + 12345u;
+            f.len = (uint8_t)((x >> 16) % 9u);
+            for (int i = 0; i < 8; i++) {
+                x = x * 1103515245u + 12345u;
+                f.data[i] = (uint8_t)(x >> 24);
+            }
+            canbus_msg_t m;
+            int rc = canbus_decode(&f, &m);
+            if (f.id == CANBUS_ID_NMT || f.id == CANBUS_ID_SYNC) {
+                if (rc == 0) {
+                    continue; /* a valid NMT or SYNC is the master speaking: not junk */
+                }
+            }
+            junk++;
+            if (rc == 0 && (m.kind == CANBUS_MSG_NMT || m.kind == CANBUS_MSG_CMD)) {
+                vnode_on_msg(&n, &m, cycle * 1000 + 100, &out);
+            } else if (rc != 0 && f.id == CANBUS_ID_CMD + 5) {
+                vnode_on_bad_cmd(&n);
+                bad_cmds++;
+            }
+        }
+        out.n = 0;
+        canbus_msg_t c = cmd_msg(5, (uint8_t)(seq & 0x3fu), 5.0);
+        vnode_on_msg(&n, &c, cycle * 1000 + 500, &out);
+        vnode_poll(&n, cycle * 1000 + 600, &out);
+        out.n = 0;
+    }
+    assert_true(junk > 90000 && bad_cmds > 1000);
+    assert_int_equal(n.state, CANBUS_NODE_OPERATIONAL);
+    assert_int_equal(n.cnt.left_operational, left0);
+    assert_int_equal(n.cnt.wd_trips, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_node_applies_commands),
-        cmocka_unit_test(test_node_cycle_watchdog),
-        cmocka_unit_test(test_node_clock_watchdog),
-        cmocka_unit_test(test_node_enter_preop),
-        cmocka_unit_test(test_url),
+        cmocka_unit_test(test_node_applies_commands), cmocka_unit_test(test_node_cycle_watchdog),
+        cmocka_unit_test(test_node_clock_watchdog),   cmocka_unit_test(test_node_enter_preop),
+        cmocka_unit_test(test_node_ignores_junk),     cmocka_unit_test(test_url),
         cmocka_unit_test(test_error_frames),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

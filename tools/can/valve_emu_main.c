@@ -241,7 +241,7 @@ int main(int argc, char **argv)
     vemu_get_stats(e, &s);
     printf("valve-emu: cycles %llu partial %llu rx %llu tx %llu tx_errors %llu rx_overflow %llu "
            "ok %llu unknown %llu bad_len %llu bad_value %llu foreign %llu cmds_ok %llu "
-           "stale %llu refused %llu wd_trips %llu\n",
+           "stale %llu refused %llu wd_trips %llu left_operational %llu\n",
            (unsigned long long)s.cycles, (unsigned long long)s.partial_cycles,
            (unsigned long long)s.rx_frames, (unsigned long long)s.tx_frames,
            (unsigned long long)s.tx_errors, (unsigned long long)s.rx_overflow,
@@ -249,7 +249,7 @@ int main(int argc, char **argv)
            (unsigned long long)s.decode.bad_len, (unsigned long long)s.decode.bad_value,
            (unsigned long long)s.foreign_node, (unsigned long long)s.cmds_ok,
            (unsigned long long)s.cmds_stale, (unsigned long long)s.cmds_refused,
-           (unsigned long long)s.wd_trips);
+           (unsigned long long)s.wd_trips, (unsigned long long)s.left_operational);
     printf("valve-emu: node states");
     for (int j = 0; j < HYQ_N_JOINTS + (cfg.imu_bus ? 1 : 0); j++) {
         printf(" %s", canbus_node_state_name(vemu_node_state(e, j)));
