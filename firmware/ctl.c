@@ -492,6 +492,11 @@ static void plan_stepup(ctl_t *c, int leg, ctl_events_t *ev)
     }
     double foot_x = c->odom_x_m + c->foot_body_h_m[leg][0];
     double d = c->face_x_m - foot_x; /* foot centre to the face */
+    if (c->stalled) {
+        /* The trunk does not advance with the front feet up: the hind shanks are on the edge,
+         * whatever the odometry says. The foot is then a shank's reach from the face. */
+        d = f->hind_shank_reach_m;
+    }
     double travel =
         c->cpg_out.step_freq_hz > 0.0 ? c->cpg_out.speed_m_s / c->cpg_out.step_freq_hz : 0.0;
     /* The odometry over the ~0.75 m between front and hind feet is good to about +-0.15 m
@@ -710,9 +715,9 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             c->zs_m[l] = c->td_ref_m[l][2] - org[2];
             c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
             c->td_pending[l] = 0;
-            if (c->stepup[l].active && c->td_ref_m[l][2] - org[2] > 0.5 * c->stepup[l].land_m) {
-                /* a step-up swing that touched down high landed on the step: say so now, before
-                 * another leg's elevation is taken relative to this one */
+            if (c->stepup[l].active && s->foot_h[l][2] - org[2] > 0.6 * c->stepup[l].land_m) {
+                /* a step-up swing whose foot touched down high landed on the step: say so now,
+                 * before another leg's elevation is taken relative to this one */
                 c->elev_m[l] = c->elev_m[l] + c->stepup[l].land_m;
             }
             c->stepup[l].active = 0;
@@ -761,6 +766,18 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             c->front_up = 0; /* all up (or down again): the next step is a new one */
             c->face_x_m = NAN;
         }
+    }
+
+    /* Stall: with the front feet up, less than a fifth of the commanded advance in the last
+     * second (odometry sampled every 0.5 s). */
+    c->stall_clock_s += dt_s;
+    if (c->stall_clock_s >= 0.5) {
+        c->stall_clock_s = 0.0;
+        c->odom_hist_m[0] = c->odom_hist_m[1];
+        c->odom_hist_m[1] = c->odom_x_m;
+        c->odom_hist_n = c->odom_hist_n < 2 ? c->odom_hist_n + 1 : 2;
+        c->stalled = c->front_up && c->odom_hist_n >= 2 &&
+                     c->odom_x_m - c->odom_hist_m[0] < 0.2 * cp->speed_m_s * 1.0;
     }
 
     /* Trunk height follows the mean foothold elevation (adapt) or stays (paper). */

@@ -215,7 +215,10 @@ typedef struct {
     double odom_x_m; /* blind odometry: trunk x from the stance feet */
     double face_x_m; /* odometry x of a step face felt by a front foot (NAN: none) */
     double step_h_m; /* its height (0: none) */
-    int front_up;    /* front feet stand higher than the hind ones by a step */
+    int front_up;
+    int stalled; /* front feet up and the trunk not advancing: hind shanks on the edge */
+    double stall_clock_s, odom_hist_m[2];
+    int odom_hist_n; /* front feet stand higher than the hind ones by a step */
     /* trot start blend and bookkeeping */
     double blend_s;
     int have_state;

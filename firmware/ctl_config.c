@@ -190,9 +190,9 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->kp_nm_rad[0] = 400.0;
     cfg->kp_nm_rad[1] = 400.0;
     cfg->kp_nm_rad[2] = 400.0;
-    cfg->kd_nm_s_rad[0] = 10.0;
-    cfg->kd_nm_s_rad[1] = 10.0;
-    cfg->kd_nm_s_rad[2] = 10.0;
+    cfg->kd_nm_s_rad[0] = 30.0;
+    cfg->kd_nm_s_rad[1] = 30.0;
+    cfg->kd_nm_s_rad[2] = 30.0;
     cfg->qd_filter_s = 0.01;
     cfg->trunk_roll_kp_nm_rad = 700.0;
     cfg->trunk_roll_kd_nm_s_rad = 70.0;
@@ -213,7 +213,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->reflex_t_rfx_ratio = 1.0;
     cfg->reflex_t_rfx_min_s = 0.1;
     cfg->reflex_t_rfx_max_s = 1.0;
-    cfg->reflex_min_lag_m = 0.02;
+    cfg->reflex_min_lag_m = 0.01;
     cfg->terrain_min_lift_m = 0.03;
     cfg->terrain_body_rate_m_s = 0.05;
     cfg->terrain_stance_tau_s = 0.15;
