@@ -67,16 +67,13 @@ case $name in
     "$BIN/hyq-canhal" --cycles 3000 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
     hal_pid=$!
     sleep 0.3
-    # random ids, lengths and data on one bus; node 2's state id with random length and data
-    # on its own bus; node 1's state id on a bus it is not on
-    cangen vcan0 -g 2 -I r -L r -D r -n 3000 &
+    # the junk of tests/can/flood_gen.py (written by check_hil_flood.sh), at its own pace:
+    # random ids, lengths and data on vcan0 (no valid NMT/SYNC, no valid fault report of a
+    # node on its own bus), node 2's state id on its bus, node 1's state id on vcan2
+    canplayer -I "$outdir/flood.log" &
     g1=$!
-    cangen vcan0 -g 3 -I 182 -L r -D r -n 1000 &
-    g2=$!
-    cangen vcan2 -g 3 -I 181 -L 8 -D r -n 1000 &
-    g3=$!
     wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
-    kill "$g1" "$g2" "$g3" 2>/dev/null; wait "$g1" "$g2" "$g3" 2>/dev/null
+    wait "$g1"; echo "hil: canplayer exit $?"
     ;;
   busoff)
     "$BIN/hyq-canhal" --cycles 1500 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
