@@ -7,7 +7,7 @@ O=${O:-build}
 BIN=${BIN:-$O/bin}
 OUT=$O/demo
 mkdir -p "$OUT"
-SEED=${SEED:-3}
+SEED=${SEED:-6}
 "$BIN/hyq-trial" --seed "$SEED" --log "$OUT/demo.lcmlog" --trace "$OUT/trace.csv" > "$OUT/run.txt"
 tail -n 1 "$OUT/run.txt" > "$OUT/result.json"
 python3 - "$OUT/result.json" "$OUT/run.txt" <<'PY'
