@@ -64,10 +64,14 @@ if (( EUID != 0 )); then
       cmd="apt-get update"
       (( need_arch )) && cmd="dpkg --add-architecture arm64 && $cmd"
       (( ${#missing[@]} )) && cmd+=" && apt-get install -y --no-install-recommends ${missing[*]}"
-      if command -v sudo >/dev/null; then say "not root, and sudo did not work here. As root, run:"
-      else say "not root and no sudo. As root, run:"; fi
+      if ! command -v sudo >/dev/null; then why="no sudo"
+      elif [[ -t 0 ]]; then why="sudo failed"
+      else why="sudo wants a password and stdin is not a terminal"; fi
+      say "not root, $why. As root, run:"
       say "  $cmd"
-      say "then run tools/deps.sh again as $(id -un) (it builds $sysroot and $build/venv)"
+      rest=(); (( need_sysroot )) && rest+=("$sysroot"); (( need_venv )) && rest+=("$build/venv")
+      if (( ${#rest[@]} )); then say "then run tools/deps.sh again as $(id -un) (it builds ${rest[*]})"
+      else say "then run tools/deps.sh again as $(id -un)"; fi
       exit 1
     fi
   else can_root=0
