@@ -2,7 +2,7 @@
 # `make test`: every test, in the order that fails fastest.
 #   1. unit tests under ASan+UBSan (build/san)
 #   2. native build, integration checks (closed loop, LCM, HIL on vcan)  (build/)
-#   3. aarch64 cross build, unit tests under qemu-aarch64               (build/aarch64)
+#   3. aarch64 cross build (all), unit tests and one trial under qemu     (build/aarch64)
 #   4. format check
 # The last line sums the counts of all stages: "test: N passed, M failed".
 set -u
@@ -20,8 +20,14 @@ stage "unit tests, ASan+UBSan (build/san)"
 make --no-print-directory $jobs O=build/san SAN=1 unit || status=1
 stage "native build and integration checks (build/)"
 { make --no-print-directory $jobs O=build all && make --no-print-directory O=build integ; } || status=1
-stage "aarch64 unit tests under qemu (build/aarch64)"
-make --no-print-directory $jobs O=build/aarch64 ARCH=aarch64 unit || status=1
+stage "aarch64 build, unit tests and a trial under qemu (build/aarch64)"
+if make --no-print-directory $jobs O=build/aarch64 ARCH=aarch64 all; then
+  make --no-print-directory O=build/aarch64 ARCH=aarch64 unit || status=1
+  NATIVE=build/bin CROSS=build/aarch64/bin tools/run-checks.sh tests/cross/check_cross_trial.sh \
+    || status=1
+else
+  status=1; echo "0 1" >> "$TEST_COUNTS"
+fi
 stage "format check"
 if make --no-print-directory format-check; then echo "1 0" >> "$TEST_COUNTS"
 else echo "0 1" >> "$TEST_COUNTS"; status=1; fi
