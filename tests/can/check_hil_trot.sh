@@ -1,27 +1,41 @@
 #!/usr/bin/env bash
 # The final HIL test: hyqctl trots onto the 11 cm platform with the robot on the joint bus.
 # In UML (or on a kernel with vcan): hyq-sim --bus poses as the 12 valve boards and the IMU on
-# vcan0..4 (lockstep on SYNC), hyqctl runs on the SocketCAN HAL backend, hyq-sim grades.
-# TROT_SEED, TROT_DURATION_S.
+# vcan0..4 (lockstep on SYNC), hyqctl runs on the SocketCAN HAL backend, hyq-sim grades;
+# all five buses are recorded in candump -L format and the log is decoded with the DBC
+# (cantools) and the C codec, which must agree on every frame. Passes on the controller's success (all four feet
+# on the platform); for comparison the same seed and platform over LCM (hyq-trial, in
+# process) is printed, so that a failure can be told apart from a bus problem.
+# Wall time (CI: about 2 min at most): in UML a cycle costs about 5 ms of wall time here with
+# the recorder hyq-canrec (candump -L format, batched reads), 7-11 ms with candump itself
+# (TROT_CANDUMP=1), which reads once per frame. The platform face is at TROT_DISTANCE (0.45 m:
+# the front feet start 3-8 cm before it, the hind feet have about 0.8 m to go at the
+# commanded 0.1 m/s, 8 s) and the run is TROT_DURATION_S (12) simulated seconds; truth is
+# published every 100 periods (nothing here reads it). TROT_SEED (1).
 # The boards' clock watchdog is 10 s here (--cmd-timeout): a loaded host stalls the whole guest
 # for a second at times (seen: a 1 s gap tripped all 12 boards at 1 s), which is not the
 # controller's fault; the cycle watchdog (20 SYNCs) still runs in simulated time.
 set -u
 . tests/can/hil_common.sh
 sim=${HYQ_SIM:-$BIN/hyq-sim}
-[[ -x $sim && -x $BIN/hyqctl ]] || { echo "SKIP: $sim or $BIN/hyqctl not built"; exit 77; }
-"$sim" --help 2>&1 | grep -q -- "--bus" ||
-  { echo "FAIL: $sim has no --bus"; exit 1; }
+[[ -x $sim && -x $BIN/hyqctl && -x $BIN/hyq-canmon ]] ||
+  { echo "SKIP: $sim, $BIN/hyqctl or $BIN/hyq-canmon not built"; exit 77; }
+"$sim" --help 2>&1 | grep -q -- "--bus" || { echo "FAIL: $sim has no --bus"; exit 1; }
+seed=${TROT_SEED:-1} dur=${TROT_DURATION_S:-12} dist=${TROT_DISTANCE:-0.45}
+rec="$BIN/hyq-canrec vcan0 vcan1 vcan2 vcan3 vcan4"
+[[ ${TROT_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]] && rec="candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4"
 dir=$O/can-hil/trot
 mkdir -p "$dir"
+rm -f "$dir/bus.log" "$dir/sim.json" "$dir/sim.err" "$dir/ctl.out" "$dir/rec.err"
 cat >"$dir/guest.sh" <<GUEST
 set -u
 buses=vcan0,vcan1,vcan2,vcan3
-candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4 >"$dir/bus.log" 2>/dev/null &
+echo 16777216 >/proc/sys/net/core/rmem_max 2>/dev/null
+$rec >"$dir/bus.log" 2>"$dir/rec.err" &
 dump=\$!
-"$sim" --bus "socketcan://\$buses?imu=vcan4" --seed ${TROT_SEED:-1} --obstacle-height 0.11 \
-  --obstacle-distance 0.65 --obstacle-length 6 --duration ${TROT_DURATION_S:-12} --cmd-timeout 10 \
-  >"$dir/sim.json" 2>"$dir/sim.err" &
+"$sim" --bus "socketcan://\$buses?imu=vcan4" --seed $seed --obstacle-height 0.11 \
+  --obstacle-distance $dist --obstacle-length 6 --duration $dur --cmd-timeout 10 \
+  --truth-every 100 >"$dir/sim.json" 2>"$dir/sim.err" &
 simpid=\$!
 sleep 0.5
 "$BIN/hyqctl" --hal "socketcan://\$buses?pace=0&wait_us=500000&imu=vcan4" --autostart --no-rt \
@@ -35,12 +49,34 @@ GUEST
 tools/can/uml-run.sh -n 5 -t 900 -o "$dir/guest.out" -- bash "$dir/guest.sh"; rc=$?
 (( rc == 77 )) && exit 77
 cat "$dir/guest.out"
+grep -h "uml-run:" "$dir/guest.out.console" 2>/dev/null
 tail -n 3 "$dir/sim.err"
+cat "$dir/rec.err"
 grep "ticks" "$dir/ctl.out"
 res=$(tail -n1 "$dir/sim.json")
 echo "$res"
 failed=0
 expect "no cycle split, nothing dropped, no watchdog trip on the bus" \
   'grep -q "(0 partial), 0 frames dropped as unknown or malformed, 0 watchdog trips" "$dir/sim.err"'
+grep -q "hyq-canrec:" "$dir/rec.err" &&
+  expect "the recorder lost no frame" 'grep -q " 0 dropped by the kernel" "$dir/rec.err"'
+"$BIN/hyq-canmon" --dump -e 0 -l "$dir/bus.log" >"$dir/canmon.dump"
+tail -n1 "$dir/canmon.dump"
+n=$(awk -v d="$dur" 'BEGIN {printf "%d", d * 1000}')
+expect "the log holds the whole run: $n SYNCs on each of the 5 buses, every frame decodes" \
+  '(( $(grep -c " SYNC " "$dir/canmon.dump") >= 5 * n )) &&
+   grep -q "dropped: unknown 0 bad_len 0 bad_value 0" "$dir/canmon.dump"'
+py=build/venv/bin/python
+if [[ -x $py ]] && $py -c "import cantools" 2>/dev/null; then
+  expect "DBC (cantools) agrees with the C codec on every frame" \
+    '$py tests/can/dbc_check.py hal/canbus/hyq.dbc "$dir/bus.log" "$dir/canmon.dump"'
+else
+  echo "note: cantools not in build/venv; DBC not checked (tools/deps.sh installs it)"
+fi
+if [[ -x $BIN/hyq-trial ]]; then
+  lcm=$("$BIN/hyq-trial" --quiet --seed "$seed" --jitter 0.05 --obstacle-height 0.11 \
+    --obstacle-distance "$dist" --obstacle-length 6 --duration "$dur" | tail -n1)
+  echo "same seed and platform over LCM (hyq-trial): $(echo "$lcm" | grep -o '"success": [a-z]*, "fell": [a-z]*, "feet_on_platform": [0-9]*')"
+fi
 expect "trot onto the platform: success" '[[ $res == *"\"success\": true"* ]]'
 exit "$failed"

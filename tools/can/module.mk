@@ -5,3 +5,6 @@ $(eval $(call hyq_bin,valve-emu,tools/can/valve_emu_main.c,hyqcan hyqfw,))
 $(eval $(call hyq_bin,hyq-canmon,tools/can/canmon.c,hyqcan hyqfw,))
 tools/can/can_hal_loop.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_bin,hyq-canhal,tools/can/can_hal_loop.c,hyqhal hyqfw hyqlcm,$(LCM_LIBS)))
+# candump -L format recorder that batches (recvmmsg): the HIL trot's log at a fraction of
+# candump's cost under User-mode Linux.
+$(eval $(call hyq_bin,hyq-canrec,tools/can/canrec.c,,))
