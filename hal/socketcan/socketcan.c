@@ -38,6 +38,9 @@ typedef struct {
     bool seen[CANBUS_N_NODES];
     bool lost[CANBUS_N_NODES];
     bool fault_reported[CANBUS_N_NODES];
+    bool fault_said[CANBUS_N_NODES]; /* a FAULT heartbeat or EMCY: latched, unlike node_state,
+                                        which the next state frame overwrites */
+    bool imu_fault_said;
     int32_t age[CANBUS_N_NODES];
     int8_t node_state[CANBUS_N_NODES];
     uint8_t status[CANBUS_N_NODES];
@@ -130,12 +133,16 @@ static void handle_imu(sc_t *sc, int b, const canbus_msg_t *m, int64_t t_us)
     }
     uint8_t bit = 0;
     switch (m->kind) {
-    case CANBUS_MSG_HB: sc->imu_state = (int8_t)m->u.hb_state; return;
+    case CANBUS_MSG_HB:
+        sc->imu_state = (int8_t)m->u.hb_state;
+        sc->imu_fault_said |= m->u.hb_state == CANBUS_NODE_FAULT;
+        return;
     case CANBUS_MSG_EMCY: {
         char text[96];
         snprintf(text, sizeof text, "IMU (node 13): EMCY 0x%04x err 0x%02x %s", m->u.emcy.code,
                  m->u.emcy.err_reg, canbus_node_state_name(m->u.emcy.node_state));
         sc->imu_state = (int8_t)m->u.emcy.node_state;
+        sc->imu_fault_said |= m->u.emcy.node_state == CANBUS_NODE_FAULT;
         sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, m->u.emcy.code, text);
         return;
     }
@@ -215,13 +222,17 @@ static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
             sc->last_rx_us = t_us;
         }
         return;
-    case CANBUS_MSG_HB: sc->node_state[j] = (int8_t)m.u.hb_state; return;
+    case CANBUS_MSG_HB:
+        sc->node_state[j] = (int8_t)m.u.hb_state;
+        sc->fault_said[j] |= m.u.hb_state == CANBUS_NODE_FAULT;
+        return;
     case CANBUS_MSG_EMCY: {
         char text[96];
         snprintf(text, sizeof text, "node %d (%s): EMCY 0x%04x err 0x%02x %s detail %u", m.node,
                  hyq_joint_name(j), m.u.emcy.code, m.u.emcy.err_reg,
                  canbus_node_state_name(m.u.emcy.node_state), m.u.emcy.detail);
         sc->node_state[j] = (int8_t)m.u.emcy.node_state;
+        sc->fault_said[j] |= m.u.emcy.node_state == CANBUS_NODE_FAULT;
         sc_event(sc, HYQ_EVENT_T_KIND_FAULT, j, m.u.emcy.code, text);
         return;
     }
@@ -440,6 +451,10 @@ static int sc_open(void **ctx, const char *rest)
         sc_close(sc);
         return rc < 0 ? rc : -EHOSTUNREACH;
     }
+    /* A FAULT said before the NMT reset took effect (a board that tripped in an earlier run)
+     * is history: every node has said OPERATIONAL since. */
+    memset(sc->fault_said, 0, sizeof sc->fault_said);
+    sc->imu_fault_said = false;
     sc->state.imu_quat_wxyz[0] = 1.0; /* no IMU on the joint bus (header) */
     sc->state.imu_acc_m_s2[2] = 9.81;
     sc->state.seq = -1;
@@ -566,12 +581,13 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             }
         }
         uint8_t faults = sc->status[j] & (CANBUS_ST_WATCHDOG | CANBUS_ST_SENSOR | CANBUS_ST_SUPPLY);
-        bool in_fault = sc->node_state[j] == CANBUS_NODE_FAULT || faults != 0;
+        bool in_fault = sc->node_state[j] == CANBUS_NODE_FAULT || faults != 0 || sc->fault_said[j];
         if (in_fault && !sc->fault_reported[j]) {
             sc->fault_reported[j] = true;
             char text[96];
-            snprintf(text, sizeof text, "node %d (%s) in fault, status 0x%02x",
-                     canbus_node_of_joint(j), hyq_joint_name(j), sc->status[j]);
+            snprintf(text, sizeof text, "node %d (%s) in fault, status 0x%02x%s",
+                     canbus_node_of_joint(j), hyq_joint_name(j), sc->status[j],
+                     sc->fault_said[j] ? ", said FAULT (heartbeat or EMCY)" : "");
             sc_event(sc, HYQ_EVENT_T_KIND_FAULT, j, sc->status[j], text);
             latch_safe(sc, j, text);
         }
@@ -594,7 +610,8 @@ static int sc_wait(void *ctx, int64_t timeout_us)
                 latch_safe(sc, -1, text);
             }
         }
-        bool bad = sc->imu_state == CANBUS_NODE_FAULT || (sc->imu_status & CANBUS_ST_SENSOR);
+        bool bad = sc->imu_state == CANBUS_NODE_FAULT || (sc->imu_status & CANBUS_ST_SENSOR) ||
+                   sc->imu_fault_said;
         if (bad && !sc->imu_fault_reported) {
             sc->imu_fault_reported = true;
             char text[96];
