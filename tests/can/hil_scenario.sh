@@ -4,6 +4,7 @@
 #   bus.log   candump -L of all buses     emu.out  valve-emu stdout+stderr
 #   hal.out   hyq-canhal stdout+stderr         the check scripts grade these on the host.
 #   hil_scenario.sh lockstep|watchdog|lostnode|flood|busoff OUTDIR
+# flood replays OUTDIR/flood.log (tests/can/flood_gen.py; check_hil_flood.sh writes it).
 set -u
 name=$1 outdir=$2
 BIN=${BIN:-${O:-build}/bin}
