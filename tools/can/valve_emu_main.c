@@ -9,7 +9,11 @@
  *     --gather-ms N   wait for the other buses' SYNC (default 20; raise under UML)
  *     --mute J@C      joint J's board goes silent at cycle C (fault injection; repeatable)
  *     --cycles N      exit after N cycles
- *     --idle-exit-ms N  exit after N ms without a SYNC once cycles ran (default 0: never)
+ *     --idle-exit-ms N  exit after N ms without a SYNC once cycles ran (default 0: never);
+ *                       the bus must also have been quiet (no frame at all) for half of N
+ *                       of actual polling, so that a host stall (the whole guest paused for
+ *                       seconds, then a stray frame before the controller's next SYNC) is
+ *                       not taken for the end of the run
  *     --imu IF        the IMU board (node 13) on its own bus IF
  *     --quiet
  * Model per joint: J qdd = tau - b qd (J 0.2 kg m^2, b 2 N m s/rad), the valve's safe state
@@ -213,6 +217,8 @@ int main(int argc, char **argv)
                 cfg.node.wd_cycles, (long long)(cfg.node.wd_us / 1000));
     }
     int64_t last_sync_ms = mono_ms();
+    int64_t quiet_polls = 0; /* polls in a row that received no frame at all */
+    uint64_t rx_seen = 0;
     int status = 0;
     while (!stop_requested) {
         rc = vemu_poll(e, 5000);
@@ -224,6 +230,10 @@ int main(int argc, char **argv)
             break;
         }
         int64_t now = mono_ms();
+        vemu_stats_t q;
+        vemu_get_stats(e, &q);
+        quiet_polls = q.rx_frames == rx_seen ? quiet_polls + 1 : 0;
+        rx_seen = q.rx_frames;
         if (rc > 0) {
             last_sync_ms = now;
             for (int k = 0; k < n_mutes; k++) {
@@ -233,7 +243,8 @@ int main(int argc, char **argv)
                             hyq_joint_name(mute_joint[k]), (long long)model.cycles);
                 }
             }
-        } else if (idle_exit_ms > 0 && model.cycles > 0 && now - last_sync_ms > idle_exit_ms) {
+        } else if (idle_exit_ms > 0 && model.cycles > 0 && now - last_sync_ms > idle_exit_ms &&
+                   quiet_polls * 5 >= idle_exit_ms / 2) {
             break;
         }
     }
