@@ -2,8 +2,13 @@
 # The rig's body table (sim_rig/urdf_table.inc) is what sim_rig/gen_urdf_table.py makes of the
 # URDF: regenerate it from shared/data/hyq/hyq.urdf and compare. Skips if the URDF is absent.
 set -u
-urdf=${HYQ_URDF:-/work/shared/data/hyq/hyq.urdf}
-[[ -r $urdf ]] || { echo "SKIP: $urdf not readable (set HYQ_URDF)"; exit 77; }
+# The URDF is not in this repository (no licence to copy it): it sits in ../shared beside the
+# clone, as on CI; under CI its absence is a failure, elsewhere a skip.
+urdf=${HYQ_URDF:-$PWD/../shared/data/hyq/hyq.urdf}
+if [[ ! -r $urdf ]]; then
+  [[ -n ${CI:-} ]] && { echo "FAIL: $urdf not readable under CI (set HYQ_URDF)"; exit 1; }
+  echo "SKIP: $urdf not readable (set HYQ_URDF)"; exit 77
+fi
 command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
 tmp=$(mktemp); trap 'rm -f "$tmp"' EXIT
 python3 sim_rig/gen_urdf_table.py "$urdf" >"$tmp" || { echo "FAIL: generator"; exit 1; }
