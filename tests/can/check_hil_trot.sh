@@ -3,15 +3,17 @@
 # In UML (or on a kernel with vcan): hyq-sim --bus poses as the 12 valve boards and the IMU on
 # vcan0..4 (lockstep on SYNC), hyqctl runs on the SocketCAN HAL backend, hyq-sim grades;
 # all five buses are recorded in candump -L format and the log is decoded with the DBC
-# (cantools) and the C codec, which must agree on every frame. Passes on the controller's success (all four feet
-# on the platform); for comparison the same seed and platform over LCM (hyq-trial, in
-# process) is printed, so that a failure can be told apart from a bus problem.
+# (cantools) and the C codec, which must agree on every frame. Passes on the controller's
+# success (all four feet on the platform); for comparison the same run over LCM (hyqctl +
+# hyq-sim on this host) and the in-process trial (hyq-trial) are printed, to tell a
+# controller failure from a bus one (the outcomes need not agree: see docs/can-bus.md).
 # Wall time (CI: about 2 min at most): in UML a cycle costs about 5 ms of wall time here with
 # the recorder hyq-canrec (candump -L format, batched reads), 7-11 ms with candump itself
-# (TROT_CANDUMP=1), which reads once per frame. The platform face is at TROT_DISTANCE (0.45 m:
-# the front feet start 3-8 cm before it, the hind feet have about 0.8 m to go at the
-# commanded 0.1 m/s, 8 s) and the run is TROT_DURATION_S (12) simulated seconds; truth is
-# published every 100 periods (nothing here reads it). TROT_SEED (1).
+# (TROT_CANDUMP=1), which reads once per frame. The platform face is at TROT_DISTANCE (0.45 m,
+# closer than the trials' 0.65 m, so that the hind feet get there in time) and the run is
+# TROT_DURATION_S (12) simulated seconds; truth is published every 100 periods (nothing here
+# reads it). TROT_SEED (1). About 65-90 s of wall time here, 135 s with two more HIL checks
+# running at once.
 # The boards' clock watchdog is 10 s here (--cmd-timeout): a loaded host stalls the whole guest
 # for a second at times (seen: a 1 s gap tripped all 12 boards at 1 s), which is not the
 # controller's fault; the cycle watchdog (20 SYNCs) still runs in simulated time.
@@ -73,10 +75,24 @@ if [[ -x $py ]] && $py -c "import cantools" 2>/dev/null; then
 else
   echo "note: cantools not in build/venv; DBC not checked (tools/deps.sh installs it)"
 fi
+# The same run over LCM on this host (same binaries and options, the sim:// HAL backend; a
+# port of its own), and the in-process trial (hyq-trial: 1 s stand before the trot).
+outcome() { grep -o '"success": [a-z]*, "fell": [a-z]*, "feet_on_platform": [0-9]*' | tail -n1; }
+lcm_url="udpm://239.255.76.67:$((7700 + $$ % 200))?ttl=0"
+"$sim" --lcm "$lcm_url" --seed "$seed" --obstacle-height 0.11 --obstacle-distance "$dist" \
+  --obstacle-length 6 --duration "$dur" --cmd-timeout 10 --quiet >"$dir/lcm-sim.json" 2>&1 &
+lsim=$!
+sleep 0.3
+"$BIN/hyqctl" --hal "sim://$lcm_url" --autostart --no-rt >"$dir/lcm-ctl.out" 2>&1 &
+lctl=$!
+wait "$lsim"
+kill -INT "$lctl" 2>/dev/null; wait "$lctl" 2>/dev/null
+echo "the same run over LCM (hyqctl + hyq-sim): $(outcome <"$dir/lcm-sim.json")"
 if [[ -x $BIN/hyq-trial ]]; then
-  lcm=$("$BIN/hyq-trial" --quiet --seed "$seed" --jitter 0.05 --obstacle-height 0.11 \
-    --obstacle-distance "$dist" --obstacle-length 6 --duration "$dur" | tail -n1)
-  echo "same seed and platform over LCM (hyq-trial): $(echo "$lcm" | grep -o '"success": [a-z]*, "fell": [a-z]*, "feet_on_platform": [0-9]*')"
+  echo "in-process trial, same seed and platform (hyq-trial): $("$BIN/hyq-trial" --quiet --seed "$seed" \
+    --jitter 0.05 --obstacle-height 0.11 --obstacle-distance "$dist" --obstacle-length 6 \
+    --duration "$dur" | outcome)"
 fi
+echo "over the bus: $(echo "$res" | outcome)"
 expect "trot onto the platform: success" '[[ $res == *"\"success\": true"* ]]'
 exit "$failed"
