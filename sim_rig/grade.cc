@@ -82,8 +82,13 @@ extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
             g->edge_clearance_m[leg] = std::min(g->edge_clearance_m[leg], d);
             g->edge_passed[leg] = 1;
         }
-        /* Platform wins if a foot touches both in one period (standing on the edge line). */
-        if (c.foot[leg] & HYQ_SIM_TOUCH_PLATFORM) {
+        /* Platform wins if a foot touches both in one period (standing on the edge line). A
+         * foot on the platform counts only on its top: centre beyond the face and above the top
+         * (within the penetration allowed); one pressed against the face keeps its last
+         * surface, since it has not stepped up. */
+        const bool on_top =
+            p[0] > g->obstacle_x_m && p[2] > g->obstacle_height_m + 0.5 * kFootRadius_m;
+        if ((c.foot[leg] & HYQ_SIM_TOUCH_PLATFORM) && on_top) {
             g->last_surface[leg] = HYQ_SIM_TOUCH_PLATFORM;
         } else if (c.foot[leg] & HYQ_SIM_TOUCH_GROUND) {
             g->last_surface[leg] = HYQ_SIM_TOUCH_GROUND;

@@ -702,6 +702,50 @@ static void test_grade_shank_on_edge(void **st)
     hyq_sim_destroy(sim);
 }
 
+/* Standing with the front feet pressed 4 mm into the face of an 11 cm platform: they touch the
+ * platform (its face) and the ground, but they have not stepped up, so the grade must not count
+ * them on the platform (it did, before the on-top rule). */
+static void test_grade_foot_against_face(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    c.obstacle_height_m = 0.11;
+    hyq_sim_t *probe = hyq_sim_create(&c);
+    hyq_sim_truth_t t;
+    hyq_sim_get_truth(probe, &t);
+    c.obstacle_distance_m = t.foot_pos_m[3 * HYQ_LF] + 0.02175 - 0.004;
+    hyq_sim_destroy(probe);
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    hyq_grade_t g;
+    hyq_grade_init(&g, sim);
+    stand_ctl_t ctl = {0.0, 20.0, {0}};
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    hyq_sim_contacts_t contacts;
+    int face_touches = 0;
+    for (int k = 0; k < 500; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stand_cmd(&ctl, &s, c.control_period_s, &cmd);
+        /* HFE < 0 swings the thigh forward: press the front feet into the face. */
+        cmd.tau_ff_nm[3 * HYQ_LF + HYQ_HFE] -= 40.0;
+        cmd.tau_ff_nm[3 * HYQ_RF + HYQ_HFE] -= 40.0;
+        hyq_sim_step(sim, &cmd);
+        hyq_grade_update(&g, sim);
+        hyq_sim_get_contacts(sim, &contacts);
+        face_touches += (contacts.foot[HYQ_LF] & HYQ_SIM_TOUCH_PLATFORM) != 0;
+        /* Stop on a period with LF on the face: the grade's last surface is decided now. */
+        if (k > 50 && (contacts.foot[HYQ_LF] & HYQ_SIM_TOUCH_PLATFORM)) {
+            break;
+        }
+    }
+    print_message("front foot on the face in %d periods\n", face_touches);
+    assert_true(contacts.foot[HYQ_LF] & HYQ_SIM_TOUCH_PLATFORM); /* really on the face */
+    assert_int_equal(g.last_surface[HYQ_LF], HYQ_SIM_TOUCH_GROUND);
+    assert_int_equal(g.last_surface[HYQ_RF], HYQ_SIM_TOUCH_GROUND);
+    assert_int_equal(hyq_grade_feet_on_platform(&g), 0);
+    hyq_sim_destroy(sim);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -716,6 +760,7 @@ int main(void)
         cmocka_unit_test(test_edge_clearance),
         cmocka_unit_test(test_grade_standing),
         cmocka_unit_test(test_grade_shank_on_edge),
+        cmocka_unit_test(test_grade_foot_against_face),
         cmocka_unit_test(test_refused_is_safe),
         cmocka_unit_test(test_safe_mode_sinks_damped),
         cmocka_unit_test(test_imu_and_noise),
