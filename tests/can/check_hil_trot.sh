@@ -9,9 +9,9 @@
 # controller failure from a bus one (the outcomes need not agree: see docs/can-bus.md).
 # Wall time (CI: about 2 min at most): in UML a cycle costs about 5 ms of wall time here with
 # the recorder hyq-canrec (candump -L format, batched reads), 7-11 ms with candump itself
-# (TROT_CANDUMP=1), which reads once per frame. The platform face is at TROT_DISTANCE (0.55 m: at 0.45 m the front feet start against it;
-# closer than the trials' 0.65 m, so that the hind feet get there in time) and the run is
-# TROT_DURATION_S (12) simulated seconds; truth is published every 100 periods (nothing here
+# (TROT_CANDUMP=1), which reads once per frame. The platform face is at TROT_DISTANCE (0.55 m:
+# at 0.45 m the front feet start against it; closer than the trials' 0.65 m, so that the hind
+# feet get there in time) and the run is TROT_DURATION_S (14) simulated seconds; truth is published every 100 periods (nothing here
 # reads it). TROT_SEED (1). About 65-90 s of wall time here, 135 s with two more HIL checks
 # running at once.
 # The boards' clock watchdog is 10 s here (--cmd-timeout): a loaded host stalls the whole guest
