@@ -72,12 +72,20 @@ static double smooth01(double t)
 }
 
 /* ---- module configs from ours ----------------------------------------------------------- */
+/* The gait frequency in use: the operator's, or hind.freq_hz (if lower) while the hind legs
+ * step up (longer swings for the high lift). */
+static double freq_of(const ctl_t *c)
+{
+    double fh = c->cfg.hind_freq_hz;
+    return c->hind_trans && fh > 0.0 && fh < c->frequency_hz ? fh : c->frequency_hz;
+}
+
 static double step_length_of(const ctl_t *c)
 {
     if (c->step_length_m > 0.0) {
         return c->step_length_m;
     }
-    double ls = cpg_step_length_for_speed(c->speed_m_s, c->cfg.duty_factor, c->frequency_hz);
+    double ls = cpg_step_length_for_speed(c->speed_m_s, c->cfg.duty_factor, freq_of(c));
     /* Zero speed is a trot in place: the oscillator needs a (tiny) ellipse width. */
     return ls > 0.002 ? ls : 0.002;
 }
@@ -87,7 +95,7 @@ static void make_cpg_config(const ctl_t *c, cpg_config_t *cc)
     cpg_default_config(cc);
     cc->step_length_m = step_length_of(c);
     cc->step_height_m = c->step_height_m;
-    cc->step_freq_hz = c->frequency_hz;
+    cc->step_freq_hz = freq_of(c);
     cc->duty_factor = c->cfg.duty_factor;
     cc->soft_landing = c->cfg.soft_landing;
 }
@@ -451,7 +459,8 @@ static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS],
     double sum = 0.0;
     int n = 0;
     for (int k = 0; k < HYQ_N_LEGS; k++) {
-        if (k != leg && stance[k] && c->load[k] >= 1.0 && fz_n[k] > c->cfg.terrain_load_n) {
+        if (k != leg && stance[k] && c->load[k] >= 1.0 && fz_n[k] > c->cfg.terrain_load_n &&
+            !c->elev_unsure[k]) {
             sum += c->elev_m[k] + c->foot_body_h_m[leg][2] - c->foot_body_h_m[k][2];
             n++;
         }
@@ -486,8 +495,34 @@ static void plan_stepup(ctl_t *c, int leg, ctl_events_t *ev)
     const ctl_config_t *f = &c->cfg;
     ctl_stepup_t *su = &c->stepup[leg];
     memset(su, 0, sizeof *su);
-    if (hyq_is_front(leg) || !f->hind_stepup || !c->front_up || !isfinite(c->face_x_m) ||
-        c->elev_m[leg] > 0.5 * c->step_h_m) {
+    if (hyq_is_front(leg) || !f->hind_stepup || !c->front_up) {
+        return;
+    }
+    if (f->hind_blind) {
+        double step = 0.5 * (c->elev_m[HYQ_LF] + c->elev_m[HYQ_RF]) - c->elev_m[leg];
+        if (step < f->hind_min_step_m) {
+            return; /* this foot is up */
+        }
+        if (c->fup_travel_m < f->hind_delay_m) {
+            return; /* the hind feet cannot be near the face yet */
+        }
+        /* No odometry: the front feet are up a step and this foot is not, so the face is
+         * somewhere ahead. Rise first above it, then reach forward; a swing that lands on the
+         * lower level again is simply the next one's start. */
+        su->active = 1;
+        su->blind = 1;
+        su->land_m = step;
+        su->bump_m = step + f->hind_clearance_m;
+        su->ext_m = f->hind_reach_m;
+        /* heights are taken from where this foot lifted off (its stance height), not from the
+         * elevation estimates (relative ones: their common offset may have drifted) */
+        su->base_m = c->zs_m[leg];
+        push_event(ev, c->last_t_us, CTL_EV_INFO, leg,
+                   "%s high swing: step %.3f m, apex %.3f m, reach +%.3f m", hyq_leg_name(leg),
+                   step, su->bump_m, su->ext_m);
+        return;
+    }
+    if (!isfinite(c->face_x_m) || c->elev_m[leg] > 0.5 * c->step_h_m) {
         return;
     }
     double foot_x = c->odom_x_m + c->foot_body_h_m[leg][0];
@@ -524,11 +559,32 @@ static void plan_stepup(ctl_t *c, int leg, ctl_events_t *ev)
 /* Offset of a step-up swing at swing progress s (0 lift-off, 1 nominal touchdown, > 1 the
  * swing found nothing and searches downwards). Rise first, then reach forward: the hind shank
  * must be above the edge before the knee gets there. */
-static void stepup_offset(const ctl_stepup_t *su, double s, double *dx, double *dz)
+static void stepup_offset(const ctl_stepup_t *su, double s, double z_sw, double *dx,
+                          double *dz)
 {
     *dx = 0.0;
     *dz = 0.0;
     if (!su->active) {
+        return;
+    }
+    if (su->blind) {
+        /* Rise first, on the foot's absolute height (the ellipse's own lift counts): above the
+         * step top + clearance by 35 % of the swing, and only then forward (30-70 %), so the
+         * whole shank (knee forward, above the foot) is over the corner before the knee reaches
+         * the face. Down to the step top at 85 %, then to the lower level at 100 %. */
+        double h;
+        if (s < 0.7) {
+            h = su->bump_m * smooth01(s / 0.35);
+        } else if (s < 0.85) {
+            h = su->land_m + (su->bump_m - su->land_m) * (1.0 - smooth01((s - 0.7) / 0.15));
+        } else {
+            /* not on the top: on down to the lower level by the nominal touchdown, so the trot's
+             * support is not left short (a late landing there tipped the trunk) */
+            h = su->land_m * (1.0 - smooth01((s - 0.85) / 0.15));
+        }
+        double have = z_sw - su->base_m;
+        *dz = h > have ? h - have : 0.0;
+        *dx = su->ext_m * smooth01((s - 0.3) / 0.4);
         return;
     }
     *dx = su->ext_m * smooth01((s - 0.1) / 0.6);
@@ -577,6 +633,8 @@ static int sense(const ctl_t *c, const hyq_state_t *in, sense_t *s)
 
 static void start_trot(ctl_t *c, ctl_events_t *ev)
 {
+    c->hind_trans = 0;
+    c->fup_travel_m = 0.0;
     cpg_config_t cc;
     make_cpg_config(c, &cc);
     cpg_init(&c->cpg, &cc, NULL, 0); /* validated with every gait change */
@@ -602,6 +660,7 @@ static void start_trot(ctl_t *c, ctl_events_t *ev)
         c->odom_z_m -= 0.25 * c->foot_body_h_m[l][2];
         c->elev_m[l] = 0.0;
         c->elev_done[l] = 1;
+        c->elev_unsure[l] = 0;
     }
     c->blend_s = 0.0;
     c->state = CTL_TROT;
@@ -635,7 +694,11 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
     cpg_in_t cin;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         const cpg_leg_out_t *o = &c->cpg_out.leg[l];
-        if (co.touchdown[l] && o->swing && !c->td_pending[l]) {
+        /* a high swing is in the air until it comes down to land: a force read before that
+         * is the swing's own dynamics (or the corner under the foot) */
+        int early = c->stepup[l].blind &&
+                    c->swing_t_s[l] < f->hind_td_min * c->cpg_out.swing_time_s;
+        if (co.touchdown[l] && o->swing && !c->td_pending[l] && !early) {
             c->td_pending[l] = 1;
             /* held at the reference of the previous tick (the force was felt with it
              * commanded); a hold at the measured foot would ratchet the trunk down by its sag */
@@ -692,6 +755,9 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             s->grf.f_h_n[l][2] > f->terrain_load_n) {
             double before = c->elev_m[l];
             c->elev_done[l] = update_elevation(c, l, stance, fz_now);
+            if (c->elev_done[l]) {
+                c->elev_unsure[l] = 0;
+            }
             if (c->elev_m[l] != before) {
                 ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, l,
                                             "%s foothold elevation %.3f m (was %.3f)",
@@ -715,12 +781,19 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             c->zs_m[l] = c->td_ref_m[l][2] - org[2];
             c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
             c->td_pending[l] = 0;
-            if (c->stepup[l].active && s->foot_h[l][2] - org[2] > 0.6 * c->stepup[l].land_m) {
+            if (c->stepup[l].blind) {
+                /* landed up or not: its own measurement says (the foot may have touched the
+                 * corner, or a swing force read as a touchdown); until then it is nobody's
+                 * reference */
+                c->elev_unsure[l] = 1;
+            } else if (c->stepup[l].active &&
+                       s->foot_h[l][2] - org[2] > 0.6 * c->stepup[l].land_m) {
                 /* a step-up swing whose foot touched down high landed on the step: say so now,
                  * before another leg's elevation is taken relative to this one */
                 c->elev_m[l] = c->elev_m[l] + c->stepup[l].land_m;
             }
             c->stepup[l].active = 0;
+            c->stepup[l].blind = 0;
             c->elev_done[l] = 0;
             c->load[l] = 0.0;
             push_event(ev, c->last_t_us, CTL_EV_TOUCHDOWN, l, "%s touchdown", hyq_leg_name(l));
@@ -765,6 +838,29 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         } else if (front - hind < 0.5 * f->hind_min_step_m) {
             c->front_up = 0; /* all up (or down again): the next step is a new one */
             c->face_x_m = NAN;
+        }
+    }
+
+    /* Commanded travel since the first front foot stood a step above the hind feet. */
+    int one_up = c->elev_m[HYQ_LF] - hind > f->hind_min_step_m ||
+                 c->elev_m[HYQ_RF] - hind > f->hind_min_step_m;
+    if (one_up) {
+        c->fup_travel_m += cp->speed_m_s * dt_s;
+    } else {
+        c->fup_travel_m = 0.0;
+    }
+
+    /* The transition gait: from the front feet up until both hind feet are measured up. */
+    int trans = c->front_up && f->hind_stepup && c->fup_travel_m >= f->hind_delay_m &&
+                (front - c->elev_m[HYQ_LH] > f->hind_min_step_m ||
+                 front - c->elev_m[HYQ_RH] > f->hind_min_step_m);
+    if (trans != c->hind_trans) {
+        c->hind_trans = trans;
+        cpg_config_t cc;
+        make_cpg_config(c, &cc);
+        if (cpg_set_config(&c->cpg, &cc, NULL, 0) == 0) {
+            push_event(ev, c->last_t_us, CTL_EV_INFO, -1, "hind transition %s: %.2f Hz",
+                       trans ? "on" : "off", cc.step_freq_hz);
         }
     }
 
@@ -830,7 +926,9 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             c->swing_t_s[l] += dt_s;
             double fade = 1.0 - smooth01(sw / 0.5);
             double sx, sz;
-            stepup_offset(&c->stepup[l], sw, &sx, &sz);
+            /* the swing's height without step-up, relative to the origin (as zs) */
+            double z_sw = c->shift_z_m[l] - c->body_z_m + o->z_m + fade * c->hold_fade_m[l][1];
+            stepup_offset(&c->stepup[l], sw, z_sw, &sx, &sz);
             c->extra_m[l][0] = c->rfx_out[l].x_m + sx;
             c->extra_m[l][1] = c->rfx_out[l].z_m + sz;
             ref[l][0] = org[0] + o->x_m + c->extra_m[l][0] + fade * c->hold_fade_m[l][0];

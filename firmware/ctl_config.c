@@ -128,6 +128,24 @@ static const cfg_key_t keys[] = {
       "longest extra forward reach of a step-up swing, m"),
     D("hind.min_step_m", hind_min_step_m, 0.005, 0.3,
       "front feet standing this much above the hind ones count as a step, m"),
+    B("hind.blind", hind_blind,
+      "hind legs without odometry: from the moment the front feet are measured up a step until "
+      "a hind foot is measured up, every swing of that hind foot rises first to the step height "
+      "+ hind.clearance_m, then reaches forward by hind.reach_m and lands (on the lower level "
+      "again: simply repeated) (1); 0: the odometry-planned step-up swing"),
+    D("hind.reach_m", hind_reach_m, 0.0, 0.3,
+      "hind.blind: extra forward reach of a high swing beyond the nominal step, m"),
+    D("hind.delay_m", hind_delay_m, 0.0, 2.0,
+      "hind.blind: high swings start once the commanded travel (speed x time, an upper bound of "
+      "the true travel: slip and stalls only lose distance) since a front foot was first "
+      "measured up a step exceeds this; the hind feet, about 0.75 m behind, cannot reach the "
+      "face sooner (0: from the moment both front feet are up), m"),
+    D("hind.td_min", hind_td_min, 0.0, 1.0,
+      "hind.blind: a high swing ignores touchdowns before this fraction of its swing time (it "
+      "is in the air, rising or over the corner, until it comes down to land)"),
+    D("hind.freq_hz", hind_freq_hz, 0.0, 5.0,
+      "gait frequency while the front feet are up and a hind foot is not (longer swings for "
+      "the high lift; the speed is kept), 0: unchanged, Hz"),
     D("safety.tilt_deg", safe_tilt_deg, 5.0, 90.0,
       "|roll| or |pitch| beyond this: safe state (damping), deg"),
     D("safety.stale_timeout_s", stale_timeout_s, 0.0005, 1.0,
@@ -226,6 +244,11 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->hind_ext_max_m = 0.25;
     cfg->hind_odo_margin_m = 0.0;
     cfg->hind_min_step_m = 0.04;
+    cfg->hind_blind = 1;
+    cfg->hind_reach_m = 0.08;
+    cfg->hind_freq_hz = 1.2;
+    cfg->hind_td_min = 0.6;
+    cfg->hind_delay_m = 0.30;
     cfg->safe_tilt_deg = 30.0;
     cfg->stale_timeout_s = 0.05;
 }
