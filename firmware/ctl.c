@@ -449,6 +449,8 @@ static void trunk_forces(const ctl_t *c, const kin_att_t *att, const double gyro
 }
 
 /* ---- terrain: blind elevation of a foothold -------------------------------------------
+ * Returns 0: no reference yet (retried), 1: measured, 2: a hind foot partly up during a hind
+ * step-up (no estimate, no reference this stance).
  * Taken once per stance, when the leg carries load (an early "touchdown" from swing dynamics,
  * the foot still in the air, must not count), relative to the other loaded stance feet whose
  * elevation is known: e_l = mean_k (e_k + z_l - z_k), z in the horizontal frame, all at the
@@ -471,6 +473,13 @@ static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS],
     /* A dead band: small errors would random-walk the legs' elevations apart over many steps;
      * a step is far larger. */
     double e = sum / n;
+    if (c->front_up && c->cfg.hind_blind && !hyq_is_front(leg) &&
+        c->elev_m[leg] - c->hind_low_m < 0.5 * c->step_full_m &&
+        e - c->hind_low_m < 0.6 * c->step_full_m) {
+        /* a hind foot not up yet, now partly up: on the corner, or held by its shank on it. It
+         * is still below: no estimate from it, and no reference for the others */
+        return 2;
+    }
     if (fabs(e - c->elev_m[leg]) > c->cfg.terrain_deadband_m) {
         c->elev_m[leg] = clampd(e, -ELEV_LIMIT_M, ELEV_LIMIT_M);
     }
@@ -479,8 +488,18 @@ static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS],
 
 static double shift_target(const ctl_t *c, int leg)
 {
+    double ext = c->hind_trans ? c->cfg.hind_extend_m : 0.0;
+    if (c->hind_trans && !hyq_is_front(leg) && c->elev_m[leg] - c->hind_low_m < 0.5 * c->step_full_m) {
+        /* a hind leg below: longer, its hip higher over the lower level */
+        return (c->adapt_enable ? c->elev_m[leg] : 0.0) - ext;
+    }
     if (c->adapt_enable) {
         return c->elev_m[leg];
+    }
+    if (c->hind_trans && c->cfg.hind_level && hyq_is_front(leg)) {
+        /* the hind legs step up: a level trunk keeps the hind hips high over the lower level */
+        double sh = c->elev_m[leg] - c->hind_low_m - ext;
+        return sh > 0.0 ? sh : 0.0;
     }
     /* The paper's fixed origins, with one guard: a touchdown above the apex would leave the
      * oscillator below the stance line for ever (no lift-off), so keep min_lift of swing. */
@@ -499,10 +518,10 @@ static void plan_stepup(ctl_t *c, int leg, ctl_events_t *ev)
         return;
     }
     if (f->hind_blind) {
-        double step = 0.5 * (c->elev_m[HYQ_LF] + c->elev_m[HYQ_RF]) - c->elev_m[leg];
-        if (step < f->hind_min_step_m) {
+        if (c->elev_m[leg] - c->hind_low_m >= 0.5 * c->step_full_m) {
             return; /* this foot is up */
         }
+        double step = c->step_full_m;
         if (c->fup_travel_m < f->hind_delay_m) {
             return; /* the hind feet cannot be near the face yet */
         }
@@ -754,9 +773,12 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         if (stance[l] && c->load[l] >= 1.0 && !c->elev_done[l] &&
             s->grf.f_h_n[l][2] > f->terrain_load_n) {
             double before = c->elev_m[l];
-            c->elev_done[l] = update_elevation(c, l, stance, fz_now);
-            if (c->elev_done[l]) {
+            int r = update_elevation(c, l, stance, fz_now);
+            c->elev_done[l] = r != 0;
+            if (r == 1) {
                 c->elev_unsure[l] = 0;
+            } else if (r == 2) {
+                c->elev_unsure[l] = 1; /* partly up: nobody's reference this stance */
             }
             if (c->elev_m[l] != before) {
                 ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, l,
@@ -820,6 +842,8 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
     if (up && !c->front_up) {
         c->front_up = 1;
         c->step_h_m = front - hind;
+        c->step_full_m = front - hind;
+        c->hind_low_m = hind;
         if (!isfinite(c->face_x_m)) {
             /* No impact felt (the feet swung over it): the face is behind the front footholds. */
             double xf = fmin(c->foot_body_h_m[HYQ_LF][0], c->foot_body_h_m[HYQ_RF][0]);
@@ -852,8 +876,8 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
 
     /* The transition gait: from the front feet up until both hind feet are measured up. */
     int trans = c->front_up && f->hind_stepup && c->fup_travel_m >= f->hind_delay_m &&
-                (front - c->elev_m[HYQ_LH] > f->hind_min_step_m ||
-                 front - c->elev_m[HYQ_RH] > f->hind_min_step_m);
+                (c->elev_m[HYQ_LH] - c->hind_low_m < 0.5 * c->step_full_m ||
+                 c->elev_m[HYQ_RH] - c->hind_low_m < 0.5 * c->step_full_m);
     if (trans != c->hind_trans) {
         c->hind_trans = trans;
         cpg_config_t cc;

@@ -141,6 +141,8 @@ typedef struct {
     double hind_reach_m;       /* blind high swing: extra forward reach */
     double hind_td_min;        /* high swing: touchdowns before this fraction of the swing ignored */
     double hind_delay_m;       /* commanded travel after a front foot is up before high swings */
+    int hind_level;            /* front legs on the full step height during the hind transition */
+    double hind_extend_m;      /* hind legs this much longer during the hind transition */
     double hind_freq_hz;       /* gait frequency while the hind legs step up (0: unchanged) */
     /* safety */
     double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */
@@ -225,6 +227,8 @@ typedef struct {
     double step_h_m; /* its height (0: none) */
     int front_up;
     int hind_trans; /* front up, a hind foot not yet: the transition gait is in use */
+    double hind_low_m;   /* front up: the hind feet's (lower) level and the step above it */
+    double step_full_m;
     double fup_travel_m; /* commanded travel since a front foot was first measured up a step */
     int stalled; /* front feet up and the trunk not advancing: hind shanks on the edge */
     double stall_clock_s, odom_hist_m[2];

@@ -143,6 +143,13 @@ static const cfg_key_t keys[] = {
     D("hind.td_min", hind_td_min, 0.0, 1.0,
       "hind.blind: a high swing ignores touchdowns before this fraction of its swing time (it "
       "is in the air, rising or over the corner, until it comes down to land)"),
+    B("hind.level", hind_level,
+      "hind transition, adapt off: the front legs' origins go up the full step (not only as far "
+      "as terrain.min_lift_m needs), so the trunk stays level and the hind hips high (1)"),
+    D("hind.extend_m", hind_extend_m, 0.0, 0.1,
+      "hind transition: the hind legs stand this much longer (hips higher; the forward knee "
+      "comes back, so the shank meets the edge nearer the foot); with hind.level the front "
+      "legs take the rest of the step, m"),
     D("hind.freq_hz", hind_freq_hz, 0.0, 5.0,
       "gait frequency while the front feet are up and a hind foot is not (longer swings for "
       "the high lift; the speed is kept), 0: unchanged, Hz"),
@@ -238,16 +245,18 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->terrain_deadband_m = 0.03;
     cfg->terrain_load_n = 120.0;
     cfg->hind_stepup = 1;
-    cfg->hind_clearance_m = 0.05;
+    cfg->hind_clearance_m = 0.03;
     cfg->hind_shank_reach_m = 0.16;
     cfg->hind_past_m = 0.10;
     cfg->hind_ext_max_m = 0.25;
     cfg->hind_odo_margin_m = 0.0;
     cfg->hind_min_step_m = 0.04;
     cfg->hind_blind = 1;
-    cfg->hind_reach_m = 0.08;
-    cfg->hind_freq_hz = 1.2;
-    cfg->hind_td_min = 0.6;
+    cfg->hind_reach_m = 0.12;
+    cfg->hind_freq_hz = 0.8;
+    cfg->hind_td_min = 0.8;
+    cfg->hind_level = 1;
+    cfg->hind_extend_m = 0.04;
     cfg->hind_delay_m = 0.30;
     cfg->safe_tilt_deg = 30.0;
     cfg->stale_timeout_s = 0.05;
