@@ -654,6 +654,7 @@ static void start_trot(ctl_t *c, ctl_events_t *ev)
 {
     c->hind_trans = 0;
     c->fup_travel_m = 0.0;
+    c->hold_travel_m = 0.0;
     cpg_config_t cc;
     make_cpg_config(c, &cc);
     cpg_init(&c->cpg, &cc, NULL, 0); /* validated with every gait change */
@@ -842,8 +843,8 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
     if (up && !c->front_up) {
         c->front_up = 1;
         c->step_h_m = front - hind;
-        c->step_full_m = front - hind;
-        c->hind_low_m = hind;
+        c->hind_low_m = fmin(c->elev_m[HYQ_LH], c->elev_m[HYQ_RH]);
+        c->step_full_m = front - c->hind_low_m;
         if (!isfinite(c->face_x_m)) {
             /* No impact felt (the feet swung over it): the face is behind the front footholds. */
             double xf = fmin(c->foot_body_h_m[HYQ_LF][0], c->foot_body_h_m[HYQ_RF][0]);
@@ -868,16 +869,22 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
     /* Commanded travel since the first front foot stood a step above the hind feet. */
     int one_up = c->elev_m[HYQ_LF] - hind > f->hind_min_step_m ||
                  c->elev_m[HYQ_RF] - hind > f->hind_min_step_m;
-    if (one_up) {
+    if (one_up || c->hind_trans) {
         c->fup_travel_m += cp->speed_m_s * dt_s;
     } else {
         c->fup_travel_m = 0.0;
     }
 
     /* The transition gait: from the front feet up until both hind feet are measured up. */
-    int trans = c->front_up && f->hind_stepup && c->fup_travel_m >= f->hind_delay_m &&
-                (c->elev_m[HYQ_LH] - c->hind_low_m < 0.5 * c->step_full_m ||
-                 c->elev_m[HYQ_RH] - c->hind_low_m < 0.5 * c->step_full_m);
+    int low = c->front_up && (c->elev_m[HYQ_LH] - c->hind_low_m < 0.5 * c->step_full_m ||
+                              c->elev_m[HYQ_RH] - c->hind_low_m < 0.5 * c->step_full_m);
+    if (c->hind_trans && !low) {
+        c->hold_travel_m += cp->speed_m_s * dt_s;
+    } else {
+        c->hold_travel_m = 0.0;
+    }
+    int trans = (low && f->hind_stepup && c->fup_travel_m >= f->hind_delay_m) ||
+                (c->hind_trans && !low && c->hold_travel_m < f->hind_hold_m);
     if (trans != c->hind_trans) {
         c->hind_trans = trans;
         cpg_config_t cc;

@@ -143,6 +143,7 @@ typedef struct {
     double hind_delay_m;       /* commanded travel after a front foot is up before high swings */
     int hind_level;            /* front legs on the full step height during the hind transition */
     double hind_extend_m;      /* hind legs this much longer during the hind transition */
+    double hind_hold_m;        /* the transition gait is kept this much travel after the hind feet are up */
     double hind_freq_hz;       /* gait frequency while the hind legs step up (0: unchanged) */
     /* safety */
     double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */
@@ -229,6 +230,7 @@ typedef struct {
     int hind_trans; /* front up, a hind foot not yet: the transition gait is in use */
     double hind_low_m;   /* front up: the hind feet's (lower) level and the step above it */
     double step_full_m;
+    double hold_travel_m; /* commanded travel since both hind feet were measured up */
     double fup_travel_m; /* commanded travel since a front foot was first measured up a step */
     int stalled; /* front feet up and the trunk not advancing: hind shanks on the edge */
     double stall_clock_s, odom_hist_m[2];

@@ -150,6 +150,10 @@ static const cfg_key_t keys[] = {
       "hind transition: the hind legs stand this much longer (hips higher; the forward knee "
       "comes back, so the shank meets the edge nearer the foot); with hind.level the front "
       "legs take the rest of the step, m"),
+    D("hind.hold_m", hind_hold_m, 0.0, 2.0,
+      "the transition gait (hind.freq_hz, hind.level) is kept for this much commanded travel "
+      "after both hind feet are measured up (they stand near the edge; an abrupt change back "
+      "slid them off it), m"),
     D("hind.freq_hz", hind_freq_hz, 0.0, 5.0,
       "gait frequency while the front feet are up and a hind foot is not (longer swings for "
       "the high lift; the speed is kept), 0: unchanged, Hz"),
@@ -257,6 +261,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->hind_td_min = 0.8;
     cfg->hind_level = 1;
     cfg->hind_extend_m = 0.04;
+    cfg->hind_hold_m = 0.2;
     cfg->hind_delay_m = 0.30;
     cfg->safe_tilt_deg = 30.0;
     cfg->stale_timeout_s = 0.05;
