@@ -80,12 +80,18 @@ static double freq_of(const ctl_t *c)
     return c->hind_trans && fh > 0.0 && fh < c->frequency_hz ? fh : c->frequency_hz;
 }
 
+static double duty_of(const ctl_t *c)
+{
+    double d = c->cfg.hind_duty;
+    return c->hind_trans && d > 0.0 ? d : c->cfg.duty_factor;
+}
+
 static double step_length_of(const ctl_t *c)
 {
     if (c->step_length_m > 0.0) {
         return c->step_length_m;
     }
-    double ls = cpg_step_length_for_speed(c->speed_m_s, c->cfg.duty_factor, freq_of(c));
+    double ls = cpg_step_length_for_speed(c->speed_m_s, duty_of(c), freq_of(c));
     /* Zero speed is a trot in place: the oscillator needs a (tiny) ellipse width. */
     return ls > 0.002 ? ls : 0.002;
 }
@@ -96,7 +102,7 @@ static void make_cpg_config(const ctl_t *c, cpg_config_t *cc)
     cc->step_length_m = step_length_of(c);
     cc->step_height_m = c->step_height_m;
     cc->step_freq_hz = freq_of(c);
-    cc->duty_factor = c->cfg.duty_factor;
+    cc->duty_factor = duty_of(c);
     cc->soft_landing = c->cfg.soft_landing;
 }
 

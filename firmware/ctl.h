@@ -144,6 +144,7 @@ typedef struct {
     int hind_level;            /* front legs on the full step height during the hind transition */
     double hind_extend_m;      /* hind legs this much longer during the hind transition */
     double hind_hold_m;        /* the transition gait is kept this much travel after the hind feet are up */
+    double hind_duty;          /* duty factor during the hind transition (0: unchanged) */
     double hind_freq_hz;       /* gait frequency while the hind legs step up (0: unchanged) */
     /* safety */
     double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */

@@ -154,6 +154,9 @@ static const cfg_key_t keys[] = {
       "the transition gait (hind.freq_hz, hind.level) is kept for this much commanded travel "
       "after both hind feet are measured up (they stand near the edge; an abrupt change back "
       "slid them off it), m"),
+    D("hind.duty", hind_duty, 0.0, 0.9,
+      "duty factor while the hind legs step up (above 0.5: both diagonals stand together for a "
+      "while, less roll in the slow transition gait), 0: unchanged"),
     D("hind.freq_hz", hind_freq_hz, 0.0, 5.0,
       "gait frequency while the front feet are up and a hind foot is not (longer swings for "
       "the high lift; the speed is kept), 0: unchanged, Hz"),
@@ -262,6 +265,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->hind_level = 1;
     cfg->hind_extend_m = 0.04;
     cfg->hind_hold_m = 0.2;
+    cfg->hind_duty = 0.6;
     cfg->hind_delay_m = 0.30;
     cfg->safe_tilt_deg = 30.0;
     cfg->stale_timeout_s = 0.05;
