@@ -11,7 +11,7 @@
 # the recorder hyq-canrec (candump -L format, batched reads), 7-11 ms with candump itself
 # (TROT_CANDUMP=1), which reads once per frame. The platform face is at TROT_DISTANCE (0.55 m:
 # at 0.45 m the front feet start against it; closer than the trials' 0.65 m, so that the hind
-# feet get there in time) and the run is TROT_DURATION_S (14) simulated seconds; truth is published every 100 periods (nothing here
+# feet get there in time) and the run is TROT_DURATION_S (20) simulated seconds; truth is published every 100 periods (nothing here
 # reads it). TROT_SEED (1). About 65-90 s of wall time here, 135 s with two more HIL checks
 # running at once.
 # The boards' clock watchdog is 10 s here (--cmd-timeout): a loaded host stalls the whole guest
@@ -23,7 +23,7 @@ sim=${HYQ_SIM:-$BIN/hyq-sim}
 [[ -x $sim && -x $BIN/hyqctl && -x $BIN/hyq-canmon ]] ||
   { echo "SKIP: $sim, $BIN/hyqctl or $BIN/hyq-canmon not built"; exit 77; }
 "$sim" --help 2>&1 | grep -q -- "--bus" || { echo "FAIL: $sim has no --bus"; exit 1; }
-seed=${TROT_SEED:-1} dur=${TROT_DURATION_S:-14} dist=${TROT_DISTANCE:-0.55}
+seed=${TROT_SEED:-1} dur=${TROT_DURATION_S:-20} dist=${TROT_DISTANCE:-0.55}
 rec="$BIN/hyq-canrec vcan0 vcan1 vcan2 vcan3 vcan4"
 [[ ${TROT_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]] && rec="candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4"
 dir=$O/can-hil/trot
