@@ -630,9 +630,16 @@ int main(int argc, char **argv)
         return 1;
     }
     fclose(mf);
-    while (hj_len > 0 && (hj[hj_len - 1] == '\n' || hj[hj_len - 1] == '}')) {
+    /* Reopen the grade's object: drop its newline and exactly one closing brace. */
+    while (hj_len > 0 && hj[hj_len - 1] == '\n') {
         hj[--hj_len] = '\0';
     }
+    if (hj_len == 0 || hj[hj_len - 1] != '}') {
+        fprintf(stderr, "hyq-trial: grading output is not a JSON object\n");
+        free(hj);
+        return 1;
+    }
+    hj[--hj_len] = '\0';
     char extra[1024];
     grade_json(&grade, extra, sizeof extra);
     if (!o.quiet) {
