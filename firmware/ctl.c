@@ -495,7 +495,8 @@ static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS],
 static double shift_target(const ctl_t *c, int leg)
 {
     double ext = c->hind_trans ? c->cfg.hind_extend_m : 0.0;
-    if (c->hind_trans && !hyq_is_front(leg) && c->elev_m[leg] - c->hind_low_m < 0.5 * c->step_full_m) {
+    if (c->hind_trans && !hyq_is_front(leg) &&
+        c->elev_m[leg] - c->hind_low_m < 0.5 * c->step_full_m) {
         /* a hind leg below: longer, its hip higher over the lower level */
         return (c->adapt_enable ? c->elev_m[leg] : 0.0) - ext;
     }
@@ -584,8 +585,7 @@ static void plan_stepup(ctl_t *c, int leg, ctl_events_t *ev)
 /* Offset of a step-up swing at swing progress s (0 lift-off, 1 nominal touchdown, > 1 the
  * swing found nothing and searches downwards). Rise first, then reach forward: the hind shank
  * must be above the edge before the knee gets there. */
-static void stepup_offset(const ctl_stepup_t *su, double s, double z_sw, double *dx,
-                          double *dz)
+static void stepup_offset(const ctl_stepup_t *su, double s, double z_sw, double *dx, double *dz)
 {
     *dx = 0.0;
     *dz = 0.0;
@@ -722,8 +722,8 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         const cpg_leg_out_t *o = &c->cpg_out.leg[l];
         /* a high swing is in the air until it comes down to land: a force read before that
          * is the swing's own dynamics (or the corner under the foot) */
-        int early = c->stepup[l].blind &&
-                    c->swing_t_s[l] < f->hind_td_min * c->cpg_out.swing_time_s;
+        int early =
+            c->stepup[l].blind && c->swing_t_s[l] < f->hind_td_min * c->cpg_out.swing_time_s;
         if (co.touchdown[l] && o->swing && !c->td_pending[l] && !early) {
             c->td_pending[l] = 1;
             /* held at the reference of the previous tick (the force was felt with it

@@ -137,15 +137,16 @@ typedef struct {
     double hind_odo_margin_m;  /* odometry uncertainty allowed for: plan this much earlier */
     double hind_ext_max_m;     /* longest extra forward reach of a step-up swing */
     double hind_min_step_m;    /* a front elevation change above this counts as a step */
-    int hind_blind;            /* 1: every hind swing is a high one from front-up until measured up */
-    double hind_reach_m;       /* blind high swing: extra forward reach */
-    double hind_td_min;        /* high swing: touchdowns before this fraction of the swing ignored */
-    double hind_delay_m;       /* commanded travel after a front foot is up before high swings */
-    int hind_level;            /* front legs on the full step height during the hind transition */
-    double hind_extend_m;      /* hind legs this much longer during the hind transition */
-    double hind_hold_m;        /* the transition gait is kept this much travel after the hind feet are up */
-    double hind_duty;          /* duty factor during the hind transition (0: unchanged) */
-    double hind_freq_hz;       /* gait frequency while the hind legs step up (0: unchanged) */
+    int hind_blind;       /* 1: every hind swing is a high one from front-up until measured up */
+    double hind_reach_m;  /* blind high swing: extra forward reach */
+    double hind_td_min;   /* high swing: touchdowns before this fraction of the swing ignored */
+    double hind_delay_m;  /* commanded travel after a front foot is up before high swings */
+    int hind_level;       /* front legs on the full step height during the hind transition */
+    double hind_extend_m; /* hind legs this much longer during the hind transition */
+    double
+        hind_hold_m;  /* the transition gait is kept this much travel after the hind feet are up */
+    double hind_duty; /* duty factor during the hind transition (0: unchanged) */
+    double hind_freq_hz; /* gait frequency while the hind legs step up (0: unchanged) */
     /* safety */
     double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */
     double stale_timeout_s; /* no new state sample for this long: safe command, s */
@@ -224,16 +225,16 @@ typedef struct {
     int odo_ok[HYQ_N_LEGS];              /* that foot was a loaded stance foot then */
     int elev_done[HYQ_N_LEGS];
     int elev_unsure[HYQ_N_LEGS]; /* landed from a high swing, not measured yet: no reference */
-    double odom_x_m; /* blind odometry: trunk x from the stance feet */
-    double face_x_m; /* odometry x of a step face felt by a front foot (NAN: none) */
-    double step_h_m; /* its height (0: none) */
+    double odom_x_m;             /* blind odometry: trunk x from the stance feet */
+    double face_x_m;             /* odometry x of a step face felt by a front foot (NAN: none) */
+    double step_h_m;             /* its height (0: none) */
     int front_up;
-    int hind_trans; /* front up, a hind foot not yet: the transition gait is in use */
-    double hind_low_m;   /* front up: the hind feet's (lower) level and the step above it */
+    int hind_trans;    /* front up, a hind foot not yet: the transition gait is in use */
+    double hind_low_m; /* front up: the hind feet's (lower) level and the step above it */
     double step_full_m;
     double hold_travel_m; /* commanded travel since both hind feet were measured up */
-    double fup_travel_m; /* commanded travel since a front foot was first measured up a step */
-    int stalled; /* front feet up and the trunk not advancing: hind shanks on the edge */
+    double fup_travel_m;  /* commanded travel since a front foot was first measured up a step */
+    int stalled;          /* front feet up and the trunk not advancing: hind shanks on the edge */
     double stall_clock_s, odom_hist_m[2];
     int odom_hist_n; /* front feet stand higher than the hind ones by a step */
     /* trot start blend and bookkeeping */
