@@ -655,6 +655,5 @@ int main(int argc, char **argv)
            hj, extra, o.seed, o.obstacle_distance_m, cfg.step_height_m, cfg.step_length_m,
            cfg.speed_m_s, cfg.frequency_hz, cfg.reflex_enable, cfg.adapt_enable, lockstep_errors);
     free(hj);
-    (void)exit_code;
     return exit_code;
 }
