@@ -269,8 +269,10 @@ static void publish_event(app_t *a, const ctl_event_t *e)
     if (len < 0 || lcm_publish(a->lcm, HYQ_CH_EVENT, a->enc, (unsigned)len) != 0) {
         a->n.publish_errors++;
     }
-    /* The operator's terminal sees what matters; touchdowns and lift-offs only go on LCM. */
-    if (e->kind != CTL_EV_TOUCHDOWN && e->kind != CTL_EV_LIFTOFF) {
+    /* The 1 kHz loop prints nothing while the robot moves (a blocked terminal would stall a
+     * SCHED_FIFO loop): only a fault or the safe state, after which the valves only damp, go to
+     * the terminal too; everything else is on LCM (lcm-spy, hyq-gait --wait). */
+    if (e->kind == CTL_EV_FAULT || e->kind == CTL_EV_SAFE_STATE) {
         fprintf(stderr, "hyqctl: event %d: %.*s\n", e->kind, (int)tl, e->text);
     }
 }
