@@ -11,6 +11,7 @@
  * reflex decays; they fade out over the first half of the next swing, while the ellipse origin
  * moves to the elevation the foot found (terrain shift). */
 #include "firmware/ctl.h"
+#include "firmware/jctl.h"
 
 #include <errno.h>
 #include <math.h>
@@ -142,6 +143,22 @@ static void stand_origin(const ctl_config_t *f, int leg, double o[3])
     o[2] = -f->stand_height_m;
 }
 
+/* jctl's settings from the controller's config (one source for both). */
+static void make_jctl_config(const ctl_config_t *f, jctl_config_t *jc)
+{
+    jctl_default_config(jc);
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        jc->kp_nm_rad[j] = f->kp_nm_rad[j % 3];
+        jc->kd_nm_s_rad[j] = f->kd_nm_s_rad[j % 3];
+    }
+    jc->tau_max_nm = f->joint_tau_max_nm;
+    jc->limit_margin_rad = f->joint_limit_margin_rad;
+    jc->qd_filter_s = f->qd_filter_s;
+    jc->timeout_s = f->stale_timeout_s;
+    jc->max_seq_gap = (int)f->max_seq_gap;
+    jc->latch_safe = 1; /* as ctl's own safe state: only a stop leaves it */
+}
+
 int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
 {
     int rc = ctl_check_config(cfg, err, n);
@@ -167,6 +184,9 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
     c->trunk_cfg.kd_roll_nm_s_rad = cfg->trunk_roll_kd_nm_s_rad;
     c->trunk_cfg.kp_pitch_nm_rad = cfg->trunk_pitch_kp_nm_rad;
     c->trunk_cfg.kd_pitch_nm_s_rad = cfg->trunk_pitch_kd_nm_s_rad;
+    c->trunk_cfg.moment_lever_m = cfg->trunk_moment_lever_m;
+    make_jctl_config(cfg, &c->jctl_cfg);
+    jctl_init(&c->jctl);
 
     char sub[128];
     cpg_config_t cc;
@@ -176,7 +196,9 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
     reflex_config_t rfc;
     make_reflex_config(cfg, &rfc);
     if (cpg_init(&c->cpg, &cc, sub, sizeof sub) ||
-        contact_init(&c->contact, &kc, sub, sizeof sub)) {
+        contact_init(&c->contact, &kc, sub, sizeof sub) ||
+        trunk_check_config(&c->trunk_cfg, sub, sizeof sub) ||
+        jctl_check_config(&c->jctl_cfg, sub, sizeof sub)) {
         set_err(err, n, "config: %s", sub);
         return -EINVAL;
     }
@@ -305,51 +327,13 @@ int ctl_gait_command(ctl_t *c, const ctl_gait_cmd_t *cmd, char *err, size_t n)
 }
 
 /* ---- safety ----------------------------------------------------------------------------- */
-static int state_ok(const hyq_state_t *in)
-{
-    for (int j = 0; j < HYQ_N_JOINTS; j++) {
-        if (!isfinite(in->q_rad[j]) || !isfinite(in->qd_rad_s[j]) || !isfinite(in->tau_nm[j])) {
-            return 0;
-        }
-    }
-    double n2 = 0.0;
-    for (int i = 0; i < 4; i++) {
-        if (!isfinite(in->imu_quat_wxyz[i])) {
-            return 0;
-        }
-        n2 += in->imu_quat_wxyz[i] * in->imu_quat_wxyz[i];
-    }
-    for (int i = 0; i < 3; i++) {
-        if (!isfinite(in->imu_gyro_rad_s[i]) || !isfinite(in->imu_acc_m_s2[i])) {
-            return 0;
-        }
-    }
-    return n2 > 0.5 && n2 < 2.0;
-}
-
-static int cmd_ok(const hyq_cmd_t *o)
-{
-    for (int j = 0; j < HYQ_N_JOINTS; j++) {
-        if (!isfinite(o->q_des_rad[j]) || !isfinite(o->qd_des_rad_s[j]) ||
-            !isfinite(o->tau_ff_nm[j]) || !isfinite(o->kp_nm_rad[j]) ||
-            !isfinite(o->kd_nm_s_rad[j])) {
-            return 0;
-        }
-    }
-    return 1;
-}
-
 void ctl_safe_command(const ctl_config_t *cfg, const hyq_state_t *in, hyq_cmd_t *out)
 {
-    (void)cfg;
-    memset(out, 0, sizeof *out);
-    if (in) {
-        out->state_seq = in->seq;
+    jctl_config_t jc;
+    if (cfg) {
+        make_jctl_config(cfg, &jc);
     }
-    for (int j = 0; j < HYQ_N_JOINTS; j++) {
-        out->mode[j] = HYQ_MODE_SAFE; /* the valve's own damping; nothing here can be NaN */
-        out->q_des_rad[j] = hyq_stand_pose_rad(j);
-    }
+    jctl_safe_command(cfg ? &jc : NULL, 0, in ? in->seq : -1, out);
 }
 
 static void enter_safe(ctl_t *c, ctl_events_t *ev, const char *why)
@@ -357,100 +341,6 @@ static void enter_safe(ctl_t *c, ctl_events_t *ev, const char *why)
     if (c->state != CTL_SAFE) {
         c->state = CTL_SAFE;
         push_event(ev, c->last_t_us, CTL_EV_SAFE_STATE, -1, "safe state: %s", why);
-    }
-}
-
-/* ---- trunk virtual model: vertical forces over the stance legs ---------------------------
- * Least squares for f (one vertical force per stance leg, horizontal frame):
- *   sum f = m g,  sum y_i f_i = Mx,  sum -x_i f_i = My   (moments about the COM)
- * with Mx, My the roll and pitch PD. A diagonal trot pair cannot make a moment about its own
- * diagonal; the least squares gives the best it can, and the regularisation keeps f bounded. */
-static void solve_small(int n, double a[4][4], double b[4], double x[4])
-{
-    /* Gaussian elimination with partial pivoting, n <= 4, matrix is SPD + regularised. */
-    for (int k = 0; k < n; k++) {
-        int p = k;
-        for (int i = k + 1; i < n; i++) {
-            if (fabs(a[i][k]) > fabs(a[p][k])) {
-                p = i;
-            }
-        }
-        if (p != k) {
-            for (int j = 0; j < n; j++) {
-                double t = a[k][j];
-                a[k][j] = a[p][j];
-                a[p][j] = t;
-            }
-            double t = b[k];
-            b[k] = b[p];
-            b[p] = t;
-        }
-        double d = a[k][k];
-        if (fabs(d) < 1e-12) {
-            d = 1e-12;
-        }
-        for (int i = k + 1; i < n; i++) {
-            double m = a[i][k] / d;
-            for (int j = k; j < n; j++) {
-                a[i][j] -= m * a[k][j];
-            }
-            b[i] -= m * b[k];
-        }
-    }
-    for (int k = n - 1; k >= 0; k--) {
-        double s = b[k];
-        for (int j = k + 1; j < n; j++) {
-            s -= a[k][j] * x[j];
-        }
-        double d = fabs(a[k][k]) < 1e-12 ? 1e-12 : a[k][k];
-        x[k] = s / d;
-    }
-}
-
-static void trunk_forces(const ctl_t *c, const kin_att_t *att, const double gyro[3],
-                         const double load[HYQ_N_LEGS], double fz[HYQ_N_LEGS])
-{
-    const ctl_config_t *f = &c->cfg;
-    int idx[HYQ_N_LEGS], n = 0;
-    for (int l = 0; l < HYQ_N_LEGS; l++) {
-        fz[l] = 0.0;
-        if (load[l] > 0.0) {
-            idx[n++] = l;
-        }
-    }
-    if (n == 0) {
-        return;
-    }
-    double com_t[3] = {f->trunk_com_x_m, 0.0, 0.0}, com_h[3];
-    kin_trunk_to_h(att, com_t, com_h);
-    double mx = -f->trunk_roll_kp_nm_rad * att->roll_rad - f->trunk_roll_kd_nm_s_rad * gyro[0];
-    double my = -f->trunk_pitch_kp_nm_rad * att->pitch_rad - f->trunk_pitch_kd_nm_s_rad * gyro[1];
-    double b[3] = {f->trunk_mass_kg * KIN_G_M_S2, mx, my};
-    const double wm = 1.0 / (0.3 * 0.3); /* moments weighed as forces at a 0.3 m lever */
-    double w[3] = {1.0, wm, wm};
-    double arow[3][4];
-    for (int k = 0; k < n; k++) {
-        const double *p = c->foot_body_h_m[idx[k]];
-        arow[0][k] = 1.0;
-        arow[1][k] = p[1] - com_h[1];
-        arow[2][k] = -(p[0] - com_h[0]);
-    }
-    double ata[4][4] = {{0}}, atb[4] = {0}, x[4] = {0};
-    for (int i = 0; i < n; i++) {
-        for (int j = 0; j < n; j++) {
-            for (int r = 0; r < 3; r++) {
-                ata[i][j] += arow[r][i] * w[r] * arow[r][j];
-            }
-        }
-        ata[i][i] += 1e-4;
-        for (int r = 0; r < 3; r++) {
-            atb[i] += arow[r][i] * w[r] * b[r];
-        }
-    }
-    solve_small(n, ata, atb, x);
-    const double fmax = 2.0 * f->trunk_mass_kg * KIN_G_M_S2;
-    for (int k = 0; k < n; k++) {
-        fz[idx[k]] = clampd(x[k], 0.0, fmax) * load[idx[k]];
     }
 }
 
@@ -1020,18 +910,20 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
         memset(status, 0, sizeof *status);
     }
 
-    int ok = in && state_ok(in);
+    /* The controller clock for jctl's freshness checks: each new sample sets it (ctl_step has
+     * no wall clock of its own); the same sample again only advances it by dt, so a state that
+     * stops coming ages until jctl's timeout. */
+    uint32_t st_bits = jctl_check_state(in);
+    int ok = !(st_bits & JCTL_R_STATE);
+    if (ok && (!c->have_state || in->seq != c->last_seq || in->t_us != c->last_t_us)) {
+        c->clock_us = in->t_us;
+    } else {
+        c->clock_us += (int64_t)llround(dt_s * 1e6);
+    }
     if (ok) {
-        if (c->have_state && in->seq == c->last_seq) {
-            c->stale_s += dt_s; /* the same sample again: the backend has nothing new */
-        } else {
-            c->stale_s = 0.0;
-        }
         c->have_state = 1;
         c->last_seq = in->seq;
         c->last_t_us = in->t_us;
-    } else {
-        c->stale_s += dt_s;
     }
 
     if (c->pending_stop) {
@@ -1041,6 +933,7 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
         }
         c->state = CTL_IDLE;
         c->have_ramp0 = 0;
+        jctl_reset(&c->jctl); /* a stop is the way out of the safe state */
     }
     sense_t s;
     if (ok && sense(c, in, &s) != 0) {
@@ -1048,9 +941,7 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
     }
     if (!ok) {
         enter_safe(c, ev, in ? "non-finite or invalid state" : "no state");
-    } else if (c->stale_s > c->cfg.stale_timeout_s) {
-        enter_safe(c, ev, "stale state");
-    } else if (in->fault_mask) {
+    } else if (st_bits & JCTL_R_FAULT) {
         enter_safe(c, ev, "joint fault");
     } else if (fabs(s.att.roll_rad) > DEG2RAD(c->cfg.safe_tilt_deg) ||
                fabs(s.att.pitch_rad) > DEG2RAD(c->cfg.safe_tilt_deg)) {
@@ -1080,7 +971,8 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
         c->have_q_prev = 0;
     } else {
         const ctl_config_t *f = &c->cfg;
-        double q_des[HYQ_N_JOINTS];
+        jctl_ref_t jr;
+        double *q_des = jr.q_des_rad;
         double load[HYQ_N_LEGS];
         if (c->state == CTL_IDLE) {
             /* Stand: blend in joint space from the pose found to the stand pose. */
@@ -1123,59 +1015,34 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
                 }
             }
         }
-        double fz[HYQ_N_LEGS];
-        /* trunk_: attitude virtual model over the stance legs (sum of forces exact, moments
-         * least-norm); the height is held by the kinematic stance references, so the model
-         * only damps vertical motion (kp_height 0). A leg whose load ramps in gets its share
-         * scaled (no force step at touchdown). */
+        /* trunk_: attitude virtual model over the stance legs; the height is held by the
+         * kinematic stance references, so the model only damps vertical motion (kp_height 0).
+         * A leg whose load ramps in gets its share scaled (no force step at touchdown). */
         trunk_in_t ti = {{0}, 0.0, 0.0};
         for (int l = 0; l < HYQ_N_LEGS; l++) {
             ti.stance[l] = load[l] > 0.0;
         }
         trunk_out_t to;
-        if (c->cfg.trunk_model == 0) {
-            trunk_forces(c, &s.att, in->imu_gyro_rad_s, load, fz);
-        } else if (trunk_step_kin(&c->trunk_cfg, &ti, s.legs, in->qd_rad_s, in->imu_gyro_rad_s,
-                                  &s.att, &to) == TRUNK_OK) {
-            for (int l = 0; l < HYQ_N_LEGS; l++) {
-                fz[l] = to.f_h_n[l][2] * load[l];
-            }
-        } else {
-            for (int l = 0; l < HYQ_N_LEGS; l++) {
-                fz[l] = 0.0;
-            }
-        }
-
-        memset(out, 0, sizeof *out);
-        out->state_seq = in->seq;
-        double k = f->qd_filter_s > 0.0 ? dt_s / (f->qd_filter_s + dt_s) : 1.0;
+        int trc = trunk_step_kin(&c->trunk_cfg, &ti, s.legs, in->qd_rad_s, in->imu_gyro_rad_s,
+                                 &s.att, &to);
         for (int l = 0; l < HYQ_N_LEGS; l++) {
-            double f_h[3] = {0.0, 0.0, fz[l]}, f_t[3], jtf[3];
-            kin_h_to_trunk(&s.att, f_h, f_t);
-            kin_mul_jtf(&s.legs[l].jac, f_t, jtf);
             for (int jj = 0; jj < 3; jj++) {
                 int j = 3 * l + jj;
-                hyq_range_t r = hyq_joint_range(j);
-                q_des[j] = clampd(q_des[j], r.lower_rad, r.upper_rad);
-                double qd_raw = c->have_q_prev ? (q_des[j] - c->q_des_prev_rad[j]) / dt_s : 0.0;
-                qd_raw = clampd(qd_raw, -HYQ_VELOCITY_LIMIT_RAD_S, HYQ_VELOCITY_LIMIT_RAD_S);
-                c->qd_des_filt_rad_s[j] += k * (qd_raw - c->qd_des_filt_rad_s[j]);
-                if (!c->have_q_prev) {
-                    c->qd_des_filt_rad_s[j] = 0.0;
-                }
-                out->mode[j] = HYQ_MODE_PD;
-                out->q_des_rad[j] = q_des[j];
-                out->qd_des_rad_s[j] = c->qd_des_filt_rad_s[j];
-                out->tau_ff_nm[j] =
-                    clampd(s.tau_g[l][jj] - jtf[jj], -HYQ_TORQUE_LIMIT_NM, HYQ_TORQUE_LIMIT_NM);
-                out->kp_nm_rad[j] = f->kp_nm_rad[jj];
-                out->kd_nm_s_rad[j] = f->kd_nm_s_rad[jj];
+                /* gravity of the leg plus its share of the trunk (0 if trunk_ had nothing) */
+                double tt = trc == TRUNK_OK ? to.tau_nm[j] * load[l] : 0.0;
+                jr.tau_ff_nm[j] = s.tau_g[l][jj] + tt;
+                /* the reference's own rate; jctl low-passes it and keeps it in range */
+                jr.qd_des_rad_s[j] =
+                    c->have_q_prev ? (q_des[j] - c->q_des_prev_rad[j]) / dt_s : 0.0;
                 c->q_des_prev_rad[j] = q_des[j];
             }
         }
         c->have_q_prev = 1;
-        if (!cmd_ok(out)) {
-            enter_safe(c, ev, "non-finite command");
+        uint32_t why = jctl_step(&c->jctl, &c->jctl_cfg, in, &jr, c->clock_us, out);
+        if (why) {
+            char text[64];
+            snprintf(text, sizeof text, "joint control: %s", jctl_reason_text(why));
+            enter_safe(c, ev, text);
             ctl_safe_command(&c->cfg, in, out);
             c->have_q_prev = 0;
         }

@@ -1,16 +1,13 @@
 /* ctl: one controller tick for all 12 joints. Ties the modules together:
  *   state -> kin (feet) -> grf (forces) -> contact (touchdown, impact) -> cpg (+ reflex)
- *         -> kin IK -> jctl (PD + feed-forward, trunk virtual model) -> command
+ *         -> kin IK -> trunk (virtual model over the stance legs) -> jctl (PD + feed-forward,
+ *         saturation, freshness, safe state) -> command
  * Pure: no I/O, no globals, no allocation; time comes in as dt_s and the state's t_us.
  * Deterministic: the same inputs give the same outputs, bit for bit.
  *
  * The operator talks to it through ctl_gait_command() (validated as a whole: an out-of-range
  * field refuses the command and changes nothing). Events (reflex start/end, touchdown,
- * lift-off, faults, refused commands, safe state) come out of ctl_step() in ctl_events_t.
- *
- * OWNERSHIP NOTE (during the build-up): the struct bodies and the config keys are filled by the
- * closed-loop work; the function signatures below are the contract the controller binary and
- * the trial program build against. */
+ * lift-off, faults, refused commands, safe state) come out of ctl_step() in ctl_events_t. */
 #ifndef CTL_H
 #define CTL_H
 
@@ -21,6 +18,7 @@
 #include "firmware/cpg.h"
 #include "firmware/grf.h"
 #include "firmware/hyq_io.h"
+#include "firmware/jctl.h"
 #include "firmware/reflex.h"
 #include "firmware/trunk.h"
 
@@ -102,14 +100,15 @@ typedef struct {
     /* joint PD (per joint kind HAA, HFE, KFE) */
     double kp_nm_rad[3];
     double kd_nm_s_rad[3];
-    double qd_filter_s; /* low-pass on the desired joint velocity (kills reference steps) */
+    double qd_filter_s;      /* low-pass on the desired joint velocity (kills reference steps) */
+    double joint_tau_max_nm; /* joint torque saturation */
+    double joint_limit_margin_rad; /* references kept this far inside the joint ranges */
     /* trunk virtual model over the stance legs */
     double trunk_roll_kp_nm_rad, trunk_roll_kd_nm_s_rad;
     double trunk_pitch_kp_nm_rad, trunk_pitch_kd_nm_s_rad;
     double trunk_mass_kg;         /* weight carried by the stance legs */
     double trunk_height_kd_n_s_m; /* vertical damping of the virtual model */
-    int trunk_model;              /* 1: trunk_ (exact force sum), 0: ctl's own least squares */
-    double trunk_com_x_m;         /* COM x in the trunk frame (support split) */
+    double trunk_moment_lever_m;  /* a moment error weighs like a force error at this lever */
     /* contact */
     double touchdown_force_n;
     double impact_force_n;
@@ -150,6 +149,7 @@ typedef struct {
     /* safety */
     double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */
     double stale_timeout_s; /* no new state sample for this long: safe command, s */
+    double max_seq_gap;     /* state seq jumping by more than this: safe command (integer) */
 } ctl_config_t;
 
 /* ---- Status: mirrors lcm_types/ctl_status_t.lcm field by field ------------------------- */
@@ -204,6 +204,8 @@ typedef struct {
     reflex_out_t rfx_out[HYQ_N_LEGS];
     grf_config_t grf_cfg;
     trunk_config_t trunk_cfg;
+    jctl_config_t jctl_cfg;
+    jctl_t jctl;
     /* per leg */
     double hold_m[HYQ_N_LEGS][2]; /* extra offset (x, z) captured at touchdown, held in stance */
     double hold_fade_m[HYQ_N_LEGS][2]; /* the hold being faded out over the swing */
@@ -241,13 +243,12 @@ typedef struct {
     double blend_s;
     int have_state;
     int64_t last_t_us, last_seq, cmd_seq;
-    double t_s;     /* controller time */
-    double stale_s; /* time since the last new sample */
-    double ramp_s;  /* stand ramp progress */
+    int64_t clock_us; /* controller clock for jctl: the newest sample's t_us, + dt per repeat */
+    double t_s;       /* controller time */
+    double ramp_s;    /* stand ramp progress */
     int have_ramp0;
     double q_ramp0_rad[HYQ_N_JOINTS];
     double q_des_prev_rad[HYQ_N_JOINTS];
-    double qd_des_filt_rad_s[HYQ_N_JOINTS];
     int have_q_prev;
     double ref_prev_h_m[HYQ_N_LEGS][3];
     int pending_start, pending_stop;

@@ -68,6 +68,11 @@ static const cfg_key_t keys[] = {
     D("jctl.qd_filter_s", qd_filter_s, 0.0, 0.1,
       "low-pass time constant on the desired joint velocity (reference steps gave 190-340 N m "
       "knee spikes unfiltered), s"),
+    D("jctl.tau_max_nm", joint_tau_max_nm, 1.0, HYQ_TORQUE_LIMIT_NM,
+      "joint torque saturation (PD + feed-forward), N m"),
+    D("jctl.limit_margin_rad", joint_limit_margin_rad, 0.0, 0.3,
+      "position references are kept this far inside the URDF joint ranges; beyond it a soft "
+      "spring pushes back, rad"),
     D("trunk.roll_kp_nm_rad", trunk_roll_kp_nm_rad, 0.0, 5000.0, "trunk roll stiffness"),
     D("trunk.roll_kd_nm_s_rad", trunk_roll_kd_nm_s_rad, 0.0, 500.0, "trunk roll damping"),
     D("trunk.pitch_kp_nm_rad", trunk_pitch_kp_nm_rad, 0.0, 5000.0, "trunk pitch stiffness"),
@@ -76,10 +81,10 @@ static const cfg_key_t keys[] = {
       "mass carried by the stance legs' vertical force split, kg"),
     D("trunk.height_kd_n_s_m", trunk_height_kd_n_s_m, 0.0, 5000.0,
       "vertical damping of the virtual model (height itself: the stance references), N s/m"),
-    B("trunk.model", trunk_model,
-      "1: trunk_ module (force sum exact, moments least-norm); 0: ctl's own weighted least "
-      "squares"),
-    D("trunk.com_x_m", trunk_com_x_m, -0.2, 0.2, "centre of mass x in the trunk frame, m"),
+    D("trunk.moment_lever_m", trunk_moment_lever_m, 0.01, 2.0,
+      "stance force split: a roll or pitch moment error counts like a force error at this "
+      "lever (where a pair of legs cannot give both, the total force gives way; an exact "
+      "total rolled the trunk twice as far), m"),
     D("contact.touchdown_force_n", touchdown_force_n, 5.0, 1000.0,
       "estimated normal foot force that means touchdown, N"),
     D("contact.impact_force_n", impact_force_n, 5.0, 1000.0,
@@ -163,7 +168,9 @@ static const cfg_key_t keys[] = {
     D("safety.tilt_deg", safe_tilt_deg, 5.0, 90.0,
       "|roll| or |pitch| beyond this: safe state (damping), deg"),
     D("safety.stale_timeout_s", stale_timeout_s, 0.0005, 1.0,
-      "no new state sample for this long: safe command, s"),
+      "no new state sample for this long, or samples further apart: safe command, s"),
+    D("safety.max_seq_gap", max_seq_gap, 1.0, 1000.0,
+      "state samples lost in a row (seq jump) beyond this: safe command (whole number)"),
 };
 enum { N_KEYS = (int)(sizeof keys / sizeof keys[0]) };
 
@@ -226,14 +233,15 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->kd_nm_s_rad[1] = 30.0;
     cfg->kd_nm_s_rad[2] = 30.0;
     cfg->qd_filter_s = 0.01;
+    cfg->joint_tau_max_nm = HYQ_TORQUE_LIMIT_NM;
+    cfg->joint_limit_margin_rad = 0.0;
     cfg->trunk_roll_kp_nm_rad = 700.0;
     cfg->trunk_roll_kd_nm_s_rad = 70.0;
     cfg->trunk_pitch_kp_nm_rad = 700.0;
     cfg->trunk_pitch_kd_nm_s_rad = 70.0;
     cfg->trunk_mass_kg = 84.8;
-    cfg->trunk_com_x_m = 0.01;
-    cfg->trunk_height_kd_n_s_m = 400.0;
-    cfg->trunk_model = 0;
+    cfg->trunk_height_kd_n_s_m = 0.0;
+    cfg->trunk_moment_lever_m = 0.3;
     cfg->touchdown_force_n = 50.0;
     cfg->impact_force_n = 40.0;
     cfg->liftoff_blank_s = 0.05;
@@ -269,6 +277,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->hind_delay_m = 0.30;
     cfg->safe_tilt_deg = 30.0;
     cfg->stale_timeout_s = 0.05;
+    cfg->max_seq_gap = 50.0;
 }
 
 static int check_pair(double lo, double hi, const char *klo, const char *khi, char *err, size_t n)
@@ -336,6 +345,10 @@ int ctl_check_config(const ctl_config_t *cfg, char *err, size_t n)
                                       cfg->step_length_m > cfg->step_length_max_m)) {
         set_err(err, n, "gait.step_length_m = %g: outside its limits [%g, %g]", cfg->step_length_m,
                 cfg->step_length_min_m, cfg->step_length_max_m);
+        return -EINVAL;
+    }
+    if (cfg->max_seq_gap != floor(cfg->max_seq_gap)) {
+        set_err(err, n, "safety.max_seq_gap = %g: must be a whole number", cfg->max_seq_gap);
         return -EINVAL;
     }
     return 0;

@@ -145,7 +145,7 @@ static int all_finite(const double *v, int n)
     return 1;
 }
 
-static uint32_t check_state(const hyq_state_t *st)
+uint32_t jctl_check_state(const hyq_state_t *st)
 {
     if (st == NULL) {
         return JCTL_R_STATE;
@@ -170,7 +170,9 @@ static uint32_t check_time(const jctl_t *s, const jctl_config_t *cfg, const hyq_
     if (!(fabs(age_us) <= timeout_us)) {
         r |= JCTL_R_TIMEOUT;
     }
-    if (s->have_prev) {
+    /* the very same sample again (the backend had nothing new): held while young enough */
+    int same = s->have_prev && st->t_us == s->prev_t_us && st->seq == s->prev_seq;
+    if (s->have_prev && !same) {
         if (st->t_us <= s->prev_t_us || st->seq <= s->prev_seq) {
             r |= JCTL_R_STALE;
         } else {
@@ -203,6 +205,21 @@ static uint32_t go_safe(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *
     return reason;
 }
 
+const char *jctl_reason_text(uint32_t reason)
+{
+    static const char *const names[] = {
+        "invalid config",     "non-finite state", "non-finite reference",
+        "non-finite torque",  "joint fault",      "stale state",
+        "state sequence gap", "state timeout",    "latched",
+    };
+    for (unsigned i = 0; i < sizeof names / sizeof names[0]; i++) {
+        if (reason & (1u << i)) {
+            return names[i];
+        }
+    }
+    return "none";
+}
+
 uint32_t jctl_step(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
                    const jctl_ref_t *ref, int64_t now_us, hyq_cmd_t *cmd)
 {
@@ -215,7 +232,7 @@ uint32_t jctl_step(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
     if (jctl_check_config(cfg, NULL, 0) != 0) {
         return go_safe(s, cfg, st, JCTL_R_CONFIG, cmd);
     }
-    uint32_t reason = check_state(st);
+    uint32_t reason = jctl_check_state(st);
     if (ref == NULL || !all_finite(ref->q_des_rad, HYQ_N_JOINTS) ||
         !all_finite(ref->qd_des_rad_s, HYQ_N_JOINTS) || !all_finite(ref->tau_ff_nm, HYQ_N_JOINTS)) {
         reason |= JCTL_R_REF;

@@ -16,11 +16,13 @@
  * Safe state: every joint HYQ_MODE_SAFE with kd = safe_kd_nm_s_rad (damping only), everything
  * else 0. It is commanded, with the reason bits returned, when: the config is invalid; any
  * state or reference value is NaN/inf; a computed torque is not finite; a joint is marked
- * faulty; or the state is stale: t_us or seq not advancing, seq advanced by more than
- * max_seq_gap, t_us advanced by more than timeout_s, or the sample is older than timeout_s
- * against now_us (or newer by more than timeout_s: clocks disagree). With latch_safe (default)
- * the safe state holds until jctl_reset(); otherwise the next good sample resumes.
- * Pure: the caller owns jctl_t; time comes in as now_us and the state's t_us. No I/O.
+ * faulty; or the state is stale: t_us or seq going back or only one of them advancing, seq
+ * advanced by more than max_seq_gap, t_us advanced by more than timeout_s, or the sample is
+ * older than timeout_s against now_us (or newer by more than timeout_s: clocks disagree). The
+ * very same sample again (t_us and seq unchanged: nothing new from the bus this period) is
+ * used again until it is older than timeout_s; a one-period hiccup does not drop the robot. With
+ * latch_safe (default) the safe state holds until jctl_reset(); otherwise the next good sample
+ * resumes. Pure: the caller owns jctl_t; time comes in as now_us and the state's t_us. No I/O.
  */
 #ifndef JCTL_H
 #define JCTL_H
@@ -57,7 +59,7 @@ enum jctl_reason {
     JCTL_R_REF = 1u << 2,     /* NaN/inf in the references (or NULL) */
     JCTL_R_OUTPUT = 1u << 3,  /* a computed torque was not finite */
     JCTL_R_FAULT = 1u << 4,   /* fault_mask != 0 */
-    JCTL_R_STALE = 1u << 5,   /* t_us or seq not advancing */
+    JCTL_R_STALE = 1u << 5,   /* t_us or seq going back, or only one of them advancing */
     JCTL_R_SEQ_GAP = 1u << 6, /* seq jumped by more than max_seq_gap */
     JCTL_R_TIMEOUT = 1u << 7, /* sample too old, too far apart or from the future */
     JCTL_R_LATCHED = 1u << 8, /* an earlier reason, latched */
@@ -88,6 +90,10 @@ void jctl_reset(jctl_t *s);
  * the safe command. A NULL s or cmd returns JCTL_R_STATE and writes nothing there. */
 uint32_t jctl_step(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
                    const jctl_ref_t *ref, int64_t now_us, hyq_cmd_t *cmd);
+/* The state part of the checks: JCTL_R_STATE (NULL or NaN/inf anywhere) | JCTL_R_FAULT. */
+uint32_t jctl_check_state(const hyq_state_t *st);
+/* A short name of the lowest reason bit set ("stale state", ...; "none" for 0). */
+const char *jctl_reason_text(uint32_t reason);
 /* The safe command (damping kd, or 10 N m s/rad if cfg is NULL or its value invalid). */
 void jctl_safe_command(const jctl_config_t *cfg, int64_t seq, int64_t state_seq, hyq_cmd_t *cmd);
 

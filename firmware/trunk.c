@@ -23,6 +23,7 @@ void trunk_default_config(trunk_config_t *cfg)
     cfg->kd_pitch_nm_s_rad = 70.0;
     cfg->fz_min_n = 0.0;
     cfg->fz_max_n = 1500.0;
+    cfg->moment_lever_m = 0.3;
     /* stand pose: height and whole-robot COM */
     double h = 0.0, msum = KIN_TRUNK_MASS_KG, c[3];
     for (int r = 0; r < 3; r++) {
@@ -103,6 +104,9 @@ int trunk_check_config(const trunk_config_t *cfg, char *err, size_t n)
     if (!(cfg->fz_max_n > 0.0 && cfg->fz_max_n <= 5000.0)) {
         return fail(err, n, "fz_max_n");
     }
+    if (!(cfg->moment_lever_m > 0.0 && cfg->moment_lever_m <= 2.0)) {
+        return fail(err, n, "moment_lever_m");
+    }
     if (!(cfg->fz_min_n >= 0.0 && cfg->fz_min_n < cfg->fz_max_n)) {
         return fail(err, n, "fz_min_n");
     }
@@ -127,50 +131,80 @@ static double clampd(double v, double lo, double hi)
     return v < lo ? lo : (v > hi ? hi : v);
 }
 
-/* f = Fz/n + B^T pinv(B B^T) r over the stance legs, B = [y~; -x~] (feet positions centred on
- * their mean). The 2x2 pseudo-inverse drops a direction that the legs cannot reach (a trot
- * diagonal's moment along the diagonal) instead of blowing it up. */
-static void distribute(const double px[HYQ_N_LEGS], const double py[HYQ_N_LEGS],
-                       const int stance[HYQ_N_LEGS], int n, double fz, double mx, double my,
-                       double f[HYQ_N_LEGS])
+/* Weighted least squares over the stance forces f (n <= 4 unknowns, 3 equations):
+ *   sum f = Fz,  sum y_i f_i = Mx,  sum -x_i f_i = My   (x, y: feet about the COM)
+ * minimising (sum f - Fz)^2 + (|M f - M_wanted| / lever)^2. With 3-4 legs all three are met
+ * (least-norm: the tiny ridge only picks among exact solutions). With 2 legs or 1, not all can
+ * be: putting the whole weight on a front pair or a lone diagonal whose line misses the COM
+ * would tip the trunk, so the total gives way where the moments cannot be met; the joint
+ * position loop carries the rest. (An exact-sum split rolled the trunk to 16 deg on flat
+ * ground against 8 deg with this.) */
+static void distribute(const trunk_config_t *cfg, const double px[HYQ_N_LEGS],
+                       const double py[HYQ_N_LEGS], const int stance[HYQ_N_LEGS], double fz,
+                       double mx, double my, double f[HYQ_N_LEGS])
 {
-    double xm = 0.0, ym = 0.0;
+    int idx[HYQ_N_LEGS], n = 0;
     for (int i = 0; i < HYQ_N_LEGS; i++) {
+        f[i] = 0.0;
         if (stance[i]) {
-            xm += px[i] / n;
-            ym += py[i] / n;
+            idx[n++] = i;
         }
     }
-    double a11 = 0.0, a12 = 0.0, a22 = 0.0;
-    for (int i = 0; i < HYQ_N_LEGS; i++) {
-        if (stance[i]) {
-            double yt = py[i] - ym, xt = -(px[i] - xm);
-            a11 += yt * yt;
-            a12 += yt * xt;
-            a22 += xt * xt;
+    const double wm = 1.0 / (cfg->moment_lever_m * cfg->moment_lever_m);
+    const double w[3] = {1.0, wm, wm}, b[3] = {fz, mx, my};
+    double a[3][HYQ_N_LEGS];
+    for (int k = 0; k < n; k++) {
+        a[0][k] = 1.0;
+        a[1][k] = py[idx[k]];
+        a[2][k] = -px[idx[k]];
+    }
+    /* normal equations N x = r, N = A^T W A + ridge, solved by Cholesky (N is SPD) */
+    double nm[HYQ_N_LEGS][HYQ_N_LEGS], r[HYQ_N_LEGS], tr = 0.0;
+    for (int i = 0; i < n; i++) {
+        r[i] = 0.0;
+        for (int e = 0; e < 3; e++) {
+            r[i] += a[e][i] * w[e] * b[e];
+        }
+        for (int j = 0; j < n; j++) {
+            nm[i][j] = 0.0;
+            for (int e = 0; e < 3; e++) {
+                nm[i][j] += a[e][i] * w[e] * a[e][j];
+            }
+        }
+        tr += nm[i][i];
+    }
+    for (int i = 0; i < n; i++) {
+        nm[i][i] += 1e-10 * tr;
+    }
+    for (int j = 0; j < n; j++) {
+        for (int k = 0; k < j; k++) {
+            nm[j][j] -= nm[j][k] * nm[j][k];
+        }
+        nm[j][j] = sqrt(nm[j][j]);
+        for (int i = j + 1; i < n; i++) {
+            for (int k = 0; k < j; k++) {
+                nm[i][j] -= nm[i][k] * nm[j][k];
+            }
+            nm[i][j] /= nm[j][j];
         }
     }
-    /* residual moments once the equal split (acting at the feet's centroid) is counted */
-    double r1 = mx - fz * ym, r2 = my + fz * xm;
-    /* eigen-decomposition of the symmetric 2x2 [a11 a12; a12 a22] */
-    double th = 0.5 * atan2(2.0 * a12, a11 - a22), c = cos(th), s = sin(th);
-    double l1 = a11 * c * c + 2.0 * a12 * c * s + a22 * s * s;
-    double l2 = a11 * s * s - 2.0 * a12 * c * s + a22 * c * c;
-    double tol = 1e-9 * fmax(l1, l2) + 1e-12;
-    double p1 = (c * r1 + s * r2), p2 = (-s * r1 + c * r2); /* r in the eigen basis */
-    p1 = (l1 > tol) ? p1 / l1 : 0.0;
-    p2 = (l2 > tol) ? p2 / l2 : 0.0;
-    double v1 = c * p1 - s * p2, v2 = s * p1 + c * p2;
-    double sum = 0.0;
-    for (int i = 0; i < HYQ_N_LEGS; i++) {
-        f[i] = stance[i] ? fz / n + (py[i] - ym) * v1 - (px[i] - xm) * v2 : 0.0;
-        sum += f[i];
-    }
-    /* sum(delta) = 0 holds up to rounding; make sum(f) = Fz exact to it */
-    for (int i = 0; i < HYQ_N_LEGS; i++) {
-        if (stance[i]) {
-            f[i] -= (sum - fz) / n;
+    double x[HYQ_N_LEGS];
+    for (int i = 0; i < n; i++) { /* L y = r */
+        double v = r[i];
+        for (int k = 0; k < i; k++) {
+            v -= nm[i][k] * x[k];
         }
+        x[i] = v / nm[i][i];
+    }
+    for (int i = n - 1; i >= 0; i--) { /* L^T x = y */
+        double v = x[i];
+        for (int k = i + 1; k < n; k++) {
+            v -= nm[k][i] * x[k];
+        }
+        x[i] = v / nm[i][i];
+    }
+    for (int k = 0; k < n; k++) {
+        f[idx[k]] = x[k];
     }
 }
 
@@ -274,7 +308,7 @@ int trunk_step_kin(const trunk_config_t *cfg, const trunk_in_t *in_, const kin_l
     out->m_pitch_nm = my;
 
     double f[HYQ_N_LEGS];
-    distribute(px, py, stance, n, fz, mx, my, f);
+    distribute(cfg, px, py, stance, fz, mx, my, f);
     /* bounds, then the remainder once over the legs still free */
     double rest = 0.0;
     int free_legs = 0, bound[HYQ_N_LEGS] = {0};

@@ -10,11 +10,12 @@
  * pitch > 0 lowers the nose, so M_pitch < 0 loads the front legs.
  *
  * Distribution: vertical forces f_i on the n stance legs only (swing legs get exactly zero: a
- * 2 % share rolled the prototype), f = Fz/n + delta with sum(delta) = 0 and delta the least-norm
- * (regularised) solution of the two moment equations about the COM; so sum f = Fz exactly,
- * and with 3-4 legs the moments too. With 2 legs (a trot diagonal) only the moment about the axis
- * across the diagonal is reachable; the rest is dropped (least squares). Each f_i is kept in
- * [fz_min, fz_max] (the remainder spread over the other legs, once).
+ * 2 % share rolled the prototype), the weighted least-squares solution of
+ *   sum f = Fz,  sum y_i f_i = M_roll,  sum -x_i f_i = M_pitch   (about the COM)
+ * with a moment error M weighing like a force error M / moment_lever_m. With 3-4 legs all three
+ * hold (least-norm); with a pair or one leg the total gives way where the moments cannot be
+ * met (a front pair cannot carry the whole weight without pitching the trunk). Each f_i is then
+ * kept in [fz_min, fz_max] (the remainder spread over the other legs, once).
  * Joint torques: F_h = (0, 0, f_i) is the force the foot must receive from the ground (the
  * grf_ convention), F_t = r_ht^T F_h, tau = -J^T F_t; so grf_ fed with tau + tau_g gives F_t.
  * Pure: no state, no I/O, no allocation.
@@ -41,6 +42,8 @@ typedef struct {
                                  masses at the stand pose */
     double fz_min_n;          /* [0, fz_max), default 0: a foot cannot pull */
     double fz_max_n;          /* (0, 5000], default 1500 per leg */
+    double moment_lever_m;    /* (0, 2], default 0.3: a moment error M weighs like a force
+                                 error M / lever where not all can be met */
 } trunk_config_t;
 
 typedef struct {

@@ -298,6 +298,23 @@ static void test_staleness(void **state)
                      JCTL_R_TIMEOUT);
     assert_safe_cmd(&f);
 
+    /* the very same sample again: used again, same torque, until older than the timeout */
+    fx_init(&f);
+    f.cfg.latch_safe = 0;
+    f.ref.q_des_rad[4] += 0.1;
+    f.ref.qd_des_rad_s[4] = 1.0;
+    assert_int_equal(fx_step(&f), 0);
+    double tau0 = f.cmd.tau_ff_nm[4], qd0 = f.cmd.qd_des_rad_s[4];
+    f.st.t_us -= 1000;
+    f.st.seq -= 1;
+    for (int64_t age = 0; age <= to; age += 1000) {
+        assert_int_equal(jctl_step(&f.s, &f.cfg, &f.st, &f.ref, f.st.t_us + age, &f.cmd), 0);
+        assert_true(f.cmd.tau_ff_nm[4] == tau0 && f.cmd.qd_des_rad_s[4] == qd0);
+    }
+    assert_int_equal(jctl_step(&f.s, &f.cfg, &f.st, &f.ref, f.st.t_us + to + 1, &f.cmd),
+                     JCTL_R_TIMEOUT);
+    assert_safe_cmd(&f);
+
     /* samples further apart than the timeout (seq fine) */
     fx_init(&f);
     f.cfg.latch_safe = 0;
@@ -308,8 +325,15 @@ static void test_staleness(void **state)
     /* fault bit */
     fx_init(&f);
     f.st.fault_mask = 1u << 9;
+    assert_int_equal(jctl_check_state(&f.st), JCTL_R_FAULT);
     assert_int_equal(fx_step(&f), JCTL_R_FAULT);
     assert_safe_cmd(&f);
+    assert_string_equal(jctl_reason_text(JCTL_R_FAULT | JCTL_R_LATCHED), "joint fault");
+    assert_string_equal(jctl_reason_text(JCTL_R_TIMEOUT), "state timeout");
+    assert_string_equal(jctl_reason_text(0), "none");
+    f.st.imu_gyro_rad_s[1] = NAN;
+    assert_int_equal(jctl_check_state(&f.st), JCTL_R_STATE | JCTL_R_FAULT);
+    assert_int_equal(jctl_check_state(NULL), JCTL_R_STATE);
 }
 
 static void test_latch(void **state)

@@ -58,6 +58,33 @@ static void moments(const fx_t *f, double *mx, double *my, double *fz)
     }
 }
 
+/* Gradient of the weighted least-squares cost at the module's forces, per stance leg: zero at
+ * the optimum (up to the ridge), whatever the number of stance legs. Returns its largest entry
+ * relative to the size of the terms. */
+static double lsq_gradient(const fx_t *f)
+{
+    double mx, my, fz;
+    moments(f, &mx, &my, &fz);
+    double wm = 1.0 / (f->cfg.moment_lever_m * f->cfg.moment_lever_m);
+    double e[3] = {fz - f->out.fz_n, mx - f->out.m_roll_nm, my - f->out.m_pitch_nm};
+    double com_h[3], worst = 0.0;
+    kin_trunk_to_h(&f->att, f->cfg.com_trunk_m, com_h);
+    for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+        if (!f->in.stance[leg]) {
+            continue;
+        }
+        double p[3], ph[3];
+        kin_fk(leg, &f->q[3 * leg], p);
+        kin_trunk_to_h(&f->att, p, ph);
+        double a[3] = {1.0, ph[1] - com_h[1], -(ph[0] - com_h[0])};
+        double g = a[0] * e[0] + wm * (a[1] * e[1] + a[2] * e[2]);
+        double scale =
+            f->out.fz_n + wm * (fabs(a[1] * f->out.m_roll_nm) + fabs(a[2] * f->out.m_pitch_nm));
+        worst = fmax(worst, fabs(g) / scale);
+    }
+    return worst;
+}
+
 static void test_defaults(void **state)
 {
     (void)state;
@@ -89,7 +116,7 @@ static void test_level_stand(void **state)
     assert_true(fabs(f.out.height_m - f.cfg.height_des_m) < 1e-12);
     assert_true(fabs(f.out.fz_n - w) < 1e-9);
     moments(&f, &mx, &my, &fz);
-    assert_true(fabs(fz - w) < 1e-9);
+    assert_true(fabs(fz - w) < 1e-6);
     assert_true(fabs(mx) < 1e-6 && fabs(my) < 1e-6);
     for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
         /* about a quarter each, all pushing up */
@@ -108,8 +135,8 @@ static void test_roll_restoring(void **state)
     assert_true(fabs(f.out.m_pitch_nm) < 1e-9);
     double mx, my, fz;
     moments(&f, &mx, &my, &fz);
-    assert_true(fabs(mx - f.out.m_roll_nm) < 1e-9 * fabs(f.out.m_roll_nm));
-    assert_true(fabs(my) < 1e-9);
+    assert_true(fabs(mx - f.out.m_roll_nm) < 1e-6);
+    assert_true(fabs(my) < 1e-6);
     assert_true(f.out.f_h_n[HYQ_RF][2] > f.out.f_h_n[HYQ_LF][2] + 50);
     assert_true(f.out.f_h_n[HYQ_RH][2] > f.out.f_h_n[HYQ_LH][2] + 50);
     /* roll rate alone (level trunk): damping of the same sign */
@@ -193,21 +220,25 @@ static void test_stance_sets(void **state)
             }
             assert_true(f.out.f_h_n[leg][2] >= 0.0);
         }
-        if (!f.out.clamped) {
-            assert_true(fabs(sum - f.out.fz_n) < 1e-9);
+        if (f.out.clamped) {
+            continue;
         }
-        /* with 3 or 4 legs both moments are met */
-        if (n >= 3 && !f.out.clamped) {
+        /* the weighted least squares' optimum, with any number of legs */
+        assert_true(lsq_gradient(&f) < 1e-8);
+        /* with 3 or 4 legs the sum and both moments are met */
+        if (n >= 3) {
             double mx, my, fz;
             moments(&f, &mx, &my, &fz);
-            assert_true(fabs(mx - f.out.m_roll_nm) < 1e-8);
-            assert_true(fabs(my - f.out.m_pitch_nm) < 1e-8);
+            assert_true(fabs(sum - f.out.fz_n) < 1e-6);
+            assert_true(fabs(mx - f.out.m_roll_nm) < 1e-6);
+            assert_true(fabs(my - f.out.m_pitch_nm) < 1e-6);
         }
     }
 }
 
-/* The diagonal pair of a trot: sum exact, forces non-negative, the moment error no larger than
- * with the plain equal split (least squares). */
+/* The diagonal pair of a trot: the optimum; the part of the wanted moment the pair cannot make
+ * (about the diagonal, where only the total force has a lever) costs some total force, and the
+ * result beats the exact-sum equal split on the same cost. */
 static void test_trot_pair(void **state)
 {
     (void)state;
@@ -215,11 +246,13 @@ static void test_trot_pair(void **state)
     fx_init(&f, 0.08, 0.05);
     f.in.stance[HYQ_RF] = f.in.stance[HYQ_LH] = 0;
     assert_int_equal(fx_step(&f), TRUNK_OK);
+    assert_false(f.out.clamped);
+    assert_true(lsq_gradient(&f) < 1e-8);
     double mx, my, fz;
     moments(&f, &mx, &my, &fz);
-    assert_true(fabs(fz - f.out.fz_n) < 1e-9);
-    double e = hypot(mx - f.out.m_roll_nm, my - f.out.m_pitch_nm);
-    /* equal split for comparison */
+    double wm = 1.0 / (f.cfg.moment_lever_m * f.cfg.moment_lever_m);
+    double cost = pow(fz - f.out.fz_n, 2) +
+                  wm * (pow(mx - f.out.m_roll_nm, 2) + pow(my - f.out.m_pitch_nm, 2));
     double com_h[3], ex = 0, ey = 0;
     kin_trunk_to_h(&f.att, f.cfg.com_trunk_m, com_h);
     for (int leg = 0; leg < HYQ_N_LEGS; leg += 3) {
@@ -229,40 +262,70 @@ static void test_trot_pair(void **state)
         ex += (ph[1] - com_h[1]) * f.out.fz_n / 2;
         ey -= (ph[0] - com_h[0]) * f.out.fz_n / 2;
     }
-    double e0 = hypot(ex - f.out.m_roll_nm, ey - f.out.m_pitch_nm);
-    assert_true(e < e0);
-    /* least squares: what is left is orthogonal to the one reachable moment direction,
-     * u = (y_LF - y_RH, -(x_LF - x_RH)) */
-    double pl[3], pr[3], plh[3], prh[3];
-    kin_fk(HYQ_LF, &f.q[0], pl);
-    kin_fk(HYQ_RH, &f.q[9], pr);
-    kin_trunk_to_h(&f.att, pl, plh);
-    kin_trunk_to_h(&f.att, pr, prh);
-    double ux = plh[1] - prh[1], uy = -(plh[0] - prh[0]);
-    double dot = (mx - f.out.m_roll_nm) * ux + (my - f.out.m_pitch_nm) * uy;
-    assert_true(fabs(dot) < 1e-9 * hypot(ux, uy) * (1 + e));
-    assert_true(e > 1.0); /* the test case does have an unreachable part */
+    double cost0 = wm * (pow(ex - f.out.m_roll_nm, 2) + pow(ey - f.out.m_pitch_nm, 2));
+    assert_true(cost < cost0 - 1000.0);       /* here 1.306e5 against 1.366e5 */
+    assert_true(fabs(fz - f.out.fz_n) > 1.0); /* the case does trade force for moment */
     assert_true(f.out.f_h_n[HYQ_LF][2] > 0 && f.out.f_h_n[HYQ_RH][2] > 0);
 }
 
-/* A huge roll error on two legs would ask one foot to pull: held at fz_min, the sum kept. */
+/* Only the front pair on the ground, trunk level and still: the roll moment is met, but the
+ * weight cannot be carried ahead of the COM without pitching; the closed form of the least
+ * squares in the total S with the feet at distance d ahead of the COM is
+ * S = Fz / (1 + (d / lever)^2). */
+static void test_front_pair(void **state)
+{
+    (void)state;
+    fx_t f;
+    fx_init(&f, 0.0, 0.0);
+    f.in.stance[HYQ_LH] = f.in.stance[HYQ_RH] = 0;
+    assert_int_equal(fx_step(&f), TRUNK_OK);
+    double com_h[3], pl[3], pr[3], plh[3], prh[3];
+    kin_trunk_to_h(&f.att, f.cfg.com_trunk_m, com_h);
+    kin_fk(HYQ_LF, &f.q[0], pl);
+    kin_fk(HYQ_RF, &f.q[3], pr);
+    kin_trunk_to_h(&f.att, pl, plh);
+    kin_trunk_to_h(&f.att, pr, prh);
+    double d = 0.5 * (plh[0] + prh[0]) - com_h[0];
+    assert_true(d > 0.3);
+    double lev = f.cfg.moment_lever_m;
+    double s_want = f.out.fz_n / (1.0 + (d / lev) * (d / lev));
+    double s = f.out.f_h_n[HYQ_LF][2] + f.out.f_h_n[HYQ_RF][2];
+    assert_true(fabs(s - s_want) < 1e-6 * f.out.fz_n);
+    double mx, my, fz;
+    moments(&f, &mx, &my, &fz);
+    assert_true(fabs(mx - f.out.m_roll_nm) < 1e-6);
+    /* a longer lever lets the total win: close to the whole weight */
+    f.cfg.moment_lever_m = 2.0;
+    assert_int_equal(fx_step(&f), TRUNK_OK);
+    s = f.out.f_h_n[HYQ_LF][2] + f.out.f_h_n[HYQ_RF][2];
+    assert_true(s > 0.95 * f.out.fz_n);
+}
+
+/* A huge roll rate would ask the left feet to pull: held at fz_min, their share spread over
+ * the right ones; the sum kept. */
 static void test_clamp(void **state)
 {
     (void)state;
     fx_t f;
     fx_init(&f, 0.0, 0.0);
-    f.in.stance[HYQ_LH] = f.in.stance[HYQ_RH] = 0; /* front pair: roll fully controllable */
-    f.gyro[0] = 5.0;
+    f.gyro[0] = 20.0;
     assert_int_equal(fx_step(&f), TRUNK_OK);
     assert_true(f.out.clamped);
     assert_true(f.out.f_h_n[HYQ_LF][2] == f.cfg.fz_min_n);
-    assert_true(fabs(f.out.f_h_n[HYQ_RF][2] - f.out.fz_n) < 1e-9);
-    f.cfg.fz_max_n = 300.0;
+    assert_true(f.out.f_h_n[HYQ_LH][2] == f.cfg.fz_min_n);
+    double sum = 0;
+    for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+        sum += f.out.f_h_n[leg][2];
+    }
+    assert_true(fabs(sum - f.out.fz_n) < 1e-6);
+    f.cfg.fz_max_n = 150.0;
     f.gyro[0] = 0.0;
     assert_int_equal(fx_step(&f), TRUNK_OK);
-    /* two legs can give at most 600 N: wanted force clamped, each leg at the cap */
+    /* four legs can give at most 600 N: wanted force clamped, each leg at the cap */
     assert_true(fabs(f.out.fz_n - 600.0) < 1e-9);
-    assert_true(f.out.f_h_n[HYQ_LF][2] <= 300.0 && f.out.f_h_n[HYQ_RF][2] <= 300.0);
+    for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+        assert_true(f.out.f_h_n[leg][2] <= 150.0);
+    }
 }
 
 /* dh/dt against a finite difference of the height while joints and trunk move. */
@@ -384,6 +447,7 @@ static void test_check_config(void **state)
         {&cfg.com_trunk_m[1], 0.3, "com_trunk_m[1]"},
         {&cfg.fz_max_n, 0.0, "fz_max_n"},
         {&cfg.fz_min_n, 1500.0, "fz_min_n"},
+        {&cfg.moment_lever_m, 0.0, "moment_lever_m"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         trunk_default_config(&cfg);
@@ -399,9 +463,10 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults),       cmocka_unit_test(test_level_stand),
         cmocka_unit_test(test_roll_restoring), cmocka_unit_test(test_stance_sets),
-        cmocka_unit_test(test_trot_pair),      cmocka_unit_test(test_clamp),
-        cmocka_unit_test(test_height_rate),    cmocka_unit_test(test_bad_inputs),
-        cmocka_unit_test(test_check_config),   cmocka_unit_test(test_step_kin_same),
+        cmocka_unit_test(test_trot_pair),      cmocka_unit_test(test_front_pair),
+        cmocka_unit_test(test_clamp),          cmocka_unit_test(test_height_rate),
+        cmocka_unit_test(test_bad_inputs),     cmocka_unit_test(test_check_config),
+        cmocka_unit_test(test_step_kin_same),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

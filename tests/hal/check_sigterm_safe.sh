@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SIGTERM (and SIGINT) end hyqctl in the safe state: exit 0, a KIND_SAFE_STATE event naming the
-# signal, and the last joint commands on HYQ_CMD are all MODE_SAFE, after PD commands before.
+# signal, and the last joint commands on HYQ_CMD are all MODE_SAFE, after torque (or PD) commands before.
 . "$(dirname "$0")/lib.sh"
 need hyqctl hyq-lcm-probe
 for sig in TERM INT; do
@@ -14,7 +14,7 @@ need_udpm "$url"
   stop TERM "$probe"
   s=$tmp/probe.log
   grep -q "^event kind=7 .*SIG$sig: safe state" "$s" || fail "no SAFE_STATE event for SIG$sig"
-  [[ $(field cmd pd_seen "$s") == 1 ]] || fail "no PD command before SIG$sig"
+  [[ $(field cmd active_seen "$s") == 1 ]] || fail "no torque or PD command before SIG$sig"
   [[ $(field cmd last_all_safe "$s") == 1 ]] || fail "last command not MODE_SAFE after SIG$sig"
   [[ $(field cmd last_state_seq "$s") -gt 0 ]] || fail "last command answers no state"
   # One LCM for the sim backend and the status: no echo, every state on it is the robot's own.

@@ -9,7 +9,7 @@ need_udpm "$url"
 PROBE_ARGS="--feed-for 1" start_loop --autostart
 wait_grep "$tmp/probe.log" "^feed stopped" 10 || fail "the probe did not stop feeding"
 wait_grep "$tmp/probe.log" "^event kind=5 .*state stream lost" 5 || fail "no stream-lost event"
-wait_grep "$tmp/probe.log" "^event kind=7 .*stale" 5 || fail "no safe-state event"
+wait_grep "$tmp/probe.log" "^event kind=7 .*\(stale\|timeout\)" 5 || fail "no safe-state event"
 sleep 0.5
 kill -0 "$ctl" 2>/dev/null || fail "hyqctl exited on a lost stream"
 stop TERM "$probe"

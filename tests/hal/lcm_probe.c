@@ -4,8 +4,8 @@
  *
  * Listens to HYQ_EVENT, HYQ_STATUS and HYQ_CMD for S seconds of wall time (or until SIGTERM).
  * Prints each event as it comes ("event kind=K code=C leg=L text=..."), then a summary: status n=N
- * ctl_state=S running=R speed=V step_height=H reflex=X adapt=A cmd n=N pd_seen=P last_all_safe=Z
- * last_state_seq=Q state n=N
+ * ctl_state=S running=R speed=V step_height=H reflex=X adapt=A cmd n=N active_seen=P
+ * last_all_safe=Z last_state_seq=Q state n=N
  * --feed: be a lockstep robot standing still at the stand pose: publish state k+1 when the
  * command answering state k has arrived and 1 ms has passed, or after 20 ms without one (so a
  * controller that starts late, or misses a message, still gets a stream). --feed-for S: stop
@@ -50,7 +50,7 @@ typedef struct {
     int64_t sent_us; /* when it was fed */
     int answered;    /* the command answering it came */
     int64_t n_status, n_cmd, n_event, n_state, malformed;
-    int pd_seen;
+    int active_seen;
     int last_all_safe;
     int64_t last_state_seq;
     hyq_ctl_status_t last_status;
@@ -169,8 +169,8 @@ static void on_cmd(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
         if (m.mode[j] != HYQ_JOINT_CMD_T_MODE_SAFE) {
             all_safe = 0;
         }
-        if (m.mode[j] == HYQ_JOINT_CMD_T_MODE_PD) {
-            p->pd_seen = 1;
+        if (m.mode[j] == HYQ_JOINT_CMD_T_MODE_PD || m.mode[j] == HYQ_JOINT_CMD_T_MODE_TORQUE) {
+            p->active_seen = 1;
         }
     }
     p->last_all_safe = all_safe;
@@ -280,8 +280,8 @@ int main(int argc, char **argv)
            "adapt=%d\n",
            (long long)p.n_status, s->ctl_state, s->gait_running, s->speed_m_s, s->step_height_m,
            s->reflex_enabled, s->adapt_enabled);
-    printf("cmd n=%lld pd_seen=%d last_all_safe=%d last_state_seq=%lld\n", (long long)p.n_cmd,
-           p.pd_seen, p.last_all_safe, (long long)p.last_state_seq);
+    printf("cmd n=%lld active_seen=%d last_all_safe=%d last_state_seq=%lld\n", (long long)p.n_cmd,
+           p.active_seen, p.last_all_safe, (long long)p.last_state_seq);
     printf("state n=%lld fed=%lld malformed=%lld events=%lld\n", (long long)p.n_state,
            (long long)p.seq, (long long)p.malformed, (long long)p.n_event);
     lcm_destroy(p.lcm);

@@ -224,7 +224,7 @@ static void test_nan_and_stale_go_safe(void **st)
     ctl_status_t status;
     stand_state(&s, 1);
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
-    assert_int_equal(out.mode[0], HYQ_MODE_PD);
+    assert_int_equal(out.mode[0], HYQ_MODE_TORQUE);
     ctl_gait_cmd_t start = {.action = CTL_ACTION_START};
     assert_int_equal(ctl_gait_command(&c, &start, NULL, 0), 0);
     stand_state(&s, 2);
@@ -257,14 +257,35 @@ static void test_nan_and_stale_go_safe(void **st)
     stand_state(&s, 5);
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
     assert_int_equal(c.state, CTL_IDLE);
-    assert_int_equal(out.mode[3], HYQ_MODE_PD);
+    assert_int_equal(out.mode[3], HYQ_MODE_TORQUE);
 
+    /* the same sample again for less than safety.stale_timeout_s (50 ms): still controlled */
+    for (int k = 0; k < 40; k++) {
+        ctl_step(&c, &s, &out, &status, &ev, 0.001);
+    }
+    assert_int_equal(c.state, CTL_IDLE);
+    assert_int_equal(out.mode[3], HYQ_MODE_TORQUE);
     /* stale: the same sample over and over */
     for (int k = 0; k < 200; k++) {
         ctl_step(&c, &s, &out, &status, &ev, 0.001);
     }
     assert_int_equal(c.state, CTL_SAFE);
     assert_int_equal(out.mode[0], HYQ_MODE_SAFE);
+
+    /* a sample older than the last one (seq and time going back): safe, jctl says why */
+    init_ctl(&c);
+    stand_state(&s, 10);
+    ctl_step(&c, &s, &out, &status, &ev, 0.001);
+    assert_int_equal(out.mode[0], HYQ_MODE_TORQUE);
+    stand_state(&s, 9);
+    ctl_step(&c, &s, &out, &status, &ev, 0.001);
+    assert_int_equal(c.state, CTL_SAFE);
+    assert_int_equal(out.mode[0], HYQ_MODE_SAFE);
+    int found = 0;
+    for (int i = 0; i < ev.n; i++) {
+        found |= ev.ev[i].kind == CTL_EV_SAFE_STATE && strstr(ev.ev[i].text, "stale state");
+    }
+    assert_true(found);
 
     /* no state at all, and a zero quaternion */
     init_ctl(&c);
