@@ -350,15 +350,22 @@ static void enter_safe(ctl_t *c, ctl_events_t *ev, const char *why)
  * Taken once per stance, when the leg carries load (an early "touchdown" from swing dynamics,
  * the foot still in the air, must not count), relative to the other loaded stance feet whose
  * elevation is known: e_l = mean_k (e_k + z_l - z_k), z in the horizontal frame, all at the
- * same instant (no integration, so no drift). */
+ * same instant (no integration, so no drift). Only while the foot and each reference foot move
+ * alike relative to the trunk (vertical J qd, horizontal frame): the first loaded instant is
+ * often a foot still falling past the face or sliding off the corner (its "load" the stance
+ * reference pulling it down), and measured then it read as a step that is not there. The trunk
+ * tipping fast (its support giving way) also fails the check. */
 static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS],
-                            const double fz_n[HYQ_N_LEGS])
+                            const double fz_n[HYQ_N_LEGS], const double vz_m_s[HYQ_N_LEGS])
 {
     double sum = 0.0;
     int n = 0;
     for (int k = 0; k < HYQ_N_LEGS; k++) {
         if (k != leg && stance[k] && c->load[k] >= 1.0 && fz_n[k] > c->cfg.terrain_load_n &&
             !c->elev_unsure[k]) {
+            if (fabs(vz_m_s[k] - vz_m_s[leg]) > c->cfg.terrain_still_m_s) {
+                return 0; /* not settled: retried */
+            }
             sum += c->elev_m[k] + c->foot_body_h_m[leg][2] - c->foot_body_h_m[k][2];
             n++;
         }
@@ -670,7 +677,11 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         if (stance[l] && c->load[l] >= 1.0 && !c->elev_done[l] &&
             s->grf.f_h_n[l][2] > f->terrain_load_n) {
             double before = c->elev_m[l];
-            int r = update_elevation(c, l, stance, fz_now);
+            double vz[HYQ_N_LEGS];
+            for (int k = 0; k < HYQ_N_LEGS; k++) {
+                vz[k] = s->vel_h[k][2];
+            }
+            int r = update_elevation(c, l, stance, fz_now, vz);
             c->elev_done[l] = r != 0;
             if (r == 1) {
                 c->elev_unsure[l] = 0;

@@ -128,6 +128,7 @@ typedef struct {
     double terrain_load_n;        /* a stance foot carrying this much gives an elevation */
     double terrain_deadband_m;    /* elevation changes smaller than this are ignored */
     double terrain_stance_tau_s;  /* stance height settles to the terrain target with this */
+    double terrain_still_m_s;     /* ... only while foot and references move alike */
     /* hind legs: a step-up swing planned from what the front feet felt */
     int hind_stepup;
     double hind_clearance_m;   /* apex above the step top */

@@ -119,6 +119,10 @@ static const cfg_key_t keys[] = {
     D("terrain.stance_tau_s", terrain_stance_tau_s, 0.01, 5.0,
       "a stance foot's height settles from where it touched to the terrain target with this "
       "time constant (kinematic trunk height control), s"),
+    D("terrain.still_m_s", terrain_still_m_s, 0.01, 1.0,
+      "a foothold elevation is taken only while the foot and each stance foot it is measured "
+      "against move vertically alike relative to the trunk (within this): a foot still falling "
+      "past the face or sliding off the corner already reads as loaded, m/s"),
     B("hind.stepup", hind_stepup,
       "hind legs: plan a step-up swing from the step the front feet felt (1)"),
     D("hind.clearance_m", hind_clearance_m, 0.0, 0.2,
@@ -259,6 +263,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->terrain_stance_tau_s = 0.15;
     cfg->terrain_deadband_m = 0.03;
     cfg->terrain_load_n = 120.0;
+    cfg->terrain_still_m_s = 0.15;
     cfg->hind_stepup = 1;
     cfg->hind_clearance_m = 0.03;
     cfg->hind_shank_reach_m = 0.16;
