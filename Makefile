@@ -128,7 +128,7 @@ endef
 
 # ---------------------------------------------------------------------------------------------
 .DEFAULT_GOAL := all
-.PHONY: all deps unit integ test bench cross demo trials figures spy format format-check clean \
+.PHONY: all deps unit integ test bench cross demo trials heights figures spy format format-check clean \
         lcm-types help
 
 include $(sort $(wildcard $(TOP)/*/module.mk))

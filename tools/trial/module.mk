@@ -9,3 +9,7 @@ demo: $(O)/bin/hyq-trial
 
 trials: $(O)/bin/hyq-trial
 	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/trial/trials.sh
+
+# Beyond the paper: the highest platform stepped up N/N, with and without --adapt.
+heights: $(O)/bin/hyq-trial
+	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/trial/heights.sh
