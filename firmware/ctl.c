@@ -378,9 +378,11 @@ static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS],
     double e = sum / n;
     if (c->front_up && c->cfg.hind_blind && !hyq_is_front(leg) &&
         c->elev_m[leg] - c->hind_low_m < 0.5 * c->step_full_m &&
-        e - c->hind_low_m < 0.6 * c->step_full_m) {
-        /* a hind foot not up yet, now partly up: on the corner, or held by its shank on it. It
-         * is still below: no estimate from it, and no reference for the others */
+        e - c->hind_low_m < c->step_full_m - c->cfg.hind_up_margin_m) {
+        /* a hind foot not up yet, now partly up: on the corner, or held against the face by
+         * its shank on the edge (that reads 7-8 cm of an 11 cm step, so any fixed fraction of
+         * the step is too lax; on the top it reads the step within ~1 cm). It is still below:
+         * no estimate from it, and no reference for the others */
         return 2;
     }
     if (fabs(e - c->elev_m[leg]) > c->cfg.terrain_deadband_m) {

@@ -147,6 +147,8 @@ typedef struct {
         hind_hold_m;  /* the transition gait is kept this much travel after the hind feet are up */
     double hind_duty; /* duty factor during the hind transition (0: unchanged) */
     double hind_freq_hz; /* gait frequency while the hind legs step up (0: unchanged) */
+    /* a hind foot counts as up only this close to the step top */
+    double hind_up_margin_m;
     /* safety */
     double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */
     double stale_timeout_s; /* no new state sample for this long: safe command, s */

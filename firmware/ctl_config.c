@@ -159,6 +159,10 @@ static const cfg_key_t keys[] = {
       "hind transition: the hind legs stand this much longer (hips higher; the forward knee "
       "comes back, so the shank meets the edge nearer the foot); with hind.level the front "
       "legs take the rest of the step, m"),
+    D("hind.up_margin_m", hind_up_margin_m, 0.0, 0.1,
+      "hind.blind: a hind foot still below is measured up only if it stands within this of "
+      "the step top the front feet found (a foot pressed against the face, its shank on the "
+      "edge, reads 7-8 cm of an 11 cm step; until then it keeps the high swing), m"),
     D("hind.hold_m", hind_hold_m, 0.0, 2.0,
       "the transition gait (hind.freq_hz, hind.level) is kept for this much commanded travel "
       "after both hind feet are measured up (they stand near the edge; an abrupt change back "
@@ -278,6 +282,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->hind_level = 1;
     cfg->hind_extend_m = 0.04;
     cfg->hind_hold_m = 0.2;
+    cfg->hind_up_margin_m = 0.02;
     cfg->hind_duty = 0.6;
     cfg->hind_delay_m = 0.30;
     cfg->safe_tilt_deg = 30.0;
