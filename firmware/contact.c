@@ -76,11 +76,18 @@ int contact_check_config(const contact_config_t *c, char *err, size_t n)
 
 int contact_init(contact_t *s, const contact_config_t *cfg, char *err, size_t n)
 {
+    /* cfg may be &s->cfg (a restart keeping the config): copy it before clearing s */
+    contact_config_t want;
+    if (cfg) {
+        want = *cfg;
+    } else {
+        contact_default_config(&want);
+    }
+    int rc = contact_check_config(cfg ? &want : NULL, err, n);
     memset(s, 0, sizeof *s);
     contact_default_config(&s->cfg);
-    int rc = contact_check_config(cfg, err, n);
     if (rc == 0) {
-        s->cfg = *cfg;
+        s->cfg = want;
     }
     return rc;
 }

@@ -95,7 +95,8 @@ static const cfg_key_t keys[] = {
     D("reflex.theta0_deg", reflex_theta0_deg, 90.0, 180.0,
       "retraction angle theta0 in the X-Z plane, deg (paper: 135)"),
     D("reflex.beta_lo_deg", reflex_beta_lo_deg, -180.0, 0.0,
-      "frontal impact if beta < beta_lo (paper: -150)"),
+      "frontal impact if beta < beta_lo (paper: -150; -90 here: the ground never pushes a foot "
+      "back and down, but a foot sliding up the face does, with friction: -135 deg)"),
     D("reflex.beta_hi_deg", reflex_beta_hi_deg, 0.0, 180.0, "... or beta > beta_hi (paper: 120)"),
     D("reflex.t_ret_frac", reflex_t_ret_frac, 0.01, 1.0,
       "retraction pulse t_ret as a fraction of the reflex duration t_rfx"),
@@ -169,7 +170,9 @@ static const cfg_key_t keys[] = {
       "slid them off it), m"),
     D("hind.duty", hind_duty, 0.0, 0.9,
       "duty factor while the hind legs step up (above 0.5: both diagonals stand together for a "
-      "while, less roll in the slow transition gait), 0: unchanged"),
+      "while; a diagonal pair alone cannot hold the trunk tipping about the line between its "
+      "feet, and at 0.8 Hz a duty of 0.6 left it alone for 0.5 s per swing: 15-28 deg of roll; "
+      "0.75 gives the 1.7 Hz trot's ~0.3 s), 0: unchanged"),
     D("hind.freq_hz", hind_freq_hz, 0.0, 5.0,
       "gait frequency while the front feet are up and a hind foot is not (longer swings for "
       "the high lift; the speed is kept), 0: unchanged, Hz"),
@@ -255,7 +258,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->liftoff_blank_s = 0.05;
     cfg->reflex_r_max_m = 0.13;
     cfg->reflex_theta0_deg = 135.0;
-    cfg->reflex_beta_lo_deg = -150.0;
+    cfg->reflex_beta_lo_deg = -90.0;
     cfg->reflex_beta_hi_deg = 120.0;
     cfg->reflex_t_ret_frac = 0.1;
     cfg->reflex_t_rfx_ratio = 1.0;
@@ -283,7 +286,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->hind_extend_m = 0.04;
     cfg->hind_hold_m = 0.2;
     cfg->hind_up_margin_m = 0.02;
-    cfg->hind_duty = 0.6;
+    cfg->hind_duty = 0.75;
     cfg->hind_delay_m = 0.30;
     cfg->safe_tilt_deg = 30.0;
     cfg->stale_timeout_s = 0.05;

@@ -334,9 +334,25 @@ static void test_config_refused(void **unused)
     assert_non_null(strstr(err, "impact_min_samples"));
 }
 
+/* A restart with the state's own config (contact_init(&s, &s.cfg)) keeps that config. */
+static void test_init_in_place(void **state)
+{
+    (void)state;
+    contact_t s;
+    contact_config_t c;
+    contact_default_config(&c);
+    c.td_force_n = 77.0;
+    c.beta_lo_rad = -1.5;
+    assert_int_equal(contact_init(&s, &c, NULL, 0), 0);
+    assert_int_equal(contact_init(&s, &s.cfg, NULL, 0), 0);
+    assert_true(s.cfg.td_force_n == 77.0 && s.cfg.beta_lo_rad == -1.5);
+    assert_int_equal(contact_init(&s, NULL, NULL, 0), -EINVAL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_init_in_place),
         cmocka_unit_test(test_touchdown_alpha_boundaries),
         cmocka_unit_test(test_touchdown_force_threshold),
         cmocka_unit_test(test_touchdown_debounce),

@@ -321,6 +321,35 @@ static void test_tilt_goes_safe(void **st)
     assert_int_equal(c.state, CTL_SAFE);
 }
 
+/* The contact keys of the config are what the trot uses, also after a start (a restart of the
+ * contact module once reset them to its defaults, silently). */
+static void test_contact_config_survives_start(void **st)
+{
+    (void)st;
+    static ctl_t c;
+    ctl_config_t cfg;
+    ctl_default_config(&cfg);
+    char err[128];
+    assert_int_equal(ctl_config_parse(&cfg,
+                                      "contact.touchdown_force_n = 77\n"
+                                      "contact.impact_force_n = 33\n"
+                                      "reflex.beta_lo_deg = -100\n",
+                                      err, sizeof err),
+                     0);
+    assert_int_equal(ctl_init(&c, &cfg, err, sizeof err), 0);
+    hyq_state_t s;
+    hyq_cmd_t out;
+    stand_state(&s, 1);
+    ctl_step(&c, &s, &out, NULL, NULL, 0.001);
+    ctl_gait_cmd_t start = {.action = CTL_ACTION_START};
+    assert_int_equal(ctl_gait_command(&c, &start, NULL, 0), 0);
+    stand_state(&s, 2);
+    ctl_step(&c, &s, &out, NULL, NULL, 0.001);
+    assert_int_equal(c.state, CTL_TROT);
+    assert_true(c.contact.cfg.td_force_n == 77.0 && c.contact.cfg.impact_force_n == 33.0);
+    assert_true(fabs(c.contact.cfg.beta_lo_rad + 100.0 * M_PI / 180.0) < 1e-12);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -330,6 +359,7 @@ int main(void)
         cmocka_unit_test(test_step_deterministic),
         cmocka_unit_test(test_nan_and_stale_go_safe),
         cmocka_unit_test(test_tilt_goes_safe),
+        cmocka_unit_test(test_contact_config_survives_start),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
