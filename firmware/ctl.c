@@ -66,6 +66,17 @@ static double clampd(double v, double lo, double hi)
     return v < lo ? lo : v > hi ? hi : v;
 }
 
+static double wrap_pi(double a)
+{
+    while (a > CTL_PI) {
+        a -= 2.0 * CTL_PI;
+    }
+    while (a < -CTL_PI) {
+        a += 2.0 * CTL_PI;
+    }
+    return a;
+}
+
 static double smooth01(double t)
 {
     t = clampd(t, 0.0, 1.0);
@@ -579,6 +590,7 @@ static void start_trot(ctl_t *c, ctl_events_t *ev)
         c->swing_t_s[l] = 0.0;
         c->load[l] = c->cpg_out.leg[l].swing ? 0.0 : 1.0;
     }
+    c->yaw0_rad = c->yaw_rad;
     /* the feet stand on the start ground: elevation 0 */
     c->odom_z_m = 0.0;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
@@ -885,6 +897,12 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             double target = shift_target(c, l) - c->body_z_m;
             double k = dt_s / (f->terrain_stance_tau_s + dt_s);
             c->zs_m[l] += k * (target - c->zs_m[l]);
+            /* Heading hold: the trot has no yaw control of its own (it turned 80 deg in a
+             * minute); the side it turned towards steps back faster in stance, the other
+             * slower. The extra shift rides on the stance hold, faded out in the next swing. */
+            double yaw_err = clampd(wrap_pi(c->yaw_rad - c->yaw0_rad), -0.3, 0.3);
+            double side = hyq_is_left(l) ? 1.0 : -1.0;
+            c->hold_m[l][0] -= side * f->heading_kp_m_s_rad * yaw_err * dt_s;
             ref[l][0] = org[0] + o->x_m + c->hold_m[l][0];
             ref[l][2] = org[2] + c->zs_m[l];
             /* Load the leg in over 30 ms: no step in the virtual-model forces. */
@@ -964,6 +982,9 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
         enter_safe(c, ev, why);
     }
     if (ok && c->state != CTL_SAFE) {
+        const double *qw = in->imu_quat_wxyz; /* yaw of world <- trunk, ZYX */
+        c->yaw_rad = atan2(2.0 * (qw[0] * qw[3] + qw[1] * qw[2]),
+                           1.0 - 2.0 * (qw[2] * qw[2] + qw[3] * qw[3]));
         for (int l = 0; l < HYQ_N_LEGS; l++) {
             double p_t[3];
             for (int i = 0; i < 3; i++) {

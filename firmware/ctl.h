@@ -109,6 +109,7 @@ typedef struct {
     double trunk_mass_kg;         /* weight carried by the stance legs */
     double trunk_height_kd_n_s_m; /* vertical damping of the virtual model */
     double trunk_moment_lever_m;  /* a moment error weighs like a force error at this lever */
+    double heading_kp_m_s_rad;    /* heading hold: stance speed difference per rad of yaw */
     /* contact */
     double touchdown_force_n;
     double impact_force_n;
@@ -231,6 +232,7 @@ typedef struct {
     int elev_done[HYQ_N_LEGS];
     int elev_unsure[HYQ_N_LEGS]; /* landed from a high swing, not measured yet: no reference */
     double odom_x_m;             /* blind odometry: trunk x from the stance feet */
+    double yaw_rad, yaw0_rad;    /* IMU heading now, and at the trot start */
     double face_x_m;             /* odometry x of a step face felt by a front foot (NAN: none) */
     double step_h_m;             /* its height (0: none) */
     int front_up;

@@ -85,6 +85,10 @@ static const cfg_key_t keys[] = {
       "stance force split: a roll or pitch moment error counts like a force error at this "
       "lever (where a pair of legs cannot give both, the total force gives way; an exact "
       "total rolled the trunk twice as far), m"),
+    D("trunk.heading_kp_m_s_rad", heading_kp_m_s_rad, 0.0, 2.0,
+      "heading hold: the stance feet of the side the trunk turned towards move back this much "
+      "faster (the others slower) per rad of IMU yaw from the heading at the trot start "
+      "(without it the trot turned 80 deg in a minute), m/s per rad; 0 = off"),
     D("contact.touchdown_force_n", touchdown_force_n, 5.0, 1000.0,
       "estimated normal foot force that means touchdown, N"),
     D("contact.impact_force_n", impact_force_n, 5.0, 1000.0,
@@ -253,6 +257,7 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->trunk_mass_kg = 84.8;
     cfg->trunk_height_kd_n_s_m = 0.0;
     cfg->trunk_moment_lever_m = 0.3;
+    cfg->heading_kp_m_s_rad = 0.3;
     cfg->touchdown_force_n = 50.0;
     cfg->impact_force_n = 40.0;
     cfg->liftoff_blank_s = 0.05;
