@@ -688,7 +688,12 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         fz_now[l] = s->grf.valid[l] ? s->grf.f_h_n[l][2] : 0.0;
     }
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        if (stance[l] && c->load[l] >= 1.0 && !c->elev_done[l] &&
+        /* A hind foot taken as up while the hind legs step up may have been on the corner and
+         * slid off it later in the same stance: it is watched for the rest of the stance (the
+         * same still-feet rule and dead band), so a slide-off brings its high swings back. */
+        int watch = c->elev_done[l] && c->front_up && !hyq_is_front(l) && f->hind_blind &&
+                    c->elev_m[l] - c->hind_low_m >= 0.5 * c->step_full_m;
+        if (stance[l] && c->load[l] >= 1.0 && (!c->elev_done[l] || watch) &&
             s->grf.f_h_n[l][2] > f->terrain_load_n) {
             double before = c->elev_m[l];
             double vz[HYQ_N_LEGS];
