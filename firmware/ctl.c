@@ -784,6 +784,14 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             e->value[1] = c->face_x_m;
         }
     } else if (c->front_up) {
+        /* the lower level as the hind feet measure it now (a foothold taken while a front
+         * foot's own elevation was still stale can have put it below the start ground) */
+        double low_now = fmin(c->elev_m[HYQ_LH], c->elev_m[HYQ_RH]);
+        if (low_now > c->hind_low_m + f->terrain_deadband_m &&
+            front - low_now > f->hind_min_step_m) {
+            c->hind_low_m = low_now;
+            c->step_full_m = front - low_now;
+        }
         if (front - hind > f->hind_min_step_m) {
             c->step_h_m = front - hind;
         } else if (front - hind < 0.5 * f->hind_min_step_m) {
