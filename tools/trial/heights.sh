@@ -3,7 +3,8 @@
 # origins following the terrain (--adapt). For each height, N seeds (default 5) with the reflex
 # on, Hs 9 cm (7 cm below 9 cm platforms, as in the paper's 8 cm trial); two trials at a time.
 # Prints a table of successes and the step length walked on the platform top (ground truth,
-# mean of the runs that walked there), then the highest height that went N/N each way.
+# mean of the runs that walked there), then the highest height that went N/N each way (with
+# every lower height N/N too).
 # Usage: heights.sh [N] [HEIGHTS_CM...]   Results: $O/heights/results.jsonl
 set -u
 O=${O:-build}
@@ -41,6 +42,15 @@ for adapt in ("off", "on"):
     print(f"  step on top (cm) " + "".join(
         f"{100 * sum(t[(h, adapt)][2]) / len(t[(h, adapt)][2]):>9.1f}" if t[(h, adapt)][2] else f"{'-':>9}" for h in hs))
 for adapt in ("off", "on"):
-    full = [h for h in hs if t[(h, adapt)][1] == t[(h, adapt)][0] == n]
-    print(f"highest platform stepped up {n}/{n} with adapt {adapt}: " + (f"{max(full)} cm" if full else "none"))
+    # the highest height that went n/n with every lower one also n/n (a lucky n/n above a
+    # miss is listed apart: the margins are thin up there)
+    best = None
+    for h in hs:
+        if t[(h, adapt)][1] == t[(h, adapt)][0] == n:
+            best = h
+        else:
+            break
+    above = [h for h in hs if best is not None and h > best and t[(h, adapt)][1] == t[(h, adapt)][0] == n]
+    print(f"highest platform stepped up {n}/{n} with adapt {adapt}: " + (f"{best} cm" if best else "none")
+          + (f" (also {n}/{n} above a miss: {', '.join(map(str, above))} cm)" if above else ""))
 PY
