@@ -548,13 +548,18 @@ static int sense(const ctl_t *c, const hyq_state_t *in, sense_t *s)
     if (kin_attitude(in->imu_quat_wxyz, KIN_G_M_S2, &s->att) != KIN_OK) {
         return -1;
     }
-    if (kin_legs(in->q_rad, s->legs) != KIN_OK) {
+    /* feet, Jacobians and leg gravity from one pass of the leg trigonometry (the GRF reuses
+     * them: computing each on its own tripled the sin/cos, a third of the tick) */
+    double tau_g[HYQ_N_JOINTS];
+    if (kin_legs_full(in->q_rad, s->att.g_trunk_m_s2, s->legs, tau_g) != KIN_OK) {
         return -1;
     }
-    grf_estimate(&c->grf_cfg, in->q_rad, in->tau_nm, &s->att, in->fault_mask, &s->grf);
+    grf_estimate_kin(&c->grf_cfg, s->legs, tau_g, in->tau_nm, &s->att, in->fault_mask, &s->grf);
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         kin_hip_position(l, s->hip_t[l]);
-        kin_gravity_torques(l, &in->q_rad[3 * l], s->att.g_trunk_m_s2, s->tau_g[l]);
+        for (int j = 0; j < 3; j++) {
+            s->tau_g[l][j] = tau_g[3 * l + j];
+        }
         double rel[3], v_t[3];
         for (int i = 0; i < 3; i++) {
             rel[i] = s->legs[l].p_m[i] - s->hip_t[l][i];
