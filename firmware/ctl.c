@@ -66,17 +66,6 @@ static double clampd(double v, double lo, double hi)
     return v < lo ? lo : v > hi ? hi : v;
 }
 
-static double wrap_pi(double a)
-{
-    while (a > CTL_PI) {
-        a -= 2.0 * CTL_PI;
-    }
-    while (a < -CTL_PI) {
-        a += 2.0 * CTL_PI;
-    }
-    return a;
-}
-
 static double smooth01(double t)
 {
     t = clampd(t, 0.0, 1.0);
@@ -571,7 +560,7 @@ static int sense(const ctl_t *c, const hyq_state_t *in, sense_t *s)
     return 0;
 }
 
-static void start_trot(ctl_t *c, ctl_events_t *ev)
+static void start_trot(ctl_t *c, double yaw_rad, ctl_events_t *ev)
 {
     c->hind_trans = 0;
     c->fup_travel_m = 0.0;
@@ -595,7 +584,7 @@ static void start_trot(ctl_t *c, ctl_events_t *ev)
         c->swing_t_s[l] = 0.0;
         c->load[l] = c->cpg_out.leg[l].swing ? 0.0 : 1.0;
     }
-    c->yaw0_rad = c->yaw_rad;
+    c->yaw0_rad = yaw_rad;
     /* the feet stand on the start ground: elevation 0 */
     c->odom_z_m = 0.0;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
@@ -918,7 +907,7 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             /* Heading hold: the trot has no yaw control of its own (it turned 80 deg in a
              * minute); the side it turned towards steps back faster in stance, the other
              * slower. The extra shift rides on the stance hold, faded out in the next swing. */
-            double yaw_err = clampd(wrap_pi(c->yaw_rad - c->yaw0_rad), -0.3, 0.3);
+            double yaw_err = clampd(kin_wrap_pi(s->att.yaw_rad - c->yaw0_rad), -0.3, 0.3);
             double side = hyq_is_left(l) ? 1.0 : -1.0;
             c->hold_m[l][0] -= side * f->heading_kp_m_s_rad * yaw_err * dt_s;
             ref[l][0] = org[0] + o->x_m + c->hold_m[l][0];
@@ -1000,9 +989,6 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
         enter_safe(c, ev, why);
     }
     if (ok && c->state != CTL_SAFE) {
-        const double *qw = in->imu_quat_wxyz; /* yaw of world <- trunk, ZYX */
-        c->yaw_rad = atan2(2.0 * (qw[0] * qw[3] + qw[1] * qw[2]),
-                           1.0 - 2.0 * (qw[2] * qw[2] + qw[3] * qw[3]));
         for (int l = 0; l < HYQ_N_LEGS; l++) {
             double p_t[3];
             for (int i = 0; i < 3; i++) {
@@ -1014,7 +1000,7 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
     if (c->pending_start) {
         c->pending_start = 0;
         if (c->state == CTL_IDLE && ok) {
-            start_trot(c, ev);
+            start_trot(c, s.att.yaw_rad, ev);
         }
     }
 

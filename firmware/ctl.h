@@ -232,7 +232,7 @@ typedef struct {
     int elev_done[HYQ_N_LEGS];
     int elev_unsure[HYQ_N_LEGS]; /* landed from a high swing, not measured yet: no reference */
     double odom_x_m;             /* blind odometry: trunk x from the stance feet */
-    double yaw_rad, yaw0_rad;    /* IMU heading now, and at the trot start */
+    double yaw0_rad;             /* IMU heading at the trot start (heading hold) */
     double face_x_m;             /* odometry x of a step face felt by a front foot (NAN: none) */
     double step_h_m;             /* its height (0: none) */
     int front_up;

@@ -219,7 +219,7 @@ unsigned kin_range_mask(int leg, const double q_rad[3])
     return mask;
 }
 
-static double wrap_pi(double a)
+double kin_wrap_pi(double a)
 {
     if (a > M_PI) {
         a -= 2.0 * M_PI;
@@ -250,7 +250,7 @@ static int ik_branch(const leg_geom_t *g, const double r[3], double vz_sign, dou
         unreachable = 1;
     }
     q[2] = g->knee * acos(c3);
-    q[1] = wrap_pi(atan2(xs, ys) - atan2(l2 * sin(q[2]), l1 + l2 * cos(q[2])));
+    q[1] = kin_wrap_pi(atan2(xs, ys) - atan2(l2 * sin(q[2]), l1 + l2 * cos(q[2])));
     return unreachable;
 }
 
@@ -481,7 +481,7 @@ int kin_attitude(const double quat_wxyz[4], double g_m_s2, kin_att_t *out)
     if (out == NULL) {
         return KIN_EINVAL;
     }
-    out->roll_rad = out->pitch_rad = 0.0;
+    out->roll_rad = out->pitch_rad = out->yaw_rad = 0.0;
     zero33(&out->r_ht);
     zero3(out->g_trunk_m_s2);
     if (quat_wxyz == NULL || !isfinite(g_m_s2) || !(g_m_s2 >= 0.0)) {
@@ -506,6 +506,7 @@ int kin_attitude(const double quat_wxyz[4], double g_m_s2, kin_att_t *out)
     double cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch);
     out->roll_rad = roll;
     out->pitch_rad = pitch;
+    out->yaw_rad = atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z));
     /* Ry(pitch) Rx(roll) */
     out->r_ht.m[0][0] = cp;
     out->r_ht.m[0][1] = sp * sr;

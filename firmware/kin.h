@@ -51,13 +51,18 @@ typedef struct {
 } kin_leg_t;
 
 /* Attitude derived from the IMU quaternion (world <- trunk). r_ht is horizontal <- trunk
- * (= Ry(pitch) Rx(roll)); g_trunk is gravity (pointing down, magnitude g) in the trunk frame. */
+ * (= Ry(pitch) Rx(roll)); g_trunk is gravity (pointing down, magnitude g) in the trunk frame.
+ * yaw (ZYX, about world z) is only the heading: no frame here depends on it. */
 typedef struct {
     double roll_rad;
     double pitch_rad;
+    double yaw_rad;
     kin_mat3_t r_ht;
     double g_trunk_m_s2[3];
 } kin_att_t;
+
+/* a - 2 pi k in (-pi, pi], for a in (-3 pi, 3 pi] (a difference of two angles). */
+double kin_wrap_pi(double a);
 
 /* HAA joint origin of a leg in the trunk frame. */
 int kin_hip_position(int leg, double p_m[3]);

@@ -390,6 +390,7 @@ static void test_attitude(void **state)
         assert_int_equal(kin_attitude(quat, 9.81, &att), KIN_OK);
         assert_true(fabs(att.roll_rad - roll) < 1e-12);
         assert_true(fabs(att.pitch_rad - pitch) < 1e-12);
+        assert_true(fabs(kin_wrap_pi(att.yaw_rad - yaw)) < 1e-12);
         /* world z of a trunk vector equals its horizontal-frame z; g_trunk rotates to -z */
         double w = quat[0] / scale, x = quat[1] / scale, y = quat[2] / scale, z = quat[3] / scale;
         double v[3] = {tu_uniform(&s, -1, 1), tu_uniform(&s, -1, 1), tu_uniform(&s, -1, 1)};
