@@ -904,7 +904,7 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             double target = shift_target(c, l) - c->body_z_m;
             double k = dt_s / (f->terrain_stance_tau_s + dt_s);
             c->zs_m[l] += k * (target - c->zs_m[l]);
-            /* Heading hold: the trot has no yaw control of its own (it turned 80 deg in a
+            /* Heading hold: the trot has no yaw control of its own (it turned ~85 deg in a
              * minute); the side it turned towards steps back faster in stance, the other
              * slower. The extra shift rides on the stance hold, faded out in the next swing. */
             double yaw_err = clampd(kin_wrap_pi(s->att.yaw_rad - c->yaw0_rad), -0.3, 0.3);

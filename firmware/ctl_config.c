@@ -88,7 +88,7 @@ static const cfg_key_t keys[] = {
     D("trunk.heading_kp_m_s_rad", heading_kp_m_s_rad, 0.0, 2.0,
       "heading hold: the stance feet of the side the trunk turned towards move back this much "
       "faster (the others slower) per rad of IMU yaw from the heading at the trot start "
-      "(without it the trot turned 80 deg in a minute), m/s per rad; 0 = off"),
+      "(without it the trot turned about 85 deg in a minute), m/s per rad; 0 = off"),
     D("contact.touchdown_force_n", touchdown_force_n, 5.0, 1000.0,
       "estimated normal foot force that means touchdown, N"),
     D("contact.impact_force_n", impact_force_n, 5.0, 1000.0,
