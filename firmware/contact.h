@@ -24,7 +24,7 @@
 
 #include <stddef.h>
 
-#include "firmware/hyq_model.h"
+#include "hal/hyq_model.h"
 
 typedef struct {
     double td_force_n;           /* > 0 (default 50 N, locosim)                                */

@@ -58,7 +58,7 @@
 
 #include <stddef.h>
 
-#include "firmware/hyq_model.h"
+#include "hal/hyq_model.h"
 
 typedef struct {
     double step_length_m;     /* Ls, (0, 1]                          (default 0.029)           */

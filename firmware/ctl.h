@@ -17,7 +17,7 @@
 #include "firmware/contact.h"
 #include "firmware/cpg.h"
 #include "firmware/grf.h"
-#include "firmware/hyq_io.h"
+#include "hal/hyq_io.h"
 #include "firmware/jctl.h"
 #include "firmware/reflex.h"
 #include "firmware/trunk.h"

@@ -23,7 +23,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "firmware/hyq_model.h"
+#include "hal/hyq_model.h"
 #include "firmware/kin.h"
 
 typedef struct {

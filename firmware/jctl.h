@@ -30,7 +30,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "firmware/hyq_io.h"
+#include "hal/hyq_io.h"
 
 typedef struct {
     double kp_nm_rad[HYQ_N_JOINTS];   /* [0, 5000], default 400 (notes: 300-600 best) */

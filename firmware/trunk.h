@@ -25,7 +25,7 @@
 
 #include <stddef.h>
 
-#include "firmware/hyq_model.h"
+#include "hal/hyq_model.h"
 #include "firmware/kin.h"
 
 typedef struct {

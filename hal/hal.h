@@ -17,7 +17,7 @@
 
 #include <stdint.h>
 
-#include "firmware/hyq_io.h"
+#include "hal/hyq_io.h"
 
 typedef struct hal_ops {
     const char *scheme; /* "sim", "socketcan" */

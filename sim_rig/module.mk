@@ -14,4 +14,4 @@ sim_rig/grade.cc_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
 $(eval $(call hyq_lib,hyqsim,$(SIM_SRC)))
 
 sim_rig/hyq_sim_main.cc_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
-$(eval $(call hyq_bin,hyq-sim,sim_rig/hyq_sim_main.cc firmware/hyq_model.c,hyqsim hyqcan hyqlcm,$(ODE_LIBS) $(LCM_LIBS)))
+$(eval $(call hyq_bin,hyq-sim,sim_rig/hyq_sim_main.cc,hyqsim hyqcan hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS)))

@@ -18,7 +18,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "firmware/hyq_io.h"
+#include "hal/hyq_io.h"
 #include "hal/canbus/canbus.h"
 #include "hal/canbus/valve_node.h"
 

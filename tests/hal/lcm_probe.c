@@ -22,7 +22,7 @@
 
 #include <lcm/lcm.h>
 
-#include "firmware/hyq_model.h"
+#include "hal/hyq_model.h"
 #include "hyq_ctl_status_t.h"
 #include "hyq_event_t.h"
 #include "hyq_gait_cmd_t.h"

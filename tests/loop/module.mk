@@ -1,11 +1,11 @@
 # Closed-loop tests: cmocka tests of ctl_ (config, operator commands, determinism, safe state)
 # and integration checks that run hyq-trial (flat trot, 8 cm and 11 cm step-ups, fixed seeds).
-$(eval $(call hyq_test,test_ctl,tests/loop/test_ctl.c,hyqfw,))
+$(eval $(call hyq_test,test_ctl,tests/loop/test_ctl.c,hyqfw hyqmodel,))
 
 # hyq_bench: ctl_step timing (all legs in swing, reflexes running) and no allocation in the tick.
 LOOP_COMMA := ,
 LOOP_WRAP := $(foreach f,malloc calloc realloc free,-Wl$(LOOP_COMMA)--wrap=$(f))
-$(eval $(call hyq_bench,hyq_bench,tests/loop/bench_ctl.c,hyqfw,$(LOOP_WRAP)))
+$(eval $(call hyq_bench,hyq_bench,tests/loop/bench_ctl.c,hyqfw hyqmodel,$(LOOP_WRAP)))
 
 INTEG_CHECKS += $(TOP)/tests/loop/check_conf.sh $(TOP)/tests/loop/check_trial_options.sh $(TOP)/tests/loop/check_flat.sh \
                 $(TOP)/tests/loop/check_step8.sh $(TOP)/tests/loop/check_step11.sh

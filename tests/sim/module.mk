@@ -1,15 +1,15 @@
 # Simulation rig tests: cmocka units (test_sim), the hyq-sim LCM check, the benchmark.
-# firmware/hyq_model.c (joint names, ranges, standing pose) is compiled in directly rather than
+# hal/hyq_model.c (joint names, ranges, standing pose) is compiled in directly rather than
 # linking all of hyqfw: the rig needs nothing else from the firmware.
 tests/sim/test_sim.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
-$(eval $(call hyq_test,test_sim,tests/sim/test_sim.c firmware/hyq_model.c,hyqsim,$(ODE_LIBS)))
+$(eval $(call hyq_test,test_sim,tests/sim/test_sim.c hal/hyq_model.c,hyqsim,$(ODE_LIBS)))
 
 # A tiny PD controller over LCM, for the hyq-sim checks.
 tests/sim/sim_pd_client.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
-$(eval $(call hyq_bin,hyq-sim-pdclient,tests/sim/sim_pd_client.c firmware/hyq_model.c,hyqlcm,$(LCM_LIBS)))
+$(eval $(call hyq_bin,hyq-sim-pdclient,tests/sim/sim_pd_client.c hal/hyq_model.c,hyqlcm,$(LCM_LIBS)))
 INTEG_CHECKS += $(TOP)/tests/sim/check_hyq_sim_lcm.sh
 
 # Benchmark: wall time per simulated second while stepping in place.
 tests/sim/bench_sim.c_FLAGS := $(SIM_SYS_CFLAGS)
-$(eval $(call hyq_bench,bench_sim,tests/sim/bench_sim.c firmware/hyq_model.c,hyqsim,$(ODE_LIBS)))
+$(eval $(call hyq_bench,bench_sim,tests/sim/bench_sim.c hal/hyq_model.c,hyqsim,$(ODE_LIBS)))
 INTEG_CHECKS += $(TOP)/tests/sim/check_urdf_table.sh

@@ -19,7 +19,7 @@
 
 #include <lcm/lcm.h>
 
-#include "firmware/hyq_model.h"
+#include "hal/hyq_model.h"
 #include "hal/socketcan/socketcan.h"
 #include "hal/socketcan/sc_url.h"
 #include "hyq_bus_stats_t.h"

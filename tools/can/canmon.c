@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "firmware/hyq_model.h"
+#include "hal/hyq_model.h"
 #include "hal/canbus/can_sock.h"
 #include "hal/canbus/canbus.h"
 

@@ -28,7 +28,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "firmware/hyq_model.h"
+#include "hal/hyq_model.h"
 #include "hal/canbus/valve_emu.h"
 
 enum { MAX_MUTES = 16 };

@@ -1,4 +1,4 @@
-#include "firmware/hyq_model.h"
+#include "hal/hyq_model.h"
 
 #include <stddef.h>
 
