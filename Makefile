@@ -14,8 +14,21 @@ V    ?= 0
 
 TOP  := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST)))))
 GEN  := $(TOP)/build/gen
-DEPS_STAMP := $(TOP)/build/.deps-ok
 SYSROOT := $(TOP)/build/sysroot-aarch64
+
+# Dependencies by profile (tools/deps.sh): a plain build needs only `build`; the aarch64 tree
+# `cross`; make test installs everything (`test`). The profile's stamp is remade whenever
+# tools/deps.sh changes; the compiler flags below are read only after it (FLAGS_MK).
+ifeq ($(ARCH),aarch64)
+  DEPS_PROFILE ?= cross
+else ifneq ($(filter spy,$(MAKECMDGOALS)),)
+  DEPS_PROFILE ?= spy
+else ifneq ($(filter integ,$(MAKECMDGOALS)),)
+  DEPS_PROFILE ?= test
+else
+  DEPS_PROFILE ?= build
+endif
+DEPS_STAMP := $(TOP)/build/.deps-$(DEPS_PROFILE)
 
 ifeq ($(V),0)
   Q := @
@@ -66,11 +79,27 @@ CFLAGS   := -std=c11 $(OPT) $(CWARN)
 CXXFLAGS := -std=c++17 $(OPT) $(CXXWARN)
 LDFLAGS  := $(SAN_LD) $(SYS_FLAGS)
 
-# Third-party flags, only where used (pkg-config knows the sysroot when cross-compiling).
-LCM_CFLAGS   := $(shell $(PKGCONF) --cflags lcm 2>/dev/null)
-LCM_LIBS     := $(shell $(PKGCONF) --libs lcm 2>/dev/null)
-ODE_CFLAGS   := $(shell $(PKGCONF) --cflags ode 2>/dev/null)
-ODE_LIBS     := $(shell $(PKGCONF) --libs ode 2>/dev/null) -lccd
+# Third-party flags, only where used (pkg-config knows the sysroot when cross-compiling). They
+# come from $(FLAGS_MK), written by pkg-config once the dependencies are installed: make
+# remakes an included makefile first (running tools/deps.sh for its stamp) and then starts
+# over with the flags read, all in the same `make` (issue: reading pkg-config at parse time
+# gave an empty link line on a machine where deps.sh had not run yet). Goals that build
+# nothing do not need it.
+FLAGS_MK := $(abspath $(O))/flags.mk
+NODEPS_GOALS := help clean format format-check deps
+ifneq ($(filter-out $(NODEPS_GOALS),$(or $(MAKECMDGOALS),all)),)
+include $(FLAGS_MK)
+endif
+$(FLAGS_MK): $(DEPS_STAMP) $(TOP)/Makefile
+	@mkdir -p $(@D)
+	$(Q)set -e; for p in lcm ode; do \
+	  $(PKGCONF) --exists $$p || { echo "make: pkg-config finds no '$$p' ($(ARCH)): run tools/deps.sh $(DEPS_PROFILE)" >&2; \
+	    $(PKGCONF) --print-errors --exists $$p; exit 1; }; done; \
+	{ echo "# written by make from pkg-config ($(ARCH)); remade when the deps change"; \
+	  echo "LCM_CFLAGS := $$($(PKGCONF) --cflags lcm)"; \
+	  echo "LCM_LIBS := $$($(PKGCONF) --libs lcm)"; \
+	  echo "ODE_CFLAGS := $$($(PKGCONF) --cflags ode)"; \
+	  echo "ODE_LIBS := $$($(PKGCONF) --libs ode) -lccd"; } >$@.tmp && mv $@.tmp $@
 CMOCKA_LIBS  := -lcmocka
 EIGEN_CFLAGS := -isystem /usr/include/eigen3
 
@@ -95,6 +124,7 @@ UNIT_TESTS  :=
 BENCHES     :=
 INTEG_CHECKS :=
 FIGURES     :=
+JAVA_TARGETS :=
 
 define hyq_lib
 LIB_TARGETS += $(O)/lib/lib$(1).a
@@ -153,8 +183,8 @@ $(O)/obj/gen/%.c.o: $(GEN)/%.c | lcm-types
 -include $(shell find $(O)/obj -name '*.d' 2>/dev/null)
 
 # Dependencies: installed by tools/deps.sh whenever the stamp is missing or the script changed.
-$(DEPS_STAMP): $(TOP)/tools/deps.sh
-	$(Q)$(TOP)/tools/deps.sh
+$(TOP)/build/.deps-%: $(TOP)/tools/deps.sh
+	$(Q)$(TOP)/tools/deps.sh $*
 	@mkdir -p $(@D) && touch $@
 deps: $(DEPS_STAMP)
 
@@ -162,17 +192,18 @@ deps: $(DEPS_STAMP)
 unit: $(UNIT_TESTS)
 	$(Q)$(TOP)/tools/run-tests.sh "$(RUN)" $(UNIT_TESTS)
 
-integ: all
+integ: all $(JAVA_TARGETS)
 	$(Q)O=$(O) BIN=$(O)/bin RUN="$(RUN)" $(TOP)/tools/run-checks.sh $(INTEG_CHECKS)
 
 # Everything: sanitizer units, native build + integration, aarch64 units under qemu, format.
-test: $(DEPS_STAMP)
+# (test-all.sh installs the test profile first.)
+test:
 	$(Q)$(TOP)/tools/test-all.sh
 
 bench: $(BENCHES)
 	$(Q)for b in $(BENCHES); do echo "== $$b"; $(RUN) $$b || exit 1; done
 
-cross: $(DEPS_STAMP)
+cross:
 	$(Q)$(MAKE) --no-print-directory O=$(TOP)/build/aarch64 ARCH=aarch64 all
 
 figures: $(FIGURES)
@@ -188,4 +219,18 @@ clean:
 	       $(TOP)/build/bin $(TOP)/build/tests $(TOP)/build/bench $(TOP)/build/gen $(TOP)/build/java
 
 help:
-	@sed -n '1,12p' $(TOP)/Makefile
+	@echo "make [target] [O=DIR] [ARCH=native|aarch64] [SAN=1] [V=1]   (docs/build.md)"
+	@echo "  all (default)  build everything native into build/ (installs: tools/deps.sh build)"
+	@echo "  demo           the paper's experiment: trot onto an 11 cm platform, build/demo/"
+	@echo "  test           every test: units (ASan+UBSan), integration, HIL in UML, aarch64"
+	@echo "                 (installs: tools/deps.sh test, everything)"
+	@echo "  trials         the paper's protocol, reflex on and off, as a table"
+	@echo "  heights        platforms 4-14 cm with and without --adapt"
+	@echo "  figures        the paper's Fig. 3 in build/figures/"
+	@echo "  bench          controller tick time, simulator real-time factor (medians)"
+	@echo "  spy            lcm-spy with the project's types (installs: tools/deps.sh spy)"
+	@echo "  cross          the aarch64 build in build/aarch64/ (installs: tools/deps.sh cross)"
+	@echo "  unit, integ    only the cmocka units / only the integration checks of this tree"
+	@echo "  deps           install what this tree's profile needs, nothing else"
+	@echo "  format         clang-format the tree; format-check: check only"
+	@echo "  clean          remove the build trees (not build/venv, build/uml, the sysroot)"

@@ -26,6 +26,6 @@ $(LCM_JAR): $(LCM_DEFS) | $(DEPS_STAMP)
 	$(Q)javac -nowarn -d $(GEN)/java/classes -cp /usr/share/java/lcm.jar \
 	      $$(find $(GEN)/java/src -name '*.java')
 	$(Q)jar cf $@ -C $(GEN)/java/classes .
-ifeq ($(ARCH),native)
-BIN_TARGETS += $(LCM_JAR)
-endif
+# Java is the spy profile's (tools/deps.sh spy): built for make spy and the integration checks,
+# not by a plain make.
+JAVA_TARGETS += $(LCM_JAR)

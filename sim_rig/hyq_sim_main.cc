@@ -91,8 +91,11 @@ void usage(FILE *f)
            "  --period S               control period (default 0.001)\n"
            "  --cmd-timeout S          wall time without an answer before the joints go safe\n"
            "                           (default 1.0 lockstep, 0.05 realtime)\n"
-           "  --wait-first S           lockstep: wall time to wait for the first command "
-           "(default 0 = forever)\n"
+           "  --wait-first S           wall time to wait for the first command before the "
+           "clock\n"
+           "                           starts (default 0 = forever; realtime too: the robot "
+           "does not\n"
+           "                           sag unpowered while its controller starts)\n"
            "  --truth-every N          publish ground truth every N periods (default 1)\n"
            "  --quiet                  no progress messages on stderr\n"
            "  --help\n");
@@ -515,6 +518,19 @@ void run_lockstep(server *s)
 void run_realtime(server *s)
 {
     const double dt = s->opt.cfg.control_period_s;
+    /* The clock (and the grading) start with the first command: started before its
+     * controller, the robot would otherwise sag unpowered (to 0.34 m in a second) and be graded
+     * as fallen. Meanwhile the first state is offered again every kRepublish_s, as in lockstep. */
+    const double t_wait = now_s();
+    double last_pub = t_wait;
+    while (!s->stop && !s->have_cmd &&
+           (s->opt.wait_first_s <= 0.0 || now_s() - t_wait < s->opt.wait_first_s)) {
+        poll_once(s, 0.005);
+        if (now_s() - last_pub >= kRepublish_s) {
+            publish_state(s);
+            last_pub = now_s();
+        }
+    }
     double next_tick = now_s() + dt;
     while (!s->stop && !duration_done(s)) {
         for (double t = now_s(); !s->stop && t < next_tick; t = now_s()) {

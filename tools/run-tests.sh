@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs cmocka test binaries: run-tests.sh "RUN-PREFIX" BIN...
 # Prints each binary's cmocka output, then one summary line counting cmocka tests.
-# If TEST_COUNTS is set, appends "passed failed" to that file (test-all.sh sums them).
+# If TEST_COUNTS is set, appends "passed failed skipped" to that file (test-all.sh sums them).
+# Under CI=true a skipped test fails: CI has everything installed, so a skip hides a gap.
 set -u
 run=$1; shift
 passed=0; failed=0; skipped=0; bad_bins=()
@@ -17,7 +18,11 @@ for t in "$@"; do
   passed=$((passed + p)); failed=$((failed + f))
   (( rc != 0 )) && bad_bins+=("$(basename "$t") (exit $rc)")
 done
+if [[ ${CI:-} == true ]] && (( skipped )); then
+  echo "unit: $skipped skipped under CI=true: counted as failed"
+  failed=$((failed + skipped)); bad_bins+=("$skipped skipped")
+fi
 (( ${#bad_bins[@]} )) && echo "failing binaries: ${bad_bins[*]}"
 echo "unit: $passed passed, $failed failed, $skipped skipped"
-[[ -n ${TEST_COUNTS:-} ]] && echo "$passed $failed" >> "$TEST_COUNTS"
+[[ -n ${TEST_COUNTS:-} ]] && echo "$passed $failed $skipped" >> "$TEST_COUNTS"
 (( failed == 0 ))

@@ -44,12 +44,22 @@ if ip link add dev vcanprobe0 type vcan 2>/dev/null; then
   exit "$rc"
 fi
 
-# 2. User-mode Linux.
-uml=$(command -v linux.uml || true)
-moddir=$(ls -d /usr/lib/uml/modules/*/kernel 2>/dev/null | head -n1 || true)
-if [[ -z $uml || -z $moddir ]] || ! command -v busybox >/dev/null; then
-  echo "SKIP: no vcan in this kernel and no User-mode Linux (apt-get install user-mode-linux busybox-static)"
+# 2. User-mode Linux: the one tools/deps.sh found to boot on this CPU (build/uml/.choice:
+# "system|unstable BINARY MODDIR [VERSION]"; the system's 6.1 panics on AVX-512/AMX hosts).
+top=$(cd "$(dirname "$0")/../.." && pwd)
+choice=$top/build/uml/.choice
+if [[ ! -f $choice ]]; then
+  if [[ -x /usr/bin/linux.uml ]] || [[ ${CI:-} == true ]]; then
+    echo "uml-run: no User-mode Linux checked on this CPU yet: run tools/deps.sh hil" >&2
+    exit 1
+  fi
+  echo "SKIP: no vcan in this kernel and no User-mode Linux (tools/deps.sh hil installs one)"
   exit 77
+fi
+read -r uml_kind uml moddir uml_ver <"$choice"
+if [[ ! -x $uml || ! -d $moddir ]] || ! command -v busybox >/dev/null; then
+  echo "uml-run: $choice names $uml / $moddir, not there (or no busybox): run tools/deps.sh hil" >&2
+  exit 1
 fi
 work=$(mktemp -d "$(dirname "$out")/uml.XXXXXX")
 trap 'rm -rf "$work"' EXIT
@@ -65,6 +75,10 @@ init=$work/guest-init.sh
   echo "for ((i = 0; i < $n; i++)); do ip link add dev vcan\$i type vcan && ip link set vcan\$i txqueuelen 1000 up; done"
   printf 'export PATH=%q O=%q BIN=%q RUN=%q HOME=%q UML_GUEST=1\n' \
     "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin" "${O:-}" "${BIN:-}" "${RUN:-}" "${HOME:-/root}"
+  # The test knobs a user may set (HIL_CYCLES, TROT_*, ...) reach the guest as they are here.
+  while IFS='=' read -r k _; do
+    printf 'export %s=%q\n' "$k" "${!k}"
+  done < <(env | grep -E '^(CI|(HIL|TROT|FUZZ|FLOOD|PROBE|EVENT|HYQ|LCM)_[A-Za-z0-9_]*)=' | sort)
   printf 'cd %q\n' "$PWD"
   printf '%q ' "$@"; printf '>%q 2>&1 </dev/null\n' "$out"
   printf 'echo $? >%q\n' "$out.status"
@@ -81,7 +95,12 @@ t1=$(date +%s.%N)
 [[ -f $out.console.guest ]] && { cat "$out.console.guest" >>"$out.console"; rm -f "$out.console.guest"; }
 awk -v a="$t0" -v b="$t1" 'BEGIN {printf "uml-run: User-mode Linux ran %.1f s\n", b - a}' >>"$out.console"
 if [[ ! -f $out.status ]]; then
-  echo "uml-run: the guest wrote no status (linux.uml exit $urc; console: $out.console)" >&2
+  echo "uml-run: the guest wrote no status ($uml_kind linux.uml $uml_ver, exit $urc; console: $out.console)" >&2
+  if grep -q 'ptrace set fp regs failed\|Kernel panic' "$out.console"; then
+    echo "uml-run: it panicked: $(grep -m1 'ptrace set fp regs failed\|Kernel panic' "$out.console")" >&2
+    echo "uml-run: CPU flags that matter: $(grep -o 'avx512[a-z_]*\|amx[a-z_]*' /proc/cpuinfo | sort -u | tr '\n' ' ')" >&2
+    echo "uml-run: HYQ_UML=unstable tools/deps.sh hil fetches Debian unstable's, which boots on AVX-512/AMX" >&2
+  fi
   tail -n 20 "$out.console" >&2
   exit 1
 fi

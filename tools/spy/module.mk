@@ -8,7 +8,7 @@ $(SPY_CHECK_CLASS): $(TOP)/tools/spy/SpyDecodeCheck.java | $(DEPS_STAMP)
 	@mkdir -p $(@D)
 	$(Q)javac -nowarn -d $(@D) -cp /usr/share/java/lcm.jar $<
 ifeq ($(ARCH),native)
-BIN_TARGETS += $(SPY_CHECK_CLASS)
+JAVA_TARGETS += $(SPY_CHECK_CLASS)
 INTEG_CHECKS += $(TOP)/tools/spy/check-jar-decode.sh $(TOP)/tools/spy/check-spy-starts.sh
 endif
 
