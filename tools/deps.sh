@@ -138,18 +138,20 @@ papt() {
   apt-get -q -o Dir::Etc::sourcelist="$d/sources.list" -o Dir::Etc::sourceparts=- \
     -o Dir::State::Lists="$d/lists" -o Dir::Cache="$d/cache" -o Dir::Cache::pkgcache= \
     -o Dir::Cache::srcpkgcache= -o Debug::NoLocking=1 -o Acquire::Languages=none \
-    -o APT::Architectures::="$PAPT_ARCH" "$@"
+    -o APT::Sandbox::User="$(id -un)" -o APT::Architectures::="$PAPT_ARCH" \
+    "${PAPT_EXTRA[@]}" "$@"
 }
 # papt_fetch NAME ARCH MODE PKG...: downloads PKG... into build/apt/NAME/dl (fresh each time).
 papt_fetch() {
   local name=$1 arch=$2 mode=$3 d=$build/apt/$1; shift 3
-  PAPT_ARCH=$arch
+  PAPT_ARCH=$arch PAPT_EXTRA=()
+  # Unstable's Release is valid for a week only; a mirror that is a snapshot (as here) serves
+  # an expired one. Its signature is still checked, and the kernel fetched is boot-probed.
+  [[ $mode == sid ]] && PAPT_EXTRA=(-o Acquire::Check-Valid-Until=false)
   papt_setup "$name" "$arch" "$mode"
   say "apt-get update (private: $d)"
   papt "$name" update -qq >/dev/null
   rm -rf "$d/dl" && mkdir -p "$d/dl"
-  # As root, apt downloads as _apt: let it write there (else it warns and downloads as root).
-  (( EUID == 0 )) && id -u _apt >/dev/null 2>&1 && chown _apt "$d/dl"
   (cd "$d/dl" && papt "$name" download -qq "$@" >/dev/null)
 }
 
@@ -172,7 +174,7 @@ uml_probe() { # uml_probe BINARY MODDIR -> 0 if a trivial guest runs init and ha
   local bin=$1 w; w=$(mktemp -d "$build/uml-probe.XXXXXX")
   printf '#!/bin/sh\necho ok >%s/status\nbusybox halt -f\n' "$w" >"$w/init"; chmod +x "$w/init"
   (timeout 60 "$bin" mem=64M root=/dev/root rootfstype=hostfs rootflags=/ rw init="$w/init" \
-    con=null con0=fd:0,fd:1 </dev/null >"$w/console" 2>&1) 2>/dev/null || true
+    con=null con0=fd:0,fd:1 </dev/null >"$w/console" 2>&1; true) 2>/dev/null # no "Aborted"
   local ok=1; [[ -f $w/status ]] && ok=0
   (( ok )) && cp "$w/console" "$build/uml-probe.console"
   rm -rf "$w"; return $ok
