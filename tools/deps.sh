@@ -51,7 +51,7 @@ want hil && pkgs+=(can-utils iproute2 kmod busybox-static   # candump/cansend, i
 want test && pkgs+=(clang clang-format libclang-rt-14-dev   # format check, libFuzzer
                     python3-venv python3-pip)               # build/venv (cantools)
 # arm64 .debs unpacked (not installed: arm64 liblcm would replace the amd64 one) into the sysroot.
-arm64_debs=(liblcm1 liblcm-dev libglib2.0-0 libglib2.0-dev libpcre2-8-0 libcmocka0 libcmocka-dev
+arm64_debs=(liblcm1 liblcm-dev libglib2.0-0 libglib2.0-dev libpcre2-8-0 libpcre2-dev libcmocka0 libcmocka-dev
             libode8 libode-dev libccd2 libccd-dev)
 py_pkgs=("cantools>=39,<46")
 
