@@ -28,7 +28,13 @@ start_emu() { # extra valve-emu options
 }
 start_candump() { # a large receive buffer: UML stalls when the host is busy
   echo 16777216 >/proc/sys/net/core/rmem_max 2>/dev/null
-  candump -L -r 16777216 vcan0,0:0,#FFFFFFFF vcan1,0:0,#FFFFFFFF vcan2 vcan3 vcan4 >"$outdir/bus.log" 2>"$outdir/candump.err" &
+  # hyq-canrec drains its socket on SIGINT; candump, killed while a loaded guest had it behind,
+  # lost the tail of the log (half of the frames, seen here). HIL_CANDUMP=1: candump itself.
+  if [[ ${HIL_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]]; then
+    candump -L -r 16777216 vcan0,0:0,#FFFFFFFF vcan1,0:0,#FFFFFFFF vcan2 vcan3 vcan4 >"$outdir/bus.log" 2>"$outdir/candump.err" &
+  else
+    "$BIN/hyq-canrec" -e vcan0 vcan1 vcan2 vcan3 vcan4 >"$outdir/bus.log" 2>"$outdir/candump.err" &
+  fi
   dump_pid=$!
 }
 finish() { # waits for the emulator (idle exit), stops candump
@@ -36,6 +42,8 @@ finish() { # waits for the emulator (idle exit), stops candump
   sleep 0.2
   kill -INT "$dump_pid" 2>/dev/null; wait "$dump_pid" 2>/dev/null
   echo "hil: valve-emu exit $emu_rc"
+  # the recorder's own losses (kernel drops): the log checks cannot hold then, say why
+  grep -h "dropped by the kernel" "$outdir/candump.err" 2>/dev/null | sed 's/^/hil: recorder: /' 
   return "$emu_rc"
 }
 
