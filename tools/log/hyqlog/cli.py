@@ -1,0 +1,134 @@
+"""Command line of hyq-log. Exit status: 0 done, 1 the input or the output failed, 2 usage."""
+import argparse
+import os
+import re
+import signal
+import sys
+
+from . import UsageError, events, lcmlog, types
+
+USAGE = """hyq-log COMMAND ...  (hyq-log COMMAND -h for each)
+  events [LOG | --lcm URL]      event tail (reflex, faults, safe state, commands), live or logged
+  stats LOG                     messages, rate, gaps and losses per channel
+  export LOG --format csv --out DIR      one CSV per channel
+  export LOG --format mcap --out FILE    MCAP (JSON Schema + JSON) for Foxglove and the mcap library
+  fig4 LOG --out PNG [--leg auto|LF|RF|LH|RH]   the paper's Fig. 4 from the status channel"""
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="hyq-log", usage=USAGE,
+                                description="Watch and analyse the HyQ controller's LCM traffic.")
+    sub = p.add_subparsers(dest="cmd", metavar="COMMAND")
+
+    e = sub.add_parser("events", help="event tail",
+                       description="Print HYQ_EVENT messages: time, leg, kind, values, text. "
+                       "Without LOG, live from LCM (--lcm URL, else LCM_DEFAULT_URL, else LCM's "
+                       "default udpm://239.255.76.67:7667?ttl=0). Touchdown and lift-off are "
+                       "hidden unless --all or --kind asks for them. Reflex events are marked *, "
+                       "faults, safe state and refused commands !, in colour on a terminal.")
+    e.add_argument("log", nargs="?", metavar="LOG", help="LCM log (lcm-logger, hyq-trial --log)")
+    e.add_argument("--lcm", metavar="URL", help="LCM URL to listen on (live)")
+    e.add_argument("--channel", default="HYQ_EVENT", metavar="REGEX",
+                   help="channel(s) carrying event_t (default HYQ_EVENT)")
+    e.add_argument("--kind", metavar="K,...", help="only these kinds (names as in event_t.lcm "
+                   "without KIND_, e.g. REFLEX_START,FAULT, or numbers)")
+    e.add_argument("--leg", metavar="LEG,...", help="only events of these legs (LF,RF,LH,RH)")
+    e.add_argument("--all", action="store_true", help="also touchdown and lift-off")
+    e.add_argument("--color", choices=("auto", "always", "never"), default="auto",
+                   help="colour the kinds (auto: when stdout is a terminal)")
+    e.add_argument("--count", type=int, default=0, metavar="N", help="stop after N events")
+    e.add_argument("--timeout", type=float, default=0.0, metavar="S",
+                   help="live: stop after S seconds")
+
+    s = sub.add_parser("stats", help="per-channel message, rate and loss statistics",
+                       description="Messages, rate, first/last time, gaps and losses per channel "
+                       "(losses from the seq field where the type has one).")
+    s.add_argument("log", metavar="LOG")
+    s.add_argument("--json", action="store_true", help="machine-readable output")
+
+    x = sub.add_parser("export", help="CSV or MCAP export",
+                       description="Export every channel of an LCM log.")
+    x.add_argument("log", metavar="LOG")
+    x.add_argument("--format", required=True, choices=("csv", "mcap"))
+    x.add_argument("--out", required=True, metavar="DIR|FILE",
+                   help="csv: folder for one CSV per channel; mcap: the output file")
+
+    f = sub.add_parser("fig4", help="the paper's Fig. 4 from a log",
+                       description="Fig. 4 of Focchi et al.: Z of the reference, the measured "
+                       "foot and the reflex component over time (reflex shaded), and the X-Z "
+                       "foot path with the reflex part marked, from HYQ_STATUS (and "
+                       "HYQ_SIM_TRUTH for the world frame when the log has it).")
+    f.add_argument("log", metavar="LOG")
+    f.add_argument("--out", required=True, metavar="PNG")
+    f.add_argument("--leg", default="auto", metavar="auto|LF|RF|LH|RH[,...]",
+                   help="legs to plot; auto: those whose reflex fired, else LF and RF")
+    f.add_argument("--world", choices=("auto", "truth", "odometry"), default="auto",
+                   help="world frame: the simulator's truth (auto when the log has "
+                   "HYQ_SIM_TRUTH) or leg odometry from the status channel")
+    f.add_argument("--window", metavar="T0:T1", help="time window in s (default: around the "
+                   "reflexes of the plotted legs)")
+    f.add_argument("--data", metavar="JSON", help="also write the plotted series as JSON")
+    return p
+
+
+def main(argv=None):
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `hyq-log events | head` ends quietly
+    p = _parser()
+    a = p.parse_args(argv)
+    if a.cmd is None:
+        p.print_usage(sys.stderr)
+        return 2
+    try:
+        reg = types.Registry()
+    except types.TypesError as e:
+        print(f"hyq-log: {e}", file=sys.stderr)
+        return 1
+    try:
+        if a.cmd == "events":
+            return _events(p, a, reg)
+        if a.cmd == "stats":
+            from . import stats
+            res = stats.analyse(reg, a.log)
+            (stats.print_json if a.json else stats.print_table)(res)
+            return 0
+        if a.cmd == "export":
+            from . import export
+            if a.format == "csv":
+                export.to_csv(reg, a.log, a.out)
+            else:
+                export.to_mcap(reg, a.log, a.out)
+            return 0
+        if a.cmd == "fig4":
+            from . import fig4
+            return fig4.run(reg, a)
+    except lcmlog.LogError as e:
+        print(f"hyq-log: {e}", file=sys.stderr)
+        return 1
+    except OSError as e:
+        print(f"hyq-log: {e.filename or ''}: {e.strerror}", file=sys.stderr)
+        return 1
+    except UsageError as e:  # bad option values found after parsing
+        print(f"hyq-log {a.cmd}: {e}", file=sys.stderr)
+        return 2
+    return 2
+
+
+def _events(p, a, reg):
+    if a.log and a.lcm:
+        raise UsageError("give a LOG or --lcm URL, not both")
+    if a.count < 0 or a.timeout < 0:
+        raise UsageError("--count and --timeout must not be negative")
+    try:
+        chan_re = re.compile(a.channel)
+    except re.error as e:
+        raise UsageError(f"--channel '{a.channel}': {e}") from None
+    kind_names = reg.kind_names("event_t")
+    kinds = events.parse_kinds(a.kind, kind_names) if a.kind else None
+    legs = events.parse_legs(a.leg) if a.leg else None
+    flt = events.Filter(kind_names, kinds, legs, a.all)
+    colour = a.color == "always" or (a.color == "auto" and sys.stdout.isatty()
+                                     and os.environ.get("TERM") != "dumb"
+                                     and "NO_COLOR" not in os.environ)
+    if a.log:
+        return events.from_log(reg, a.log, chan_re, flt, colour, a.count)
+    return events.live(reg, a.lcm, a.channel, flt, colour, a.count, a.timeout)
