@@ -1,6 +1,7 @@
 """hyq-log events: the event tail, from a log or live from LCM."""
 import datetime
 import math
+import os
 import re
 import sys
 import time
@@ -157,7 +158,9 @@ def live(reg, url, channel_re_text, flt, colour, max_count, timeout_s):
               "(tools/deps.sh installs it)", file=sys.stderr)
         return 1
     event_type = reg.by_name["event_t"][0]
-    shown_url = url or "LCM_DEFAULT_URL or LCM's default udpm://239.255.76.67:7667?ttl=0"
+    env = os.environ.get("LCM_DEFAULT_URL")
+    shown_url = url or (f"{env} (LCM_DEFAULT_URL)" if env else
+                        "LCM's default udpm://239.255.76.67:7667?ttl=0")
     try:
         lc = lcm.LCM(url) if url else lcm.LCM()
     except Exception as e:  # the binding raises a bare RuntimeError or IOError
@@ -181,7 +184,7 @@ def live(reg, url, channel_re_text, flt, colour, max_count, timeout_s):
                 state["done"] = True
 
     lc.subscribe(channel_re_text, on_msg)
-    print(f"hyq-log: listening on {url or shown_url}, channel {channel_re_text}", file=sys.stderr)
+    print(f"hyq-log: listening on {shown_url}, channel {channel_re_text}", file=sys.stderr)
     sys.stderr.flush()
     deadline = time.monotonic() + timeout_s if timeout_s else None
     try:

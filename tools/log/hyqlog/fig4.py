@@ -8,8 +8,9 @@ World frame ("truth"): the simulator's foot positions (HYQ_SIM_TRUTH), the refer
 the world by adding the controller's tracking error (reference - measured, both from its own
 kinematics) to them, as tools/trial/fig4.py did. Without truth (a hyqctl run on the robot or on
 the bus) "odometry": the paper's way, a frame fixed to the ground where the trot starts, the
-trunk moved by minus the mean motion of the loaded feet (as the controller's own odometry) and
-the ground under the start at Z = 0. Both from HYQ_STATUS: foot_ref_m, foot_meas_m (hip-
+trunk moved by minus the mean motion of the loaded stance feet (as the controller's own
+odometry), turned by the IMU's yaw when the log has HYQ_STATE, the ground under the start at
+Z = 0. Both from HYQ_STATUS: foot_ref_m, foot_meas_m (hip-
 relative, horizontal frame), reflex_offset_m, reflex_active, swing, touchdown, roll and pitch."""
 import json
 import math
@@ -18,7 +19,7 @@ import sys
 from . import UsageError, lcmlog
 from .lcmdef import LEGS
 
-CH_STATUS, CH_TRUTH, CH_EVENT = "HYQ_STATUS", "HYQ_SIM_TRUTH", "HYQ_EVENT"
+CH_STATUS, CH_TRUTH, CH_EVENT, CH_STATE = "HYQ_STATUS", "HYQ_SIM_TRUTH", "HYQ_EVENT", "HYQ_STATE"
 # HAA origins in the trunk frame (docs/conventions.md): the hip-relative feet of the status
 # become trunk-relative for the odometry.
 HIP_XY_M = ((0.3735, 0.207), (0.3735, -0.207), (-0.3735, 0.207), (-0.3735, -0.207))
@@ -40,11 +41,12 @@ def load(reg, path):
     st_type = reg.by_name["ctl_status_t"][0]
     tr_type = reg.by_name["sim_truth_t"][0]
     ev_type = reg.by_name["event_t"][0]
-    st, tr, rfx_events = [], [], []
+    rs_type = reg.by_name["robot_state_t"][0]
+    st, tr, rfx_events, yaw = [], [], [], []
     bad = 0
     with lcmlog.Reader(path) as rd:
         for e in rd:
-            if e.channel not in (CH_STATUS, CH_TRUTH, CH_EVENT):
+            if e.channel not in (CH_STATUS, CH_TRUTH, CH_EVENT, CH_STATE):
                 continue
             td, m = reg.decode(e.data)
             if e.channel == CH_STATUS and td is st_type:
@@ -53,6 +55,9 @@ def load(reg, path):
                            m["pitch_rad"], m["gait_running"], m["grf_horiz_n"], m["grf_valid"]))
             elif e.channel == CH_TRUTH and td is tr_type:
                 tr.append((m["utime"], m["foot_pos_m"], m["obstacle_height_m"], m["obstacle_x_m"]))
+            elif e.channel == CH_STATE and td is rs_type:
+                w, x, y, z = m["imu_quat_wxyz"]
+                yaw.append((m["utime"], math.atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z))))
             elif e.channel == CH_EVENT and td is ev_type:
                 if m["kind"] == ev_type.consts["KIND_REFLEX_START"] and 0 <= m["leg"] < 4:
                     rfx_events.append((m["utime"] / 1e6, m["leg"]))
@@ -79,7 +84,12 @@ def load(reg, path):
          "running": np.array([r[9] for r in st], dtype=int) != 0,
          "grf_z": np.array([r[10] for r in st], dtype=float).reshape(-1, 4, 3)[:, :, 2],
          "grf_ok": np.array([r[11] for r in st], dtype=int) != 0,
-         "rfx_events": rfx_events, "truth": None}
+         "rfx_events": rfx_events, "truth": None, "yaw": np.zeros(len(st))}
+    if yaw:  # the IMU's heading at each status sample (HYQ_STATE), for the odometry
+        yaw.sort(key=lambda r: r[0])
+        ty = np.array([r[0] for r in yaw], dtype=float) / 1e6
+        i = np.clip(np.searchsorted(ty, d["t"]), 0, len(ty) - 1)
+        d["yaw"] = np.unwrap(np.array([r[1] for r in yaw]))[i]
     if tr:
         tr.sort(key=lambda r: r[0])
         d["truth"] = {"t": np.array([r[0] for r in tr], dtype=float) / 1e6,
@@ -112,8 +122,9 @@ def world_truth(d):
 
 def world_odometry(d):
     """Actual and reference feet (N, 4, 3) in a frame fixed to the ground where the trot starts
-    (trunk x = 0 there, the stance feet's mean Z = 0)."""
+    (X along the heading there, trunk X = 0, the standing feet's mean Z = 0)."""
     np = _np()
+    k0 = int(np.argmax(d["running"])) if d["running"].any() else 0
     cr, sr = np.cos(d["roll"]), np.sin(d["roll"])
     cp, sp = np.cos(d["pitch"]), np.sin(d["pitch"])
     hip = np.zeros((len(d["t"]), 4, 3))
@@ -122,21 +133,30 @@ def world_odometry(d):
         hip[:, leg, 0] = cp * hx + sp * sr * hy
         hip[:, leg, 1] = cr * hy
         hip[:, leg, 2] = -sp * hx + cp * sr * hy
-    body = hip + d["meas"]
-    # a stance foot that stands still: loaded (the estimated vertical force), not in a reflex
-    stance = d["grf_ok"] & (d["grf_z"] > LOADED_N) & ~d["rfx"]
+    # the horizontal frame turns with the trunk's heading, the world does not: turn by the
+    # IMU's yaw since the trot start (0 if the log has no HYQ_STATE)
+    yaw = d["yaw"] - d["yaw"][k0]
+    cy, sy = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+
+    def turn(v):
+        return np.stack([cy * v[:, :, 0] - sy * v[:, :, 1], sy * v[:, :, 0] + cy * v[:, :, 1],
+                         v[:, :, 2]], axis=2)
+
+    body = turn(hip + d["meas"])
+    body_ref = turn(hip + d["ref"])
+    # a foot that stands still: in the CPG's stance and loaded (the estimated vertical force;
+    # the stance flag alone holds a foot still in the air after an early touchdown)
+    stance = ~d["swing"] & d["grf_ok"] & (d["grf_z"] > LOADED_N) & ~d["rfx"]
     both = stance[1:] & stance[:-1]
     step = np.where(both[:, :, None], body[1:] - body[:-1], 0.0)
     n = both.sum(axis=1)
     dp = np.where(n[:, None] > 0, -step.sum(axis=1) / np.maximum(n, 1)[:, None], 0.0)
     p = np.vstack([np.zeros((1, 3)), np.cumsum(dp, axis=0)])
-    p[:, 1] = 0.0  # only the X-Z plane is drawn; y drifts with yaw
-    k0 = int(np.argmax(d["running"])) if d["running"].any() else 0
     act = p[:, None, :] + body
-    ref = p[:, None, :] + hip + d["ref"]
+    ref = p[:, None, :] + body_ref
     st0 = stance[k0]
     z0 = float(np.mean(act[k0, st0, 2])) if st0.any() else float(np.mean(act[k0, :, 2]))
-    off = np.array([p[k0, 0], 0.0, z0])
+    off = np.array([p[k0, 0], p[k0, 1], z0])
     return act - off, ref - off
 
 
@@ -178,6 +198,7 @@ def run(reg, a):
     world = "truth" if a.world == "truth" or (a.world == "auto" and d["truth"] is not None) \
         else "odometry"
     act, ref = world_truth(d) if world == "truth" else world_odometry(d)
+    ref[~d["running"]] = np.nan  # no trot, no foot reference (the status carries zeros)
 
     mine = sorted(iv for leg in legs for iv in intervals[leg])
     if window is None:
@@ -205,9 +226,9 @@ def run(reg, a):
     for leg in legs:
         on = d["rfx"][:, leg]
         # the X-Z path: from a cycle before the leg's first reflex to two after its last
-        if intervals[leg]:
-            xz = (t >= max(window[0], intervals[leg][0][0] - 0.6)) & \
-                 (t <= min(window[1], intervals[leg][-1][1] + 1.2))
+        inside = [iv for iv in intervals[leg] if iv[1] >= window[0] and iv[0] <= window[1]]
+        if inside:
+            xz = (t >= max(window[0], inside[0][0] - 0.6)) & (t <= min(window[1], inside[-1][1] + 1.2))
         else:
             xz = w
         data["panels"][LEGS[leg]] = {

@@ -25,29 +25,30 @@ class SeqTracker:
         self.late = 0
         self.restarts = 0
         self.max_burst = 0       # longest run of consecutive missing numbers
-        self.max_burst_at = None  # utime of the message after it
+        self.max_burst_at = None  # utime of the last message before it
+        self.max_utime = None     # utime of the message with the highest seq
         self.missing = set()
 
     def add(self, seq, utime):
         if self.max is None:
-            self.max = seq
+            self.max, self.max_utime = seq, utime
             return
         if seq > self.max:
             jump = seq - self.max - 1
             if jump:
                 self.lost += jump
                 if jump > self.max_burst:
-                    self.max_burst, self.max_burst_at = jump, utime
+                    self.max_burst, self.max_burst_at = jump, self.max_utime
                 if len(self.missing) + jump <= _TRACK_LIMIT:
                     self.missing.update(range(self.max + 1, seq))
-            self.max = seq
+            self.max, self.max_utime = seq, utime
         elif seq in self.missing:
             self.missing.discard(seq)
             self.lost -= 1
             self.late += 1
         elif self.max - seq > RESTART_JUMP:
             self.restarts += 1
-            self.max = seq
+            self.max, self.max_utime = seq, utime
             self.missing.clear()
         else:
             self.dups += 1
@@ -143,7 +144,7 @@ def analyse(reg, path):
 def print_table(res, out=sys.stdout):
     print(f"{res['log']}: {res['events']} messages on {len(res['channels'])} channels", file=out)
     hdr = ("channel", "type", "msgs", "rate_hz", "first_s", "last_s", "lost", "loss_%",
-           "longest_gap_ms", "at_s")
+           "longest_gap_ms", "after_s")
     fmt = "%-14s %-14s %8s %8s %9s %9s %8s %7s %14s %9s"
     print(fmt % hdr, file=out)
     notes = []
@@ -152,7 +153,8 @@ def print_table(res, out=sys.stdout):
             lost, pct = str(r["lost"]), "%.3f" % r["loss_pct"]
             extra = []
             if r["lost"]:
-                extra.append(f"longest loss {r['longest_loss_msgs']} msgs at {r['longest_loss_at_s']:.3f} s")
+                extra.append(f"longest loss {r['longest_loss_msgs']} msgs after "
+                                 f"{r['longest_loss_at_s']:.3f} s")
             for k in ("duplicates", "late", "restarts"):
                 if r[k]:
                     extra.append(f"{r[k]} {k}")

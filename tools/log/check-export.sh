@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# hyq-log export of a hyq-trial log: the MCAP holds exactly as many messages per channel as the
+# LCM log, the CSVs as many rows. The LCM log is counted by lcmlog-tool (liblcm's own eventlog
+# reader), the MCAP by the mcap library (iterating the messages, not trusting the summary),
+# the CSVs by Python's csv module; each MCAP message must be JSON with its schema's fields.
+set -u
+py=build/venv/bin/python
+helper=$O/tests/helpers/lcmlog-tool
+[ -x "$py" ] && "$py" -c "import mcap" 2>/dev/null ||
+  { echo "SKIP: the mcap Python package is missing in build/venv (tools/deps.sh installs it)"; exit 77; }
+out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
+"$BIN/hyq-trial" --seed 5 --duration 5 --quiet --log "$out/t.lcmlog" > "$out/trial.json" ||
+  { echo "hyq-trial failed"; exit 1; }
+"$helper" count "$out/t.lcmlog" > "$out/lcm.count" || { echo "lcmlog-tool failed"; exit 1; }
+"$BIN/hyq-log" export "$out/t.lcmlog" --format mcap --out "$out/t.mcap" || { echo "export mcap failed"; exit 1; }
+"$BIN/hyq-log" export "$out/t.lcmlog" --format csv --out "$out/csv" || { echo "export csv failed"; exit 1; }
+
+"$py" - "$out" <<'PY'
+import csv, json, os, sys
+from mcap.reader import make_reader
+
+d = sys.argv[1]
+want = {}
+for line in open(os.path.join(d, "lcm.count")):
+    ch, n = line.split()
+    if ch != "total":
+        want[ch] = int(n)
+fail = []
+if len(want) < 5 or min(want.values()) < 10:
+    fail.append(f"the trial log looks too small to test: {want}")
+
+got, schemas = {}, {}
+with open(os.path.join(d, "t.mcap"), "rb") as fh:
+    r = make_reader(fh)
+    for schema, channel, msg in r.iter_messages():
+        got[channel.topic] = got.get(channel.topic, 0) + 1
+        if schema is None or schema.encoding != "jsonschema" or channel.message_encoding != "json":
+            fail.append(f"{channel.topic}: schema/message encoding not jsonschema/json")
+            break
+        if schema.id not in schemas:
+            schemas[schema.id] = json.loads(schema.data)
+        js = schemas[schema.id]
+        m = json.loads(msg.data)
+        if sorted(m) != sorted(js["properties"]):
+            fail.append(f"{channel.topic}: fields {sorted(m)} differ from the schema's")
+            break
+        for k, p in js["properties"].items():
+            if p["type"] == "array" and len(m[k]) != p["minItems"]:
+                fail.append(f"{channel.topic}.{k}: {len(m[k])} elements, schema says {p['minItems']}")
+        if fail:
+            break
+for ch in sorted(set(want) | set(got)):
+    print(f"  {ch:14s} lcm log {want.get(ch, 0):6d}  mcap {got.get(ch, 0):6d}")
+    if want.get(ch) != got.get(ch):
+        fail.append(f"{ch}: {want.get(ch)} messages in the LCM log, {got.get(ch)} in the MCAP")
+
+for ch, n in want.items():
+    fn = os.path.join(d, "csv", ch + ".csv")
+    if not os.path.exists(fn):
+        fail.append(f"no {fn}")
+        continue
+    rows = list(csv.reader(open(fn, newline="")))
+    head, body = rows[0], rows[1:]
+    if len(body) != n:
+        fail.append(f"{ch}.csv: {len(body)} rows, the LCM log has {n} messages")
+    if any(len(r) != len(head) for r in body):
+        fail.append(f"{ch}.csv: rows with a column count other than the header's ({len(head)})")
+st = list(csv.DictReader(open(os.path.join(d, "csv", "HYQ_STATE.csv"), newline="")))
+if "q_rad_RH_KFE" not in st[0] or [int(r["seq"]) for r in st] != list(range(int(st[0]["seq"]), int(st[0]["seq"]) + len(st))):
+    fail.append("HYQ_STATE.csv: no q_rad_RH_KFE column, or seq not consecutive")
+ev = list(csv.DictReader(open(os.path.join(d, "csv", "HYQ_EVENT.csv"), newline="")))
+n_rfx = sum(1 for r in ev if "reflex:" in r["text"])
+want_rfx = json.load(open(os.path.join(d, "trial.json")))["reflex_triggers"]
+if want_rfx == 0 or n_rfx != want_rfx:
+    fail.append(f"HYQ_EVENT.csv: {n_rfx} reflex texts, the trial counted {want_rfx}")
+for f in fail:
+    print("FAIL:", f)
+sys.exit(1 if fail else 0)
+PY

@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# hyq-log stats reports losses exactly. lcmlog-tool (liblcm's eventlog API) removes messages
+# from a hyq-trial log: HYQ_STATE numbers 100-104, 300 and 2000-2049 (56, the longest run 50),
+# HYQ_CMD 10 (1), HYQ_SIM_TRUTH 500-509 (10, a channel without seq: estimated from utime).
+# The untouched log must report 0 lost. A log cut short is read up to the cut, with a warning;
+# a file that is not a log is refused.
+set -u
+out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
+helper=$O/tests/helpers/lcmlog-tool
+"$BIN/hyq-trial" --seed 5 --duration 4 --quiet --log "$out/t.lcmlog" > /dev/null || { echo "hyq-trial failed"; exit 1; }
+"$helper" drop "$out/t.lcmlog" "$out/a" HYQ_STATE 100-104,300,2000-2049 &&
+  "$helper" drop "$out/a" "$out/b" HYQ_CMD 10 &&
+  "$helper" drop "$out/b" "$out/c.lcmlog" HYQ_SIM_TRUTH 500-509 || { echo "lcmlog-tool drop failed"; exit 1; }
+"$helper" count "$out/t.lcmlog" > "$out/count.orig"
+"$BIN/hyq-log" stats --json "$out/t.lcmlog" > "$out/orig.json" || { echo "stats failed"; exit 1; }
+"$BIN/hyq-log" stats --json "$out/c.lcmlog" > "$out/cut.json" || { echo "stats failed"; exit 1; }
+"$BIN/hyq-log" stats "$out/c.lcmlog" | tee "$out/table"
+size=$(stat -c %s "$out/t.lcmlog")
+head -c $((size - 100)) "$out/t.lcmlog" > "$out/short.lcmlog"
+"$BIN/hyq-log" stats --json "$out/short.lcmlog" > "$out/short.json" || { echo "stats of a cut log failed"; exit 1; }
+echo "not a log" > "$out/junk"
+"$BIN/hyq-log" stats "$out/junk" > /dev/null 2> "$out/junk.err"; junk_rc=$?
+
+/usr/bin/python3 - "$out" "$junk_rc" <<'PY'
+import json, os, sys
+d, junk_rc = sys.argv[1], int(sys.argv[2])
+orig = {r["channel"]: r for r in json.load(open(os.path.join(d, "orig.json")))["channels"]}
+cut = {r["channel"]: r for r in json.load(open(os.path.join(d, "cut.json")))["channels"]}
+counts = dict(l.split() for l in open(os.path.join(d, "count.orig")))
+fail = []
+def expect(what, got, want):
+    print(f"  {what}: {got} (want {want})")
+    if got != want:
+        fail.append(what)
+for ch in ("HYQ_STATE", "HYQ_CMD"):
+    expect(f"{ch} lost, untouched log", orig[ch]["lost"], 0)
+    expect(f"{ch} messages, untouched log", orig[ch]["messages"], int(counts[ch]))
+expect("HYQ_SIM_TRUTH lost estimate, untouched log", orig["HYQ_SIM_TRUTH"]["lost_estimate"], 0)
+expect("HYQ_STATE lost", cut["HYQ_STATE"]["lost"], 56)
+expect("HYQ_STATE messages", cut["HYQ_STATE"]["messages"], int(counts["HYQ_STATE"]) - 56)
+expect("HYQ_STATE longest loss (messages)", cut["HYQ_STATE"]["longest_loss_msgs"], 50)
+expect("HYQ_STATE longest gap (ms)", round(cut["HYQ_STATE"]["longest_gap_ms"], 3), 51.0)
+expect("HYQ_STATE loss %", round(cut["HYQ_STATE"]["loss_pct"], 6), round(100 * 56 / int(counts["HYQ_STATE"]), 6))
+expect("HYQ_STATE longest loss after (s)", cut["HYQ_STATE"]["longest_loss_at_s"], cut["HYQ_STATE"]["longest_gap_at_s"])
+expect("HYQ_CMD lost", cut["HYQ_CMD"]["lost"], 1)
+expect("HYQ_SIM_TRUTH lost estimate", cut["HYQ_SIM_TRUTH"]["lost_estimate"], 10)
+expect("HYQ_SIM_TRUTH gaps", cut["HYQ_SIM_TRUTH"]["gaps"], 1)
+expect("HYQ_EVENT loss", cut["HYQ_EVENT"]["loss_from"], None)
+table = open(os.path.join(d, "table")).read()
+if "longest loss 50 msgs" not in table:
+    fail.append("the table does not say 'longest loss 50 msgs'")
+short = json.load(open(os.path.join(d, "short.json")))
+if not any("cut short" in w for w in short["warnings"]):
+    fail.append(f"a log cut short gives no warning: {short['warnings']}")
+n_short = sum(r["messages"] for r in short["channels"])
+expect("messages read from the cut log", n_short, sum(int(v) for k, v in counts.items() if k != "total") - 1)
+err = open(os.path.join(d, "junk.err")).read()
+if junk_rc != 1 or "not an LCM log" not in err:
+    fail.append(f"a non-log file: exit {junk_rc}, {err.strip()}")
+for f in fail:
+    print("FAIL:", f)
+sys.exit(1 if fail else 0)
+PY
+[ $? -eq 0 ] || exit 1
+# the seq bookkeeping on its own: late (reordered), duplicate, restarted publisher
+PYTHONPATH=build/python:tools/log /usr/bin/python3 - <<'PY'
+import sys
+from hyqlog.stats import SeqTracker
+cases = [([1, 2, 4, 3, 5], dict(lost=0, late=1, dups=0, restarts=0)),
+         ([1, 2, 2, 3, 7], dict(lost=3, late=0, dups=1, restarts=0, max_burst=3)),
+         ([5000, 5001, 1, 2, 4], dict(lost=1, late=0, dups=0, restarts=1))]
+fail = 0
+for seqs, want in cases:
+    t = SeqTracker()
+    for i, s in enumerate(seqs):
+        t.add(s, 1000 * i)
+    got = {k: getattr(t, k) for k in want}
+    print(f"  seq {seqs}: {got}")
+    if got != want:
+        print(f"FAIL: want {want}")
+        fail = 1
+sys.exit(fail)
+PY
