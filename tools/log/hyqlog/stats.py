@@ -12,6 +12,7 @@ import json
 import sys
 
 from . import lcmlog
+from .events import format_time
 
 RESTART_JUMP = 1000
 _TRACK_LIMIT = 10000  # remember at most this many missing seq numbers per channel (for late ones)
@@ -141,11 +142,16 @@ def analyse(reg, path):
     return {"log": path, "events": n_events, "channels": rows, "warnings": warnings}
 
 
+def _t(t_s):
+    """Seconds as in the event tail: simulated time as is, wall-clock time as local time."""
+    return format_time(round(t_s * 1e6)).strip()
+
+
 def print_table(res, out=sys.stdout):
     print(f"{res['log']}: {res['events']} messages on {len(res['channels'])} channels", file=out)
     hdr = ("channel", "type", "msgs", "rate_hz", "first_s", "last_s", "lost", "loss_%",
            "longest_gap_ms", "after_s")
-    fmt = "%-14s %-14s %8s %8s %9s %9s %8s %7s %14s %9s"
+    fmt = "%-14s %-14s %8s %8s %12s %12s %8s %7s %14s %12s"
     print(fmt % hdr, file=out)
     notes = []
     for r in res["channels"]:
@@ -154,7 +160,7 @@ def print_table(res, out=sys.stdout):
             extra = []
             if r["lost"]:
                 extra.append(f"longest loss {r['longest_loss_msgs']} msgs after "
-                                 f"{r['longest_loss_at_s']:.3f} s")
+                                 f"{_t(r['longest_loss_at_s'])} s")
             for k in ("duplicates", "late", "restarts"):
                 if r[k]:
                     extra.append(f"{r[k]} {k}")
@@ -163,14 +169,15 @@ def print_table(res, out=sys.stdout):
         elif r["loss_from"] == "utime":
             lost, pct = "~%d" % r["lost_estimate"], "-"
             notes.append(f"  {r['channel']}: no seq field; period {r['period_ms']:.3g} ms, "
-                         f"{r['gaps']} gaps over 1.5 periods (~{r['lost_estimate']} messages)")
+                         f"{r['gaps']} gaps over 1.5 periods, ~{r['lost_estimate']} periods "
+                         "without a message (lost, or never sent)")
         else:
             lost, pct = "-", "-"
         if r["undecodable"]:
             notes.append(f"  {r['channel']}: {r['undecodable']} undecodable messages")
-        at = "-" if r["longest_gap_at_s"] is None else "%.3f" % r["longest_gap_at_s"]
+        at = "-" if r["longest_gap_at_s"] is None else _t(r["longest_gap_at_s"])
         print(fmt % (r["channel"], r["type"], r["messages"], "%.1f" % r["rate_hz"],
-                     "%.3f" % r["first_s"], "%.3f" % r["last_s"], lost, pct,
+                     _t(r["first_s"]), _t(r["last_s"]), lost, pct,
                      "%.1f" % r["longest_gap_ms"], at), file=out)
     if notes:
         print("notes (lost from seq where the type has one, else estimated from utime gaps):",
