@@ -11,7 +11,7 @@ out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
 helper=$O/tests/helpers/lcmlog-tool
 /usr/bin/python3 -c "import numpy, matplotlib" 2>/dev/null ||
   { echo "SKIP: python3-numpy/python3-matplotlib missing"; exit 77; }
-"$BIN/hyq-trial" --seed 5 --duration 6 --quiet --log "$out/t.lcmlog" > "$out/trial.json" ||
+"$BIN/hyq-trial" --seed 5 --duration 5 --quiet --log "$out/t.lcmlog" > "$out/trial.json" ||
   { echo "hyq-trial failed"; exit 1; }
 "$BIN/hyq-log" fig4 "$out/t.lcmlog" --out "$out/auto.png" --data "$out/auto.json" &&
   "$BIN/hyq-log" fig4 "$out/t.lcmlog" --out "$out/odo.png" --data "$out/odo.json" --world odometry &&

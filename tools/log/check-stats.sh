@@ -2,8 +2,8 @@
 # hyq-log stats reports losses exactly. lcmlog-tool (liblcm's eventlog API) removes messages
 # from a hyq-trial log: HYQ_STATE numbers 100-104, 300 and 2000-2049 (56, the longest run 50),
 # HYQ_CMD 10 (1), HYQ_SIM_TRUTH 500-509 (10, a channel without seq: estimated from utime).
-# The untouched log must report 0 lost. A log cut short is read up to the cut, with a warning;
-# a file that is not a log is refused.
+# The untouched log must report 0 lost. A log cut short is read up to the cut, and one with
+# corrupt events in the middle around them, with warnings; a file that is not a log is refused.
 set -u
 out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
 helper=$O/tests/helpers/lcmlog-tool
@@ -18,6 +18,20 @@ helper=$O/tests/helpers/lcmlog-tool
 size=$(stat -c %s "$out/t.lcmlog")
 head -c $((size - 100)) "$out/t.lcmlog" > "$out/short.lcmlog"
 "$BIN/hyq-log" stats --json "$out/short.lcmlog" > "$out/short.json" || { echo "stats of a cut log failed"; exit 1; }
+# two corrupt events in the middle (a sync word zeroed, a channel length of 2^31 - 1)
+/usr/bin/python3 - "$out/t.lcmlog" "$out/bad.lcmlog" <<'PY'
+import struct, sys
+b = bytearray(open(sys.argv[1], "rb").read())
+pos, starts = 0, []
+while pos < len(b) and len(starts) < 21:
+    starts.append(pos)
+    cl, dl = struct.unpack_from(">II", b, pos + 20)
+    pos += 28 + cl + dl
+b[starts[10]:starts[10] + 4] = bytes(4)
+struct.pack_into(">I", b, starts[20] + 20, 0x7FFFFFFF)
+open(sys.argv[2], "wb").write(b)
+PY
+"$BIN/hyq-log" stats --json "$out/bad.lcmlog" > "$out/bad.json" || { echo "stats of a corrupt log failed"; exit 1; }
 echo "not a log" > "$out/junk"
 "$BIN/hyq-log" stats "$out/junk" > /dev/null 2> "$out/junk.err"; junk_rc=$?
 
@@ -54,6 +68,11 @@ if not any("cut short" in w for w in short["warnings"]):
     fail.append(f"a log cut short gives no warning: {short['warnings']}")
 n_short = sum(r["messages"] for r in short["channels"])
 expect("messages read from the cut log", n_short, sum(int(v) for k, v in counts.items() if k != "total") - 1)
+bad = json.load(open(os.path.join(d, "bad.json")))
+n_bad_warn = sum("bad event at byte" in w for w in bad["warnings"])
+expect("warnings for the 2 corrupt events", n_bad_warn, 2)
+expect("messages read around them", sum(r["messages"] for r in bad["channels"]),
+       sum(int(v) for k, v in counts.items() if k != "total") - 2)
 err = open(os.path.join(d, "junk.err")).read()
 if junk_rc != 1 or "not an LCM log" not in err:
     fail.append(f"a non-log file: exit {junk_rc}, {err.strip()}")
