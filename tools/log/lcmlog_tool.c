@@ -42,8 +42,7 @@ static int count(const char *path)
         }
         if (i == n) {
             if (n == MAX_CHANNELS || e->channellen <= 0 || e->channellen >= 256) {
-                fprintf(stderr, "lcmlog-tool: %s: too many channels or a bad channel name\n",
-                        path);
+                fprintf(stderr, "lcmlog-tool: %s: too many channels or a bad channel name\n", path);
                 lcm_eventlog_free_event(e);
                 lcm_eventlog_destroy(log);
                 return 1;
