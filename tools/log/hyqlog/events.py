@@ -164,9 +164,9 @@ def live(reg, url, channel_re_text, flt, colour, max_count, timeout_s):
     try:
         lc = lcm.LCM(url) if url else lcm.LCM()
     except Exception as e:  # the binding raises a bare RuntimeError or IOError
-        print(f"hyq-log: cannot open LCM ({shown_url}): {e}. On one host a missing multicast route "
-              "is the usual cause: `ip route add 224.0.0.0/4 dev lo` (as root) fixes it.",
-              file=sys.stderr)
+        print(f"hyq-log: cannot open LCM ({shown_url}): {e}. If the URL is right, the usual "
+              "cause is a host without a multicast route: `ip route add 224.0.0.0/4 dev lo` "
+              "(as root) adds one.", file=sys.stderr)
         return 1
     state = {"bad": 0, "done": False}
 
