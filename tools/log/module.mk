@@ -32,3 +32,8 @@ BIN_TARGETS += $(O)/bin/hyq-log $(O)/tests/helpers/lcmlog-tool
 INTEG_CHECKS += $(TOP)/tools/log/check-export.sh $(TOP)/tools/log/check-events.sh \
                 $(TOP)/tools/log/check-stats.sh $(TOP)/tools/log/check-fig4.sh
 endif
+
+.PHONY: log-clean
+clean: log-clean
+log-clean:
+	rm -rf $(PY_DIR)
