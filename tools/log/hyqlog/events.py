@@ -81,8 +81,11 @@ def parse_legs(spec):
 def format_time(utime_us):
     """Simulated time (small) as seconds; wall-clock time (us since 1970) as local time."""
     if utime_us > 10 ** 15:
-        t = datetime.datetime.fromtimestamp(utime_us / 1e6)
-        return t.strftime("%H:%M:%S.") + "%03d" % (t.microsecond // 1000)
+        try:
+            t = datetime.datetime.fromtimestamp(utime_us / 1e6)
+            return t.strftime("%H:%M:%S.") + "%03d" % (t.microsecond // 1000)
+        except (ValueError, OverflowError, OSError):  # beyond the calendar: print it as is
+            pass
     return "%10.3f" % (utime_us / 1e6)
 
 
@@ -175,7 +178,8 @@ def live(reg, url, channel_re_text, flt, colour, max_count, timeout_s):
         if td is not event_type:
             state["bad"] += 1
             if state["bad"] <= 5:
-                print(f"hyq-log: message on {channel}: not an event_t ({msg})", file=sys.stderr)
+                name = "".join(c if c.isprintable() else "\ufffd" for c in channel)
+                print(f"hyq-log: message on {name}: not an event_t ({msg})", file=sys.stderr)
             return
         if flt.wants(msg) and not state["done"]:
             _out(format_event(msg, flt.kind_names, colour))

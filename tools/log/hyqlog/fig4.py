@@ -14,6 +14,7 @@ Z = 0. Both from HYQ_STATUS: foot_ref_m, foot_meas_m (hip-
 relative, horizontal frame), reflex_offset_m, reflex_active, swing, touchdown, roll and pitch."""
 import json
 import math
+import struct
 import sys
 
 from . import UsageError, lcmlog
@@ -36,7 +37,9 @@ def _np():
                               "python3-matplotlib)") from None
 
 
-def load(reg, path):
+def load(reg, path, window=None):
+    """The status (and truth, yaw, reflex events) of a log; with window (t0, t1) in s only the
+    samples inside it (utime, the first field of every type, is read before decoding)."""
     np = _np()
     st_type = reg.by_name["ctl_status_t"][0]
     tr_type = reg.by_name["sim_truth_t"][0]
@@ -48,6 +51,10 @@ def load(reg, path):
         for e in rd:
             if e.channel not in (CH_STATUS, CH_TRUTH, CH_EVENT, CH_STATE):
                 continue
+            if window is not None and e.channel != CH_EVENT and len(e.data) >= 16:
+                t_s = struct.unpack_from(">q", e.data, 8)[0] / 1e6
+                if not window[0] <= t_s <= window[1]:
+                    continue
             td, m = reg.decode(e.data)
             if e.channel == CH_STATUS and td is st_type:
                 st.append((m["utime"], m["foot_ref_m"], m["foot_meas_m"], m["reflex_offset_m"],
@@ -69,8 +76,9 @@ def load(reg, path):
         print(f"hyq-log: {bad} messages on {CH_STATUS}/{CH_TRUTH}/{CH_EVENT} not decodable as "
               "their types: ignored", file=sys.stderr)
     if len(st) < 2:
-        raise lcmlog.LogError(f"{path}: no {CH_STATUS} messages (ctl_status_t): fig4 needs the "
-                              "controller's status")
+        raise lcmlog.LogError(f"{path}: no {CH_STATUS} messages (ctl_status_t)"
+                              + (" in the window" if window else "")
+                              + ": fig4 needs the controller's status")
     st.sort(key=lambda r: r[0])
     d = {"t": np.array([r[0] for r in st], dtype=float) / 1e6,
          "ref": np.array([r[1] for r in st], dtype=float).reshape(-1, 4, 3),
@@ -121,8 +129,9 @@ def world_truth(d):
 
 
 def world_odometry(d):
-    """Actual and reference feet (N, 4, 3) in a frame fixed to the ground where the trot starts
-    (X along the heading there, trunk X = 0, the standing feet's mean Z = 0)."""
+    """Actual and reference feet (N, 4, 3) in a frame fixed to the ground where the trot starts,
+    or the samples do if it runs already (X along the heading there, trunk X = 0, the standing
+    feet's mean Z = 0)."""
     np = _np()
     k0 = int(np.argmax(d["running"])) if d["running"].any() else 0
     cr, sr = np.cos(d["roll"]), np.sin(d["roll"])
@@ -188,7 +197,7 @@ def run(reg, a):
         if not t1 > t0:
             raise UsageError(f"--window '{a.window}': T1 must be after T0")
         window = (t0, t1)
-    d = load(reg, a.log)
+    d = load(reg, a.log, window)
     np = _np()
     t = d["t"]
     intervals = [reflex_intervals(t, d["rfx"][:, leg]) for leg in range(4)]

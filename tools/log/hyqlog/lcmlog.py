@@ -90,6 +90,8 @@ class Reader:
                 continue
             start = pos + _HEAD.size
             channel = m[start:start + clen].decode("utf-8", errors="replace")
+            if not channel.isprintable():  # no terminal control codes from a log into messages
+                channel = "".join(c if c.isprintable() else "\ufffd" for c in channel)
             data = m[start + clen:start + clen + dlen]
             yield Event(num, ts, channel, data)
             pos = start + clen + dlen
