@@ -82,7 +82,7 @@ sys.exit(1 if fail else 0)
 PY
 [ $? -eq 0 ] || exit 1
 # the seq bookkeeping on its own: late (reordered), duplicate, restarted publisher
-PYTHONPATH=build/python:tools/log /usr/bin/python3 - <<'PY'
+PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=build/python:tools/log /usr/bin/python3 - <<'PY'
 import sys
 from hyqlog.stats import SeqTracker
 cases = [([1, 2, 4, 3, 5], dict(lost=0, late=1, dups=0, restarts=0)),

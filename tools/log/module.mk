@@ -19,6 +19,7 @@ $(O)/bin/hyq-log: $(TOP)/tools/log/module.mk $(PY_STAMP)
 	$(Q)printf '%s\n' '#!/bin/sh' \
 	  '# hyq-log launcher, written by make (tools/log/module.mk).' \
 	  'py="$(TOP)/build/venv/bin/python"; [ -x "$$py" ] || py=/usr/bin/python3' \
+	  'export PYTHONPYCACHEPREFIX="$(TOP)/build/pycache"  # no __pycache__ in tools/log' \
 	  'PYTHONPATH="$(PY_DIR):$(TOP)/tools/log$${PYTHONPATH:+:$$PYTHONPATH}" exec "$$py" -m hyqlog "$$@"' \
 	  > $@.tmp && chmod +x $@.tmp && mv $@.tmp $@
 
@@ -36,4 +37,4 @@ endif
 .PHONY: log-clean
 clean: log-clean
 log-clean:
-	rm -rf $(PY_DIR)
+	rm -rf $(PY_DIR) $(TOP)/build/pycache
