@@ -14,9 +14,8 @@ helper=$O/tests/helpers/lcmlog-tool
 "$BIN/hyq-trial" --seed 5 --duration 5 --quiet --log "$out/t.lcmlog" > "$out/trial.json" ||
   { echo "hyq-trial failed"; exit 1; }
 "$BIN/hyq-log" fig4 "$out/t.lcmlog" --out "$out/auto.png" --data "$out/auto.json" &&
-  "$BIN/hyq-log" fig4 "$out/t.lcmlog" --out "$out/odo.png" --data "$out/odo.json" --world odometry &&
-  "$BIN/hyq-log" fig4 "$out/t.lcmlog" --out "$out/lh.png" --data "$out/lh.json" --leg LH ||
-  { echo "FAIL: fig4 failed"; exit 1; }
+  "$BIN/hyq-log" fig4 "$out/t.lcmlog" --out "$out/odo.png" --data "$out/odo.json" --world odometry \
+    --leg LF,RF,LH || { echo "FAIL: fig4 failed"; exit 1; }
 "$helper" drop "$out/t.lcmlog" "$out/nostatus.lcmlog" HYQ_STATUS 0-999999999 > /dev/null
 "$BIN/hyq-log" fig4 "$out/nostatus.lcmlog" --out "$out/x.png" 2> "$out/nostatus.err"; ns_rc=$?
 
@@ -33,7 +32,8 @@ odo = json.load(open(os.path.join(d, "odo.json")))
 print(f"  trial reflexes per leg {trial['reflex_per_leg']}; fig4 auto legs {auto['legs']}, world {auto['world']}")
 if not fired:
     fail.append("the trial had no reflex")
-if auto["legs"] != fired or auto["world"] != "truth" or odo["world"] != "odometry":
+if auto["legs"] != fired or auto["world"] != "truth" or odo["world"] != "odometry" or \
+        odo["window_s"] != auto["window_s"]:
     fail.append("auto legs or the world frames are wrong")
 for leg in fired:
     n_iv = len(auto["reflexes"][leg])
@@ -60,10 +60,9 @@ for leg in fired:
         print(f"  {leg}: odometry {c.upper()} vs truth: offset {np.nanmedian(b - a):+.3f} m, max deviation {err:.3f} m")
         if not err < 0.05:
             fail.append(f"{leg}: odometry {c.upper()} deviates {err:.3f} m from the truth")
-lh = json.load(open(os.path.join(d, "lh.json")))
-if lh["legs"] != ["LH"] or any(lh["panels"]["LH"]["xz"]["reflex_active"]):
-    fail.append("--leg LH: wrong legs or a reflex part where the trial had none")
-for f in ("auto.png", "odo.png", "lh.png"):
+if odo["legs"] != ["LF", "RF", "LH"] or any(odo["panels"]["LH"]["xz"]["reflex_active"]):
+    fail.append("--leg LF,RF,LH: wrong legs or a reflex part for LH, which had none")
+for f in ("auto.png", "odo.png"):
     p = os.path.join(d, f)
     if open(p, "rb").read(8) != b"\x89PNG\r\n\x1a\n" or os.path.getsize(p) < 20000:
         fail.append(f"{f} is not a plausible PNG")

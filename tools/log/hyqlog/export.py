@@ -28,43 +28,52 @@ def _csv_name(channel):
 
 def to_csv(reg, path, out_dir):
     """One CSV per channel in out_dir: log_timestamp_us, then one column per field (arrays one
-    column per element). Returns {channel: rows}."""
+    column per element). Streams (memory does not grow with the log); each file is written as
+    NAME.csv.part and renamed when complete. Returns {channel: rows}."""
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise lcmlog.LogError(f"--out {out_dir}: exists and is not a folder")
-    # read first, write after: a bad log leaves out_dir as it was
-    with lcmlog.Reader(path) as rd:
-        files = {}   # channel -> (TypeDef, [rows])
-        skipped = {}
-        for e in rd:
-            td, msg = reg.decode(e.data)
-            if td is None:
-                skipped.setdefault(e.channel, [0, msg])[0] += 1
-                continue
-            f = files.get(e.channel)
-            if f is None:
-                f = files[e.channel] = (td, [])
-            elif f[0] is not td:
-                skipped.setdefault(e.channel, [0, f"also carries {td.name}"])[0] += 1
-                continue
-            f[1].append([e.timestamp_us] + flatten(td, msg))
+    files = {}    # channel -> [TypeDef, file, csv writer, rows, part path, final path]
+    names = {}    # file name -> channel
+    skipped = {}  # channel -> [count, why]
+    with lcmlog.Reader(path) as rd:  # a log that cannot be read fails here, before any output
+        os.makedirs(out_dir, exist_ok=True)
+        try:
+            for e in rd:
+                td, msg = reg.decode(e.data)
+                if td is None:
+                    skipped.setdefault(e.channel, [0, msg])[0] += 1
+                    continue
+                f = files.get(e.channel)
+                if f is None:
+                    n = _csv_name(e.channel)
+                    if n in names:
+                        raise lcmlog.LogError(f"channels '{names[n]}' and '{e.channel}' would "
+                                              f"both be written to {n}")
+                    names[n] = e.channel
+                    final = os.path.join(out_dir, n)
+                    fh = open(final + ".part", "w", newline="")
+                    f = files[e.channel] = [td, fh, csv.writer(fh), 0, final + ".part", final]
+                    f[2].writerow(["log_timestamp_us"] + td.columns())
+                elif f[0] is not td:
+                    skipped.setdefault(e.channel, [0, f"also carries {td.name}"])[0] += 1
+                    continue
+                f[2].writerow([e.timestamp_us] + flatten(td, msg))
+                f[3] += 1
+            for f in files.values():
+                f[1].close()
+        except BaseException:
+            for f in files.values():
+                f[1].close()
+                if os.path.exists(f[4]):
+                    os.remove(f[4])
+            raise
         for w in rd.warnings:
             _warn(w)
-    names = {}
-    for ch in files:
-        n = _csv_name(ch)
-        if n in names:
-            raise lcmlog.LogError(f"channels '{names[n]}' and '{ch}' would both be written to {n}")
-        names[n] = ch
-    os.makedirs(out_dir, exist_ok=True)
     counts = {}
-    for ch, (td, rows) in sorted(files.items()):
-        fn = os.path.join(out_dir, _csv_name(ch))
-        with open(fn, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["log_timestamp_us"] + td.columns())
-            w.writerows(rows)
-        counts[ch] = len(rows)
-        print(f"{fn}: {len(rows)} rows ({td.full_name})")
+    for ch, (td, _, _, rows, part, final) in sorted(files.items()):
+        os.replace(part, final)
+        counts[ch] = rows
+        print(f"{final}: {rows} rows ({td.full_name})")
     for ch, (n, why) in sorted(skipped.items()):
         _warn(f"{ch}: {n} messages not exported to CSV ({why})")
     return counts

@@ -7,11 +7,11 @@ the X-Z path of the reference and of the actual foot, the reflex part drawn over
 World frame ("truth"): the simulator's foot positions (HYQ_SIM_TRUTH), the reference mapped to
 the world by adding the controller's tracking error (reference - measured, both from its own
 kinematics) to them, as tools/trial/fig4.py did. Without truth (a hyqctl run on the robot or on
-the bus) "odometry": the paper's way, a frame fixed to the ground where the trot starts, the
-trunk moved by minus the mean motion of the loaded stance feet (as the controller's own
-odometry), turned by the IMU's yaw when the log has HYQ_STATE, the ground under the start at
-Z = 0. Both from HYQ_STATUS: foot_ref_m, foot_meas_m (hip-
-relative, horizontal frame), reflex_offset_m, reflex_active, swing, touchdown, roll and pitch."""
+the bus) "odometry", the paper's way: a frame fixed to the ground where the window (or the
+trot, if later) starts, the trunk moved by minus the mean motion of the loaded stance feet (as
+the controller's own odometry), turned by the IMU's yaw when the log has HYQ_STATE, the ground
+under the standing feet at Z = 0. Both from HYQ_STATUS: foot_ref_m, foot_meas_m (hip-relative,
+horizontal frame), reflex_offset_m, reflex_active, swing, grf_horiz_n, roll and pitch."""
 import json
 import math
 import struct
@@ -106,6 +106,31 @@ def load(reg, path, window=None):
     return d
 
 
+def scan(reg, path):
+    """Time, reflex_active and gait_running of every status message, read at their offsets
+    without decoding the rest (a whole log in little memory): where the reflexes are."""
+    import array
+    np = _np()
+    td, cls = reg.by_name["ctl_status_t"]
+    fp, size = cls._get_packed_fingerprint(), 8 + td.size
+    o_t, o_r, o_g = td.offsets["utime"], td.offsets["reflex_active"], td.offsets["gait_running"]
+    t, rfx, running = array.array("q"), array.array("b"), array.array("b")
+    with lcmlog.Reader(path) as rd:
+        for e in rd:
+            if e.channel != CH_STATUS or len(e.data) != size or e.data[:8] != fp:
+                continue
+            t.append(struct.unpack_from(">q", e.data, o_t)[0])
+            rfx.extend(struct.unpack_from(">4b", e.data, o_r))
+            running.append(struct.unpack_from(">b", e.data, o_g)[0])
+    if len(t) < 2:
+        raise lcmlog.LogError(f"{path}: no {CH_STATUS} messages (ctl_status_t): fig4 needs the "
+                              "controller's status")
+    t = np.frombuffer(t, dtype=np.int64) / 1e6
+    order = np.argsort(t, kind="stable")
+    rfx = np.frombuffer(rfx, dtype=np.int8).reshape(-1, 4)[order] != 0
+    return t[order], rfx, np.frombuffer(running, dtype=np.int8)[order] != 0
+
+
 def reflex_intervals(t, active):
     """[(start_s, end_s)] of the runs of active."""
     np = _np()
@@ -130,8 +155,8 @@ def world_truth(d):
 
 def world_odometry(d):
     """Actual and reference feet (N, 4, 3) in a frame fixed to the ground where the trot starts,
-    or the samples do if it runs already (X along the heading there, trunk X = 0, the standing
-    feet's mean Z = 0)."""
+    or where the samples (the window) start if it runs already (X along the heading there,
+    trunk X = 0, the standing feet's mean Z = 0)."""
     np = _np()
     k0 = int(np.argmax(d["running"])) if d["running"].any() else 0
     cr, sr = np.cos(d["roll"]), np.sin(d["roll"])
@@ -143,7 +168,7 @@ def world_odometry(d):
         hip[:, leg, 1] = cr * hy
         hip[:, leg, 2] = -sp * hx + cp * sr * hy
     # the horizontal frame turns with the trunk's heading, the world does not: turn by the
-    # IMU's yaw since the trot start (0 if the log has no HYQ_STATE)
+    # IMU's yaw since the frame's origin (0 if the log has no HYQ_STATE)
     yaw = d["yaw"] - d["yaw"][k0]
     cy, sy = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
 
@@ -197,36 +222,42 @@ def run(reg, a):
         if not t1 > t0:
             raise UsageError(f"--window '{a.window}': T1 must be after T0")
         window = (t0, t1)
-    d = load(reg, a.log, window)
     np = _np()
+    if window is None:  # find the reflexes first, then decode only around them
+        ts, rfx_s, run_s = scan(reg, a.log)
+        intervals = [reflex_intervals(ts, rfx_s[:, leg]) for leg in range(4)]
+        legs = choose_legs(a.leg, [len(iv) > 0 for iv in intervals])
+        mine = sorted(iv for leg in legs for iv in intervals[leg])
+        if mine:
+            window = (mine[0][0] - 1.5, mine[-1][1] + 3.0)
+        else:
+            t0 = float(ts[int(np.argmax(run_s))]) if run_s.any() else float(ts[0])
+            window = (t0, t0 + 5.0)
+        d = load(reg, a.log, window)
+    else:
+        d = load(reg, a.log, window)
+        intervals = [reflex_intervals(d["t"], d["rfx"][:, leg]) for leg in range(4)]
+        legs = choose_legs(a.leg, [len(iv) > 0 for iv in intervals])
     t = d["t"]
-    intervals = [reflex_intervals(t, d["rfx"][:, leg]) for leg in range(4)]
-    legs = choose_legs(a.leg, [len(iv) > 0 for iv in intervals])
     if a.world == "truth" and d["truth"] is None:
         raise lcmlog.LogError(f"{a.log}: --world truth, but the log has no {CH_TRUTH}")
     world = "truth" if a.world == "truth" or (a.world == "auto" and d["truth"] is not None) \
         else "odometry"
     act, ref = world_truth(d) if world == "truth" else world_odometry(d)
     ref[~d["running"]] = np.nan  # no trot, no foot reference (the status carries zeros)
-
-    mine = sorted(iv for leg in legs for iv in intervals[leg])
-    if window is None:
-        if mine:
-            window = (mine[0][0] - 1.5, mine[-1][1] + 3.0)
-        else:
-            k0 = int(np.argmax(d["running"])) if d["running"].any() else 0
-            window = (t[k0], t[k0] + 5.0)
     window = (max(window[0], float(t[0])), min(window[1], float(t[-1])))
     w = (t >= window[0]) & (t <= window[1])
     if w.sum() < 2:
-        raise UsageError(f"the window {window[0]:.3f}:{window[1]:.3f} s holds no status samples "
-                         f"(the log's status spans {t[0]:.3f} to {t[-1]:.3f} s)")
+        raise UsageError(f"the window {window[0]:.3f}:{window[1]:.3f} s holds no status samples")
     obstacle = None
     if world == "truth" and d["truth"]["obstacle_height_m"] > 0:
         obstacle = (d["truth"]["obstacle_x_m"], d["truth"]["obstacle_height_m"])
 
     data = {"log": a.log, "world": world, "legs": [LEGS[leg] for leg in legs],
-            "window_s": list(window), "obstacle": None if obstacle is None else
+            "window_s": list(window),
+            "odometry_origin_s": None if world == "truth" else
+            float(t[int(np.argmax(d["running"]))] if d["running"].any() else t[0]),
+            "obstacle": None if obstacle is None else
             {"x_m": obstacle[0], "height_m": obstacle[1]},
             "reflexes": {LEGS[leg]: intervals[leg] for leg in range(4)},
             "reflex_start_events": {LEGS[leg]: [ts for ts, lg in d["rfx_events"] if lg == leg]
@@ -235,7 +266,7 @@ def run(reg, a):
     for leg in legs:
         on = d["rfx"][:, leg]
         # the X-Z path: from a cycle before the leg's first reflex to two after its last
-        inside = [iv for iv in intervals[leg] if iv[1] >= window[0] and iv[0] <= window[1]]
+        inside = reflex_intervals(t[w], on[w])
         if inside:
             xz = (t >= max(window[0], inside[0][0] - 0.6)) & (t <= min(window[1], inside[-1][1] + 1.2))
         else:
@@ -324,7 +355,7 @@ def plot(data, out):
         ax.set_ylabel("world Z [m]")
         ax.grid(alpha=0.3)
         ax.legend(loc="upper left", fontsize=8)
-    frame = "simulator's world" if data["world"] == "truth" else "leg odometry, origin at the trot start"
+    frame = "simulator's world" if data["world"] == "truth" else "leg odometry from %.2f s" % data["odometry_origin_s"]
     fig.suptitle("Step-up with the elevator reflex (cf. Focchi et al., Fig. 4)\n%s; X-Z: %s"
                  % (data["log"].rsplit("/", 1)[-1], frame), fontsize=11)
     fig.tight_layout()

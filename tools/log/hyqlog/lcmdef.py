@@ -63,11 +63,15 @@ class TypeDef:
         self.package, self.name, self.fields = package, name, fields
         self.consts, self.comment, self.path = consts, comment, path
         self.size = sum(f.size for f in fields)  # encoded size without the 8-byte fingerprint
+        self.offsets = {}  # field -> byte offset in the encoded message (after the fingerprint)
+        off = 8
+        for f in fields:
+            self.offsets[f.name] = off
+            off += f.size
 
     @property
     def full_name(self):
         return f"{self.package}.{self.name}" if self.package else self.name
-
 
     def field(self, name):
         for f in self.fields:

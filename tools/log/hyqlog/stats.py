@@ -8,6 +8,7 @@ publisher restarted). Channels without seq: the intervals between messages' utim
 timestamp if the type has none); a channel is periodic if the 10th and 90th percentile
 intervals are within 25 % of the median, and then an interval over 1.5 periods is a gap and the
 periods it spans are an estimate of the messages lost."""
+import array
 import json
 import sys
 
@@ -65,7 +66,7 @@ class Channel:
         self.first_us = None
         self.last_us = None
         self.prev_us = None
-        self.intervals = []
+        self.intervals = array.array("q")  # us; 8 bytes each, an hour at 1 kHz is 29 MB
         self.longest_us = 0
         self.longest_at_us = None
         self.seq = None
@@ -126,7 +127,8 @@ def analyse(reg, path):
                       "longest_loss_msgs": s.max_burst,
                       "longest_loss_at_s": None if s.max_burst_at is None else s.max_burst_at / 1e6})
         else:
-            iv = sorted(c.intervals)
+            step = max(1, len(c.intervals) // 200000)  # percentiles from a sample of them
+            iv = sorted(c.intervals[::step])
             periodic = False
             if len(iv) >= 10:
                 med = _pct(iv, 0.5)
