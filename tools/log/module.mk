@@ -23,6 +23,17 @@ $(O)/bin/hyq-log: $(TOP)/tools/log/module.mk $(PY_STAMP)
 	  'PYTHONPATH="$(PY_DIR):$(TOP)/tools/log$${PYTHONPATH:+:$$PYTHONPATH}" exec "$$py" -m hyqlog "$$@"' \
 	  > $@.tmp && chmod +x $@.tmp && mv $@.tmp $@
 
+# The venv (tools/deps.sh makes it) finds the types without PYTHONPATH: build/venv/bin/python
+# -c 'from hyq import event_t'. Only once the venv exists (make after tools/deps.sh).
+VENV_SITE := $(firstword $(wildcard $(TOP)/build/venv/lib/python3*/site-packages))
+ifneq ($(VENV_SITE),)
+$(VENV_SITE)/hyq_types.pth: $(TOP)/tools/log/module.mk
+	$(Q)echo "$(PY_DIR)" > $@
+ifeq ($(ARCH),native)
+BIN_TARGETS += $(VENV_SITE)/hyq_types.pth
+endif
+endif
+
 # Test helper (not a user tool, so not in bin/): counts and drops messages of an LCM log with
 # liblcm's own eventlog API, a reader independent of hyq-log's.
 tools/log/lcmlog_tool.c_FLAGS := $(LCM_CFLAGS)
