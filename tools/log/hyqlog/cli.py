@@ -110,6 +110,8 @@ def main(argv=None):
     except UsageError as e:  # bad option values found after parsing
         print(f"hyq-log {a.cmd}: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return 130
     return 2
 
 
