@@ -53,7 +53,9 @@ want test && pkgs+=(clang clang-format libclang-rt-14-dev   # format check, libF
 # arm64 .debs unpacked (not installed: arm64 liblcm would replace the amd64 one) into the sysroot.
 arm64_debs=(liblcm1 liblcm-dev libglib2.0-0 libglib2.0-dev libpcre2-8-0 libpcre2-dev libcmocka0 libcmocka-dev
             libode8 libode-dev libccd2 libccd-dev)
-py_pkgs=("cantools>=39,<46")
+# build/venv (test profile): cantools decodes the HIL logs with the DBC; mcap writes hyq-log's
+# MCAP export; lcm (PyPI's wheel, its own liblcm) is hyq-log's live event tail.
+py_pkgs=("cantools>=39,<46" "mcap>=1.1,<2" "lcm==1.5.3")
 
 missing=()
 for p in "${pkgs[@]}"; do
@@ -61,7 +63,8 @@ for p in "${pkgs[@]}"; do
   [[ $st == "install ok installed" ]] || missing+=("$p")
 done
 need_sysroot=0; want cross && [[ ! -f $sysroot/.complete ]] && need_sysroot=1
-need_venv=0; want test && [[ ! -x $build/venv/bin/cantools ]] && need_venv=1
+need_venv=0
+want test && [[ $(cat "$build/venv/.pkgs" 2>/dev/null) != "${py_pkgs[*]}" ]] && need_venv=1
 # UML: decided by a boot probe below (needs the packages first); here only whether to look.
 need_uml=0; want hil && [[ ! -f $umldir/.choice ]] && need_uml=1
 [[ -f $umldir/.choice && -n ${HYQ_UML:-} && $(cat "$umldir/.choice") != "$HYQ_UML"* ]] && need_uml=1
@@ -217,10 +220,14 @@ if (( need_uml )); then
 fi
 
 if (( need_venv )); then
-  say "creating Python venv with ${py_pkgs[*]} in $build/venv"
+  say "Python venv with ${py_pkgs[*]} in $build/venv"
   mkdir -p "$build"
-  /usr/bin/python3 -m venv --system-site-packages "$build/venv"
+  [[ -x $build/venv/bin/pip ]] || /usr/bin/python3 -m venv --system-site-packages "$build/venv"
   "$build/venv/bin/pip" install -q --disable-pip-version-check "${py_pkgs[@]}"
+  # The lcm wheel brings its own lcm-gen, lcm-logger, ... (1.5): an activated venv would
+  # shadow Debian's 1.3.1 tools the project is built with.
+  rm -f "$build"/venv/bin/lcm-*
+  echo "${py_pkgs[*]}" >"$build/venv/.pkgs"
 fi
 stamp_all
 exit 0

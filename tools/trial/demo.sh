@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # make demo: the paper's experiment (trot 0.1 m/s, Hs 9 cm, 1.7 Hz, 11 cm platform, r_max 13 cm,
-# theta0 135 deg: the controller's defaults, docs/hyqctl.conf), with the LCM log, a CSV trace,
-# the JSON result and a Fig. 4-like PNG in $O/demo/.
+# theta0 135 deg: the controller's defaults, docs/hyqctl.conf), with the LCM log, the JSON
+# result and the paper's Fig. 4 drawn from the log (hyq-log fig4) in $O/demo/.
 set -eu
 O=${O:-build}
 BIN=${BIN:-$O/bin}
 OUT=$O/demo
 mkdir -p "$OUT"
 SEED=${SEED:-6}
-"$BIN/hyq-trial" --seed "$SEED" --log "$OUT/demo.lcmlog" --trace "$OUT/trace.csv" > "$OUT/run.txt"
+"$BIN/hyq-trial" --seed "$SEED" --log "$OUT/demo.lcmlog" > "$OUT/run.txt"
 tail -n 1 "$OUT/run.txt" > "$OUT/result.json"
 python3 - "$OUT/result.json" "$OUT/run.txt" <<'PY'
 import json, sys
@@ -24,7 +24,5 @@ print("  success %s, fell %s, max |pitch| %.1f deg, max |roll| %.1f deg, %.2f m 
     d["success"], d["fell"], d["max_abs_pitch_deg"], d["max_abs_roll_deg"], d["distance_m"]))
 print("  %.1f s simulated in %.1f s wall" % (d["sim_time_s"], d["wall_time_s"]))
 PY
-/usr/bin/python3 "$(dirname "$0")/fig4.py" "$OUT/trace.csv" "$OUT/fig4.png" \
-  "$(python3 -c "import json;print(json.load(open('$OUT/result.json'))['obstacle_x_m'])")" \
-  "$(python3 -c "import json;print(json.load(open('$OUT/result.json'))['obstacle_height_m'])")"
-echo "log: $OUT/demo.lcmlog (lcm-logplayer $OUT/demo.lcmlog), trace: $OUT/trace.csv"
+"$BIN/hyq-log" fig4 "$OUT/demo.lcmlog" --out "$OUT/fig4.png"
+echo "log: $OUT/demo.lcmlog (hyq-log events $OUT/demo.lcmlog; lcm-logplayer; make spy)"

@@ -4,7 +4,7 @@ TRIAL_SRC := tools/trial/hyq_trial.c tools/trial/grade.c
 $(foreach s,$(TRIAL_SRC),$(eval $(s)_FLAGS += $(LCM_CFLAGS)))
 $(eval $(call hyq_bin,hyq-trial,$(TRIAL_SRC),hyqsim hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS)))
 
-demo: $(O)/bin/hyq-trial
+demo: $(O)/bin/hyq-trial $(O)/bin/hyq-log
 	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/trial/demo.sh
 
 trials: $(O)/bin/hyq-trial
