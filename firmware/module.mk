@@ -2,5 +2,6 @@
 FW_SRC := $(sort $(wildcard firmware/*.c))
 $(eval $(call hyq_lib,hyqfw,$(FW_SRC)))
 
-firmware/app/hyqctl.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_bin,hyqctl,firmware/app/hyqctl.c,hyqhal hyqfw hyqmodel hyqlcm,$(LCM_LIBS)))
+
+# The controller program and its I/O around ctl (firmware/app/README.md).
+include $(TOP)/firmware/app/module.mk

@@ -16,7 +16,10 @@ $(LCM_STAMP): $(LCM_DEFS) $(TOP)/lcm_types/module.mk | $(DEPS_STAMP)
 	$(Q)lcm-gen -c --c-cpath $(GEN)/lcm --c-hpath $(GEN)/lcm $(LCM_DEFS)
 	$(Q)touch $@
 
-$(eval $(call hyq_lib,hyqlcm,$(LCM_CSRC)))
+# hyq_msg.c: the HAL's I/O types to and from their messages (lcm_types/hyq_msg.h), beside the
+# types, so that the sim rig and the controller side share it without depending on each other.
+lcm_types/hyq_msg.c_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_lib,hyqlcm,$(LCM_CSRC) lcm_types/hyq_msg.c))
 
 # The Java types jar, for lcm-spy and the decode check.
 $(LCM_JAR): $(LCM_DEFS) | $(DEPS_STAMP)

@@ -25,6 +25,7 @@
 #include "hyq_robot_state_t.h"
 #include "hyq_sim_truth_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_msg.h"
 #include "sim_rig/grade.h"
 #include "sim_rig/sim.h"
 
@@ -343,17 +344,7 @@ struct server {
 void on_cmd(const lcm_recv_buf_t *, const char *, const hyq_joint_cmd_t *m, void *user)
 {
     server *s = static_cast<server *>(user);
-    hyq_cmd_t &c = s->cmd;
-    c.seq = m->seq;
-    c.state_seq = m->state_seq;
-    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
-        c.mode[j] = static_cast<uint8_t>(m->mode[j]);
-        c.q_des_rad[j] = m->q_des_rad[j];
-        c.qd_des_rad_s[j] = m->qd_des_rad_s[j];
-        c.tau_ff_nm[j] = m->tau_ff_nm[j];
-        c.kp_nm_rad[j] = m->kp_nm_rad[j];
-        c.kd_nm_s_rad[j] = m->kd_nm_s_rad[j];
-    }
+    hyq_msg_to_cmd(m, &s->cmd);
     s->have_cmd = true;
     s->ever_cmd = true;
     s->cmd_wall_s = now_s();
@@ -399,18 +390,7 @@ void poll_once(server *s, double timeout_s)
 void publish_state(server *s)
 {
     hyq_robot_state_t m;
-    std::memset(&m, 0, sizeof m);
-    m.utime = s->state.t_us;
-    m.seq = s->state.seq;
-    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
-        m.q_rad[j] = s->state.q_rad[j];
-        m.qd_rad_s[j] = s->state.qd_rad_s[j];
-        m.tau_nm[j] = s->state.tau_nm[j];
-    }
-    std::memcpy(m.imu_quat_wxyz, s->state.imu_quat_wxyz, sizeof m.imu_quat_wxyz);
-    std::memcpy(m.imu_gyro_rad_s, s->state.imu_gyro_rad_s, sizeof m.imu_gyro_rad_s);
-    std::memcpy(m.imu_acc_m_s2, s->state.imu_acc_m_s2, sizeof m.imu_acc_m_s2);
-    m.joint_fault_mask = static_cast<int32_t>(s->state.fault_mask);
+    hyq_msg_from_state(&s->state, &m);
     hyq_robot_state_t_publish(s->lcm, HYQ_CH_STATE, &m);
 }
 

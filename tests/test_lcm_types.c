@@ -13,6 +13,7 @@
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_msg.h"
 
 static hyq_robot_state_t sample_state(void)
 {
@@ -104,12 +105,67 @@ static void test_memq_publish_subscribe(void **unused)
     lcm_destroy(lcm);
 }
 
+/* hyq_msg: every field of the I/O types survives the trip through its message. */
+static void test_msg_state_round_trip(void **unused)
+{
+    (void)unused;
+    hyq_robot_state_t m = sample_state();
+    m.imu_gyro_rad_s[2] = -0.5;
+    m.imu_quat_wxyz[3] = 0.25;
+    hyq_state_t s;
+    hyq_msg_to_state(&m, &s);
+    assert_int_equal(s.t_us, 1234567);
+    assert_int_equal(s.seq, 42);
+    assert_memory_equal(s.q_rad, m.q_rad, sizeof s.q_rad);
+    assert_memory_equal(s.qd_rad_s, m.qd_rad_s, sizeof s.qd_rad_s);
+    assert_memory_equal(s.tau_nm, m.tau_nm, sizeof s.tau_nm);
+    assert_true(s.imu_gyro_rad_s[2] == -0.5 && s.imu_quat_wxyz[3] == 0.25);
+    assert_true(s.imu_acc_m_s2[2] == 9.81);
+    assert_int_equal(s.fault_mask, 5);
+    hyq_robot_state_t back;
+    hyq_msg_from_state(&s, &back);
+    assert_memory_equal(&back, &m, sizeof m);
+}
+
+static void test_msg_cmd_round_trip(void **unused)
+{
+    (void)unused;
+    hyq_cmd_t c;
+    memset(&c, 0, sizeof c);
+    c.seq = 7;
+    c.state_seq = 6;
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        c.mode[j] = (uint8_t)(j % 3);
+        c.q_des_rad[j] = 0.1 * j;
+        c.qd_des_rad_s[j] = -0.2 * j;
+        c.tau_ff_nm[j] = 3.0 * j;
+        c.kp_nm_rad[j] = 100.0 + j;
+        c.kd_nm_s_rad[j] = 5.0 + j;
+    }
+    hyq_joint_cmd_t m;
+    hyq_msg_from_cmd(&c, 6000, &m);
+    assert_int_equal(m.utime, 6000);
+    assert_int_equal(m.seq, 7);
+    assert_int_equal(m.state_seq, 6);
+    assert_int_equal(m.mode[5], 2);
+    assert_true(m.kd_nm_s_rad[11] == 16.0);
+    hyq_cmd_t back;
+    hyq_msg_to_cmd(&m, &back);
+    assert_memory_equal(&back, &c, sizeof c);
+    /* A negative mode from the wire stays out of range for the receiver's check. */
+    m.mode[0] = -1;
+    hyq_msg_to_cmd(&m, &back);
+    assert_true(back.mode[0] > HYQ_MODE_PD);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_state_round_trip),
         cmocka_unit_test(test_truncated_and_foreign_refused),
         cmocka_unit_test(test_memq_publish_subscribe),
+        cmocka_unit_test(test_msg_state_round_trip),
+        cmocka_unit_test(test_msg_cmd_round_trip),
     };
     return cmocka_run_group_tests_name("lcm_types", tests, NULL, NULL);
 }

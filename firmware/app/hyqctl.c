@@ -21,6 +21,7 @@
 
 #include <lcm/lcm.h>
 
+#include "firmware/app/ctl_msg.h"
 #include "firmware/ctl.h"
 #include "hal/hal.h"
 #include "hal/sim/hal_sim.h"
@@ -30,6 +31,7 @@
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_msg.h"
 
 enum {
     EXIT_USAGE = 2,     /* bad option or config */
@@ -256,15 +258,8 @@ static int print_config(const ctl_config_t *cfg)
 static void publish_event(app_t *a, const ctl_event_t *e)
 {
     hyq_event_t *m = &a->event_msg;
-    m->utime = e->t_us;
-    m->kind = e->kind;
-    m->leg = e->leg;
-    m->joint = e->joint;
-    m->code = e->code;
-    memcpy(m->value, e->value, sizeof m->value);
-    memset(m->text, 0, sizeof m->text);
+    ctl_msg_from_event(e, m);
     size_t tl = strnlen(e->text, sizeof e->text);
-    memcpy(m->text, e->text, tl < sizeof m->text ? tl : sizeof m->text - 1);
     int len = hyq_event_t_encode(a->enc, 0, (int)sizeof a->enc, m);
     if (len < 0 || lcm_publish(a->lcm, HYQ_CH_EVENT, a->enc, (unsigned)len) != 0) {
         a->n.publish_errors++;
@@ -299,30 +294,7 @@ static void publish_status(app_t *a)
 {
     const ctl_status_t *s = &a->status;
     hyq_ctl_status_t *m = &a->status_msg;
-    m->utime = s->t_us;
-    m->ctl_state = s->ctl_state;
-    m->gait_running = s->gait_running;
-    m->reflex_enabled = s->reflex_enabled;
-    m->adapt_enabled = s->adapt_enabled;
-    m->speed_m_s = s->speed_m_s;
-    m->step_height_m = s->step_height_m;
-    m->step_length_m = s->step_length_m;
-    m->frequency_hz = s->frequency_hz;
-    memcpy(m->alpha_rad, s->alpha_rad, sizeof m->alpha_rad);
-    memcpy(m->swing, s->swing, sizeof m->swing);
-    memcpy(m->grf_trunk_n, s->grf_trunk_n, sizeof m->grf_trunk_n);
-    memcpy(m->grf_horiz_n, s->grf_horiz_n, sizeof m->grf_horiz_n);
-    memcpy(m->grf_valid, s->grf_valid, sizeof m->grf_valid);
-    memcpy(m->touchdown, s->touchdown, sizeof m->touchdown);
-    memcpy(m->impact, s->impact, sizeof m->impact);
-    memcpy(m->reflex_active, s->reflex_active, sizeof m->reflex_active);
-    memcpy(m->reflex_offset_m, s->reflex_offset_m, sizeof m->reflex_offset_m);
-    memcpy(m->foot_ref_m, s->foot_ref_m, sizeof m->foot_ref_m);
-    memcpy(m->foot_meas_m, s->foot_meas_m, sizeof m->foot_meas_m);
-    m->roll_rad = s->roll_rad;
-    m->pitch_rad = s->pitch_rad;
-    m->overruns = s->overruns;
-    m->step_time_us = s->step_time_us;
+    ctl_msg_from_status(s, m);
     int len = hyq_ctl_status_t_encode(a->enc, 0, (int)sizeof a->enc, m);
     if (len < 0 || lcm_publish(a->lcm, HYQ_CH_STATUS, a->enc, (unsigned)len) != 0) {
         a->n.publish_errors++;
@@ -333,31 +305,13 @@ static void publish_status(app_t *a)
 static void echo_state_cmd(app_t *a, const hyq_state_t *s, const hyq_cmd_t *c)
 {
     hyq_robot_state_t *sm = &a->state_msg;
-    sm->utime = s->t_us;
-    sm->seq = s->seq;
-    memcpy(sm->q_rad, s->q_rad, sizeof sm->q_rad);
-    memcpy(sm->qd_rad_s, s->qd_rad_s, sizeof sm->qd_rad_s);
-    memcpy(sm->tau_nm, s->tau_nm, sizeof sm->tau_nm);
-    memcpy(sm->imu_quat_wxyz, s->imu_quat_wxyz, sizeof sm->imu_quat_wxyz);
-    memcpy(sm->imu_gyro_rad_s, s->imu_gyro_rad_s, sizeof sm->imu_gyro_rad_s);
-    memcpy(sm->imu_acc_m_s2, s->imu_acc_m_s2, sizeof sm->imu_acc_m_s2);
-    sm->joint_fault_mask = (int32_t)s->fault_mask;
+    hyq_msg_from_state(s, sm);
     int len = hyq_robot_state_t_encode(a->enc, 0, (int)sizeof a->enc, sm);
     if (len < 0 || lcm_publish(a->lcm, HYQ_CH_STATE, a->enc, (unsigned)len) != 0) {
         a->n.publish_errors++;
     }
     hyq_joint_cmd_t *cm = &a->cmd_msg;
-    cm->utime = s->t_us;
-    cm->seq = c->seq;
-    cm->state_seq = c->state_seq;
-    for (int i = 0; i < HYQ_N_JOINTS; i++) {
-        cm->mode[i] = (int8_t)c->mode[i];
-    }
-    memcpy(cm->q_des_rad, c->q_des_rad, sizeof cm->q_des_rad);
-    memcpy(cm->qd_des_rad_s, c->qd_des_rad_s, sizeof cm->qd_des_rad_s);
-    memcpy(cm->tau_ff_nm, c->tau_ff_nm, sizeof cm->tau_ff_nm);
-    memcpy(cm->kp_nm_rad, c->kp_nm_rad, sizeof cm->kp_nm_rad);
-    memcpy(cm->kd_nm_s_rad, c->kd_nm_s_rad, sizeof cm->kd_nm_s_rad);
+    hyq_msg_from_cmd(c, s->t_us, cm);
     len = hyq_joint_cmd_t_encode(a->enc, 0, (int)sizeof a->enc, cm);
     if (len < 0 || lcm_publish(a->lcm, HYQ_CH_CMD, a->enc, (unsigned)len) != 0) {
         a->n.publish_errors++;
@@ -377,15 +331,7 @@ static void on_gait_cmd(const lcm_recv_buf_t *rbuf, const char *channel, void *u
         return;
     }
     ctl_gait_cmd_t c;
-    memset(&c, 0, sizeof c);
-    c.action = m.action;
-    c.set_mask = (uint32_t)m.set_mask;
-    c.speed_m_s = m.speed_m_s;
-    c.step_height_m = m.step_height_m;
-    c.step_length_m = m.step_length_m;
-    c.frequency_hz = m.frequency_hz;
-    c.reflex_enable = m.reflex_enable;
-    c.adapt_enable = m.adapt_enable;
+    ctl_msg_to_gait_cmd(&m, &c);
     char err[CTL_EVENT_TEXT];
     /* ctl validates and queues the GAIT_CHANGED or CMD_REFUSED event for the next tick. */
     if (ctl_gait_command(&a->ctl, &c, err, sizeof err) == 0) {

@@ -11,6 +11,7 @@
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_msg.h"
 
 /* Messages handled per hal_wait call before it looks at the clock again: a sender faster than
  * us must not keep hal_wait past its timeout. */
@@ -86,16 +87,7 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     if (c->fresh) {
         c->n.states_skipped++;
     }
-    hyq_state_t *s = &c->latest;
-    s->t_us = m.utime;
-    s->seq = m.seq;
-    memcpy(s->q_rad, m.q_rad, sizeof s->q_rad);
-    memcpy(s->qd_rad_s, m.qd_rad_s, sizeof s->qd_rad_s);
-    memcpy(s->tau_nm, m.tau_nm, sizeof s->tau_nm);
-    memcpy(s->imu_quat_wxyz, m.imu_quat_wxyz, sizeof s->imu_quat_wxyz);
-    memcpy(s->imu_gyro_rad_s, m.imu_gyro_rad_s, sizeof s->imu_gyro_rad_s);
-    memcpy(s->imu_acc_m_s2, m.imu_acc_m_s2, sizeof s->imu_acc_m_s2);
-    s->fault_mask = (uint32_t)m.joint_fault_mask;
+    hyq_msg_to_state(&m, &c->latest);
     c->have_state = 1;
     c->fresh = 1;
     c->n.states_accepted++;
@@ -217,19 +209,9 @@ static int cmd_ok(const hyq_cmd_t *cmd)
 static int publish_cmd(sim_ctx_t *c, const hyq_cmd_t *cmd)
 {
     hyq_joint_cmd_t m;
-    memset(&m, 0, sizeof m);
     /* The pairing is the backend's: the lockstep simulator steps on the state we last read. */
-    m.utime = c->read_t_us;
-    m.seq = cmd->seq;
+    hyq_msg_from_cmd(cmd, c->read_t_us, &m);
     m.state_seq = c->read_seq;
-    for (int i = 0; i < HYQ_N_JOINTS; i++) {
-        m.mode[i] = (int8_t)cmd->mode[i];
-    }
-    memcpy(m.q_des_rad, cmd->q_des_rad, sizeof m.q_des_rad);
-    memcpy(m.qd_des_rad_s, cmd->qd_des_rad_s, sizeof m.qd_des_rad_s);
-    memcpy(m.tau_ff_nm, cmd->tau_ff_nm, sizeof m.tau_ff_nm);
-    memcpy(m.kp_nm_rad, cmd->kp_nm_rad, sizeof m.kp_nm_rad);
-    memcpy(m.kd_nm_s_rad, cmd->kd_nm_s_rad, sizeof m.kd_nm_s_rad);
     int len = hyq_joint_cmd_t_encode(c->cmd_buf, 0, (int)sizeof c->cmd_buf, &m);
     if (len < 0 || lcm_publish(c->lcm, HYQ_CH_CMD, c->cmd_buf, (unsigned)len) != 0) {
         c->n.publish_errors++;

@@ -20,6 +20,7 @@
 #include <lcm/eventlog.h>
 #include <lcm/lcm.h>
 
+#include "firmware/app/ctl_msg.h"
 #include "firmware/ctl.h"
 #include "hal/sim/hal_sim.h"
 #include "hyq_ctl_status_t.h"
@@ -28,6 +29,7 @@
 #include "hyq_robot_state_t.h"
 #include "hyq_sim_truth_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_msg.h"
 #include "sim_rig/grade.h"
 #include "sim_rig/sim.h"
 #include "tools/trial/grade.h"
@@ -273,17 +275,7 @@ static void on_cmd(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
         r->bad_cmds++;
         return;
     }
-    hyq_cmd_t *c = &r->cmd;
-    c->seq = m.seq;
-    c->state_seq = m.state_seq;
-    for (int j = 0; j < HYQ_N_JOINTS; j++) {
-        c->mode[j] = (uint8_t)m.mode[j];
-        c->q_des_rad[j] = m.q_des_rad[j];
-        c->qd_des_rad_s[j] = m.qd_des_rad_s[j];
-        c->tau_ff_nm[j] = m.tau_ff_nm[j];
-        c->kp_nm_rad[j] = m.kp_nm_rad[j];
-        c->kd_nm_s_rad[j] = m.kd_nm_s_rad[j];
-    }
+    hyq_msg_to_cmd(&m, &r->cmd);
     r->have_cmd = 1;
 }
 
@@ -306,51 +298,14 @@ static void on_any(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 static void publish_state(lcm_t *lcm, const hyq_state_t *s)
 {
     hyq_robot_state_t m;
-    memset(&m, 0, sizeof m);
-    m.utime = s->t_us;
-    m.seq = s->seq;
-    memcpy(m.q_rad, s->q_rad, sizeof m.q_rad);
-    memcpy(m.qd_rad_s, s->qd_rad_s, sizeof m.qd_rad_s);
-    memcpy(m.tau_nm, s->tau_nm, sizeof m.tau_nm);
-    memcpy(m.imu_quat_wxyz, s->imu_quat_wxyz, sizeof m.imu_quat_wxyz);
-    memcpy(m.imu_gyro_rad_s, s->imu_gyro_rad_s, sizeof m.imu_gyro_rad_s);
-    memcpy(m.imu_acc_m_s2, s->imu_acc_m_s2, sizeof m.imu_acc_m_s2);
-    m.joint_fault_mask = (int32_t)s->fault_mask;
+    hyq_msg_from_state(s, &m);
     hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
 }
 
 static void publish_status(lcm_t *lcm, const ctl_status_t *s)
 {
     hyq_ctl_status_t m;
-    memset(&m, 0, sizeof m);
-    m.utime = s->t_us;
-    m.ctl_state = s->ctl_state;
-    m.gait_running = s->gait_running;
-    m.reflex_enabled = s->reflex_enabled;
-    m.adapt_enabled = s->adapt_enabled;
-    m.speed_m_s = s->speed_m_s;
-    m.step_height_m = s->step_height_m;
-    m.step_length_m = s->step_length_m;
-    m.frequency_hz = s->frequency_hz;
-    for (int l = 0; l < HYQ_N_LEGS; l++) {
-        m.alpha_rad[l] = s->alpha_rad[l];
-        m.swing[l] = s->swing[l];
-        m.grf_valid[l] = s->grf_valid[l];
-        m.touchdown[l] = s->touchdown[l];
-        m.impact[l] = s->impact[l];
-        m.reflex_active[l] = s->reflex_active[l];
-    }
-    for (int i = 0; i < 3 * HYQ_N_LEGS; i++) {
-        m.grf_trunk_n[i] = s->grf_trunk_n[i];
-        m.grf_horiz_n[i] = s->grf_horiz_n[i];
-        m.reflex_offset_m[i] = s->reflex_offset_m[i];
-        m.foot_ref_m[i] = s->foot_ref_m[i];
-        m.foot_meas_m[i] = s->foot_meas_m[i];
-    }
-    m.roll_rad = s->roll_rad;
-    m.pitch_rad = s->pitch_rad;
-    m.overruns = s->overruns;
-    m.step_time_us = s->step_time_us;
+    ctl_msg_from_status(s, &m);
     hyq_ctl_status_t_publish(lcm, HYQ_CH_STATUS, &m);
 }
 
@@ -359,14 +314,7 @@ static void publish_events(lcm_t *lcm, const ctl_events_t *ev)
     for (int i = 0; i < ev->n; i++) {
         const ctl_event_t *e = &ev->ev[i];
         hyq_event_t m;
-        memset(&m, 0, sizeof m);
-        m.utime = e->t_us;
-        m.kind = e->kind;
-        m.leg = e->leg;
-        m.joint = e->joint;
-        m.code = e->code;
-        memcpy(m.value, e->value, sizeof m.value);
-        memcpy(m.text, e->text, sizeof m.text < sizeof e->text ? sizeof m.text : sizeof e->text);
+        ctl_msg_from_event(e, &m);
         hyq_event_t_publish(lcm, HYQ_CH_EVENT, &m);
     }
 }

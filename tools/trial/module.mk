@@ -2,7 +2,7 @@
 # the demo (the paper's experiment with a Fig. 4 plot) and the trials protocol.
 TRIAL_SRC := tools/trial/hyq_trial.c tools/trial/grade.c
 $(foreach s,$(TRIAL_SRC),$(eval $(s)_FLAGS += $(LCM_CFLAGS)))
-$(eval $(call hyq_bin,hyq-trial,$(TRIAL_SRC),hyqsim hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS)))
+$(eval $(call hyq_bin,hyq-trial,$(TRIAL_SRC),hyqsim hyqapp hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS)))
 
 demo: $(O)/bin/hyq-trial
 	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/trial/demo.sh
