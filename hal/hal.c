@@ -9,32 +9,60 @@ extern const hal_ops_t hal_socketcan_ops; /* hal/socketcan/ */
 
 static const hal_ops_t *const backends[] = {&hal_sim_ops, &hal_socketcan_ops};
 
-int hal_open(hal_t *h, const char *url)
+/* The backend of url's scheme, and the rest after "://"; NULL with *rc set if none. */
+static const hal_ops_t *find_backend(const char *url, const char **rest, int *rc)
+{
+    const char *sep = url != NULL ? strstr(url, "://") : NULL;
+    if (sep == NULL || sep == url) {
+        *rc = -EINVAL;
+        return NULL;
+    }
+    size_t n = (size_t)(sep - url);
+    for (size_t i = 0; i < sizeof backends / sizeof backends[0]; i++) {
+        const hal_ops_t *ops = backends[i];
+        if (strlen(ops->scheme) == n && strncmp(ops->scheme, url, n) == 0) {
+            *rest = sep + 3;
+            return ops;
+        }
+    }
+    *rc = -ENOENT;
+    return NULL;
+}
+
+int hal_open_env(hal_t *h, const char *url, hal_env_t *env)
 {
     if (h == NULL || url == NULL) {
         return -EINVAL;
     }
     h->ops = NULL;
     h->ctx = NULL;
-    const char *sep = strstr(url, "://");
-    if (sep == NULL || sep == url) {
-        return -EINVAL;
+    if (env != NULL) {
+        env->lcm_shared = 0;
+        env->lcm_io = 0;
     }
-    size_t n = (size_t)(sep - url);
-    for (size_t i = 0; i < sizeof backends / sizeof backends[0]; i++) {
-        const hal_ops_t *ops = backends[i];
-        if (strlen(ops->scheme) == n && strncmp(ops->scheme, url, n) == 0) {
-            void *ctx = NULL;
-            int rc = ops->open(&ctx, sep + 3);
-            if (rc < 0) {
-                return rc;
-            }
-            h->ops = ops;
-            h->ctx = ctx;
-            return rc;
+    const char *rest = NULL;
+    int rc = 0;
+    const hal_ops_t *ops = find_backend(url, &rest, &rc);
+    if (ops == NULL) {
+        return rc;
+    }
+    void *ctx = NULL;
+    rc = ops->open(&ctx, rest, env);
+    if (rc < 0) {
+        if (env != NULL) {
+            env->lcm_shared = 0;
+            env->lcm_io = 0;
         }
+        return rc;
     }
-    return -ENOENT;
+    h->ops = ops;
+    h->ctx = ctx;
+    return rc;
+}
+
+int hal_open(hal_t *h, const char *url)
+{
+    return hal_open_env(h, url, NULL);
 }
 
 int hal_wait(hal_t *h, int64_t timeout_us)
@@ -69,4 +97,62 @@ void hal_close(hal_t *h)
     }
     h->ops = NULL;
     h->ctx = NULL;
+}
+
+int hal_events(hal_t *h, hal_event_t *out, int max)
+{
+    if (h->ops == NULL || h->ops->events == NULL) {
+        return -ENOSYS;
+    }
+    if (out == NULL || max < 0) {
+        return -EINVAL;
+    }
+    return max == 0 ? 0 : h->ops->events(h->ctx, out, max);
+}
+
+int hal_stats(const hal_t *h, hal_stats_t *out)
+{
+    if (h->ops == NULL || h->ops->stats == NULL) {
+        return -ENOSYS;
+    }
+    if (out == NULL) {
+        return -EINVAL;
+    }
+    memset(out, 0, sizeof *out);
+    out->backend = h->ops->scheme;
+    return h->ops->stats(h->ctx, out);
+}
+
+int hal_stats_find(const hal_stats_t *st, const char *name, int64_t *value)
+{
+    for (int i = 0; i < st->n && i < HAL_STATS_MAX; i++) {
+        if (st->c[i].name != NULL && strcmp(st->c[i].name, name) == 0) {
+            *value = st->c[i].value;
+            return 0;
+        }
+    }
+    return -ENOENT;
+}
+
+void hal_stats_add(hal_stats_t *st, const char *name, int64_t value)
+{
+    if (st->n >= 0 && st->n < HAL_STATS_MAX) {
+        st->c[st->n].name = name;
+        st->c[st->n].value = value;
+        st->n++;
+    }
+}
+
+int hal_lcm_url(const char *url, char *out, size_t n)
+{
+    const char *rest = NULL;
+    int rc = 0;
+    const hal_ops_t *ops = find_backend(url, &rest, &rc);
+    if (ops == NULL) {
+        return rc;
+    }
+    if (out == NULL || n == 0) {
+        return -EINVAL;
+    }
+    return ops->lcm_url != NULL ? ops->lcm_url(rest, out, n) : -ENOSYS;
 }

@@ -24,7 +24,6 @@
 #include "firmware/app/ctl_msg.h"
 #include "firmware/ctl.h"
 #include "hal/hal.h"
-#include "hal/sim/hal_sim.h"
 #include "hyq_ctl_status_t.h"
 #include "hyq_event_t.h"
 #include "hyq_gait_cmd_t.h"
@@ -80,7 +79,7 @@ typedef struct {
     opts_t opt;
     hal_t hal;
     lcm_t *lcm;
-    int own_lcm; /* 1: created here (not the sim backend's) */
+    int own_lcm; /* 1: the loop drains the LCM (the HAL's hal_wait does not) */
     int echo;    /* 1: publish HYQ_STATE / HYQ_CMD for lcm-spy (HAL is not the sim on this LCM) */
     lcm_subscription_t *gait_sub;
     ctl_t ctl;
@@ -392,18 +391,21 @@ static void tick(app_t *a, const hyq_state_t *s, double dt_s, int64_t t_state_mo
     }
 }
 
-/* Malformed states are dropped by the backend; say so at most once a second of state time. */
+/* The backend's own events (lost node, bus-off, dropped input): on HYQ_EVENT like ctl's. */
 static void report_backend(app_t *a)
 {
-    hal_sim_counters_t c;
-    if (hal_sim_get_counters(&a->hal, &c) != 0) {
-        return;
-    }
-    int64_t bad = c.malformed + c.stale;
-    if (bad != a->last_malformed && a->n.ticks % 1000 == 0) {
-        app_event(a, CTL_EV_FAULT, 0, "hal sim: %lld malformed, %lld stale states dropped",
-                  (long long)c.malformed, (long long)c.stale);
-        a->last_malformed = bad;
+    hal_event_t ev[8];
+    int n = hal_events(&a->hal, ev, 8);
+    for (int i = 0; i < n; i++) {
+        ctl_event_t e;
+        memset(&e, 0, sizeof e);
+        e.t_us = ev[i].t_us;
+        e.kind = ev[i].kind;
+        e.leg = ev[i].leg;
+        e.joint = ev[i].joint;
+        e.code = ev[i].code;
+        memcpy(e.text, ev[i].text, sizeof e.text);
+        publish_event(a, &e);
     }
 }
 
@@ -499,24 +501,14 @@ static void print_counters(const app_t *a)
             (long long)n->gait_malformed, (long long)n->hal_read_errors,
             (long long)n->hal_wait_errors, (long long)n->hal_write_errors,
             (long long)n->publish_errors, (long long)n->lcm_errors, (long long)n->events_dropped);
-    hal_sim_counters_t c;
-    if (hal_sim_get_counters(&a->hal, &c) == 0) {
-        fprintf(stderr,
-                "hyqctl: hal sim: %lld states accepted, %lld read, %lld skipped, %lld malformed, "
-                "%lld stale; %lld commands sent, %lld refused, %lld publish errors\n",
-                (long long)c.states_accepted, (long long)c.states_read, (long long)c.states_skipped,
-                (long long)c.malformed, (long long)c.stale, (long long)c.cmds_sent,
-                (long long)c.cmds_refused, (long long)c.publish_errors);
+    hal_stats_t st;
+    if (hal_stats(&a->hal, &st) == 0) {
+        fprintf(stderr, "hyqctl: hal %s:", st.backend);
+        for (int i = 0; i < st.n; i++) {
+            fprintf(stderr, "%s %s %lld", i ? "," : "", st.c[i].name, (long long)st.c[i].value);
+        }
+        fputc('\n', stderr);
     }
-}
-
-/* "sim://" and "sim://URL": the LCM URL the sim backend opens; NULL for other backends. */
-static const char *sim_lcm_url(const char *hal_url)
-{
-    if (strncmp(hal_url, "sim://", 6) != 0) {
-        return NULL;
-    }
-    return hal_url[6] == '\0' ? HYQ_LCM_DEFAULT_URL : hal_url + 6;
 }
 
 static int install_signals(void)
@@ -572,31 +564,37 @@ int main(int argc, char **argv)
      * the loop waits on must not run below it), and their memory gets locked too. */
     char why[128];
     const char *mode = try_realtime(a->opt.no_rt, why, sizeof why);
-    int rc = hal_open(&a->hal, a->opt.hal_url);
+    /* One LCM for everything: --lcm, else the one the HAL URL names (sim://URL: hyq-sim's, so
+     * that simulator, controller and lcm-spy share it), else the default. A backend on the same
+     * URL runs on it too; if its state and command traffic is there, no echo. */
+    char url_buf[256];
+    const char *url = a->opt.lcm_url;
+    if (url == NULL) {
+        int urc = hal_lcm_url(a->opt.hal_url, url_buf, sizeof url_buf);
+        if (urc == -EINVAL || urc == -ENAMETOOLONG) {
+            fprintf(stderr, "hyqctl: --hal '%s': malformed URL\n", a->opt.hal_url);
+            free(a);
+            return EXIT_USAGE;
+        }
+        url = urc == 0 ? url_buf : HYQ_LCM_DEFAULT_URL;
+    }
+    a->lcm = lcm_create(url);
+    if (a->lcm == NULL) {
+        fprintf(stderr, "hyqctl: lcm_create(%s) failed (no multicast route?)\n", url);
+        free(a);
+        return 1;
+    }
+    hal_env_t env = {.lcm = a->lcm, .lcm_url = url};
+    int rc = hal_open_env(&a->hal, a->opt.hal_url, &env);
     if (rc < 0) {
         fprintf(stderr, "hyqctl: hal_open(%s): %s%s\n", a->opt.hal_url, strerror(-rc),
                 rc == -ENOENT ? " (unknown scheme: sim:// or socketcan://)" : "");
+        lcm_destroy(a->lcm);
         free(a);
         return rc == -EINVAL || rc == -ENOENT ? EXIT_USAGE : 1;
     }
-    /* One LCM with the sim backend when it runs on the status URL: its HYQ_STATE/HYQ_CMD are
-     * already there, so no echo. Any other HAL (the robot): own LCM, echo for lcm-spy. */
-    const char *sim_url = sim_lcm_url(a->opt.hal_url);
-    lcm_t *sim_lcm = hal_sim_get_lcm(&a->hal);
-    if (sim_lcm != NULL && (a->opt.lcm_url == NULL || strcmp(a->opt.lcm_url, sim_url) == 0)) {
-        a->lcm = sim_lcm;
-    } else {
-        const char *url = a->opt.lcm_url ? a->opt.lcm_url : HYQ_LCM_DEFAULT_URL;
-        a->lcm = lcm_create(url);
-        if (a->lcm == NULL) {
-            fprintf(stderr, "hyqctl: lcm_create(%s) failed (no multicast route?)\n", url);
-            hal_close(&a->hal);
-            free(a);
-            return 1;
-        }
-        a->own_lcm = 1;
-        a->echo = 1;
-    }
+    a->own_lcm = !env.lcm_io; /* drain it ourselves: hal_wait does not */
+    a->echo = !env.lcm_io;
     a->gait_sub = lcm_subscribe(a->lcm, HYQ_CH_GAIT_CMD, on_gait_cmd, a);
     if (a->gait_sub == NULL) {
         fprintf(stderr, "hyqctl: lcm_subscribe(%s) failed\n", HYQ_CH_GAIT_CMD);
@@ -611,8 +609,7 @@ int main(int argc, char **argv)
     }
 
     fprintf(stderr, "hyqctl: %s (%s); hal %s, %s%s; %s\n", mode, why, a->opt.hal_url,
-            a->own_lcm ? "LCM " : "LCM shared with the sim backend",
-            a->own_lcm ? (a->opt.lcm_url ? a->opt.lcm_url : HYQ_LCM_DEFAULT_URL) : "",
+            env.lcm_io ? "LCM shared with the HAL's traffic, " : "LCM ", url,
             a->opt.autostart ? "autostart" : "idle until hyq-gait start");
 
     run(a);
@@ -638,10 +635,8 @@ out:
     if (a->gait_sub != NULL && lcm_unsubscribe(a->lcm, a->gait_sub) != 0) {
         fprintf(stderr, "hyqctl: lcm_unsubscribe(%s) failed\n", HYQ_CH_GAIT_CMD);
     }
-    if (a->own_lcm) {
-        lcm_destroy(a->lcm);
-    }
-    hal_close(&a->hal); /* safe state once more, then the backend's resources */
+    hal_close(&a->hal);  /* safe state once more, then the backend's resources */
+    lcm_destroy(a->lcm); /* after the HAL: a backend may run on it */
     free(a);
     return status;
 }

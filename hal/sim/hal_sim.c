@@ -17,6 +17,23 @@
  * us must not keep hal_wait past its timeout. */
 enum { SIM_DRAIN_MAX = 64 };
 
+/* Dropped input is reported as an event at most once per this much state time. */
+#define SIM_REPORT_EVERY_US 1000000
+
+/* Non-fatal events since open; never reset (hal_stats names them). */
+typedef struct {
+    int64_t states_accepted;  /* states taken in (the latest one wins until read) */
+    int64_t states_read;      /* states handed out by hal_read */
+    int64_t states_skipped;   /* accepted but replaced by a newer one before hal_read */
+    int64_t malformed;        /* dropped: bad size or fingerprint, NaN/Inf, not a unit quaternion */
+    int64_t stale;            /* dropped: seq not greater than the last accepted one */
+    int64_t cmds_sent;        /* HYQ_CMD published (commands and safe commands) */
+    int64_t cmds_refused;     /* hal_write refused: NaN/Inf field or unknown mode (nothing sent) */
+    int64_t cmd_seq_mismatch; /* hal_write with a state_seq other than the state last read */
+    int64_t publish_errors;   /* lcm_publish failed */
+    int64_t lcm_errors;       /* lcm_handle_timeout failed */
+} sim_counters_t;
+
 typedef struct {
     lcm_t *lcm;
     int own_lcm; /* 1: created by open, destroyed by close */
@@ -28,7 +45,9 @@ typedef struct {
     int64_t read_t_us;     /* its time */
     int64_t next_cmd_seq;  /* for safe commands: one past the last seq sent */
     uint8_t cmd_buf[1024]; /* encoded HYQ_CMD (524 B): no allocation per period */
-    hal_sim_counters_t n;
+    int64_t bad_reported;  /* malformed + stale already said in an event */
+    int64_t bad_report_t_us;
+    sim_counters_t n;
 } sim_ctx_t;
 
 static int64_t mono_us(void)
@@ -99,6 +118,7 @@ static int sim_attach(sim_ctx_t *c, lcm_t *lcm, int own)
     c->lcm = lcm;
     c->own_lcm = own;
     c->read_seq = -1;
+    c->bad_report_t_us = INT64_MIN;
     c->sub = lcm_subscribe(lcm, HYQ_CH_STATE, on_state, c);
     if (c->sub == NULL) {
         fprintf(stderr, "hal_sim: lcm_subscribe(%s) failed\n", HYQ_CH_STATE);
@@ -107,13 +127,20 @@ static int sim_attach(sim_ctx_t *c, lcm_t *lcm, int own)
     return 0;
 }
 
-static int sim_open(void **ctx, const char *rest)
+/* "" -> the default URL; NULL if rest is not an LCM URL. */
+static const char *lcm_url_of(const char *rest)
+{
+    const char *url = rest[0] == '\0' ? HYQ_LCM_DEFAULT_URL : rest;
+    return strstr(url, "://") != NULL ? url : NULL;
+}
+
+static int sim_open(void **ctx, const char *rest, hal_env_t *env)
 {
     if (ctx == NULL || rest == NULL) {
         return -EINVAL;
     }
-    const char *url = rest[0] == '\0' ? HYQ_LCM_DEFAULT_URL : rest;
-    if (strstr(url, "://") == NULL) {
+    const char *url = lcm_url_of(rest);
+    if (url == NULL) {
         fprintf(stderr, "hal_sim: '%s' is not an LCM URL (udpm://..., memq://)\n", rest);
         return -EINVAL;
     }
@@ -122,19 +149,41 @@ static int sim_open(void **ctx, const char *rest)
         fprintf(stderr, "hal_sim: malloc: out of memory\n");
         return -ENOMEM;
     }
-    lcm_t *lcm = lcm_create(url);
+    /* The caller's LCM when it is on our URL (borrowed: close leaves it open). */
+    int borrow =
+        env != NULL && env->lcm != NULL && env->lcm_url != NULL && strcmp(env->lcm_url, url) == 0;
+    lcm_t *lcm = borrow ? env->lcm : lcm_create(url);
     if (lcm == NULL) {
         fprintf(stderr, "hal_sim: lcm_create(%s) failed (no multicast route?)\n", url);
         free(c);
         return -EIO;
     }
-    int rc = sim_attach(c, lcm, 1);
+    int rc = sim_attach(c, lcm, !borrow);
     if (rc < 0) {
-        lcm_destroy(lcm);
+        if (!borrow) {
+            lcm_destroy(lcm);
+        }
         free(c);
         return rc;
     }
+    if (borrow) {
+        env->lcm_shared = 1;
+        env->lcm_io = 1;
+    }
     *ctx = c;
+    return 0;
+}
+
+static int sim_lcm_url(const char *rest, char *out, size_t n)
+{
+    const char *url = lcm_url_of(rest);
+    if (url == NULL) {
+        return -EINVAL;
+    }
+    if (strlen(url) >= n) {
+        return -ENAMETOOLONG;
+    }
+    memcpy(out, url, strlen(url) + 1);
     return 0;
 }
 
@@ -263,6 +312,45 @@ static void sim_close(void *ctx)
     free(c);
 }
 
+static int sim_stats(void *ctx, hal_stats_t *out)
+{
+    const sim_counters_t *n = &((const sim_ctx_t *)ctx)->n;
+    hal_stats_add(out, "states_accepted", n->states_accepted);
+    hal_stats_add(out, "states_read", n->states_read);
+    hal_stats_add(out, "states_skipped", n->states_skipped);
+    hal_stats_add(out, "malformed", n->malformed);
+    hal_stats_add(out, "stale", n->stale);
+    hal_stats_add(out, "cmds_sent", n->cmds_sent);
+    hal_stats_add(out, "cmds_refused", n->cmds_refused);
+    hal_stats_add(out, "cmd_seq_mismatch", n->cmd_seq_mismatch);
+    hal_stats_add(out, "publish_errors", n->publish_errors);
+    hal_stats_add(out, "lcm_errors", n->lcm_errors);
+    return 0;
+}
+
+/* One event when states were dropped since the last one, at most once a second of state time:
+ * junk on HYQ_STATE is worth knowing of, not worth a flood of events. */
+static int sim_events(void *ctx, hal_event_t *out, int max)
+{
+    sim_ctx_t *c = ctx;
+    int64_t bad = c->n.malformed + c->n.stale;
+    if (max < 1 || bad == c->bad_reported ||
+        (c->bad_report_t_us != INT64_MIN &&
+         c->read_t_us - c->bad_report_t_us < SIM_REPORT_EVERY_US)) {
+        return 0;
+    }
+    memset(out, 0, sizeof *out);
+    out->t_us = c->read_t_us;
+    out->kind = HAL_EV_FAULT;
+    out->leg = -1;
+    out->joint = -1;
+    snprintf(out->text, sizeof out->text, "hal sim: %lld malformed, %lld stale states dropped",
+             (long long)c->n.malformed, (long long)c->n.stale);
+    c->bad_reported = bad;
+    c->bad_report_t_us = c->read_t_us;
+    return 1;
+}
+
 const hal_ops_t hal_sim_ops = {
     .scheme = "sim",
     .open = sim_open,
@@ -271,43 +359,7 @@ const hal_ops_t hal_sim_ops = {
     .write = sim_write,
     .safe = sim_safe,
     .close = sim_close,
+    .stats = sim_stats,
+    .events = sim_events,
+    .lcm_url = sim_lcm_url,
 };
-
-int hal_sim_open_lcm(hal_t *h, lcm_t *lcm)
-{
-    if (h == NULL || lcm == NULL) {
-        return -EINVAL;
-    }
-    h->ops = NULL;
-    h->ctx = NULL;
-    sim_ctx_t *c = malloc(sizeof *c);
-    if (c == NULL) {
-        fprintf(stderr, "hal_sim: malloc: out of memory\n");
-        return -ENOMEM;
-    }
-    int rc = sim_attach(c, lcm, 0);
-    if (rc < 0) {
-        free(c);
-        return rc;
-    }
-    h->ops = &hal_sim_ops;
-    h->ctx = c;
-    return 0;
-}
-
-lcm_t *hal_sim_get_lcm(const hal_t *h)
-{
-    if (h == NULL || h->ops != &hal_sim_ops || h->ctx == NULL) {
-        return NULL;
-    }
-    return ((const sim_ctx_t *)h->ctx)->lcm;
-}
-
-int hal_sim_get_counters(const hal_t *h, hal_sim_counters_t *out)
-{
-    if (h == NULL || out == NULL || h->ops != &hal_sim_ops || h->ctx == NULL) {
-        return -EINVAL;
-    }
-    *out = ((const sim_ctx_t *)h->ctx)->n;
-    return 0;
-}

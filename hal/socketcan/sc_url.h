@@ -12,7 +12,7 @@
  *                    fields read identity / +9.81 z (the joint buses carry no IMU)
  *   wait_us=0        lower bound on hal_wait's timeout: a lockstep emulator under User-mode
  *                    Linux answers in 1-3 ms, later than a 1 kHz controller's own timeout
- *   lcm=URL          where events and bus statistics go; must be last (takes the rest of the
+ *   lcm=URL          where the bus statistics go; must be last (takes the rest of the
  *                    string, so that the LCM URL may hold '?' and '&'); "none": nowhere.
  *                    Default HYQ_LCM_DEFAULT_URL. */
 #ifndef SC_URL_H

@@ -14,9 +14,10 @@
 #include "hal/socketcan/sc_url.h"
 #include "hyq_bus_stats_t.h"
 #include "lcm_types/hyq_channels.h"
-#include "hyq_event_t.h"
 
-enum { SC_STATS_EVERY_CYCLES = 100 };
+/* SC_EVENTS_MAX: events kept for hal_events; a burst (every node lost at once: 12 faults, one
+ * safe state) fits. */
+enum { SC_STATS_EVERY_CYCLES = 100, SC_EVENTS_MAX = 32 };
 
 /* The IMU board's frames: all three make a sample. */
 enum { IMU_QUAT = 1, IMU_GYRO = 2, IMU_ACC = 4, IMU_ALL = 7 };
@@ -33,6 +34,10 @@ typedef struct {
     uint8_t imu_status;
     can_sock_t bus[CANBUS_MAX_BUSES + 1];
     lcm_t *lcm;
+    bool own_lcm;                      /* false: the caller's (hal_env_t), left open by close */
+    hal_event_t events[SC_EVENTS_MAX]; /* ring: oldest at ev_head */
+    int ev_head, ev_n;
+    int64_t events_dropped;
     uint8_t sync_counter;
     hyq_state_t state;
     bool seen[CANBUS_N_NODES];
@@ -70,24 +75,22 @@ static int bus_of(const sc_t *sc, int joint)
     return canbus_bus_of_joint(joint, sc->url.n_buses);
 }
 
-/* Prints the event and publishes it on HYQ_EVENT (if LCM is on). */
+/* Queues the event for hal_events (the caller publishes it); a full queue drops the newest. */
 static void sc_event(sc_t *sc, int32_t kind, int joint, int32_t code, const char *text)
 {
-    fprintf(stderr, "hal_socketcan: %s\n", text);
-    if (sc->lcm == NULL) {
+    if (sc->ev_n >= SC_EVENTS_MAX) {
+        sc->events_dropped++;
         return;
     }
-    hyq_event_t ev;
-    memset(&ev, 0, sizeof ev);
-    ev.utime = sc->state.t_us;
-    ev.kind = kind;
-    ev.joint = (int8_t)joint;
-    ev.leg = (int8_t)(joint >= 0 ? joint / 3 : -1);
-    ev.code = code;
-    snprintf((char *)ev.text, sizeof ev.text, "%s", text);
-    if (hyq_event_t_publish(sc->lcm, HYQ_CH_EVENT, &ev) < 0) {
-        fprintf(stderr, "hal_socketcan: lcm publish %s failed\n", HYQ_CH_EVENT);
-    }
+    hal_event_t *ev = &sc->events[(sc->ev_head + sc->ev_n) % SC_EVENTS_MAX];
+    sc->ev_n++;
+    memset(ev, 0, sizeof *ev);
+    ev->t_us = sc->state.t_us;
+    ev->kind = kind;
+    ev->joint = (int8_t)joint;
+    ev->leg = (int8_t)(joint >= 0 ? joint / 3 : -1);
+    ev->code = code;
+    snprintf(ev->text, sizeof ev->text, "%s", text);
 }
 
 static void send_all(sc_t *sc, int b, const canbus_frame_t *f)
@@ -122,7 +125,7 @@ static void latch_safe(sc_t *sc, int joint, const char *why)
     }
     char text[96];
     snprintf(text, sizeof text, "safe state: %s", why);
-    sc_event(sc, HYQ_EVENT_T_KIND_SAFE_STATE, joint, 0, text);
+    sc_event(sc, HAL_EV_SAFE_STATE, joint, 0, text);
 }
 
 static void handle_imu(sc_t *sc, int b, const canbus_msg_t *m, int64_t t_us)
@@ -143,7 +146,7 @@ static void handle_imu(sc_t *sc, int b, const canbus_msg_t *m, int64_t t_us)
                  m->u.emcy.err_reg, canbus_node_state_name(m->u.emcy.node_state));
         sc->imu_state = (int8_t)m->u.emcy.node_state;
         sc->imu_fault_said |= m->u.emcy.node_state == CANBUS_NODE_FAULT;
-        sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, m->u.emcy.code, text);
+        sc_event(sc, HAL_EV_FAULT, -1, m->u.emcy.code, text);
         return;
     }
     case CANBUS_MSG_IMU_QUAT: bit = IMU_QUAT; break;
@@ -178,7 +181,7 @@ static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
             char text[96];
             snprintf(text, sizeof text, "bus %s: %s (error class 0x%03x)", sc->bus[b].ifname,
                      can_sock_bus_state_name(st), (unsigned)f->id);
-            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, st, text);
+            sc_event(sc, HAL_EV_FAULT, -1, st, text);
             sc->bus_state_reported[b] = st;
             if (st == CAN_SOCK_BUS_OFF) {
                 latch_safe(sc, -1, text);
@@ -233,7 +236,7 @@ static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
                  canbus_node_state_name(m.u.emcy.node_state), m.u.emcy.detail);
         sc->node_state[j] = (int8_t)m.u.emcy.node_state;
         sc->fault_said[j] |= m.u.emcy.node_state == CANBUS_NODE_FAULT;
-        sc_event(sc, HYQ_EVENT_T_KIND_FAULT, j, m.u.emcy.code, text);
+        sc_event(sc, HAL_EV_FAULT, j, m.u.emcy.code, text);
         return;
     }
     default: return;
@@ -370,13 +373,13 @@ static void sc_close(void *ctx)
         }
         can_sock_close(&sc->bus[b]);
     }
-    if (sc->lcm) {
+    if (sc->lcm && sc->own_lcm) {
         lcm_destroy(sc->lcm);
     }
     free(sc);
 }
 
-static int sc_open(void **ctx, const char *rest)
+static int sc_open(void **ctx, const char *rest, hal_env_t *env)
 {
     *ctx = NULL;
     sc_t *sc = calloc(1, sizeof *sc);
@@ -391,7 +394,12 @@ static int sc_open(void **ctx, const char *rest)
         free(sc);
         return rc;
     }
-    if (sc->url.lcm_url[0] != '\0') {
+    if (sc->url.lcm_url[0] != '\0' && env != NULL && env->lcm != NULL && env->lcm_url != NULL &&
+        strcmp(env->lcm_url, sc->url.lcm_url) == 0) {
+        sc->lcm = env->lcm; /* the caller's: the bus statistics go beside its status */
+        env->lcm_shared = 1;
+    } else if (sc->url.lcm_url[0] != '\0') {
+        sc->own_lcm = true;
         sc->lcm = lcm_create(sc->url.lcm_url);
         if (sc->lcm == NULL) {
             fprintf(stderr, "hal_socketcan: lcm_create(%s) failed (multicast route?)\n",
@@ -538,7 +546,7 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             snprintf(text, sizeof text, "bus %s down: write(SYNC): %s", sc->bus[b].ifname,
                      strerror(-rc));
             sc->bus_state_reported[b] = CAN_SOCK_BUS_DOWN;
-            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, CAN_SOCK_BUS_DOWN, text);
+            sc_event(sc, HAL_EV_FAULT, -1, CAN_SOCK_BUS_DOWN, text);
             latch_safe(sc, -1, text);
         }
     }
@@ -576,7 +584,7 @@ static int sc_wait(void *ctx, int64_t timeout_us)
                 snprintf(text, sizeof text, "node %d (%s on %s) lost: no state for %d cycles",
                          canbus_node_of_joint(j), hyq_joint_name(j), sc->bus[bus_of(sc, j)].ifname,
                          sc->age[j]);
-                sc_event(sc, HYQ_EVENT_T_KIND_FAULT, j, 0, text);
+                sc_event(sc, HAL_EV_FAULT, j, 0, text);
                 latch_safe(sc, j, text);
             }
         }
@@ -588,7 +596,7 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             snprintf(text, sizeof text, "node %d (%s) in fault, status 0x%02x%s",
                      canbus_node_of_joint(j), hyq_joint_name(j), sc->status[j],
                      sc->fault_said[j] ? ", said FAULT (heartbeat or EMCY)" : "");
-            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, j, sc->status[j], text);
+            sc_event(sc, HAL_EV_FAULT, j, sc->status[j], text);
             latch_safe(sc, j, text);
         }
         if (!sc->seen[j] || sc->lost[j] || in_fault ||
@@ -606,7 +614,7 @@ static int sc_wait(void *ctx, int64_t timeout_us)
                 char text[96];
                 snprintf(text, sizeof text, "IMU (node 13 on %s) lost: no sample for %d cycles",
                          sc->url.imu_ifname, sc->imu_age);
-                sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, 0, text);
+                sc_event(sc, HAL_EV_FAULT, -1, 0, text);
                 latch_safe(sc, -1, text);
             }
         }
@@ -616,7 +624,7 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             sc->imu_fault_reported = true;
             char text[96];
             snprintf(text, sizeof text, "IMU (node 13) in fault, status 0x%02x", sc->imu_status);
-            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, sc->imu_status, text);
+            sc_event(sc, HAL_EV_FAULT, -1, sc->imu_status, text);
             latch_safe(sc, -1, text);
         }
     }
@@ -626,7 +634,7 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             char text[96];
             snprintf(text, sizeof text, "bus %s down", sc->bus[b].ifname);
             sc->bus_state_reported[b] = st;
-            sc_event(sc, HYQ_EVENT_T_KIND_FAULT, -1, st, text);
+            sc_event(sc, HAL_EV_FAULT, -1, st, text);
             latch_safe(sc, -1, text);
         }
     }
@@ -701,7 +709,7 @@ static int sc_write(void *ctx, const hyq_cmd_t *cmd)
                      "command %lld refused (%s), joints safe this cycle; %lld so far",
                      (long long)cmd->seq, refused == -EDOM ? "non-finite value" : "bad mode",
                      (long long)sc->info.cmd_refused);
-            sc_event(sc, HYQ_EVENT_T_KIND_CMD_REFUSED, -1, -refused, text);
+            sc_event(sc, HAL_EV_CMD_REFUSED, -1, -refused, text);
         }
         send_safe_cmds(sc);
         return refused;
@@ -742,6 +750,61 @@ int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out)
     return 0;
 }
 
+static int sc_events(void *ctx, hal_event_t *out, int max)
+{
+    sc_t *sc = ctx;
+    int n = 0;
+    while (n < max && sc->ev_n > 0) {
+        out[n++] = sc->events[sc->ev_head];
+        sc->ev_head = (sc->ev_head + 1) % SC_EVENTS_MAX;
+        sc->ev_n--;
+    }
+    return n;
+}
+
+static int sc_stats(void *ctx, hal_stats_t *out)
+{
+    const sc_t *sc = ctx;
+    hal_socketcan_info_t i;
+    (void)hal_socketcan_info(ctx, &i);
+    hal_stats_add(out, "cycles", i.cycles);
+    hal_stats_add(out, "missed_cycles", i.missed_cycles);
+    hal_stats_add(out, "overruns", i.overruns);
+    hal_stats_add(out, "cmd_refused", i.cmd_refused);
+    hal_stats_add(out, "cmd_saturated", i.cmd_saturated);
+    hal_stats_add(out, "seq_errors", i.seq_errors);
+    hal_stats_add(out, "foreign", i.foreign);
+    hal_stats_add(out, "rx_overflow", i.rx_overflow);
+    hal_stats_add(out, "decode_ok", (int64_t)i.decode.ok);
+    hal_stats_add(out, "decode_unknown_id", (int64_t)i.decode.unknown_id);
+    hal_stats_add(out, "decode_bad_len", (int64_t)i.decode.bad_len);
+    hal_stats_add(out, "decode_bad_value", (int64_t)i.decode.bad_value);
+    hal_stats_add(out, "latency_last_us", i.last_latency_us);
+    hal_stats_add(out, "latency_max_us", i.max_latency_us);
+    hal_stats_add(out, "latency_mean_us", (int64_t)i.mean_latency_us);
+    hal_stats_add(out, "safe_latched", i.safe_latched ? 1 : 0);
+    hal_stats_add(out, "lost_mask", (int64_t)i.lost_mask);
+    hal_stats_add(out, "events_dropped", sc->events_dropped);
+    return 0;
+}
+
+static int sc_lcm_url(const char *rest, char *out, size_t n)
+{
+    sc_url_t u;
+    int rc = sc_url_parse(rest, &u);
+    if (rc < 0) {
+        return rc;
+    }
+    if (u.lcm_url[0] == '\0') {
+        return -ENOENT;
+    }
+    if (strlen(u.lcm_url) >= n) {
+        return -ENAMETOOLONG;
+    }
+    memcpy(out, u.lcm_url, strlen(u.lcm_url) + 1);
+    return 0;
+}
+
 const hal_ops_t hal_socketcan_ops = {
     .scheme = "socketcan",
     .open = sc_open,
@@ -750,4 +813,7 @@ const hal_ops_t hal_socketcan_ops = {
     .write = sc_write,
     .safe = sc_safe,
     .close = sc_close,
+    .stats = sc_stats,
+    .events = sc_events,
+    .lcm_url = sc_lcm_url,
 };

@@ -15,9 +15,12 @@
  *        a SAFE command for the cycle instead.
  * safe:  a SAFE command for every joint now.
  * Lost node, bus-off, interface down, a node in FAULT: the backend latches the safe state
- * (NMT enter-preop to every node, SAFE commands from then on, fault_mask bits set), prints it
- * and publishes a KIND_FAULT and a KIND_SAFE_STATE event on HYQ_EVENT; it stays safe until
- * closed. Bus statistics (hyq_bus_stats_t) go on HYQ_BUS_STATS every 100 cycles.
+ * (NMT enter-preop to every node, SAFE commands from then on, fault_mask bits set) and queues
+ * a HAL_EV_FAULT and a HAL_EV_SAFE_STATE event for hal_events (the control loop publishes them
+ * on HYQ_EVENT and prints them); it stays safe until closed. Bus statistics (hyq_bus_stats_t)
+ * go on HYQ_BUS_STATS every 100 cycles, on the LCM of the URL's lcm= option (the caller's, if
+ * it offers one on that URL with hal_open_env). hal_stats: the counters of
+ * hal_socketcan_info by name.
  * The joint bus carries no IMU: the state's IMU fields read identity / +9.81 z. */
 #ifndef HAL_SOCKETCAN_H
 #define HAL_SOCKETCAN_H
@@ -30,7 +33,7 @@
 
 extern const hal_ops_t hal_socketcan_ops;
 
-/* What the tools and HIL checks read beyond the HAL interface. */
+/* What the bus tools and HIL checks read beyond the HAL interface (hyq-canhal). */
 typedef struct {
     int64_t cycles;           /* hal_wait calls that sent a SYNC */
     int64_t missed_cycles;    /* cycles in which some live node did not answer in time */

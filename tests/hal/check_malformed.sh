@@ -21,7 +21,7 @@ stop TERM "$ctl"
 stop TERM "$probe"
 l=$tmp/hyqctl.log s=$tmp/probe.log
 grep -q "gait commands 0 accepted, 0 refused, 3 malformed" "$l" || fail "gait junk not counted as 3 malformed"
-grep -q "hal sim: [0-9]* states accepted, [0-9]* read, 0 skipped, 4 malformed, 0 stale" "$l" ||
+grep -q "hal sim: states_accepted [0-9]*, states_read [0-9]*, states_skipped 0, malformed 4, stale 0," "$l" ||
   fail "state junk not counted as 4 malformed (or stale states: the NaN state was taken)"
 ! grep -q "^event kind=5 .*state stream lost" "$s" || fail "the stream was lost"
 [[ $(field status running "$s") == 1 ]] || fail "the trot stopped (junk stop applied?)"

@@ -42,7 +42,7 @@ s=$tmp/probe.log
 grep -q "^event kind=8 .*action 1" "$s" || fail "no start (GAIT_CHANGED) event"
 # Lockstep: every state the simulator sent was read and answered, none skipped. (The stream
 # does end when hyq-sim exits, so a lost-stream event after that is expected, not checked.)
-read_n=$(sed -n 's/.* \([0-9]*\) read, \([0-9]*\) skipped.*/\1 \2/p' "$tmp/hyqctl.log")
+read_n=$(sed -n 's/.* states_read \([0-9]*\), states_skipped \([0-9]*\),.*/\1 \2/p' "$tmp/hyqctl.log")
 [[ ${read_n% *} -ge 4990 && ${read_n#* } == 0 ]] || fail "hyqctl read/skipped states: $read_n"
 grep -q "^event kind=7 .*SIGTERM" "$s" || fail "no SAFE_STATE event on SIGTERM"
 [[ $(field cmd last_all_safe "$s") == 1 ]] || fail "last command not MODE_SAFE"

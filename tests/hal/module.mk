@@ -1,6 +1,6 @@
 # HAL tests: cmocka units for the sim backend (memq://) and the closed-loop integration checks.
 tests/hal/test_hal_sim.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_test,test_hal_sim,tests/hal/test_hal_sim.c,hyqhal hyqlcm,$(LCM_LIBS)))
+$(eval $(call hyq_test,test_hal_sim,tests/hal/test_hal_sim.c,hyqhal hyqmodel hyqlcm,$(LCM_LIBS)))
 
 # hyq-lcm-probe: listener (and fake lockstep robot) for the checks below; a program, not a unit.
 tests/hal/lcm_probe.c_FLAGS := $(LCM_CFLAGS)

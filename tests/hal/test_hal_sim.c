@@ -1,7 +1,8 @@
-/* HAL sim backend on memq://: the state conversion, malformed and stale states counted and
- * dropped, commands paired with the state read, safe commands, bad commands refused, timeout,
- * and the borrowed-LCM open used by the in-process trial. hal_sim_ops is driven directly (not
- * through hal_open), so that this binary does not need the CAN backend. */
+/* HAL sim backend on memq://, through the generic HAL (hal_open_env with the test's LCM, as the
+ * in-process trial opens it): the state conversion, malformed and stale states counted, dropped
+ * and reported as an event, commands paired with the state read, safe commands, bad commands
+ * refused, timeout, the counters by name, the LCM URL a HAL URL names, and the borrowed-LCM
+ * lockstep of the in-process trial. */
 #include <errno.h>
 #include <math.h>
 #include <setjmp.h>
@@ -14,7 +15,7 @@
 #include <cmocka.h>
 #include <lcm/lcm.h>
 
-#include "hal/sim/hal_sim.h"
+#include "hal/hal.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
@@ -41,14 +42,12 @@ static int setup(void **state)
 {
     static fixture_t f;
     memset(&f, 0, sizeof f);
-    void *ctx = NULL;
-    if (hal_sim_ops.open(&ctx, "memq://") != 0) {
+    f.lcm = lcm_create("memq://");
+    if (f.lcm == NULL) {
         return -1;
     }
-    f.h.ops = &hal_sim_ops;
-    f.h.ctx = ctx;
-    f.lcm = hal_sim_get_lcm(&f.h);
-    if (f.lcm == NULL) {
+    hal_env_t env = {.lcm = f.lcm, .lcm_url = "memq://"};
+    if (hal_open_env(&f.h, "sim://memq://", &env) != 0 || !env.lcm_shared || !env.lcm_io) {
         return -1;
     }
     f.sub = hyq_joint_cmd_t_subscribe(f.lcm, HYQ_CH_CMD, on_cmd, &f);
@@ -59,9 +58,9 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     fixture_t *f = *state;
+    hal_close(&f->h); /* borrowed LCM: left open */
     hyq_joint_cmd_t_unsubscribe(f->lcm, f->sub);
-    /* hal_close would need hal.c and with it the CAN backend; call the op directly. */
-    hal_sim_ops.close(f->h.ctx);
+    lcm_destroy(f->lcm);
     return 0;
 }
 
@@ -83,10 +82,34 @@ static hyq_robot_state_t make_state(int64_t seq)
     return s;
 }
 
-static hal_sim_counters_t counters(fixture_t *f)
+/* The backend's counters, looked up by their names (hal_stats). */
+typedef struct {
+    int64_t states_accepted, states_read, states_skipped, malformed, stale;
+    int64_t cmds_sent, cmds_refused, cmd_seq_mismatch;
+} counters_t;
+
+static int64_t stat(hal_t *h, const char *name)
 {
-    hal_sim_counters_t n;
-    assert_int_equal(hal_sim_get_counters(&f->h, &n), 0);
+    hal_stats_t st;
+    assert_int_equal(hal_stats(h, &st), 0);
+    assert_string_equal(st.backend, "sim");
+    int64_t v = -1;
+    assert_int_equal(hal_stats_find(&st, name, &v), 0);
+    return v;
+}
+
+static counters_t counters(fixture_t *f)
+{
+    counters_t n = {
+        .states_accepted = stat(&f->h, "states_accepted"),
+        .states_read = stat(&f->h, "states_read"),
+        .states_skipped = stat(&f->h, "states_skipped"),
+        .malformed = stat(&f->h, "malformed"),
+        .stale = stat(&f->h, "stale"),
+        .cmds_sent = stat(&f->h, "cmds_sent"),
+        .cmds_refused = stat(&f->h, "cmds_refused"),
+        .cmd_seq_mismatch = stat(&f->h, "cmd_seq_mismatch"),
+    };
     return n;
 }
 
@@ -95,9 +118,9 @@ static void test_state_conversion(void **state)
     fixture_t *f = *state;
     hyq_robot_state_t m = make_state(5);
     assert_int_equal(hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m), 0);
-    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 10000), 1);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
     hyq_state_t s;
-    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+    assert_int_equal(hal_read(&f->h, &s), 0);
     assert_int_equal(s.seq, 5);
     assert_int_equal(s.t_us, 5000);
     assert_memory_equal(s.q_rad, m.q_rad, sizeof s.q_rad);
@@ -108,7 +131,7 @@ static void test_state_conversion(void **state)
     assert_memory_equal(s.imu_acc_m_s2, m.imu_acc_m_s2, sizeof s.imu_acc_m_s2);
     assert_int_equal(s.fault_mask, 0x801);
     /* Read once: the next wait has nothing new. */
-    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 0), 0);
+    assert_int_equal(hal_wait(&f->h, 0), 0);
     assert_int_equal(counters(f).states_accepted, 1);
     assert_int_equal(counters(f).states_read, 1);
 }
@@ -118,9 +141,9 @@ static void test_malformed_dropped(void **state)
     fixture_t *f = *state;
     hyq_robot_state_t good = make_state(10);
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
-    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 10000), 1);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
     hyq_state_t s;
-    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+    assert_int_equal(hal_read(&f->h, &s), 0);
 
     hyq_robot_state_t bad = make_state(11);
     bad.q_rad[3] = NAN;
@@ -147,22 +170,44 @@ static void test_malformed_dropped(void **state)
     old = make_state(3);
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &old);
 
-    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 2000), 0);
-    hal_sim_counters_t c = counters(f);
+    assert_int_equal(hal_wait(&f->h, 2000), 0);
+    counters_t c = counters(f);
     assert_int_equal(c.malformed, 6);
     assert_int_equal(c.stale, 2);
     assert_int_equal(c.states_accepted, 1);
     /* The last good state is still what read returns. */
-    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+    assert_int_equal(hal_read(&f->h, &s), 0);
     assert_int_equal(s.seq, 10);
     assert_true(isfinite(s.q_rad[3]));
 
     /* The stream goes on after garbage. */
     good = make_state(15);
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
-    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 10000), 1);
-    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
     assert_int_equal(s.seq, 15);
+
+    /* Said once as an event (a FAULT naming the counts), then not again within a second of
+     * state time however much more junk comes. */
+    hal_event_t ev[4];
+    assert_int_equal(hal_events(&f->h, ev, 4), 1);
+    assert_int_equal(ev[0].kind, HAL_EV_FAULT);
+    assert_int_equal(ev[0].t_us, 15000);
+    assert_string_equal(ev[0].text, "hal sim: 6 malformed, 2 stale states dropped");
+    assert_int_equal(hal_events(&f->h, ev, 4), 0);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &old);
+    good = make_state(500);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    assert_int_equal(hal_events(&f->h, ev, 4), 0); /* 485 ms later */
+    good = make_state(1015);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    assert_int_equal(hal_events(&f->h, ev, 4), 1);
+    assert_string_equal(ev[0].text, "hal sim: 6 malformed, 3 stale states dropped");
+    assert_int_equal(hal_events(&f->h, ev, 4), 0);
 }
 
 static hyq_cmd_t make_cmd(int64_t seq, int64_t state_seq)
@@ -190,14 +235,14 @@ static void test_cmd_pairing(void **state)
         hyq_robot_state_t m = make_state(seq);
         hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
     }
-    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 10000), 1);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
     hyq_state_t s;
-    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), 0);
+    assert_int_equal(hal_read(&f->h, &s), 0);
     assert_int_equal(s.seq, 22);
     assert_int_equal(counters(f).states_skipped, 2);
 
     hyq_cmd_t cmd = make_cmd(7, s.seq);
-    assert_int_equal(hal_sim_ops.write(f->h.ctx, &cmd), 0);
+    assert_int_equal(hal_write(&f->h, &cmd), 0);
     while (lcm_handle_timeout(f->lcm, 0) > 0) {
     }
     assert_int_equal(f->n_cmds, 1);
@@ -215,7 +260,7 @@ static void test_cmd_pairing(void **state)
     assert_int_equal(counters(f).cmd_seq_mismatch, 0);
 
     /* A safe command answers the same state, with the next seq, everything zero. */
-    assert_int_equal(hal_sim_ops.safe(f->h.ctx), 0);
+    assert_int_equal(hal_safe(&f->h), 0);
     while (lcm_handle_timeout(f->lcm, 0) > 0) {
     }
     assert_int_equal(f->n_cmds, 2);
@@ -234,18 +279,18 @@ static void test_bad_cmd_refused(void **state)
     fixture_t *f = *state;
     hyq_cmd_t cmd = make_cmd(1, -1);
     cmd.tau_ff_nm[4] = NAN;
-    assert_int_equal(hal_sim_ops.write(f->h.ctx, &cmd), -EINVAL);
+    assert_int_equal(hal_write(&f->h, &cmd), -EINVAL);
     cmd = make_cmd(2, -1);
     cmd.mode[0] = 7;
-    assert_int_equal(hal_sim_ops.write(f->h.ctx, &cmd), -EINVAL);
-    assert_int_equal(hal_sim_ops.write(f->h.ctx, NULL), -EINVAL);
+    assert_int_equal(hal_write(&f->h, &cmd), -EINVAL);
+    assert_int_equal(hal_write(&f->h, NULL), -EINVAL);
     while (lcm_handle_timeout(f->lcm, 0) > 0) {
     }
     assert_int_equal(f->n_cmds, 0);
     assert_int_equal(counters(f).cmds_refused, 3);
     /* Before any state: nothing to read. */
     hyq_state_t s;
-    assert_int_equal(hal_sim_ops.read(f->h.ctx, &s), -EAGAIN);
+    assert_int_equal(hal_read(&f->h, &s), -EAGAIN);
 }
 
 static int64_t mono_us(void)
@@ -259,12 +304,12 @@ static void test_wait_timeout(void **state)
 {
     fixture_t *f = *state;
     int64_t t0 = mono_us();
-    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 20000), 0);
+    assert_int_equal(hal_wait(&f->h, 20000), 0);
     int64_t dt = mono_us() - t0;
     /* Not before the timeout; the upper bound is loose (no wall-clock assertions beyond sanity). */
     assert_true(dt >= 19000);
     assert_true(dt < 2000000);
-    assert_int_equal(hal_sim_ops.wait(f->h.ctx, 0), 0);
+    assert_int_equal(hal_wait(&f->h, 0), 0);
 }
 
 /* The in-process trial's shape: one memq:// LCM in one thread; the "simulator" answers each
@@ -296,8 +341,10 @@ static void test_borrowed_lcm_lockstep(void **unused)
     lcm_t *lcm = lcm_create("memq://");
     assert_non_null(lcm);
     hal_t h;
-    assert_int_equal(hal_sim_open_lcm(&h, lcm), 0);
-    assert_ptr_equal(hal_sim_get_lcm(&h), lcm);
+    hal_env_t env = {.lcm = lcm, .lcm_url = "memq://"};
+    assert_int_equal(hal_open_env(&h, "sim://memq://", &env), 0);
+    assert_int_equal(env.lcm_shared, 1);
+    assert_int_equal(env.lcm_io, 1);
     fake_sim_t sim = {lcm, 1, 0};
     hyq_joint_cmd_t_subscription_t *sub =
         hyq_joint_cmd_t_subscribe(lcm, HYQ_CH_CMD, fake_sim_on_cmd, &sim);
@@ -305,41 +352,86 @@ static void test_borrowed_lcm_lockstep(void **unused)
     hyq_robot_state_t m = make_state(1);
     hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
     for (int64_t k = 1; k <= 100; k++) {
-        assert_int_equal(hal_sim_ops.wait(h.ctx, 5000), 1);
+        assert_int_equal(hal_wait(&h, 5000), 1);
         hyq_state_t s;
-        assert_int_equal(hal_sim_ops.read(h.ctx, &s), 0);
+        assert_int_equal(hal_read(&h, &s), 0);
         assert_int_equal(s.seq, k);
         hyq_cmd_t cmd = make_cmd(k, s.seq);
-        assert_int_equal(hal_sim_ops.write(h.ctx, &cmd), 0);
+        assert_int_equal(hal_write(&h, &cmd), 0);
     }
     /* The last command is delivered by the next handle, as the next hal_wait would. */
     while (lcm_handle_timeout(lcm, 0) > 0) {
     }
     assert_int_equal(sim.answered, 100);
-    hal_sim_counters_t c;
-    assert_int_equal(hal_sim_get_counters(&h, &c), 0);
-    assert_int_equal(c.states_skipped, 0);
-    assert_int_equal(c.cmds_sent, 100);
-    hal_sim_ops.close(h.ctx);
+    assert_int_equal(stat(&h, "states_skipped"), 0);
+    assert_int_equal(stat(&h, "cmds_sent"), 100);
+    hal_event_t ev;
+    assert_int_equal(hal_events(&h, &ev, 1), 0); /* nothing dropped, nothing to say */
+    hal_close(&h);
     /* Borrowed: still usable after close. */
     assert_int_equal(hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m), 0);
     hyq_joint_cmd_t_unsubscribe(lcm, sub);
     lcm_destroy(lcm);
 }
 
+/* An LCM offered on another URL is not taken: the backend opens its own. */
+static void test_other_url_not_shared(void **unused)
+{
+    (void)unused;
+    lcm_t *lcm = lcm_create("memq://");
+    assert_non_null(lcm);
+    hal_t h;
+    hal_env_t env = {.lcm = lcm, .lcm_url = "udpm://239.255.76.67:7999?ttl=0"};
+    assert_int_equal(hal_open_env(&h, "sim://memq://", &env), 0);
+    assert_int_equal(env.lcm_shared, 0);
+    assert_int_equal(env.lcm_io, 0);
+    hyq_robot_state_t m = make_state(1);
+    hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
+    assert_int_equal(hal_wait(&h, 2000), 0); /* not on the backend's LCM */
+    hal_close(&h);
+    lcm_destroy(lcm);
+}
+
 static void test_bad_urls_and_handles(void **unused)
 {
     (void)unused;
-    void *ctx = NULL;
-    assert_int_equal(hal_sim_ops.open(&ctx, "can0"), -EINVAL);
-    assert_null(ctx);
-    assert_int_equal(hal_sim_ops.open(&ctx, "nosuch://x"), -EIO);
-    assert_null(ctx);
-    hal_t other = {NULL, NULL};
-    hal_sim_counters_t c;
-    assert_null(hal_sim_get_lcm(&other));
-    assert_int_equal(hal_sim_get_counters(&other, &c), -EINVAL);
-    assert_int_equal(hal_sim_open_lcm(&other, NULL), -EINVAL);
+    hal_t h;
+    assert_int_equal(hal_open(&h, "sim://can0"), -EINVAL);
+    assert_null(h.ops);
+    assert_int_equal(hal_open(&h, "sim://nosuch://x"), -EIO);
+    assert_null(h.ops);
+    assert_int_equal(hal_open(&h, "nosuch://x"), -ENOENT);
+    assert_int_equal(hal_open(&h, "no-scheme"), -EINVAL);
+    hal_t closed = {NULL, NULL};
+    hal_stats_t st;
+    hal_event_t ev;
+    assert_int_equal(hal_stats(&closed, &st), -ENOSYS);
+    assert_int_equal(hal_events(&closed, &ev, 1), -ENOSYS);
+    assert_int_equal(hal_wait(&closed, 0), -ENOSYS);
+    /* The LCM URL a HAL URL names, without opening anything. */
+    char url[64];
+    assert_int_equal(hal_lcm_url("sim://", url, sizeof url), 0);
+    assert_string_equal(url, HYQ_LCM_DEFAULT_URL);
+    assert_int_equal(hal_lcm_url("sim://memq://", url, sizeof url), 0);
+    assert_string_equal(url, "memq://");
+    assert_int_equal(hal_lcm_url("sim://can0", url, sizeof url), -EINVAL);
+    assert_int_equal(hal_lcm_url("sim://memq://", url, 4), -ENAMETOOLONG);
+    assert_int_equal(hal_lcm_url("socketcan://vcan0?lcm=memq://", url, sizeof url), 0);
+    assert_string_equal(url, "memq://");
+    assert_int_equal(hal_lcm_url("socketcan://vcan0?lcm=none", url, sizeof url), -ENOENT);
+    assert_int_equal(hal_lcm_url("socketcan://vcan0", url, sizeof url), 0);
+    assert_string_equal(url, HYQ_LCM_DEFAULT_URL);
+    assert_int_equal(hal_lcm_url("nosuch://x", url, sizeof url), -ENOENT);
+    /* Named counters: a missing name is -ENOENT, and more than HAL_STATS_MAX are ignored. */
+    memset(&st, 0, sizeof st);
+    for (int i = 0; i < HAL_STATS_MAX + 3; i++) {
+        hal_stats_add(&st, i == 0 ? "first" : "other", i);
+    }
+    assert_int_equal(st.n, HAL_STATS_MAX);
+    int64_t v = -1;
+    assert_int_equal(hal_stats_find(&st, "first", &v), 0);
+    assert_int_equal(v, 0);
+    assert_int_equal(hal_stats_find(&st, "absent", &v), -ENOENT);
 }
 
 int main(void)
@@ -351,6 +443,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_bad_cmd_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(test_wait_timeout, setup, teardown),
         cmocka_unit_test(test_borrowed_lcm_lockstep),
+        cmocka_unit_test(test_other_url_not_shared),
         cmocka_unit_test(test_bad_urls_and_handles),
     };
     return cmocka_run_group_tests_name("hal_sim", tests, NULL, NULL);

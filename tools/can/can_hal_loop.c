@@ -1,6 +1,8 @@
 /* hyq-canhal: drives the SocketCAN HAL backend like hyqctl does (wait, read, write), without
  * the controller, and reports what the HIL checks grade: cycles, missed cycles, latency,
- * safe state, and the LCM events and bus statistics it received from the backend.
+ * safe state, and the LCM events and bus statistics it received. The backend's events
+ * (hal_events) are printed on stderr and published on HYQ_EVENT on the URL's lcm= LCM, as the
+ * control loop does; the bus statistics come from the backend itself.
  *
  *   hyq-canhal [--cycles N] [--timeout-us N] [--nan-at C] URL
  * Command: PD towards the stand pose (kp 300, kd 8) plus a 5 N*m, 2 Hz feed-forward wave, so
@@ -53,6 +55,32 @@ static void on_stats(const lcm_recv_buf_t *rbuf, const char *ch, const hyq_bus_s
     for (int b = 0; b < m->n_buses && b < 8; b++) {
         if (m->load_pct[b] > s->max_load_pct) {
             s->max_load_pct = m->load_pct[b];
+        }
+    }
+}
+
+/* The backend's pending events: on stderr and, if there is an LCM, on HYQ_EVENT. */
+static void drain_events(hal_t *h, lcm_t *lcm)
+{
+    hal_event_t ev[16];
+    int n;
+    while ((n = hal_events(h, ev, 16)) > 0) {
+        for (int i = 0; i < n; i++) {
+            fprintf(stderr, "hyq-canhal: event %d: %s\n", ev[i].kind, ev[i].text);
+            if (lcm == NULL) {
+                continue;
+            }
+            hyq_event_t m;
+            memset(&m, 0, sizeof m);
+            m.utime = ev[i].t_us;
+            m.kind = ev[i].kind;
+            m.leg = ev[i].leg;
+            m.joint = ev[i].joint;
+            m.code = ev[i].code;
+            memcpy(m.text, ev[i].text, sizeof m.text - 1);
+            if (hyq_event_t_publish(lcm, HYQ_CH_EVENT, &m) < 0) {
+                fprintf(stderr, "hyq-canhal: lcm publish %s failed\n", HYQ_CH_EVENT);
+            }
         }
     }
 }
@@ -136,6 +164,7 @@ int main(int argc, char **argv)
         }
         if (rc == 0) {
             timeouts++;
+            drain_events(&h, lcm);
             continue;
         }
         if (hal_read(&h, &st) < 0) {
@@ -163,10 +192,12 @@ int main(int argc, char **argv)
             errors++;
             break;
         }
+        drain_events(&h, lcm);
         if (lcm != NULL) {
             lcm_handle_timeout(lcm, 0);
         }
     }
+    drain_events(&h, lcm);
     double wall_us = (double)(mono_us() - t0);
     hal_socketcan_info_t info;
     hal_socketcan_info(h.ctx, &info);

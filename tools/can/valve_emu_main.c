@@ -29,7 +29,7 @@
 #include <time.h>
 
 #include "hal/hyq_model.h"
-#include "hal/canbus/valve_emu.h"
+#include "hal/valve_emu/valve_emu.h"
 
 enum { MAX_MUTES = 16 };
 

@@ -2,7 +2,7 @@
  *
  * Both sides talk through the same path as on the robot bench: the sim side publishes
  * HYQ_STATE on an in-process LCM (memq://), the controller side reads it through the HAL sim
- * backend (hal_sim_open_lcm), runs ctl_step and answers with HYQ_CMD, which the sim side
+ * backend (hal_open_env with that LCM), runs ctl_step and answers with HYQ_CMD, which the sim side
  * decodes and applies for one period. HYQ_STATUS, HYQ_EVENT and HYQ_SIM_TRUTH go on the same
  * LCM, and --log writes every message to an LCM log (lcm-logplayer replays it).
  * Deterministic per seed: simulated time only, no threads, no wall clock in the loop.
@@ -22,7 +22,7 @@
 
 #include "firmware/app/ctl_msg.h"
 #include "firmware/ctl.h"
-#include "hal/sim/hal_sim.h"
+#include "hal/hal.h"
 #include "hyq_ctl_status_t.h"
 #include "hyq_event_t.h"
 #include "hyq_joint_cmd_t.h"
@@ -453,9 +453,11 @@ int main(int argc, char **argv)
 
     /* Controller side: the HAL sim backend on the same LCM. */
     hal_t hal;
-    int rc = hal_sim_open_lcm(&hal, lcm);
-    if (rc) {
-        fprintf(stderr, "hyq-trial: hal_sim_open_lcm: %s\n", strerror(-rc));
+    hal_env_t env = {.lcm = lcm, .lcm_url = "memq://"};
+    int rc = hal_open_env(&hal, "sim://memq://", &env);
+    if (rc || !env.lcm_io) {
+        fprintf(stderr, "hyq-trial: hal_open(sim://memq://): %s\n",
+                rc ? strerror(-rc) : "the LCM is not shared");
         return 1;
     }
     static ctl_t ctl; /* large: keep it off the stack */
@@ -560,8 +562,13 @@ int main(int argc, char **argv)
     if (trace) {
         fclose(trace);
     }
-    hal_sim_counters_t hc;
-    hal_sim_get_counters(&hal, &hc);
+    hal_stats_t hs;
+    int64_t hs_read = -1, hs_malformed = -1, hs_refused = -1;
+    if (hal_stats(&hal, &hs) == 0) {
+        (void)hal_stats_find(&hs, "states_read", &hs_read);
+        (void)hal_stats_find(&hs, "malformed", &hs_malformed);
+        (void)hal_stats_find(&hs, "cmds_refused", &hs_refused);
+    }
     hal_close(&hal);
     if (rig.log) {
         lcm_eventlog_destroy(rig.log);
@@ -593,8 +600,7 @@ int main(int argc, char **argv)
     if (!o.quiet) {
         printf("lockstep errors %" PRId64 ", hal: read %" PRId64 " malformed %" PRId64
                " refused %" PRId64 ", sim refused joint cmds %" PRId64 "\n",
-               lockstep_errors, hc.states_read, hc.malformed, hc.cmds_refused,
-               st.refused_joint_cmds);
+               lockstep_errors, hs_read, hs_malformed, hs_refused, st.refused_joint_cmds);
     }
     printf("%s, %s, \"seed\": %" PRIu64 ", \"obstacle_distance_m\": %.4f, "
            "\"step_height_m\": %.4f, \"step_length_m\": %.4f, \"speed_m_s\": %.4f, "

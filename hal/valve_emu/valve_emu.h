@@ -20,7 +20,7 @@
 
 #include "hal/hyq_io.h"
 #include "hal/canbus/canbus.h"
-#include "hal/canbus/valve_node.h"
+#include "hal/valve_emu/valve_node.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -1,4 +1,4 @@
-#include "hal/canbus/valve_emu.h"
+#include "hal/valve_emu/valve_emu.h"
 
 #include <errno.h>
 #include <math.h>

@@ -1,4 +1,4 @@
-#include "hal/canbus/valve_node.h"
+#include "hal/valve_emu/valve_node.h"
 
 #include <math.h>
 #include <string.h>
