@@ -20,7 +20,8 @@ stop TERM "$ctl"
 [[ $rc == 0 ]] || fail "hyqctl exit status $rc"
 stop TERM "$probe"
 l=$tmp/hyqctl.log s=$tmp/probe.log
-grep -q "gait commands 0 accepted, 0 refused, 3 malformed" "$l" || fail "gait junk not counted as 3 malformed"
+# (the one accepted command is --autostart's start)
+grep -q "gait commands 1 accepted, 0 refused, 3 malformed" "$l" || fail "gait junk not counted as 3 malformed"
 grep -q "hal sim: states_accepted [0-9]*, states_read [0-9]*, states_skipped 0, malformed 4, stale 0," "$l" ||
   fail "state junk not counted as 4 malformed (or stale states: the NaN state was taken)"
 ! grep -q "^event kind=5 .*state stream lost" "$s" || fail "the stream was lost"

@@ -1,11 +1,12 @@
 /* hyq-trial: one closed-loop trial, controller and sim rig in lockstep in one process.
  *
  * Both sides talk through the same path as on the robot bench: the sim side publishes
- * HYQ_STATE on an in-process LCM (memq://), the controller side reads it through the HAL sim
- * backend (hal_open_env with that LCM), runs ctl_step and answers with HYQ_CMD, which the sim side
- * decodes and applies for one period. HYQ_STATUS, HYQ_EVENT and HYQ_SIM_TRUTH go on the same
- * LCM, and --log writes every message to an LCM log (lcm-logplayer replays it).
- * Deterministic per seed: simulated time only, no threads, no wall clock in the loop.
+ * HYQ_STATE on an in-process LCM (memq://); the controller side is the robot's own control
+ * loop (firmware/app/loop.h, as in hyqctl), which reads it through the HAL sim backend opened
+ * on that LCM, runs ctl_step and answers with HYQ_CMD, which the sim side decodes and applies
+ * for one period. HYQ_STATUS, HYQ_EVENT and HYQ_SIM_TRUTH go on the same LCM, and --log writes
+ * every message to an LCM log (lcm-logplayer replays it). Deterministic per seed: the loop's
+ * clock is the simulator's, no threads, no wall clock in the loop.
  *
  * The last stdout line is one JSON object with the grading (see usage()). */
 #include <errno.h>
@@ -20,11 +21,10 @@
 #include <lcm/eventlog.h>
 #include <lcm/lcm.h>
 
-#include "firmware/app/ctl_msg.h"
+#include "firmware/app/conf_file.h"
+#include "firmware/app/loop.h"
 #include "firmware/ctl.h"
 #include "hal/hal.h"
-#include "hyq_ctl_status_t.h"
-#include "hyq_event_t.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "hyq_sim_truth_t.h"
@@ -222,38 +222,6 @@ static int parse_opts(int argc, char **argv, opts_t *o)
     return 0;
 }
 
-static char *read_file(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        return NULL;
-    }
-    size_t cap = 4096, len = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        size_t r = fread(buf + len, 1, cap - len - 1, f);
-        len += r;
-        if (r == 0) {
-            break;
-        }
-        if (len + 1 >= cap) {
-            char *nb = realloc(buf, cap * 2);
-            if (!nb) {
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            buf = nb;
-            cap *= 2;
-        }
-    }
-    fclose(f);
-    if (buf) {
-        buf[len] = '\0';
-    }
-    return buf;
-}
-
 /* ---- sim side of the LCM ----------------------------------------------------------------- */
 typedef struct {
     hyq_cmd_t cmd;
@@ -302,20 +270,24 @@ static void publish_state(lcm_t *lcm, const hyq_state_t *s)
     hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
 }
 
-static void publish_status(lcm_t *lcm, const ctl_status_t *s)
+/* ---- controller side: the robot's own loop (firmware/app/loop.h) on simulated time ------ */
+typedef struct {
+    int64_t t_us; /* the time of the state of this step: the loop's clock */
+    grade_t *grade;
+    int quiet;
+} trial_t;
+
+static int64_t trial_clock_us(void *user)
 {
-    hyq_ctl_status_t m;
-    ctl_msg_from_status(s, &m);
-    hyq_ctl_status_t_publish(lcm, HYQ_CH_STATUS, &m);
+    return ((const trial_t *)user)->t_us;
 }
 
-static void publish_events(lcm_t *lcm, const ctl_events_t *ev)
+static void trial_event(void *user, const ctl_event_t *e)
 {
-    for (int i = 0; i < ev->n; i++) {
-        const ctl_event_t *e = &ev->ev[i];
-        hyq_event_t m;
-        ctl_msg_from_event(e, &m);
-        hyq_event_t_publish(lcm, HYQ_CH_EVENT, &m);
+    const trial_t *t = user;
+    grade_event(t->grade, e);
+    if (!t->quiet && e->kind != CTL_EV_TOUCHDOWN && e->kind != CTL_EV_LIFTOFF) {
+        printf("%8.3f %s\n", (double)t->t_us * 1e-6, e->text);
     }
 }
 
@@ -335,18 +307,8 @@ int main(int argc, char **argv)
     char err[256] = "";
     ctl_config_t cfg;
     ctl_default_config(&cfg);
-    if (o.config_path) {
-        char *text = read_file(o.config_path);
-        if (!text) {
-            fprintf(stderr, "hyq-trial: cannot read %s: %s\n", o.config_path, strerror(errno));
-            return 2;
-        }
-        int rc = ctl_config_parse(&cfg, text, err, sizeof err);
-        free(text);
-        if (rc) {
-            fprintf(stderr, "hyq-trial: %s: %s\n", o.config_path, err);
-            return 2;
-        }
+    if (o.config_path && conf_file_load("hyq-trial", o.config_path, &cfg)) {
+        return 2;
     }
     if (!isnan(o.step_height_m)) {
         cfg.step_height_m = o.step_height_m;
@@ -371,15 +333,7 @@ int main(int argc, char **argv)
         return 2;
     }
     if (o.print_config) {
-        int len = ctl_config_format(&cfg, NULL, 0);
-        char *buf = malloc((size_t)len + 1);
-        if (!buf) {
-            return 1;
-        }
-        ctl_config_format(&cfg, buf, (size_t)len + 1);
-        fputs(buf, stdout);
-        free(buf);
-        return 0;
+        return conf_file_print("hyq-trial", &cfg, stdout) ? 1 : 0;
     }
 
     /* Sim rig. */
@@ -465,6 +419,25 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-trial: ctl_init: %s\n", err);
         return 2;
     }
+    trial_t tr = {.t_us = 0, .grade = &grade, .quiet = o.quiet};
+    static loop_t loop; /* large: keep it off the stack */
+    loop_config_t lc = {
+        .name = "hyq-trial",
+        .source = "the sim rig",
+        .period_us = (int64_t)llround(dt_s * 1e6),
+        .stale_timeout_us = (int64_t)(cfg.stale_timeout_s * 1e6),
+        .echo = 0,      /* the HAL's own traffic is on this LCM */
+        .drain_lcm = 0, /* hal_wait handles it */
+        .print_faults = 0,
+        .clock_us = trial_clock_us,
+        .clock_user = &tr,
+        .on_event = trial_event,
+        .event_user = &tr,
+    };
+    if (loop_init(&loop, &lc, &ctl, &cfg, &hal, lcm)) {
+        fprintf(stderr, "hyq-trial: loop_init failed\n");
+        return 1;
+    }
 
     const double t0_wall = wall_s();
     const int64_t n_steps = (int64_t)llround(duration_s / dt_s);
@@ -478,41 +451,24 @@ int main(int argc, char **argv)
         hyq_sim_contacts_t contacts;
         hyq_sim_get_contacts(sim, &contacts);
         rig.log_t_us = s.t_us;
+        tr.t_us = s.t_us;
         publish_state(lcm, &s);
         hyq_sim_truth_t_publish(lcm, HYQ_CH_SIM_TRUTH, &truth);
 
-        /* Controller: the same cycle as hyqctl. */
+        /* Controller: one period of the robot's loop (it reads the state just published). */
         if (!started && (double)k * dt_s >= o.settle_s) {
             ctl_gait_cmd_t gc = {.action = CTL_ACTION_START};
-            if (ctl_gait_command(&ctl, &gc, err, sizeof err)) {
+            if (loop_gait_command(&loop, &gc, err, sizeof err)) {
                 fprintf(stderr, "hyq-trial: start refused: %s\n", err);
                 exit_code = 1;
                 break;
             }
             started = 1;
         }
-        hyq_state_t in;
-        hyq_cmd_t cmd;
-        ctl_status_t status;
-        ctl_events_t events;
-        if (hal_wait(&hal, 100000) == 1 && hal_read(&hal, &in) == 0) {
-            ctl_step(&ctl, &in, &cmd, &status, &events, dt_s);
-        } else {
-            lockstep_errors++;
-            ctl_step(&ctl, NULL, &cmd, &status, &events, dt_s);
+        if (loop_cycle(&loop) != 1) {
+            lockstep_errors++; /* no state, or no tick on it */
         }
-        if (hal_write(&hal, &cmd) != 0) {
-            lockstep_errors++;
-        }
-        publish_status(lcm, &status);
-        publish_events(lcm, &events);
-        for (int i = 0; i < events.n; i++) {
-            grade_event(&grade, &events.ev[i]);
-            if (!o.quiet && events.ev[i].kind != CTL_EV_TOUCHDOWN &&
-                events.ev[i].kind != CTL_EV_LIFTOFF) {
-                printf("%8.3f %s\n", (double)s.t_us * 1e-6, events.ev[i].text);
-            }
-        }
+        const ctl_status_t *status = &loop.status; /* of this tick */
 
         /* Sim side: take the command that answers this state, step. */
         rig.have_cmd = 0;
@@ -530,14 +486,14 @@ int main(int argc, char **argv)
         hyq_grade_update(&hg, sim);
         grade_sample(&grade, &truth, &contacts, (double)s.t_us * 1e-6, started);
         if (trace && k % 5 == 0) {
-            fprintf(trace, "%.4f,%d", (double)s.t_us * 1e-6, status.ctl_state);
+            fprintf(trace, "%.4f,%d", (double)s.t_us * 1e-6, status->ctl_state);
             for (int l = 0; l < HYQ_N_LEGS; l++) {
                 fprintf(trace, ",%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%d,%d,%.4f,%.5f,%.5f,%.1f",
-                        status.foot_ref_m[3 * l], status.foot_ref_m[3 * l + 2],
-                        status.foot_meas_m[3 * l], status.foot_meas_m[3 * l + 2],
-                        status.reflex_offset_m[3 * l], status.reflex_offset_m[3 * l + 2],
-                        status.reflex_active[l], status.swing[l], status.touchdown[l],
-                        status.alpha_rad[l], truth.foot_pos_m[3 * l], truth.foot_pos_m[3 * l + 2],
+                        status->foot_ref_m[3 * l], status->foot_ref_m[3 * l + 2],
+                        status->foot_meas_m[3 * l], status->foot_meas_m[3 * l + 2],
+                        status->reflex_offset_m[3 * l], status->reflex_offset_m[3 * l + 2],
+                        status->reflex_active[l], status->swing[l], status->touchdown[l],
+                        status->alpha_rad[l], truth.foot_pos_m[3 * l], truth.foot_pos_m[3 * l + 2],
                         truth.foot_force_n[3 * l + 2]);
             }
             fprintf(trace, ",%.5f,%.5f,%.3f,%.3f\n", truth.trunk_pos_m[0], truth.trunk_pos_m[2],
@@ -562,6 +518,8 @@ int main(int argc, char **argv)
     if (trace) {
         fclose(trace);
     }
+    lockstep_errors += loop.n.hal_write_errors;
+    loop_close(&loop);
     hal_stats_t hs;
     int64_t hs_read = -1, hs_malformed = -1, hs_refused = -1;
     if (hal_stats(&hal, &hs) == 0) {
