@@ -2,5 +2,9 @@
 # module.mk fragment included from here.
 include $(sort $(wildcard $(TOP)/tests/*/module.mk))
 
+# The dependency rules of docs/architecture.md over every #include (tools/include_rules.py),
+# with the checker's own wrong-way cases; about 1 s.
+INTEG_CHECKS += $(TOP)/tests/check_includes.sh
+
 tests/test_lcm_types.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_test,test_lcm_types,tests/test_lcm_types.c,hyqlcm,$(LCM_LIBS)))

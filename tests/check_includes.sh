@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# The dependency rules of docs/architecture.md (tools/include_rules.py) hold over every #include
+# of the tree, and the checker is not blind: on a copy of the tree with one wrong-way include
+# added (the sim rig including the controller, firmware including LCM, ...) it must fail and
+# name that file and line; on the unchanged copy it must pass. About 1 s.
+set -u
+cd "$(dirname "$0")/.."
+rules=tools/include_rules.py
+tmp=$(mktemp -d /tmp/check_includes.XXXXXX)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+out=$(python3 "$rules" .) || { echo "$out"; fail "the tree breaks the include rules"; }
+echo "$out" | tail -n 1
+
+# The copy: the source folders only (no build/, no .git).
+mkdir -p "$tmp/tree"
+cp -r firmware hal lcm_types sim_rig tools tests "$tmp/tree/"
+python3 "$rules" "$tmp/tree" >/dev/null || fail "the unchanged copy does not pass"
+
+# wrong FILE INCLUDE [EXPECTED]: appends the include to FILE (created if missing) in a fresh
+# copy; the checker must exit 1 and name FILE at that line (or say EXPECTED about FILE).
+n=0
+wrong() {
+  local file=$1 inc=$2 t=$tmp/case$n
+  n=$((n + 1))
+  rm -rf "$t" && cp -r "$tmp/tree" "$t"
+  mkdir -p "$(dirname "$t/$file")"
+  echo "#include $inc" >>"$t/$file"
+  local line res rc=0
+  line=$(wc -l <"$t/$file")
+  res=$(python3 "$rules" "$t") || rc=$?
+  [[ $rc == 1 ]] || fail "$file with #include $inc: the checker exited $rc, not 1"
+  local want=${3:-"$file:$line: #include $inc"}
+  grep -qF "$want" <<<"$res" || fail "$file with #include $inc not named: $res"
+  echo "refused as it should: $(grep -F "$want" <<<"$res")"
+}
+wrong sim_rig/sim.cc '"firmware/ctl.h"'                 # the rig depends on the controller
+wrong sim_rig/hyq_sim_main.cc '"hal/sim/hal_sim.h"'     # the rig uses the HAL
+wrong hal/sim/hal_sim.c '"firmware/ctl.h"'              # the HAL depends on the controller
+wrong hal/socketcan/socketcan.c '"hal/sim/hal_sim.h"'   # a backend reaches into another
+wrong hal/hal.c '"hal/valve_emu/valve_emu.h"'           # the HAL includes the emulator
+wrong hal/canbus/canbus.c '"hal/socketcan/sc_url.h"'    # the codec needs the backend
+wrong hal/canbus/canbus.c '<linux/can.h>'               # the pure codec touches SocketCAN
+wrong firmware/kin.c '"firmware/app/loop.h"'            # a module depends on the program
+wrong firmware/kin.c '<lcm/lcm.h>'                      # a module sees LCM
+wrong firmware/kin.c '"hyq_robot_state_t.h"'            # ... or an LCM type
+wrong firmware/app/loop.c '"hal/sim/hal_sim.h"'         # the loop knows a backend
+wrong hal/hyq_model.c '"hal/hal.h"'                     # the description needs the HAL
+wrong lcm_types/hyq_msg.c '"firmware/ctl.h"'            # the messages need the controller
+wrong newfolder/x.c '"firmware/ctl.h"' "newfolder/x.c: in no rule's folder" # needs a rule
+echo "ok: include rules hold; $n wrong-way includes refused"
