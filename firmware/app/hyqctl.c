@@ -66,8 +66,8 @@ static void usage(FILE *f)
           "  --hal URL        sim:// | sim://udpm://ADDR:PORT?ttl=0 | sim://memq://\n"
           "                   | socketcan://can0,can1,can2,can3\n"
           "  --config FILE    key = value config (hyqctl --print-config documents every key)\n"
-          "  --lcm URL        LCM for status, events and gait commands (default: the sim\n"
-          "                   backend's LCM, else " HYQ_LCM_DEFAULT_URL ")\n"
+          "  --lcm URL        LCM for status, events and gait commands (default: the one\n"
+          "                   the HAL URL names, else " HYQ_LCM_DEFAULT_URL ")\n"
           "  --autostart      start the trot at once (tests, demos); else wait for hyq-gait start\n"
           "  --duration S     stop (safe state, exit 0) after S seconds of wall time\n"
           "  --no-rt          do not try SCHED_FIFO and mlockall\n"
@@ -212,14 +212,16 @@ static const char *lcm_url(const app_t *a, char *buf, size_t n)
     }
     int rc = hal_lcm_url(a->opt.hal_url, buf, n);
     if (rc == -EINVAL || rc == -ENAMETOOLONG) {
-        fprintf(stderr, "hyqctl: --hal '%s': malformed URL\n", a->opt.hal_url);
+        fprintf(stderr, "hyqctl: --hal '%s': malformed URL (sim://LCM-URL, socketcan://IF,...)\n",
+                a->opt.hal_url);
         return NULL;
     }
     return rc == 0 ? buf : HYQ_LCM_DEFAULT_URL;
 }
 
-/* Config, ctl, LCM, HAL, loop. 0, or the exit status (a message said why). */
-static int setup(app_t *a, int argc, char **argv, const char **mode, char *why, size_t why_n)
+/* Config, ctl, LCM, HAL, loop. 0: run; -1: nothing to run (--print-config done); else the
+ * exit status (a message said why). */
+static int setup(app_t *a, int argc, char **argv)
 {
     if (parse_opts(argc, argv, &a->opt) != 0) {
         fputs("hyqctl: see hyqctl --help\n", stderr);
@@ -242,7 +244,8 @@ static int setup(app_t *a, int argc, char **argv, const char **mode, char *why, 
     }
     /* Before any LCM or HAL thread exists: threads inherit the policy (the LCM receive thread
      * the loop waits on must not run below it), and their memory gets locked too. */
-    *mode = try_realtime(a->opt.no_rt, why, why_n);
+    char why[128];
+    const char *mode = try_realtime(a->opt.no_rt, why, sizeof why);
     char url_buf[256];
     const char *url = lcm_url(a, url_buf, sizeof url_buf);
     if (url == NULL) {
@@ -283,7 +286,7 @@ static int setup(app_t *a, int argc, char **argv, const char **mode, char *why, 
             return 1;
         }
     }
-    fprintf(stderr, "hyqctl: %s (%s); hal %s, %s%s; %s\n", *mode, why, a->opt.hal_url,
+    fprintf(stderr, "hyqctl: %s (%s); hal %s, %s%s; %s\n", mode, why, a->opt.hal_url,
             env.lcm_io ? "LCM shared with the HAL's traffic, " : "LCM ", url,
             a->opt.autostart ? "autostart" : "idle until hyq-gait start");
     return 0;
@@ -297,9 +300,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyqctl: calloc: out of memory\n");
         return 1;
     }
-    const char *mode = "";
-    char why[128] = "";
-    int status = setup(a, argc, argv, &mode, why, sizeof why);
+    int status = setup(a, argc, argv);
     if (status == 0) {
         run(a);
         /* Out of the loop (signal or --duration): valves to their safe state, then say so. */

@@ -140,6 +140,10 @@ typedef struct {
     int64_t now_us;
     int64_t per_call_us; /* the clock advances this much at every read (overruns) */
     seen_t seen;
+    hyq_ctl_status_t_subscription_t *sub_status;
+    hyq_event_t_subscription_t *sub_event;
+    hyq_robot_state_t_subscription_t *sub_state;
+    hyq_joint_cmd_t_subscription_t *sub_cmd;
     int callbacks;
     int last_cb_kind;
 } fx_t;
@@ -203,15 +207,20 @@ static void fx_open(fx_t *f, int echo, int drain)
         .event_user = f,
     };
     assert_int_equal(loop_init(&f->loop, &f->lc, &f->ctl, &f->cfg, &f->hal, f->lcm), 0);
-    hyq_ctl_status_t_subscribe(f->lcm, HYQ_CH_STATUS, on_status, &f->seen);
-    hyq_event_t_subscribe(f->lcm, HYQ_CH_EVENT, on_event, &f->seen);
-    hyq_robot_state_t_subscribe(f->lcm, HYQ_CH_STATE, on_state, &f->seen);
-    hyq_joint_cmd_t_subscribe(f->lcm, HYQ_CH_CMD, on_cmd, &f->seen);
+    f->sub_status = hyq_ctl_status_t_subscribe(f->lcm, HYQ_CH_STATUS, on_status, &f->seen);
+    f->sub_event = hyq_event_t_subscribe(f->lcm, HYQ_CH_EVENT, on_event, &f->seen);
+    f->sub_state = hyq_robot_state_t_subscribe(f->lcm, HYQ_CH_STATE, on_state, &f->seen);
+    f->sub_cmd = hyq_joint_cmd_t_subscribe(f->lcm, HYQ_CH_CMD, on_cmd, &f->seen);
+    assert_true(f->sub_status && f->sub_event && f->sub_state && f->sub_cmd);
 }
 
 static void fx_close(fx_t *f)
 {
     loop_close(&f->loop);
+    hyq_ctl_status_t_unsubscribe(f->lcm, f->sub_status);
+    hyq_event_t_unsubscribe(f->lcm, f->sub_event);
+    hyq_robot_state_t_unsubscribe(f->lcm, f->sub_state);
+    hyq_joint_cmd_t_unsubscribe(f->lcm, f->sub_cmd);
     lcm_destroy(f->lcm);
 }
 

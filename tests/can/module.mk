@@ -9,3 +9,6 @@ INTEG_CHECKS += $(TOP)/tests/can/check_hil_lostnode.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_flood.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_busoff.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_trot.sh
+# The SocketCAN backend's events and counters through the HAL, without a bus (intrusive).
+tests/can/test_sc_events.c_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_test,test_sc_events,tests/can/test_sc_events.c,hyqhal hyqmodel hyqlcm,$(LCM_LIBS)))
