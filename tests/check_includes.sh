@@ -2,7 +2,8 @@
 # The dependency rules of docs/architecture.md (tools/include_rules.py) hold over every #include
 # of the tree, and the checker is not blind: on a copy of the tree with one wrong-way include
 # added (the sim rig including the controller, firmware including LCM, ...) it must fail and
-# name that file and line; on the unchanged copy it must pass. About 1 s.
+# name that file and line; on the unchanged copy it must pass. About 2 s of CPU (16 runs of the
+# checker; 3-7 s of wall time on the loaded 2-core build machine).
 set -u
 cd "$(dirname "$0")/.."
 rules=tools/include_rules.py
@@ -18,21 +19,26 @@ mkdir -p "$tmp/tree"
 cp -r firmware hal lcm_types sim_rig tools tests "$tmp/tree/"
 python3 "$rules" "$tmp/tree" >/dev/null || fail "the unchanged copy does not pass"
 
-# wrong FILE INCLUDE [EXPECTED]: appends the include to FILE (created if missing) in a fresh
-# copy; the checker must exit 1 and name FILE at that line (or say EXPECTED about FILE).
+# wrong FILE INCLUDE [EXPECTED]: appends the include to FILE (created if missing) in the copy;
+# the checker must exit 1 and name FILE at that line (or say EXPECTED about FILE); then FILE is
+# put back, so that each case has exactly one wrong include.
 n=0
 wrong() {
-  local file=$1 inc=$2 t=$tmp/case$n
+  local file=$1 inc=$2 t=$tmp/tree
   n=$((n + 1))
-  rm -rf "$t" && cp -r "$tmp/tree" "$t"
+  local saved=$tmp/saved
+  rm -f "$saved"
+  [[ -f $t/$file ]] && cp "$t/$file" "$saved"
   mkdir -p "$(dirname "$t/$file")"
   echo "#include $inc" >>"$t/$file"
   local line res rc=0
   line=$(wc -l <"$t/$file")
   res=$(python3 "$rules" "$t") || rc=$?
+  if [[ -f $saved ]]; then cp "$saved" "$t/$file"; else rm -f "$t/$file"; fi
   [[ $rc == 1 ]] || fail "$file with #include $inc: the checker exited $rc, not 1"
   local want=${3:-"$file:$line: #include $inc"}
   grep -qF "$want" <<<"$res" || fail "$file with #include $inc not named: $res"
+  [[ $(grep -c ': ' <<<"$res") == 2 ]] || fail "$file with #include $inc: more than one error: $res"
   echo "refused as it should: $(grep -F "$want" <<<"$res")"
 }
 wrong sim_rig/sim.cc '"firmware/ctl.h"'                 # the rig depends on the controller
@@ -49,4 +55,5 @@ wrong firmware/app/loop.c '"hal/sim/hal_sim.h"'         # the loop knows a backe
 wrong hal/hyq_model.c '"hal/hal.h"'                     # the description needs the HAL
 wrong lcm_types/hyq_msg.c '"firmware/ctl.h"'            # the messages need the controller
 wrong newfolder/x.c '"firmware/ctl.h"' "newfolder/x.c: in no rule's folder" # needs a rule
+python3 "$rules" "$tmp/tree" >/dev/null || fail "the copy, put back, does not pass"
 echo "ok: include rules hold; $n wrong-way includes refused"

@@ -3,7 +3,7 @@
 include $(sort $(wildcard $(TOP)/tests/*/module.mk))
 
 # The dependency rules of docs/architecture.md over every #include (tools/include_rules.py),
-# with the checker's own wrong-way cases; about 1 s.
+# with the checker's own wrong-way cases; about 2 s of CPU.
 INTEG_CHECKS += $(TOP)/tests/check_includes.sh
 
 tests/test_lcm_types.c_FLAGS := $(LCM_CFLAGS)
