@@ -67,8 +67,12 @@ CXXFLAGS := -std=c++17 $(OPT) $(CXXWARN)
 LDFLAGS  := $(SAN_LD) $(SYS_FLAGS)
 
 # Third-party flags, only where used (pkg-config knows the sysroot when cross-compiling).
-LCM_CFLAGS   := $(shell $(PKGCONF) --cflags lcm 2>/dev/null)
-LCM_LIBS     := $(shell $(PKGCONF) --libs lcm 2>/dev/null)
+# LCM is the project's patched liblcm (tools/lcm/README.md): static, one per architecture,
+# built by tools/lcm/module.mk before any source is compiled; its headers equal Debian's.
+LCM_DIR      := $(TOP)/build/lcm/$(ARCH)
+LCM_LIB      := $(LCM_DIR)/lib/liblcm.a
+LCM_CFLAGS   := -isystem $(LCM_DIR)/include
+LCM_LIBS     := $(LCM_LIB) $(shell $(PKGCONF) --libs glib-2.0 gthread-2.0 2>/dev/null)
 ODE_CFLAGS   := $(shell $(PKGCONF) --cflags ode 2>/dev/null)
 ODE_LIBS     := $(shell $(PKGCONF) --libs ode 2>/dev/null) -lccd
 CMOCKA_LIBS  := -lcmocka

@@ -16,7 +16,8 @@ $(LCM_STAMP): $(LCM_DEFS) $(TOP)/lcm_types/module.mk | $(DEPS_STAMP)
 	$(Q)lcm-gen -c --c-cpath $(GEN)/lcm --c-hpath $(GEN)/lcm $(LCM_DEFS)
 	$(Q)touch $@
 
-$(eval $(call hyq_lib,hyqlcm,$(LCM_CSRC)))
+# hyq_lcm_url.c: the one check of LCM URLs (no liblcm calls), with the types every LCM user links.
+$(eval $(call hyq_lib,hyqlcm,$(LCM_CSRC) lcm_types/hyq_lcm_url.c))
 
 # The Java types jar, for lcm-spy and the decode check.
 $(LCM_JAR): $(LCM_DEFS) | $(DEPS_STAMP)

@@ -1,0 +1,20 @@
+# LCM hardening (issue 13): the URL check (unit), a bare subscriber built against both the
+# project's liblcm and Debian's, the probe check and the fuzz check (tools/lcm/README.md).
+$(eval $(call hyq_test,test_lcm_url,tests/lcm/test_lcm_url.c,hyqlcm,))
+
+tests/lcm/lcm_rx.c_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_bin,hyq-lcm-rx,tests/lcm/lcm_rx.c,,$(LCM_LIBS)))
+
+ifeq ($(ARCH),native)
+# The same object against Debian's unpatched liblcm.so.1 (the headers are the same), to show
+# the probes crash it: the check reports that run and never fails on it.
+LCM_DEBIAN_LIBS := $(shell pkg-config --libs lcm 2>/dev/null)
+BIN_TARGETS += $(O)/bin/hyq-lcm-rx-debian
+$(O)/bin/hyq-lcm-rx-debian: $(call objs,tests/lcm/lcm_rx.c)
+	@mkdir -p $(@D)
+	@echo "  LD    $@"
+	$(Q)$(CXX) $(LDFLAGS) -o $@ $^ $(LCM_DEBIAN_LIBS) -lm
+
+INTEG_CHECKS += $(TOP)/tests/lcm/check_lcm_probes.sh $(TOP)/tests/lcm/check_lcm_fuzz.sh \
+                $(TOP)/tests/lcm/check_lcm_url_refused.sh
+endif
