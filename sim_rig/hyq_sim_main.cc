@@ -25,6 +25,7 @@
 #include "hyq_robot_state_t.h"
 #include "hyq_sim_truth_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_lcm_url.h"
 #include "sim_rig/grade.h"
 #include "sim_rig/sim.h"
 
@@ -35,7 +36,7 @@ constexpr double kRepublish_s = 0.05; /* lockstep: resend the state while waitin
 
 struct options {
     hyq_sim_config_t cfg;
-    std::string url = HYQ_LCM_DEFAULT_URL;
+    std::string url; /* "": $LCM_DEFAULT_URL, else HYQ_LCM_DEFAULT_URL (hyq_lcm_url) */
     std::string bus; /* --bus socketcan://...: the valve boards on SocketCAN, not LCM */
     bool lockstep = true;
     double duration_s = 0.0; /* 0: run until a signal */
@@ -59,7 +60,8 @@ void usage(FILE *f)
 {
     std::fprintf(
         f, "usage: hyq-sim [options]\n"
-           "  --lcm URL                LCM URL (default " HYQ_LCM_DEFAULT_URL ")\n"
+           "  --lcm URL                LCM URL (default $LCM_DEFAULT_URL, else\n"
+           "                           " HYQ_LCM_DEFAULT_URL ")\n"
            "  --bus URL                pose as the 12 valve boards (and the IMU with ?imu=IF)\n"
            "                           on SocketCAN, URL socketcan://IF[,IF...][?imu=IF], the\n"
            "                           controller's HAL URL; steps on each SYNC (lockstep)\n"
@@ -618,7 +620,14 @@ int main(int argc, char **argv)
         std::perror("hyq-sim: signalfd");
         return 1;
     }
-    s.lcm = lcm_create(s.opt.url.c_str());
+    char why[320];
+    const char *url = hyq_lcm_url(s.opt.url.c_str(), 0, why, sizeof why);
+    if (!url) {
+        std::fprintf(stderr, "hyq-sim: %s\n", why);
+        return 2;
+    }
+    s.opt.url = url;
+    s.lcm = lcm_create(url);
     if (!s.lcm) {
         std::fprintf(stderr, "hyq-sim: cannot create LCM for %s\n", s.opt.url.c_str());
         return 1;

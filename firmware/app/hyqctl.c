@@ -30,6 +30,7 @@
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_lcm_url.h"
 
 enum {
     EXIT_USAGE = 2,     /* bad option or config */
@@ -115,7 +116,7 @@ static void usage(FILE *f)
           "                   | socketcan://can0,can1,can2,can3\n"
           "  --config FILE    key = value config (hyqctl --print-config documents every key)\n"
           "  --lcm URL        LCM for status, events and gait commands (default: the sim\n"
-          "                   backend's LCM, else " HYQ_LCM_DEFAULT_URL ")\n"
+          "                   backend's LCM, else $LCM_DEFAULT_URL or " HYQ_LCM_DEFAULT_URL ")\n"
           "  --autostart      start the trot at once (tests, demos); else wait for hyq-gait start\n"
           "  --duration S     stop (safe state, exit 0) after S seconds of wall time\n"
           "  --no-rt          do not try SCHED_FIFO and mlockall\n"
@@ -185,8 +186,9 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         fprintf(stderr, "hyqctl: --hal URL is required (e.g. --hal sim://)\n");
         return -1;
     }
-    if (o->lcm_url != NULL && strstr(o->lcm_url, "://") == NULL) {
-        fprintf(stderr, "hyqctl: --lcm '%s': not an LCM URL (udpm://..., memq://)\n", o->lcm_url);
+    char why[320];
+    if (o->lcm_url != NULL && hyq_lcm_url(o->lcm_url, 0, why, sizeof why) == NULL) {
+        fprintf(stderr, "hyqctl: --lcm: %s\n", why);
         return -1;
     }
     return 0;
@@ -570,7 +572,7 @@ static const char *sim_lcm_url(const char *hal_url)
     if (strncmp(hal_url, "sim://", 6) != 0) {
         return NULL;
     }
-    return hal_url[6] == '\0' ? HYQ_LCM_DEFAULT_URL : hal_url + 6;
+    return hyq_lcm_url(hal_url + 6, 0, NULL, 0); /* as the sim backend resolves it */
 }
 
 static int install_signals(void)
@@ -640,7 +642,14 @@ int main(int argc, char **argv)
     if (sim_lcm != NULL && (a->opt.lcm_url == NULL || strcmp(a->opt.lcm_url, sim_url) == 0)) {
         a->lcm = sim_lcm;
     } else {
-        const char *url = a->opt.lcm_url ? a->opt.lcm_url : HYQ_LCM_DEFAULT_URL;
+        char url_err[320];
+        const char *url = hyq_lcm_url(a->opt.lcm_url, 0, url_err, sizeof url_err); /* or default */
+        if (url == NULL) {
+            fprintf(stderr, "hyqctl: %s\n", url_err);
+            hal_close(&a->hal);
+            free(a);
+            return EXIT_USAGE;
+        }
         a->lcm = lcm_create(url);
         if (a->lcm == NULL) {
             fprintf(stderr, "hyqctl: lcm_create(%s) failed (no multicast route?)\n", url);
@@ -666,7 +675,7 @@ int main(int argc, char **argv)
 
     fprintf(stderr, "hyqctl: %s (%s); hal %s, %s%s; %s\n", mode, why, a->opt.hal_url,
             a->own_lcm ? "LCM " : "LCM shared with the sim backend",
-            a->own_lcm ? (a->opt.lcm_url ? a->opt.lcm_url : HYQ_LCM_DEFAULT_URL) : "",
+            a->own_lcm ? hyq_lcm_url(a->opt.lcm_url, 0, NULL, 0) : "",
             a->opt.autostart ? "autostart" : "idle until hyq-gait start");
 
     run(a);

@@ -11,6 +11,7 @@
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_lcm_url.h"
 
 /* Messages handled per hal_wait call before it looks at the clock again: a sender faster than
  * us must not keep hal_wait past its timeout. */
@@ -120,9 +121,10 @@ static int sim_open(void **ctx, const char *rest)
     if (ctx == NULL || rest == NULL) {
         return -EINVAL;
     }
-    const char *url = rest[0] == '\0' ? HYQ_LCM_DEFAULT_URL : rest;
-    if (strstr(url, "://") == NULL) {
-        fprintf(stderr, "hal_sim: '%s' is not an LCM URL (udpm://..., memq://)\n", rest);
+    char why[320];
+    const char *url = hyq_lcm_url(rest, 0, why, sizeof why); /* "": the default */
+    if (url == NULL) {
+        fprintf(stderr, "hal_sim: %s\n", why);
         return -EINVAL;
     }
     sim_ctx_t *c = malloc(sizeof *c);

@@ -14,6 +14,7 @@
 #include "hal/socketcan/sc_url.h"
 #include "hyq_bus_stats_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_lcm_url.h"
 #include "hyq_event_t.h"
 
 enum { SC_STATS_EVERY_CYCLES = 100 };
@@ -392,6 +393,12 @@ static int sc_open(void **ctx, const char *rest)
         return rc;
     }
     if (sc->url.lcm_url[0] != '\0') {
+        char why[320];
+        if (hyq_lcm_url(sc->url.lcm_url, 0, why, sizeof why) == NULL) {
+            fprintf(stderr, "hal_socketcan: lcm=: %s\n", why);
+            sc_close(sc);
+            return -EINVAL;
+        }
         sc->lcm = lcm_create(sc->url.lcm_url);
         if (sc->lcm == NULL) {
             fprintf(stderr, "hal_socketcan: lcm_create(%s) failed (multicast route?)\n",

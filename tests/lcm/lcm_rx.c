@@ -4,6 +4,7 @@
  * liblcm.so (hyq-lcm-rx-debian), so the check shows what one hostile datagram does to each.
  * With --mlock it locks its memory like hyqctl (mlockall(MCL_CURRENT | MCL_FUTURE)), so that
  * whatever liblcm allocates shows in VmLck and VmHWM.
+ * Exit 0 at the end of --duration or on SIGTERM, 1 if lcm_handle_timeout fails.
  * Usage: hyq-lcm-rx --lcm URL --channel REGEX [--mlock] [--duration S] */
 #include <errno.h>
 #include <signal.h>
@@ -77,20 +78,25 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-lcm-rx: lcm_create(%s) failed\n", url);
         return 1;
     }
-    if (lcm_subscribe(lcm, channel, on_msg, NULL) == NULL || lcm_get_fileno(lcm) < 0) {
+    if (lcm_subscribe(lcm, channel, on_msg, NULL) == NULL) {
         fprintf(stderr, "hyq-lcm-rx: cannot subscribe to %s on %s\n", channel, url);
         lcm_destroy(lcm);
         return 1;
     }
-    printf("listening %s on %s, mlock %s\n", channel, url, mlock_result);
+    /* No descriptor (tcpq:// without a server) is not an error here: the loop below then shows
+     * what lcm_handle_timeout does with it (Debian's liblcm: FD_SET(-1), abort). */
+    printf("listening %s on %s, mlock %s, fileno %d\n", channel, url, mlock_result,
+           lcm_get_fileno(lcm));
+    int status = 0;
     double end = now_s() + duration_s;
     while (!stop_flag && now_s() < end) {
-        if (lcm_handle_timeout(lcm, 100) < 0) {
+        if (lcm_handle_timeout(lcm, 100) < 0 && !stop_flag) {
             fprintf(stderr, "hyq-lcm-rx: lcm_handle_timeout failed\n");
+            status = 1;
             break;
         }
     }
     printf("received %lld\n", received);
     lcm_destroy(lcm);
-    return 0;
+    return status;
 }

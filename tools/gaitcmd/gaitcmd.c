@@ -21,6 +21,7 @@
 #include "hyq_event_t.h"
 #include "hyq_gait_cmd_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_lcm_url.h"
 
 enum { EXIT_USAGE = 2, EXIT_NO_ANSWER = 3, WAIT_MS = 1000 };
 
@@ -57,7 +58,7 @@ static void usage(FILE *f)
           "                [--frequency HZ] [--reflex on|off] [--adapt on|off] [--lcm URL]\n"
           "  start: begin trotting (from idle); stop: stand (also leaves the safe state);\n"
           "  set: only change the given parameters. --step-length 0: derived from the speed.\n"
-          "  --lcm URL: default " HYQ_LCM_DEFAULT_URL " (this host only)\n"
+          "  --lcm URL: default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL " (this host only)\n"
           "  --wait: print the controller's answer (1 s): exit 0 accepted, 1 refused, 3 none\n"
           "  The controller checks the ranges; watch HYQ_EVENT for GAIT_CHANGED or CMD_REFUSED.\n",
           f);
@@ -106,7 +107,7 @@ int main(int argc, char **argv)
     };
     hyq_gait_cmd_t m;
     memset(&m, 0, sizeof m);
-    const char *url = HYQ_LCM_DEFAULT_URL;
+    const char *url = NULL; /* the default: $LCM_DEFAULT_URL, else HYQ_LCM_DEFAULT_URL */
     int ch, bad = 0, wait = 0;
     opterr = 0;
     while ((ch = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
@@ -156,6 +157,11 @@ int main(int argc, char **argv)
         m.action = HYQ_GAIT_CMD_T_ACTION_NONE;
     } else {
         fprintf(stderr, "hyq-gait: '%s': expected start, stop or set\n", argv[optind]);
+        bad = 1;
+    }
+    char why[320];
+    if (!bad && (url = hyq_lcm_url(url, 0, why, sizeof why)) == NULL) {
+        fprintf(stderr, "hyq-gait: %s\n", why);
         bad = 1;
     }
     if (bad) {

@@ -49,6 +49,8 @@ typedef struct {
     uint64_t rng;
     uint32_t seqno;
     long long errors;
+    double pace_s; /* probes: a pause after each datagram (the default socket buffer of the
+                      receiver holds ~3 full-size fragments) */
 } fuzz_t;
 
 /* One project type: its channel and a zero message encoded (fingerprint + size). */
@@ -94,11 +96,16 @@ static void put16(uint8_t *p, uint16_t v)
     memcpy(p, &v, 2);
 }
 
+static void sleep_s(double s);
+
 static void send_dgram(fuzz_t *f, const uint8_t *buf, size_t n)
 {
     int fd = f->fd[rnd_below(f, (uint32_t)f->n_fd)];
     if (sendto(fd, buf, n, 0, (const struct sockaddr *)&f->dest, sizeof f->dest) != (ssize_t)n) {
         f->errors++;
+    }
+    if (f->pace_s > 0.0) {
+        sleep_s(f->pace_s);
     }
 }
 
@@ -201,10 +208,22 @@ static void send_valid(fuzz_t *f, uint8_t *buf)
 #define BIG     70000u
 #define FIRST_N (FRAG_PAYLOAD - (sizeof PROBE_CHANNEL)) /* payload bytes in fragment 0 */
 
+
+/* A datagram on a channel nobody subscribes to, of zeros: liblcm drops it and receives the next
+ * datagram into the same buffer, so bytes past the end of that one read as zeros (an unpatched
+ * strlen then ends the channel name right after it). */
+static void primer(fuzz_t *f, uint8_t *buf, uint8_t *data)
+{
+    memset(data, 0, 2048);
+    send_dgram(f, buf, make_short(buf, f->seqno++, "P", 1, data, 2048));
+    sleep_s(0.005);
+}
+
 static void probe(fuzz_t *f, const char *name, uint8_t *buf, uint8_t *data)
 {
     uint32_t s = f->seqno++;
     const char *ch = PROBE_CHANNEL;
+    primer(f, buf, data);
     memset(data, 0x5a, DGRAM_MAX);
     if (strcmp(name, "frag-wrap") == 0) { /* issue 13 probe 1, byte for byte */
         send_dgram(f, buf, make_frag(buf, s, 1024, 0xFFFFFFF0u, 0, 2, ch, 1, data, 32));
@@ -485,6 +504,7 @@ int main(int argc, char **argv)
     if (probe_name != NULL) {
         /* one source port, like one sender: the probe's fragments meet in one buffer */
         f.n_fd = 1;
+        f.pace_s = 0.005;
         probe(&f, probe_name, buf, data);
         if (valid) {
             sleep_s(0.02);

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Issue 13, probe 3: LCM URLs the project does not support are refused by every program with a
+# clear error (exit 2) before liblcm sees them; before, `--hal sim://tcpq://127.0.0.1:1` and
+# `--lcm tcpq://...` aborted in liblcm (FD_SET(-1), SIGABRT). Also: $LCM_DEFAULT_URL is honoured
+# when no URL is given (checked the same way), and the project's liblcm itself returns an error
+# where Debian's aborts (a bare subscriber on tcpq:// with no server; reported, not failed on).
+# About 2 s.
+. "$(dirname "$0")/../hal/lib.sh"
+need hyqctl hyq-sim hyq-gait hyq-lcm-rx hyq-lcm-rx-debian
+url=$(pick_url)
+
+# refused WANT CMD...: exits 2 and says WANT on stderr.
+refused() {
+  local want=$1; shift
+  local rc=0
+  timeout 10 "$@" >"$tmp/out.log" 2>&1 || rc=$?
+  [[ $rc == 2 ]] || fail "'$*': exit $rc, expected 2 (usage): $(head -n 3 "$tmp/out.log")"
+  grep -qF -- "$want" "$tmp/out.log" || fail "'$*': no \"$want\" in: $(head -n 3 "$tmp/out.log")"
+  n=$((n + 1))
+}
+n=0
+tcpq="tcpq://127.0.0.1:1"
+refused "LCM URL '$tcpq': scheme 'tcpq://' is not supported" \
+  "$BIN/hyqctl" --hal "sim://$tcpq" --no-rt --duration 1
+refused "--lcm: LCM URL '$tcpq': scheme 'tcpq://' is not supported" \
+  "$BIN/hyqctl" --hal sim:// --lcm "$tcpq" --no-rt --duration 1
+refused "scheme 'tcpq://' is not supported" "$BIN/hyq-sim" --lcm "$tcpq" --duration 0.1 --quiet
+refused "scheme 'tcpq://' is not supported" "$BIN/hyq-gait" --lcm "$tcpq" stop
+refused "scheme 'mpudpm://'" "$BIN/hyqctl" --hal "sim://mpudpm://239.255.76.67:7667" --no-rt
+refused "(the port is required)" "$BIN/hyqctl" --hal "sim://udpm://239.255.76.67" --no-rt
+refused "is not multicast" "$BIN/hyq-gait" --lcm "udpm://127.0.0.1:7667?ttl=0" stop
+refused "unknown option 'tll'" "$BIN/hyq-sim" --lcm "udpm://239.255.76.67:7667?tll=0" --quiet
+refused "\$LCM_DEFAULT_URL '$tcpq'" env LCM_DEFAULT_URL="$tcpq" "$BIN/hyqctl" --hal sim:// --no-rt
+refused "\$LCM_DEFAULT_URL '$tcpq'" env LCM_DEFAULT_URL="$tcpq" "$BIN/hyq-gait" stop
+
+# $LCM_DEFAULT_URL is where hyq-gait publishes when --lcm is not given.
+"$BIN/hyq-lcm-rx" --lcm "$url" --channel HYQ_GAIT_CMD --duration 10 >"$tmp/rx.log" 2>&1 &
+rx=$!; pids+=("$rx")
+wait_grep "$tmp/rx.log" "^listening" 10 || skip "LCM cannot open $url here: $(head -n 1 "$tmp/rx.log")"
+LCM_DEFAULT_URL=$url "$BIN/hyq-gait" stop >"$tmp/gait.log" 2>&1 || fail "hyq-gait on \$LCM_DEFAULT_URL failed"
+wait_grep "$tmp/rx.log" "^recv HYQ_GAIT_CMD" 5 || fail "hyq-gait did not publish on \$LCM_DEFAULT_URL=$url"
+stop TERM "$rx"
+
+# The library underneath: lcm_handle_timeout on a tcpq:// LCM without a server.
+rc=0; timeout 10 "$BIN/hyq-lcm-rx" --lcm "$tcpq" --channel X --duration 1 >"$tmp/p.log" 2>&1 || rc=$?
+[[ $rc == 1 ]] && grep -q "lcm_handle_timeout failed" "$tmp/p.log" ||
+  fail "project liblcm on $tcpq: exit $rc, expected 1 (lcm_handle_timeout returns an error)"
+rc_d=0; timeout 10 "$BIN/hyq-lcm-rx-debian" --lcm "$tcpq" --channel X --duration 1 >"$tmp/d.log" 2>&1 ||
+  rc_d=$?
+echo "Debian liblcm 1.3.1 on $tcpq: exit $rc_d$( (( rc_d == 134 )) && echo " (SIGABRT: $(grep -o 'bit out of range.*fd_set' "$tmp/d.log" | head -n 1))")"
+echo "ok: $n unsupported URLs refused with exit 2 and the reason; \$LCM_DEFAULT_URL honoured;" \
+     "the project's liblcm returns -1 from lcm_handle_timeout without a descriptor"
