@@ -17,8 +17,7 @@ typedef struct {
     const char *url;
 } ctx_t;
 
-__attribute__((format(printf, 2, 3))) static const char *bad(const ctx_t *c, const char *fmt,
-                                                             ...)
+__attribute__((format(printf, 2, 3))) static const char *bad(const ctx_t *c, const char *fmt, ...)
 {
     if (c->err == NULL || c->err_len == 0) {
         return NULL;
@@ -165,8 +164,8 @@ static int check_udpm(const ctx_t *c, const char *net, size_t n)
         return -1;
     }
     if (first < 224 || first > 239) {
-        bad(c, "address '%.*s' is not multicast (224.0.0.0 to 239.255.255.255)",
-            (int)(colon - net), net);
+        bad(c, "address '%.*s' is not multicast (224.0.0.0 to 239.255.255.255)", (int)(colon - net),
+            net);
         return -1;
     }
     unsigned long long port;
@@ -247,7 +246,8 @@ const char *hyq_lcm_url(const char *url, unsigned flags, char *err, size_t err_l
     } else if (scheme_len == 4 && memcmp(url, "file", 4) == 0 && (flags & HYQ_LCM_URL_LOG)) {
         rc = check_file(&c, net, net_len);
     } else {
-        return bad(&c, "scheme '%.*s://' is not supported here (udpm://A.B.C.D:PORT?ttl=0, memq://%s)",
+        return bad(&c,
+                   "scheme '%.*s://' is not supported here (udpm://A.B.C.D:PORT?ttl=0, memq://%s)",
                    (int)(scheme_len > 16 ? 16 : scheme_len), url,
                    (flags & HYQ_LCM_URL_LOG) ? ", file://PATH" : "");
     }

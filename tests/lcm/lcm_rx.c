@@ -55,7 +55,8 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[i], "--duration") == 0 && i + 1 < argc) {
             duration_s = strtod(argv[++i], NULL);
         } else {
-            fprintf(stderr, "usage: hyq-lcm-rx --lcm URL --channel REGEX [--mlock] [--duration S]\n");
+            fprintf(stderr,
+                    "usage: hyq-lcm-rx --lcm URL --channel REGEX [--mlock] [--duration S]\n");
             return 2;
         }
     }

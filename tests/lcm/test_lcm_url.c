@@ -18,8 +18,8 @@ static void refused(const char *url, unsigned flags, const char *want)
     char err[256] = "";
     const char *got = hyq_lcm_url(url, flags, err, sizeof err);
     if (got != NULL || strstr(err, want) == NULL || strstr(err, url) == NULL) {
-        fail_msg("'%s': got %s, error \"%s\", wanted one with \"%s\"", url, got ? got : "NULL",
-                 err, want);
+        fail_msg("'%s': got %s, error \"%s\", wanted one with \"%s\"", url, got ? got : "NULL", err,
+                 want);
     }
 }
 
@@ -51,7 +51,7 @@ static void test_schemes(void **unused)
     (void)unused;
     refused("tcpq://127.0.0.1:1", 0, "scheme 'tcpq://' is not supported");
     refused("mpudpm://239.255.76.67:7667", 0, "scheme 'mpudpm://'");
-    refused("file:///tmp/x.log", 0, "scheme 'file://'");      /* not where a log is meant */
+    refused("file:///tmp/x.log", 0, "scheme 'file://'");         /* not where a log is meant */
     refused("UDPM://239.255.76.67:7667", 0, "scheme 'UDPM://'"); /* liblcm is case-sensitive */
     refused("239.255.76.67:7667", 0, "not an LCM URL");
     refused("udpm:/239.255.76.67:7667", 0, "not an LCM URL");
@@ -64,17 +64,17 @@ static void test_udpm_syntax(void **unused)
 {
     (void)unused;
     refused("udpm://", 0, "the port is required");
-    refused("udpm://239.255.76.67", 0, "the port is required");      /* liblcm: port 0 */
+    refused("udpm://239.255.76.67", 0, "the port is required"); /* liblcm: port 0 */
     refused("udpm://239.255.76.67:", 0, "port '' is not");
     refused("udpm://239.255.76.67:0", 0, "port '0' is not");
     refused("udpm://239.255.76.67:65536", 0, "port '65536' is not");
-    refused("udpm://239.255.76.67:7667x", 0, "port '7667x' is not");  /* liblcm: 7667 */
-    refused("udpm://239.255.76.67:07667", 0, "port '07667' is not");  /* liblcm: octal */
+    refused("udpm://239.255.76.67:7667x", 0, "port '7667x' is not"); /* liblcm: 7667 */
+    refused("udpm://239.255.76.67:07667", 0, "port '07667' is not"); /* liblcm: octal */
     refused("udpm://239.255.76.67:0x1df3", 0, "port '0x1df3' is not");
     refused("udpm://239.255.76.67:-1", 0, "port '-1' is not");
-    refused("udpm://239.255.76:7667", 0, "not a dotted-quad");          /* inet_aton takes it */
+    refused("udpm://239.255.76:7667", 0, "not a dotted-quad"); /* inet_aton takes it */
     refused("udpm://239.255.76.67.1:7667", 0, "not a dotted-quad");
-    refused("udpm://239.255.76.067:7667", 0, "not a dotted-quad");      /* inet_aton: octal */
+    refused("udpm://239.255.76.067:7667", 0, "not a dotted-quad"); /* inet_aton: octal */
     refused("udpm://239.255.256.67:7667", 0, "not a dotted-quad");
     refused("udpm://239..76.67:7667", 0, "not a dotted-quad");
     refused("udpm://localhost:7667", 0, "not a dotted-quad");

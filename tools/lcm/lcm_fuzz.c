@@ -131,9 +131,8 @@ static size_t make_short(uint8_t *buf, uint32_t seq, const char *ch, int nul, co
 }
 
 /* LC03 datagram: header, then for fragment 0 the channel (NUL unless nul == 0), payload. */
-static size_t make_frag(uint8_t *buf, uint32_t seq, uint32_t msg_size, uint32_t offset,
-                        uint16_t no, uint16_t n_frags, const char *ch, int nul,
-                        const uint8_t *data, size_t len)
+static size_t make_frag(uint8_t *buf, uint32_t seq, uint32_t msg_size, uint32_t offset, uint16_t no,
+                        uint16_t n_frags, const char *ch, int nul, const uint8_t *data, size_t len)
 {
     put32(buf, MAGIC_LONG);
     put32(buf + 4, seq);
@@ -176,11 +175,11 @@ static void init_types(void)
     memset(&bs, 0, sizeof bs);
     memset(&tr, 0, sizeof tr);
     n_types = 0;
-#define ADD(CH, T, V)                                                                             \
-    do {                                                                                          \
-        type_sample_t *t = &types[n_types++];                                                     \
-        t->channel = (CH);                                                                        \
-        t->size = T##_encode(t->enc, 0, (int)sizeof t->enc, &(V));                                \
+#define ADD(CH, T, V)                                                                              \
+    do {                                                                                           \
+        type_sample_t *t = &types[n_types++];                                                      \
+        t->channel = (CH);                                                                         \
+        t->size = T##_encode(t->enc, 0, (int)sizeof t->enc, &(V));                                 \
     } while (0)
     ADD(HYQ_CH_STATE, hyq_robot_state_t, st);
     ADD(HYQ_CH_CMD, hyq_joint_cmd_t, jc);
@@ -208,7 +207,6 @@ static void send_valid(fuzz_t *f, uint8_t *buf)
 #define BIG     70000u
 #define FIRST_N (FRAG_PAYLOAD - (sizeof PROBE_CHANNEL)) /* payload bytes in fragment 0 */
 
-
 /* A datagram on a channel nobody subscribes to, of zeros: liblcm drops it and receives the next
  * datagram into the same buffer, so bytes past the end of that one read as zeros (an unpatched
  * strlen then ends the channel name right after it). */
@@ -229,8 +227,9 @@ static void probe(fuzz_t *f, const char *name, uint8_t *buf, uint8_t *data)
         send_dgram(f, buf, make_frag(buf, s, 1024, 0xFFFFFFF0u, 0, 2, ch, 1, data, 32));
     } else if (strcmp(name, "frag-200mb") == 0) { /* probe 2: a first fragment of 200 MB */
         uint32_t size = 200u * 1000u * 1000u;
-        send_dgram(f, buf, make_frag(buf, s, size, 0, 0, (uint16_t)(size / FRAG_PAYLOAD + 1), ch,
-                                     1, data, 1000));
+        send_dgram(
+            f, buf,
+            make_frag(buf, s, size, 0, 0, (uint16_t)(size / FRAG_PAYLOAD + 1), ch, 1, data, 1000));
     } else if (strcmp(name, "lc03-short") == 0) { /* LC03 headers cut at 4..19 bytes */
         for (size_t n = 4; n < 20; n++) {
             make_frag(buf, s, 1024, 16, 1, 2, NULL, 0, NULL, 0);
@@ -254,8 +253,8 @@ static void probe(fuzz_t *f, const char *name, uint8_t *buf, uint8_t *data)
         send_dgram(f, buf, make_frag(buf, s, BIG, 1, 0, 2, ch, 0, NULL, 0));
     } else if (strcmp(name, "fragno-ge-n") == 0) { /* fragment 5 of a 2-fragment message */
         send_dgram(f, buf, make_frag(buf, s, BIG, 0, 0, 2, ch, 1, data, FIRST_N));
-        send_dgram(f, buf, make_frag(buf, s, BIG, (uint32_t)FIRST_N, 5, 2, NULL, 0, data,
-                                     BIG - FIRST_N));
+        send_dgram(f, buf,
+                   make_frag(buf, s, BIG, (uint32_t)FIRST_N, 5, 2, NULL, 0, data, BIG - FIRST_N));
     } else if (strcmp(name, "zero-frags") == 0) { /* a message in 0 fragments */
         send_dgram(f, buf, make_frag(buf, s, BIG, 0, 0, 0, ch, 1, data, FIRST_N));
     } else if (strcmp(name, "overlap") == 0) { /* fragment 1 written over fragment 0 */
@@ -266,12 +265,13 @@ static void probe(fuzz_t *f, const char *name, uint8_t *buf, uint8_t *data)
         send_dgram(f, buf, make_frag(buf, s, BIG, 0, 0, 2, ch, 1, data, FIRST_N));
     } else if (strcmp(name, "past-end") == 0) { /* fragment 1 runs 1 byte past the message */
         send_dgram(f, buf, make_frag(buf, s, BIG, 0, 0, 2, ch, 1, data, FIRST_N));
-        send_dgram(f, buf, make_frag(buf, s, BIG, (uint32_t)FIRST_N, 1, 2, NULL, 0, data,
-                                     BIG - FIRST_N + 1));
+        send_dgram(
+            f, buf,
+            make_frag(buf, s, BIG, (uint32_t)FIRST_N, 1, 2, NULL, 0, data, BIG - FIRST_N + 1));
     } else if (strcmp(name, "lc03-valid") == 0) { /* control: a well-formed 70000-byte message */
         send_dgram(f, buf, make_frag(buf, s, BIG, 0, 0, 2, ch, 1, data, FIRST_N));
-        send_dgram(f, buf, make_frag(buf, s, BIG, (uint32_t)FIRST_N, 1, 2, NULL, 0, data,
-                                     BIG - FIRST_N));
+        send_dgram(f, buf,
+                   make_frag(buf, s, BIG, (uint32_t)FIRST_N, 1, 2, NULL, 0, data, BIG - FIRST_N));
     } else if (strcmp(name, "lc03-over-cap") == 0) { /* control: well-formed, 200000 bytes */
         uint32_t size = 200000, off = 0;
         uint16_t n = (uint16_t)((size + sizeof PROBE_CHANNEL) / FRAG_PAYLOAD + 1);
@@ -280,8 +280,8 @@ static void probe(fuzz_t *f, const char *name, uint8_t *buf, uint8_t *data)
             if (len > size - off) {
                 len = size - off;
             }
-            send_dgram(f, buf, make_frag(buf, s, size, off, i, n, i == 0 ? ch : NULL, 1, data,
-                                         len));
+            send_dgram(f, buf,
+                       make_frag(buf, s, size, off, i, n, i == 0 ? ch : NULL, 1, data, len));
             off += (uint32_t)len;
         }
     } else {
@@ -291,9 +291,9 @@ static void probe(fuzz_t *f, const char *name, uint8_t *buf, uint8_t *data)
 }
 
 static const char *const probe_names[] = {
-    "frag-wrap",  "frag-200mb",      "lc03-short",  "lc02-short", "lc02-nonul",
-    "lc02-longname", "lc03-nonul",   "lc03-nonul-wrap", "fragno-ge-n", "zero-frags",
-    "overlap",    "dup",             "past-end",    "lc03-valid", "lc03-over-cap",
+    "frag-wrap",     "frag-200mb", "lc03-short",      "lc02-short",  "lc02-nonul",
+    "lc02-longname", "lc03-nonul", "lc03-nonul-wrap", "fragno-ge-n", "zero-frags",
+    "overlap",       "dup",        "past-end",        "lc03-valid",  "lc03-over-cap",
 };
 
 /* ---- fuzz -------------------------------------------------------------------------------- */
@@ -306,10 +306,10 @@ static uint32_t rnd_len32(fuzz_t *f)
 {
     switch (rnd_below(f, 6)) {
     case 0: return rnd_below(f, 2048);
-    case 1: return 65000u + rnd_below(f, 200000);           /* around the cap */
-    case 2: return 0xFFFFFFFFu - rnd_below(f, 65536);       /* wraps when added to */
-    case 3: return (uint32_t)rnd(f);                        /* anything */
-    case 4: return 200u * 1000u * 1000u;                    /* probe 2's size */
+    case 1: return 65000u + rnd_below(f, 200000);             /* around the cap */
+    case 2: return 0xFFFFFFFFu - rnd_below(f, 65536);         /* wraps when added to */
+    case 3: return (uint32_t)rnd(f);                          /* anything */
+    case 4: return 200u * 1000u * 1000u;                      /* probe 2's size */
     default: return (uint32_t)rnd_below(f, 4) * FRAG_PAYLOAD; /* where fragments start */
     }
 }
