@@ -333,7 +333,10 @@ static void test_bad_urls_and_handles(void **unused)
     void *ctx = NULL;
     assert_int_equal(hal_sim_ops.open(&ctx, "can0"), -EINVAL);
     assert_null(ctx);
-    assert_int_equal(hal_sim_ops.open(&ctx, "nosuch://x"), -EIO);
+    /* refused by hyq_lcm_url before liblcm sees it (issue 13 probe 3) */
+    assert_int_equal(hal_sim_ops.open(&ctx, "nosuch://x"), -EINVAL);
+    assert_null(ctx);
+    assert_int_equal(hal_sim_ops.open(&ctx, "tcpq://127.0.0.1:1"), -EINVAL);
     assert_null(ctx);
     hal_t other = {NULL, NULL};
     hal_sim_counters_t c;

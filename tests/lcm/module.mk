@@ -1,6 +1,7 @@
 # LCM hardening (issue 13): the URL check (unit), a bare subscriber built against both the
 # project's liblcm and Debian's, the probe check and the fuzz check (tools/lcm/README.md).
 $(eval $(call hyq_test,test_lcm_url,tests/lcm/test_lcm_url.c,hyqlcm,))
+$(eval $(call hyq_test,test_lcm_limits,tests/lcm/test_lcm_limits.c,hyqlcm,$(LCM_LIBS)))
 
 tests/lcm/lcm_rx.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_bin,hyq-lcm-rx,tests/lcm/lcm_rx.c,,$(LCM_LIBS)))
