@@ -10,7 +10,10 @@
 #                      failed on: it shows the probes reach the bugs the patches fix.
 # About 15 s.
 . "$(dirname "$0")/../hal/lib.sh"
-need hyq-lcm-rx hyq-lcm-rx-debian hyq-lcm-fuzz
+need hyq-lcm-rx hyq-lcm-fuzz
+debian=1
+[[ -x $BIN/hyq-lcm-rx-debian ]] ||
+  { debian=0; echo "note: $BIN/hyq-lcm-rx-debian not built (no liblcm-dev): no unpatched run"; }
 url=$(pick_url)
 $RUN "$BIN/hyq-lcm-rx" --lcm "$url" --channel HYQ_GAIT_CMD --duration 0.01 >"$tmp/udpm.log" 2>&1 ||
   skip "LCM cannot open $url here (no multicast route?): $(head -n 1 "$tmp/udpm.log")"
@@ -84,6 +87,7 @@ done
 declare -A d_out
 crashed=()
 for p in "${probes[@]}"; do
+  (( debian )) || break
   dlog=$tmp/rx-debian-$p.log
   start_rx hyq-lcm-rx-debian "$dlog"
   lck0d=$(kb VmLck "$rx"); hwm0d=$(kb VmHWM "$rx")

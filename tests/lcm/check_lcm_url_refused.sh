@@ -6,7 +6,7 @@
 # where Debian's aborts (a bare subscriber on tcpq:// with no server; reported, not failed on).
 # About 2 s.
 . "$(dirname "$0")/../hal/lib.sh"
-need hyqctl hyq-sim hyq-gait hyq-lcm-rx hyq-lcm-rx-debian
+need hyqctl hyq-sim hyq-gait hyq-lcm-rx
 url=$(pick_url)
 
 # refused WANT CMD...: exits 2 and says WANT on stderr.
@@ -45,8 +45,12 @@ stop TERM "$rx"
 rc=0; timeout 10 "$BIN/hyq-lcm-rx" --lcm "$tcpq" --channel X --duration 1 >"$tmp/p.log" 2>&1 || rc=$?
 [[ $rc == 1 ]] && grep -q "lcm_handle_timeout failed" "$tmp/p.log" ||
   fail "project liblcm on $tcpq: exit $rc, expected 1 (lcm_handle_timeout returns an error)"
-rc_d=0; timeout 10 "$BIN/hyq-lcm-rx-debian" --lcm "$tcpq" --channel X --duration 1 >"$tmp/d.log" 2>&1 ||
-  rc_d=$?
-echo "Debian liblcm 1.3.1 on $tcpq: exit $rc_d$( (( rc_d == 134 )) && echo " (SIGABRT: $(grep -o 'bit out of range.*fd_set' "$tmp/d.log" | head -n 1))")"
+if [[ -x $BIN/hyq-lcm-rx-debian ]]; then
+  rc_d=0
+  timeout 10 "$BIN/hyq-lcm-rx-debian" --lcm "$tcpq" --channel X --duration 1 >"$tmp/d.log" 2>&1 ||
+    rc_d=$?
+  why=""; (( rc_d == 134 )) && why=" (SIGABRT: $(grep -o 'bit out of range.*fd_set' "$tmp/d.log" | head -n 1))"
+  echo "Debian liblcm 1.3.1 on $tcpq: exit $rc_d$why"
+fi
 echo "ok: $n unsupported URLs refused with exit 2 and the reason; \$LCM_DEFAULT_URL honoured;" \
      "the project's liblcm returns -1 from lcm_handle_timeout without a descriptor"

@@ -2,6 +2,8 @@
 # project's liblcm and Debian's, the probe check and the fuzz check (tools/lcm/README.md).
 $(eval $(call hyq_test,test_lcm_url,tests/lcm/test_lcm_url.c,hyqlcm,))
 $(eval $(call hyq_test,test_lcm_limits,tests/lcm/test_lcm_limits.c,hyqlcm,$(LCM_LIBS)))
+tests/lcm/test_lcm_hardening.c_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_test,test_lcm_hardening,tests/lcm/test_lcm_hardening.c,,$(LCM_LIBS)))
 
 tests/lcm/lcm_rx.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_bin,hyq-lcm-rx,tests/lcm/lcm_rx.c,,$(LCM_LIBS)))
@@ -9,12 +11,15 @@ $(eval $(call hyq_bin,hyq-lcm-rx,tests/lcm/lcm_rx.c,,$(LCM_LIBS)))
 ifeq ($(ARCH),native)
 # The same object against Debian's unpatched liblcm.so.1 (the headers are the same), to show
 # the probes crash it: the check reports that run and never fails on it.
+# Without Debian's liblcm-dev it is not built and the check says so.
 LCM_DEBIAN_LIBS := $(shell pkg-config --libs lcm 2>/dev/null)
+ifneq ($(LCM_DEBIAN_LIBS),)
 BIN_TARGETS += $(O)/bin/hyq-lcm-rx-debian
 $(O)/bin/hyq-lcm-rx-debian: $(call objs,tests/lcm/lcm_rx.c)
 	@mkdir -p $(@D)
 	@echo "  LD    $@"
 	$(Q)$(CXX) $(LDFLAGS) -o $@ $^ $(LCM_DEBIAN_LIBS) -lm
+endif
 
 INTEG_CHECKS += $(TOP)/tests/lcm/check_lcm_probes.sh $(TOP)/tests/lcm/check_lcm_fuzz.sh \
                 $(TOP)/tests/lcm/check_lcm_url_refused.sh
