@@ -82,9 +82,11 @@ LDFLAGS  := $(SAN_LD) $(SYS_FLAGS)
 # Third-party flags, only where used (pkg-config knows the sysroot when cross-compiling). They
 # come from $(FLAGS_MK), written by pkg-config once the dependencies are installed: make
 # remakes an included makefile first (running tools/deps.sh for its stamp) and then starts
-# over with the flags read, all in the same `make` (issue: reading pkg-config at parse time
-# gave an empty link line on a machine where deps.sh had not run yet). Goals that build
-# nothing do not need it.
+# over with the flags read, all in the same `make` (reading pkg-config at parse time gave an
+# empty link line on a machine where deps.sh had not run yet). Goals that build nothing do
+# not need it.
+# LCM is the project's patched liblcm (tools/lcm/README.md): static, one per architecture,
+# built by tools/lcm/module.mk before any source is compiled; its headers equal Debian's.
 FLAGS_MK := $(abspath $(O))/flags.mk
 NODEPS_GOALS := help clean format format-check deps
 ifneq ($(filter-out $(NODEPS_GOALS),$(or $(MAKECMDGOALS),all)),)
@@ -92,14 +94,18 @@ include $(FLAGS_MK)
 endif
 $(FLAGS_MK): $(DEPS_STAMP) $(TOP)/Makefile
 	@mkdir -p $(@D)
-	$(Q)set -e; for p in lcm ode; do \
+	$(Q)set -e; for p in glib-2.0 gthread-2.0 ode; do \
 	  $(PKGCONF) --exists $$p || { echo "make: pkg-config finds no '$$p' ($(ARCH)): run tools/deps.sh $(DEPS_PROFILE)" >&2; \
 	    $(PKGCONF) --print-errors --exists $$p; exit 1; }; done; \
 	{ echo "# written by make from pkg-config ($(ARCH)); remade when the deps change"; \
-	  echo "LCM_CFLAGS := $$($(PKGCONF) --cflags lcm)"; \
-	  echo "LCM_LIBS := $$($(PKGCONF) --libs lcm)"; \
+	  echo "GLIB_LIBS := $$($(PKGCONF) --libs glib-2.0 gthread-2.0)"; \
+	  echo "LCM_DEBIAN_LIBS := $$($(PKGCONF) --libs lcm 2>/dev/null || true)"; \
 	  echo "ODE_CFLAGS := $$($(PKGCONF) --cflags ode)"; \
 	  echo "ODE_LIBS := $$($(PKGCONF) --libs ode) -lccd"; } >$@.tmp && mv $@.tmp $@
+LCM_DIR      := $(TOP)/build/lcm/$(ARCH)
+LCM_LIB      := $(LCM_DIR)/lib/liblcm.a
+LCM_CFLAGS   := -isystem $(LCM_DIR)/include
+LCM_LIBS     := $(LCM_LIB) $(GLIB_LIBS)
 CMOCKA_LIBS  := -lcmocka
 EIGEN_CFLAGS := -isystem /usr/include/eigen3
 

@@ -18,8 +18,9 @@ $(LCM_STAMP): $(LCM_DEFS) $(TOP)/lcm_types/module.mk | $(DEPS_STAMP)
 
 # hyq_msg.c: the HAL's I/O types to and from their messages (lcm_types/hyq_msg.h), beside the
 # types, so that the sim rig and the controller side share it without depending on each other.
+# hyq_lcm_url.c: the one check of LCM URLs (no liblcm calls), with the types every LCM user links.
 lcm_types/hyq_msg.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_lib,hyqlcm,$(LCM_CSRC) lcm_types/hyq_msg.c))
+$(eval $(call hyq_lib,hyqlcm,$(LCM_CSRC) lcm_types/hyq_msg.c lcm_types/hyq_lcm_url.c))
 
 # The Java types jar, for lcm-spy and the decode check.
 $(LCM_JAR): $(LCM_DEFS) | $(DEPS_STAMP)

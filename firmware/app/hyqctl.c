@@ -24,6 +24,7 @@
 #include "firmware/ctl.h"
 #include "hal/hal.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_lcm_url.h"
 
 enum {
     EXIT_USAGE = 2,   /* bad option or config */
@@ -42,7 +43,7 @@ static void on_signal(int sig)
 typedef struct {
     const char *hal_url;
     const char *config_path;
-    const char *lcm_url; /* NULL: the one the HAL URL names, else HYQ_LCM_DEFAULT_URL */
+    const char *lcm_url; /* NULL: the HAL URL's, else $LCM_DEFAULT_URL or HYQ_LCM_DEFAULT_URL */
     int autostart;
     int print_config;
     int no_rt;
@@ -67,7 +68,8 @@ static void usage(FILE *f)
           "                   | socketcan://can0,can1,can2,can3\n"
           "  --config FILE    key = value config (hyqctl --print-config documents every key)\n"
           "  --lcm URL        LCM for status, events and gait commands (default: the one\n"
-          "                   the HAL URL names, else " HYQ_LCM_DEFAULT_URL ")\n"
+          "                   the HAL URL names, else $LCM_DEFAULT_URL, else\n"
+          "                   " HYQ_LCM_DEFAULT_URL ")\n"
           "  --autostart      start the trot at once (tests, demos); else wait for hyq-gait start\n"
           "  --duration S     stop (safe state, exit 0) after S seconds of wall time\n"
           "  --no-rt          do not try SCHED_FIFO and mlockall\n"
@@ -137,8 +139,9 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         fprintf(stderr, "hyqctl: --hal URL is required (e.g. --hal sim://)\n");
         return -1;
     }
-    if (o->lcm_url != NULL && strstr(o->lcm_url, "://") == NULL) {
-        fprintf(stderr, "hyqctl: --lcm '%s': not an LCM URL (udpm://..., memq://)\n", o->lcm_url);
+    char why[320];
+    if (o->lcm_url != NULL && hyq_lcm_url(o->lcm_url, 0, why, sizeof why) == NULL) {
+        fprintf(stderr, "hyqctl: --lcm: %s\n", why);
         return -1;
     }
     return 0;
@@ -208,7 +211,7 @@ static int install_signals(void)
 static const char *lcm_url(const app_t *a, char *buf, size_t n)
 {
     if (a->opt.lcm_url != NULL) {
-        return a->opt.lcm_url;
+        return a->opt.lcm_url; /* checked with the options */
     }
     int rc = hal_lcm_url(a->opt.hal_url, buf, n);
     if (rc == -EINVAL || rc == -ENAMETOOLONG) {
@@ -216,7 +219,12 @@ static const char *lcm_url(const app_t *a, char *buf, size_t n)
                 a->opt.hal_url);
         return NULL;
     }
-    return rc == 0 ? buf : HYQ_LCM_DEFAULT_URL;
+    char why[320];
+    const char *url = hyq_lcm_url(rc == 0 ? buf : NULL, 0, why, sizeof why);
+    if (url == NULL) {
+        fprintf(stderr, "hyqctl: %s\n", why);
+    }
+    return url;
 }
 
 /* Config, ctl, LCM, HAL, loop. 0: run; -1: nothing to run (--print-config done); else the
@@ -253,7 +261,10 @@ static int setup(app_t *a, int argc, char **argv)
     }
     a->lcm = lcm_create(url);
     if (a->lcm == NULL) {
-        fprintf(stderr, "hyqctl: lcm_create(%s) failed (no multicast route?)\n", url);
+        fprintf(stderr,
+                "hyqctl: lcm_create(%s) failed (no multicast route? as root: ip route add "
+                "224.0.0.0/4 dev lo)\n",
+                url);
         return 1;
     }
     /* A backend on the same URL runs on this LCM; if its state and command traffic is there,

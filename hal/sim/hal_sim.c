@@ -11,6 +11,7 @@
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_lcm_url.h"
 #include "lcm_types/hyq_msg.h"
 
 /* Messages handled per hal_wait call before it looks at the clock again: a sender faster than
@@ -128,20 +129,16 @@ static int sim_attach(sim_ctx_t *c, lcm_t *lcm, int own)
 }
 
 /* "" -> the default URL; NULL if rest is not an LCM URL. */
-static const char *lcm_url_of(const char *rest)
-{
-    const char *url = rest[0] == '\0' ? HYQ_LCM_DEFAULT_URL : rest;
-    return strstr(url, "://") != NULL ? url : NULL;
-}
 
 static int sim_open(void **ctx, const char *rest, hal_env_t *env)
 {
     if (ctx == NULL || rest == NULL) {
         return -EINVAL;
     }
-    const char *url = lcm_url_of(rest);
+    char why[320];
+    const char *url = hyq_lcm_url(rest, 0, why, sizeof why); /* "": the default */
     if (url == NULL) {
-        fprintf(stderr, "hal_sim: '%s' is not an LCM URL (udpm://..., memq://)\n", rest);
+        fprintf(stderr, "hal_sim: %s\n", why);
         return -EINVAL;
     }
     sim_ctx_t *c = malloc(sizeof *c);
@@ -176,7 +173,7 @@ static int sim_open(void **ctx, const char *rest, hal_env_t *env)
 
 static int sim_lcm_url(const char *rest, char *out, size_t n)
 {
-    const char *url = lcm_url_of(rest);
+    const char *url = hyq_lcm_url(rest, 0, NULL, 0); /* "": the default */
     if (url == NULL) {
         return -EINVAL;
     }

@@ -14,6 +14,7 @@
 #include "hal/socketcan/sc_url.h"
 #include "hyq_bus_stats_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "lcm_types/hyq_lcm_url.h"
 
 /* SC_EVENTS_MAX: events kept for hal_events; a burst (every node lost at once: 12 faults, one
  * safe state) fits. */
@@ -393,6 +394,14 @@ static int sc_open(void **ctx, const char *rest, hal_env_t *env)
     if (rc < 0) {
         free(sc);
         return rc;
+    }
+    if (sc->url.lcm_url[0] != '\0') {
+        char why[320];
+        if (hyq_lcm_url(sc->url.lcm_url, 0, why, sizeof why) == NULL) {
+            fprintf(stderr, "hal_socketcan: lcm=: %s\n", why);
+            sc_close(sc);
+            return -EINVAL;
+        }
     }
     if (sc->url.lcm_url[0] != '\0' && env != NULL && env->lcm != NULL && env->lcm_url != NULL &&
         strcmp(env->lcm_url, sc->url.lcm_url) == 0) {

@@ -398,7 +398,10 @@ static void test_bad_urls_and_handles(void **unused)
     hal_t h;
     assert_int_equal(hal_open(&h, "sim://can0"), -EINVAL);
     assert_null(h.ops);
-    assert_int_equal(hal_open(&h, "sim://nosuch://x"), -EIO);
+    /* refused by hyq_lcm_url before liblcm sees it (issue 13 probe 3) */
+    assert_int_equal(hal_open(&h, "sim://nosuch://x"), -EINVAL);
+    assert_null(h.ops);
+    assert_int_equal(hal_open(&h, "sim://tcpq://127.0.0.1:1"), -EINVAL);
     assert_null(h.ops);
     assert_int_equal(hal_open(&h, "nosuch://x"), -ENOENT);
     assert_int_equal(hal_open(&h, "no-scheme"), -EINVAL);
