@@ -136,8 +136,8 @@ static uint32_t check_jumps(const plaus_config_t *cfg, const hyq_state_t *p, con
     }
     /* rotation angle between the two orientations vs the largest rate seen times dt */
     const double *a = p->imu_quat_wxyz, *b = st->imu_quat_wxyz;
-    double dot = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]) /
-                 (quat_norm(a) * quat_norm(b));
+    double dot =
+        fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]) / (quat_norm(a) * quat_norm(b));
     double angle = 2.0 * acos(dot < 1.0 ? dot : 1.0);
     double rate = fmax(norm3(p->imu_gyro_rad_s), norm3(st->imu_gyro_rad_s));
     if (!(angle <= rate * dt_s + cfg->imu_jump_rad)) {
@@ -147,8 +147,7 @@ static uint32_t check_jumps(const plaus_config_t *cfg, const hyq_state_t *p, con
 }
 
 /* Exact repeats while the commands (joints) or the legs (IMU) move: frozen sources. */
-static uint32_t check_stuck(plaus_t *s, const plaus_config_t *cfg, const plaus_in_t *in,
-                            int *joint)
+static uint32_t check_stuck(plaus_t *s, const plaus_config_t *cfg, const plaus_in_t *in, int *joint)
 {
     const hyq_state_t *st = in->state, *p = &s->prev;
     uint32_t r = 0;
@@ -189,8 +188,7 @@ static uint32_t check_stuck(plaus_t *s, const plaus_config_t *cfg, const plaus_i
     return r;
 }
 
-uint32_t plaus_step(plaus_t *s, const plaus_config_t *cfg, const plaus_in_t *in,
-                    plaus_out_t *out)
+uint32_t plaus_step(plaus_t *s, const plaus_config_t *cfg, const plaus_in_t *in, plaus_out_t *out)
 {
     plaus_out_t none;
     out = out ? out : &none;
@@ -236,11 +234,16 @@ uint32_t plaus_step(plaus_t *s, const plaus_config_t *cfg, const plaus_in_t *in,
 const char *plaus_reason_text(uint32_t reason)
 {
     static const char *const names[] = {
-        "joint angle out of range",   "joint velocity out of range",
-        "joint torque out of range",  "IMU quaternion not unit",
-        "IMU rate or acceleration out of range", "joint angle and velocity disagree",
-        "IMU orientation jumped",     "joint values frozen",
-        "IMU values frozen",          "too many implausible samples in a row",
+        "joint angle out of range",
+        "joint velocity out of range",
+        "joint torque out of range",
+        "IMU quaternion not unit",
+        "IMU rate or acceleration out of range",
+        "joint angle and velocity disagree",
+        "IMU orientation jumped",
+        "joint values frozen",
+        "IMU values frozen",
+        "too many implausible samples in a row",
     };
     for (unsigned i = 0; i < sizeof names / sizeof names[0]; i++) {
         if (reason & (1u << i)) {

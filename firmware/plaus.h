@@ -65,8 +65,8 @@ enum plaus_reason {
 #define PLAUS_R_DROP_MASK 0x7Fu
 
 typedef struct {
-    const hyq_state_t *state;   /* this period's sample (finite: jctl_check_state passed) */
-    const double *cmd_tau_nm;   /* the torque last commanded per joint (NULL: unknown, 0) */
+    const hyq_state_t *state; /* this period's sample (finite: jctl_check_state passed) */
+    const double *cmd_tau_nm; /* the torque last commanded per joint (NULL: unknown, 0) */
 } plaus_in_t;
 
 typedef struct {
@@ -78,7 +78,7 @@ typedef struct {
 
 typedef struct {
     int have_prev;
-    hyq_state_t prev;     /* last accepted sample */
+    hyq_state_t prev;         /* last accepted sample */
     int same_n[HYQ_N_JOINTS]; /* samples in a row with q, qd, tau exactly repeated */
     double cmd_lo_nm[HYQ_N_JOINTS], cmd_hi_nm[HYQ_N_JOINTS]; /* commanded torque in that run */
     int imu_same_n;
@@ -95,8 +95,7 @@ void plaus_init(plaus_t *s);
 /* Forgets the history (the next sample is the first); keeps the counters. */
 void plaus_reset(plaus_t *s);
 /* One sample. Returns out->reason. A NULL argument: PLAUS_R_QUAT | fault (nothing to check). */
-uint32_t plaus_step(plaus_t *s, const plaus_config_t *cfg, const plaus_in_t *in,
-                    plaus_out_t *out);
+uint32_t plaus_step(plaus_t *s, const plaus_config_t *cfg, const plaus_in_t *in, plaus_out_t *out);
 /* A short name of the lowest reason bit set ("joint angle out of range", ...; "none"). */
 const char *plaus_reason_text(uint32_t reason);
 

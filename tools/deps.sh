@@ -40,7 +40,8 @@ say() { printf 'deps: %s\n' "$*" >&2; }
 
 # Debian packages (amd64, the host), by profile. Comments say who needs them.
 pkgs=(build-essential g++ make pkg-config git ca-certificates   # native build
-      liblcm-dev liblcm-bin libglib2.0-dev                      # LCM (+glib: pkg-config lcm needs it)
+      liblcm-bin libglib2.0-dev                                 # lcm-gen; glib for our liblcm
+      patch                                                     # tools/lcm/build-lcm.sh
       libode-dev libccd-dev libeigen3-dev libcmocka-dev         # physics, oracle, unit tests
       python3 python3-matplotlib python3-numpy)                 # make demo's fig4, make figures
 want spy && pkgs+=(liblcm-java libjchart2d-java default-jdk-headless  # lcm-spy, types jar
@@ -48,10 +49,11 @@ want spy && pkgs+=(liblcm-java libjchart2d-java default-jdk-headless  # lcm-spy,
 want cross && pkgs+=(gcc-aarch64-linux-gnu g++-aarch64-linux-gnu qemu-user)
 want hil && pkgs+=(can-utils iproute2 kmod busybox-static   # candump/cansend, ip, insmod in UML
                    user-mode-linux patchelf)                # real SocketCAN (vcan) for HIL
-want test && pkgs+=(clang clang-format libclang-rt-14-dev   # format check, libFuzzer
+want test && pkgs+=(liblcm-dev                              # Debian's liblcm: the probes' baseline
+                    clang clang-format libclang-rt-14-dev   # format check, libFuzzer
                     python3-venv python3-pip)               # build/venv (cantools)
 # arm64 .debs unpacked (not installed: arm64 liblcm would replace the amd64 one) into the sysroot.
-arm64_debs=(liblcm1 liblcm-dev libglib2.0-0 libglib2.0-dev libpcre2-8-0 libpcre2-dev libcmocka0 libcmocka-dev
+arm64_debs=(libglib2.0-0 libglib2.0-dev libpcre2-8-0 libpcre2-dev libcmocka0 libcmocka-dev
             libode8 libode-dev libccd2 libccd-dev)
 # build/venv (test profile): cantools decodes the HIL logs with the DBC; mcap writes hyq-log's
 # MCAP export; lcm (PyPI's wheel, its own liblcm) is hyq-log's live event tail.

@@ -109,9 +109,9 @@ static void test_ranges_named_and_dropped(void **state)
         double value;
         uint32_t reason;
     } cases[] = {
-        {0, 5, 3.0, PLAUS_R_Q_RANGE},          {0, 2, -1e300, PLAUS_R_Q_RANGE},
-        {1, 7, 1e300, PLAUS_R_QD_RANGE},       {1, 0, -31.0, PLAUS_R_QD_RANGE},
-        {2, 11, 1e300, PLAUS_R_TAU_RANGE},     {2, 3, 401.0, PLAUS_R_TAU_RANGE},
+        {0, 5, 3.0, PLAUS_R_Q_RANGE},      {0, 2, -1e300, PLAUS_R_Q_RANGE},
+        {1, 7, 1e300, PLAUS_R_QD_RANGE},   {1, 0, -31.0, PLAUS_R_QD_RANGE},
+        {2, 11, 1e300, PLAUS_R_TAU_RANGE}, {2, 3, 401.0, PLAUS_R_TAU_RANGE},
     };
     for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         fx_t f;
