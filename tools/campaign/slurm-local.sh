@@ -27,17 +27,25 @@ mkdir -p "$dir" || exit 3
 dir=$(cd "$dir" && pwd)
 if [[ -n $(ls -A "$dir") ]]; then echo "slurm-local: $dir is not empty" >&2; exit 3; fi
 
-# munged refuses a key readable by others and a socket folder that others cannot enter.
-mkdir -p "$dir/munge" "$dir/sock" "$dir/state" "$dir/spool" "$dir/log"
-chmod 700 "$dir/munge"; chmod 755 "$dir/sock"
+# munged refuses a key readable by others, and a socket that others cannot reach: every folder
+# above it must be open to all, which DIR (often under a mktemp -d, mode 700) may not be; so the
+# socket gets a folder of its own in /tmp.
+mkdir -p "$dir/munge" "$dir/state" "$dir/spool" "$dir/log"
+chmod 700 "$dir/munge"
 head -c 1024 /dev/urandom > "$dir/munge/munge.key" && chmod 400 "$dir/munge/munge.key"
-sock=$dir/sock/munge.sock
+sockdir=$(mktemp -d /tmp/hyq-slurm-local.XXXXXX) && chmod 755 "$sockdir" || exit 3
+sock=$sockdir/munge.sock
 
+# leftovers DIR: pids of processes with a file open under DIR, other than this shell.
+leftovers() {
+  find /proc/[0-9]*/fd -lname "$1/*" 2> /dev/null | cut -d/ -f3 | sort -u | grep -vx "$$"
+}
 pids=()
+ctld_started=0
 cleanup() {
   local rc=$?
   trap - EXIT INT TERM
-  if [[ -f $dir/slurm.conf ]]; then
+  if (( ctld_started )); then
     export SLURM_CONF=$dir/slurm.conf
     scancel --quiet --partition=hyq 2> /dev/null
     for _ in $(seq 50); do [[ -z $(squeue -h 2> /dev/null) ]] && break; sleep 0.2; done
@@ -52,10 +60,12 @@ cleanup() {
   done
   for p in "${pids[@]}"; do kill -KILL "$p" 2> /dev/null; done
   wait 2> /dev/null
-  # slurmstepd (one per running job) detaches from slurmd; it carries the marker variable below.
+  # A job step daemon (slurmstepd) detaches from slurmd; it keeps slurmd's log open, so
+  # processes with a file open under DIR are this cluster's (normally none: the queue was empty).
   local left
-  left=$(grep -lzxF "HYQ_SLURM_LOCAL=$dir" /proc/[0-9]*/environ 2> /dev/null | cut -d/ -f3)
+  left=$(leftovers "$dir")
   for p in $left; do kill -KILL "$p" 2> /dev/null; done
+  rm -rf "$sockdir"
   exit "$rc"
 }
 trap cleanup EXIT
@@ -89,6 +99,7 @@ AccountingStorageType=accounting_storage/none
 JobCompType=jobcomp/none
 SwitchType=switch/none
 MpiDefault=none
+MailProg=/bin/true
 SchedulerType=sched/backfill
 # Schedule as soon as something changes (the default waits 2 s between passes).
 SchedulerParameters=sched_min_interval=100000,batch_sched_delay=0
@@ -100,18 +111,17 @@ KillWait=5
 NodeName=hyqnode NodeHostname=$host NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
 PartitionName=hyq Nodes=hyqnode Default=YES MaxTime=INFINITE State=UP
 EOF
-export SLURM_CONF=$dir/slurm.conf HYQ_SLURM_LOCAL=$dir
+export SLURM_CONF=$dir/slurm.conf
 
 munged -F --socket="$sock" --key-file="$dir/munge/munge.key" --pid-file="$dir/munge/munged.pid" \
-  --log-file="$dir/log/munged.log" --seed-file="$dir/munge/munged.seed" &
+  --log-file="$dir/log/munged.log" --seed-file="$dir/munge/munged.seed" > "$dir/log/munged.out" 2>&1 &
 pids+=($!)
 for _ in $(seq 50); do [[ -S $sock ]] && break; sleep 0.1; done
 [[ -S $sock ]] || { echo "slurm-local: munged did not start (see $dir/log/munged.log)" >&2; exit 3; }
 slurmctld -D -f "$SLURM_CONF" > "$dir/log/slurmctld.out" 2>&1 &
-pids+=($!)
+pids+=($!); ctld_started=1
 slurmd -D -f "$SLURM_CONF" -N hyqnode > "$dir/log/slurmd.out" 2>&1 &
 pids+=($!)
-unset HYQ_SLURM_LOCAL
 state=
 for _ in $(seq 150); do
   state=$(sinfo -h -n hyqnode -o %T 2> /dev/null)
@@ -120,7 +130,7 @@ for _ in $(seq 150); do
 done
 if [[ $state != idle ]]; then
   echo "slurm-local: the node did not come up (state '${state}'); logs in $dir/log:" >&2
-  tail -n 5 "$dir"/log/*.log >&2
+  tail -n 5 "$dir"/log/* >&2
   exit 3
 fi
 "$@"

@@ -46,9 +46,11 @@ def parse_args(argv):
                     help="slurm: pass ARG to sbatch, e.g. --sbatch-opt=--partition=cpu (repeatable)")
     ap.add_argument("--chunk", type=int, metavar="K", help="slurm: trials per array task "
                     "(default: ceil(trials / 100))")
+    ap.add_argument("--limit", type=int, metavar="N", help="run at most N of the trials still to do (the first "
+                    "in spec order, seeds outermost); a later run without it does the rest")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     a = ap.parse_args(argv)
-    for name in ("jobs", "chunk"):
+    for name in ("jobs", "chunk", "limit"):
         v = getattr(a, name)
         if v is not None and v < 1:
             ap.error(f"--{name}: a positive integer, not {v}")
@@ -188,7 +190,12 @@ def main(argv):
         pending = [p for k, p in planned.items() if not store.has(k)]
         progress.done = len(trials) - len(pending)
         progress.t0 = time.monotonic()
-        print(f"{PROG}: {len(trials)} trials, {progress.done} done, {len(pending)} to run"
+        limited = ""
+        if a.limit is not None and a.limit < len(pending):
+            limited = f", {a.limit} of them now (--limit)"
+            pending = pending[:a.limit]
+            progress.total = progress.done + len(pending)
+        print(f"{PROG}: {len(trials)} trials, {progress.done} done, {len(trials) - progress.done} to run{limited}"
               + ("" if a.report_only or not pending else f" ({a.engine}, jobs {jobs if jobs_given or a.engine != 'slurm' else 'unthrottled'})"),
               file=sys.stderr)
         if pending and not a.report_only:

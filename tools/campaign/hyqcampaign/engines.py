@@ -188,7 +188,12 @@ class SlurmEngine:
         except BaseException:
             subprocess.run(["scancel", job], capture_output=True)
             raise
-        bad = [p for p in glob.glob(os.path.join(run_dir, "*.err")) if os.path.getsize(p) > 0]
+        bad = []
+        for p in glob.glob(os.path.join(run_dir, "*.err")):
+            if os.path.getsize(p) > 0:
+                bad.append(p)
+            else:
+                os.unlink(p)
         if bad:
             print(f"hyq-campaign: {len(bad)} array task(s) wrote to stderr, e.g. {bad[0]}", file=sys.stderr)
 

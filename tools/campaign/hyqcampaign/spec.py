@@ -138,7 +138,7 @@ class Spec:
 
     def _parse(self, raw):
         if not isinstance(raw, dict):
-            raise SpecError(f"{self.path}: the spec is a JSON object, not {_type_name(raw)}")
+            raise SpecError(f"the spec is a JSON object, not {_type_name(raw)}")
         for k in raw:
             if k not in TOP_KEYS:
                 raise SpecError(f"{k}: unknown key{_suggest(k, TOP_KEYS)} "
@@ -190,7 +190,7 @@ class Spec:
 
         n = self.count()
         if n > MAX_TRIALS:
-            raise SpecError(f"{self.path}: {n} trials; more than {MAX_TRIALS} is surely a mistake")
+            raise SpecError(f"grid x random x seeds: {n} trials; more than {MAX_TRIALS} is surely a mistake")
 
     def _parse_random(self, r):
         if not isinstance(r, dict):

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# The same small campaign (2 x 2 cells x 2 seeds) through the local engine and GNU parallel gives
+# the same results.jsonl (order aside); summary.json counts what results.jsonl holds; map.png is
+# a PNG; a trial that fails (here: killed by --timeout) is an error, counted apart, exit 1.
+# About 10 s.
+source "$(dirname "$0")/check_lib.sh"
+command -v parallel > /dev/null || { echo "SKIP: GNU parallel not installed (Debian: parallel)"; exit 77; }
+small_spec "$TMP/spec.json"
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/local" --engine local --jobs 2 > "$TMP/local.txt" 2> "$TMP/local.err" \
+  || { cat "$TMP/local.err"; fail "local engine exit $?"; }
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/par" --engine parallel --jobs 2 > "$TMP/par.txt" 2> "$TMP/par.err" \
+  || { cat "$TMP/par.err"; fail "parallel engine exit $?"; }
+cat "$TMP/par.txt"
+same_results "$TMP/local/results.jsonl" "$TMP/par/results.jsonl" || fail "local and parallel differ"
+none_left "the campaigns"
+grep -q 'wall time .* 8 trials run, .* trials/s' "$TMP/par.txt" || fail "no wall time / trials/s line"
+grep -q '^\[8/8\] 100%' "$TMP/par.err" || fail "no progress line on stderr"
+
+"$PY" - "$TMP/par" <<'PY' || exit 1
+import json, sys
+d = sys.argv[1]
+rows = [json.loads(l) for l in open(f"{d}/results.jsonl")]
+s = json.load(open(f"{d}/summary.json"))
+ok = sum(1 for r in rows if r["result"]["success"] is True)
+fails = [r for r in rows if r["result"]["success"] is not True]
+assert s["planned"] == 8 and s["done"] == 8 and s["missing"] == 0 and s["error"] == 0, s
+assert s["success"] == ok and s["failure"] == len(fails), (s["success"], ok)
+assert 0 < ok < 8, "the small campaign should have successes and failures"
+assert len(s["cells"]) == 4 and all(c["n"] == 2 for c in s["cells"]), s["cells"]
+for c in s["cells"]:
+    p = {k: float(v) for k, v in c["cell"].items()}
+    mine = [r for r in rows if all(r["params"][k] == v for k, v in p.items())]
+    assert c["success"] == sum(r["result"]["success"] is True for r in mine), c
+    lo, hi = c["wilson95"]
+    assert lo <= c["rate"] <= hi, c
+assert sum(s["failure_classes"].values()) == len(fails)
+assert all(f["class"] != "unclassified" for f in s["failures"]), s["failures"]
+assert all(set(r["params"]) == {"duration", "obstacle-distance", "step-height", "obstacle-height", "speed", "seed"}
+           for r in rows), rows[0]["params"]
+print("summary: ok (%d/8 successes, failures %s)" % (ok, s["failure_classes"]))
+PY
+if "$PY" -c 'import matplotlib' 2> /dev/null; then
+  [[ $(head -c 8 "$TMP/par/map.png" | od -An -tx1 | tr -d ' \n') == 89504e470d0a1a0a ]] || fail "map.png is no PNG"
+fi
+
+# Errors: every trial killed by the time limit, recorded as an error, not as a failure.
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/err" --engine parallel --jobs 2 --timeout 0.01 > "$TMP/err.txt" 2>&1
+st=$?
+[[ $st == 1 ]] || { cat "$TMP/err.txt"; fail "a campaign with errors exited $st, not 1"; }
+"$PY" - "$TMP/err" <<'PY' || exit 1
+import json, sys
+s = json.load(open(f"{sys.argv[1]}/summary.json"))
+assert (s["error"], s["success"], s["failure"], s["rate"]) == (8, 0, 0, None), s
+assert all("timed out" in e["message"] for e in s["errors"]), s["errors"][0]
+print("errors: counted apart, ok")
+PY
+none_left "the timed-out campaign"
+echo "engines: ok"

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# The slurm engine against a real single-node Slurm (slurm-local.sh: munged, slurmctld, slurmd
+# started here under a temporary folder, stopped at the end): the small campaign through
+# sbatch --array gives the same results as the local engine; a campaign stopped with SIGTERM
+# cancels its array; one killed (SIGKILL) while its array runs is followed to the end by the next
+# run, with no trial twice; afterwards no daemon, job or trial is left. About 30 s.
+source "$(dirname "$0")/check_lib.sh"
+for prog in munged slurmctld slurmd sbatch squeue scancel; do
+  command -v "$prog" > /dev/null || { echo "SKIP: $prog not installed (Debian: slurm-wlm munge)"; exit 77; }
+done
+[[ $(id -u) == 0 ]] || { echo "SKIP: a throwaway slurmd needs root"; exit 77; }
+here=$(cd "$(dirname "$0")" && pwd)
+small_spec "$TMP/spec.json"
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/local" --jobs 2 > /dev/null 2>&1 || fail "local reference run"
+
+cat > "$TMP/inside.sh" <<'EOS'
+set -u
+source "$CHECK_LIB_FUNCS"
+lines() { [[ -f $1/results.jsonl ]] && wc -l < "$1/results.jsonl" || echo 0; }
+first_job() { "$PY" -c 'import json,sys; print(json.loads(open(sys.argv[1]).readline())["job"])' "$1/slurm/jobs.jsonl"; }
+queued() { [[ -n $(squeue -h -j "$1" 2> /dev/null) ]]; }
+
+echo "-- the small campaign through sbatch --array"
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/sl" --engine slurm > "$TMP/sl.txt" 2> "$TMP/sl.err" \
+  || { cat "$TMP/sl.err"; fail "slurm engine exit $?"; }
+grep -q 'slurm job [0-9]*: 8 array tasks of 1 trials' "$TMP/sl.err" || { cat "$TMP/sl.err"; fail "no array of 8 tasks"; }
+(( $(ls "$TMP"/sl/slurm/run-*/*_[0-7].out | wc -l) == 8 )) || fail "not 8 array output files"
+same_results "$TMP/local/results.jsonl" "$TMP/sl/results.jsonl" || fail "slurm and local differ"
+grep 'wall time' "$TMP/sl.txt"
+
+echo "-- SIGTERM: the array is cancelled"
+setsid "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/term" --engine slurm --jobs 1 > /dev/null 2> "$TMP/term.err" &
+pid=$!
+for _ in $(seq 200); do (( $(lines "$TMP/term") >= 1 )) && break; sleep 0.1; done
+(( $(lines "$TMP/term") >= 1 )) || { cat "$TMP/term.err"; fail "no result in 20 s"; }
+kill -TERM "$pid"; { wait "$pid"; } 2> /dev/null; st=$?
+[[ $st == 130 ]] || fail "SIGTERM: exit $st"
+job=$(first_job "$TMP/term")
+for _ in $(seq 50); do queued "$job" || break; sleep 0.2; done
+queued "$job" && fail "job $job still queued after SIGTERM"
+echo "  job $job cancelled after $(lines "$TMP/term") results"
+
+echo "-- SIGKILL while the array runs; the next run follows it"
+setsid "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/kill" --engine slurm --jobs 1 > /dev/null 2> "$TMP/kill.err" &
+pid=$!
+for _ in $(seq 200); do (( $(lines "$TMP/kill") >= 1 )) && break; sleep 0.1; done
+kill -KILL -- "-$pid"; { wait "$pid"; } 2> /dev/null
+job=$(first_job "$TMP/kill")
+queued "$job" || fail "job $job finished before the kill: the check proves nothing (make it longer)"
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/kill" --engine slurm > /dev/null 2> "$TMP/kill2.err" \
+  || { cat "$TMP/kill2.err"; fail "the run after SIGKILL exit $?"; }
+grep -q "following slurm job $job" "$TMP/kill2.err" || { cat "$TMP/kill2.err"; fail "did not follow job $job"; }
+same_results "$TMP/local/results.jsonl" "$TMP/kill/results.jsonl" || fail "after SIGKILL + rerun"
+none_left "the slurm campaigns"
+EOS
+{
+  declare -f fail same_results own_trials none_left
+  echo "PY=$PY TMP=$TMP CAMPAIGN=$CAMPAIGN"
+} > "$TMP/funcs.sh"
+CHECK_LIB_FUNCS=$TMP/funcs.sh "$here/slurm-local.sh" "$TMP/slurm" --cpus 2 -- bash "$TMP/inside.sh"
+st=$?
+[[ $st == 0 ]] || { tail -n 5 "$TMP"/slurm/log/*.log; fail "inside the cluster (exit $st)"; }
+# slurm-local stopped everything: none of its daemons or job steps, nothing of ours running.
+for f in slurmctld.pid slurmd.pid munge/munged.pid; do
+  p=$(cat "$TMP/slurm/$f" 2> /dev/null) && kill -0 "$p" 2> /dev/null && fail "$f: pid $p still running"
+done
+left=$(find /proc/[0-9]*/fd -lname "$TMP/slurm/*" 2> /dev/null | cut -d/ -f3 | sort -u)
+[[ -z $left ]] || fail "processes with files of the test cluster open: $left"
+none_left "the cluster's stop"
+echo "slurm: ok"
