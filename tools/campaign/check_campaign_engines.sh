@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The same small campaign (2 x 2 cells x 2 seeds) through the local engine and GNU parallel gives
-# the same results.jsonl (order aside); summary.json counts what results.jsonl holds; map.png is
-# a PNG; a trial that fails (here: killed by --timeout) is an error, counted apart, exit 1.
-# About 10 s.
+# The same small campaign (2 x 2 cells x 2 seeds) through the local engine and GNU parallel (one
+# trial per job, then 3) gives the same results.jsonl (order aside); summary.json counts what
+# results.jsonl holds; map.png is a PNG; a trial that fails (here: killed by --timeout) is an
+# error, counted apart, exit 1. About 10 s (20 s on a loaded machine).
 source "$(dirname "$0")/check_lib.sh"
 command -v parallel > /dev/null || { echo "SKIP: GNU parallel not installed (Debian: parallel)"; exit 77; }
 small_spec "$TMP/spec.json"
@@ -12,6 +12,11 @@ small_spec "$TMP/spec.json"
   || { cat "$TMP/par.err"; fail "parallel engine exit $?"; }
 cat "$TMP/par.txt"
 same_results "$TMP/local/results.jsonl" "$TMP/par/results.jsonl" || fail "local and parallel differ"
+# Chunks of 3 trials per parallel job (3 + 3 + 2): the same again.
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/par3" --engine parallel --jobs 2 --chunk 3 > /dev/null 2> "$TMP/par3.err" \
+  || { cat "$TMP/par3.err"; fail "parallel --chunk 3 exit $?"; }
+same_results "$TMP/local/results.jsonl" "$TMP/par3/results.jsonl" || fail "local and parallel --chunk 3 differ"
+[[ $(tail -n +2 "$TMP/par3/work/parallel.joblog" | wc -l) == 3 ]] || fail "parallel --chunk 3: not 3 jobs"
 none_left "the campaigns"
 grep -q 'wall time .* 8 trials run, .* trials/s' "$TMP/par.txt" || fail "no wall time / trials/s line"
 grep -q '^\[8/8\] 100%' "$TMP/par.err" || fail "no progress line on stderr"

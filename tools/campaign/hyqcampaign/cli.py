@@ -44,8 +44,8 @@ def parse_args(argv):
                     help="parallel: pass ARG to GNU parallel (repeatable)")
     ap.add_argument("--sbatch-opt", action="append", default=[], metavar="ARG",
                     help="slurm: pass ARG to sbatch, e.g. --sbatch-opt=--partition=cpu (repeatable)")
-    ap.add_argument("--chunk", type=int, metavar="K", help="slurm: trials per array task "
-                    "(default: ceil(trials / 100))")
+    ap.add_argument("--chunk", type=int, metavar="K", help="trials per parallel job (default 1) or per slurm "
+                    "array task (default: ceil(trials / 100))")
     ap.add_argument("--limit", type=int, metavar="N", help="run at most N of the trials still to do (the first "
                     "in spec order, seeds outermost); a later run without it does the rest")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -142,6 +142,7 @@ def load_spec(a, opts):
 def main(argv):
     a = parse_args(argv)
     t_start = time.monotonic()
+    started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     trial_bin = find_trial(a)
     try:
         opts = options.discover(trial_bin)
@@ -159,6 +160,19 @@ def main(argv):
         print(f"{len(trials)} trials")
         print(" ".join([trial_bin] + trial_argv(trials[0], opts)))
         return 0
+
+    if a.report_only and not os.path.exists(os.path.join(a.out, "results.jsonl")):
+        die(f"--report-only: no {os.path.join(a.out, 'results.jsonl')}")
+    jobs_given = a.jobs is not None
+    jobs = a.jobs or os.cpu_count() or 1
+    eng = None
+    if not a.report_only:
+        popts = list(a.parallel_opt) + (["--sshloginfile", a.sshloginfile] if a.sshloginfile else [])
+        try:
+            eng = engines.ENGINES[a.engine](jobs=jobs, timeout_s=a.timeout, parallel_opts=popts,
+                                            sbatch_opts=a.sbatch_opt, chunk=a.chunk, jobs_given=jobs_given)
+        except engines.EngineError as e:
+            die(str(e))
 
     os.makedirs(a.out, exist_ok=True)
     work = os.path.join(a.out, "work")
@@ -178,8 +192,6 @@ def main(argv):
         if store.add(rec) and key_of(rec["params"]) in planned:
             progress.add(rec)
 
-    jobs_given = a.jobs is not None
-    jobs = a.jobs or os.cpu_count() or 1
     interrupted = False
     signal.signal(signal.SIGTERM, _on_term)
     try:
@@ -198,10 +210,7 @@ def main(argv):
         print(f"{PROG}: {len(trials)} trials, {progress.done} done, {len(trials) - progress.done} to run{limited}"
               + ("" if a.report_only or not pending else f" ({a.engine}, jobs {jobs if jobs_given or a.engine != 'slurm' else 'unthrottled'})"),
               file=sys.stderr)
-        if pending and not a.report_only:
-            popts = list(a.parallel_opt) + (["--sshloginfile", a.sshloginfile] if a.sshloginfile else [])
-            eng = engines.ENGINES[a.engine](jobs=jobs, timeout_s=a.timeout, parallel_opts=popts,
-                                            sbatch_opts=a.sbatch_opt, chunk=a.chunk, jobs_given=jobs_given)
+        if pending and eng is not None:
             tasks = [(p, trial_argv(p, opts)) for p in pending]
             eng.run(trial_bin, tasks, record, os.path.abspath(work))
             progress.show(final=True)
@@ -220,10 +229,19 @@ def main(argv):
     rows = [store.records[k] for k in planned if store.has(k)]
     summary = report.summarize(spec, rows, len(trials), by, spec.compare)
     summary["others_in_dir"] = len(store.records) - len(rows)
-    summary["run"] = {"engine": a.engine, "jobs": jobs if (jobs_given or a.engine != "slurm") else None,
-                      "ran": progress.ran, "wall_s": round(wall_s, 3),
-                      "trials_per_s": round(progress.ran / wall_s, 4) if wall_s > 0 else None,
-                      "interrupted": interrupted, "hyq_trial": trial_bin}
+    run = {"started": started, "engine": a.engine, "jobs": jobs if (jobs_given or a.engine != "slurm") else None,
+           "ran": progress.ran, "wall_s": round(wall_s, 3),
+           "trials_per_s": round(progress.ran / wall_s, 4) if wall_s > 0 else None,
+           "interrupted": interrupted, "hyq_trial": trial_bin}
+    # Every run that ran trials, so a --report-only (or a resumed run) keeps the earlier timings.
+    try:
+        with open(os.path.join(a.out, "summary.json")) as f:
+            runs = json.load(f).get("runs", [])
+    except (OSError, ValueError, AttributeError):
+        runs = []
+    if progress.ran:
+        runs.append(run)
+    summary["run"], summary["runs"] = run, runs
     tmp = os.path.join(a.out, "summary.json.tmp")
     with open(tmp, "w") as f:
         json.dump(summary, f, indent=1)
@@ -238,8 +256,11 @@ def main(argv):
             print(f"map: {map_path}")
         except ImportError as e:
             print(f"{PROG}: no map.png: {e} (Debian: python3-matplotlib)", file=sys.stderr)
-    elif spec.grid or spec.ranges:
-        print(f"no map.png: {why_not}")
+    else:
+        if os.path.exists(map_path):
+            os.unlink(map_path)  # an older run's map would not match this summary
+        if spec.grid or spec.ranges:
+            print(f"no map.png: {why_not}")
     rate = f", {progress.ran / wall_s:.3f} trials/s" if progress.ran and wall_s > 0 else ""
     print(f"wall time {wall_s:.1f} s, {progress.ran} trials run{rate}")
     if summary["others_in_dir"]:

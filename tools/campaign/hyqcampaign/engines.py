@@ -80,22 +80,26 @@ class LocalEngine:
 class ParallelEngine:
     name = "parallel"
 
-    def __init__(self, jobs, timeout_s=None, parallel_opts=(), **_):
+    def __init__(self, jobs, timeout_s=None, parallel_opts=(), chunk=None, **_):
         if not shutil.which("parallel"):
             raise EngineError("--engine parallel: GNU parallel is not installed (Debian: parallel)")
         self.jobs = jobs
         self.timeout_s = timeout_s
         self.opts = list(parallel_opts)
+        self.chunk = chunk or 1
 
     def run(self, trial_bin, tasks, record, workdir):
         task_file = os.path.join(workdir, f"tasks-parallel-{os.getpid()}.json")
         idx_file = task_file[:-5] + ".idx"
         write_tasks(task_file, trial_bin, tasks, self.timeout_s)
         with open(idx_file, "w") as f:
-            f.writelines(f"{i}\n" for i in range(len(tasks)))
-        cmd = (["parallel", "--will-cite", "--jobs", str(self.jobs), "--joblog",
+            f.writelines(f"{i}\n" for i in range(-(-len(tasks) // self.chunk)))
+        # One job per chunk of trials (the per-job cost, a Python start and, on other machines,
+        # an ssh connection, is paid once a chunk); --line-buffer passes each record on as soon
+        # as the worker prints it.
+        cmd = (["parallel", "--will-cite", "--line-buffer", "--jobs", str(self.jobs), "--joblog",
                 os.path.join(workdir, "parallel.joblog"), "--arg-file", idx_file, "-q"]
-               + self.opts + _worker_cmd(task_file) + ["--index", "{}"])
+               + self.opts + _worker_cmd(task_file) + ["--chunk", "{}", "--chunk-size", str(self.chunk)])
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
                                 start_new_session=True)
         try:
