@@ -12,8 +12,11 @@ small_spec "$TMP/spec.json"
   || { cat "$TMP/par.err"; fail "parallel engine exit $?"; }
 cat "$TMP/par.txt"
 same_results "$TMP/local/results.jsonl" "$TMP/par/results.jsonl" || fail "local and parallel differ"
-# Chunks of 3 trials per parallel job (3 + 3 + 2): the same again.
-"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/par3" --engine parallel --jobs 2 --chunk 3 > /dev/null 2> "$TMP/par3.err" \
+# Chunks of 3 trials per parallel job (3 + 3 + 2), through an ssh login file that names only
+# this machine (":", no ssh): the same again.
+echo ":" > "$TMP/sshlogins"
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/par3" --engine parallel --jobs 2 --chunk 3 --sshloginfile "$TMP/sshlogins" \
+  > /dev/null 2> "$TMP/par3.err" \
   || { cat "$TMP/par3.err"; fail "parallel --chunk 3 exit $?"; }
 same_results "$TMP/local/results.jsonl" "$TMP/par3/results.jsonl" || fail "local and parallel --chunk 3 differ"
 [[ $(tail -n +2 "$TMP/par3/work/parallel.joblog" | wc -l) == 3 ]] || fail "parallel --chunk 3: not 3 jobs"

@@ -5,7 +5,9 @@
 # of the spec is in results.jsonl exactly once, each restart ran only what was missing, and no
 # trial process is left behind. About 20 s.
 source "$(dirname "$0")/check_lib.sh"
-command -v parallel > /dev/null || { echo "SKIP: GNU parallel not installed (Debian: parallel)"; exit 77; }
+# Two of the stops are of the parallel engine; without GNU parallel, of the local one.
+par=parallel
+command -v parallel > /dev/null || { par=local; echo "(GNU parallel not installed: local engine throughout)"; }
 cat > "$TMP/spec.json" <<'JSON'
 {"trial": {"duration": 2, "obstacle-height": 0},
  "grid": {"speed": [0.05, 0.1, 0.15, 0.2]},
@@ -41,7 +43,7 @@ none_left "SIGTERM (local)"
 n1=$(lines); (( n1 >= 3 && n1 < 16 )) || fail "after SIGTERM $n1 results"
 
 before=$n1
-stop_after 3 TERM parallel; st=$?
+stop_after 3 TERM "$par"; st=$?
 [[ $st == 130 ]] || fail "SIGTERM (parallel): exit $st, not 130"
 started_with "$before"
 none_left "SIGTERM (parallel)"
@@ -56,7 +58,7 @@ n3=$(lines)
 # A record cut off in the middle (what a kill during a write could leave): dropped on restart.
 printf '{"params": {"speed": 0.2, "seed": 99}, "res' >> "$out/results.jsonl"
 
-"$CAMPAIGN" "$TMP/spec.json" --out "$out" --engine parallel --jobs 2 > "$TMP/run.txt" 2> "$TMP/run.err" \
+"$CAMPAIGN" "$TMP/spec.json" --out "$out" --engine "$par" --jobs 2 > "$TMP/run.txt" 2> "$TMP/run.err" \
   || { cat "$TMP/run.err"; fail "the last run exited $?"; }
 started_with "$n3"
 grep -q "$((16 - n3)) trials run" "$TMP/run.txt" || fail "the last run did not run exactly the $((16 - n3)) missing trials"

@@ -1,7 +1,10 @@
 # hyq-campaign: many hyq-trial runs from a JSON spec (Python, tools/campaign/README.md). The
 # launcher in $(O)/bin runs the tree's script with Debian's python3 (matplotlib for map.png) and
 # points it at this tree's hyq-trial.
+# Native trees only: it runs the tree's hyq-trial on this machine.
+ifeq ($(ARCH),native)
 BIN_TARGETS += $(O)/bin/hyq-campaign
+endif
 $(O)/bin/hyq-campaign: $(TOP)/tools/campaign/module.mk
 	@mkdir -p $(@D)
 	@echo "  GEN   $@"
