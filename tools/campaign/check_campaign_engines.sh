@@ -2,7 +2,8 @@
 # The same small campaign (2 x 2 cells x 2 seeds) through the local engine and GNU parallel (one
 # trial per job, then 3) gives the same results.jsonl (order aside); summary.json counts what
 # results.jsonl holds; map.png is a PNG; a trial that fails (here: killed by --timeout) is an
-# error, counted apart, exit 1. About 10 s (20 s on a loaded machine).
+# error, counted apart, exit 1, and run again with --retry-errors. About 12 s (25 s on a loaded
+# machine).
 source "$(dirname "$0")/check_lib.sh"
 command -v parallel > /dev/null || { echo "SKIP: GNU parallel not installed (Debian: parallel)"; exit 77; }
 small_spec "$TMP/spec.json"
@@ -63,4 +64,10 @@ assert all("timed out" in e["message"] for e in s["errors"]), s["errors"][0]
 print("errors: counted apart, ok")
 PY
 none_left "the timed-out campaign"
+# A rerun leaves the errors alone; --retry-errors runs them again and replaces them.
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/err" > /dev/null 2> "$TMP/err2.err"
+grep -q '8 trials, 8 done, 0 to run' "$TMP/err2.err" || { cat "$TMP/err2.err"; fail "errors were rerun without --retry-errors"; }
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/err" --retry-errors > /dev/null 2> "$TMP/err2.err" \
+  || { cat "$TMP/err2.err"; fail "--retry-errors exit $?"; }
+same_results "$TMP/local/results.jsonl" "$TMP/err/results.jsonl" || fail "--retry-errors"
 echo "engines: ok"

@@ -56,6 +56,14 @@ def parse_args(argv):
             ap.error(f"--{name}: a positive integer, not {v}")
     if a.timeout is not None and not a.timeout > 0:
         ap.error("--timeout: a positive number of seconds")
+    for opt, val, engs in (("--sshloginfile", a.sshloginfile, ("parallel",)),
+                           ("--parallel-opt", a.parallel_opt, ("parallel",)),
+                           ("--sbatch-opt", a.sbatch_opt, ("slurm",)),
+                           ("--chunk", a.chunk, ("parallel", "slurm"))):
+        if val and a.engine not in engs:
+            ap.error(f"{opt} is for --engine {' or '.join(engs)}, not {a.engine}")
+    if a.sshloginfile and not os.path.isfile(a.sshloginfile):
+        ap.error(f"--sshloginfile {a.sshloginfile}: no such file")
     return a
 
 

@@ -44,16 +44,21 @@ class LocalEngine:
         lock = threading.Lock()
         stop = threading.Event()
 
-        def started(p):
-            with lock:
-                procs.add(p)
-            if stop.is_set():
-                p.kill()
-
         def one(t):
             if stop.is_set():
                 return None
+            mine = []
+
+            def started(p):
+                mine.append(p)
+                with lock:
+                    procs.add(p)
+                if stop.is_set():
+                    p.kill()
+
             rec = run_trial(trial_bin, t[1], t[0], self.timeout_s, started)
+            with lock:
+                procs.difference_update(mine)
             return None if stop.is_set() else rec
 
         ex = ThreadPoolExecutor(max_workers=self.jobs)

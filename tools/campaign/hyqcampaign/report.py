@@ -53,6 +53,13 @@ def failure_detail(result):
     return {k: result[k] for k in keys if k in result}
 
 
+def _sort_key(label):
+    try:
+        return (0, float(label), "")
+    except ValueError:
+        return (1, 0.0, label)
+
+
 def _fmt(v):
     if isinstance(v, float):
         return f"{v:g}"
@@ -120,7 +127,9 @@ def summarize(spec, rows, planned, by, compare):
             failures.append({"params": p, "class": cls, "detail": failure_detail(res)})
 
     def order(label):
-        return tuple(axes[d].index(v) if v in axes[d] else len(axes[d]) for d, v in zip(dims, label))
+        # Axis order where the axis is known (grid values, bins), else by value.
+        return tuple((axes[d].index(v), (0, 0.0, "")) if v in axes[d] else (len(axes[d]), _sort_key(v))
+                     for d, v in zip(dims, label))
 
     # Grid cells that ran nothing yet are listed too (n = 0), so a table or a map has no holes
     # that look like data.
@@ -191,6 +200,8 @@ def table(summary):
     widths = [max(len(str(x)) for x in col) for col in zip(head, *lines)]
     fmt = lambda row: "  ".join(str(x).ljust(w) for x, w in zip(row, widths)).rstrip()
     out = [fmt(head), fmt(["-" * w for w in widths])] + [fmt(l) for l in lines]
+    if compare:
+        out.append("(each: successes/n, rate [Wilson 95 % interval])")
     tot = summary
     n = tot["success"] + tot["failure"]
     all_rate = _rate_text({"n": n, "success": tot["success"], "rate": tot["rate"], "wilson95": tot["wilson95"]})
