@@ -22,10 +22,8 @@
 #include "firmware/kin.h"
 #include "firmware/trunk.h"
 
-#define CTL_PI       3.14159265358979323846
-#define DEG2RAD(d)   ((d) * (CTL_PI / 180.0))
-#define FOOT_RADIUS  KIN_FOOT_RADIUS_M
-#define ELEV_LIMIT_M 0.35
+#define CTL_PI     3.14159265358979323846
+#define DEG2RAD(d) ((d) * (CTL_PI / 180.0))
 
 __attribute__((format(printf, 3, 4))) static void set_err(char *err, size_t n, const char *fmt, ...)
 {
@@ -77,14 +75,12 @@ static double smooth01(double t)
  * step up (longer swings for the high lift). */
 static double freq_of(const ctl_t *c)
 {
-    double fh = c->cfg.hind_freq_hz;
-    return c->hind_trans && fh > 0.0 && fh < c->frequency_hz ? fh : c->frequency_hz;
+    return stepup_freq_hz(&c->stepup, &c->cfg.stepup, c->frequency_hz);
 }
 
 static double duty_of(const ctl_t *c)
 {
-    double d = c->cfg.hind_duty;
-    return c->hind_trans && d > 0.0 ? d : c->cfg.duty_factor;
+    return stepup_duty(&c->stepup, &c->cfg.stepup, c->cfg.duty_factor);
 }
 
 static double step_length_of(const ctl_t *c)
@@ -174,7 +170,8 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
     c->frequency_hz = cfg->frequency_hz;
     c->reflex_enable = cfg->reflex_enable;
     c->adapt_enable = cfg->adapt_enable;
-    c->face_x_m = NAN;
+    terrain_init(&c->terrain);
+    stepup_init(&c->stepup);
     grf_default_config(&c->grf_cfg);
     trunk_default_config(&c->trunk_cfg);
     c->trunk_cfg.mass_kg = cfg->trunk_mass_kg;
@@ -344,181 +341,14 @@ static void enter_safe(ctl_t *c, ctl_events_t *ev, const char *why)
     }
 }
 
-/* ---- terrain: blind elevation of a foothold -------------------------------------------
- * Returns 0: no reference yet (retried), 1: measured, 2: a hind foot partly up during a hind
- * step-up (no estimate, no reference this stance).
- * Taken once per stance, when the leg carries load (an early "touchdown" from swing dynamics,
- * the foot still in the air, must not count), relative to the other loaded stance feet whose
- * elevation is known: e_l = mean_k (e_k + z_l - z_k), z in the horizontal frame, all at the
- * same instant (no integration, so no drift). Only while the foot and each reference foot move
- * alike relative to the trunk (vertical J qd, horizontal frame): the first loaded instant is
- * often a foot still falling past the face or sliding off the corner (its "load" the stance
- * reference pulling it down), and measured then it read as a step that is not there. The trunk
- * tipping fast (its support giving way) also fails the check. */
-static int update_elevation(ctl_t *c, int leg, const int stance[HYQ_N_LEGS],
-                            const double fz_n[HYQ_N_LEGS], const double vz_m_s[HYQ_N_LEGS])
-{
-    double sum = 0.0;
-    int n = 0;
-    for (int k = 0; k < HYQ_N_LEGS; k++) {
-        if (k != leg && stance[k] && c->load[k] >= 1.0 && fz_n[k] > c->cfg.terrain_load_n &&
-            !c->elev_unsure[k]) {
-            if (fabs(vz_m_s[k] - vz_m_s[leg]) > c->cfg.terrain_still_m_s) {
-                return 0; /* not settled: retried */
-            }
-            sum += c->elev_m[k] + c->foot_body_h_m[leg][2] - c->foot_body_h_m[k][2];
-            n++;
-        }
-    }
-    if (n == 0) {
-        return 0;
-    }
-    /* A dead band: small errors would random-walk the legs' elevations apart over many steps;
-     * a step is far larger. */
-    double e = sum / n;
-    if (c->front_up && c->cfg.hind_blind && !hyq_is_front(leg) &&
-        c->elev_m[leg] - c->hind_low_m < 0.5 * c->step_full_m &&
-        e - c->hind_low_m < c->step_full_m - c->cfg.hind_up_margin_m) {
-        /* a hind foot not up yet, now partly up: on the corner, or held against the face by
-         * its shank on the edge (that reads 7-8 cm of an 11 cm step, so any fixed fraction of
-         * the step is too lax; on the top it reads the step within ~1 cm). It is still below:
-         * no estimate from it, and no reference for the others */
-        return 2;
-    }
-    if (fabs(e - c->elev_m[leg]) > c->cfg.terrain_deadband_m) {
-        c->elev_m[leg] = clampd(e, -ELEV_LIMIT_M, ELEV_LIMIT_M);
-    }
-    return 1;
-}
-
+/* Ellipse origin height of a leg above its nominal one: the terrain's, or the hind
+ * transition's. */
 static double shift_target(const ctl_t *c, int leg)
 {
-    double ext = c->hind_trans ? c->cfg.hind_extend_m : 0.0;
-    if (c->hind_trans && !hyq_is_front(leg) &&
-        c->elev_m[leg] - c->hind_low_m < 0.5 * c->step_full_m) {
-        /* a hind leg below: longer, its hip higher over the lower level */
-        return (c->adapt_enable ? c->elev_m[leg] : 0.0) - ext;
-    }
-    if (c->adapt_enable) {
-        return c->elev_m[leg];
-    }
-    if (c->hind_trans && c->cfg.hind_level && hyq_is_front(leg)) {
-        /* the hind legs step up: a level trunk keeps the hind hips high over the lower level */
-        double sh = c->elev_m[leg] - c->hind_low_m - ext;
-        return sh > 0.0 ? sh : 0.0;
-    }
-    /* The paper's fixed origins, with one guard: a touchdown above the apex would leave the
-     * oscillator below the stance line for ever (no lift-off), so keep min_lift of swing. */
-    double room = c->cpg_out.step_height_m - c->cfg.terrain_min_lift_m;
-    double need = c->elev_m[leg] - (room > 0.0 ? room : 0.0);
-    return need > 0.0 ? need : 0.0;
-}
-
-/* The hind step-up swing: planned at lift-off from the step the front feet felt. */
-static void plan_stepup(ctl_t *c, int leg, ctl_events_t *ev)
-{
-    const ctl_config_t *f = &c->cfg;
-    ctl_stepup_t *su = &c->stepup[leg];
-    memset(su, 0, sizeof *su);
-    if (hyq_is_front(leg) || !f->hind_stepup || !c->front_up) {
-        return;
-    }
-    if (f->hind_blind) {
-        if (c->elev_m[leg] - c->hind_low_m >= 0.5 * c->step_full_m) {
-            return; /* this foot is up */
-        }
-        double step = c->step_full_m;
-        if (c->fup_travel_m < f->hind_delay_m) {
-            return; /* the hind feet cannot be near the face yet */
-        }
-        /* No odometry: the front feet are up a step and this foot is not, so the face is
-         * somewhere ahead. Rise first above it, then reach forward; a swing that lands on the
-         * lower level again is simply the next one's start. */
-        su->active = 1;
-        su->blind = 1;
-        su->land_m = step;
-        su->bump_m = step + f->hind_clearance_m;
-        su->ext_m = f->hind_reach_m;
-        /* heights are taken from where this foot lifted off (its stance height), not from the
-         * elevation estimates (relative ones: their common offset may have drifted) */
-        su->base_m = c->zs_m[leg];
-        push_event(ev, c->last_t_us, CTL_EV_INFO, leg,
-                   "%s high swing: step %.3f m, apex %.3f m, reach +%.3f m", hyq_leg_name(leg),
-                   step, su->bump_m, su->ext_m);
-        return;
-    }
-    if (!isfinite(c->face_x_m) || c->elev_m[leg] > 0.5 * c->step_h_m) {
-        return;
-    }
-    double foot_x = c->odom_x_m + c->foot_body_h_m[leg][0];
-    double d = c->face_x_m - foot_x; /* foot centre to the face */
-    if (c->stalled) {
-        /* The trunk does not advance with the front feet up: the hind shanks are on the edge,
-         * whatever the odometry says. The foot is then a shank's reach from the face. */
-        d = f->hind_shank_reach_m;
-    }
-    double travel =
-        c->cpg_out.step_freq_hz > 0.0 ? c->cpg_out.speed_m_s / c->cpg_out.step_freq_hz : 0.0;
-    /* The odometry over the ~0.75 m between front and hind feet is good to about +-0.15 m
-     * (slip): start early and reach far; a step-up swing that lands short just repeats. */
-    if (d < -0.1 || d - travel > f->hind_shank_reach_m + f->hind_odo_margin_m) {
-        return; /* already past it, or the next step still lands clear of the edge */
-    }
-    su->active = 1;
-    su->land_m = c->step_h_m;
-    su->bump_m = c->step_h_m + f->hind_clearance_m;
-    if (su->bump_m < su->land_m) {
-        su->bump_m = su->land_m;
-    }
-    su->ext_m = clampd(d + f->hind_past_m - travel, 0.5 * f->hind_ext_max_m, f->hind_ext_max_m);
-    ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, leg,
-                                "%s step-up swing: face %.3f m ahead, step %.3f m, reach +%.3f m",
-                                hyq_leg_name(leg), d, c->step_h_m, su->ext_m);
-    if (e) {
-        e->value[0] = d;
-        e->value[1] = c->step_h_m;
-        e->value[2] = su->ext_m;
-    }
-}
-
-/* Offset of a step-up swing at swing progress s (0 lift-off, 1 nominal touchdown, > 1 the
- * swing found nothing and searches downwards). Rise first, then reach forward: the hind shank
- * must be above the edge before the knee gets there. */
-static void stepup_offset(const ctl_stepup_t *su, double s, double z_sw, double *dx, double *dz)
-{
-    *dx = 0.0;
-    *dz = 0.0;
-    if (!su->active) {
-        return;
-    }
-    if (su->blind) {
-        /* Rise first, on the foot's absolute height (the ellipse's own lift counts): above the
-         * step top + clearance by 35 % of the swing, and only then forward (30-70 %), so the
-         * whole shank (knee forward, above the foot) is over the corner before the knee reaches
-         * the face. Down to the step top at 85 %, then to the lower level at 100 %. */
-        double h;
-        if (s < 0.7) {
-            h = su->bump_m * smooth01(s / 0.35);
-        } else if (s < 0.85) {
-            h = su->land_m + (su->bump_m - su->land_m) * (1.0 - smooth01((s - 0.7) / 0.15));
-        } else {
-            /* not on the top: on down to the lower level by the nominal touchdown, so the trot's
-             * support is not left short (a late landing there tipped the trunk) */
-            h = su->land_m * (1.0 - smooth01((s - 0.85) / 0.15));
-        }
-        double have = z_sw - su->base_m;
-        *dz = h > have ? h - have : 0.0;
-        *dx = su->ext_m * smooth01((s - 0.3) / 0.4);
-        return;
-    }
-    *dx = su->ext_m * smooth01((s - 0.1) / 0.6);
-    if (s < 0.8) {
-        *dz = su->bump_m * smooth01(s / 0.25);
-    } else if (s < 1.0) {
-        *dz = su->land_m + (su->bump_m - su->land_m) * (1.0 - smooth01((s - 0.8) / 0.2));
-    } else {
-        *dz = su->land_m * (1.0 - smooth01((s - 1.0) / 0.4));
-    }
+    const terrain_est_t *e = &c->terrain.est;
+    double tz =
+        terrain_origin_z(e, &c->cfg.terrain, leg, c->adapt_enable, c->cpg_out.step_height_m);
+    return stepup_origin_z(&c->stepup, &c->cfg.stepup, leg, e, c->adapt_enable, tz);
 }
 
 /* ---- the tick ----------------------------------------------------------------------------- */
@@ -562,9 +392,8 @@ static int sense(const ctl_t *c, const hyq_state_t *in, sense_t *s)
 
 static void start_trot(ctl_t *c, double yaw_rad, ctl_events_t *ev)
 {
-    c->hind_trans = 0;
-    c->fup_travel_m = 0.0;
-    c->hold_travel_m = 0.0;
+    stepup_reset(&c->stepup);
+    terrain_reset(&c->terrain);
     cpg_config_t cc;
     make_cpg_config(c, &cc);
     cpg_init(&c->cpg, &cc, NULL, 0); /* validated with every gait change */
@@ -575,7 +404,6 @@ static void start_trot(ctl_t *c, double yaw_rad, ctl_events_t *ev)
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         reflex_init(&c->reflex[l], &rfc, NULL, 0);
         memset(&c->rfx_out[l], 0, sizeof c->rfx_out[l]);
-        memset(&c->stepup[l], 0, sizeof c->stepup[l]);
         c->td_pending[l] = 0;
         c->shift_z_m[l] = 0.0;
         c->zs_m[l] = 0.0;
@@ -585,18 +413,38 @@ static void start_trot(ctl_t *c, double yaw_rad, ctl_events_t *ev)
         c->load[l] = c->cpg_out.leg[l].swing ? 0.0 : 1.0;
     }
     c->yaw0_rad = yaw_rad;
-    /* the feet stand on the start ground: elevation 0 */
-    c->odom_z_m = 0.0;
-    for (int l = 0; l < HYQ_N_LEGS; l++) {
-        c->odom_z_m -= 0.25 * c->foot_body_h_m[l][2];
-        c->elev_m[l] = 0.0;
-        c->elev_done[l] = 1;
-        c->elev_unsure[l] = 0;
-    }
     c->blend_s = 0.0;
     c->state = CTL_TROT;
     push_event(ev, c->last_t_us, CTL_EV_INFO, -1, "trot started (Ls %.3f m, Hs %.3f m, %.2f Hz)",
                cc.step_length_m, cc.step_height_m, cc.step_freq_hz);
+}
+
+/* A hind swing planned at lift-off from what the front feet found. */
+static void plan_swing(ctl_t *c, int leg, ctl_events_t *ev)
+{
+    stepup_in_t in = {.ter = &c->terrain.est,
+                      .speed_m_s = c->cpg_out.speed_m_s,
+                      .step_freq_hz = c->cpg_out.step_freq_hz,
+                      .zs_m = c->zs_m[leg],
+                      .foot_x_m = c->foot_body_h_m[leg][0]};
+    stepup_out_t out;
+    stepup_liftoff(&c->stepup, &c->cfg.stepup, leg, &in, &out);
+    const stepup_swing_t *su = &c->stepup.leg[leg];
+    if (out.plan == STEPUP_HIGH) {
+        push_event(ev, c->last_t_us, CTL_EV_INFO, leg,
+                   "%s high swing: step %.3f m, apex %.3f m, reach +%.3f m", hyq_leg_name(leg),
+                   su->land_m, su->bump_m, su->ext_m);
+    } else if (out.plan == STEPUP_ODO) {
+        ctl_event_t *e =
+            push_event(ev, c->last_t_us, CTL_EV_INFO, leg,
+                       "%s step-up swing: face %.3f m ahead, step %.3f m, reach +%.3f m",
+                       hyq_leg_name(leg), out.face_m, su->land_m, su->ext_m);
+        if (e) {
+            e->value[0] = out.face_m;
+            e->value[1] = su->land_m;
+            e->value[2] = su->ext_m;
+        }
+    }
 }
 
 /* Foot references of the trot, hip-relative in the horizontal frame. */
@@ -628,7 +476,7 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
         /* a high swing is in the air until it comes down to land: a force read before that
          * is the swing's own dynamics (or the corner under the foot) */
         int early =
-            c->stepup[l].blind && c->swing_t_s[l] < f->hind_td_min * c->cpg_out.swing_time_s;
+            stepup_early(&c->stepup, &f->stepup, l, c->swing_t_s[l], c->cpg_out.swing_time_s);
         if (co.touchdown[l] && o->swing && !c->td_pending[l] && !early) {
             c->td_pending[l] = 1;
             /* held at the reference of the previous tick (the force was felt with it
@@ -653,62 +501,30 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         stance[l] = !cp->leg[l].swing && !cp->leg[l].touchdown;
     }
-    /* Odometry: a loaded stance foot stands still, so the trunk moved by minus the change of
-     * its position in the horizontal frame (differences of positions, so the trunk's rotation
-     * is accounted for exactly). */
-    double dx = 0.0, dz = 0.0;
-    int nst = 0;
+    terrain_in_t tin;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        if (stance[l] && c->odo_ok[l]) {
-            dx -= c->foot_body_h_m[l][0] - c->foot_prev_h_m[l][0];
-            dz -= c->foot_body_h_m[l][2] - c->foot_prev_h_m[l][2];
-            nst++;
-        }
-    }
-    if (nst > 0) {
-        c->odom_x_m += dx / nst;
-        c->odom_z_m += dz / nst;
-    }
-    for (int l = 0; l < HYQ_N_LEGS; l++) {
-        /* every stance foot counts, also while its load ramps in (leaving those out lost
-         * ~10 % of the distance); a held touchdown does not (the foot may still move) */
-        c->odo_ok[l] = stance[l];
+        tin.stance[l] = stance[l];
+        tin.loaded[l] = c->load[l] >= 1.0;
+        tin.fz_n[l] = s->grf.valid[l] ? s->grf.f_h_n[l][2] : 0.0;
+        tin.vz_m_s[l] = s->vel_h[l][2];
         for (int i = 0; i < 3; i++) {
-            c->foot_prev_h_m[l][i] = c->foot_body_h_m[l][i];
+            tin.foot_m[l][i] = c->foot_body_h_m[l][i];
         }
     }
-    double fz_now[HYQ_N_LEGS];
+    tin.hind_rules = f->stepup.blind;
+    tin.adapt = c->adapt_enable;
+    tin.speed_m_s = cp->speed_m_s;
+    terrain_out_t tout;
+    terrain_sense(&c->terrain, &f->terrain, &tin, &tout);
+    const terrain_est_t *te = &c->terrain.est;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        fz_now[l] = s->grf.valid[l] ? s->grf.f_h_n[l][2] : 0.0;
-    }
-    for (int l = 0; l < HYQ_N_LEGS; l++) {
-        /* A hind foot taken as up while the hind legs step up may have been on the corner and
-         * slid off it later in the same stance: it is watched for the rest of the stance (the
-         * same still-feet rule and dead band), so a slide-off brings its high swings back. */
-        int watch = c->elev_done[l] && c->front_up && !hyq_is_front(l) && f->hind_blind &&
-                    c->elev_m[l] - c->hind_low_m >= 0.5 * c->step_full_m;
-        if (stance[l] && c->load[l] >= 1.0 && (!c->elev_done[l] || watch) &&
-            s->grf.f_h_n[l][2] > f->terrain_load_n) {
-            double before = c->elev_m[l];
-            double vz[HYQ_N_LEGS];
-            for (int k = 0; k < HYQ_N_LEGS; k++) {
-                vz[k] = s->vel_h[k][2];
-            }
-            int r = update_elevation(c, l, stance, fz_now, vz);
-            c->elev_done[l] = r != 0;
-            if (r == 1) {
-                c->elev_unsure[l] = 0;
-            } else if (r == 2) {
-                c->elev_unsure[l] = 1; /* partly up: nobody's reference this stance */
-            }
-            if (c->elev_m[l] != before) {
-                ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, l,
-                                            "%s foothold elevation %.3f m (was %.3f)",
-                                            hyq_leg_name(l), c->elev_m[l], before);
-                if (e) {
-                    e->value[0] = c->elev_m[l];
-                    e->value[1] = before;
-                }
+        if (tout.elev_changed[l]) {
+            ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, l,
+                                        "%s foothold elevation %.3f m (was %.3f)", hyq_leg_name(l),
+                                        te->elev_m[l], tout.elev_before_m[l]);
+            if (e) {
+                e->value[0] = te->elev_m[l];
+                e->value[1] = tout.elev_before_m[l];
             }
         }
     }
@@ -724,20 +540,10 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             c->zs_m[l] = c->td_ref_m[l][2] - org[2];
             c->hold_fade_m[l][0] = c->hold_fade_m[l][1] = 0.0;
             c->td_pending[l] = 0;
-            if (c->stepup[l].blind) {
-                /* landed up or not: its own measurement says (the foot may have touched the
-                 * corner, or a swing force read as a touchdown); until then it is nobody's
-                 * reference */
-                c->elev_unsure[l] = 1;
-            } else if (c->stepup[l].active &&
-                       s->foot_h[l][2] - org[2] > 0.6 * c->stepup[l].land_m) {
-                /* a step-up swing whose foot touched down high landed on the step: say so now,
-                 * before another leg's elevation is taken relative to this one */
-                c->elev_m[l] = c->elev_m[l] + c->stepup[l].land_m;
-            }
-            c->stepup[l].active = 0;
-            c->stepup[l].blind = 0;
-            c->elev_done[l] = 0;
+            int unsure;
+            double up_m;
+            stepup_touchdown(&c->stepup, l, s->foot_h[l][2] - org[2], &unsure, &up_m);
+            terrain_touchdown(&c->terrain, l, unsure, up_m);
             c->load[l] = 0.0;
             push_event(ev, c->last_t_us, CTL_EV_TOUCHDOWN, l, "%s touchdown", hyq_leg_name(l));
         }
@@ -746,99 +552,36 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
              * height (and the held x) fades out over the first half of the swing. */
             c->shift_z_m[l] = shift_target(c, l);
             c->hold_fade_m[l][0] = c->hold_m[l][0];
-            c->hold_fade_m[l][1] = c->zs_m[l] - (c->shift_z_m[l] - c->body_z_m + o->z_m);
+            c->hold_fade_m[l][1] = c->zs_m[l] - (c->shift_z_m[l] - te->body_z_m + o->z_m);
             c->hold_m[l][0] = 0.0;
             c->swing_t_s[l] = 0.0;
             c->load[l] = 0.0;
-            plan_stepup(c, l, ev);
+            plan_swing(c, l, ev);
             push_event(ev, c->last_t_us, CTL_EV_LIFTOFF, l, "%s lift-off", hyq_leg_name(l));
         }
     }
 
-    /* What the front feet found: a step (its height, and where its face was in odometry). */
-    double front = 0.5 * (c->elev_m[HYQ_LF] + c->elev_m[HYQ_RF]);
-    double hind = 0.5 * (c->elev_m[HYQ_LH] + c->elev_m[HYQ_RH]);
-    int up = c->elev_m[HYQ_LF] - hind > f->hind_min_step_m &&
-             c->elev_m[HYQ_RF] - hind > f->hind_min_step_m;
-    if (up && !c->front_up) {
-        c->front_up = 1;
-        c->step_h_m = front - hind;
-        c->hind_low_m = fmin(c->elev_m[HYQ_LH], c->elev_m[HYQ_RH]);
-        c->step_full_m = front - c->hind_low_m;
-        if (!isfinite(c->face_x_m)) {
-            /* No impact felt (the feet swung over it): the face is behind the front footholds. */
-            double xf = fmin(c->foot_body_h_m[HYQ_LF][0], c->foot_body_h_m[HYQ_RF][0]);
-            c->face_x_m = c->odom_x_m + xf - 0.05;
-        }
+    terrain_step(&c->terrain, &f->terrain, &tin, &tout, dt_s);
+    if (tout.front_up_now) {
         ctl_event_t *e = push_event(ev, c->last_t_us, CTL_EV_INFO, -1,
                                     "front feet up a %.3f m step, face at odometry x %.3f m",
-                                    c->step_h_m, c->face_x_m);
+                                    te->step_h_m, te->face_x_m);
         if (e) {
-            e->value[0] = c->step_h_m;
-            e->value[1] = c->face_x_m;
-        }
-    } else if (c->front_up) {
-        /* the lower level as the hind feet measure it now (a foothold taken while a front
-         * foot's own elevation was still stale can have put it below the start ground) */
-        double low_now = fmin(c->elev_m[HYQ_LH], c->elev_m[HYQ_RH]);
-        if (low_now > c->hind_low_m + f->terrain_deadband_m &&
-            front - low_now > f->hind_min_step_m) {
-            c->hind_low_m = low_now;
-            c->step_full_m = front - low_now;
-        }
-        if (front - hind > f->hind_min_step_m) {
-            c->step_h_m = front - hind;
-        } else if (front - hind < 0.5 * f->hind_min_step_m) {
-            c->front_up = 0; /* all up (or down again): the next step is a new one */
-            c->face_x_m = NAN;
+            e->value[0] = te->step_h_m;
+            e->value[1] = te->face_x_m;
         }
     }
-
-    /* Commanded travel since the first front foot stood a step above the hind feet. */
-    int one_up = c->elev_m[HYQ_LF] - hind > f->hind_min_step_m ||
-                 c->elev_m[HYQ_RF] - hind > f->hind_min_step_m;
-    if (one_up || c->hind_trans) {
-        c->fup_travel_m += cp->speed_m_s * dt_s;
-    } else {
-        c->fup_travel_m = 0.0;
-    }
-
-    /* The transition gait: from the front feet up until both hind feet are measured up. */
-    int low = c->front_up && (c->elev_m[HYQ_LH] - c->hind_low_m < 0.5 * c->step_full_m ||
-                              c->elev_m[HYQ_RH] - c->hind_low_m < 0.5 * c->step_full_m);
-    if (c->hind_trans && !low) {
-        c->hold_travel_m += cp->speed_m_s * dt_s;
-    } else {
-        c->hold_travel_m = 0.0;
-    }
-    int trans = (low && f->hind_stepup && c->fup_travel_m >= f->hind_delay_m) ||
-                (c->hind_trans && !low && c->hold_travel_m < f->hind_hold_m);
-    if (trans != c->hind_trans) {
-        c->hind_trans = trans;
+    stepup_in_t sin = {.ter = te, .speed_m_s = cp->speed_m_s};
+    stepup_out_t sout;
+    stepup_step(&c->stepup, &f->stepup, &sin, &sout, dt_s);
+    if (sout.changed) {
         cpg_config_t cc;
         make_cpg_config(c, &cc);
         if (cpg_set_config(&c->cpg, &cc, NULL, 0) == 0) {
             push_event(ev, c->last_t_us, CTL_EV_INFO, -1, "hind transition %s: %.2f Hz",
-                       trans ? "on" : "off", cc.step_freq_hz);
+                       c->stepup.trans ? "on" : "off", cc.step_freq_hz);
         }
     }
-
-    /* Stall: with the front feet up, less than a fifth of the commanded advance in the last
-     * second (odometry sampled every 0.5 s). */
-    c->stall_clock_s += dt_s;
-    if (c->stall_clock_s >= 0.5) {
-        c->stall_clock_s = 0.0;
-        c->odom_hist_m[0] = c->odom_hist_m[1];
-        c->odom_hist_m[1] = c->odom_x_m;
-        c->odom_hist_n = c->odom_hist_n < 2 ? c->odom_hist_n + 1 : 2;
-        c->stalled = c->front_up && c->odom_hist_n >= 2 &&
-                     c->odom_x_m - c->odom_hist_m[0] < 0.2 * cp->speed_m_s * 1.0;
-    }
-
-    /* Trunk height follows the mean foothold elevation (adapt) or stays (paper). */
-    double body_target = c->adapt_enable ? 0.5 * (front + hind) : 0.0;
-    double dmax = f->terrain_body_rate_m_s * dt_s;
-    c->body_z_m += clampd(body_target - c->body_z_m, -dmax, dmax);
 
     double blend = f->start_blend_s > 0.0 ? smooth01(c->blend_s / f->start_blend_s) : 1.0;
     c->blend_s += dt_s;
@@ -852,7 +595,7 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
          * 40-60 N "impacts" too, but the foot follows its reference then. */
         double lag = c->ref_prev_h_m[l][0] - s->foot_h[l][0];
         /* a step-up swing reaches far ahead on purpose (it lags), and is the swing-over */
-        int blocked = lag > f->reflex_min_lag_m && !c->stepup[l].active;
+        int blocked = lag > f->reflex_min_lag_m && !c->stepup.leg[l].active;
         reflex_in_t ri = {.trigger = co.impact[l] && blocked && c->reflex_enable && o->swing &&
                                      !c->td_pending[l],
                           .alpha_rad = o->alpha_rad,
@@ -872,9 +615,7 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
                 e->value[2] = c->rfx_out[l].t_rfx_s;
                 e->value[3] = hypot(fx, fz);
             }
-            if (hyq_is_front(l) && !isfinite(c->face_x_m)) {
-                c->face_x_m = c->odom_x_m + c->foot_body_h_m[l][0] + FOOT_RADIUS;
-            }
+            terrain_impact(&c->terrain, l, c->foot_body_h_m[l][0]);
         }
         if (c->rfx_out[l].ended) {
             push_event(ev, c->last_t_us, CTL_EV_REFLEX_END, l, "%s reflex end", hyq_leg_name(l));
@@ -886,12 +627,12 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             double fade = 1.0 - smooth01(sw / 0.5);
             double sx, sz;
             /* the swing's height without step-up, relative to the origin (as zs) */
-            double z_sw = c->shift_z_m[l] - c->body_z_m + o->z_m + fade * c->hold_fade_m[l][1];
-            stepup_offset(&c->stepup[l], sw, z_sw, &sx, &sz);
+            double z_sw = c->shift_z_m[l] - te->body_z_m + o->z_m + fade * c->hold_fade_m[l][1];
+            stepup_offset(&c->stepup, l, sw, z_sw, &sx, &sz);
             c->extra_m[l][0] = c->rfx_out[l].x_m + sx;
             c->extra_m[l][1] = c->rfx_out[l].z_m + sz;
             ref[l][0] = org[0] + o->x_m + c->extra_m[l][0] + fade * c->hold_fade_m[l][0];
-            ref[l][2] = org[2] + c->shift_z_m[l] - c->body_z_m + o->z_m + c->extra_m[l][1] +
+            ref[l][2] = org[2] + c->shift_z_m[l] - te->body_z_m + o->z_m + c->extra_m[l][1] +
                         fade * c->hold_fade_m[l][1];
             if (c->td_pending[l]) {
                 /* touched down, the CPG not told yet: the foot stays, the trunk moves on */
@@ -901,8 +642,8 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
             }
         } else {
             c->extra_m[l][0] = c->extra_m[l][1] = 0.0;
-            double target = shift_target(c, l) - c->body_z_m;
-            double k = dt_s / (f->terrain_stance_tau_s + dt_s);
+            double target = shift_target(c, l) - te->body_z_m;
+            double k = dt_s / (f->terrain.stance_tau_s + dt_s);
             c->zs_m[l] += k * (target - c->zs_m[l]);
             /* Heading hold: the trot has no yaw control of its own (it turned ~85 deg in a
              * minute); the side it turned towards steps back faster in stance, the other

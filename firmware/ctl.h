@@ -20,6 +20,8 @@
 #include "hal/hyq_io.h"
 #include "firmware/jctl.h"
 #include "firmware/reflex.h"
+#include "firmware/stepup.h"
+#include "firmware/terrain.h"
 #include "firmware/trunk.h"
 
 enum ctl_state { CTL_IDLE = 0, CTL_TROT = 1, CTL_SAFE = 2 }; /* as hyq_ctl_status_t STATE_* */
@@ -123,33 +125,9 @@ typedef struct {
     double reflex_t_rfx_ratio; /* t_rfx = ratio * swing time left */
     double reflex_t_rfx_min_s, reflex_t_rfx_max_s;
     double reflex_min_lag_m; /* the foot must lag its reference by this (blocked) */
-    /* terrain: blind elevation estimate from the stance feet */
-    double terrain_min_lift_m;    /* adapt off: keep at least this lift above the last foothold */
-    double terrain_body_rate_m_s; /* adapt on: how fast the trunk follows the mean elevation */
-    double terrain_load_n;        /* a stance foot carrying this much gives an elevation */
-    double terrain_deadband_m;    /* elevation changes smaller than this are ignored */
-    double terrain_stance_tau_s;  /* stance height settles to the terrain target with this */
-    double terrain_still_m_s;     /* ... only while foot and references move alike */
-    /* hind legs: a step-up swing planned from what the front feet felt */
-    int hind_stepup;
-    double hind_clearance_m;   /* apex above the step top */
-    double hind_shank_reach_m; /* foot-to-face distance at which the hind shank meets the edge */
-    double hind_past_m;        /* land the hind foot this far past the face */
-    double hind_odo_margin_m;  /* odometry uncertainty allowed for: plan this much earlier */
-    double hind_ext_max_m;     /* longest extra forward reach of a step-up swing */
-    double hind_min_step_m;    /* a front elevation change above this counts as a step */
-    int hind_blind;       /* 1: every hind swing is a high one from front-up until measured up */
-    double hind_reach_m;  /* blind high swing: extra forward reach */
-    double hind_td_min;   /* high swing: touchdowns before this fraction of the swing ignored */
-    double hind_delay_m;  /* commanded travel after a front foot is up before high swings */
-    int hind_level;       /* front legs on the full step height during the hind transition */
-    double hind_extend_m; /* hind legs this much longer during the hind transition */
-    double
-        hind_hold_m;  /* the transition gait is kept this much travel after the hind feet are up */
-    double hind_duty; /* duty factor during the hind transition (0: unchanged) */
-    double hind_freq_hz; /* gait frequency while the hind legs step up (0: unchanged) */
-    /* a hind foot counts as up only this close to the step top */
-    double hind_up_margin_m;
+    /* terrain estimate and hind step-up: the modules' own configs */
+    terrain_config_t terrain;
+    stepup_config_t stepup;
     /* safety */
     double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */
     double stale_timeout_s; /* no new state sample for this long: safe command, s */
@@ -186,15 +164,6 @@ typedef struct {
 
 /* ---- Controller state (caller-allocated, e.g. on the stack; no heap anywhere) ---------- */
 typedef struct {
-    int active;    /* this swing is a step-up swing */
-    double bump_m; /* lift above the nominal ellipse at the apex */
-    double land_m; /* height above the nominal ground to land at */
-    double ext_m;  /* extra forward reach */
-    int blind;     /* rise-first profile on the absolute foot height (no odometry) */
-    double base_m; /* height of the ellipse origin above the ground it lifted from */
-} ctl_stepup_t;
-
-typedef struct {
     ctl_config_t cfg;
     int state; /* enum ctl_state */
     /* operator-set gait */
@@ -212,38 +181,19 @@ typedef struct {
     jctl_t jctl;
     /* per leg */
     double hold_m[HYQ_N_LEGS][2]; /* extra offset (x, z) captured at touchdown, held in stance */
-    double hold_fade_m[HYQ_N_LEGS][2]; /* the hold being faded out over the swing */
-    double zs_m[HYQ_N_LEGS];           /* stance foot height relative to the nominal origin */
-    double shift_z_m[HYQ_N_LEGS];      /* swing ellipse origin shift (terrain), set at lift-off */
-    double elev_m[HYQ_N_LEGS];         /* estimated terrain elevation under the leg */
-    double alpha_lo_rad[HYQ_N_LEGS];   /* phase at lift-off */
-    ctl_stepup_t stepup[HYQ_N_LEGS];
+    double hold_fade_m[HYQ_N_LEGS][2];   /* the hold being faded out over the swing */
+    double zs_m[HYQ_N_LEGS];             /* stance foot height relative to the nominal origin */
+    double shift_z_m[HYQ_N_LEGS];        /* swing ellipse origin shift (terrain), set at lift-off */
+    double alpha_lo_rad[HYQ_N_LEGS];     /* phase at lift-off */
     double swing_t_s[HYQ_N_LEGS];        /* time since lift-off */
     int td_pending[HYQ_N_LEGS];          /* touchdown felt, not yet passed to the CPG */
     double td_ref_m[HYQ_N_LEGS][3];      /* where that foot is held meanwhile (hip-relative) */
     double load[HYQ_N_LEGS];             /* stance load factor of the virtual model, 0..1 */
     double extra_m[HYQ_N_LEGS][2];       /* this tick's extra offset (reflex + step-up) */
     double foot_body_h_m[HYQ_N_LEGS][3]; /* measured foot, horizontal frame, trunk origin */
-    /* trunk and terrain knowledge */
-    double body_z_m; /* trunk height offset following the mean elevation (adapt) */
-    double odom_z_m; /* blind odometry: trunk height over the start ground */
-    double foot_prev_h_m[HYQ_N_LEGS][3]; /* foot_body_h_m of the previous tick */
-    int odo_ok[HYQ_N_LEGS];              /* that foot was a loaded stance foot then */
-    int elev_done[HYQ_N_LEGS];
-    int elev_unsure[HYQ_N_LEGS]; /* landed from a high swing, not measured yet: no reference */
-    double odom_x_m;             /* blind odometry: trunk x from the stance feet */
-    double yaw0_rad;             /* IMU heading at the trot start (heading hold) */
-    double face_x_m;             /* odometry x of a step face felt by a front foot (NAN: none) */
-    double step_h_m;             /* its height (0: none) */
-    int front_up;
-    int hind_trans;    /* front up, a hind foot not yet: the transition gait is in use */
-    double hind_low_m; /* front up: the hind feet's (lower) level and the step above it */
-    double step_full_m;
-    double hold_travel_m; /* commanded travel since both hind feet were measured up */
-    double fup_travel_m;  /* commanded travel since a front foot was first measured up a step */
-    int stalled;          /* front feet up and the trunk not advancing: hind shanks on the edge */
-    double stall_clock_s, odom_hist_m[2];
-    int odom_hist_n; /* front feet stand higher than the hind ones by a step */
+    terrain_t terrain;
+    stepup_t stepup;
+    double yaw0_rad; /* IMU heading at the trot start (heading hold) */
     /* trot start blend and bookkeeping */
     double blend_s;
     int have_state;

@@ -111,73 +111,73 @@ static const cfg_key_t keys[] = {
     D("reflex.min_lag_m", reflex_min_lag_m, 0.0, 0.2,
       "trigger only if the foot lags its reference in x by this much (a blocked foot; swing "
       "dynamics alone read as 40-60 N impacts while the foot follows), m"),
-    D("terrain.min_lift_m", terrain_min_lift_m, 0.0, 0.2,
+    D("terrain.min_lift_m", terrain.min_lift_m, 0.0, 0.2,
       "adapt off: an ellipse origin is raised only as far as needed to keep this lift above "
       "the leg's last foothold (else a touchdown above the apex would never lift off), m"),
-    D("terrain.body_rate_m_s", terrain_body_rate_m_s, 0.0, 1.0,
+    D("terrain.body_rate_m_s", terrain.body_rate_m_s, 0.0, 1.0,
       "adapt on: rate at which the trunk height follows the mean foothold elevation, m/s"),
-    D("terrain.load_n", terrain_load_n, 10.0, 1000.0,
+    D("terrain.load_n", terrain.load_n, 10.0, 1000.0,
       "a stance foot's elevation is measured once it carries this estimated force, N"),
-    D("terrain.deadband_m", terrain_deadband_m, 0.0, 0.2,
+    D("terrain.deadband_m", terrain.deadband_m, 0.0, 0.2,
       "a foothold elevation estimate moves only if it changes by more than this (stops the "
       "estimates' small errors from random-walking the legs apart), m"),
-    D("terrain.stance_tau_s", terrain_stance_tau_s, 0.01, 5.0,
+    D("terrain.stance_tau_s", terrain.stance_tau_s, 0.01, 5.0,
       "a stance foot's height settles from where it touched to the terrain target with this "
       "time constant (kinematic trunk height control), s"),
-    D("terrain.still_m_s", terrain_still_m_s, 0.01, 1.0,
+    D("terrain.still_m_s", terrain.still_m_s, 0.01, 1.0,
       "a foothold elevation is taken only while the foot and each stance foot it is measured "
       "against move vertically alike relative to the trunk (within this): a foot still falling "
       "past the face or sliding off the corner already reads as loaded, m/s"),
-    B("hind.stepup", hind_stepup,
+    B("hind.stepup", stepup.enable,
       "hind legs: plan a step-up swing from the step the front feet felt (1)"),
-    D("hind.clearance_m", hind_clearance_m, 0.0, 0.2,
+    D("hind.clearance_m", stepup.clearance_m, 0.0, 0.2,
       "step-up swing: foot apex above the step top, m"),
-    D("hind.shank_reach_m", hind_shank_reach_m, 0.0, 0.3,
+    D("hind.shank_reach_m", stepup.shank_reach_m, 0.0, 0.3,
       "foot-to-face distance at which a hind shank (knee forward) meets the edge, m"),
-    D("hind.past_m", hind_past_m, 0.0, 0.3, "step-up swing lands this far past the face, m"),
-    D("hind.odo_margin_m", hind_odo_margin_m, 0.0, 0.5,
+    D("hind.past_m", stepup.past_m, 0.0, 0.3, "step-up swing lands this far past the face, m"),
+    D("hind.odo_margin_m", stepup.odo_margin_m, 0.0, 0.5,
       "odometry error allowed for over the front-to-hind distance: step-up swings start this "
       "much earlier (one that lands short is repeated), m"),
-    D("hind.ext_max_m", hind_ext_max_m, 0.0, 0.3,
+    D("hind.ext_max_m", stepup.ext_max_m, 0.0, 0.3,
       "longest extra forward reach of a step-up swing, m"),
-    D("hind.min_step_m", hind_min_step_m, 0.005, 0.3,
+    D("hind.min_step_m", terrain.min_step_m, 0.005, 0.3,
       "front feet standing this much above the hind ones count as a step, m"),
-    B("hind.blind", hind_blind,
+    B("hind.blind", stepup.blind,
       "hind legs without odometry: from the moment the front feet are measured up a step until "
       "a hind foot is measured up, every swing of that hind foot rises first to the step height "
       "+ hind.clearance_m, then reaches forward by hind.reach_m and lands (on the lower level "
       "again: simply repeated) (1); 0: the odometry-planned step-up swing"),
-    D("hind.reach_m", hind_reach_m, 0.0, 0.3,
+    D("hind.reach_m", stepup.reach_m, 0.0, 0.3,
       "hind.blind: extra forward reach of a high swing beyond the nominal step, m"),
-    D("hind.delay_m", hind_delay_m, 0.0, 2.0,
+    D("hind.delay_m", stepup.delay_m, 0.0, 2.0,
       "hind.blind: high swings start once the commanded travel (speed x time, an upper bound of "
       "the true travel: slip and stalls only lose distance) since a front foot was first "
       "measured up a step exceeds this; the hind feet, about 0.75 m behind, cannot reach the "
       "face sooner (0: from the moment both front feet are up), m"),
-    D("hind.td_min", hind_td_min, 0.0, 1.0,
+    D("hind.td_min", stepup.td_min, 0.0, 1.0,
       "hind.blind: a high swing ignores touchdowns before this fraction of its swing time (it "
       "is in the air, rising or over the corner, until it comes down to land)"),
-    B("hind.level", hind_level,
+    B("hind.level", stepup.level,
       "hind transition, adapt off: the front legs' origins go up the full step (not only as far "
       "as terrain.min_lift_m needs), so the trunk stays level and the hind hips high (1)"),
-    D("hind.extend_m", hind_extend_m, 0.0, 0.1,
+    D("hind.extend_m", stepup.extend_m, 0.0, 0.1,
       "hind transition: the hind legs stand this much longer (hips higher; the forward knee "
       "comes back, so the shank meets the edge nearer the foot); with hind.level the front "
       "legs take the rest of the step, m"),
-    D("hind.up_margin_m", hind_up_margin_m, 0.0, 0.1,
+    D("hind.up_margin_m", terrain.up_margin_m, 0.0, 0.1,
       "hind.blind: a hind foot still below is measured up only if it stands within this of "
       "the step top the front feet found (a foot pressed against the face, its shank on the "
       "edge, reads 7-8 cm of an 11 cm step; until then it keeps the high swing), m"),
-    D("hind.hold_m", hind_hold_m, 0.0, 2.0,
+    D("hind.hold_m", stepup.hold_m, 0.0, 2.0,
       "the transition gait (hind.freq_hz, hind.level) is kept for this much commanded travel "
       "after both hind feet are measured up (they stand near the edge; an abrupt change back "
       "slid them off it), m"),
-    D("hind.duty", hind_duty, 0.0, 0.9,
+    D("hind.duty", stepup.duty, 0.0, 0.9,
       "duty factor while the hind legs step up (above 0.5: both diagonals stand together for a "
       "while; a diagonal pair alone cannot hold the trunk tipping about the line between its "
       "feet, and at 0.8 Hz a duty of 0.6 left it alone for 0.5 s per swing: 15-28 deg of roll; "
       "0.75 gives the 1.7 Hz trot's ~0.3 s), 0: unchanged"),
-    D("hind.freq_hz", hind_freq_hz, 0.0, 5.0,
+    D("hind.freq_hz", stepup.freq_hz, 0.0, 5.0,
       "gait frequency while the front feet are up and a hind foot is not (longer swings for "
       "the high lift; the speed is kept), 0: unchanged, Hz"),
     D("safety.tilt_deg", safe_tilt_deg, 5.0, 90.0,
@@ -270,29 +270,8 @@ void ctl_default_config(ctl_config_t *cfg)
     cfg->reflex_t_rfx_min_s = 0.1;
     cfg->reflex_t_rfx_max_s = 1.0;
     cfg->reflex_min_lag_m = 0.01;
-    cfg->terrain_min_lift_m = 0.03;
-    cfg->terrain_body_rate_m_s = 0.05;
-    cfg->terrain_stance_tau_s = 0.15;
-    cfg->terrain_deadband_m = 0.03;
-    cfg->terrain_load_n = 120.0;
-    cfg->terrain_still_m_s = 0.15;
-    cfg->hind_stepup = 1;
-    cfg->hind_clearance_m = 0.03;
-    cfg->hind_shank_reach_m = 0.16;
-    cfg->hind_past_m = 0.10;
-    cfg->hind_ext_max_m = 0.25;
-    cfg->hind_odo_margin_m = 0.0;
-    cfg->hind_min_step_m = 0.04;
-    cfg->hind_blind = 1;
-    cfg->hind_reach_m = 0.12;
-    cfg->hind_freq_hz = 0.8;
-    cfg->hind_td_min = 0.8;
-    cfg->hind_level = 1;
-    cfg->hind_extend_m = 0.04;
-    cfg->hind_hold_m = 0.2;
-    cfg->hind_up_margin_m = 0.02;
-    cfg->hind_duty = 0.75;
-    cfg->hind_delay_m = 0.30;
+    terrain_default_config(&cfg->terrain);
+    stepup_default_config(&cfg->stepup);
     cfg->safe_tilt_deg = 30.0;
     cfg->stale_timeout_s = 0.05;
     cfg->max_seq_gap = 50.0;

@@ -1,0 +1,257 @@
+/* stepup: hind transition gait, high swings, step-up swings. See stepup.h. */
+#include "firmware/stepup.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+static double clampd(double v, double lo, double hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
+static double smooth01(double t)
+{
+    t = clampd(t, 0.0, 1.0);
+    return t * t * (3.0 - 2.0 * t);
+}
+
+void stepup_default_config(stepup_config_t *cfg)
+{
+    cfg->enable = 1;
+    cfg->clearance_m = 0.03;
+    cfg->shank_reach_m = 0.16;
+    cfg->past_m = 0.10;
+    cfg->odo_margin_m = 0.0;
+    cfg->ext_max_m = 0.25;
+    cfg->blind = 1;
+    cfg->reach_m = 0.12;
+    cfg->td_min = 0.8;
+    cfg->delay_m = 0.30;
+    cfg->level = 1;
+    cfg->extend_m = 0.04;
+    cfg->hold_m = 0.2;
+    cfg->duty = 0.75;
+    cfg->freq_hz = 0.8;
+}
+
+int stepup_check_config(const stepup_config_t *cfg, char *err, size_t n)
+{
+    const struct {
+        double v, lo, hi;
+        const char *name;
+    } f[] = {
+        {cfg->clearance_m, 0.0, 0.2, "clearance_m"},
+        {cfg->shank_reach_m, 0.0, 0.3, "shank_reach_m"},
+        {cfg->past_m, 0.0, 0.3, "past_m"},
+        {cfg->odo_margin_m, 0.0, 0.5, "odo_margin_m"},
+        {cfg->ext_max_m, 0.0, 0.3, "ext_max_m"},
+        {cfg->reach_m, 0.0, 0.3, "reach_m"},
+        {cfg->td_min, 0.0, 1.0, "td_min"},
+        {cfg->delay_m, 0.0, 2.0, "delay_m"},
+        {cfg->extend_m, 0.0, 0.1, "extend_m"},
+        {cfg->hold_m, 0.0, 2.0, "hold_m"},
+        {cfg->duty, 0.0, 0.9, "duty"},
+        {cfg->freq_hz, 0.0, 5.0, "freq_hz"},
+        {cfg->enable, 0, 1, "enable"},
+        {cfg->blind, 0, 1, "blind"},
+        {cfg->level, 0, 1, "level"},
+    };
+    for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
+        if (!(f[i].v >= f[i].lo && f[i].v <= f[i].hi)) {
+            if (err && n) {
+                snprintf(err, n, "stepup.%s = %g: out of range [%g, %g]", f[i].name, f[i].v,
+                         f[i].lo, f[i].hi);
+            }
+            return -EINVAL;
+        }
+    }
+    return 0;
+}
+
+void stepup_reset(stepup_t *s)
+{
+    memset(s, 0, sizeof *s);
+}
+
+void stepup_init(stepup_t *s)
+{
+    stepup_reset(s);
+}
+
+void stepup_step(stepup_t *s, const stepup_config_t *cfg, const stepup_in_t *in, stepup_out_t *out,
+                 double dt_s)
+{
+    const terrain_est_t *t = in->ter;
+    /* Commanded travel since the first front foot stood a step above the hind feet. */
+    if (t->one_up || s->trans) {
+        s->fup_travel_m += in->speed_m_s * dt_s;
+    } else {
+        s->fup_travel_m = 0.0;
+    }
+    /* From the front feet up until both hind feet are measured up, and hold_m beyond. */
+    int low = t->front_up && (terrain_below(t, HYQ_LH) || terrain_below(t, HYQ_RH));
+    if (s->trans && !low) {
+        s->hold_travel_m += in->speed_m_s * dt_s;
+    } else {
+        s->hold_travel_m = 0.0;
+    }
+    int trans = (low && cfg->enable && s->fup_travel_m >= cfg->delay_m) ||
+                (s->trans && !low && s->hold_travel_m < cfg->hold_m);
+    out->changed = trans != s->trans;
+    s->trans = trans;
+}
+
+/* Blind: the front feet are up a step and this foot is not, so the face is somewhere ahead.
+ * Rise first above it, then reach forward. */
+static void plan_high(stepup_t *s, const stepup_config_t *cfg, int leg, const stepup_in_t *in,
+                      stepup_out_t *out)
+{
+    stepup_swing_t *su = &s->leg[leg];
+    const terrain_est_t *t = in->ter;
+    if (!terrain_below(t, leg) || s->fup_travel_m < cfg->delay_m) {
+        return; /* this foot is up, or the hind feet cannot be near the face yet */
+    }
+    su->active = 1;
+    su->blind = 1;
+    su->land_m = t->step_full_m;
+    su->bump_m = t->step_full_m + cfg->clearance_m;
+    su->ext_m = cfg->reach_m;
+    /* heights are taken from where this foot lifted off (its stance height), not from the
+     * elevation estimates (relative ones: their common offset may have drifted) */
+    su->base_m = in->zs_m;
+    out->plan = STEPUP_HIGH;
+}
+
+/* Odometry: the face at its odometry x; a swing that would bring the foot within a shank's
+ * reach of it reaches over it instead. */
+static void plan_odo(stepup_t *s, const stepup_config_t *cfg, int leg, const stepup_in_t *in,
+                     stepup_out_t *out)
+{
+    stepup_swing_t *su = &s->leg[leg];
+    const terrain_est_t *t = in->ter;
+    if (!isfinite(t->face_x_m) || t->elev_m[leg] > 0.5 * t->step_h_m) {
+        return;
+    }
+    double d = t->face_x_m - (t->odom_x_m + in->foot_x_m); /* foot centre to the face */
+    if (t->stalled) {
+        /* The trunk does not advance with the front feet up: the hind shanks are on the edge,
+         * whatever the odometry says. The foot is then a shank's reach from the face. */
+        d = cfg->shank_reach_m;
+    }
+    double travel = in->step_freq_hz > 0.0 ? in->speed_m_s / in->step_freq_hz : 0.0;
+    /* The odometry over the ~0.75 m between front and hind feet is good to about +-0.15 m
+     * (slip): start early and reach far; a step-up swing that lands short just repeats. */
+    if (d < -0.1 || d - travel > cfg->shank_reach_m + cfg->odo_margin_m) {
+        return; /* already past it, or the next step still lands clear of the edge */
+    }
+    su->active = 1;
+    su->land_m = t->step_h_m;
+    su->bump_m = t->step_h_m + cfg->clearance_m;
+    if (su->bump_m < su->land_m) {
+        su->bump_m = su->land_m;
+    }
+    su->ext_m = clampd(d + cfg->past_m - travel, 0.5 * cfg->ext_max_m, cfg->ext_max_m);
+    out->plan = STEPUP_ODO;
+    out->face_m = d;
+}
+
+void stepup_liftoff(stepup_t *s, const stepup_config_t *cfg, int leg, const stepup_in_t *in,
+                    stepup_out_t *out)
+{
+    memset(&s->leg[leg], 0, sizeof s->leg[leg]);
+    out->plan = STEPUP_NONE;
+    out->face_m = 0.0;
+    if (hyq_is_front(leg) || !cfg->enable || !in->ter->front_up) {
+        return;
+    }
+    if (cfg->blind) {
+        plan_high(s, cfg, leg, in, out);
+    } else {
+        plan_odo(s, cfg, leg, in, out);
+    }
+}
+
+void stepup_touchdown(stepup_t *s, int leg, double foot_z_m, int *unsure, double *up_m)
+{
+    stepup_swing_t *su = &s->leg[leg];
+    *unsure = su->blind;
+    /* a step-up swing whose foot touched down high landed on the step: say so now, before
+     * another leg's elevation is taken relative to this one */
+    *up_m = !su->blind && su->active && foot_z_m > 0.6 * su->land_m ? su->land_m : 0.0;
+    su->active = 0;
+    su->blind = 0;
+}
+
+int stepup_early(const stepup_t *s, const stepup_config_t *cfg, int leg, double swing_t_s,
+                 double swing_time_s)
+{
+    return s->leg[leg].blind && swing_t_s < cfg->td_min * swing_time_s;
+}
+
+void stepup_offset(const stepup_t *s, int leg, double s_prog, double z_sw, double *dx, double *dz)
+{
+    const stepup_swing_t *su = &s->leg[leg];
+    *dx = 0.0;
+    *dz = 0.0;
+    if (!su->active) {
+        return;
+    }
+    if (su->blind) {
+        /* Rise first, on the foot's absolute height (the ellipse's own lift counts): above the
+         * step top + clearance by 35 % of the swing, and only then forward (30-70 %), so the
+         * whole shank (knee forward, above the foot) is over the corner before the knee reaches
+         * the face. Down to the step top at 85 %, then to the lower level at 100 % (so the
+         * trot's support is not left short: a late landing there tipped the trunk). */
+        double h;
+        if (s_prog < 0.7) {
+            h = su->bump_m * smooth01(s_prog / 0.35);
+        } else if (s_prog < 0.85) {
+            h = su->land_m + (su->bump_m - su->land_m) * (1.0 - smooth01((s_prog - 0.7) / 0.15));
+        } else {
+            h = su->land_m * (1.0 - smooth01((s_prog - 0.85) / 0.15));
+        }
+        double have = z_sw - su->base_m;
+        *dz = h > have ? h - have : 0.0;
+        *dx = su->ext_m * smooth01((s_prog - 0.3) / 0.4);
+        return;
+    }
+    /* Rise first, then reach forward: the hind shank must be above the edge before the knee
+     * gets there. */
+    *dx = su->ext_m * smooth01((s_prog - 0.1) / 0.6);
+    if (s_prog < 0.8) {
+        *dz = su->bump_m * smooth01(s_prog / 0.25);
+    } else if (s_prog < 1.0) {
+        *dz = su->land_m + (su->bump_m - su->land_m) * (1.0 - smooth01((s_prog - 0.8) / 0.2));
+    } else {
+        *dz = su->land_m * (1.0 - smooth01((s_prog - 1.0) / 0.4));
+    }
+}
+
+double stepup_origin_z(const stepup_t *s, const stepup_config_t *cfg, int leg,
+                       const terrain_est_t *ter, int adapt, double terrain_z)
+{
+    double ext = s->trans ? cfg->extend_m : 0.0;
+    if (s->trans && !hyq_is_front(leg) && terrain_below(ter, leg)) {
+        /* a hind leg below: longer, its hip higher over the lower level */
+        return (adapt ? ter->elev_m[leg] : 0.0) - ext;
+    }
+    if (!adapt && s->trans && cfg->level && hyq_is_front(leg)) {
+        /* the hind legs step up: a level trunk keeps the hind hips high over the lower level */
+        double sh = ter->elev_m[leg] - ter->hind_low_m - ext;
+        return sh > 0.0 ? sh : 0.0;
+    }
+    return terrain_z;
+}
+
+double stepup_freq_hz(const stepup_t *s, const stepup_config_t *cfg, double freq_hz)
+{
+    double fh = cfg->freq_hz;
+    return s->trans && fh > 0.0 && fh < freq_hz ? fh : freq_hz;
+}
+
+double stepup_duty(const stepup_t *s, const stepup_config_t *cfg, double duty)
+{
+    return s->trans && cfg->duty > 0.0 ? cfg->duty : duty;
+}

@@ -1,0 +1,251 @@
+/* terrain: blind odometry, foothold elevations, step/face, stall, body height. See terrain.h. */
+#include "firmware/terrain.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "firmware/kin.h"
+
+#define ELEV_LIMIT_M  0.35 /* an elevation estimate beyond this is an error, not a step */
+#define FACE_BEHIND_M 0.05 /* no impact felt: the face is this far behind the front footholds */
+
+static double clampd(double v, double lo, double hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
+void terrain_default_config(terrain_config_t *cfg)
+{
+    cfg->min_lift_m = 0.03;
+    cfg->body_rate_m_s = 0.05;
+    cfg->load_n = 120.0;
+    cfg->deadband_m = 0.03;
+    cfg->stance_tau_s = 0.15;
+    cfg->still_m_s = 0.15;
+    cfg->min_step_m = 0.04;
+    cfg->up_margin_m = 0.02;
+}
+
+int terrain_check_config(const terrain_config_t *cfg, char *err, size_t n)
+{
+    const struct {
+        double v, lo, hi;
+        const char *name;
+    } f[] = {
+        {cfg->min_lift_m, 0.0, 0.2, "min_lift_m"},
+        {cfg->body_rate_m_s, 0.0, 1.0, "body_rate_m_s"},
+        {cfg->load_n, 10.0, 1000.0, "load_n"},
+        {cfg->deadband_m, 0.0, 0.2, "deadband_m"},
+        {cfg->stance_tau_s, 0.01, 5.0, "stance_tau_s"},
+        {cfg->still_m_s, 0.01, 1.0, "still_m_s"},
+        {cfg->min_step_m, 0.005, 0.3, "min_step_m"},
+        {cfg->up_margin_m, 0.0, 0.1, "up_margin_m"},
+    };
+    for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
+        if (!(f[i].v >= f[i].lo && f[i].v <= f[i].hi)) {
+            if (err && n) {
+                snprintf(err, n, "terrain.%s = %g: out of range [%g, %g]", f[i].name, f[i].v,
+                         f[i].lo, f[i].hi);
+            }
+            return -EINVAL;
+        }
+    }
+    return 0;
+}
+
+void terrain_reset(terrain_t *s)
+{
+    memset(s, 0, sizeof *s);
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        s->elev_done[l] = 1; /* the start ground: elevation 0, known */
+    }
+    s->est.face_x_m = NAN;
+}
+
+void terrain_init(terrain_t *s)
+{
+    terrain_reset(s);
+}
+
+int terrain_below(const terrain_est_t *e, int leg)
+{
+    return e->elev_m[leg] - e->hind_low_m < 0.5 * e->step_full_m;
+}
+
+/* Odometry: the mean displacement of the stance feet that stood the tick before too. */
+static void odometry(terrain_t *s, const terrain_in_t *in)
+{
+    double dx = 0.0;
+    int nst = 0;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        if (in->stance[l] && s->odo_ok[l]) {
+            dx -= in->foot_m[l][0] - s->foot_prev_m[l][0];
+            nst++;
+        }
+    }
+    if (nst > 0) {
+        s->est.odom_x_m += dx / nst;
+    }
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        /* every stance foot counts, also while its load ramps in (leaving those out lost
+         * ~10 % of the distance); a held touchdown does not (the foot may still move) */
+        s->odo_ok[l] = in->stance[l];
+        for (int i = 0; i < 3; i++) {
+            s->foot_prev_m[l][i] = in->foot_m[l][i];
+        }
+    }
+}
+
+/* One foothold. Returns 0: no reference yet (retried), 1: measured, 2: a hind foot partly up
+ * (hind-rule: no estimate, no reference this stance). */
+static int foothold(terrain_t *s, const terrain_config_t *cfg, const terrain_in_t *in, int leg)
+{
+    terrain_est_t *e = &s->est;
+    double sum = 0.0;
+    int n = 0;
+    for (int k = 0; k < HYQ_N_LEGS; k++) {
+        if (k != leg && in->stance[k] && in->loaded[k] && in->fz_n[k] > cfg->load_n &&
+            !s->elev_unsure[k]) {
+            if (fabs(in->vz_m_s[k] - in->vz_m_s[leg]) > cfg->still_m_s) {
+                return 0; /* not settled: retried */
+            }
+            sum += e->elev_m[k] + in->foot_m[leg][2] - in->foot_m[k][2];
+            n++;
+        }
+    }
+    if (n == 0) {
+        return 0;
+    }
+    double est = sum / n;
+    if (e->front_up && in->hind_rules && !hyq_is_front(leg) && terrain_below(e, leg) &&
+        est - e->hind_low_m < e->step_full_m - cfg->up_margin_m) {
+        /* a hind foot not up yet, now partly up: on the corner, or held against the face by
+         * its shank on the edge (that reads 7-8 cm of an 11 cm step, so any fixed fraction of
+         * the step is too lax; on the top it reads the step within ~1 cm) */
+        return 2;
+    }
+    if (fabs(est - e->elev_m[leg]) > cfg->deadband_m) {
+        e->elev_m[leg] = clampd(est, -ELEV_LIMIT_M, ELEV_LIMIT_M);
+    }
+    return 1;
+}
+
+void terrain_sense(terrain_t *s, const terrain_config_t *cfg, const terrain_in_t *in,
+                   terrain_out_t *out)
+{
+    memset(out->elev_changed, 0, sizeof out->elev_changed);
+    odometry(s, in);
+    terrain_est_t *e = &s->est;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        out->elev_before_m[l] = e->elev_m[l];
+        /* A hind foot taken as up while the hind legs step up may have been on the corner and
+         * slid off it later in the same stance: it is watched for the rest of the stance. */
+        int watch = s->elev_done[l] && e->front_up && !hyq_is_front(l) && in->hind_rules &&
+                    !terrain_below(e, l);
+        if (in->stance[l] && in->loaded[l] && (!s->elev_done[l] || watch) &&
+            in->fz_n[l] > cfg->load_n) {
+            int r = foothold(s, cfg, in, l);
+            s->elev_done[l] = r != 0;
+            if (r == 1) {
+                s->elev_unsure[l] = 0;
+            } else if (r == 2) {
+                s->elev_unsure[l] = 1;
+            }
+            out->elev_changed[l] = e->elev_m[l] != out->elev_before_m[l];
+        }
+    }
+}
+
+void terrain_touchdown(terrain_t *s, int leg, int unsure, double up_m)
+{
+    if (unsure) {
+        s->elev_unsure[leg] = 1;
+    } else if (up_m != 0.0) {
+        s->est.elev_m[leg] = s->est.elev_m[leg] + up_m;
+    }
+    s->elev_done[leg] = 0;
+}
+
+/* What the front feet found: a step (its height, and where its face was in odometry). */
+static void detect_step(terrain_t *s, const terrain_config_t *cfg, const terrain_in_t *in,
+                        terrain_out_t *out)
+{
+    terrain_est_t *e = &s->est;
+    const double *el = e->elev_m;
+    double front = 0.5 * (el[HYQ_LF] + el[HYQ_RF]);
+    double hind = 0.5 * (el[HYQ_LH] + el[HYQ_RH]);
+    int up = el[HYQ_LF] - hind > cfg->min_step_m && el[HYQ_RF] - hind > cfg->min_step_m;
+    out->front_up_now = 0;
+    if (up && !e->front_up) {
+        e->front_up = 1;
+        e->step_h_m = front - hind;
+        e->hind_low_m = fmin(el[HYQ_LH], el[HYQ_RH]);
+        e->step_full_m = front - e->hind_low_m;
+        if (!isfinite(e->face_x_m)) {
+            /* no impact felt (the feet swung over it): the face is behind the front footholds */
+            double xf = fmin(in->foot_m[HYQ_LF][0], in->foot_m[HYQ_RF][0]);
+            e->face_x_m = e->odom_x_m + xf - FACE_BEHIND_M;
+        }
+        out->front_up_now = 1;
+    } else if (e->front_up) {
+        /* the lower level as the hind feet measure it now (a foothold taken while a front
+         * foot's own elevation was still stale can have put it below the start ground) */
+        double low_now = fmin(el[HYQ_LH], el[HYQ_RH]);
+        if (low_now > e->hind_low_m + cfg->deadband_m && front - low_now > cfg->min_step_m) {
+            e->hind_low_m = low_now;
+            e->step_full_m = front - low_now;
+        }
+        if (front - hind > cfg->min_step_m) {
+            e->step_h_m = front - hind;
+        } else if (front - hind < 0.5 * cfg->min_step_m) {
+            e->front_up = 0; /* all up (or down again): the next step is a new one */
+            e->face_x_m = NAN;
+        }
+    }
+    e->one_up = el[HYQ_LF] - hind > cfg->min_step_m || el[HYQ_RF] - hind > cfg->min_step_m;
+}
+
+void terrain_step(terrain_t *s, const terrain_config_t *cfg, const terrain_in_t *in,
+                  terrain_out_t *out, double dt_s)
+{
+    terrain_est_t *e = &s->est;
+    detect_step(s, cfg, in, out);
+    /* Stall: with the front feet up, less than a fifth of the commanded advance in the last
+     * second (odometry sampled every 0.5 s). */
+    s->stall_clock_s += dt_s;
+    if (s->stall_clock_s >= 0.5) {
+        s->stall_clock_s = 0.0;
+        s->odom_hist_m[0] = s->odom_hist_m[1];
+        s->odom_hist_m[1] = e->odom_x_m;
+        s->odom_hist_n = s->odom_hist_n < 2 ? s->odom_hist_n + 1 : 2;
+        e->stalled = e->front_up && s->odom_hist_n >= 2 &&
+                     e->odom_x_m - s->odom_hist_m[0] < 0.2 * in->speed_m_s * 1.0;
+    }
+    /* Trunk height follows the mean foothold elevation (adapt) or stays (paper). */
+    const double *el = e->elev_m;
+    double front = 0.5 * (el[HYQ_LF] + el[HYQ_RF]);
+    double hind = 0.5 * (el[HYQ_LH] + el[HYQ_RH]);
+    double target = in->adapt ? 0.5 * (front + hind) : 0.0;
+    double dmax = cfg->body_rate_m_s * dt_s;
+    e->body_z_m += clampd(target - e->body_z_m, -dmax, dmax);
+}
+
+void terrain_impact(terrain_t *s, int leg, double foot_x_m)
+{
+    if (hyq_is_front(leg) && !isfinite(s->est.face_x_m)) {
+        s->est.face_x_m = s->est.odom_x_m + foot_x_m + KIN_FOOT_RADIUS_M;
+    }
+}
+
+double terrain_origin_z(const terrain_est_t *e, const terrain_config_t *cfg, int leg, int adapt,
+                        double step_height_m)
+{
+    if (adapt) {
+        return e->elev_m[leg];
+    }
+    double room = step_height_m - cfg->min_lift_m;
+    double need = e->elev_m[leg] - (room > 0.0 ? room : 0.0);
+    return need > 0.0 ? need : 0.0;
+}
