@@ -92,6 +92,13 @@ int contact_init(contact_t *s, const contact_config_t *cfg, char *err, size_t n)
     return rc;
 }
 
+void contact_reset(contact_t *s)
+{
+    contact_config_t keep = s->cfg;
+    memset(s, 0, sizeof *s);
+    s->cfg = keep;
+}
+
 int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, double dt_s)
 {
     memset(out, 0, sizeof *out);

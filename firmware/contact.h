@@ -70,6 +70,8 @@ void contact_default_config(contact_config_t *cfg);
 int contact_check_config(const contact_config_t *cfg, char *err, size_t n);
 /* 0 or -EINVAL (state initialised with the defaults then). */
 int contact_init(contact_t *s, const contact_config_t *cfg, char *err, size_t n);
+/* Restart (no swing seen, counts and latches cleared), keeping the config. */
+void contact_reset(contact_t *s);
 /* One tick. dt_s (> 0, finite) advances the blanking clocks; if it is not (or in is NULL),
  * nothing is detected this tick, out is all zero and -EINVAL is returned. */
 int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, double dt_s);

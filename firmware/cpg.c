@@ -302,6 +302,12 @@ int cpg_init(cpg_t *s, const cpg_config_t *cfg, char *err, size_t n)
     return rc;
 }
 
+void cpg_reset(cpg_t *s)
+{
+    cpg_config_t keep = s->cfg;
+    cpg_init(s, &keep, NULL, 0); /* s->cfg was checked when it was set */
+}
+
 int cpg_set_config(cpg_t *s, const cpg_config_t *cfg, char *err, size_t n)
 {
     int rc = cpg_check_config(cfg, err, n);

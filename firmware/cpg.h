@@ -112,6 +112,8 @@ int cpg_check_config(const cpg_config_t *cfg, char *err, size_t n);
  * (front, z = 0, stance). Parameters are used as given (no smoothing at start).
  * 0 or -EINVAL (state then holds the defaults). */
 int cpg_init(cpg_t *s, const cpg_config_t *cfg, char *err, size_t n);
+/* Restarts the trot as cpg_init does, with the commanded config (s->cfg) used as given. */
+void cpg_reset(cpg_t *s);
 /* Restarts the oscillators at the given phases (rad, counter-clockwise from +x on the
  * normalised ellipse, pi = lift-off point); a leg whose phase wrapped to (-pi, pi] is not in
  * (0, pi] starts in stance at z = 0.

@@ -399,10 +399,9 @@ static void start_trot(ctl_t *c, double yaw_rad, ctl_events_t *ev)
     cpg_init(&c->cpg, &cc, NULL, 0); /* validated with every gait change */
     cpg_in_t none = {{0}};
     cpg_step(&c->cpg, &none, &c->cpg_out, 1e-6);
-    contact_init(&c->contact, &c->contact.cfg, NULL, 0);
-    reflex_config_t rfc = c->reflex[0].cfg;
+    contact_reset(&c->contact);
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        reflex_init(&c->reflex[l], &rfc, NULL, 0);
+        reflex_reset(&c->reflex[l]);
         memset(&c->rfx_out[l], 0, sizeof c->rfx_out[l]);
         c->td_pending[l] = 0;
         c->shift_z_m[l] = 0.0;
@@ -485,8 +484,7 @@ static void trot_refs(ctl_t *c, const sense_t *s, ctl_status_t *status, ctl_even
                 c->td_ref_m[l][i] = c->ref_prev_h_m[l][i];
             }
             if (c->reflex[l].active) {
-                reflex_config_t rc = c->reflex[l].cfg;
-                reflex_init(&c->reflex[l], &rc, NULL, 0);
+                reflex_reset(&c->reflex[l]);
                 push_event(ev, c->last_t_us, CTL_EV_REFLEX_END, l, "%s reflex end (touchdown)",
                            hyq_leg_name(l));
             }

@@ -72,6 +72,13 @@ int reflex_init(reflex_t *s, const reflex_config_t *cfg, char *err, size_t n)
     return 0;
 }
 
+void reflex_reset(reflex_t *s)
+{
+    reflex_config_t keep = s->cfg;
+    memset(s, 0, sizeof *s);
+    s->cfg = keep;
+}
+
 double reflex_schedule_t_rfx_s(const reflex_config_t *cfg, double alpha_rad, double swing_time_s)
 {
     double left = alpha_rad / REFLEX_PI;

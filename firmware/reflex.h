@@ -78,6 +78,8 @@ void reflex_default_config(reflex_config_t *cfg);
 int reflex_check_config(const reflex_config_t *cfg, char *err, size_t n);
 /* Idle reflex with this schedule. 0 or -EINVAL (state left idle with defaults). */
 int reflex_init(reflex_t *s, const reflex_config_t *cfg, char *err, size_t n);
+/* Idle again (a running reflex is dropped), keeping the schedule. */
+void reflex_reset(reflex_t *s);
 /* Schedule: t_rfx for a trigger at phase alpha_rad with the given swing duration:
  * clamp(ratio * swing_time * alpha / pi, min, max). alpha / pi is the part of the swing left
  * (alpha runs from pi at lift-off to 0 at the nominal touchdown), so a trigger near the apex

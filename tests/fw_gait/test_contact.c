@@ -349,10 +349,37 @@ static void test_init_in_place(void **state)
     assert_int_equal(contact_init(&s, NULL, NULL, 0), -EINVAL);
 }
 
+/* The first tick of a swing of constant frontal force that detects an impact (-1: none). */
+static int first_impact(contact_t *s)
+{
+    for (int k = 0; k < 200; k++) {
+        if (tick(s, 150 * DEG, -100.0, 0.0).impact[0]) {
+            return k;
+        }
+    }
+    return -1;
+}
+
+/* contact_reset clears the latch and the swing clock mid-swing, and keeps the config (with the
+ * defaults the first impact would come at tick 51, not at this config's). */
+static void test_reset_keeps_config(void **state)
+{
+    (void)state;
+    contact_config_t c = cfg_with(1, 3, 0.02);
+    contact_t s = make(&c);
+    int first = first_impact(&s);
+    assert_true(first > 0 && first != 51);
+    assert_int_equal(first_impact(&s), -1); /* latched for the rest of this swing */
+    contact_reset(&s);
+    assert_int_equal(first_impact(&s), first);
+    assert_true(s.cfg.liftoff_blank_s == 0.02 && s.cfg.impact_min_samples == 3);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_init_in_place),
+        cmocka_unit_test(test_reset_keeps_config),
         cmocka_unit_test(test_touchdown_alpha_boundaries),
         cmocka_unit_test(test_touchdown_force_threshold),
         cmocka_unit_test(test_touchdown_debounce),

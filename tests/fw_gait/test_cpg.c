@@ -577,6 +577,27 @@ static void test_refusals_and_dt(void **unused)
     }
 }
 
+/* cpg_reset restarts the trot with the commanded config: the same state as a fresh cpg_init,
+ * also after a parameter change that was still being approached. */
+static void test_reset(void **unused)
+{
+    (void)unused;
+    cpg_config_t c = base_cfg(1);
+    cpg_t s = make(&c);
+    cpg_out_t o;
+    for (int k = 0; k < 700; k++) {
+        cpg_step(&s, &no_td, &o, DT);
+    }
+    cpg_config_t c2 = c;
+    c2.step_freq_hz = 1.2;
+    c2.step_height_m = 0.07;
+    assert_int_equal(cpg_set_config(&s, &c2, NULL, 0), 0);
+    cpg_step(&s, &no_td, &o, DT);
+    cpg_reset(&s);
+    cpg_t fresh = make(&c2);
+    assert_memory_equal(&s, &fresh, sizeof s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -591,6 +612,7 @@ int main(void)
         cmocka_unit_test(test_soft_landing),
         cmocka_unit_test(test_alpha_and_speed),
         cmocka_unit_test(test_refusals_and_dt),
+        cmocka_unit_test(test_reset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

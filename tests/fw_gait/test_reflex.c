@@ -324,6 +324,32 @@ static void test_schedule(void **unused)
     assert_false(o.active);
 }
 
+/* reflex_reset drops a running reflex (output zero at once) and keeps the schedule: the next
+ * trigger gets this config's r_max, not the default's. */
+static void test_reset(void **unused)
+{
+    (void)unused;
+    reflex_config_t c;
+    reflex_default_config(&c);
+    c.r_max_per_hs = 2.0;
+    reflex_t s;
+    assert_int_equal(reflex_init(&s, &c, NULL, 0), 0);
+    reflex_in_t in = {1, 120 * DEG, 0.4, 0.05};
+    reflex_out_t o;
+    for (int k = 0; k < 50; k++) {
+        reflex_step(&s, &in, &o, 1e-3);
+    }
+    assert_true(o.active && o.r_m > 0.01);
+    reflex_reset(&s);
+    assert_false(s.active);
+    in.trigger = 0;
+    reflex_step(&s, &in, &o, 1e-3);
+    assert_true(!o.active && o.x_m == 0.0 && o.z_m == 0.0);
+    in.trigger = 1;
+    reflex_step(&s, &in, &o, 1e-3);
+    assert_true(o.started && fabs(o.r_max_m - 0.1) < 1e-15);
+}
+
 static void expect_start_refused(double t_rfx, double r_max, double th0, double t_ret,
                                  const char *name)
 {
@@ -395,6 +421,7 @@ int main(void)
         cmocka_unit_test(test_velocity_matches_position),
         cmocka_unit_test(test_schedule),
         cmocka_unit_test(test_invalid_refused),
+        cmocka_unit_test(test_reset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
