@@ -1,7 +1,10 @@
 /* ctl: one controller tick for all 12 joints. Ties the modules together:
- *   state -> kin (feet) -> grf (forces) -> contact (touchdown, impact) -> cpg (+ reflex)
- *         -> kin IK -> trunk (virtual model over the stance legs) -> jctl (PD + feed-forward,
+ *   state -> kin (feet) -> grf (forces) -> mode: idle (stand ramp) | trot (contact -> cpg ->
+ *         terrain -> stepup -> reflex -> foot references -> kin IK) | safe
+ *         -> trunk (virtual model over the stance legs) -> jctl (PD + feed-forward,
  *         saturation, freshness, safe state) -> command
+ * The modes and their transitions: ctl.c (the transitions in one place, ctl_go), the trot in
+ * ctl_trot.c, operator commands in ctl_cmd.c, the config in ctl_config.c.
  * Pure: no I/O, no globals, no allocation; time comes in as dt_s and the state's t_us.
  * Deterministic: the same inputs give the same outputs, bit for bit.
  *
@@ -163,51 +166,58 @@ typedef struct {
 } ctl_status_t;
 
 /* ---- Controller state (caller-allocated, e.g. on the stack; no heap anywhere) ---------- */
+/* One leg's foot reference in the trot: horizontal frame, hip-relative or relative to the leg's
+ * nominal ellipse origin (see docs/closed-loop.md, "The foot reference"). */
 typedef struct {
-    ctl_config_t cfg;
-    int state; /* enum ctl_state */
-    /* operator-set gait */
+    double hold_m[2];      /* extra offset (x, z) captured at touchdown, held in stance */
+    double hold_fade_m[2]; /* the hold being faded out over the swing */
+    double zs_m;           /* stance foot height above the nominal origin */
+    double shift_z_m;      /* swing ellipse origin shift (terrain), set at lift-off */
+    double swing_t_s;      /* time since lift-off */
+    int td_pending;        /* touchdown felt, not yet passed to the CPG */
+    double td_ref_m[3];    /* where that foot is held meanwhile (hip-relative) */
+    double load;           /* stance load factor of the virtual model, 0..1 */
+    double ref_prev_m[3];  /* the reference of the previous tick (hip-relative) */
+} ctl_leg_t;
+
+/* The gait the operator set (ctl_gait_command; the config's at start-up). */
+typedef struct {
     double speed_m_s, step_height_m, step_length_m, frequency_hz;
     int reflex_enable, adapt_enable;
+} ctl_gait_t;
+
+typedef struct {
+    ctl_config_t cfg;
+    int state; /* enum ctl_state: the mode (idle, trot, safe) */
+    ctl_gait_t gait;
+    int pending_start, pending_stop; /* mode changes asked for, taken at the next tick */
+    ctl_events_t pending;            /* events raised outside ctl_step (gait commands) */
     /* modules */
+    grf_config_t grf_cfg;
+    trunk_config_t trunk_cfg;
+    jctl_config_t jctl_cfg;
+    jctl_t jctl;
     cpg_t cpg;
     cpg_out_t cpg_out;
     contact_t contact;
     reflex_t reflex[HYQ_N_LEGS];
     reflex_out_t rfx_out[HYQ_N_LEGS];
-    grf_config_t grf_cfg;
-    trunk_config_t trunk_cfg;
-    jctl_config_t jctl_cfg;
-    jctl_t jctl;
-    /* per leg */
-    double hold_m[HYQ_N_LEGS][2]; /* extra offset (x, z) captured at touchdown, held in stance */
-    double hold_fade_m[HYQ_N_LEGS][2];   /* the hold being faded out over the swing */
-    double zs_m[HYQ_N_LEGS];             /* stance foot height relative to the nominal origin */
-    double shift_z_m[HYQ_N_LEGS];        /* swing ellipse origin shift (terrain), set at lift-off */
-    double alpha_lo_rad[HYQ_N_LEGS];     /* phase at lift-off */
-    double swing_t_s[HYQ_N_LEGS];        /* time since lift-off */
-    int td_pending[HYQ_N_LEGS];          /* touchdown felt, not yet passed to the CPG */
-    double td_ref_m[HYQ_N_LEGS][3];      /* where that foot is held meanwhile (hip-relative) */
-    double load[HYQ_N_LEGS];             /* stance load factor of the virtual model, 0..1 */
-    double extra_m[HYQ_N_LEGS][2];       /* this tick's extra offset (reflex + step-up) */
-    double foot_body_h_m[HYQ_N_LEGS][3]; /* measured foot, horizontal frame, trunk origin */
     terrain_t terrain;
     stepup_t stepup;
+    /* trot mode */
+    ctl_leg_t leg[HYQ_N_LEGS];
     double yaw0_rad; /* IMU heading at the trot start (heading hold) */
-    /* trot start blend and bookkeeping */
-    double blend_s;
+    double blend_s;  /* time since the trot start (blend from the stand pose) */
+    /* idle mode: the stand ramp from the pose found */
+    double ramp_s;
+    int have_ramp0;
+    double q_ramp0_rad[HYQ_N_JOINTS];
+    /* samples and commands */
     int have_state;
     int64_t last_t_us, last_seq, cmd_seq;
     int64_t clock_us; /* controller clock for jctl: the newest sample's t_us, + dt per repeat */
-    double t_s;       /* controller time */
-    double ramp_s;    /* stand ramp progress */
-    int have_ramp0;
-    double q_ramp0_rad[HYQ_N_JOINTS];
-    double q_des_prev_rad[HYQ_N_JOINTS];
     int have_q_prev;
-    double ref_prev_h_m[HYQ_N_LEGS][3];
-    int pending_start, pending_stop;
-    ctl_events_t pending; /* events raised outside ctl_step (gait commands) */
+    double q_des_prev_rad[HYQ_N_JOINTS];
 } ctl_t;
 
 /* Paper's experiment. */

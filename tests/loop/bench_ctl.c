@@ -104,7 +104,7 @@ int main(int argc, char **argv)
          * (all legs past lift-off) and the reflexes are restarted whenever they end. */
         for (int l = 0; l < HYQ_N_LEGS; l++) {
             c.cpg.swing[l] = 1;
-            c.td_pending[l] = 0;
+            c.leg[l].td_pending = 0;
             if (!c.reflex[l].active) {
                 reflex_start(&c.reflex[l], 0.3, 0.13, 2.356, 0.03, NULL, 0);
             }

@@ -131,11 +131,13 @@ static void test_refused_command_changes_nothing(void **st)
         before = c;
         assert_int_equal(ctl_gait_command(&c, &bad[i].cmd, err, sizeof err), -EINVAL);
         assert_non_null(strstr(err, bad[i].field));
-        assert_true(
-            c.speed_m_s == before.speed_m_s && c.step_height_m == before.step_height_m &&
-            c.frequency_hz == before.frequency_hz && c.step_length_m == before.step_length_m &&
-            c.reflex_enable == before.reflex_enable && c.adapt_enable == before.adapt_enable &&
-            c.state == before.state && c.pending_start == before.pending_start);
+        assert_true(c.gait.speed_m_s == before.gait.speed_m_s &&
+                    c.gait.step_height_m == before.gait.step_height_m &&
+                    c.gait.frequency_hz == before.gait.frequency_hz &&
+                    c.gait.step_length_m == before.gait.step_length_m &&
+                    c.gait.reflex_enable == before.gait.reflex_enable &&
+                    c.gait.adapt_enable == before.gait.adapt_enable && c.state == before.state &&
+                    c.pending_start == before.pending_start);
     }
     /* the refusals come out of the next tick as events naming the field */
     hyq_state_t s;
@@ -156,7 +158,7 @@ static void test_refused_command_changes_nothing(void **st)
                          .speed_m_s = 0.15,
                          .adapt_enable = 1};
     assert_int_equal(ctl_gait_command(&c, &ok, err, sizeof err), 0);
-    assert_true(c.speed_m_s == 0.15 && c.adapt_enable == 1);
+    assert_true(c.gait.speed_m_s == 0.15 && c.gait.adapt_enable == 1);
     stand_state(&s, 2);
     ctl_step(&c, &s, &out, NULL, &ev, 0.001);
     assert_int_equal(c.state, CTL_TROT);

@@ -1,0 +1,43 @@
+/* ctl_mode: what ctl.c, ctl_trot.c and ctl_cmd.c share (internal to ctl_; not an API). */
+#ifndef CTL_MODE_H
+#define CTL_MODE_H
+
+#include <stddef.h>
+
+#include "firmware/ctl.h"
+#include "firmware/grf.h"
+#include "firmware/kin.h"
+
+#define CTL_PI 3.14159265358979323846
+
+/* What the sensors say this tick (sense() in ctl.c). */
+typedef struct {
+    kin_att_t att;
+    kin_leg_t legs[HYQ_N_LEGS];
+    double hip_t[HYQ_N_LEGS][3];
+    double tau_g[HYQ_N_LEGS][3];
+    grf_out_t grf;
+    double foot_h[HYQ_N_LEGS][3];    /* foot, hip-relative, horizontal frame */
+    double foot_body[HYQ_N_LEGS][3]; /* foot, trunk origin, horizontal frame */
+    double vel_h[HYQ_N_LEGS][3];     /* foot velocity relative to the trunk, horizontal frame */
+} ctl_sense_t;
+
+__attribute__((format(printf, 3, 4))) void ctl_set_err(char *err, size_t n, const char *fmt, ...);
+/* Appends an event (NULL if evs is NULL or full: then counted in evs->dropped). */
+__attribute__((format(printf, 5, 6))) ctl_event_t *
+ctl_push_event(ctl_events_t *evs, int64_t t_us, int kind, int leg, const char *fmt, ...);
+
+double ctl_smooth01(double t);
+/* The CPG parameters of gait g: changed by the hind transition while it is on. */
+void ctl_gait_cpg_config(const ctl_t *c, const ctl_gait_t *g, cpg_config_t *cc);
+/* Step length of gait g (derived from the speed if g's is 0). */
+double ctl_gait_step_length_m(const ctl_t *c, const ctl_gait_t *g);
+
+/* The trot mode (ctl_trot.c). start: entered from idle (yaw_rad: the IMU heading to hold). */
+void ctl_trot_start(ctl_t *c, double yaw_rad, ctl_events_t *ev);
+/* One trot tick: joint references q_des and each leg's load share (0..1) for trunk_. */
+void ctl_trot_step(ctl_t *c, const ctl_sense_t *s, const hyq_state_t *in, ctl_status_t *status,
+                   ctl_events_t *ev, double dt_s, double q_des[HYQ_N_JOINTS],
+                   double load[HYQ_N_LEGS]);
+
+#endif
