@@ -5,8 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#define CONTACT_PI     3.14159265358979323846
-#define CONTACT_DEG(d) ((d) * (CONTACT_PI / 180.0))
+#define CONTACT_PI 3.14159265358979323846
 
 static int refuse(char *err, size_t n, const char *what)
 {
@@ -16,18 +15,34 @@ static int refuse(char *err, size_t n, const char *what)
     return -EINVAL;
 }
 
+#define P(key, field, def, lo, hi, unit, doc)                                                      \
+    PARAM_D(contact_config_t, key, field, def, lo, hi, unit, doc)
+const param_t contact_params[] = {
+    P("contact.td_force_n", td_force_n, 50.0, 5.0, 1000.0, "N",
+      "estimated normal foot force that means touchdown (locosim's 50 N)"),
+    P("contact.impact_force_n", impact_force_n, 40.0, 5.0, 1000.0, "N",
+      "estimated foot force magnitude that counts as an impact in the reflex area"),
+    PARAM_DEG(contact_config_t, "contact.beta_lo_deg", beta_lo_rad, -90.0, -180.0, -1.0,
+              "frontal impact if the force direction beta = atan2(Fz, Fx) < beta_lo (the paper: "
+              "-150; -90 here: a front foot that starts its swing against the face slides up "
+              "it and the force reads back and down, about -135 deg with friction, which the "
+              "ground never gives; the prototype's friction gave -120 to -145 deg)"),
+    PARAM_DEG(contact_config_t, "contact.beta_hi_deg", beta_hi_rad, 120.0, 1.0, 180.0,
+              "... or beta > beta_hi (the paper: 120)"),
+    P("contact.liftoff_blank_s", liftoff_blank_s, 0.05, 0.0, 0.3, "s",
+      "no impact detection this long after lift-off (the lift-off transient reads 75-108 N)"),
+    PARAM_END,
+};
+#undef P
+
 void contact_default_config(contact_config_t *cfg)
 {
-    cfg->td_force_n = 50.0;
+    param_defaults(cfg, contact_params);
     cfg->td_alpha_min_rad = -CONTACT_PI / 2.0;
     cfg->td_alpha_max_rad = CONTACT_PI / 2.0;
     cfg->td_min_samples = 2;
-    cfg->impact_force_n = 40.0;
     cfg->impact_alpha_min_rad = CONTACT_PI / 2.0;
-    cfg->beta_hi_rad = CONTACT_DEG(120.0);
-    cfg->beta_lo_rad = CONTACT_DEG(-150.0);
     cfg->impact_min_samples = 2;
-    cfg->liftoff_blank_s = 0.05;
 }
 
 int contact_check_config(const contact_config_t *c, char *err, size_t n)
@@ -35,8 +50,8 @@ int contact_check_config(const contact_config_t *c, char *err, size_t n)
     if (!c) {
         return refuse(err, n, "contact config: NULL");
     }
-    if (!(isfinite(c->td_force_n) && c->td_force_n > 0.0)) {
-        return refuse(err, n, "contact td_force_n: must be finite and > 0");
+    if (param_check(c, contact_params, err, n)) {
+        return -EINVAL;
     }
     if (!(isfinite(c->td_alpha_min_rad) && c->td_alpha_min_rad >= -CONTACT_PI)) {
         return refuse(err, n, "contact td_alpha_min_rad: must be >= -pi");
@@ -47,9 +62,6 @@ int contact_check_config(const contact_config_t *c, char *err, size_t n)
     if (c->td_min_samples < 1) {
         return refuse(err, n, "contact td_min_samples: must be >= 1");
     }
-    if (!(isfinite(c->impact_force_n) && c->impact_force_n > 0.0)) {
-        return refuse(err, n, "contact impact_force_n: must be finite and > 0");
-    }
     if (!(isfinite(c->impact_alpha_min_rad) && c->impact_alpha_min_rad >= 0.0 &&
           c->impact_alpha_min_rad < CONTACT_PI)) {
         return refuse(err, n, "contact impact_alpha_min_rad: must be in [0, pi)");
@@ -59,17 +71,8 @@ int contact_check_config(const contact_config_t *c, char *err, size_t n)
                       "contact td_alpha_max_rad: must be <= impact_alpha_min_rad (the touchdown "
                       "and reflex areas must not overlap)");
     }
-    if (!(isfinite(c->beta_hi_rad) && c->beta_hi_rad > 0.0 && c->beta_hi_rad <= CONTACT_PI)) {
-        return refuse(err, n, "contact beta_hi_rad: must be in (0, pi]");
-    }
-    if (!(isfinite(c->beta_lo_rad) && c->beta_lo_rad >= -CONTACT_PI && c->beta_lo_rad < 0.0)) {
-        return refuse(err, n, "contact beta_lo_rad: must be in [-pi, 0)");
-    }
     if (c->impact_min_samples < 1) {
         return refuse(err, n, "contact impact_min_samples: must be >= 1");
-    }
-    if (!(isfinite(c->liftoff_blank_s) && c->liftoff_blank_s >= 0.0)) {
-        return refuse(err, n, "contact liftoff_blank_s: must be finite and >= 0");
     }
     return 0;
 }

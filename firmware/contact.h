@@ -24,21 +24,26 @@
 
 #include <stddef.h>
 
+#include "firmware/param.h"
 #include "hal/hyq_model.h"
 
+/* The first group's keys, defaults and ranges: contact_params (contact.c; docs/hyqctl.conf).
+ * beta_lo's default is -90 deg, not the paper's -150 (see there). */
 typedef struct {
-    double td_force_n;           /* > 0 (default 50 N, locosim)                                */
-    double td_alpha_min_rad;     /* >= -pi (default -pi/2)                                     */
-    double td_alpha_max_rad;     /* > min, <= impact_alpha_min_rad (default pi/2)              */
-    int td_min_samples;          /* >= 1 (default 2)                                           */
-    double impact_force_n;       /* > 0 (default 40 N)                                         */
-    double impact_alpha_min_rad; /* in [0, pi) (default pi/2)                                */
-    double beta_hi_rad;          /* in (0, pi] (default 120 deg)                               */
-    double beta_lo_rad;          /* in [-pi, 0) (default -150 deg; the prototype's friction   */
-                                 /*  gave -120..-145 deg: lower it to about -115 deg there)    */
-    int impact_min_samples;      /* >= 1 (default 2)                                           */
-    double liftoff_blank_s;      /* >= 0 (default 0.05 s)                                      */
+    double td_force_n;     /* touchdown force                                         */
+    double impact_force_n; /* impact force                                            */
+    double beta_hi_rad;    /* impact direction limits                                 */
+    double beta_lo_rad;
+    double liftoff_blank_s; /* no impact this long after lift-off                      */
+    /* not in the config file: */
+    double td_alpha_min_rad;     /* >= -pi (default -pi/2)                              */
+    double td_alpha_max_rad;     /* > min, <= impact_alpha_min_rad (default pi/2)       */
+    int td_min_samples;          /* >= 1 (default 2)                                    */
+    double impact_alpha_min_rad; /* in [0, pi) (default pi/2)                         */
+    int impact_min_samples;      /* >= 1 (default 2)                                    */
 } contact_config_t;
+
+extern const param_t contact_params[];
 
 typedef struct {
     double alpha_rad[HYQ_N_LEGS]; /* CPG phase per leg                                   */

@@ -27,6 +27,12 @@ static int in_range(double v, double lo, double hi)
     return isfinite(v) && v >= lo && v <= hi;
 }
 
+const param_t cpg_params[] = {
+    PARAM_B(cpg_config_t, "cpg.soft_landing", soft_landing, 1,
+            "swing lands at zero vertical speed (1) instead of the ellipse's ~1 m/s (0)"),
+    PARAM_END,
+};
+
 void cpg_default_config(cpg_config_t *cfg)
 {
     cfg->step_length_m = 0.029; /* 0.1 m/s at 1.7 Hz, Df 0.5 */
@@ -37,8 +43,8 @@ void cpg_default_config(cpg_config_t *cfg)
     cfg->coupling_gain_1_s = 0.5;
     cfg->sigmoid_b = 100.0;
     cfg->param_tau_s = 0.2;
-    cfg->soft_landing = 1;
     cfg->coupling_diffusive = 1;
+    param_defaults(cfg, cpg_params);
 }
 
 int cpg_check_config(const cpg_config_t *c, char *err, size_t n)
@@ -70,8 +76,8 @@ int cpg_check_config(const cpg_config_t *c, char *err, size_t n)
     if (!in_range(c->param_tau_s, 0.0, 10.0)) {
         return refuse(err, n, "cpg param_tau_s: must be in [0, 10] s");
     }
-    if (c->soft_landing != 0 && c->soft_landing != 1) {
-        return refuse(err, n, "cpg soft_landing: must be 0 or 1");
+    if (param_check(c, cpg_params, err, n)) {
+        return -EINVAL;
     }
     if (c->coupling_diffusive != 0 && c->coupling_diffusive != 1) {
         return refuse(err, n, "cpg coupling_diffusive: must be 0 or 1");

@@ -58,6 +58,7 @@
 
 #include <stddef.h>
 
+#include "firmware/param.h"
 #include "hal/hyq_model.h"
 
 typedef struct {
@@ -69,9 +70,11 @@ typedef struct {
     double coupling_gain_1_s; /* k_c, [0, 10]                      (default 0.5)             */
     double sigmoid_b;         /* b on v (dimensionless), [5, 1000]   (default 100)             */
     double param_tau_s;       /* smoothing of parameter changes, [0, 10] (default 0.2 s)       */
-    int soft_landing;         /* 0 or 1                              (default 1)               */
+    int soft_landing;         /* key cpg.soft_landing (cpg_params)                             */
     int coupling_diffusive;   /* 0 notes' coupling, 1 without its self term (default 1)      */
 } cpg_config_t;
+
+extern const param_t cpg_params[];
 
 typedef struct {
     int touchdown[HYQ_N_LEGS]; /* touchdown detected this tick (contact_out_t.touchdown) */

@@ -15,8 +15,6 @@
 
 #include "firmware/ctl_mode.h"
 
-#define DEG2RAD(d) ((d) * (CTL_PI / 180.0))
-
 void ctl_set_err(char *err, size_t n, const char *fmt, ...)
 {
     if (!err || n == 0) {
@@ -57,44 +55,6 @@ double ctl_smooth01(double t)
     return t * t * (3.0 - 2.0 * t);
 }
 
-/* ---- module configs from ours ----------------------------------------------------------- */
-static void make_contact_config(const ctl_config_t *f, contact_config_t *cc)
-{
-    contact_default_config(cc);
-    cc->td_force_n = f->touchdown_force_n;
-    cc->impact_force_n = f->impact_force_n;
-    cc->beta_hi_rad = DEG2RAD(f->reflex_beta_hi_deg);
-    cc->beta_lo_rad = DEG2RAD(f->reflex_beta_lo_deg);
-    cc->liftoff_blank_s = f->liftoff_blank_s;
-}
-
-static void make_reflex_config(const ctl_config_t *f, reflex_config_t *rc)
-{
-    reflex_default_config(rc);
-    rc->t_rfx_swing_ratio = f->reflex_t_rfx_ratio;
-    rc->t_rfx_min_s = f->reflex_t_rfx_min_s;
-    rc->t_rfx_max_s = f->reflex_t_rfx_max_s;
-    rc->r_max_per_hs = f->reflex_r_max_m / f->step_height_m;
-    rc->theta0_rad = DEG2RAD(f->reflex_theta0_deg);
-    rc->t_ret_frac = f->reflex_t_ret_frac;
-}
-
-/* jctl's settings from the controller's config (one source for both). */
-static void make_jctl_config(const ctl_config_t *f, jctl_config_t *jc)
-{
-    jctl_default_config(jc);
-    for (int j = 0; j < HYQ_N_JOINTS; j++) {
-        jc->kp_nm_rad[j] = f->kp_nm_rad[j % 3];
-        jc->kd_nm_s_rad[j] = f->kd_nm_s_rad[j % 3];
-    }
-    jc->tau_max_nm = f->joint_tau_max_nm;
-    jc->limit_margin_rad = f->joint_limit_margin_rad;
-    jc->qd_filter_s = f->qd_filter_s;
-    jc->timeout_s = f->stale_timeout_s;
-    jc->max_seq_gap = (int)f->max_seq_gap;
-    jc->latch_safe = 1; /* as ctl's own safe state: only a stop leaves it */
-}
-
 int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
 {
     int rc = ctl_check_config(cfg, err, n);
@@ -106,51 +66,28 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
     c->state = CTL_IDLE;
     c->gait = (ctl_gait_t){cfg->speed_m_s,    cfg->step_height_m, cfg->step_length_m,
                            cfg->frequency_hz, cfg->reflex_enable, cfg->adapt_enable};
-    terrain_init(&c->terrain);
-    stepup_init(&c->stepup);
-    grf_default_config(&c->grf_cfg);
-    trunk_default_config(&c->trunk_cfg);
-    c->trunk_cfg.mass_kg = cfg->trunk_mass_kg;
-    c->trunk_cfg.kp_height_n_m = 0.0;
-    c->trunk_cfg.kd_height_n_s_m = cfg->trunk_height_kd_n_s_m;
-    c->trunk_cfg.kp_roll_nm_rad = cfg->trunk_roll_kp_nm_rad;
-    c->trunk_cfg.kd_roll_nm_s_rad = cfg->trunk_roll_kd_nm_s_rad;
-    c->trunk_cfg.kp_pitch_nm_rad = cfg->trunk_pitch_kp_nm_rad;
-    c->trunk_cfg.kd_pitch_nm_s_rad = cfg->trunk_pitch_kd_nm_s_rad;
-    c->trunk_cfg.moment_lever_m = cfg->trunk_moment_lever_m;
-    make_jctl_config(cfg, &c->jctl_cfg);
-    jctl_init(&c->jctl);
-
+    /* the CPG's parameters of the start-up gait must be valid too (a step length it refuses) */
     char sub[128];
     cpg_config_t cc;
     ctl_gait_cpg_config(c, &c->gait, &cc);
-    contact_config_t kc;
-    make_contact_config(cfg, &kc);
-    reflex_config_t rfc;
-    make_reflex_config(cfg, &rfc);
-    if (cpg_init(&c->cpg, &cc, sub, sizeof sub) ||
-        contact_init(&c->contact, &kc, sub, sizeof sub) ||
-        trunk_check_config(&c->trunk_cfg, sub, sizeof sub) ||
-        jctl_check_config(&c->jctl_cfg, sub, sizeof sub)) {
-        ctl_set_err(err, n, "config: %s", sub);
+    if (cpg_init(&c->cpg, &cc, sub, sizeof sub)) {
+        ctl_set_err(err, n, "config: gait: %s", sub);
         return -EINVAL;
     }
+    /* the other configs were checked above */
+    contact_init(&c->contact, &c->cfg.contact, NULL, 0);
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        if (reflex_init(&c->reflex[l], &rfc, sub, sizeof sub)) {
-            ctl_set_err(err, n, "config: %s", sub);
-            return -EINVAL;
-        }
+        reflex_init(&c->reflex[l], &c->cfg.reflex, NULL, 0);
     }
+    jctl_init(&c->jctl);
+    terrain_init(&c->terrain);
+    stepup_init(&c->stepup);
     return 0;
 }
 
 void ctl_safe_command(const ctl_config_t *cfg, const hyq_state_t *in, hyq_cmd_t *out)
 {
-    jctl_config_t jc;
-    if (cfg) {
-        make_jctl_config(cfg, &jc);
-    }
-    jctl_safe_command(cfg ? &jc : NULL, 0, in ? in->seq : -1, out);
+    jctl_safe_command(cfg ? &cfg->jctl : NULL, 0, in ? in->seq : -1, out);
 }
 
 /* ---- the modes: every transition is here -------------------------------------------------- */
@@ -225,7 +162,7 @@ static int sense(const ctl_t *c, const hyq_state_t *in, ctl_sense_t *s)
     if (kin_legs_full(in->q_rad, s->att.g_trunk_m_s2, s->legs, tau_g) != KIN_OK) {
         return -1;
     }
-    grf_estimate_kin(&c->grf_cfg, s->legs, tau_g, in->tau_nm, &s->att, in->fault_mask, &s->grf);
+    grf_estimate_kin(&c->cfg.grf, s->legs, tau_g, in->tau_nm, &s->att, in->fault_mask, &s->grf);
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         kin_hip_position(l, s->hip_t[l]);
         for (int j = 0; j < 3; j++) {
@@ -267,7 +204,7 @@ static uint32_t take_sample(ctl_t *c, const hyq_state_t *in, double dt_s)
 static const char *unsafe(const ctl_t *c, const hyq_state_t *in, int ok, uint32_t bits,
                           const ctl_sense_t *s, char *buf, size_t n)
 {
-    double tilt = DEG2RAD(c->cfg.safe_tilt_deg);
+    double tilt = c->cfg.safe_tilt_rad;
     if (!ok) {
         return in ? "non-finite or invalid state" : "no state";
     }
@@ -295,7 +232,7 @@ static void drive(ctl_t *c, const hyq_state_t *in, const ctl_sense_t *s, jctl_re
     }
     trunk_out_t to;
     int trc =
-        trunk_step_kin(&c->trunk_cfg, &ti, s->legs, in->qd_rad_s, in->imu_gyro_rad_s, &s->att, &to);
+        trunk_step_kin(&c->cfg.trunk, &ti, s->legs, in->qd_rad_s, in->imu_gyro_rad_s, &s->att, &to);
     for (int j = 0; j < HYQ_N_JOINTS; j++) {
         int l = j / 3;
         /* gravity of the leg plus its share of the trunk (0 if trunk_ had nothing) */
@@ -307,7 +244,7 @@ static void drive(ctl_t *c, const hyq_state_t *in, const ctl_sense_t *s, jctl_re
         c->q_des_prev_rad[j] = jr->q_des_rad[j];
     }
     c->have_q_prev = 1;
-    uint32_t why = jctl_step(&c->jctl, &c->jctl_cfg, in, jr, c->clock_us, out);
+    uint32_t why = jctl_step(&c->jctl, &c->cfg.jctl, in, jr, c->clock_us, out);
     if (why) {
         char text[64];
         snprintf(text, sizeof text, "joint control: %s", jctl_reason_text(why));

@@ -78,9 +78,11 @@ typedef struct {
 } ctl_events_t;
 
 /* ---- Configuration ---------------------------------------------------------------------
- * Every key of the text config (ctl_config_parse) is a field here; ctl_default_config() gives
- * the paper's experiment (trot 0.1 m/s, Hs 9 cm, 1.7 Hz, r_max 13 cm, theta0 135 deg).
- * docs/hyqctl.conf is ctl_config_format()'s output for the defaults. */
+ * Each key of the text config (ctl_config_parse) fills one field: ctl's own below (ctl_params,
+ * ctl_config.c), a module's in that module's config (<module>_params, in the module's .c, with
+ * its default, range, unit and comment). ctl_default_config() gives the paper's experiment (trot
+ * 0.1 m/s, Hs 9 cm, 1.7 Hz, r_max 13 cm, theta0 135 deg) with the changes measured since
+ * (docs/closed-loop.md); docs/hyqctl.conf is ctl_config_format()'s output for it. */
 typedef struct {
     /* gait at start-up (operator commands change these within the ranges below) */
     double speed_m_s;
@@ -90,8 +92,8 @@ typedef struct {
     double duty_factor;
     int reflex_enable;
     int adapt_enable;
-    int soft_landing; /* cpg: land at zero vertical speed */
-    double start_blend_s;
+    double start_blend_s;      /* blend from the stand pose into the trot */
+    double heading_kp_m_s_rad; /* heading hold: stance speed difference per rad of yaw */
     /* operator command ranges */
     double speed_min_m_s, speed_max_m_s;
     double step_height_min_m, step_height_max_m;
@@ -102,39 +104,16 @@ typedef struct {
     double stand_x_m;      /* foot x relative to the hip */
     double stand_y_m;      /* foot y outward of the hip (sign per side) */
     double stand_ramp_s;   /* time to move from the measured pose to the stand pose */
-    /* joint PD (per joint kind HAA, HFE, KFE) */
-    double kp_nm_rad[3];
-    double kd_nm_s_rad[3];
-    double qd_filter_s;      /* low-pass on the desired joint velocity (kills reference steps) */
-    double joint_tau_max_nm; /* joint torque saturation */
-    double joint_limit_margin_rad; /* references kept this far inside the joint ranges */
-    /* trunk virtual model over the stance legs */
-    double trunk_roll_kp_nm_rad, trunk_roll_kd_nm_s_rad;
-    double trunk_pitch_kp_nm_rad, trunk_pitch_kd_nm_s_rad;
-    double trunk_mass_kg;         /* weight carried by the stance legs */
-    double trunk_height_kd_n_s_m; /* vertical damping of the virtual model */
-    double trunk_moment_lever_m;  /* a moment error weighs like a force error at this lever */
-    double heading_kp_m_s_rad;    /* heading hold: stance speed difference per rad of yaw */
-    /* contact */
-    double touchdown_force_n;
-    double impact_force_n;
-    double liftoff_blank_s;
-    /* reflex (paper section 2) */
-    double reflex_r_max_m; /* at gait.step_height_m; scales with the commanded Hs */
-    double reflex_theta0_deg;
-    double reflex_beta_lo_deg; /* trigger if beta < lo ... */
-    double reflex_beta_hi_deg; /* ... or beta > hi */
-    double reflex_t_ret_frac;  /* t_ret as a fraction of t_rfx */
-    double reflex_t_rfx_ratio; /* t_rfx = ratio * swing time left */
-    double reflex_t_rfx_min_s, reflex_t_rfx_max_s;
-    double reflex_min_lag_m; /* the foot must lag its reference by this (blocked) */
-    /* terrain estimate and hind step-up: the modules' own configs */
+    double safe_tilt_rad;  /* |roll| or |pitch| beyond: safe state (damping) */
+    /* the modules' own configs, each filled by its own keys */
+    cpg_config_t cpg; /* the gait fields (Ls, Hs, f, Df) are set from the gait in use */
+    grf_config_t grf;
+    trunk_config_t trunk;
+    jctl_config_t jctl; /* safety.stale_timeout_s, safety.max_seq_gap are jctl_'s */
+    contact_config_t contact;
+    reflex_config_t reflex;
     terrain_config_t terrain;
     stepup_config_t stepup;
-    /* safety */
-    double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */
-    double stale_timeout_s; /* no new state sample for this long: safe command, s */
-    double max_seq_gap;     /* state seq jumping by more than this: safe command (integer) */
 } ctl_config_t;
 
 /* ---- Status: mirrors lcm_types/ctl_status_t.lcm field by field ------------------------- */
@@ -192,10 +171,7 @@ typedef struct {
     ctl_gait_t gait;
     int pending_start, pending_stop; /* mode changes asked for, taken at the next tick */
     ctl_events_t pending;            /* events raised outside ctl_step (gait commands) */
-    /* modules */
-    grf_config_t grf_cfg;
-    trunk_config_t trunk_cfg;
-    jctl_config_t jctl_cfg;
+    /* modules (their configs: cfg) */
     jctl_t jctl;
     cpg_t cpg;
     cpg_out_t cpg_out;
@@ -222,10 +198,12 @@ typedef struct {
 
 /* Paper's experiment. */
 void ctl_default_config(ctl_config_t *cfg);
-/* 0 if every field is in range and consistent; else -EINVAL and err names the key. */
+/* 0 if every field is in range and consistent (each module's _check_config, then ctl's own
+ * rules); else -EINVAL and err names the key. */
 int ctl_check_config(const ctl_config_t *cfg, char *err, size_t n);
-/* Applies `key = value` lines (# comments, blank lines) on top of *cfg. Unknown key, bad value
- * or a failing ctl_check_config -> -EINVAL, err names the line and key; *cfg unchanged. */
+/* Applies `key = value` lines (# comments, blank lines) on top of *cfg. Unknown key, bad value,
+ * a key given twice or a failing ctl_check_config -> -EINVAL, err names the line(s) and key;
+ * *cfg unchanged. */
 int ctl_config_parse(ctl_config_t *cfg, const char *text, char *err, size_t n);
 /* Writes the config as a documented config file (every key with its comment and range).
  * Returns the length it needs (like snprintf); output truncated if >= n. */

@@ -45,12 +45,11 @@ double ctl_gait_step_length_m(const ctl_t *c, const ctl_gait_t *g)
 
 void ctl_gait_cpg_config(const ctl_t *c, const ctl_gait_t *g, cpg_config_t *cc)
 {
-    cpg_default_config(cc);
+    *cc = c->cfg.cpg;
     cc->step_length_m = ctl_gait_step_length_m(c, g);
     cc->step_height_m = g->step_height_m;
     cc->step_freq_hz = freq_of(c, g);
     cc->duty_factor = duty_of(c);
-    cc->soft_landing = c->cfg.soft_landing;
 }
 
 /* Nominal ellipse origin of a leg, hip-relative, horizontal frame: the stand pose's foot
@@ -278,13 +277,14 @@ static void leg_reflex(ctl_t *c, const ctl_sense_t *s, const contact_out_t *co, 
     const cpg_out_t *cp = &c->cpg_out;
     const cpg_leg_out_t *o = &cp->leg[l];
     double lag = c->leg[l].ref_prev_m[0] - s->foot_h[l][0];
-    /* a step-up swing reaches far ahead on purpose (it lags), and is the swing-over */
-    int blocked = lag > c->cfg.reflex_min_lag_m && !c->stepup.leg[l].active;
-    reflex_in_t ri = {.trigger = co->impact[l] && blocked && c->gait.reflex_enable && o->swing &&
-                                 !c->leg[l].td_pending,
+    /* a step-up swing reaches far ahead on purpose (it lags), and is the swing-over; r_max
+     * follows the step height in use (the operator's, from the start-up one) */
+    reflex_in_t ri = {.trigger = co->impact[l] && !c->stepup.leg[l].active &&
+                                 c->gait.reflex_enable && o->swing && !c->leg[l].td_pending,
                       .alpha_rad = o->alpha_rad,
                       .swing_time_s = cp->swing_time_s,
-                      .step_height_m = cp->step_height_m};
+                      .r_scale = cp->step_height_m / c->cfg.step_height_m,
+                      .lag_m = lag};
     reflex_out_t *ro = &c->rfx_out[l];
     reflex_step(&c->reflex[l], &ri, ro, dt_s);
     if (ro->started) {

@@ -14,13 +14,21 @@ static int finite3(const double v[3])
     return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
 }
 
+const param_t grf_params[] = {
+    PARAM_D(grf_config_t, "grf.min_lever_m", min_lever_m, 0.04, 0.005, 0.45, "m",
+            "a leg whose condition measure 1 / ||J^-1|| is below this (the knee within ~13 deg "
+            "of straight) gives no force estimate"),
+    PARAM_D(grf_config_t, "grf.max_force_n", max_force_n, 4000.0, 100.0, 20000.0, "N",
+            "an estimated foot force above this (~5 x the weight) is implausible: no estimate"),
+    PARAM_END,
+};
+
 void grf_default_config(grf_config_t *cfg)
 {
     if (cfg == NULL) {
         return;
     }
-    cfg->min_lever_m = 0.04;
-    cfg->max_force_n = 4000.0;
+    param_defaults(cfg, grf_params);
 }
 
 static int fail(char *err, size_t n, const char *field)
@@ -36,11 +44,8 @@ int grf_check_config(const grf_config_t *cfg, char *err, size_t n)
     if (cfg == NULL) {
         return fail(err, n, "config (NULL)");
     }
-    if (!(cfg->min_lever_m > 0.0 && cfg->min_lever_m < 0.5)) {
-        return fail(err, n, "min_lever_m");
-    }
-    if (!(cfg->max_force_n > 0.0 && isfinite(cfg->max_force_n))) {
-        return fail(err, n, "max_force_n");
+    if (param_check(cfg, grf_params, err, n)) {
+        return -EINVAL;
     }
     if (err != NULL && n > 0) {
         err[0] = '\0';

@@ -23,13 +23,17 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "hal/hyq_model.h"
 #include "firmware/kin.h"
+#include "firmware/param.h"
+#include "hal/hyq_model.h"
 
+/* Keys, defaults and ranges: grf_params (grf.c; docs/hyqctl.conf). */
 typedef struct {
-    double min_lever_m; /* > 0 and < 0.5: condition threshold (see above), default 0.04 m */
-    double max_force_n; /* > 0: implausible force -> invalid, default 4000 N (~5 x weight) */
+    double min_lever_m; /* condition threshold (see above) */
+    double max_force_n; /* implausible force -> invalid */
 } grf_config_t;
+
+extern const param_t grf_params[];
 
 enum grf_status {
     GRF_OK = 0,

@@ -6,21 +6,44 @@
 
 #define JCTL_SAFE_KD_FALLBACK 10.0
 
+#define P(key, field, def, lo, hi, unit, doc)                                                      \
+    PARAM_D(jctl_config_t, key, field, def, lo, hi, unit, doc)
+const param_t jctl_params[] = {
+    P("jctl.kp_haa_nm_rad", kp_nm_rad[0], 400.0, 0.0, 2000.0, "N m/rad",
+      "joint PD position gain, HAA (notes: 300-600 best)"),
+    P("jctl.kp_hfe_nm_rad", kp_nm_rad[1], 400.0, 0.0, 2000.0, "N m/rad",
+      "joint PD position gain, HFE"),
+    P("jctl.kp_kfe_nm_rad", kp_nm_rad[2], 400.0, 0.0, 2000.0, "N m/rad",
+      "joint PD position gain, KFE"),
+    P("jctl.kd_haa_nm_s_rad", kd_nm_s_rad[0], 30.0, 0.0, 100.0, "N m s/rad",
+      "joint PD damping, HAA (10 gave 14 deg of roll on flat ground, 30 gives 8)"),
+    P("jctl.kd_hfe_nm_s_rad", kd_nm_s_rad[1], 30.0, 0.0, 100.0, "N m s/rad",
+      "joint PD damping, HFE"),
+    P("jctl.kd_kfe_nm_s_rad", kd_nm_s_rad[2], 30.0, 0.0, 100.0, "N m s/rad",
+      "joint PD damping, KFE"),
+    P("jctl.qd_filter_s", qd_filter_s, 0.01, 0.0, 0.1, "s",
+      "low-pass time constant on the desired joint velocity (reference steps gave 190-340 N m "
+      "knee spikes unfiltered)"),
+    P("jctl.tau_max_nm", tau_max_nm, HYQ_TORQUE_LIMIT_NM, 1.0, HYQ_TORQUE_LIMIT_NM, "N m",
+      "joint torque saturation (PD + feed-forward)"),
+    P("jctl.limit_margin_rad", limit_margin_rad, 0.0, 0.0, 0.3, "rad",
+      "position references are kept this far inside the URDF joint ranges; beyond it a soft "
+      "spring pushes back"),
+    P("safety.stale_timeout_s", timeout_s, 0.05, 0.0005, 1.0, "s",
+      "no new state sample for this long, or samples further apart: safe command"),
+    PARAM_I(jctl_config_t, "safety.max_seq_gap", max_seq_gap, 50, 1, 1000, "",
+            "state samples lost in a row (seq jump) beyond this: safe command"),
+    PARAM_END,
+};
+#undef P
+
 void jctl_default_config(jctl_config_t *cfg)
 {
     if (cfg == NULL) {
         return;
     }
-    for (int i = 0; i < HYQ_N_JOINTS; i++) {
-        cfg->kp_nm_rad[i] = 400.0;
-        cfg->kd_nm_s_rad[i] = 10.0;
-    }
-    cfg->tau_max_nm = HYQ_TORQUE_LIMIT_NM;
-    cfg->limit_margin_rad = 0.05;
+    param_defaults(cfg, jctl_params);
     cfg->limit_k_nm_rad = 1000.0;
-    cfg->qd_filter_s = 0.01;
-    cfg->max_seq_gap = 5;
-    cfg->timeout_s = 0.01;
     cfg->safe_kd_nm_s_rad = 10.0;
     cfg->latch_safe = 1;
 }
@@ -30,14 +53,10 @@ static int in(double v, double lo, double hi)
     return v >= lo && v <= hi; /* false for NaN */
 }
 
-static int fail(char *err, size_t n, const char *field, int idx)
+static int fail(char *err, size_t n, const char *field)
 {
     if (err != NULL && n > 0) {
-        if (idx >= 0) {
-            snprintf(err, n, "jctl.%s[%d] out of range", field, idx);
-        } else {
-            snprintf(err, n, "jctl.%s out of range", field);
-        }
+        snprintf(err, n, "jctl.%s out of range", field);
     }
     return -EINVAL;
 }
@@ -45,39 +64,19 @@ static int fail(char *err, size_t n, const char *field, int idx)
 int jctl_check_config(const jctl_config_t *cfg, char *err, size_t n)
 {
     if (cfg == NULL) {
-        return fail(err, n, "config (NULL)", -1);
+        return fail(err, n, "config (NULL)");
     }
-    for (int i = 0; i < HYQ_N_JOINTS; i++) {
-        if (!in(cfg->kp_nm_rad[i], 0.0, 5000.0)) {
-            return fail(err, n, "kp_nm_rad", i);
-        }
-        if (!in(cfg->kd_nm_s_rad[i], 0.0, 200.0)) {
-            return fail(err, n, "kd_nm_s_rad", i);
-        }
-    }
-    if (!(cfg->tau_max_nm > 0.0 && cfg->tau_max_nm <= HYQ_TORQUE_LIMIT_NM)) {
-        return fail(err, n, "tau_max_nm", -1);
-    }
-    if (!in(cfg->limit_margin_rad, 0.0, 0.3)) {
-        return fail(err, n, "limit_margin_rad", -1);
+    if (param_check(cfg, jctl_params, err, n)) {
+        return -EINVAL;
     }
     if (!in(cfg->limit_k_nm_rad, 0.0, 10000.0)) {
-        return fail(err, n, "limit_k_nm_rad", -1);
-    }
-    if (!in(cfg->qd_filter_s, 0.0, 1.0)) {
-        return fail(err, n, "qd_filter_s", -1);
-    }
-    if (cfg->max_seq_gap < 1 || cfg->max_seq_gap > 1000) {
-        return fail(err, n, "max_seq_gap", -1);
-    }
-    if (!(cfg->timeout_s > 0.0 && cfg->timeout_s <= 1.0)) {
-        return fail(err, n, "timeout_s", -1);
+        return fail(err, n, "limit_k_nm_rad");
     }
     if (!in(cfg->safe_kd_nm_s_rad, 0.0, 200.0)) {
-        return fail(err, n, "safe_kd_nm_s_rad", -1);
+        return fail(err, n, "safe_kd_nm_s_rad");
     }
     if (cfg->latch_safe != 0 && cfg->latch_safe != 1) {
-        return fail(err, n, "latch_safe", -1);
+        return fail(err, n, "latch_safe");
     }
     if (err != NULL && n > 0) {
         err[0] = '\0';
@@ -275,8 +274,8 @@ uint32_t jctl_step(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
         }
         qdes[i] = qt;
         double q = st->q_rad[i];
-        double t = ref->tau_ff_nm[i] + cfg->kp_nm_rad[i] * (qt - q) +
-                   cfg->kd_nm_s_rad[i] * (qd_use - st->qd_rad_s[i]);
+        double t = ref->tau_ff_nm[i] + cfg->kp_nm_rad[i % 3] * (qt - q) +
+                   cfg->kd_nm_s_rad[i % 3] * (qd_use - st->qd_rad_s[i]);
         if (q > hi) {
             t = fmin(t, 0.0) - cfg->limit_k_nm_rad * (q - hi);
             lim |= 1u << i;

@@ -30,20 +30,25 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "firmware/param.h"
 #include "hal/hyq_io.h"
 
+/* Keys, defaults and ranges: jctl_params (jctl.c; docs/hyqctl.conf). The gains are per joint
+ * kind: joint i is HAA, HFE or KFE as i % 3. */
 typedef struct {
-    double kp_nm_rad[HYQ_N_JOINTS];   /* [0, 5000], default 400 (notes: 300-600 best) */
-    double kd_nm_s_rad[HYQ_N_JOINTS]; /* [0, 200], default 10 */
-    double tau_max_nm;                /* (0, HYQ_TORQUE_LIMIT_NM], default 150 */
-    double limit_margin_rad;          /* [0, 0.3], default 0.05: width of the limit zones */
-    double limit_k_nm_rad;            /* [0, 10000], default 1000: spring back in a zone */
-    double qd_filter_s;               /* [0, 1], default 0.01 (notes: removed knee spikes); 0 off */
-    int max_seq_gap;                  /* [1, 1000], default 5 periods */
-    double timeout_s;                 /* (0, 1], default 0.01 */
-    double safe_kd_nm_s_rad;          /* [0, 200], default 10 */
-    int latch_safe;                   /* 0 or 1, default 1 */
+    double kp_nm_rad[3]; /* PD gains per joint kind */
+    double kd_nm_s_rad[3];
+    double tau_max_nm;       /* saturation, <= HYQ_TORQUE_LIMIT_NM */
+    double limit_margin_rad; /* width of the limit zones */
+    double limit_k_nm_rad;   /* [0, 10000], default 1000: spring back in a zone */
+    double qd_filter_s;      /* desired-velocity low-pass; 0 off */
+    int max_seq_gap;         /* state samples lost in a row before the safe state */
+    double timeout_s;        /* a sample older than this: stale */
+    double safe_kd_nm_s_rad; /* [0, 200], default 10 */
+    int latch_safe;          /* 0 or 1, default 1 */
 } jctl_config_t;
+
+extern const param_t jctl_params[];
 
 /* References for the 12 joints (URDF joint order and signs). */
 typedef struct {
@@ -80,7 +85,7 @@ typedef struct {
 } jctl_t;
 
 void jctl_default_config(jctl_config_t *cfg);
-/* 0 if valid; else -EINVAL and err (may be NULL) names the field, e.g. "jctl.kp_nm_rad[4]". */
+/* 0 if valid; else -EINVAL and err (may be NULL) names the key, e.g. "jctl.kp_hfe_nm_rad". */
 int jctl_check_config(const jctl_config_t *cfg, char *err, size_t n);
 void jctl_init(jctl_t *s);
 /* Clears the latch and the filter: the next good sample is treated as the first one. */

@@ -20,14 +20,30 @@ static int pos_finite(double v)
     return isfinite(v) && v > 0.0;
 }
 
+#define P(key, field, def, lo, hi, unit, doc)                                                      \
+    PARAM_D(reflex_config_t, key, field, def, lo, hi, unit, doc)
+const param_t reflex_params[] = {
+    P("reflex.r_max_m", r_max_m, 0.13, 0.01, 0.3, "m",
+      "maximum retraction r_max at the start-up step height gait.step_height_m; an operator "
+      "change of the step height scales it (the paper: 13 cm at Hs 9 cm)"),
+    PARAM_DEG(reflex_config_t, "reflex.theta0_deg", theta0_rad, 135.0, 90.0, 180.0,
+              "retraction angle theta0 in the X-Z plane (the paper: 135)"),
+    P("reflex.t_ret_frac", t_ret_frac, 0.1, 0.01, 1.0, "",
+      "retraction pulse t_ret as a fraction of the reflex duration t_rfx"),
+    P("reflex.t_rfx_ratio", t_rfx_ratio, 1.0, 0.1, 5.0, "",
+      "t_rfx = ratio * the swing time left at the trigger (shorter near the apex)"),
+    P("reflex.t_rfx_min_s", t_rfx_min_s, 0.1, 0.02, 2.0, "s", "lower clamp of t_rfx"),
+    P("reflex.t_rfx_max_s", t_rfx_max_s, 1.0, 0.02, 2.0, "s", "upper clamp of t_rfx"),
+    P("reflex.min_lag_m", min_lag_m, 0.01, 0.0, 0.2, "m",
+      "trigger only if the foot lags its reference in x by more than this (a blocked foot; "
+      "swing dynamics alone read as 40-60 N impacts while the foot follows)"),
+    PARAM_END,
+};
+#undef P
+
 void reflex_default_config(reflex_config_t *cfg)
 {
-    cfg->t_rfx_swing_ratio = 1.0;
-    cfg->t_rfx_min_s = 0.1;
-    cfg->t_rfx_max_s = 1.0;
-    cfg->r_max_per_hs = 0.13 / 0.09;
-    cfg->theta0_rad = 135.0 * REFLEX_PI / 180.0;
-    cfg->t_ret_frac = 0.1;
+    param_defaults(cfg, reflex_params);
     cfg->r_end_m = 1e-4;
 }
 
@@ -36,23 +52,15 @@ int reflex_check_config(const reflex_config_t *c, char *err, size_t n)
     if (!c) {
         return refuse(err, n, "reflex config: NULL");
     }
-    if (!pos_finite(c->t_rfx_swing_ratio)) {
-        return refuse(err, n, "reflex t_rfx_swing_ratio: must be finite and > 0");
+    if (param_check(c, reflex_params, err, n)) {
+        return -EINVAL;
     }
-    if (!pos_finite(c->t_rfx_min_s)) {
-        return refuse(err, n, "reflex t_rfx_min_s: must be finite and > 0");
-    }
-    if (!pos_finite(c->t_rfx_max_s) || c->t_rfx_max_s < c->t_rfx_min_s) {
-        return refuse(err, n, "reflex t_rfx_max_s: must be finite and >= t_rfx_min_s");
-    }
-    if (!pos_finite(c->r_max_per_hs) || c->r_max_per_hs > 10.0) {
-        return refuse(err, n, "reflex r_max_per_hs: must be in (0, 10]");
-    }
-    if (!(isfinite(c->theta0_rad) && c->theta0_rad > 0.0 && c->theta0_rad <= REFLEX_PI)) {
-        return refuse(err, n, "reflex theta0_rad: must be in (0, pi]");
-    }
-    if (!pos_finite(c->t_ret_frac) || c->t_ret_frac > 2.0) {
-        return refuse(err, n, "reflex t_ret_frac: must be in (0, 2]");
+    if (c->t_rfx_max_s < c->t_rfx_min_s) {
+        if (err && n) {
+            snprintf(err, n, "reflex.t_rfx_max_s (%g) is below reflex.t_rfx_min_s (%g)",
+                     c->t_rfx_max_s, c->t_rfx_min_s);
+        }
+        return -EINVAL;
     }
     if (!pos_finite(c->r_end_m) || c->r_end_m > 0.01) {
         return refuse(err, n, "reflex r_end_m: must be in (0, 0.01] m");
@@ -83,7 +91,7 @@ double reflex_schedule_t_rfx_s(const reflex_config_t *cfg, double alpha_rad, dou
 {
     double left = alpha_rad / REFLEX_PI;
     left = left < 0.0 ? 0.0 : (left > 1.0 ? 1.0 : left);
-    double t = cfg->t_rfx_swing_ratio * swing_time_s * left;
+    double t = cfg->t_rfx_ratio * swing_time_s * left;
     if (!(t >= cfg->t_rfx_min_s)) { /* also catches NaN */
         t = cfg->t_rfx_min_s;
     }
@@ -189,10 +197,10 @@ void reflex_output(const reflex_t *s, reflex_out_t *out)
 int reflex_step(reflex_t *s, const reflex_in_t *in, reflex_out_t *out, double dt_s)
 {
     int started = 0, ended = 0;
-    if (in && in->trigger && !s->active && pos_finite(in->swing_time_s) &&
-        pos_finite(in->step_height_m) && isfinite(in->alpha_rad)) {
+    if (in && in->trigger && !s->active && in->lag_m > s->cfg.min_lag_m &&
+        pos_finite(in->swing_time_s) && pos_finite(in->r_scale) && isfinite(in->alpha_rad)) {
         double t_rfx = reflex_schedule_t_rfx_s(&s->cfg, in->alpha_rad, in->swing_time_s);
-        started = reflex_start(s, t_rfx, s->cfg.r_max_per_hs * in->step_height_m, s->cfg.theta0_rad,
+        started = reflex_start(s, t_rfx, s->cfg.r_max_m * in->r_scale, s->cfg.theta0_rad,
                                s->cfg.t_ret_frac * t_rfx, NULL, 0) == 0;
     }
     if (!pos_finite(dt_s)) {

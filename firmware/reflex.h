@@ -23,24 +23,33 @@
 
 #include <stddef.h>
 
+#include "firmware/param.h"
+
 /* Schedule used by reflex_step() at a trigger (paper section 3: t_rfx from the CPG phase,
- * r_max tied to the step height). */
+ * r_max tied to the step height). Keys, defaults and ranges of the first group: reflex_params
+ * (reflex.c; docs/hyqctl.conf). */
 typedef struct {
-    double t_rfx_swing_ratio; /* t_rfx = ratio * swing time left, ratio > 0 (default 1)     */
-    double t_rfx_min_s;       /* clamp of t_rfx, 0 < min <= max (default 0.1 s)             */
-    double t_rfx_max_s;       /* (default 1.0 s)                                            */
-    double r_max_per_hs;      /* r_max = ratio * step height, > 0 (default 13/9, the paper's) */
-    double theta0_rad;        /* retraction direction from +x, in (0, pi] (default 135 deg)   */
-    double t_ret_frac;        /* t_ret = frac * t_rfx, in (0, 2] (default 0.1)             */
-    double r_end_m;           /* end threshold on r after the peak, > 0 (default 1e-4 m)      */
+    double t_rfx_ratio; /* t_rfx = ratio * swing time left */
+    double t_rfx_min_s; /* clamp of t_rfx, min <= max */
+    double t_rfx_max_s;
+    double r_max_m;    /* r_max at r_scale 1 */
+    double theta0_rad; /* retraction direction from +x */
+    double t_ret_frac; /* t_ret = frac * t_rfx */
+    double min_lag_m;  /* a trigger counts only for a foot lagging its reference by more */
+    /* not in the config file: */
+    double r_end_m; /* end threshold on r after the peak, (0, 0.01] (default 1e-4 m) */
 } reflex_config_t;
+
+extern const param_t reflex_params[];
 
 /* Input of one tick. */
 typedef struct {
-    int trigger;          /* frontal impact seen this tick (contact_): start if idle       */
-    double alpha_rad;     /* CPG phase of this leg at the trigger, (pi/2, pi] expected     */
-    double swing_time_s;  /* whole swing duration of the gait, (1 - Df) / f                */
-    double step_height_m; /* current Hs                                                    */
+    int trigger;         /* frontal impact seen this tick (contact_): start if idle ...    */
+    double alpha_rad;    /* CPG phase of this leg at the trigger, (pi/2, pi] expected     */
+    double swing_time_s; /* whole swing duration of the gait, (1 - Df) / f                */
+    double r_scale;      /* r_max = r_max_m * r_scale (the step height in use over the   */
+                         /* start-up one: r_max follows an operator change of Hs)       */
+    double lag_m;        /* ... and the foot lags its reference in x by more than min_lag */
 } reflex_in_t;
 
 typedef struct {
@@ -72,7 +81,7 @@ typedef struct {
     double phi[4], gam[2];
 } reflex_t;
 
-/* Paper's experiment: theta0 135 deg, r_max 13 cm at Hs 9 cm, t_rfx in [0.1, 1] s. */
+/* Paper's experiment: theta0 135 deg, r_max 13 cm, t_rfx in [0.1, 1] s. */
 void reflex_default_config(reflex_config_t *cfg);
 /* 0 if valid; -EINVAL and err names the field otherwise. err may be NULL. */
 int reflex_check_config(const reflex_config_t *cfg, char *err, size_t n);
@@ -95,8 +104,9 @@ int reflex_start(reflex_t *s, double t_rfx_s, double r_max_m, double theta0_rad,
 /* Current output without advancing time. */
 void reflex_output(const reflex_t *s, reflex_out_t *out);
 /* One tick: start on in->trigger if idle (parameters from the schedule; invalid inputs such as
- * a non-positive swing time or step height: no start), then advance by dt_s and write the
- * output at the new time. dt_s <= 0 or not finite: time does not advance, -EINVAL; else 0. */
+ * a non-positive swing time or r_scale, a foot not lagging: no start), then advance by dt_s and
+ * write the output at the new time. dt_s <= 0 or not finite: time does not advance, -EINVAL; else
+ * 0. */
 int reflex_step(reflex_t *s, const reflex_in_t *in, reflex_out_t *out, double dt_s);
 
 #endif

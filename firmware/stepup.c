@@ -17,57 +17,70 @@ static double smooth01(double t)
     return t * t * (3.0 - 2.0 * t);
 }
 
+#define P(key, field, def, lo, hi, unit, doc)                                                      \
+    PARAM_D(stepup_config_t, key, field, def, lo, hi, unit, doc)
+#define B(key, field, def, doc) PARAM_B(stepup_config_t, key, field, def, doc)
+const param_t stepup_params[] = {
+    B("stepup.enable", enable, 1,
+      "hind legs: plan their swings up the step the front feet found (1)"),
+    B("stepup.blind", blind, 1,
+      "hind legs without odometry: from the moment the front feet are measured up a step until "
+      "a hind foot is measured up, every swing of that hind foot rises first to the step height "
+      "+ stepup.clearance_m, then reaches forward by stepup.reach_m and lands (on the lower "
+      "level again: simply repeated) (1); 0: the odometry-planned step-up swing"),
+    P("stepup.clearance_m", clearance_m, 0.03, 0.0, 0.2, "m",
+      "step-up or high swing: foot apex above the step top"),
+    P("stepup.reach_m", reach_m, 0.12, 0.0, 0.3, "m",
+      "stepup.blind: extra forward reach of a high swing beyond the nominal step"),
+    P("stepup.delay_m", delay_m, 0.30, 0.0, 2.0, "m",
+      "high swings and the transition gait start once the commanded travel (speed x time, an "
+      "upper bound of the true travel: slip and stalls only lose distance) since a front foot "
+      "was first measured up a step exceeds this; the hind feet, about 0.75 m behind, cannot "
+      "reach the face sooner (0: from the moment both front feet are up)"),
+    P("stepup.td_min", td_min, 0.8, 0.0, 1.0, "",
+      "stepup.blind: a high swing ignores touchdowns before this fraction of its swing time (it "
+      "is in the air, rising or over the corner, until it comes down to land)"),
+    P("stepup.shank_reach_m", shank_reach_m, 0.16, 0.0, 0.3, "m",
+      "stepup.blind 0: foot-to-face distance at which a hind shank (knee forward) meets the "
+      "edge"),
+    P("stepup.past_m", past_m, 0.10, 0.0, 0.3, "m",
+      "stepup.blind 0: a step-up swing lands this far past the face"),
+    P("stepup.odo_margin_m", odo_margin_m, 0.0, 0.0, 0.5, "m",
+      "stepup.blind 0: odometry error allowed for over the front-to-hind distance: step-up "
+      "swings start this much earlier (one that lands short is repeated)"),
+    P("stepup.ext_max_m", ext_max_m, 0.25, 0.0, 0.3, "m",
+      "stepup.blind 0: longest extra forward reach of a step-up swing"),
+    P("stepup.freq_hz", freq_hz, 0.8, 0.0, 5.0, "Hz",
+      "transition gait: the gait frequency while the front feet are up and a hind foot is not "
+      "(longer swings for the high lift; the speed is kept; used only if lower), 0: unchanged"),
+    P("stepup.duty", duty, 0.75, 0.0, 0.9, "",
+      "transition gait: the duty factor (above 0.5: both diagonals stand together for a while; "
+      "a diagonal pair alone cannot hold the trunk tipping about the line between its feet, "
+      "and at 0.8 Hz a duty of 0.6 left it alone for 0.5 s per swing: 15-28 deg of roll; 0.75 "
+      "gives the 1.7 Hz trot's ~0.3 s), 0: unchanged"),
+    B("stepup.level", level, 1,
+      "transition gait, adapt off: the front legs' origins go up the full step (not only as "
+      "far as terrain.min_lift_m needs), so the trunk stays level and the hind hips high (1)"),
+    P("stepup.extend_m", extend_m, 0.04, 0.0, 0.1, "m",
+      "transition gait: the hind legs stand this much longer (hips higher; the forward knee "
+      "comes back, so the shank meets the edge nearer the foot); with stepup.level the front "
+      "legs take the rest of the step"),
+    P("stepup.hold_m", hold_m, 0.2, 0.0, 2.0, "m",
+      "the transition gait is kept for this much commanded travel after both hind feet are "
+      "measured up (they stand near the edge; an abrupt change back slid them off it)"),
+    PARAM_END,
+};
+#undef P
+#undef B
+
 void stepup_default_config(stepup_config_t *cfg)
 {
-    cfg->enable = 1;
-    cfg->clearance_m = 0.03;
-    cfg->shank_reach_m = 0.16;
-    cfg->past_m = 0.10;
-    cfg->odo_margin_m = 0.0;
-    cfg->ext_max_m = 0.25;
-    cfg->blind = 1;
-    cfg->reach_m = 0.12;
-    cfg->td_min = 0.8;
-    cfg->delay_m = 0.30;
-    cfg->level = 1;
-    cfg->extend_m = 0.04;
-    cfg->hold_m = 0.2;
-    cfg->duty = 0.75;
-    cfg->freq_hz = 0.8;
+    param_defaults(cfg, stepup_params);
 }
 
 int stepup_check_config(const stepup_config_t *cfg, char *err, size_t n)
 {
-    const struct {
-        double v, lo, hi;
-        const char *name;
-    } f[] = {
-        {cfg->clearance_m, 0.0, 0.2, "clearance_m"},
-        {cfg->shank_reach_m, 0.0, 0.3, "shank_reach_m"},
-        {cfg->past_m, 0.0, 0.3, "past_m"},
-        {cfg->odo_margin_m, 0.0, 0.5, "odo_margin_m"},
-        {cfg->ext_max_m, 0.0, 0.3, "ext_max_m"},
-        {cfg->reach_m, 0.0, 0.3, "reach_m"},
-        {cfg->td_min, 0.0, 1.0, "td_min"},
-        {cfg->delay_m, 0.0, 2.0, "delay_m"},
-        {cfg->extend_m, 0.0, 0.1, "extend_m"},
-        {cfg->hold_m, 0.0, 2.0, "hold_m"},
-        {cfg->duty, 0.0, 0.9, "duty"},
-        {cfg->freq_hz, 0.0, 5.0, "freq_hz"},
-        {cfg->enable, 0, 1, "enable"},
-        {cfg->blind, 0, 1, "blind"},
-        {cfg->level, 0, 1, "level"},
-    };
-    for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
-        if (!(f[i].v >= f[i].lo && f[i].v <= f[i].hi)) {
-            if (err && n) {
-                snprintf(err, n, "stepup.%s = %g: out of range [%g, %g]", f[i].name, f[i].v,
-                         f[i].lo, f[i].hi);
-            }
-            return -EINVAL;
-        }
-    }
-    return 0;
+    return param_check(cfg, stepup_params, err, n);
 }
 
 void stepup_reset(stepup_t *s)

@@ -46,6 +46,9 @@ typedef struct {
     double freq_hz;       /* gait frequency during the transition (0: unchanged) */
 } stepup_config_t;
 
+/* Keys, defaults and ranges: stepup_params (stepup.c; docs/hyqctl.conf). */
+extern const param_t stepup_params[];
+
 /* One leg's planned swing. */
 typedef struct {
     int active;    /* this swing is a step-up (or high) swing */

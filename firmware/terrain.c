@@ -16,43 +16,44 @@ static double clampd(double v, double lo, double hi)
     return v < lo ? lo : v > hi ? hi : v;
 }
 
+#define P(key, field, def, lo, hi, unit, doc)                                                      \
+    PARAM_D(terrain_config_t, key, field, def, lo, hi, unit, doc)
+const param_t terrain_params[] = {
+    P("terrain.min_lift_m", min_lift_m, 0.03, 0.0, 0.2, "m",
+      "adapt off: an ellipse origin is raised only as far as needed to keep this lift above "
+      "the leg's last foothold (else a touchdown above the apex would never lift off)"),
+    P("terrain.body_rate_m_s", body_rate_m_s, 0.05, 0.0, 1.0, "m/s",
+      "adapt on: rate at which the trunk height follows the mean foothold elevation"),
+    P("terrain.load_n", load_n, 120.0, 10.0, 1000.0, "N",
+      "a stance foot's elevation is measured once it carries this estimated force"),
+    P("terrain.deadband_m", deadband_m, 0.03, 0.0, 0.2, "m",
+      "a foothold elevation estimate moves only if it changes by more than this (stops the "
+      "estimates' small errors from random-walking the legs apart)"),
+    P("terrain.stance_tau_s", stance_tau_s, 0.15, 0.01, 5.0, "s",
+      "a stance foot's height settles from where it touched to the terrain target with this "
+      "time constant (kinematic trunk height control)"),
+    P("terrain.still_m_s", still_m_s, 0.15, 0.01, 1.0, "m/s",
+      "a foothold elevation is taken only while the foot and each stance foot it is measured "
+      "against move vertically alike relative to the trunk (within this): a foot still falling "
+      "past the face or sliding off the corner already reads as loaded"),
+    P("terrain.min_step_m", min_step_m, 0.04, 0.005, 0.3, "m",
+      "front feet standing this much above the hind ones count as a step"),
+    P("terrain.up_margin_m", up_margin_m, 0.02, 0.0, 0.1, "m",
+      "stepup.blind: a hind foot still below is measured up only if it stands within this of "
+      "the step top the front feet found (a foot pressed against the face, its shank on the "
+      "edge, reads 7-8 cm of an 11 cm step; until then it keeps the high swing)"),
+    PARAM_END,
+};
+#undef P
+
 void terrain_default_config(terrain_config_t *cfg)
 {
-    cfg->min_lift_m = 0.03;
-    cfg->body_rate_m_s = 0.05;
-    cfg->load_n = 120.0;
-    cfg->deadband_m = 0.03;
-    cfg->stance_tau_s = 0.15;
-    cfg->still_m_s = 0.15;
-    cfg->min_step_m = 0.04;
-    cfg->up_margin_m = 0.02;
+    param_defaults(cfg, terrain_params);
 }
 
 int terrain_check_config(const terrain_config_t *cfg, char *err, size_t n)
 {
-    const struct {
-        double v, lo, hi;
-        const char *name;
-    } f[] = {
-        {cfg->min_lift_m, 0.0, 0.2, "min_lift_m"},
-        {cfg->body_rate_m_s, 0.0, 1.0, "body_rate_m_s"},
-        {cfg->load_n, 10.0, 1000.0, "load_n"},
-        {cfg->deadband_m, 0.0, 0.2, "deadband_m"},
-        {cfg->stance_tau_s, 0.01, 5.0, "stance_tau_s"},
-        {cfg->still_m_s, 0.01, 1.0, "still_m_s"},
-        {cfg->min_step_m, 0.005, 0.3, "min_step_m"},
-        {cfg->up_margin_m, 0.0, 0.1, "up_margin_m"},
-    };
-    for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
-        if (!(f[i].v >= f[i].lo && f[i].v <= f[i].hi)) {
-            if (err && n) {
-                snprintf(err, n, "terrain.%s = %g: out of range [%g, %g]", f[i].name, f[i].v,
-                         f[i].lo, f[i].hi);
-            }
-            return -EINVAL;
-        }
-    }
-    return 0;
+    return param_check(cfg, terrain_params, err, n);
 }
 
 void terrain_reset(terrain_t *s)

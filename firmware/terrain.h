@@ -35,6 +35,7 @@
 
 #include <stddef.h>
 
+#include "firmware/param.h"
 #include "hal/hyq_model.h"
 
 typedef struct {
@@ -47,6 +48,9 @@ typedef struct {
     double min_step_m;    /* a front elevation change above this counts as a step */
     double up_margin_m;   /* hind-rule: a hind foot counts as up only this close to the top */
 } terrain_config_t;
+
+/* Keys, defaults and ranges: terrain_params (terrain.c; docs/hyqctl.conf). */
+extern const param_t terrain_params[];
 
 /* The estimate: the module's output, kept in its state and always current. */
 typedef struct {

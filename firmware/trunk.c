@@ -8,22 +8,42 @@
 /* Trunk COM of the URDF inertial (the legs' come from kin_leg_com). */
 static const double trunk_com_m[3] = {0.01, 0.0, 0.00358};
 
+#define P(key, field, def, lo, hi, unit, doc)                                                      \
+    PARAM_D(trunk_config_t, key, field, def, lo, hi, unit, doc)
+const param_t trunk_params[] = {
+    P("trunk.kp_roll_nm_rad", kp_roll_nm_rad, 700.0, 0.0, 5000.0, "N m/rad",
+      "trunk roll stiffness (notes: 600-800)"),
+    P("trunk.kd_roll_nm_s_rad", kd_roll_nm_s_rad, 70.0, 0.0, 500.0, "N m s/rad",
+      "trunk roll damping (notes: 60-80)"),
+    P("trunk.kp_pitch_nm_rad", kp_pitch_nm_rad, 700.0, 0.0, 5000.0, "N m/rad",
+      "trunk pitch stiffness"),
+    P("trunk.kd_pitch_nm_s_rad", kd_pitch_nm_s_rad, 70.0, 0.0, 500.0, "N m s/rad",
+      "trunk pitch damping"),
+    P("trunk.mass_kg", mass_kg, 84.8, 1.0, 200.0, "kg",
+      "mass carried by the stance legs' vertical force split (the URDF's 84.756, rounded)"),
+    P("trunk.kp_height_n_m", kp_height_n_m, 0.0, 0.0, 1e5, "N/m",
+      "height stiffness of the virtual model; 0: the trot holds the height with the kinematic "
+      "stance references instead"),
+    P("trunk.kd_height_n_s_m", kd_height_n_s_m, 0.0, 0.0, 5000.0, "N s/m",
+      "vertical damping of the virtual model (0 and 400 gave the same step-up success over 100 "
+      "trials)"),
+    P("trunk.moment_lever_m", moment_lever_m, 0.3, 0.01, 2.0, "m",
+      "stance force split: a roll or pitch moment error counts like a force error at this "
+      "lever (where a pair of legs cannot give both, the total force gives way; an exact "
+      "total rolled the trunk twice as far)"),
+    PARAM_END,
+};
+#undef P
+
 void trunk_default_config(trunk_config_t *cfg)
 {
     if (cfg == NULL) {
         return;
     }
-    cfg->mass_kg = KIN_ROBOT_MASS_KG;
+    param_defaults(cfg, trunk_params);
     cfg->g_m_s2 = KIN_G_M_S2;
-    cfg->kp_height_n_m = 2500.0;
-    cfg->kd_height_n_s_m = 400.0;
-    cfg->kp_roll_nm_rad = 700.0;
-    cfg->kd_roll_nm_s_rad = 70.0;
-    cfg->kp_pitch_nm_rad = 700.0;
-    cfg->kd_pitch_nm_s_rad = 70.0;
     cfg->fz_min_n = 0.0;
     cfg->fz_max_n = 1500.0;
-    cfg->moment_lever_m = 0.3;
     /* stand pose: height and whole-robot COM */
     double h = 0.0, msum = KIN_TRUNK_MASS_KG, c[3];
     for (int r = 0; r < 3; r++) {
@@ -66,32 +86,14 @@ int trunk_check_config(const trunk_config_t *cfg, char *err, size_t n)
     if (cfg == NULL) {
         return fail(err, n, "config (NULL)");
     }
-    if (!(cfg->mass_kg > 0.0 && cfg->mass_kg <= 200.0)) {
-        return fail(err, n, "mass_kg");
+    if (param_check(cfg, trunk_params, err, n)) {
+        return -EINVAL;
     }
     if (!in(cfg->g_m_s2, 0.0, 20.0)) {
         return fail(err, n, "g_m_s2");
     }
     if (!in(cfg->height_des_m, 0.2, 0.8)) {
         return fail(err, n, "height_des_m");
-    }
-    if (!in(cfg->kp_height_n_m, 0.0, 1e5)) {
-        return fail(err, n, "kp_height_n_m");
-    }
-    if (!in(cfg->kd_height_n_s_m, 0.0, 1e4)) {
-        return fail(err, n, "kd_height_n_s_m");
-    }
-    if (!in(cfg->kp_roll_nm_rad, 0.0, 5000.0)) {
-        return fail(err, n, "kp_roll_nm_rad");
-    }
-    if (!in(cfg->kd_roll_nm_s_rad, 0.0, 500.0)) {
-        return fail(err, n, "kd_roll_nm_s_rad");
-    }
-    if (!in(cfg->kp_pitch_nm_rad, 0.0, 5000.0)) {
-        return fail(err, n, "kp_pitch_nm_rad");
-    }
-    if (!in(cfg->kd_pitch_nm_s_rad, 0.0, 500.0)) {
-        return fail(err, n, "kd_pitch_nm_s_rad");
     }
     for (int r = 0; r < 3; r++) {
         if (!in(cfg->com_trunk_m[r], -0.2, 0.2)) {
@@ -103,9 +105,6 @@ int trunk_check_config(const trunk_config_t *cfg, char *err, size_t n)
     }
     if (!(cfg->fz_max_n > 0.0 && cfg->fz_max_n <= 5000.0)) {
         return fail(err, n, "fz_max_n");
-    }
-    if (!(cfg->moment_lever_m > 0.0 && cfg->moment_lever_m <= 2.0)) {
-        return fail(err, n, "moment_lever_m");
     }
     if (!(cfg->fz_min_n >= 0.0 && cfg->fz_min_n < cfg->fz_max_n)) {
         return fail(err, n, "fz_min_n");

@@ -25,26 +25,31 @@
 
 #include <stddef.h>
 
-#include "hal/hyq_model.h"
 #include "firmware/kin.h"
+#include "firmware/param.h"
+#include "hal/hyq_model.h"
 
+/* Keys, defaults and ranges of the first group: trunk_params (trunk.c; docs/hyqctl.conf). */
 typedef struct {
-    double mass_kg;           /* (0, 200], default KIN_ROBOT_MASS_KG (the weight the feet carry) */
-    double g_m_s2;            /* [0, 20], default KIN_G_M_S2 */
-    double height_des_m;      /* [0.2, 0.8], default: the stand pose's (0.574 m) */
-    double kp_height_n_m;     /* [0, 1e5], default 2500 */
-    double kd_height_n_s_m;   /* [0, 1e4], default 400 */
-    double kp_roll_nm_rad;    /* [0, 5000], default 700 (notes: 600-800) */
-    double kd_roll_nm_s_rad;  /* [0, 500], default 70 (notes: 60-80) */
-    double kp_pitch_nm_rad;   /* [0, 5000], default 700 */
-    double kd_pitch_nm_s_rad; /* [0, 500], default 70 */
-    double com_trunk_m[3];    /* robot COM in the trunk frame, |each| <= 0.2; default: URDF
-                                 masses at the stand pose */
-    double fz_min_n;          /* [0, fz_max), default 0: a foot cannot pull */
-    double fz_max_n;          /* (0, 5000], default 1500 per leg */
-    double moment_lever_m;    /* (0, 2], default 0.3: a moment error M weighs like a force
-                                 error M / lever where not all can be met */
+    double mass_kg;       /* the weight the feet carry */
+    double kp_height_n_m; /* height stiffness and damping */
+    double kd_height_n_s_m;
+    double kp_roll_nm_rad; /* attitude stiffness and damping */
+    double kd_roll_nm_s_rad;
+    double kp_pitch_nm_rad;
+    double kd_pitch_nm_s_rad;
+    double moment_lever_m; /* a moment error M weighs like a force error M / lever where not
+                              all can be met */
+    /* not in the config file: */
+    double g_m_s2;         /* [0, 20], default KIN_G_M_S2 */
+    double height_des_m;   /* [0.2, 0.8], default: the stand pose's (0.574 m) */
+    double com_trunk_m[3]; /* robot COM in the trunk frame, |each| <= 0.2; default: URDF
+                              masses at the stand pose */
+    double fz_min_n;       /* [0, fz_max), default 0: a foot cannot pull */
+    double fz_max_n;       /* (0, 5000], default 1500 per leg */
 } trunk_config_t;
+
+extern const param_t trunk_params[];
 
 typedef struct {
     int stance[HYQ_N_LEGS]; /* 1: leg in stance, carries a share */

@@ -55,7 +55,7 @@ int main(void)
         contact_in_t ci;
         memset(&ci, 0, sizeof ci);
         contact_out_t co;
-        reflex_in_t ri = {0, 0.0, 0.3, 0.09};
+        reflex_in_t ri = {0, 0.0, 0.3, 1.0, 0.05};
         reflex_out_t ro;
         for (int k = 0; k < TICKS; k++) {
             cpg_step(&cpg, &in, &out, 1e-3);

@@ -166,13 +166,13 @@ static void test_impact_beta_boundaries(void **unused)
     /* around 120 deg */
     assert_true(impact_at(a, f * cos(120 * DEG + e), f * sin(120 * DEG + e)));
     assert_false(impact_at(a, f * cos(120 * DEG - e), f * sin(120 * DEG - e)));
-    /* around -150 deg */
-    assert_true(impact_at(a, f * cos(-150 * DEG - e), f * sin(-150 * DEG - e)));
-    assert_false(impact_at(a, f * cos(-150 * DEG + e), f * sin(-150 * DEG + e)));
-    /* between -150 and 120 the long way round: not frontal */
-    assert_false(impact_at(a, 0, f));          /* 90: pushed up */
-    assert_false(impact_at(a, f, 0));          /* 0: pushed forward */
-    assert_false(impact_at(a, -f, -0.58 * f)); /* beta -149.9 deg: just not beyond -150 */
+    /* around -90 deg (the default; the paper's -150 below) */
+    assert_true(impact_at(a, f * cos(-90 * DEG - e), f * sin(-90 * DEG - e)));
+    assert_false(impact_at(a, f * cos(-90 * DEG + e), f * sin(-90 * DEG + e)));
+    /* between -90 and 120 the long way round: not frontal */
+    assert_false(impact_at(a, 0, f));     /* 90: pushed up */
+    assert_false(impact_at(a, f, 0));     /* 0: pushed forward */
+    assert_false(impact_at(a, 0.01, -f)); /* beta -89.99 deg: just not beyond -90 */
     /* exactly on the limit: open boundary. Configure beta_hi to the beta of the force used. */
     contact_config_t c = cfg_with(1, 1, 0.0);
     double fx = -60.0, fz = 80.0;
@@ -188,12 +188,17 @@ static void test_impact_beta_boundaries(void **unused)
     c.beta_lo_rad = atan2(fz, fx);
     s = make(&c);
     assert_false(tick(&s, a, fx, fz).impact[0]);
-    /* The prototype's friction case: beta -135 deg; detected only with beta_lo lowered. */
-    assert_false(impact_at(a, f * cos(-135 * DEG), f * sin(-135 * DEG)));
+    /* The friction case: a foot sliding up the face reads beta -135 deg. Detected with the
+     * default -90; not with the paper's -150. */
+    assert_true(impact_at(a, f * cos(-135 * DEG), f * sin(-135 * DEG)));
     c = cfg_with(1, 1, 0.0);
-    c.beta_lo_rad = -115 * DEG;
+    c.beta_lo_rad = -150 * DEG;
     s = make(&c);
-    assert_true(tick(&s, a, f * cos(-135 * DEG), f * sin(-135 * DEG)).impact[0]);
+    assert_false(tick(&s, a, f * cos(-135 * DEG), f * sin(-135 * DEG)).impact[0]);
+    s = make(&c);
+    assert_true(tick(&s, a, f * cos(-150 * DEG - e), f * sin(-150 * DEG - e)).impact[0]);
+    s = make(&c);
+    assert_false(tick(&s, a, f * cos(-150 * DEG + e), f * sin(-150 * DEG + e)).impact[0]);
 }
 
 static void test_impact_force_threshold(void **unused)
@@ -306,10 +311,10 @@ static void test_config_refused(void **unused)
         {offsetof(contact_config_t, td_alpha_max_rad), -2.0, "td_alpha_max_rad"},
         {offsetof(contact_config_t, impact_force_n), -1.0, "impact_force_n"},
         {offsetof(contact_config_t, impact_alpha_min_rad), 3.2, "impact_alpha_min_rad"},
-        {offsetof(contact_config_t, beta_hi_rad), 0.0, "beta_hi_rad"},
-        {offsetof(contact_config_t, beta_hi_rad), 3.2, "beta_hi_rad"},
-        {offsetof(contact_config_t, beta_lo_rad), 0.1, "beta_lo_rad"},
-        {offsetof(contact_config_t, beta_lo_rad), -3.2, "beta_lo_rad"},
+        {offsetof(contact_config_t, beta_hi_rad), 0.0, "contact.beta_hi_deg"},
+        {offsetof(contact_config_t, beta_hi_rad), 3.2, "contact.beta_hi_deg"},
+        {offsetof(contact_config_t, beta_lo_rad), 0.1, "contact.beta_lo_deg"},
+        {offsetof(contact_config_t, beta_lo_rad), -3.2, "contact.beta_lo_deg"},
         {offsetof(contact_config_t, liftoff_blank_s), -0.01, "liftoff_blank_s"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {

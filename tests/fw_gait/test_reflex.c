@@ -223,7 +223,8 @@ static void test_continuity_start_end(void **unused)
     in.trigger = 1;
     in.alpha_rad = 135 * DEG;
     in.swing_time_s = 0.3;
-    in.step_height_m = 0.09;
+    in.r_scale = 1.0;
+    in.lag_m = 0.05;
     int starts = 0, ends = 0, k;
     double max_jump = 0.0, max_speed = 0.0, end_jump = -1.0;
     for (k = 0; k < 5000; k++) {
@@ -289,22 +290,23 @@ static void test_schedule(void **unused)
     double near_apex = reflex_schedule_t_rfx_s(&c, 95 * DEG, 0.6);
     double early = reflex_schedule_t_rfx_s(&c, 170 * DEG, 0.6);
     assert_true(near_apex < early);
-    assert_true(fabs(early - 0.6 * 170.0 / 180.0 * c.t_rfx_swing_ratio) < 1e-12 ||
+    assert_true(fabs(early - 0.6 * 170.0 / 180.0 * c.t_rfx_ratio) < 1e-12 ||
                 early == c.t_rfx_max_s);
     assert_true(fabs(near_apex - 0.6 * 95.0 / 180.0) < 1e-12);
     assert_true(reflex_schedule_t_rfx_s(&c, 100 * DEG, 0.01) == c.t_rfx_min_s);
     assert_true(reflex_schedule_t_rfx_s(&c, 179 * DEG, 5.0) == c.t_rfx_max_s);
     assert_true(reflex_schedule_t_rfx_s(&c, NAN, 0.3) == c.t_rfx_min_s);
 
-    /* A trigger through reflex_step uses it, with r_max = ratio * Hs and t_ret = frac t_rfx. */
+    /* A trigger through reflex_step uses it, with r_max = r_max_m * r_scale and t_ret = frac
+     * t_rfx. */
     reflex_t s;
     assert_int_equal(reflex_init(&s, &c, NULL, 0), 0);
-    reflex_in_t in = {1, 120 * DEG, 0.4, 0.07};
+    reflex_in_t in = {1, 120 * DEG, 0.4, 0.7, 0.05};
     reflex_out_t o;
     reflex_step(&s, &in, &o, 1e-3);
     assert_true(o.started && o.active);
     assert_true(fabs(o.t_rfx_s - reflex_schedule_t_rfx_s(&c, 120 * DEG, 0.4)) < 1e-15);
-    assert_true(fabs(o.r_max_m - c.r_max_per_hs * 0.07) < 1e-15);
+    assert_true(fabs(o.r_max_m - c.r_max_m * 0.7) < 1e-15);
     assert_true(fabs(s.t_ret_s - c.t_ret_frac * o.t_rfx_s) < 1e-15);
     /* a second trigger while running does not restart it */
     double t_before = o.t_s;
@@ -315,13 +317,21 @@ static void test_schedule(void **unused)
     /* no start on a nonsense input */
     reflex_t s2;
     reflex_init(&s2, &c, NULL, 0);
-    reflex_in_t bad = {1, 120 * DEG, 0.0, 0.07};
+    reflex_in_t bad = {1, 120 * DEG, 0.0, 1.0, 0.05};
     reflex_step(&s2, &bad, &o, 1e-3);
     assert_false(o.active);
     bad.swing_time_s = 0.3;
-    bad.step_height_m = NAN;
+    bad.r_scale = NAN;
     reflex_step(&s2, &bad, &o, 1e-3);
     assert_false(o.active);
+    /* a foot that follows its reference (lag within min_lag_m): not blocked, no start */
+    bad.r_scale = 1.0;
+    bad.lag_m = c.min_lag_m;
+    reflex_step(&s2, &bad, &o, 1e-3);
+    assert_false(o.active);
+    bad.lag_m = c.min_lag_m + 1e-4;
+    reflex_step(&s2, &bad, &o, 1e-3);
+    assert_true(o.started);
 }
 
 /* reflex_reset drops a running reflex (output zero at once) and keeps the schedule: the next
@@ -331,10 +341,10 @@ static void test_reset(void **unused)
     (void)unused;
     reflex_config_t c;
     reflex_default_config(&c);
-    c.r_max_per_hs = 2.0;
+    c.r_max_m = 0.2;
     reflex_t s;
     assert_int_equal(reflex_init(&s, &c, NULL, 0), 0);
-    reflex_in_t in = {1, 120 * DEG, 0.4, 0.05};
+    reflex_in_t in = {1, 120 * DEG, 0.4, 0.5, 0.05};
     reflex_out_t o;
     for (int k = 0; k < 50; k++) {
         reflex_step(&s, &in, &o, 1e-3);
@@ -380,13 +390,14 @@ static void test_invalid_refused(void **unused)
         double v;
         const char *name;
     } cases[] = {
-        {offsetof(reflex_config_t, t_rfx_swing_ratio), 0.0, "t_rfx_swing_ratio"},
-        {offsetof(reflex_config_t, t_rfx_min_s), -1.0, "t_rfx_min_s"},
+        {offsetof(reflex_config_t, t_rfx_ratio), 0.0, "reflex.t_rfx_ratio"},
+        {offsetof(reflex_config_t, t_rfx_min_s), -1.0, "reflex.t_rfx_min_s"},
         {offsetof(reflex_config_t, t_rfx_max_s), 0.05, "t_rfx_max_s"}, /* below min */
-        {offsetof(reflex_config_t, r_max_per_hs), NAN, "r_max_per_hs"},
-        {offsetof(reflex_config_t, theta0_rad), 4.0, "theta0_rad"},
-        {offsetof(reflex_config_t, theta0_rad), 0.0, "theta0_rad"},
-        {offsetof(reflex_config_t, t_ret_frac), 0.0, "t_ret_frac"},
+        {offsetof(reflex_config_t, r_max_m), NAN, "reflex.r_max_m"},
+        {offsetof(reflex_config_t, theta0_rad), 4.0, "reflex.theta0_deg"},
+        {offsetof(reflex_config_t, theta0_rad), 0.0, "reflex.theta0_deg"},
+        {offsetof(reflex_config_t, t_ret_frac), 0.0, "reflex.t_ret_frac"},
+        {offsetof(reflex_config_t, min_lag_m), -0.01, "reflex.min_lag_m"},
         {offsetof(reflex_config_t, r_end_m), 0.0, "r_end_m"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {

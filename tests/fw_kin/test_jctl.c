@@ -66,9 +66,11 @@ static void test_pd_law(void **state)
     uint64_t s = 1;
     for (int n = 0; n < 200; n++) {
         double expect[HYQ_N_JOINTS];
+        for (int k = 0; k < 3; k++) { /* gains per joint kind */
+            f.cfg.kp_nm_rad[k] = tu_uniform(&s, 0, 800);
+            f.cfg.kd_nm_s_rad[k] = tu_uniform(&s, 0, 20);
+        }
         for (int i = 0; i < HYQ_N_JOINTS; i++) {
-            f.cfg.kp_nm_rad[i] = tu_uniform(&s, 0, 800);
-            f.cfg.kd_nm_s_rad[i] = tu_uniform(&s, 0, 20);
             hyq_range_t r = hyq_joint_range(i);
             /* inside the range, outside the zones */
             f.st.q_rad[i] = tu_uniform(&s, r.lower_rad + 0.06, r.upper_rad - 0.06);
@@ -77,8 +79,8 @@ static void test_pd_law(void **state)
             f.ref.qd_des_rad_s[i] = tu_uniform(&s, -3, 3);
             f.ref.tau_ff_nm[i] = tu_uniform(&s, -60, 60);
             expect[i] = f.ref.tau_ff_nm[i] +
-                        f.cfg.kp_nm_rad[i] * (f.ref.q_des_rad[i] - f.st.q_rad[i]) +
-                        f.cfg.kd_nm_s_rad[i] * (f.ref.qd_des_rad_s[i] - f.st.qd_rad_s[i]);
+                        f.cfg.kp_nm_rad[i % 3] * (f.ref.q_des_rad[i] - f.st.q_rad[i]) +
+                        f.cfg.kd_nm_s_rad[i % 3] * (f.ref.qd_des_rad_s[i] - f.st.qd_rad_s[i]);
             expect[i] = fmax(-150.0, fmin(150.0, expect[i]));
         }
         int64_t seq = f.st.seq;
@@ -120,9 +122,10 @@ static void test_limit_zones(void **state)
     fx_t f;
     fx_init(&f);
     f.cfg.qd_filter_s = 0.0;
+    f.cfg.limit_margin_rad = 0.05; /* zones of 0.05 rad (the default is 0: none) */
     const int j = HYQ_LF * 3 + HYQ_KFE;
     hyq_range_t r = hyq_joint_range(j);
-    double m = f.cfg.limit_margin_rad, k = f.cfg.limit_k_nm_rad, kp = f.cfg.kp_nm_rad[j];
+    double m = f.cfg.limit_margin_rad, k = f.cfg.limit_k_nm_rad, kp = f.cfg.kp_nm_rad[j % 3];
     double hi = r.upper_rad - m, lo = r.lower_rad + m;
 
     /* at the zone edge nothing changes: PD pushing up */
@@ -168,6 +171,9 @@ static void test_velocity_filter(void **state)
     (void)state;
     fx_t f;
     fx_init(&f);
+    for (int k = 0; k < 3; k++) {
+        f.cfg.kd_nm_s_rad[k] = 10.0; /* below the saturation at the velocity limit */
+    }
     double tf = f.cfg.qd_filter_s;
     /* first sample: the filter starts at the reference */
     f.ref.qd_des_rad_s[5] = 0.0;
@@ -180,7 +186,7 @@ static void test_velocity_filter(void **state)
         double y = 2.0 * (1.0 - pow(1.0 - a, n));
         assert_true(fabs(f.cmd.qd_des_rad_s[5] - y) < 1e-12);
         /* the kd term uses the filtered value */
-        double expect = f.cfg.kd_nm_s_rad[5] * y;
+        double expect = f.cfg.kd_nm_s_rad[5 % 3] * y;
         assert_true(fabs(f.cmd.tau_ff_nm[5] - expect) < 1e-9);
     }
     /* a 2 ms period gives the larger gain of the real spacing */
@@ -201,7 +207,8 @@ static void test_velocity_filter(void **state)
     assert_int_equal(fx_step(&f), 0);
     assert_true(f.cmd.qd_des_rad_s[5] == HYQ_VELOCITY_LIMIT_RAD_S);
     assert_true(f.cmd.qd_des_rad_s[6] == -HYQ_VELOCITY_LIMIT_RAD_S);
-    assert_true(fabs(f.cmd.tau_ff_nm[6] - f.cfg.kd_nm_s_rad[6] * -HYQ_VELOCITY_LIMIT_RAD_S) < 1e-9);
+    assert_true(fabs(f.cmd.tau_ff_nm[6] - f.cfg.kd_nm_s_rad[6 % 3] * -HYQ_VELOCITY_LIMIT_RAD_S) <
+                1e-9);
 }
 
 static void test_nan_anywhere(void **state)
@@ -234,10 +241,10 @@ static void test_nan_anywhere(void **state)
     /* config NaN -> safe with the built-in damping */
     fx_t f;
     fx_init(&f);
-    f.cfg.kd_nm_s_rad[7] = NAN;
+    f.cfg.kd_nm_s_rad[7 % 3] = NAN;
     assert_int_equal(fx_step(&f), JCTL_R_CONFIG);
     assert_safe_cmd(&f);
-    f.cfg.kd_nm_s_rad[7] = 10.0;
+    f.cfg.kd_nm_s_rad[7 % 3] = 10.0;
     f.cfg.safe_kd_nm_s_rad = INFINITY;
     assert_int_equal(fx_step(&f), JCTL_R_CONFIG);
     for (int i = 0; i < HYQ_N_JOINTS; i++) {
@@ -371,14 +378,14 @@ static void test_check_config(void **state)
         double value;
         const char *name;
     } cases[] = {
-        {&cfg.kp_nm_rad[4], -1.0, "kp_nm_rad[4]"},
-        {&cfg.kd_nm_s_rad[11], NAN, "kd_nm_s_rad[11]"},
+        {&cfg.kp_nm_rad[1], -1.0, "jctl.kp_hfe_nm_rad"},
+        {&cfg.kd_nm_s_rad[2], NAN, "jctl.kd_kfe_nm_s_rad"},
         {&cfg.tau_max_nm, 0.0, "tau_max_nm"},
         {&cfg.tau_max_nm, 150.1, "tau_max_nm"},
         {&cfg.limit_margin_rad, 0.31, "limit_margin_rad"},
         {&cfg.limit_k_nm_rad, -5.0, "limit_k_nm_rad"},
         {&cfg.qd_filter_s, -0.001, "qd_filter_s"},
-        {&cfg.timeout_s, 0.0, "timeout_s"},
+        {&cfg.timeout_s, 0.0, "safety.stale_timeout_s"},
         {&cfg.safe_kd_nm_s_rad, INFINITY, "safe_kd_nm_s_rad"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {

@@ -25,6 +25,9 @@ static void fx_init(fx_t *f, double roll, double pitch)
 {
     memset(f, 0, sizeof *f);
     trunk_default_config(&f->cfg);
+    /* the height loop on (the trot holds the height kinematically: 0 by default) */
+    f->cfg.kp_height_n_m = 2500.0;
+    f->cfg.kd_height_n_s_m = 400.0;
     for (int i = 0; i < HYQ_N_LEGS; i++) {
         f->in.stance[i] = 1;
     }
@@ -100,7 +103,7 @@ static void test_defaults(void **state)
         h -= p[2] / 4;
     }
     assert_true(fabs(f.cfg.height_des_m - h) < 1e-12);
-    assert_true(fabs(f.cfg.mass_kg - KIN_ROBOT_MASS_KG) < 1e-12);
+    assert_true(fabs(f.cfg.mass_kg - KIN_ROBOT_MASS_KG) < 0.05); /* the URDF's, rounded */
     /* COM a little ahead of the trunk origin (the trunk's own COM is at x = 0.01 m) */
     assert_true(f.cfg.com_trunk_m[0] > 0 && f.cfg.com_trunk_m[0] < 0.01);
     assert_true(fabs(f.cfg.com_trunk_m[1]) < 1e-3);
@@ -112,7 +115,7 @@ static void test_level_stand(void **state)
     fx_t f;
     fx_init(&f, 0, 0);
     assert_int_equal(fx_step(&f), TRUNK_OK);
-    double w = KIN_ROBOT_MASS_KG * KIN_G_M_S2, mx, my, fz;
+    double w = f.cfg.mass_kg * KIN_G_M_S2, mx, my, fz;
     assert_true(fabs(f.out.height_m - f.cfg.height_des_m) < 1e-12);
     assert_true(fabs(f.out.fz_n - w) < 1e-9);
     moments(&f, &mx, &my, &fz);

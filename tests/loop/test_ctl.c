@@ -61,7 +61,8 @@ static void test_default_config_valid_and_round_trips(void **st)
     /* Parse the documented file onto a config that differs everywhere it can. */
     ctl_default_config(&b);
     b.speed_m_s = 0.2;
-    b.kp_nm_rad[2] = 111.0;
+    b.jctl.kp_nm_rad[2] = 111.0;
+    b.contact.beta_lo_rad = -2.0;
     b.reflex_enable = 0;
     assert_int_equal(ctl_config_parse(&b, buf, err, sizeof err), 0);
     assert_memory_equal(&a, &b, sizeof a);
@@ -81,8 +82,11 @@ static void test_parse_refusals_name_the_key(void **st)
     assert_int_equal(ctl_config_parse(&cfg, "gait.frequency_hz = fast\n", err, sizeof err),
                      -EINVAL);
     assert_non_null(strstr(err, "gait.frequency_hz"));
-    assert_int_equal(ctl_config_parse(&cfg, "gait.reflex = 2\n", err, sizeof err), -EINVAL);
-    assert_non_null(strstr(err, "gait.reflex"));
+    assert_int_equal(ctl_config_parse(&cfg, "gait.reflex_enable = 2\n", err, sizeof err), -EINVAL);
+    assert_non_null(strstr(err, "gait.reflex_enable"));
+    assert_int_equal(ctl_config_parse(&cfg, "safety.max_seq_gap = 7.5\n", err, sizeof err),
+                     -EINVAL);
+    assert_non_null(strstr(err, "safety.max_seq_gap"));
     assert_int_equal(ctl_config_parse(&cfg, "reflex.r_max_m = -1\n", err, sizeof err), -EINVAL);
     assert_non_null(strstr(err, "reflex.r_max_m"));
     assert_int_equal(ctl_config_parse(&cfg, "gait.speed_m_s 0.1\n", err, sizeof err), -EINVAL);
@@ -333,9 +337,9 @@ static void test_contact_config_survives_start(void **st)
     ctl_default_config(&cfg);
     char err[128];
     assert_int_equal(ctl_config_parse(&cfg,
-                                      "contact.touchdown_force_n = 77\n"
+                                      "contact.td_force_n = 77\n"
                                       "contact.impact_force_n = 33\n"
-                                      "reflex.beta_lo_deg = -100\n",
+                                      "contact.beta_lo_deg = -100\n",
                                       err, sizeof err),
                      0);
     assert_int_equal(ctl_init(&c, &cfg, err, sizeof err), 0);
@@ -352,6 +356,79 @@ static void test_contact_config_survives_start(void **st)
     assert_true(fabs(c.contact.cfg.beta_lo_rad + 100.0 * M_PI / 180.0) < 1e-12);
 }
 
+/* A key given twice is an error naming the key and both lines; nothing changes. */
+static void test_duplicate_key(void **st)
+{
+    (void)st;
+    ctl_config_t cfg, orig;
+    ctl_default_config(&cfg);
+    orig = cfg;
+    char err[160];
+    assert_int_equal(ctl_config_parse(&cfg,
+                                      "reflex.t_rfx_ratio = 0.8\n"
+                                      "# a comment\n"
+                                      "gait.speed_m_s = 0.2\n"
+                                      "  reflex.t_rfx_ratio=0.9\n",
+                                      err, sizeof err),
+                     -EINVAL);
+    assert_non_null(strstr(err, "reflex.t_rfx_ratio"));
+    assert_non_null(strstr(err, "line 4"));
+    assert_non_null(strstr(err, "line 1"));
+    assert_memory_equal(&cfg, &orig, sizeof cfg);
+}
+
+/* Each module's config inside ctl_config_t is exactly that module's default (one default per
+ * parameter, no overrides in ctl), and a key fills the module's own field: the value reaches
+ * the module's state unchanged by ctl_init. */
+static void test_keys_fill_the_modules(void **st)
+{
+    (void)st;
+    ctl_config_t cfg;
+    ctl_default_config(&cfg);
+    contact_config_t kc;
+    memset(&kc, 0, sizeof kc); /* padding too */
+    contact_default_config(&kc);
+    assert_memory_equal(&cfg.contact, &kc, sizeof kc);
+    reflex_config_t rc;
+    memset(&rc, 0, sizeof rc); /* padding too */
+    reflex_default_config(&rc);
+    assert_memory_equal(&cfg.reflex, &rc, sizeof rc);
+    jctl_config_t jc;
+    memset(&jc, 0, sizeof jc); /* padding too */
+    jctl_default_config(&jc);
+    assert_memory_equal(&cfg.jctl, &jc, sizeof jc);
+    trunk_config_t tc;
+    memset(&tc, 0, sizeof tc); /* padding too */
+    trunk_default_config(&tc);
+    assert_memory_equal(&cfg.trunk, &tc, sizeof tc);
+    terrain_config_t ec;
+    memset(&ec, 0, sizeof ec); /* padding too */
+    terrain_default_config(&ec);
+    assert_memory_equal(&cfg.terrain, &ec, sizeof ec);
+    stepup_config_t sc;
+    memset(&sc, 0, sizeof sc); /* padding too */
+    stepup_default_config(&sc);
+    assert_memory_equal(&cfg.stepup, &sc, sizeof sc);
+    /* the documented deviation from the paper: beta_lo -90 deg (docs/closed-loop.md) */
+    assert_true(fabs(cfg.contact.beta_lo_rad + M_PI / 2.0) < 1e-15);
+
+    char err[160];
+    assert_int_equal(ctl_config_parse(&cfg,
+                                      "reflex.t_rfx_ratio = 0.7\n"
+                                      "reflex.r_max_m = 0.1\n"
+                                      "safety.max_seq_gap = 7\n"
+                                      "safety.stale_timeout_s = 0.2\n"
+                                      "terrain.load_n = 150\n"
+                                      "stepup.delay_m = 0.5\n",
+                                      err, sizeof err),
+                     0);
+    static ctl_t c;
+    assert_int_equal(ctl_init(&c, &cfg, err, sizeof err), 0);
+    assert_true(c.reflex[3].cfg.t_rfx_ratio == 0.7 && c.reflex[0].cfg.r_max_m == 0.1);
+    assert_true(c.cfg.jctl.max_seq_gap == 7 && c.cfg.jctl.timeout_s == 0.2);
+    assert_true(c.cfg.terrain.load_n == 150.0 && c.cfg.stepup.delay_m == 0.5);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -362,6 +439,8 @@ int main(void)
         cmocka_unit_test(test_nan_and_stale_go_safe),
         cmocka_unit_test(test_tilt_goes_safe),
         cmocka_unit_test(test_contact_config_survives_start),
+        cmocka_unit_test(test_duplicate_key),
+        cmocka_unit_test(test_keys_fill_the_modules),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
