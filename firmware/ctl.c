@@ -9,51 +9,10 @@
 
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "firmware/ctl_mode.h"
-
-void ctl_set_err(char *err, size_t n, const char *fmt, ...)
-{
-    if (!err || n == 0) {
-        return;
-    }
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, n, fmt, ap);
-    va_end(ap);
-}
-
-ctl_event_t *ctl_push_event(ctl_events_t *evs, int64_t t_us, int kind, int leg, const char *fmt,
-                            ...)
-{
-    if (!evs) {
-        return NULL;
-    }
-    if (evs->n >= CTL_MAX_EVENTS) {
-        evs->dropped++;
-        return NULL;
-    }
-    ctl_event_t *e = &evs->ev[evs->n++];
-    memset(e, 0, sizeof *e);
-    e->t_us = t_us;
-    e->kind = kind;
-    e->leg = (int8_t)leg;
-    e->joint = -1;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(e->text, sizeof e->text, fmt, ap);
-    va_end(ap);
-    return e;
-}
-
-double ctl_smooth01(double t)
-{
-    t = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
-    return t * t * (3.0 - 2.0 * t);
-}
 
 int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
 {

@@ -162,9 +162,6 @@ static void plan_odo(stepup_t *s, const stepup_config_t *cfg, int leg, const ste
     su->active = 1;
     su->land_m = t->step_h_m;
     su->bump_m = t->step_h_m + cfg->clearance_m;
-    if (su->bump_m < su->land_m) {
-        su->bump_m = su->land_m;
-    }
     su->ext_m = clampd(d + cfg->past_m - travel, 0.5 * cfg->ext_max_m, cfg->ext_max_m);
     out->plan = STEPUP_ODO;
     out->face_m = d;

@@ -356,6 +356,42 @@ static void test_contact_config_survives_start(void **st)
     assert_true(fabs(c.contact.cfg.beta_lo_rad + 100.0 * M_PI / 180.0) < 1e-12);
 }
 
+/* More refusals, each naming what is wrong; none changes the config. */
+static void test_config_refusals(void **st)
+{
+    (void)st;
+    ctl_config_t cfg, orig;
+    ctl_default_config(&cfg);
+    orig = cfg;
+    char err[160];
+    const struct {
+        const char *text, *want;
+    } bad[] = {
+        {"gait.speed_m_s =\n", "missing value"},
+        {"limits.speed_min_m_s = 0.2\nlimits.speed_max_m_s = 0.1\n", "limits.speed_min_m_s"},
+        {"gait.step_length_m = 0.2\n", "gait.step_length_m"}, /* above limits.step_length_max_m */
+        {"reflex.t_rfx_min_s = 1.5\nreflex.t_rfx_max_s = 1.2\n", "reflex.t_rfx_max_s"},
+        {"contact.beta_lo_deg = 10\n", "contact.beta_lo_deg"},
+        {"stepup.blind = 0.5\n", "stepup.blind"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        assert_int_equal(ctl_config_parse(&cfg, bad[i].text, err, sizeof err), -EINVAL);
+        assert_non_null(strstr(err, bad[i].want));
+        assert_memory_equal(&cfg, &orig, sizeof cfg);
+    }
+    static char line[600];
+    memset(line, 'x', sizeof line - 1);
+    assert_int_equal(ctl_config_parse(&cfg, line, err, sizeof err), -EINVAL);
+    assert_non_null(strstr(err, "too long"));
+    assert_int_equal(ctl_config_parse(NULL, "", err, sizeof err), -EINVAL);
+    assert_int_equal(ctl_check_config(NULL, err, sizeof err), -EINVAL);
+    /* a degree key reads back exactly: -100 deg in, -100 deg out */
+    assert_int_equal(ctl_config_parse(&cfg, "contact.beta_lo_deg = -100\n", err, sizeof err), 0);
+    static char buf[32768];
+    ctl_config_format(&cfg, buf, sizeof buf);
+    assert_non_null(strstr(buf, "\ncontact.beta_lo_deg = -100\n"));
+}
+
 /* A key given twice is an error naming the key and both lines; nothing changes. */
 static void test_duplicate_key(void **st)
 {
@@ -440,6 +476,7 @@ int main(void)
         cmocka_unit_test(test_tilt_goes_safe),
         cmocka_unit_test(test_contact_config_survives_start),
         cmocka_unit_test(test_duplicate_key),
+        cmocka_unit_test(test_config_refusals),
         cmocka_unit_test(test_keys_fill_the_modules),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
