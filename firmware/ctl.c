@@ -33,14 +33,13 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
         ctl_set_err(err, n, "config: gait: %s", sub);
         return -EINVAL;
     }
-    /* the other configs were checked above */
+    /* the other configs were checked above; contact_ and reflex_ keep a copy of theirs. The
+     * trot's other modules start fresh at each trot start (ctl_trot_start). */
     contact_init(&c->contact, &c->cfg.contact, NULL, 0);
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         reflex_init(&c->reflex[l], &c->cfg.reflex, NULL, 0);
     }
     jctl_init(&c->jctl);
-    terrain_init(&c->terrain);
-    stepup_init(&c->stepup);
     return 0;
 }
 

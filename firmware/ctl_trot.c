@@ -77,6 +77,7 @@ static double shift_target(const ctl_t *c, int leg)
     return stepup_origin_z(&c->stepup, &c->cfg.stepup, leg, e, c->gait.adapt_enable, tz);
 }
 
+/* Every module of the trot starts fresh here (reset keeps the configs). */
 void ctl_trot_start(ctl_t *c, double yaw_rad, ctl_events_t *ev)
 {
     stepup_reset(&c->stepup);
