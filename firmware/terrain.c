@@ -213,8 +213,9 @@ void terrain_step(terrain_t *s, const terrain_config_t *cfg, const terrain_in_t 
 {
     terrain_est_t *e = &s->est;
     detect_step(s, cfg, in, out);
-    /* Stall: with the front feet up, less than a fifth of the commanded advance in the last
-     * second (odometry sampled every 0.5 s). */
+    /* Stall: with the front feet up, the odometry (sampled every 0.5 s) advanced less than a
+     * fifth of one second's commanded travel since the sample before; judged from the second
+     * sample on. */
     s->stall_clock_s += dt_s;
     if (s->stall_clock_s >= 0.5) {
         s->stall_clock_s = 0.0;

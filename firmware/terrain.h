@@ -18,8 +18,9 @@
  *              (lower) level and step_full_m the step above it. The face: where a front foot
  *              felt an impact (terrain_impact), or 5 cm behind the front footholds. Down again
  *              (front - hind below half min_step_m): forgotten, the next step is a new one.
- *   stall      front feet up and less than a fifth of the commanded advance in the last second
- *              (odometry sampled every 0.5 s): the hind shanks are on the edge.
+ *   stall      front feet up and the odometry, sampled every 0.5 s, advanced less than a fifth
+ *              of one second's commanded travel since the sample before (judged from the
+ *              second sample, 1 s after the start): the hind shanks are on the edge.
  *   body       the trunk height offset follows the mean foothold elevation (adapt on) at
  *              body_rate_m_s, or 0 (the paper).
  * Hind-rule (in->hind_rules, the blind hind step-up in use): a hind foot below the step that now
