@@ -58,6 +58,7 @@
 
 #include <stddef.h>
 
+#include "firmware/param.h"
 #include "hal/hyq_model.h"
 
 typedef struct {
@@ -69,9 +70,11 @@ typedef struct {
     double coupling_gain_1_s; /* k_c, [0, 10]                      (default 0.5)             */
     double sigmoid_b;         /* b on v (dimensionless), [5, 1000]   (default 100)             */
     double param_tau_s;       /* smoothing of parameter changes, [0, 10] (default 0.2 s)       */
-    int soft_landing;         /* 0 or 1                              (default 1)               */
+    int soft_landing;         /* key cpg.soft_landing (cpg_params)                             */
     int coupling_diffusive;   /* 0 notes' coupling, 1 without its self term (default 1)      */
 } cpg_config_t;
+
+extern const param_t cpg_params[];
 
 typedef struct {
     int touchdown[HYQ_N_LEGS]; /* touchdown detected this tick (contact_out_t.touchdown) */
@@ -112,6 +115,8 @@ int cpg_check_config(const cpg_config_t *cfg, char *err, size_t n);
  * (front, z = 0, stance). Parameters are used as given (no smoothing at start).
  * 0 or -EINVAL (state then holds the defaults). */
 int cpg_init(cpg_t *s, const cpg_config_t *cfg, char *err, size_t n);
+/* Restarts the trot as cpg_init does, with the commanded config (s->cfg) used as given. */
+void cpg_reset(cpg_t *s);
 /* Restarts the oscillators at the given phases (rad, counter-clockwise from +x on the
  * normalised ellipse, pi = lift-off point); a leg whose phase wrapped to (-pi, pi] is not in
  * (0, pi] starts in stance at z = 0.

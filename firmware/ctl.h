@@ -1,7 +1,10 @@
 /* ctl: one controller tick for all 12 joints. Ties the modules together:
- *   state -> kin (feet) -> grf (forces) -> contact (touchdown, impact) -> cpg (+ reflex)
- *         -> kin IK -> trunk (virtual model over the stance legs) -> jctl (PD + feed-forward,
+ *   state -> kin (feet) -> grf (forces) -> mode: idle (stand ramp) | trot (contact -> cpg ->
+ *         terrain -> stepup -> reflex -> foot references -> kin IK) | safe
+ *         -> trunk (virtual model over the stance legs) -> jctl (PD + feed-forward,
  *         saturation, freshness, safe state) -> command
+ * The modes and their transitions: ctl.c (the transitions in one place, ctl_go), the trot in
+ * ctl_trot.c, operator commands in ctl_cmd.c, the config in ctl_config.c.
  * Pure: no I/O, no globals, no allocation; time comes in as dt_s and the state's t_us.
  * Deterministic: the same inputs give the same outputs, bit for bit.
  *
@@ -20,6 +23,8 @@
 #include "hal/hyq_io.h"
 #include "firmware/jctl.h"
 #include "firmware/reflex.h"
+#include "firmware/stepup.h"
+#include "firmware/terrain.h"
 #include "firmware/trunk.h"
 
 enum ctl_state { CTL_IDLE = 0, CTL_TROT = 1, CTL_SAFE = 2 }; /* as hyq_ctl_status_t STATE_* */
@@ -73,9 +78,11 @@ typedef struct {
 } ctl_events_t;
 
 /* ---- Configuration ---------------------------------------------------------------------
- * Every key of the text config (ctl_config_parse) is a field here; ctl_default_config() gives
- * the paper's experiment (trot 0.1 m/s, Hs 9 cm, 1.7 Hz, r_max 13 cm, theta0 135 deg).
- * docs/hyqctl.conf is ctl_config_format()'s output for the defaults. */
+ * Each key of the text config (ctl_config_parse) fills one field: ctl's own below (ctl_params,
+ * ctl_config.c), a module's in that module's config (<module>_params, in the module's .c, with
+ * its default, range, unit and comment). ctl_default_config() gives the paper's experiment (trot
+ * 0.1 m/s, Hs 9 cm, 1.7 Hz, r_max 13 cm, theta0 135 deg) with the changes measured since
+ * (docs/closed-loop.md); docs/hyqctl.conf is ctl_config_format()'s output for it. */
 typedef struct {
     /* gait at start-up (operator commands change these within the ranges below) */
     double speed_m_s;
@@ -85,8 +92,8 @@ typedef struct {
     double duty_factor;
     int reflex_enable;
     int adapt_enable;
-    int soft_landing; /* cpg: land at zero vertical speed */
-    double start_blend_s;
+    double start_blend_s;      /* blend from the stand pose into the trot */
+    double heading_kp_m_s_rad; /* heading hold: stance speed difference per rad of yaw */
     /* operator command ranges */
     double speed_min_m_s, speed_max_m_s;
     double step_height_min_m, step_height_max_m;
@@ -97,63 +104,16 @@ typedef struct {
     double stand_x_m;      /* foot x relative to the hip */
     double stand_y_m;      /* foot y outward of the hip (sign per side) */
     double stand_ramp_s;   /* time to move from the measured pose to the stand pose */
-    /* joint PD (per joint kind HAA, HFE, KFE) */
-    double kp_nm_rad[3];
-    double kd_nm_s_rad[3];
-    double qd_filter_s;      /* low-pass on the desired joint velocity (kills reference steps) */
-    double joint_tau_max_nm; /* joint torque saturation */
-    double joint_limit_margin_rad; /* references kept this far inside the joint ranges */
-    /* trunk virtual model over the stance legs */
-    double trunk_roll_kp_nm_rad, trunk_roll_kd_nm_s_rad;
-    double trunk_pitch_kp_nm_rad, trunk_pitch_kd_nm_s_rad;
-    double trunk_mass_kg;         /* weight carried by the stance legs */
-    double trunk_height_kd_n_s_m; /* vertical damping of the virtual model */
-    double trunk_moment_lever_m;  /* a moment error weighs like a force error at this lever */
-    double heading_kp_m_s_rad;    /* heading hold: stance speed difference per rad of yaw */
-    /* contact */
-    double touchdown_force_n;
-    double impact_force_n;
-    double liftoff_blank_s;
-    /* reflex (paper section 2) */
-    double reflex_r_max_m; /* at gait.step_height_m; scales with the commanded Hs */
-    double reflex_theta0_deg;
-    double reflex_beta_lo_deg; /* trigger if beta < lo ... */
-    double reflex_beta_hi_deg; /* ... or beta > hi */
-    double reflex_t_ret_frac;  /* t_ret as a fraction of t_rfx */
-    double reflex_t_rfx_ratio; /* t_rfx = ratio * swing time left */
-    double reflex_t_rfx_min_s, reflex_t_rfx_max_s;
-    double reflex_min_lag_m; /* the foot must lag its reference by this (blocked) */
-    /* terrain: blind elevation estimate from the stance feet */
-    double terrain_min_lift_m;    /* adapt off: keep at least this lift above the last foothold */
-    double terrain_body_rate_m_s; /* adapt on: how fast the trunk follows the mean elevation */
-    double terrain_load_n;        /* a stance foot carrying this much gives an elevation */
-    double terrain_deadband_m;    /* elevation changes smaller than this are ignored */
-    double terrain_stance_tau_s;  /* stance height settles to the terrain target with this */
-    double terrain_still_m_s;     /* ... only while foot and references move alike */
-    /* hind legs: a step-up swing planned from what the front feet felt */
-    int hind_stepup;
-    double hind_clearance_m;   /* apex above the step top */
-    double hind_shank_reach_m; /* foot-to-face distance at which the hind shank meets the edge */
-    double hind_past_m;        /* land the hind foot this far past the face */
-    double hind_odo_margin_m;  /* odometry uncertainty allowed for: plan this much earlier */
-    double hind_ext_max_m;     /* longest extra forward reach of a step-up swing */
-    double hind_min_step_m;    /* a front elevation change above this counts as a step */
-    int hind_blind;       /* 1: every hind swing is a high one from front-up until measured up */
-    double hind_reach_m;  /* blind high swing: extra forward reach */
-    double hind_td_min;   /* high swing: touchdowns before this fraction of the swing ignored */
-    double hind_delay_m;  /* commanded travel after a front foot is up before high swings */
-    int hind_level;       /* front legs on the full step height during the hind transition */
-    double hind_extend_m; /* hind legs this much longer during the hind transition */
-    double
-        hind_hold_m;  /* the transition gait is kept this much travel after the hind feet are up */
-    double hind_duty; /* duty factor during the hind transition (0: unchanged) */
-    double hind_freq_hz; /* gait frequency while the hind legs step up (0: unchanged) */
-    /* a hind foot counts as up only this close to the step top */
-    double hind_up_margin_m;
-    /* safety */
-    double safe_tilt_deg;   /* |roll| or |pitch| beyond: safe state (damping), deg */
-    double stale_timeout_s; /* no new state sample for this long: safe command, s */
-    double max_seq_gap;     /* state seq jumping by more than this: safe command (integer) */
+    double safe_tilt_rad;  /* |roll| or |pitch| beyond: safe state (damping) */
+    /* the modules' own configs, each filled by its own keys */
+    cpg_config_t cpg; /* the gait fields (Ls, Hs, f, Df) are set from the gait in use */
+    grf_config_t grf;
+    trunk_config_t trunk;
+    jctl_config_t jctl; /* safety.stale_timeout_s, safety.max_seq_gap are jctl_'s */
+    contact_config_t contact;
+    reflex_config_t reflex;
+    terrain_config_t terrain;
+    stepup_config_t stepup;
 } ctl_config_t;
 
 /* ---- Status: mirrors lcm_types/ctl_status_t.lcm field by field ------------------------- */
@@ -185,87 +145,65 @@ typedef struct {
 } ctl_status_t;
 
 /* ---- Controller state (caller-allocated, e.g. on the stack; no heap anywhere) ---------- */
+/* One leg's foot reference in the trot: horizontal frame, hip-relative or relative to the leg's
+ * nominal ellipse origin (see docs/closed-loop.md, "The foot reference"). */
 typedef struct {
-    int active;    /* this swing is a step-up swing */
-    double bump_m; /* lift above the nominal ellipse at the apex */
-    double land_m; /* height above the nominal ground to land at */
-    double ext_m;  /* extra forward reach */
-    int blind;     /* rise-first profile on the absolute foot height (no odometry) */
-    double base_m; /* height of the ellipse origin above the ground it lifted from */
-} ctl_stepup_t;
+    double hold_m[2];      /* extra offset (x, z) captured at touchdown, held in stance */
+    double hold_fade_m[2]; /* the hold being faded out over the swing */
+    double zs_m;           /* stance foot height above the nominal origin */
+    double shift_z_m;      /* swing ellipse origin shift (terrain), set at lift-off */
+    double swing_t_s;      /* time since lift-off */
+    int td_pending;        /* touchdown felt, not yet passed to the CPG */
+    double td_ref_m[3];    /* where that foot is held meanwhile (hip-relative) */
+    double load;           /* stance load factor of the virtual model, 0..1 */
+    double ref_prev_m[3];  /* the reference of the previous tick (hip-relative) */
+} ctl_leg_t;
+
+/* The gait the operator set (ctl_gait_command; the config's at start-up). */
+typedef struct {
+    double speed_m_s, step_height_m, step_length_m, frequency_hz;
+    int reflex_enable, adapt_enable;
+} ctl_gait_t;
 
 typedef struct {
     ctl_config_t cfg;
-    int state; /* enum ctl_state */
-    /* operator-set gait */
-    double speed_m_s, step_height_m, step_length_m, frequency_hz;
-    int reflex_enable, adapt_enable;
-    /* modules */
+    int state; /* enum ctl_state: the mode (idle, trot, safe) */
+    ctl_gait_t gait;
+    int pending_start, pending_stop; /* mode changes asked for, taken at the next tick */
+    ctl_events_t pending;            /* events raised outside ctl_step (gait commands) */
+    /* modules (their configs: cfg) */
+    jctl_t jctl;
     cpg_t cpg;
     cpg_out_t cpg_out;
     contact_t contact;
     reflex_t reflex[HYQ_N_LEGS];
     reflex_out_t rfx_out[HYQ_N_LEGS];
-    grf_config_t grf_cfg;
-    trunk_config_t trunk_cfg;
-    jctl_config_t jctl_cfg;
-    jctl_t jctl;
-    /* per leg */
-    double hold_m[HYQ_N_LEGS][2]; /* extra offset (x, z) captured at touchdown, held in stance */
-    double hold_fade_m[HYQ_N_LEGS][2]; /* the hold being faded out over the swing */
-    double zs_m[HYQ_N_LEGS];           /* stance foot height relative to the nominal origin */
-    double shift_z_m[HYQ_N_LEGS];      /* swing ellipse origin shift (terrain), set at lift-off */
-    double elev_m[HYQ_N_LEGS];         /* estimated terrain elevation under the leg */
-    double alpha_lo_rad[HYQ_N_LEGS];   /* phase at lift-off */
-    ctl_stepup_t stepup[HYQ_N_LEGS];
-    double swing_t_s[HYQ_N_LEGS];        /* time since lift-off */
-    int td_pending[HYQ_N_LEGS];          /* touchdown felt, not yet passed to the CPG */
-    double td_ref_m[HYQ_N_LEGS][3];      /* where that foot is held meanwhile (hip-relative) */
-    double load[HYQ_N_LEGS];             /* stance load factor of the virtual model, 0..1 */
-    double extra_m[HYQ_N_LEGS][2];       /* this tick's extra offset (reflex + step-up) */
-    double foot_body_h_m[HYQ_N_LEGS][3]; /* measured foot, horizontal frame, trunk origin */
-    /* trunk and terrain knowledge */
-    double body_z_m; /* trunk height offset following the mean elevation (adapt) */
-    double odom_z_m; /* blind odometry: trunk height over the start ground */
-    double foot_prev_h_m[HYQ_N_LEGS][3]; /* foot_body_h_m of the previous tick */
-    int odo_ok[HYQ_N_LEGS];              /* that foot was a loaded stance foot then */
-    int elev_done[HYQ_N_LEGS];
-    int elev_unsure[HYQ_N_LEGS]; /* landed from a high swing, not measured yet: no reference */
-    double odom_x_m;             /* blind odometry: trunk x from the stance feet */
-    double yaw0_rad;             /* IMU heading at the trot start (heading hold) */
-    double face_x_m;             /* odometry x of a step face felt by a front foot (NAN: none) */
-    double step_h_m;             /* its height (0: none) */
-    int front_up;
-    int hind_trans;    /* front up, a hind foot not yet: the transition gait is in use */
-    double hind_low_m; /* front up: the hind feet's (lower) level and the step above it */
-    double step_full_m;
-    double hold_travel_m; /* commanded travel since both hind feet were measured up */
-    double fup_travel_m;  /* commanded travel since a front foot was first measured up a step */
-    int stalled;          /* front feet up and the trunk not advancing: hind shanks on the edge */
-    double stall_clock_s, odom_hist_m[2];
-    int odom_hist_n; /* front feet stand higher than the hind ones by a step */
-    /* trot start blend and bookkeeping */
-    double blend_s;
+    terrain_t terrain;
+    stepup_t stepup;
+    /* trot mode */
+    ctl_leg_t leg[HYQ_N_LEGS];
+    double yaw0_rad; /* IMU heading at the trot start (heading hold) */
+    double blend_s;  /* time since the trot start (blend from the stand pose) */
+    /* idle mode: the stand ramp from the pose found */
+    double ramp_s;
+    int have_ramp0;
+    double q_ramp0_rad[HYQ_N_JOINTS];
+    /* samples and commands */
     int have_state;
     int64_t last_t_us, last_seq, cmd_seq;
     int64_t clock_us; /* controller clock for jctl: the newest sample's t_us, + dt per repeat */
-    double t_s;       /* controller time */
-    double ramp_s;    /* stand ramp progress */
-    int have_ramp0;
-    double q_ramp0_rad[HYQ_N_JOINTS];
-    double q_des_prev_rad[HYQ_N_JOINTS];
     int have_q_prev;
-    double ref_prev_h_m[HYQ_N_LEGS][3];
-    int pending_start, pending_stop;
-    ctl_events_t pending; /* events raised outside ctl_step (gait commands) */
+    double q_des_prev_rad[HYQ_N_JOINTS];
 } ctl_t;
 
 /* Paper's experiment. */
 void ctl_default_config(ctl_config_t *cfg);
-/* 0 if every field is in range and consistent; else -EINVAL and err names the key. */
+/* 0 if every field is in range and consistent (each module's _check_config, then ctl's own
+ * rules); else -EINVAL and err names the key. */
 int ctl_check_config(const ctl_config_t *cfg, char *err, size_t n);
-/* Applies `key = value` lines (# comments, blank lines) on top of *cfg. Unknown key, bad value
- * or a failing ctl_check_config -> -EINVAL, err names the line and key; *cfg unchanged. */
+/* Applies `key = value` lines (# comments, blank lines) on top of *cfg. Unknown key, bad value,
+ * a key given twice or a failing ctl_check_config -> -EINVAL, err names the line(s) and key;
+ * *cfg unchanged. */
 int ctl_config_parse(ctl_config_t *cfg, const char *text, char *err, size_t n);
 /* Writes the config as a documented config file (every key with its comment and range).
  * Returns the length it needs (like snprintf); output truncated if >= n. */

@@ -61,7 +61,8 @@ static void test_default_config_valid_and_round_trips(void **st)
     /* Parse the documented file onto a config that differs everywhere it can. */
     ctl_default_config(&b);
     b.speed_m_s = 0.2;
-    b.kp_nm_rad[2] = 111.0;
+    b.jctl.kp_nm_rad[2] = 111.0;
+    b.contact.beta_lo_rad = -2.0;
     b.reflex_enable = 0;
     assert_int_equal(ctl_config_parse(&b, buf, err, sizeof err), 0);
     assert_memory_equal(&a, &b, sizeof a);
@@ -81,8 +82,11 @@ static void test_parse_refusals_name_the_key(void **st)
     assert_int_equal(ctl_config_parse(&cfg, "gait.frequency_hz = fast\n", err, sizeof err),
                      -EINVAL);
     assert_non_null(strstr(err, "gait.frequency_hz"));
-    assert_int_equal(ctl_config_parse(&cfg, "gait.reflex = 2\n", err, sizeof err), -EINVAL);
-    assert_non_null(strstr(err, "gait.reflex"));
+    assert_int_equal(ctl_config_parse(&cfg, "gait.reflex_enable = 2\n", err, sizeof err), -EINVAL);
+    assert_non_null(strstr(err, "gait.reflex_enable"));
+    assert_int_equal(ctl_config_parse(&cfg, "safety.max_seq_gap = 7.5\n", err, sizeof err),
+                     -EINVAL);
+    assert_non_null(strstr(err, "safety.max_seq_gap"));
     assert_int_equal(ctl_config_parse(&cfg, "reflex.r_max_m = -1\n", err, sizeof err), -EINVAL);
     assert_non_null(strstr(err, "reflex.r_max_m"));
     assert_int_equal(ctl_config_parse(&cfg, "gait.speed_m_s 0.1\n", err, sizeof err), -EINVAL);
@@ -131,11 +135,13 @@ static void test_refused_command_changes_nothing(void **st)
         before = c;
         assert_int_equal(ctl_gait_command(&c, &bad[i].cmd, err, sizeof err), -EINVAL);
         assert_non_null(strstr(err, bad[i].field));
-        assert_true(
-            c.speed_m_s == before.speed_m_s && c.step_height_m == before.step_height_m &&
-            c.frequency_hz == before.frequency_hz && c.step_length_m == before.step_length_m &&
-            c.reflex_enable == before.reflex_enable && c.adapt_enable == before.adapt_enable &&
-            c.state == before.state && c.pending_start == before.pending_start);
+        assert_true(c.gait.speed_m_s == before.gait.speed_m_s &&
+                    c.gait.step_height_m == before.gait.step_height_m &&
+                    c.gait.frequency_hz == before.gait.frequency_hz &&
+                    c.gait.step_length_m == before.gait.step_length_m &&
+                    c.gait.reflex_enable == before.gait.reflex_enable &&
+                    c.gait.adapt_enable == before.gait.adapt_enable && c.state == before.state &&
+                    c.pending_start == before.pending_start);
     }
     /* the refusals come out of the next tick as events naming the field */
     hyq_state_t s;
@@ -156,7 +162,7 @@ static void test_refused_command_changes_nothing(void **st)
                          .speed_m_s = 0.15,
                          .adapt_enable = 1};
     assert_int_equal(ctl_gait_command(&c, &ok, err, sizeof err), 0);
-    assert_true(c.speed_m_s == 0.15 && c.adapt_enable == 1);
+    assert_true(c.gait.speed_m_s == 0.15 && c.gait.adapt_enable == 1);
     stand_state(&s, 2);
     ctl_step(&c, &s, &out, NULL, &ev, 0.001);
     assert_int_equal(c.state, CTL_TROT);
@@ -331,9 +337,9 @@ static void test_contact_config_survives_start(void **st)
     ctl_default_config(&cfg);
     char err[128];
     assert_int_equal(ctl_config_parse(&cfg,
-                                      "contact.touchdown_force_n = 77\n"
+                                      "contact.td_force_n = 77\n"
                                       "contact.impact_force_n = 33\n"
-                                      "reflex.beta_lo_deg = -100\n",
+                                      "contact.beta_lo_deg = -100\n",
                                       err, sizeof err),
                      0);
     assert_int_equal(ctl_init(&c, &cfg, err, sizeof err), 0);
@@ -350,6 +356,115 @@ static void test_contact_config_survives_start(void **st)
     assert_true(fabs(c.contact.cfg.beta_lo_rad + 100.0 * M_PI / 180.0) < 1e-12);
 }
 
+/* More refusals, each naming what is wrong; none changes the config. */
+static void test_config_refusals(void **st)
+{
+    (void)st;
+    ctl_config_t cfg, orig;
+    ctl_default_config(&cfg);
+    orig = cfg;
+    char err[160];
+    const struct {
+        const char *text, *want;
+    } bad[] = {
+        {"gait.speed_m_s =\n", "missing value"},
+        {"limits.speed_min_m_s = 0.2\nlimits.speed_max_m_s = 0.1\n", "limits.speed_min_m_s"},
+        {"gait.step_length_m = 0.2\n", "gait.step_length_m"}, /* above limits.step_length_max_m */
+        {"reflex.t_rfx_min_s = 1.5\nreflex.t_rfx_max_s = 1.2\n", "reflex.t_rfx_max_s"},
+        {"contact.beta_lo_deg = 10\n", "contact.beta_lo_deg"},
+        {"stepup.blind = 0.5\n", "stepup.blind"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        assert_int_equal(ctl_config_parse(&cfg, bad[i].text, err, sizeof err), -EINVAL);
+        assert_non_null(strstr(err, bad[i].want));
+        assert_memory_equal(&cfg, &orig, sizeof cfg);
+    }
+    static char line[600];
+    memset(line, 'x', sizeof line - 1);
+    assert_int_equal(ctl_config_parse(&cfg, line, err, sizeof err), -EINVAL);
+    assert_non_null(strstr(err, "too long"));
+    assert_int_equal(ctl_config_parse(NULL, "", err, sizeof err), -EINVAL);
+    assert_int_equal(ctl_check_config(NULL, err, sizeof err), -EINVAL);
+    /* a degree key reads back exactly: -100 deg in, -100 deg out */
+    assert_int_equal(ctl_config_parse(&cfg, "contact.beta_lo_deg = -100\n", err, sizeof err), 0);
+    static char buf[32768];
+    ctl_config_format(&cfg, buf, sizeof buf);
+    assert_non_null(strstr(buf, "\ncontact.beta_lo_deg = -100\n"));
+}
+
+/* A key given twice is an error naming the key and both lines; nothing changes. */
+static void test_duplicate_key(void **st)
+{
+    (void)st;
+    ctl_config_t cfg, orig;
+    ctl_default_config(&cfg);
+    orig = cfg;
+    char err[160];
+    assert_int_equal(ctl_config_parse(&cfg,
+                                      "reflex.t_rfx_ratio = 0.8\n"
+                                      "# a comment\n"
+                                      "gait.speed_m_s = 0.2\n"
+                                      "  reflex.t_rfx_ratio=0.9\n",
+                                      err, sizeof err),
+                     -EINVAL);
+    assert_non_null(strstr(err, "reflex.t_rfx_ratio"));
+    assert_non_null(strstr(err, "line 4"));
+    assert_non_null(strstr(err, "line 1"));
+    assert_memory_equal(&cfg, &orig, sizeof cfg);
+}
+
+/* Each module's config inside ctl_config_t is exactly that module's default (one default per
+ * parameter, no overrides in ctl), and a key fills the module's own field: the value reaches
+ * the module's state unchanged by ctl_init. */
+static void test_keys_fill_the_modules(void **st)
+{
+    (void)st;
+    ctl_config_t cfg;
+    ctl_default_config(&cfg);
+    contact_config_t kc;
+    memset(&kc, 0, sizeof kc); /* padding too */
+    contact_default_config(&kc);
+    assert_memory_equal(&cfg.contact, &kc, sizeof kc);
+    reflex_config_t rc;
+    memset(&rc, 0, sizeof rc); /* padding too */
+    reflex_default_config(&rc);
+    assert_memory_equal(&cfg.reflex, &rc, sizeof rc);
+    jctl_config_t jc;
+    memset(&jc, 0, sizeof jc); /* padding too */
+    jctl_default_config(&jc);
+    assert_memory_equal(&cfg.jctl, &jc, sizeof jc);
+    trunk_config_t tc;
+    memset(&tc, 0, sizeof tc); /* padding too */
+    trunk_default_config(&tc);
+    assert_memory_equal(&cfg.trunk, &tc, sizeof tc);
+    terrain_config_t ec;
+    memset(&ec, 0, sizeof ec); /* padding too */
+    terrain_default_config(&ec);
+    assert_memory_equal(&cfg.terrain, &ec, sizeof ec);
+    stepup_config_t sc;
+    memset(&sc, 0, sizeof sc); /* padding too */
+    stepup_default_config(&sc);
+    assert_memory_equal(&cfg.stepup, &sc, sizeof sc);
+    /* the documented deviation from the paper: beta_lo -90 deg (docs/closed-loop.md) */
+    assert_true(fabs(cfg.contact.beta_lo_rad + M_PI / 2.0) < 1e-15);
+
+    char err[160];
+    assert_int_equal(ctl_config_parse(&cfg,
+                                      "reflex.t_rfx_ratio = 0.7\n"
+                                      "reflex.r_max_m = 0.1\n"
+                                      "safety.max_seq_gap = 7\n"
+                                      "safety.stale_timeout_s = 0.2\n"
+                                      "terrain.load_n = 150\n"
+                                      "stepup.delay_m = 0.5\n",
+                                      err, sizeof err),
+                     0);
+    static ctl_t c;
+    assert_int_equal(ctl_init(&c, &cfg, err, sizeof err), 0);
+    assert_true(c.reflex[3].cfg.t_rfx_ratio == 0.7 && c.reflex[0].cfg.r_max_m == 0.1);
+    assert_true(c.cfg.jctl.max_seq_gap == 7 && c.cfg.jctl.timeout_s == 0.2);
+    assert_true(c.cfg.terrain.load_n == 150.0 && c.cfg.stepup.delay_m == 0.5);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -360,6 +475,9 @@ int main(void)
         cmocka_unit_test(test_nan_and_stale_go_safe),
         cmocka_unit_test(test_tilt_goes_safe),
         cmocka_unit_test(test_contact_config_survives_start),
+        cmocka_unit_test(test_duplicate_key),
+        cmocka_unit_test(test_config_refusals),
+        cmocka_unit_test(test_keys_fill_the_modules),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
