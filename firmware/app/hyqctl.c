@@ -280,7 +280,7 @@ static int setup(app_t *a, int argc, char **argv)
         .name = "hyqctl",
         .source = a->opt.hal_url,
         .period_us = PERIOD_US,
-        .stale_timeout_us = (int64_t)(a->cfg.stale_timeout_s * 1e6),
+        .stale_timeout_us = (int64_t)(a->cfg.jctl.timeout_s * 1e6),
         .echo = !env.lcm_io,
         .drain_lcm = !env.lcm_io,
         .print_faults = 1,

@@ -425,7 +425,7 @@ int main(int argc, char **argv)
         .name = "hyq-trial",
         .source = "the sim rig",
         .period_us = (int64_t)llround(dt_s * 1e6),
-        .stale_timeout_us = (int64_t)(cfg.stale_timeout_s * 1e6),
+        .stale_timeout_us = (int64_t)(cfg.jctl.timeout_s * 1e6),
         .echo = 0,      /* the HAL's own traffic is on this LCM */
         .drain_lcm = 0, /* hal_wait handles it */
         .print_faults = 0,
