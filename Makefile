@@ -81,6 +81,8 @@ EIGEN_CFLAGS := -isystem /usr/include/eigen3
 #   $(eval $(call hyq_bin,NAME,SOURCES,LIBS,EXTRA))        -> $(O)/bin/NAME
 #   $(eval $(call hyq_test,NAME,SOURCES,LIBS,EXTRA))       -> $(O)/tests/NAME (cmocka, run by `make unit`)
 #   $(eval $(call hyq_bench,NAME,SOURCES,LIBS,EXTRA))      -> $(O)/bench/NAME (run by `make bench`)
+# Benchmark scripts (run by `make bench` after the binaries, with O, BIN and RUN set): append to
+# BENCH_SCRIPTS, and what they need to BENCH_DEPS.
 # Integration checks (native only, need the programs): append a script to INTEG_CHECKS; it is
 # run from $(TOP) with O, BIN and RUN in its environment and must exit 0 to pass.
 # Extra per-source flags: set <source>_FLAGS (e.g. sim_rig/model.cc_FLAGS := $(ODE_CFLAGS)).
@@ -93,6 +95,8 @@ LIB_TARGETS :=
 BIN_TARGETS :=
 UNIT_TESTS  :=
 BENCHES     :=
+BENCH_SCRIPTS :=
+BENCH_DEPS  :=
 INTEG_CHECKS :=
 FIGURES     :=
 
@@ -169,8 +173,9 @@ integ: all
 test: $(DEPS_STAMP)
 	$(Q)$(TOP)/tools/test-all.sh
 
-bench: $(BENCHES)
+bench: $(BENCHES) $(BENCH_DEPS)
 	$(Q)for b in $(BENCHES); do echo "== $$b"; $(RUN) $$b || exit 1; done
+	$(Q)for s in $(BENCH_SCRIPTS); do echo "== $$s"; O=$(O) BIN=$(O)/bin RUN="$(RUN)" bash $$s || exit 1; done
 
 cross: $(DEPS_STAMP)
 	$(Q)$(MAKE) --no-print-directory O=$(TOP)/build/aarch64 ARCH=aarch64 all

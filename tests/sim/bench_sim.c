@@ -1,7 +1,12 @@
 /* Benchmark of the simulation rig: wall time per simulated second and real-time factor while
  * the robot steps in place (open-loop diagonal PD stepping, kp 500, kd 10, feet in and out of
  * contact) at a 1 kHz control rate, flat ground and with an 11 cm platform in the scene.
- * Median of 5 runs of 10 s each. */
+ * Median of 5 runs of 10 s each.
+ *
+ * For the peer benchmark (tools/bench/peer_bench.py), two one-shot modes print one JSON line:
+ *   bench_sim --once H   one 10 s run with an H m platform: wall and CPU time, penetration
+ *   bench_sim --stand    PD standing (the same gains) for 3 s: mass, the start pose, the vertical
+ *                        force per foot averaged over the last 0.5 s */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -92,8 +97,103 @@ static int bench(const char *name, double obstacle_height_m)
     return 0;
 }
 
-int main(void)
+static int once(double obstacle_height_m)
 {
+    hyq_sim_config_t c;
+    hyq_sim_config_default(&c);
+    c.obstacle_height_m = obstacle_height_m;
+    c.obstacle_distance_m = 0.6;
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    if (!sim) {
+        fprintf(stderr, "bench_sim: create failed\n");
+        return 1;
+    }
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    const double t0 = now_s(), c0 = cpu_s();
+    for (int k = 0; k < STEPS; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stepping_cmd(&s, &cmd);
+        hyq_sim_step(sim, &cmd);
+    }
+    const double wall = now_s() - t0, cpu = cpu_s() - c0;
+    hyq_sim_stats_t st;
+    hyq_sim_get_stats(sim, &st);
+    hyq_sim_truth_t t;
+    hyq_sim_get_truth(sim, &t);
+    printf("{\"sim_time_s\": %.3f, \"wall_time_s\": %.6f, \"cpu_time_s\": %.6f, "
+           "\"steps\": %d, \"max_foot_penetration_m\": %.6f, \"trunk_z_end_m\": %.5f}\n",
+           st.sim_time_s, wall, cpu, STEPS, st.max_foot_penetration_m, t.trunk_pos_m[2]);
+    hyq_sim_destroy(sim);
+    return 0;
+}
+
+static int stand(void)
+{
+    hyq_sim_config_t c;
+    hyq_sim_config_default(&c);
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    if (!sim) {
+        fprintf(stderr, "bench_sim: create failed\n");
+        return 1;
+    }
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    hyq_sim_truth_t t;
+    hyq_sim_stats_t st;
+    double fz[HYQ_N_LEGS] = {0}, sum = 0.0;
+    int n = 0;
+    for (int k = 0; k < 3000; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stepping_cmd(&s, &cmd);
+        for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+            cmd.q_des_rad[j] = hyq_stand_pose_rad(j); /* the pattern's gains, standing still */
+        }
+        hyq_sim_step(sim, &cmd);
+        if (k >= 2500) {
+            hyq_sim_get_truth(sim, &t);
+            hyq_sim_get_stats(sim, &st);
+            for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+                fz[leg] += t.foot_force_n[3 * leg + 2];
+            }
+            sum += st.contact_fz_sum_n;
+            ++n;
+        }
+    }
+    hyq_sim_get_stats(sim, &st);
+    hyq_sim_get_truth(sim, &t);
+    printf("{\"total_mass_kg\": %.6f, \"stand_height_m\": %.6f, "
+           "\"trunk_z_end_m\": %.6f, \"sum_fz_n\": %.3f, \"foot_fz_n\": [%.3f, %.3f, %.3f, %.3f], "
+           "\"stand_pose_rad\": [",
+           st.total_mass_kg, st.stand_height_m, t.trunk_pos_m[2], sum / n, fz[0] / n, fz[1] / n,
+           fz[2] / n, fz[3] / n);
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        printf("%s%.6f", j ? ", " : "", hyq_stand_pose_rad(j));
+    }
+    printf("], \"max_foot_penetration_m\": %.6f}\n", st.max_foot_penetration_m);
+    hyq_sim_destroy(sim);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc == 2 && !strcmp(argv[1], "--stand")) {
+        return stand();
+    }
+    if (argc == 3 && !strcmp(argv[1], "--once")) {
+        char *end = NULL;
+        const double h = strtod(argv[2], &end);
+        if (end == argv[2] || *end || !isfinite(h) || h < 0.0 || h > 0.5) {
+            fprintf(stderr, "bench_sim: bad platform height for --once: '%s' (0 .. 0.5 m)\n",
+                    argv[2]);
+            return 2;
+        }
+        return once(h);
+    }
+    if (argc != 1) {
+        fprintf(stderr, "usage: bench_sim [--once PLATFORM_HEIGHT_M | --stand]\n");
+        return 2;
+    }
     if (bench("sim_step flat", 0.0) || bench("sim_step platform", 0.11)) {
         return 1;
     }

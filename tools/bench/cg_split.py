@@ -1,0 +1,178 @@
+#!/usr/bin/env python3
+"""Where the time of a closed-loop tick goes: groups a callgrind profile of hyq-trial by part.
+
+usage: cg_split.py CALLGRIND_OUT STEPS [US_PER_STEP]
+Reads the call graph (self cost per function, inclusive cost per caller -> callee edge) and
+splits what main() spends into parts by the function it calls (rules below); the simulator step
+is split further by the ODE entry points it reaches. Prints instructions per tick and shares, and
+with US_PER_STEP (measured wall time of one tick) a wall-time estimate per part, pro rata to
+instructions (an estimate: the parts do not run at the same instructions per cycle).
+"""
+import re
+import sys
+from collections import defaultdict
+
+
+def parse(path):
+    """self[fn], edge[(fn, callee)] (inclusive cost of those calls), in the first event (Ir)."""
+    names = {}
+    self_cost = defaultdict(int)
+    edge = defaultdict(int)
+    fn = None
+    cfn = None
+    pending_call = False
+    rx_name = re.compile(r"\((\d+)\)(?: (.*))?")
+
+    def name_of(spec):
+        m = rx_name.match(spec)
+        if not m:
+            return spec
+        if m.group(2) is not None:
+            names[m.group(1)] = m.group(2)
+        return names.get(m.group(1), spec)
+
+    with open(path) as f:
+        for line in f:
+            if not line or line[0] == "\n":
+                continue
+            c = line[0]
+            if c.isdigit() or c in "+-*":
+                parts = line.split()
+                cost = int(parts[1]) if len(parts) > 1 else 0
+                if pending_call:
+                    edge[(fn, cfn)] += cost
+                    pending_call = False
+                else:
+                    self_cost[fn] += cost
+            elif line.startswith("fn="):
+                fn = name_of(line[3:].rstrip("\n"))
+            elif line.startswith("cfn="):
+                cfn = name_of(line[4:].rstrip("\n"))
+            elif line.startswith("calls="):
+                pending_call = True
+            elif line.startswith("summary:") or line.startswith("totals:"):
+                total = int(line.split()[1])
+    return self_cost, edge, total
+
+
+# Parts of main's own callees, by name (first match wins).
+RULES = [
+    ("sim step", r"^hyq_sim_step$"),
+    ("controller (ctl_step)", r"^ctl_(step|gait_command)$"),
+    ("HAL/transport: state out (encode+publish)", r"^(hyq_robot_state_t_publish|publish_state)$"),
+    ("HAL/transport: truth out (encode+publish)", r"^hyq_sim_truth_t_publish$"),
+    ("HAL/transport: status+events out",
+     r"^((hyq_ctl_status_t|hyq_event_t)_publish|publish_status|publish_events)$"),
+    ("HAL/transport: hal_wait/read (dispatch, decode state)", r"^(hal_(wait|read)|sim_wait|sim_read)$"),
+    ("HAL/transport: hal_write (encode+publish cmd)", r"^(hal_write|sim_write|publish_cmd)$"),
+    ("HAL/transport: sim side dispatch (decode cmd)", r"^lcm_handle(_timeout)?$"),
+    ("truth/contacts/state copies", r"^hyq_sim_get_(truth|contacts|state)$"),
+    ("grading", r"^(hyq_grade_update|hyq_grade_fell|grade_sample|grade_event)$"),
+    ("logging (printf, trace)", r"^(printf|fprintf|puts|_IO_printf|__printf_chk|__fprintf_chk)$"),
+    ("setup and teardown", r"^(hyq_sim_create|hyq_sim_destroy|ctl_init|ctl_default_config|"
+     r"ctl_check_config|lcm_create|lcm_destroy|lcm_subscribe|hal_sim_open_lcm|hal_close|"
+     r"hal_sim_get_counters|hyq_grade_init|grade_init|grade_finish|grade_json|"
+     r"hyq_grade_write_json|open_memstream|fclose|free|parse_opts|hyq_sim_get_stats|"
+     r"hyq_sim_config_.*|lcm_eventlog_.*)$"),
+]
+
+SIM_STEP = "sim step"
+SETUP = "setup and teardown"
+
+
+def classify(callee):
+    """The part of a function main() calls (or None)."""
+    for part, rx in RULES:
+        if re.search(rx, callee):
+            return part
+    return None
+
+
+def short(name):
+    return re.sub(r"\(.*", "", name)
+
+
+def main():
+    if len(sys.argv) not in (3, 4):
+        sys.stderr.write(__doc__)
+        return 2
+    self_cost, edge, total = parse(sys.argv[1])
+    steps = int(sys.argv[2])
+    us_step = float(sys.argv[3]) if len(sys.argv) == 4 else None
+    incl = defaultdict(int)
+    for f, c in self_cost.items():
+        incl[f] += c
+    for (f, g), c in edge.items():
+        if f != g:
+            incl[f] += c
+    by_short = defaultdict(int)
+    for f, c in incl.items():
+        by_short[short(f)] = max(by_short[short(f)], c)
+
+    def g(name):
+        return by_short.get(name, 0)
+
+    main_fn = next((f for f in incl if short(f) == "main"), None)
+    if main_fn is None:
+        sys.stderr.write("cg_split: no main() in the profile (built with -g?)\n")
+        return 1
+    parts = defaultdict(int)
+    unmatched = defaultdict(int)
+    for (f, callee), c in edge.items():
+        if f != main_fn or callee == main_fn:
+            continue
+        part = classify(short(callee))
+        if part:
+            parts[part] += c
+        else:
+            unmatched[short(callee)] += c
+    parts["main itself (loop, inlined publish helpers' copies)"] += self_cost[main_fn]
+    parts["other (unmatched callees of main)"] += sum(unmatched.values())
+    outside = total - incl[main_fn]
+    setup = parts.pop("setup and teardown", 0) + outside
+
+    # The sim step, split by what ODE and the rig do inside it.
+    sim = parts.pop("sim step", 0)
+    physics = g("dWorldStep")
+    collision = g("dSpaceCollide2") + g("dJointGroupEmpty")
+    sensors = g("hyq_sim::sample")
+    sim_rows = [("physics (dWorldStep)", physics),
+                ("collision (dSpaceCollide2 + contact joints)", collision),
+                ("sensors (noise RNG, IMU) hyq_sim::sample", sensors),
+                ("sim rest (valves, joint read, feedback)", sim - physics - collision - sensors)]
+    loop = sum(parts.values()) + sim
+    print("per closed-loop tick (%d ticks, callgrind instruction counts; setup and teardown, "
+          "%.0f instr/tick amortised, excluded):" % (steps, setup / steps))
+    hdr = "  %-58s %12s %7s" % ("part", "instr/tick", "share")
+    if us_step:
+        hdr += " %9s" % "est. us"
+    print(hdr)
+
+    def row(name, c):
+        s = "  %-58s %12.0f %6.1f%%" % (name, c / steps, 100.0 * c / loop)
+        if us_step:
+            s += " %9.2f" % (us_step * c / loop)
+        print(s)
+
+    for name, c in sim_rows:
+        row(name, c)
+    transport = 0
+    for name, c in sorted(parts.items(), key=lambda kv: -kv[1]):
+        if name.startswith("HAL/transport"):
+            transport += c
+    order = ["controller (ctl_step)"] + sorted(p for p in parts if p.startswith("HAL/")) + [
+        "truth/contacts/state copies", "grading", "logging (printf, trace)",
+        "main itself (loop, inlined publish helpers' copies)", "other (unmatched callees of main)"]
+    for name in order:
+        if name in parts:
+            row(name, parts[name])
+    row("= HAL/transport, all", transport)
+    row("= total loop", loop)
+    big = sorted(unmatched.items(), key=lambda kv: -kv[1])[:4]
+    if big and sum(unmatched.values()) > 0.005 * loop:
+        print("  (unmatched: %s)" % ", ".join("%s %.0f" % (n, c / steps) for n, c in big))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
