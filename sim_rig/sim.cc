@@ -49,7 +49,7 @@ constexpr double kHipRadius_m = 0.05;
 /* Trunk box: see README (HAA axes at x +-0.3735, y +-0.207; housings beyond). */
 constexpr double kTrunkBox_m[3] = {1.0, 0.4, 0.2};
 constexpr double kTrunkBoxZ_m = -0.0082; /* the URDF's trunk collision origin */
-constexpr int kMaxContactsPerPair = 4;
+constexpr int kMaxContactsPerPair = 4;   /* the most a config may ask for */
 /* Every robot geom (1 trunk + 4 x 4 leg parts) against both terrain geoms, 4 points each. */
 constexpr int kMaxContacts = (1 + 4 * HYQ_N_LEGS) * 2 * kMaxContactsPerPair;
 
@@ -229,6 +229,8 @@ struct hyq_sim {
     double soft_erp = 0.0;
     double soft_cfm = 0.0;
 
+    Vector3d axis_child[HYQ_N_JOINTS];  /* hinge axis in the child's and the parent's body */
+    Vector3d axis_parent[HYQ_N_JOINTS]; /* frames, at creation (joint error check) */
     double valve_alpha = 1.0;           /* lag update factor per physics step */
     double q_rad[HYQ_N_JOINTS] = {};    /* hinge angles and rates after the last physics step */
     double qd_rad_s[HYQ_N_JOINTS] = {}; /* (read once: each read is an atan2 in ODE) */
@@ -282,6 +284,11 @@ extern "C" void hyq_sim_config_default(hyq_sim_config_t *c)
     c->noise_imu_angle_rad = 1e-3;
     c->noise_gyro_rad_s = 5e-3;
     c->noise_acc_m_s2 = 0.05;
+    c->ode_solver = HYQ_SIM_SOLVER_STEP;
+    c->quickstep_iterations = 20;
+    c->quickstep_sor = 1.3;
+    c->ode_space = HYQ_SIM_SPACE_SIMPLE;
+    c->max_contacts_per_pair = kMaxContactsPerPair;
 }
 
 extern "C" int hyq_sim_config_check(const hyq_sim_config_t *c, char *msg, size_t msg_len)
@@ -333,6 +340,16 @@ extern "C" int hyq_sim_config_check(const hyq_sim_config_t *c, char *msg, size_t
         bad = "noise_gyro_rad_s must be >= 0";
     } else if (!nonneg(c->noise_acc_m_s2)) {
         bad = "noise_acc_m_s2 must be >= 0";
+    } else if (c->ode_solver != HYQ_SIM_SOLVER_STEP && c->ode_solver != HYQ_SIM_SOLVER_QUICKSTEP) {
+        bad = "ode_solver must be HYQ_SIM_SOLVER_STEP or HYQ_SIM_SOLVER_QUICKSTEP";
+    } else if (c->quickstep_iterations < 1 || c->quickstep_iterations > 1000) {
+        bad = "quickstep_iterations must be 1..1000";
+    } else if (!pos(c->quickstep_sor) || c->quickstep_sor >= 2.0) {
+        bad = "quickstep_sor must be in (0, 2)";
+    } else if (c->ode_space < HYQ_SIM_SPACE_SIMPLE || c->ode_space > HYQ_SIM_SPACE_QUADTREE) {
+        bad = "ode_space must be HYQ_SIM_SPACE_SIMPLE, _HASH or _QUADTREE";
+    } else if (c->max_contacts_per_pair < 1 || c->max_contacts_per_pair > kMaxContactsPerPair) {
+        bad = "max_contacts_per_pair must be 1..4";
     }
     if (msg && msg_len > 0) {
         std::snprintf(msg, msg_len, "%s", bad ? bad : "ok");
@@ -366,8 +383,24 @@ extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
     s->world = dWorldCreate();
     dWorldSetGravity(s->world, 0.0, 0.0, -kGravity_m_s2);
     dWorldSetAutoDisableFlag(s->world, 0);
-    s->robot_space = dSimpleSpaceCreate(nullptr);
-    s->terrain_space = dSimpleSpaceCreate(nullptr);
+    auto make_space = [cfg]() {
+        switch (cfg->ode_space) {
+        case HYQ_SIM_SPACE_HASH: return dHashSpaceCreate(nullptr);
+        case HYQ_SIM_SPACE_QUADTREE: {
+            /* Centred on the start, 40 m square: the trials stay well inside it. */
+            const dVector3 centre = {cfg->start_x_m, 0.0, 0.0, 0.0};
+            const dVector3 extents = {40.0, 40.0, 10.0, 0.0};
+            return dQuadTreeSpaceCreate(nullptr, centre, extents, 4);
+        }
+        default: return dSimpleSpaceCreate(nullptr);
+        }
+    };
+    s->robot_space = make_space();
+    s->terrain_space = make_space();
+    if (cfg->ode_solver == HYQ_SIM_SOLVER_QUICKSTEP) {
+        dWorldSetQuickStepNumIterations(s->world, cfg->quickstep_iterations);
+        dWorldSetQuickStepW(s->world, cfg->quickstep_sor);
+    }
     s->contact_group = dJointGroupCreate(0);
 
     auto tag = [s](int kind, int leg) {
@@ -456,6 +489,11 @@ extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
             const Vector3d ax =
                 f.R * Vector3d(L.joint[j].axis[0], L.joint[j].axis[1], L.joint[j].axis[2]);
             dJointSetHingeAxis(h, ax.x(), ax.y(), ax.z());
+            dVector3 a;
+            dBodyVectorFromWorld(b, ax.x(), ax.y(), ax.z(), a);
+            s->axis_child[3 * leg + j] = v3(a);
+            dBodyVectorFromWorld(parent, ax.x(), ax.y(), ax.z(), a);
+            s->axis_parent[3 * leg + j] = v3(a);
             /* Lo first: ODE ignores a lo stop above the current hi stop. */
             dJointSetHingeParam(h, dParamLoStop, L.joint[j].lower_rad);
             dJointSetHingeParam(h, dParamHiStop, L.joint[j].upper_rad);
@@ -531,7 +569,7 @@ void near_callback(void *data, dGeomID a, dGeomID b)
         return; /* only robot against terrain; no self-collision */
     }
     dContactGeom cg[kMaxContactsPerPair];
-    const int n = dCollide(robot, terrain, kMaxContactsPerPair, cg, sizeof cg[0]);
+    const int n = dCollide(robot, terrain, s->cfg.max_contacts_per_pair, cg, sizeof cg[0]);
     const geom_tag *rt = static_cast<const geom_tag *>(dGeomGetData(robot));
     const geom_tag *tt = static_cast<const geom_tag *>(dGeomGetData(terrain));
     const uint8_t bit = tt->kind == PART_PLATFORM ? HYQ_SIM_TOUCH_PLATFORM : HYQ_SIM_TOUCH_GROUND;
@@ -624,7 +662,11 @@ void hyq_sim::physics_step(const hyq_cmd_t *cmd, const bool refused_joint[HYQ_N_
         dJointAddHingeTorque(hinge[j], tau_applied_nm[j] - cfg.joint_viscous_nm_s_rad * qd);
     }
     collide();
-    dWorldStep(world, cfg.control_period_s / cfg.physics_substeps);
+    if (cfg.ode_solver == HYQ_SIM_SOLVER_QUICKSTEP) {
+        dWorldQuickStep(world, cfg.control_period_s / cfg.physics_substeps);
+    } else {
+        dWorldStep(world, cfg.control_period_s / cfg.physics_substeps);
+    }
     read_joints();
 
     contact_fz_sum_n = 0.0;
@@ -775,4 +817,25 @@ extern "C" void hyq_sim_get_stats(const hyq_sim_t *s, hyq_sim_stats_t *st)
 extern "C" const hyq_sim_config_t *hyq_sim_get_config(const hyq_sim_t *s)
 {
     return &s->cfg;
+}
+
+extern "C" void hyq_sim_get_joint_error(const hyq_sim_t *s, double *anchor_m, double *axis_rad)
+{
+    double e_anchor = 0.0, e_axis = 0.0;
+    for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+        dVector3 a1, a2;
+        dJointGetHingeAnchor(s->hinge[j], a1);
+        dJointGetHingeAnchor2(s->hinge[j], a2);
+        e_anchor = std::max(e_anchor, (v3(a1) - v3(a2)).norm());
+        dBodyID child = dJointGetBody(s->hinge[j], 0), parent = dJointGetBody(s->hinge[j], 1);
+        const Vector3d c = from_ode_matrix(dBodyGetRotation(child)) * s->axis_child[j];
+        const Vector3d p = from_ode_matrix(dBodyGetRotation(parent)) * s->axis_parent[j];
+        e_axis = std::max(e_axis, std::atan2(c.cross(p).norm(), c.dot(p)));
+    }
+    if (anchor_m) {
+        *anchor_m = e_anchor;
+    }
+    if (axis_rad) {
+        *axis_rad = e_axis;
+    }
 }

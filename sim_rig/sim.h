@@ -21,6 +21,10 @@ extern "C" { /* hal/hyq_model.h has no C++ guards of its own */
 
 typedef struct hyq_sim hyq_sim_t;
 
+/* ODE settings (docs/performance.md compares them on speed and the fidelity checks). */
+enum { HYQ_SIM_SOLVER_STEP = 0, HYQ_SIM_SOLVER_QUICKSTEP = 1 };
+enum { HYQ_SIM_SPACE_SIMPLE = 0, HYQ_SIM_SPACE_HASH = 1, HYQ_SIM_SPACE_QUADTREE = 2 };
+
 typedef struct {
     /* Timing. Physics runs dWorldStep at control_period_s / physics_substeps; the valve model
      * (PD law and torque lag) is evaluated at the physics rate. */
@@ -59,6 +63,15 @@ typedef struct {
     double noise_imu_angle_rad; /* small-angle rotation noise on the orientation */
     double noise_gyro_rad_s;
     double noise_acc_m_s2;
+
+    /* ODE: the solver (dWorldStep, exact; or dWorldQuickStep, iterative: its iteration count
+     * and successive over-relaxation factor), the collision space type of the robot and the
+     * terrain, and the contact points kept per geom pair. */
+    int ode_solver;            /* HYQ_SIM_SOLVER_STEP */
+    int quickstep_iterations;  /* 20 (ODE's default), 1..1000 */
+    double quickstep_sor;      /* 1.3 (ODE's default), (0, 2) */
+    int ode_space;             /* HYQ_SIM_SPACE_SIMPLE */
+    int max_contacts_per_pair; /* 4, 1..4 */
 } hyq_sim_config_t;
 
 /* Contact bits per body part: what it touches this control period. */
@@ -105,6 +118,10 @@ void hyq_sim_get_truth(const struct hyq_sim *sim, hyq_sim_truth_t *truth);
 void hyq_sim_get_contacts(const struct hyq_sim *sim, hyq_sim_contacts_t *contacts);
 void hyq_sim_get_stats(const struct hyq_sim *sim, hyq_sim_stats_t *stats);
 const hyq_sim_config_t *hyq_sim_get_config(const struct hyq_sim *sim);
+/* How far the hinges are from their constraints now (for the fidelity checks): the largest
+ * distance between a hinge's anchor as seen by its two bodies, and the largest angle between its
+ * axis as seen by the two bodies. */
+void hyq_sim_get_joint_error(const struct hyq_sim *sim, double *anchor_m, double *axis_rad);
 
 #ifdef __cplusplus
 }

@@ -568,6 +568,67 @@ static void test_substeps(void **st)
     hyq_sim_destroy(sim);
 }
 
+/* The ODE settings (docs/performance.md): bad values are refused by name; every solver and
+ * space stands with the load of the robot's weight, and the hinge error stays small. */
+static void test_ode_settings(void **st)
+{
+    (void)st;
+    char msg[128];
+    const struct {
+        int field;
+        int value;
+        const char *name;
+    } bad[] = {{0, 2, "ode_solver"},
+               {1, 0, "quickstep_iterations"},
+               {2, 3, "ode_space"},
+               {3, 5, "max_contacts_per_pair"},
+               {3, 0, "max_contacts_per_pair"}};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        hyq_sim_config_t c = quiet_config();
+        int *f[] = {&c.ode_solver, &c.quickstep_iterations, &c.ode_space, &c.max_contacts_per_pair};
+        *f[bad[i].field] = bad[i].value;
+        assert_int_equal(hyq_sim_config_check(&c, msg, sizeof msg), -1);
+        assert_non_null(strstr(msg, bad[i].name));
+        assert_null(hyq_sim_create(&c));
+    }
+    hyq_sim_config_t c = quiet_config();
+    c.quickstep_sor = 2.0;
+    assert_int_equal(hyq_sim_config_check(&c, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "quickstep_sor"));
+
+    const int solver[] = {HYQ_SIM_SOLVER_STEP, HYQ_SIM_SOLVER_QUICKSTEP, HYQ_SIM_SOLVER_STEP,
+                          HYQ_SIM_SOLVER_STEP};
+    const int space[] = {HYQ_SIM_SPACE_SIMPLE, HYQ_SIM_SPACE_SIMPLE, HYQ_SIM_SPACE_HASH,
+                         HYQ_SIM_SPACE_QUADTREE};
+    for (int v = 0; v < 4; ++v) {
+        c = quiet_config();
+        c.ode_solver = solver[v];
+        c.ode_space = space[v];
+        c.quickstep_iterations = 50;
+        hyq_sim_t *sim = hyq_sim_create(&c);
+        assert_non_null(sim);
+        stand_ctl_t ctl = {300.0, 10.0, {0}};
+        hyq_state_t s;
+        hyq_cmd_t cmd;
+        for (int k = 0; k < 2000; ++k) {
+            hyq_sim_get_state(sim, &s);
+            stand_cmd(&ctl, &s, c.control_period_s, &cmd);
+            hyq_sim_step(sim, &cmd);
+        }
+        hyq_sim_stats_t ss;
+        hyq_sim_get_stats(sim, &ss);
+        double anchor_m = -1.0, axis_rad = -1.0;
+        hyq_sim_get_joint_error(sim, &anchor_m, &axis_rad);
+        print_message("solver %d space %d: sum Fz / m g %.5f, hinge error %.2e m %.2e rad\n",
+                      solver[v], space[v], ss.contact_fz_sum_n / (ss.total_mass_kg * G_M_S2),
+                      anchor_m, axis_rad);
+        assert_true(fabs(ss.contact_fz_sum_n - ss.total_mass_kg * G_M_S2) < 0.01 * 831.0);
+        assert_true(anchor_m >= 0.0 && anchor_m < 1e-3);
+        assert_true(axis_rad >= 0.0 && axis_rad < 0.02);
+        hyq_sim_destroy(sim);
+    }
+}
+
 /* Measured torque = the valve's lag of the command, saturated at the limit. */
 static void test_valve_lag(void **st)
 {
@@ -743,6 +804,7 @@ int main(void)
         cmocka_unit_test(test_imu_and_noise),
         cmocka_unit_test(test_gyro_frame),
         cmocka_unit_test(test_substeps),
+        cmocka_unit_test(test_ode_settings),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
