@@ -14,10 +14,12 @@ from collections import defaultdict
 
 
 def parse(path):
-    """self[fn], edge[(fn, callee)] (inclusive cost of those calls), in the first event (Ir)."""
+    """self[fn], edge[(fn, callee)] (inclusive cost of those calls), in the first event (Ir);
+    ncalls[(fn, callee)]."""
     names = {}
     self_cost = defaultdict(int)
     edge = defaultdict(int)
+    ncalls = defaultdict(int)
     fn = None
     cfn = None
     pending_call = False
@@ -50,9 +52,15 @@ def parse(path):
                 cfn = name_of(line[4:].rstrip("\n"))
             elif line.startswith("calls="):
                 pending_call = True
+                ncalls[(fn, cfn)] += int(line[6:].split()[0])
             elif line.startswith("summary:") or line.startswith("totals:"):
                 total = int(line.split()[1])
+    PARSED_CALLS.clear()
+    PARSED_CALLS.update(ncalls)
     return self_cost, edge, total
+
+
+PARSED_CALLS = {}  # call counts of the last parse (kept out of parse's tuple for its callers)
 
 
 # Parts of main's own callees, by name (first match wins).
@@ -168,6 +176,19 @@ def main():
             row(name, parts[name])
     row("= HAL/transport, all", transport)
     row("= total loop", loop)
+    # Heap traffic per tick (setup's few calls amortised in): who calls the allocator.
+    alloc = defaultdict(int)
+    for (f, callee), n in PARSED_CALLS.items():
+        if short(callee) in ("malloc", "calloc", "realloc", "free"):
+            alloc[(short(callee), short(f))] += n
+    per = defaultdict(float)
+    for (a, _), n in alloc.items():
+        per[a] += n / steps
+    top = sorted(alloc.items(), key=lambda kv: -kv[1])[:6]
+    print("  heap calls per tick: %s; main callers: %s" % (
+        ", ".join("%s %.1f" % (a, per[a]) for a in ("malloc", "calloc", "realloc", "free")
+                  if per[a] > 0),
+        ", ".join("%s<-%s %.1f" % (a, f, n / steps) for (a, f), n in top)))
     big = sorted(unmatched.items(), key=lambda kv: -kv[1])[:4]
     if big and sum(unmatched.values()) > 0.005 * loop:
         print("  (unmatched: %s)" % ", ".join("%s %.0f" % (n, c / steps) for n, c in big))

@@ -11,7 +11,9 @@ For every setting (HYQ_ODE_OPTS of tools/bench/ode_opts.c):
     95 % Wilson interval, max foot penetration (median and max over the trials), max hinge error
     (anchor separation, axis angle), trial real-time factor (CPU);
   - determinism: seed 1 (11 cm) twice gives the same JSON (wall time aside).
-Environment: SEEDS (40), RUNS (3), JOBS (2), ODE_EVAL_SETTINGS (names, comma-separated; all).
+Environment: SEEDS (40), RUNS (3), JOBS (2), ODE_EVAL_SETTINGS (names separated by ";"; all;
+the first listed is the reference of the speed-up and "same JSON" columns: keep "default" in).
+Takes about 30 min for all settings on a busy 2-core machine.
 Writes $O/ode-eval/results.json and table.md and prints the table.
 """
 import concurrent.futures as cf
@@ -36,6 +38,8 @@ SETTINGS = [
     ("quadtree space", "space=quadtree"),
     ("1 contact/pair", "contacts=1"),
     ("2 contacts/pair", "contacts=2"),
+    ("QuickStep 5 it, SOR 1.3", "solver=quick,iters=5"),
+    ("QuickStep 10 it, SOR 1.3", "solver=quick,iters=10"),
     ("QuickStep 20 it, SOR 1.3", "solver=quick,iters=20"),
     ("QuickStep 50 it, SOR 1.3", "solver=quick,iters=50"),
     ("QuickStep 100 it, SOR 1.3", "solver=quick,iters=100"),
@@ -75,7 +79,7 @@ def trial(opts, extra, seed):
 
 def main():
     names = os.environ.get("ODE_EVAL_SETTINGS")
-    settings = [s for s in SETTINGS if not names or s[0] in names.split(",")]
+    settings = [s for s in SETTINGS if not names or s[0] in names.split(";")]
     outdir = os.path.join(O, "ode-eval")
     os.makedirs(outdir, exist_ok=True)
     bsim = os.path.join(BIN, "bench_sim-odeopts")
@@ -91,6 +95,8 @@ def main():
             j, _, _, _ = run([bsim, "--once", "0.11"], opts)
             res[name]["speed_cpu_s"].append(j["cpu_time_s"])
             res[name]["bench_pen_m"] = max(res[name]["bench_pen_m"], j["max_foot_penetration_m"])
+    print("ode-eval: %d settings: stand and speed done (%.0f s), now %d trials" % (
+        len(settings), time.monotonic() - t_start, len(settings) * (2 * SEEDS + 1)), flush=True)
     with cf.ThreadPoolExecutor(max_workers=JOBS) as ex:
         futs = {}
         for name, opts in settings:
@@ -125,7 +131,7 @@ def main():
     base = res[settings[0][0]]["us_per_step_cpu"]
     hdr = ("| setting | bench_sim us/step (CPU) | speed-up | mass kg | stand sum Fz / m g | "
            "pen. stepping mm | pen. trials median / max mm | hinge error max: anchor mm, axis deg | "
-           "deterministic | same JSON as the default | 11/9 success (95 % CI) | 8/7 success (95 % CI) | trial RTF (wall) |")
+           "deterministic | same JSON as the default | 11/9 success (95 % CI) | 8/7 success (95 % CI) |")
     lines = [hdr, "|" + "---|" * (hdr.count("|") - 1)]
     ref = {(t["set"], t["seed"]): t["line"] for t in res[settings[0][0]]["trials"]}
     for name, opts in settings:
@@ -142,7 +148,6 @@ def main():
         for label, _ in PAPER:
             k, n, (lo, hi) = r["success_" + label]
             cells.append("%d/%d (%.0f-%.0f %%)" % (k, n, 100 * lo, 100 * hi))
-        cells.append("%.1fx" % r["trial_rtf_wall_median"])
         lines.append("| " + " | ".join(cells) + " |")
     table = "\n".join(lines)
     with open(os.path.join(outdir, "table.md"), "w") as f:
