@@ -1,0 +1,28 @@
+# Benchmarks beside the binaries of `make bench` (native tree only):
+#  - tools/bench/profile.sh: where a closed-loop tick's time goes (callgrind instruction counts
+#    by part, and perf's wall-time split where perf can sample); also `make profile`;
+#  - tools/bench/peer_bench.sh: our closed-loop and physics-only real-time factors beside
+#    MuJoCo's (pip, venv build/venv-mujoco), interleaved runs, medians, ratios.
+# See docs/performance.md.
+ifeq ($(ARCH),native)
+BENCH_SCRIPTS += $(TOP)/tools/bench/profile.sh $(TOP)/tools/bench/peer_bench.sh
+BENCH_DEPS += $(O)/bin/hyq-trial $(O)/bench/bench_sim
+endif
+
+.PHONY: profile
+profile: $(O)/bin/hyq-trial
+	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/bench/profile.sh
+
+# The ODE settings evaluation (tools/bench/ode_eval.py, `make ode-eval`): hyq-trial and bench_sim
+# (sources named here: tools/trial/module.mk is read after this file)
+# as they are, linked with a shim that takes the ODE fields of the sim config from HYQ_ODE_OPTS
+# and reports the hinge error (tools/bench/ode_opts.c).
+BENCH_COMMA := ,
+ODE_WRAP := $(foreach f,hyq_sim_config_default hyq_sim_step hyq_sim_destroy,-Wl$(BENCH_COMMA)--wrap=$(f))
+$(eval $(call hyq_link,hyq-trial-odeopts,$(O)/bin/hyq-trial-odeopts,tools/trial/hyq_trial.c tools/trial/grade.c tools/bench/ode_opts.c,hyqsim hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS) $(ODE_WRAP)))
+$(eval $(call hyq_link,bench_sim-odeopts,$(O)/bin/bench_sim-odeopts,tests/sim/bench_sim.c hal/hyq_model.c tools/bench/ode_opts.c,hyqsim,$(ODE_LIBS) $(ODE_WRAP)))
+ODE_EVAL_BINS := $(O)/bin/hyq-trial-odeopts $(O)/bin/bench_sim-odeopts
+
+.PHONY: ode-eval
+ode-eval: $(ODE_EVAL_BINS)
+	@O=$(O) BIN=$(O)/bin /usr/bin/python3 $(TOP)/tools/bench/ode_eval.py
