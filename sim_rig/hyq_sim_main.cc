@@ -6,6 +6,7 @@
 #include <getopt.h>
 #include <signal.h>
 #include <sys/select.h>
+#include <sys/random.h>
 #include <sys/signalfd.h>
 #include <time.h>
 #include <unistd.h>
@@ -33,7 +34,8 @@
 namespace
 {
 
-constexpr double kRepublish_s = 0.05; /* lockstep: resend the state while waiting */
+constexpr double kRepublish_s = 0.02; /* lockstep: resend the state while waiting (a lost
+                                       * answer costs 20 ms, inside the stale timeout) */
 
 struct options {
     hyq_sim_config_t cfg;
@@ -47,6 +49,7 @@ struct options {
     double cmd_timeout_s = -1.0;  /* < 0: the mode's default */
     double wait_first_s = 0.0;    /* lockstep: 0 = wait for the first command forever */
     int truth_every = 1;
+    int64_t drop_cmd_seq = -1; /* fault injection: the command answering this state is lost */
     bool quiet = false;
 };
 
@@ -92,14 +95,17 @@ void usage(FILE *f)
            "  --safe-damping NM_S_RAD  safe-mode damping (default 50)\n"
            "  --substeps N             physics steps per control period (default 1)\n"
            "  --period S               control period (default 0.001)\n"
-           "  --cmd-timeout S          wall time without an answer before the joints go safe\n"
-           "                           (default 1.0 lockstep, 0.05 realtime)\n"
+           "  --cmd-timeout S          lockstep: wall time without an answer before the joints\n"
+           "                           go safe (default 1.0); realtime: simulated time since the\n"
+           "                           state the latest command answers (default 0.02)\n"
            "  --wait-first S           wall time to wait for the first command before the "
            "clock\n"
            "                           starts (default 0 = forever; realtime too: the robot "
            "does not\n"
            "                           sag unpowered while its controller starts)\n"
            "  --truth-every N          publish ground truth every N periods (default 1)\n"
+           "  --drop-cmd SEQ           fault injection: lose the (first) command answering state\n"
+           "                           SEQ, as a lost datagram would (lockstep then resends)\n"
            "  --quiet                  no progress messages on stderr\n"
            "  --help\n");
 }
@@ -167,6 +173,7 @@ options parse_options(int argc, char **argv)
         O_TIMEOUT,
         O_WAIT,
         O_TRUTH,
+        O_DROPCMD,
         O_QUIET,
         O_HELP
     };
@@ -200,6 +207,7 @@ options parse_options(int argc, char **argv)
         {"period", required_argument, nullptr, O_PERIOD},
         {"cmd-timeout", required_argument, nullptr, O_TIMEOUT},
         {"wait-first", required_argument, nullptr, O_WAIT},
+        {"drop-cmd", required_argument, nullptr, O_DROPCMD},
         {"truth-every", required_argument, nullptr, O_TRUTH},
         {"quiet", no_argument, nullptr, O_QUIET},
         {"help", no_argument, nullptr, O_HELP},
@@ -271,6 +279,7 @@ options parse_options(int argc, char **argv)
             }
             break;
         case O_TRUTH: o.truth_every = static_cast<int>(parse_int(name, a, 1, 1000000)); break;
+        case O_DROPCMD: o.drop_cmd_seq = parse_int(name, a, 0, INT64_MAX); break;
         case O_QUIET: o.quiet = true; break;
         case O_HELP: usage(stdout); std::exit(0);
         default: {
@@ -291,7 +300,7 @@ options parse_options(int argc, char **argv)
     /* The seeded start offset varies the phase at which the feet meet the step. */
     c.start_x_jitter_m = (o.seed_given && !o.start_x_given) ? o.start_x_span_m : 0.0;
     if (o.cmd_timeout_s < 0.0) {
-        o.cmd_timeout_s = o.lockstep ? 1.0 : 0.05;
+        o.cmd_timeout_s = o.lockstep ? 1.0 : 0.02;
     }
     char msg[160];
     if (hyq_sim_config_check(&c, msg, sizeof msg) != 0) {
@@ -332,6 +341,7 @@ options parse_options(int argc, char **argv)
 
 struct server {
     options opt;
+    int64_t stream_id = 0; /* robot_state_t.stream_id: new at every start (hal/sim follows it) */
     lcm_t *lcm = nullptr;
     int sig_fd = -1;
     hyq_sim_t *sim = nullptr;
@@ -343,12 +353,31 @@ struct server {
     double cmd_wall_s = 0.0;
     int reflex_triggers = 0;
     int64_t cmds_received = 0;
+    int64_t cmds_lost = 0;    /* seq gaps between the commands taken */
+    int64_t cmds_old = 0;     /* answering an older state than the command in use: ignored */
+    int64_t cmds_stale = 0;   /* periods stepped without a fresh command (joints safe) */
+    int64_t cmds_dropped = 0; /* --drop-cmd */
     bool stop = false;
 };
 
 void on_cmd(const lcm_recv_buf_t *, const char *, const hyq_joint_cmd_t *m, void *user)
 {
     server *s = static_cast<server *>(user);
+    if (m->state_seq == s->opt.drop_cmd_seq) {
+        s->opt.drop_cmd_seq = -1; /* once */
+        ++s->cmds_dropped;
+        return;
+    }
+    /* Latest wins, but not an answer to an older state than the one in use (late, reordered or
+     * replayed); the state, not the command seq, orders them, so a restarted controller (seq
+     * from 1 again) is taken at once. */
+    if (s->have_cmd && m->state_seq < s->cmd.state_seq) {
+        ++s->cmds_old;
+        return;
+    }
+    if (s->have_cmd && m->seq > s->cmd.seq + 1 && m->seq - s->cmd.seq <= 1000) {
+        s->cmds_lost += m->seq - s->cmd.seq - 1;
+    }
     hyq_msg_to_cmd(m, &s->cmd);
     s->have_cmd = true;
     s->ever_cmd = true;
@@ -396,11 +425,15 @@ void publish_state(server *s)
 {
     hyq_robot_state_t m;
     hyq_msg_from_state(&s->state, &m);
+    m.stream_id = s->stream_id;
     hyq_robot_state_t_publish(s->lcm, HYQ_CH_STATE, &m);
 }
 
 void step_and_publish(server *s, const hyq_cmd_t *cmd)
 {
+    if (cmd == nullptr) {
+        ++s->cmds_stale;
+    }
     hyq_sim_step(s->sim, cmd);
     hyq_grade_update(&s->grade, s->sim);
     hyq_sim_get_state(s->sim, &s->state);
@@ -408,6 +441,8 @@ void step_and_publish(server *s, const hyq_cmd_t *cmd)
     if (s->state.seq % s->opt.truth_every == 0) {
         hyq_sim_truth_t t;
         hyq_sim_get_truth(s->sim, &t);
+        t.cmds_lost = static_cast<int32_t>(std::min<int64_t>(s->cmds_lost, INT32_MAX));
+        t.cmds_stale = static_cast<int32_t>(std::min<int64_t>(s->cmds_stale, INT32_MAX));
         hyq_sim_truth_t_publish(s->lcm, HYQ_CH_SIM_TRUTH, &t);
     }
 }
@@ -519,7 +554,13 @@ void run_realtime(server *s)
             poll_once(s, next_tick - t);
         }
         const double t = now_s();
-        const bool fresh = s->have_cmd && t - s->cmd_wall_s <= s->opt.cmd_timeout_s;
+        /* Fresh = answering one of the last cmd_timeout_s of states: the simulator's own time,
+         * so a pause of this process (a loaded host) is not taken for a silent controller, and
+         * a controller that stops answering (or answers its last state over and over: its
+         * stream is lost) has the joints safe after cmd_timeout_s of simulated time. */
+        const double lag_s =
+            static_cast<double>(s->state.seq - s->cmd.state_seq) * s->opt.cfg.control_period_s;
+        const bool fresh = s->have_cmd && lag_s <= s->opt.cmd_timeout_s + 1e-9;
         step_and_publish(s, fresh ? &s->cmd : nullptr);
         next_tick += dt;
         if (t > next_tick + 0.1) {
@@ -623,6 +664,13 @@ int main(int argc, char **argv)
         return 2;
     }
     s.opt.url = url;
+    /* A stream id of its own: the controller's HAL tells a restart (or a second simulator)
+     * from a stream gone back in time. Not from the seed: two runs of one seed are two. */
+    if (getrandom(&s.stream_id, sizeof s.stream_id, 0) != sizeof s.stream_id) {
+        timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        s.stream_id = static_cast<int64_t>(ts.tv_nsec) ^ (static_cast<int64_t>(getpid()) << 32);
+    }
     s.lcm = lcm_create(url);
     if (!s.lcm) {
         std::fprintf(stderr, "hyq-sim: cannot create LCM for %s\n", s.opt.url.c_str());
@@ -666,9 +714,12 @@ int main(int argc, char **argv)
     hyq_sim_get_stats(s.sim, &st);
     if (!s.opt.quiet) {
         std::fprintf(stderr,
-                     "hyq-sim: %.3f s simulated in %.3f s wall, %lld commands, %lld joint "
-                     "commands refused\n",
+                     "hyq-sim: %.3f s simulated in %.3f s wall, %lld commands (%lld lost, %lld "
+                     "late ignored, %lld dropped on purpose), %lld periods without a fresh one, "
+                     "%lld joint commands refused\n",
                      st.sim_time_s, wall, static_cast<long long>(s.cmds_received),
+                     static_cast<long long>(s.cmds_lost), static_cast<long long>(s.cmds_old),
+                     static_cast<long long>(s.cmds_dropped), static_cast<long long>(s.cmds_stale),
                      static_cast<long long>(st.refused_joint_cmds));
     }
     std::fflush(stderr);

@@ -47,7 +47,8 @@ typedef struct {
     int autostart;
     int print_config;
     int no_rt;
-    double duration_s; /* 0: until a signal */
+    double duration_s;   /* 0: until a signal */
+    double lost_after_s; /* wall time without a state before the stream counts as lost */
 } opts_t;
 
 typedef struct {
@@ -72,6 +73,10 @@ static void usage(FILE *f)
           "                   " HYQ_LCM_DEFAULT_URL ")\n"
           "  --autostart      start the trot at once (tests, demos); else wait for hyq-gait start\n"
           "  --duration S     stop (safe state, exit 0) after S seconds of wall time\n"
+          "  --lost-after S   wall time without a new state before the stream counts as lost\n"
+          "                   (default 0.3: above the longest pause of a simulator on a busy\n"
+          "                   2-core host, 0.24 s measured; docs/reliability.md). A gap in the\n"
+          "                   states' own clock beyond safety.stale_timeout_s is a loss at once\n"
           "  --no-rt          do not try SCHED_FIFO and mlockall\n"
           "  --print-config   print the configuration (defaults, or FILE applied) and exit\n",
           f);
@@ -93,17 +98,14 @@ static int parse_double(const char *s, double *out)
 static int parse_opts(int argc, char **argv, opts_t *o)
 {
     static const struct option longopts[] = {
-        {"hal", required_argument, NULL, 'H'},
-        {"config", required_argument, NULL, 'c'},
-        {"lcm", required_argument, NULL, 'l'},
-        {"autostart", no_argument, NULL, 'a'},
-        {"duration", required_argument, NULL, 'd'},
-        {"print-config", no_argument, NULL, 'p'},
-        {"no-rt", no_argument, NULL, 'n'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
+        {"hal", required_argument, NULL, 'H'},      {"config", required_argument, NULL, 'c'},
+        {"lcm", required_argument, NULL, 'l'},      {"autostart", no_argument, NULL, 'a'},
+        {"duration", required_argument, NULL, 'd'}, {"lost-after", required_argument, NULL, 'L'},
+        {"print-config", no_argument, NULL, 'p'},   {"no-rt", no_argument, NULL, 'n'},
+        {"help", no_argument, NULL, 'h'},           {NULL, 0, NULL, 0},
     };
     memset(o, 0, sizeof *o);
+    o->lost_after_s = 0.3;
     int ch;
     opterr = 0; /* our own messages */
     while ((ch = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
@@ -115,6 +117,14 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         case 'p': o->print_config = 1; break;
         case 'n': o->no_rt = 1; break;
         case 'h': usage(stdout); exit(0);
+        case 'L':
+            if (parse_double(optarg, &o->lost_after_s) != 0 || o->lost_after_s < 0.002 ||
+                o->lost_after_s > 10.0) {
+                fprintf(stderr, "hyqctl: --lost-after '%s': expected seconds in [0.002, 10]\n",
+                        optarg);
+                return -1;
+            }
+            break;
         case 'd':
             if (parse_double(optarg, &o->duration_s) != 0 || o->duration_s <= 0.0 ||
                 o->duration_s > 1e9) {
@@ -267,10 +277,19 @@ static int setup(app_t *a, int argc, char **argv)
                 url);
         return 1;
     }
-    /* A backend on the same URL runs on this LCM; if its state and command traffic is there,
-     * hal_wait handles the LCM and the echo would double that traffic. */
-    hal_env_t env = {.lcm = a->lcm, .lcm_url = url};
+    /* The HAL gets an LCM of its own even on the same URL: operator input (a flood of gait
+     * commands, issue 13) then queues on ours, drained a few per period after the tick, and
+     * never delays a state (liblcm drops channels without a handler in the HAL's receive
+     * thread). Only memq://, in-process, must be one LCM to be one bus. The echo is for a HAL
+     * whose traffic is not on our URL (the joint bus). */
+    hal_env_t env = {.lcm = strncmp(url, "memq://", 7) == 0 ? a->lcm : NULL, .lcm_url = url};
     int rc = hal_open_env(&a->hal, a->opt.hal_url, &env);
+    char hal_lcm[256];
+    const char *hal_url = strncmp(a->opt.hal_url, "sim://", 6) == 0 &&
+                                  hal_lcm_url(a->opt.hal_url, hal_lcm, sizeof hal_lcm) == 0
+                              ? hyq_lcm_url(hal_lcm, 0, NULL, 0)
+                              : NULL;
+    int same_bus = env.lcm_io || (hal_url != NULL && strcmp(hal_url, url) == 0);
     if (rc < 0) {
         fprintf(stderr, "hyqctl: hal_open(%s): %s%s\n", a->opt.hal_url, strerror(-rc),
                 rc == -ENOENT ? " (unknown scheme: sim:// or socketcan://)" : "");
@@ -280,9 +299,10 @@ static int setup(app_t *a, int argc, char **argv)
         .name = "hyqctl",
         .source = a->opt.hal_url,
         .period_us = PERIOD_US,
-        .stale_timeout_us = (int64_t)(a->cfg.stale_timeout_s * 1e6),
-        .echo = !env.lcm_io,
+        .stale_timeout_us = (int64_t)(a->opt.lost_after_s * 1e6),
+        .echo = !same_bus,
         .drain_lcm = !env.lcm_io,
+        .rx_time = 1, /* the HAL's arrival times are on our clock (CLOCK_MONOTONIC) */
         .print_faults = 1,
         .clock_us = mono_us,
     };

@@ -116,7 +116,45 @@ int loop_init(loop_t *lp, const loop_config_t *cfg, ctl_t *ctl, const ctl_config
     return lp->gait_sub != NULL ? 0 : -EIO;
 }
 
-/* One controller tick on state s: command out, status and events published. */
+static int32_t clamp32(int64_t v)
+{
+    return (int32_t)(v > INT32_MAX ? INT32_MAX : v < 0 ? 0 : v);
+}
+
+static int64_t hal_counter(const hal_stats_t *st, const char *const names[], int n_names)
+{
+    int64_t sum = 0;
+    for (int i = 0; i < st->n; i++) {
+        for (int k = 0; k < n_names; k++) {
+            if (strcmp(st->c[i].name, names[k]) == 0) {
+                sum += st->c[i].value;
+            }
+        }
+    }
+    return sum;
+}
+
+/* What was lost or dropped, for the status message (lcm-spy, hyq-log stats). */
+static void status_counters(loop_t *lp)
+{
+    hal_stats_t st;
+    if (lp->n.ticks % LOOP_HAL_STATS_EVERY == 1 && hal_stats(lp->hal, &st) == 0) {
+        static const char *const lost[] = {"seq_lost"};
+        static const char *const dropped[] = {"malformed", "stale", "foreign", "jumps",
+                                              "conflicts"};
+        lp->n.hal_states_lost = hal_counter(&st, lost, 1);
+        lp->n.hal_states_dropped = hal_counter(&st, dropped, 5);
+    }
+    hyq_ctl_status_t *m = &lp->status_msg;
+    m->late_wakeups = clamp32(lp->n.late_wakeups);
+    m->states_lost = clamp32(lp->n.hal_states_lost);
+    m->states_dropped = clamp32(lp->n.hal_states_dropped);
+    m->gait_cmds_dropped = clamp32(lp->n.gait_malformed + lp->n.gait_refused);
+    m->events_dropped = clamp32(lp->n.events_dropped);
+}
+
+/* One controller tick on state s: command out, status and events published. t_state_us: when
+ * the state arrived (or was taken in). */
 static void tick(loop_t *lp, const hyq_state_t *s, double dt_s, int64_t t_state_us)
 {
     int64_t t0 = now_us(lp);
@@ -133,13 +171,14 @@ static void tick(loop_t *lp, const hyq_state_t *s, double dt_s, int64_t t_state_
     }
     lp->status.overruns = (int32_t)(lp->n.overruns > INT32_MAX ? INT32_MAX : lp->n.overruns);
     lp->status.step_time_us = (double)(t1 - t0);
+    lp->n.events_dropped += lp->events.dropped;
     ctl_msg_from_status(&lp->status, &lp->status_msg);
+    status_counters(lp);
     publish(lp, HYQ_CH_STATUS,
             hyq_ctl_status_t_encode(lp->enc, 0, (int)sizeof lp->enc, &lp->status_msg));
     for (int i = 0; i < lp->events.n && i < CTL_MAX_EVENTS; i++) {
         publish_event(lp, &lp->events.ev[i]);
     }
-    lp->n.events_dropped += lp->events.dropped;
     if (lp->cfg.echo) {
         echo_state_cmd(lp, s, &lp->cmd);
     }
@@ -168,7 +207,14 @@ static int on_state(loop_t *lp, int64_t t_us)
     lp->have_state = 1;
     lp->empty_run = 0;
     lp->last_state_us = t_us;
-    tick(lp, &s, dt_s, t_us);
+    int64_t t_in_us = t_us;
+    if (lp->cfg.rx_time && s.rx_mono_us > 0 && s.rx_mono_us <= t_us) {
+        t_in_us = s.rx_mono_us; /* a late wake-up of ours counts against this tick */
+        if (t_us - t_in_us > lp->cfg.period_us) {
+            lp->n.late_wakeups++;
+        }
+    }
+    tick(lp, &s, dt_s, t_in_us);
     return 1;
 }
 
@@ -272,12 +318,13 @@ void loop_print_counters(const loop_t *lp, FILE *f)
 {
     const loop_counters_t *n = &lp->n;
     fprintf(f,
-            "%s: %lld ticks (%lld stale), %lld overruns, %lld lost-stream episodes; gait "
+            "%s: %lld ticks (%lld stale), %lld overruns, %lld late wake-ups, %lld lost-stream "
+            "episodes; gait "
             "commands %lld accepted, %lld refused, %lld malformed; errors: hal read %lld, wait "
             "%lld, write %lld, publish %lld, lcm %lld; events dropped %lld\n",
             lp->cfg.name, (long long)n->ticks, (long long)n->stale_ticks, (long long)n->overruns,
-            (long long)n->lost_episodes, (long long)n->gait_cmds, (long long)n->gait_refused,
-            (long long)n->gait_malformed, (long long)n->hal_read_errors,
+            (long long)n->late_wakeups, (long long)n->lost_episodes, (long long)n->gait_cmds,
+            (long long)n->gait_refused, (long long)n->gait_malformed, (long long)n->hal_read_errors,
             (long long)n->hal_wait_errors, (long long)n->hal_write_errors,
             (long long)n->publish_errors, (long long)n->lcm_errors, (long long)n->events_dropped);
     hal_stats_t st;

@@ -37,8 +37,10 @@
 #include "hyq_robot_state_t.h"
 
 enum {
-    LOOP_DRAIN_MAX = 32, /* LCM messages handled per period, so a flood cannot stall the loop */
-    LOOP_HAL_EVENTS = 8, /* backend events taken per period (the rest wait for the next) */
+    LOOP_DRAIN_MAX = 2,         /* operator messages handled per period, after the tick: a flood of
+                                 * them can neither stall the loop nor crowd the events of a tick */
+    LOOP_HAL_EVENTS = 8,        /* backend events taken per period (the rest wait for the next) */
+    LOOP_HAL_STATS_EVERY = 100, /* ticks between reads of the HAL's counters for the status */
     LOOP_ENC_BUF = 2048, /* encoded messages: status 612 B, state 396 B, cmd 524 B, event 154 B */
 };
 
@@ -54,6 +56,8 @@ typedef struct {
     int echo;                 /* 1: publish HYQ_STATE / HYQ_CMD after each tick (lcm-spy) */
     int drain_lcm;            /* 1: the loop handles the LCM (hal_wait does not) */
     int print_faults;         /* 1: FAULT and SAFE_STATE events also on stderr */
+    int rx_time;              /* 1: the HAL's hyq_state_t.rx_mono_us is on clock_us's clock:
+                                 overruns and late wake-ups count from the state's arrival */
     loop_clock_fn clock_us;   /* monotonic microseconds */
     void *clock_user;
     loop_event_fn on_event; /* optional */
@@ -66,7 +70,9 @@ typedef struct {
     int64_t stale_ticks;      /* ticks on the last state because the stream was lost */
     int64_t empty_waits;      /* periods without a new state */
     int64_t lost_episodes;    /* times the stream stopped for longer than the timeout */
-    int64_t overruns;         /* ticks whose command went out more than a period after the state */
+    int64_t overruns;         /* ticks whose command went out more than a period after the state
+                                 arrived (with rx_time; else after hal_wait returned it) */
+    int64_t late_wakeups;     /* states taken in more than a period after they arrived (rx_time) */
     int64_t hal_read_errors;  /* hal_read failed after hal_wait said a state was there */
     int64_t hal_wait_errors;  /* hal_wait failed (not counting EINTR) */
     int64_t hal_write_errors; /* hal_write failed (hal_safe was tried instead) */
@@ -74,8 +80,10 @@ typedef struct {
     int64_t gait_refused;     /* gait commands refused by ctl (an event says why) */
     int64_t gait_malformed;   /* HYQ_GAIT_CMD messages that did not decode exactly */
     int64_t events_dropped;   /* ctl events beyond CTL_MAX_EVENTS in one tick */
-    int64_t publish_errors;   /* encode or lcm_publish failed */
-    int64_t lcm_errors;       /* lcm_handle_timeout failed in the loop's drain */
+    int64_t hal_states_lost;  /* the HAL's seq_lost (refreshed every LOOP_HAL_STATS_EVERY) */
+    int64_t hal_states_dropped; /* the HAL's dropped states (malformed, stale, foreign, ...) */
+    int64_t publish_errors;     /* encode or lcm_publish failed */
+    int64_t lcm_errors;         /* lcm_handle_timeout failed in the loop's drain */
 } loop_counters_t;
 
 typedef struct {

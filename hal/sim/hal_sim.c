@@ -2,6 +2,7 @@
 #include "hal/sim/hal_sim.h"
 
 #include <errno.h>
+#include <stdarg.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,6 +21,16 @@ enum { SIM_DRAIN_MAX = 64 };
 
 /* Dropped input is reported as an event at most once per this much state time. */
 #define SIM_REPORT_EVERY_US 1000000
+/* A state stream is one publisher's (robot_state_t.stream_id) with seq and utime advancing,
+ * each step by at most these (a simulator never skips a second; a forged seq near INT64_MAX
+ * would otherwise lock the real stream out for good). */
+#define SIM_SEQ_STEP_MAX  1000
+#define SIM_TIME_STEP_MAX 1000000
+/* States that do not fit the current stream take over only after the current stream has been
+ * silent this long: a restarted simulator (a new stream id, seq from 0) is followed, a second
+ * publisher beside a live one is not. */
+#define SIM_SWITCH_AFTER_US 100000
+enum { SIM_EVENTS_MAX = 4 };
 
 /* Non-fatal events since open; never reset (hal_stats names them). */
 typedef struct {
@@ -27,7 +38,13 @@ typedef struct {
     int64_t states_read;      /* states handed out by hal_read */
     int64_t states_skipped;   /* accepted but replaced by a newer one before hal_read */
     int64_t malformed;        /* dropped: bad size or fingerprint, NaN/Inf, not a unit quaternion */
-    int64_t stale;            /* dropped: seq not greater than the last accepted one */
+    int64_t stale;            /* dropped: seq or utime not greater than the last accepted one */
+    int64_t foreign;          /* dropped: another stream id while the current one is alive */
+    int64_t jumps;            /* dropped: seq or utime jumped too far ahead (forged, corrupt) */
+    int64_t conflicts;        /* dropped: the same seq and utime as the last, other content */
+    int64_t resends;          /* the last state again (lockstep resend): answered again */
+    int64_t switches;         /* times the HAL followed a new stream (restart, resync) */
+    int64_t seq_lost;         /* seq gaps between accepted states: states never received */
     int64_t cmds_sent;        /* HYQ_CMD published (commands and safe commands) */
     int64_t cmds_refused;     /* hal_write refused: NaN/Inf field or unknown mode (nothing sent) */
     int64_t cmd_seq_mismatch; /* hal_write with a state_seq other than the state last read */
@@ -39,15 +56,19 @@ typedef struct {
     lcm_t *lcm;
     int own_lcm; /* 1: created by open, destroyed by close */
     lcm_subscription_t *sub;
-    hyq_state_t latest;    /* last accepted state */
-    int have_state;        /* latest is valid */
-    int fresh;             /* latest not yet returned by hal_read */
-    int64_t read_seq;      /* seq of the state last returned by hal_read (-1: none) */
-    int64_t read_t_us;     /* its time */
-    int64_t next_cmd_seq;  /* for safe commands: one past the last seq sent */
-    uint8_t cmd_buf[1024]; /* encoded HYQ_CMD (524 B): no allocation per period */
-    int64_t bad_reported;  /* malformed + stale already said in an event */
+    hyq_state_t latest;     /* last accepted state */
+    int have_state;         /* latest is valid */
+    int fresh;              /* latest not yet returned by hal_read */
+    int64_t read_seq;       /* seq of the state last returned by hal_read (-1: none) */
+    int64_t read_t_us;      /* its time */
+    int64_t next_cmd_seq;   /* for safe commands: one past the last seq sent */
+    uint8_t cmd_buf[1024];  /* encoded HYQ_CMD (524 B): no allocation per period */
+    int64_t stream_id;      /* of the current stream */
+    int64_t last_accept_us; /* monotonic clock of the last accepted state */
+    int64_t bad_reported;   /* dropped states already said in an event */
     int64_t bad_report_t_us;
+    hal_event_t ev[SIM_EVENTS_MAX]; /* stream changes, said at the next hal_events */
+    int n_ev;
     sim_counters_t n;
 } sim_ctx_t;
 
@@ -85,6 +106,77 @@ static int state_ok(const hyq_robot_state_t *m)
     return n2 > 0.81 && n2 < 1.21;
 }
 
+__attribute__((format(printf, 3, 4))) static void queue_event(sim_ctx_t *c, int kind,
+                                                              const char *fmt, ...)
+{
+    if (c->n_ev >= SIM_EVENTS_MAX) {
+        return; /* the counters still say it */
+    }
+    hal_event_t *e = &c->ev[c->n_ev++];
+    memset(e, 0, sizeof *e);
+    e->t_us = c->latest.t_us;
+    e->kind = kind;
+    e->leg = -1;
+    e->joint = -1;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(e->text, sizeof e->text, fmt, ap);
+    va_end(ap);
+}
+
+/* Where m stands against the current stream. */
+enum { ST_NEXT, ST_RESEND, ST_CONFLICT, ST_STALE, ST_JUMP, ST_FOREIGN };
+static int classify(const sim_ctx_t *c, const hyq_robot_state_t *m)
+{
+    const hyq_state_t *l = &c->latest;
+    if (m->stream_id != c->stream_id) {
+        return ST_FOREIGN;
+    }
+    if (m->seq == l->seq && m->utime == l->t_us) {
+        hyq_state_t s;
+        hyq_msg_to_state(m, &s);
+        s.rx_mono_us = l->rx_mono_us;
+        return memcmp(&s, l, sizeof s) == 0 ? ST_RESEND : ST_CONFLICT;
+    }
+    if (m->seq <= l->seq || m->utime <= l->t_us) {
+        return ST_STALE;
+    }
+    /* both > the last: the differences cannot overflow past INT64_MAX unless huge */
+    if ((uint64_t)m->seq - (uint64_t)l->seq > SIM_SEQ_STEP_MAX ||
+        (uint64_t)m->utime - (uint64_t)l->t_us > SIM_TIME_STEP_MAX) {
+        return ST_JUMP;
+    }
+    return ST_NEXT;
+}
+
+/* The kernel's receive time (SO_TIMESTAMP, wall clock) on our monotonic clock. */
+static int64_t rx_mono(const lcm_recv_buf_t *rbuf)
+{
+    struct timespec rt;
+    (void)clock_gettime(CLOCK_REALTIME, &rt);
+    int64_t now_wall = (int64_t)rt.tv_sec * 1000000 + rt.tv_nsec / 1000;
+    int64_t now = mono_us();
+    int64_t age = now_wall - rbuf->recv_utime;
+    return rbuf->recv_utime > 0 && age >= 0 && age < 10000000 ? now - age : now;
+}
+
+static void accept_state(sim_ctx_t *c, const hyq_robot_state_t *m, int64_t rx_us)
+{
+    if (c->have_state && m->stream_id == c->stream_id && m->seq > c->latest.seq + 1) {
+        c->n.seq_lost += m->seq - c->latest.seq - 1;
+    }
+    if (c->fresh) {
+        c->n.states_skipped++;
+    }
+    hyq_msg_to_state(m, &c->latest);
+    c->latest.rx_mono_us = rx_us;
+    c->stream_id = m->stream_id;
+    c->have_state = 1;
+    c->fresh = 1;
+    c->last_accept_us = rx_us;
+    c->n.states_accepted++;
+}
+
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     (void)channel;
@@ -100,17 +192,35 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         c->n.malformed++;
         return;
     }
-    if (c->have_state && m.seq <= c->latest.seq) {
-        c->n.stale++;
+    int64_t rx_us = rx_mono(rbuf);
+    int k = c->have_state ? classify(c, &m) : ST_NEXT;
+    switch (k) {
+    case ST_NEXT: accept_state(c, &m, rx_us); return;
+    case ST_RESEND:
+        /* lockstep: our answer to it was lost; answer it again (the same sample) */
+        if (!c->fresh && c->read_seq == m.seq) {
+            c->fresh = 1;
+            c->n.resends++;
+        }
         return;
+    default: break;
     }
-    if (c->fresh) {
-        c->n.states_skipped++;
+    /* Not the current stream's next state: dropped, unless the current stream is gone. */
+    if (rx_us - c->last_accept_us <= SIM_SWITCH_AFTER_US) {
+        int64_t *cnt = k == ST_CONFLICT ? &c->n.conflicts
+                       : k == ST_STALE  ? &c->n.stale
+                       : k == ST_JUMP   ? &c->n.jumps
+                                        : &c->n.foreign;
+        (*cnt)++;
+    } else {
+        queue_event(c, HAL_EV_FAULT, "hal sim: state stream %s: seq %lld -> %lld, %.0f ms silent",
+                    m.stream_id != c->stream_id ? "restarted" : "resynchronised",
+                    (long long)c->latest.seq, (long long)m.seq,
+                    (double)(rx_us - c->last_accept_us) * 1e-3);
+        c->n.switches++;
+        c->have_state = 0; /* no gap counted across streams */
+        accept_state(c, &m, rx_us);
     }
-    hyq_msg_to_state(&m, &c->latest);
-    c->have_state = 1;
-    c->fresh = 1;
-    c->n.states_accepted++;
 }
 
 static int sim_attach(sim_ctx_t *c, lcm_t *lcm, int own)
@@ -317,6 +427,12 @@ static int sim_stats(void *ctx, hal_stats_t *out)
     hal_stats_add(out, "states_skipped", n->states_skipped);
     hal_stats_add(out, "malformed", n->malformed);
     hal_stats_add(out, "stale", n->stale);
+    hal_stats_add(out, "foreign", n->foreign);
+    hal_stats_add(out, "jumps", n->jumps);
+    hal_stats_add(out, "conflicts", n->conflicts);
+    hal_stats_add(out, "resends", n->resends);
+    hal_stats_add(out, "switches", n->switches);
+    hal_stats_add(out, "seq_lost", n->seq_lost);
     hal_stats_add(out, "cmds_sent", n->cmds_sent);
     hal_stats_add(out, "cmds_refused", n->cmds_refused);
     hal_stats_add(out, "cmd_seq_mismatch", n->cmd_seq_mismatch);
@@ -330,22 +446,34 @@ static int sim_stats(void *ctx, hal_stats_t *out)
 static int sim_events(void *ctx, hal_event_t *out, int max)
 {
     sim_ctx_t *c = ctx;
-    int64_t bad = c->n.malformed + c->n.stale;
-    if (max < 1 || bad == c->bad_reported ||
+    int k = 0;
+    for (; k < c->n_ev && k < max; k++) {
+        out[k] = c->ev[k];
+    }
+    memmove(c->ev, c->ev + k, (size_t)(c->n_ev - k) * sizeof c->ev[0]);
+    c->n_ev -= k;
+    const sim_counters_t *n = &c->n;
+    int64_t bad = n->malformed + n->stale + n->foreign + n->jumps + n->conflicts;
+    if (k >= max || bad == c->bad_reported ||
         (c->bad_report_t_us != INT64_MIN &&
          c->read_t_us - c->bad_report_t_us < SIM_REPORT_EVERY_US)) {
-        return 0;
+        return k;
     }
-    memset(out, 0, sizeof *out);
-    out->t_us = c->read_t_us;
-    out->kind = HAL_EV_FAULT;
-    out->leg = -1;
-    out->joint = -1;
-    snprintf(out->text, sizeof out->text, "hal sim: %lld malformed, %lld stale states dropped",
-             (long long)c->n.malformed, (long long)c->n.stale);
+    hal_event_t *e = &out[k];
+    memset(e, 0, sizeof *e);
+    e->t_us = c->read_t_us;
+    e->kind = HAL_EV_FAULT;
+    e->leg = -1;
+    e->joint = -1;
+    /* foreign, jumping or conflicting states are another sender on HYQ_STATE: forged or a
+     * second simulator; either way not the robot */
+    snprintf(e->text, sizeof e->text,
+             "hal sim: dropped %lld malformed, %lld stale, %lld foreign, %lld jumps, %lld forged",
+             (long long)n->malformed, (long long)n->stale, (long long)n->foreign,
+             (long long)n->jumps, (long long)n->conflicts);
     c->bad_reported = bad;
     c->bad_report_t_us = c->read_t_us;
-    return 1;
+    return k + 1;
 }
 
 const hal_ops_t hal_sim_ops = {

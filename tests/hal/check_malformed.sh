@@ -13,7 +13,7 @@ for ch in HYQ_STATE HYQ_GAIT_CMD; do
   $RUN "$BIN/hyq-lcm-probe" --lcm "$url" --duration 0.05 --junk "$ch" >"$tmp/junk.log" 2>&1 ||
     fail "hyq-lcm-probe --junk $ch failed"
 done
-wait_grep "$tmp/probe.log" "^event kind=5 .*hal sim: 4 malformed" 5 ||
+wait_grep "$tmp/probe.log" "^event kind=5 .*hal sim: dropped 4 malformed" 5 ||
   fail "no FAULT event counting 4 malformed states"
 sleep 0.2
 stop TERM "$ctl"

@@ -10,3 +10,11 @@ $(eval $(call hyq_bin,hyq-lcm-probe,tests/hal/lcm_probe.c,hyqmodel hyqlcm,$(LCM_
 INTEG_CHECKS += $(TOP)/tests/hal/check_sim_trot.sh $(TOP)/tests/hal/check_gait_refused.sh \
                 $(TOP)/tests/hal/check_sigterm_safe.sh $(TOP)/tests/hal/check_stream_lost.sh \
                 $(TOP)/tests/hal/check_lcm_split.sh $(TOP)/tests/hal/check_malformed.sh
+
+# hyq-lcm-attack: well-formed hostile LCM traffic (floods, forged streams, absurd commands) for
+# check_hostile.sh; a test helper, not a user tool.
+tests/hal/lcm_attack.c_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_link,hyq-lcm-attack,$(O)/tests/helpers/hyq-lcm-attack,tests/hal/lcm_attack.c,hyqlcm,$(LCM_LIBS)))
+ifeq ($(ARCH),native)
+BIN_TARGETS += $(O)/tests/helpers/hyq-lcm-attack
+endif

@@ -164,8 +164,8 @@ static void test_malformed_dropped(void **state)
     hyq_joint_cmd_t foreign;
     memset(&foreign, 0, sizeof foreign);
     hyq_joint_cmd_t_publish(f->lcm, HYQ_CH_STATE, &foreign);
-    /* Not newer than the state already taken. */
-    hyq_robot_state_t old = make_state(10);
+    /* Not newer than the state already taken (the same one again is a resend: below). */
+    hyq_robot_state_t old = make_state(9);
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &old);
     old = make_state(3);
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &old);
@@ -193,7 +193,8 @@ static void test_malformed_dropped(void **state)
     assert_int_equal(hal_events(&f->h, ev, 4), 1);
     assert_int_equal(ev[0].kind, HAL_EV_FAULT);
     assert_int_equal(ev[0].t_us, 15000);
-    assert_string_equal(ev[0].text, "hal sim: 6 malformed, 2 stale states dropped");
+    assert_string_equal(ev[0].text,
+                        "hal sim: dropped 6 malformed, 2 stale, 0 foreign, 0 jumps, 0 forged");
     assert_int_equal(hal_events(&f->h, ev, 4), 0);
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &old);
     good = make_state(500);
@@ -206,8 +207,99 @@ static void test_malformed_dropped(void **state)
     assert_int_equal(hal_wait(&f->h, 10000), 1);
     assert_int_equal(hal_read(&f->h, &s), 0);
     assert_int_equal(hal_events(&f->h, ev, 4), 1);
-    assert_string_equal(ev[0].text, "hal sim: 6 malformed, 3 stale states dropped");
+    assert_string_equal(ev[0].text,
+                        "hal sim: dropped 6 malformed, 3 stale, 0 foreign, 0 jumps, 0 forged");
     assert_int_equal(hal_events(&f->h, ev, 4), 0);
+}
+
+/* Lockstep: the simulator resends the state its answer got lost for; it is answered again.
+ * The same seq and time with other content is not a resend: a second (forged) sender. */
+static void test_resend_and_conflict(void **state)
+{
+    fixture_t *f = *state;
+    hyq_robot_state_t m = make_state(20);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+    hyq_state_t s;
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    assert_int_equal(s.seq, 20);
+    assert_int_equal(stat(&f->h, "resends"), 1);
+    hyq_robot_state_t forged = m;
+    forged.q_rad[2] += 0.3;
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &forged);
+    assert_int_equal(hal_wait(&f->h, 2000), 0);
+    assert_int_equal(stat(&f->h, "conflicts"), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    assert_true(s.q_rad[2] == m.q_rad[2]);
+}
+
+/* A forged seq far ahead (near INT64_MAX) must not lock the real stream out; seq gaps are
+ * counted as lost states. */
+static void test_forged_jump_and_gaps(void **state)
+{
+    fixture_t *f = *state;
+    hyq_state_t s;
+    hyq_robot_state_t m = make_state(30);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    hyq_robot_state_t forged = make_state(31);
+    forged.seq = INT64_MAX - 5;
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &forged);
+    forged = make_state(31);
+    forged.utime = INT64_MAX - 5;
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &forged);
+    m = make_state(34); /* 31..33 never arrived */
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    assert_int_equal(s.seq, 34);
+    assert_int_equal(stat(&f->h, "jumps"), 2);
+    assert_int_equal(stat(&f->h, "seq_lost"), 3);
+}
+
+static void sleep_ms(int ms)
+{
+    struct timespec ts = {0, ms * 1000000L};
+    nanosleep(&ts, NULL);
+}
+
+/* Another stream id: ignored while the current stream lives (a second publisher), followed
+ * once the current one has been silent for 100 ms (a restarted simulator, seq from 0). */
+static void test_second_publisher_and_restart(void **state)
+{
+    fixture_t *f = *state;
+    hyq_state_t s;
+    hyq_robot_state_t m = make_state(40);
+    m.stream_id = 111;
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    hyq_robot_state_t other = make_state(1);
+    other.stream_id = 222;
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &other);
+    assert_int_equal(hal_wait(&f->h, 2000), 0);
+    assert_int_equal(stat(&f->h, "foreign"), 1);
+    sleep_ms(120);
+    other = make_state(2);
+    other.stream_id = 222;
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &other);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    assert_int_equal(s.seq, 2);
+    assert_int_equal(stat(&f->h, "switches"), 1);
+    hal_event_t ev[4];
+    int n = hal_events(&f->h, ev, 4);
+    assert_true(n >= 1);
+    assert_int_equal(ev[0].kind, HAL_EV_FAULT);
+    assert_non_null(strstr(ev[0].text, "state stream restarted: seq 40 -> 2"));
+    /* and the old stream, back, is now the foreign one */
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+    assert_int_equal(hal_wait(&f->h, 2000), 0);
+    assert_int_equal(stat(&f->h, "foreign"), 2);
 }
 
 static hyq_cmd_t make_cmd(int64_t seq, int64_t state_seq)
@@ -448,6 +540,9 @@ int main(void)
         cmocka_unit_test(test_borrowed_lcm_lockstep),
         cmocka_unit_test(test_other_url_not_shared),
         cmocka_unit_test(test_bad_urls_and_handles),
+        cmocka_unit_test_setup_teardown(test_resend_and_conflict, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_forged_jump_and_gaps, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_second_publisher_and_restart, setup, teardown),
     };
     return cmocka_run_group_tests_name("hal_sim", tests, NULL, NULL);
 }

@@ -263,10 +263,11 @@ static void on_any(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     lcm_eventlog_write_event(r->log, &e);
 }
 
-static void publish_state(lcm_t *lcm, const hyq_state_t *s)
+static void publish_state(lcm_t *lcm, const hyq_state_t *s, int64_t stream_id)
 {
     hyq_robot_state_t m;
     hyq_msg_from_state(s, &m);
+    m.stream_id = stream_id; /* from the seed: a trial's log is the same every run */
     hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
 }
 
@@ -452,7 +453,7 @@ int main(int argc, char **argv)
         hyq_sim_get_contacts(sim, &contacts);
         rig.log_t_us = s.t_us;
         tr.t_us = s.t_us;
-        publish_state(lcm, &s);
+        publish_state(lcm, &s, (int64_t)(o.seed | 0x7472000000000000ull));
         hyq_sim_truth_t_publish(lcm, HYQ_CH_SIM_TRUTH, &truth);
 
         /* Controller: one period of the robot's loop (it reads the state just published). */
