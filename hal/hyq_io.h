@@ -23,8 +23,9 @@ typedef struct {
     double imu_gyro_rad_s[3];      /* angular rate, trunk frame */
     double imu_acc_m_s2[3];        /* specific force, trunk frame */
     uint32_t fault_mask;           /* bit i: joint i faulty or not answering */
-    int64_t rx_mono_us; /* when it reached this process, CLOCK_MONOTONIC us (0: not known); the
-                           backend's, for timing only: the controller never depends on it */
+    int64_t rx_mono_us;            /* when it (or the first state since the last read, if newer ones
+                                      replaced it) reached this process, CLOCK_MONOTONIC us; 0: not known.
+                                      For timing only: the controller never depends on it */
 } hyq_state_t;
 
 enum hyq_joint_mode {

@@ -224,12 +224,17 @@ static const char *lcm_url(const app_t *a, char *buf, size_t n)
         return a->opt.lcm_url; /* checked with the options */
     }
     int rc = hal_lcm_url(a->opt.hal_url, buf, n);
+    char why[320];
+    if (rc == -EINVAL && strncmp(a->opt.hal_url, "sim://", 6) == 0 &&
+        hyq_lcm_url(a->opt.hal_url + 6, 0, why, sizeof why) == NULL) {
+        fprintf(stderr, "hyqctl: --hal: %s\n", why); /* the LCM URL's own reason */
+        return NULL;
+    }
     if (rc == -EINVAL || rc == -ENAMETOOLONG) {
         fprintf(stderr, "hyqctl: --hal '%s': malformed URL (sim://LCM-URL, socketcan://IF,...)\n",
                 a->opt.hal_url);
         return NULL;
     }
-    char why[320];
     const char *url = hyq_lcm_url(rc == 0 ? buf : NULL, 0, why, sizeof why);
     if (url == NULL) {
         fprintf(stderr, "hyqctl: %s\n", why);

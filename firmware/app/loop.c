@@ -194,7 +194,9 @@ static int on_state(loop_t *lp, int64_t t_us)
     }
     /* dt from the state's clock: simulated time in simulation, so lockstep runs are
      * deterministic; the first tick, or a clock jump, gets the nominal period. */
-    double dt_s = lp->have_state ? (double)(s.t_us - lp->last_state.t_us) * 1e-6 : 0.0;
+    /* in doubles: a forged t_us near INT64_MIN/MAX must not overflow (the state is checked,
+     * and refused, by ctl; the difference only has to be a number) */
+    double dt_s = lp->have_state ? ((double)s.t_us - (double)lp->last_state.t_us) * 1e-6 : 0.0;
     if (!(dt_s > 0.0 && dt_s < LOOP_DT_MAX_S)) {
         dt_s = (double)lp->cfg.period_us * 1e-6;
     }
@@ -203,15 +205,26 @@ static int on_state(loop_t *lp, int64_t t_us)
         loop_event(lp, CTL_EV_INFO, 0, "state stream back after %.1f ms",
                    (double)(t_us - lp->last_state_us) * 1e-3);
     }
+    int had_state = lp->have_state;
+    int64_t prev_t_us = lp->last_state.t_us;
     lp->last_state = s;
     lp->have_state = 1;
     lp->empty_run = 0;
     lp->last_state_us = t_us;
+    /* When the state this tick should have answered came: the first unread one's arrival
+     * (rx_mono_us), or, when states are missing (a stall of ours with the kernel dropping what
+     * came meanwhile, seen here with SIGSTOP), one period after the last state read, by the
+     * states' own clock. Lockstep sources never skip, so this only counts in real time. */
     int64_t t_in_us = t_us;
     if (lp->cfg.rx_time && s.rx_mono_us > 0 && s.rx_mono_us <= t_us) {
-        t_in_us = s.rx_mono_us; /* a late wake-up of ours counts against this tick */
+        t_in_us = s.rx_mono_us;
         if (t_us - t_in_us > lp->cfg.period_us) {
             lp->n.late_wakeups++;
+        }
+        double missed_us = ((double)s.t_us - (double)prev_t_us) - (double)lp->cfg.period_us;
+        if (had_state && missed_us > 0.5 * (double)lp->cfg.period_us && missed_us < 1e7 &&
+            t_us - (int64_t)missed_us < t_in_us) {
+            t_in_us = t_us - (int64_t)missed_us;
         }
     }
     tick(lp, &s, dt_s, t_in_us);

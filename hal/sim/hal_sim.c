@@ -165,11 +165,14 @@ static void accept_state(sim_ctx_t *c, const hyq_robot_state_t *m, int64_t rx_us
     if (c->have_state && m->stream_id == c->stream_id && m->seq > c->latest.seq + 1) {
         c->n.seq_lost += m->seq - c->latest.seq - 1;
     }
+    /* rx_mono_us: when the first state not yet read arrived, i.e. when the loop should have
+     * woken; a reader that fell behind (the newest replaces the rest) still sees how late */
+    int64_t first_rx_us = c->fresh ? c->latest.rx_mono_us : rx_us;
     if (c->fresh) {
         c->n.states_skipped++;
     }
     hyq_msg_to_state(m, &c->latest);
-    c->latest.rx_mono_us = rx_us;
+    c->latest.rx_mono_us = first_rx_us;
     c->stream_id = m->stream_id;
     c->have_state = 1;
     c->fresh = 1;

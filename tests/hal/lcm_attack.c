@@ -32,6 +32,8 @@
 typedef struct {
     hyq_robot_state_t live;
     int have;
+    double max_tau_nm; /* the largest |measured torque| heard since the attack began */
+    int watch;
 } listen_t;
 
 static void on_state(const lcm_recv_buf_t *rbuf, const char *ch, const hyq_robot_state_t *m,
@@ -40,8 +42,15 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *ch, const hyq_robot
     (void)rbuf;
     (void)ch;
     listen_t *l = user;
+    if (l->have && (m->stream_id != l->live.stream_id || m->seq <= l->live.seq ||
+                    m->seq - l->live.seq > 1000)) {
+        return; /* not the live stream's next (our own forgeries, another sender) */
+    }
     l->live = *m;
     l->have = 1;
+    for (int j = 0; l->watch && j < 12; j++) {
+        l->max_tau_nm = fmax(l->max_tau_nm, fabs(m->tau_nm[j]));
+    }
 }
 
 static double now_s(void)
@@ -139,12 +148,14 @@ int main(int argc, char **argv)
     if (!strcmp(mode, "seq-max")) {
         hyq_robot_state_t m = l.live;
         m.seq = INT64_MAX - 10;
+        m.utime += 1000; /* newer in time too: what the old HAL took and then locked out on */
         hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
         sent++;
         for (long i = 1; i < count; i++) {
             pace(lcm, rate, i, t0);
             m = l.live;
             m.seq += 1000000 + i;
+            m.utime += 1000;
             hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
             sent++;
         }
@@ -173,6 +184,7 @@ int main(int argc, char **argv)
         }
     } else if (!strcmp(mode, "torque")) {
         double tau = isnan(value) ? 1e6 : value;
+        l.watch = 1;
         for (long i = 0; i < count; i++) {
             hyq_joint_cmd_t c;
             memset(&c, 0, sizeof c);
@@ -191,6 +203,10 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-lcm-attack: unknown mode '%s'\n", mode);
         lcm_destroy(lcm);
         return 2;
+    }
+    if (l.watch) {
+        pump(lcm, 0.05);
+        printf("max |tau| heard %.1f N m\n", l.max_tau_nm);
     }
     printf("sent %ld in %.2f s\n", sent, now_s() - t0);
     lcm_destroy(lcm);
