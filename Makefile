@@ -102,6 +102,18 @@ $(FLAGS_MK): $(DEPS_STAMP) $(TOP)/Makefile
 	  echo "LCM_DEBIAN_LIBS := $$($(PKGCONF) --libs lcm 2>/dev/null || true)"; \
 	  echo "ODE_CFLAGS := $$($(PKGCONF) --cflags ode)"; \
 	  echo "ODE_LIBS := $$($(PKGCONF) --libs ode) -lccd"; } >$@.tmp && mv $@.tmp $@
+# The version every program prints (--version): `git describe` of this tree, "unknown" outside
+# git. Baked in with -DHYQ_VERSION into each program's first source (the one with main), which
+# is rebuilt when $(VERSION_STAMP) changes (rewritten only when the version does).
+HYQ_VERSION := $(shell cd $(TOP) && [ -e .git ] && git describe --always --dirty 2>/dev/null \
+                 | tr -c 'A-Za-z0-9.+~\n-' '_' || echo unknown)
+HYQ_VERSION := $(or $(HYQ_VERSION),unknown)
+VERSION_STAMP := $(abspath $(O))/version.txt
+VERSION_FLAGS := -DHYQ_VERSION='"$(HYQ_VERSION)"'
+ifneq ($(filter-out $(NODEPS_GOALS),$(or $(MAKECMDGOALS),all)),)
+$(shell mkdir -p $(O) && [ "$$(cat $(VERSION_STAMP) 2>/dev/null)" = "$(HYQ_VERSION)" ] || \
+        echo "$(HYQ_VERSION)" >$(VERSION_STAMP))
+endif
 LCM_DIR      := $(TOP)/build/lcm/$(ARCH)
 LCM_LIB      := $(LCM_DIR)/lib/liblcm.a
 LCM_CFLAGS   := -isystem $(LCM_DIR)/include
@@ -113,7 +125,10 @@ EIGEN_CFLAGS := -isystem /usr/include/eigen3
 # Module macros. NAME is a bare name; LIBS are library names defined with hyq_lib (link order:
 # dependent first); EXTRA are extra link flags.
 #   $(eval $(call hyq_lib,NAME,SOURCES[,CFLAGS]))          -> $(O)/lib/libNAME.a
-#   $(eval $(call hyq_bin,NAME,SOURCES,LIBS,EXTRA))        -> $(O)/bin/NAME
+#   $(eval $(call hyq_bin,NAME,SOURCES,LIBS,EXTRA))        -> $(O)/bin/NAME (a user's program)
+#   $(eval $(call hyq_helper,NAME,SOURCES,LIBS,EXTRA))     -> $(O)/tests/helpers/NAME (only tests
+#                                                             run it; checks find it in $HELPERS)
+# A program's first source holds main(): it gets -DHYQ_VERSION (print it for --version).
 #   $(eval $(call hyq_test,NAME,SOURCES,LIBS,EXTRA))       -> $(O)/tests/NAME (cmocka, run by `make unit`)
 #   $(eval $(call hyq_bench,NAME,SOURCES,LIBS,EXTRA))      -> $(O)/bench/NAME (run by `make bench`)
 # Integration checks (native only, need the programs): append a script to INTEG_CHECKS; it is
@@ -147,9 +162,25 @@ $(2): $(call objs,$(3)) $(call libpaths,$(4))
 	$$(Q)$$(CXX) $$(LDFLAGS) -o $$@ $$(filter %.o,$$^) $(call libpaths,$(4)) $(5) -lm
 endef
 
+define hyq_versioned
+$(firstword $(1))_FLAGS += $(VERSION_FLAGS)
+$(call objs,$(firstword $(1))): $(VERSION_STAMP)
+endef
+
 define hyq_bin
 BIN_TARGETS += $(O)/bin/$(1)
 $(call hyq_link,$(1),$(O)/bin/$(1),$(2),$(3),$(4))
+$(call hyq_versioned,$(2))
+endef
+
+# (The rm: a helper that used to be in bin/ does not linger there beside the user's programs.)
+define hyq_helper
+BIN_TARGETS += $(O)/tests/helpers/$(1)
+$(O)/tests/helpers/$(1): $(call objs,$(2)) $(call libpaths,$(3))
+	@mkdir -p $$(@D)
+	@echo "  LD    $$@"
+	$$(Q)rm -f $(O)/bin/$(1) && $$(CXX) $$(LDFLAGS) -o $$@ $$(filter %.o,$$^) $(call libpaths,$(3)) $(4) -lm
+$(call hyq_versioned,$(2))
 endef
 
 define hyq_test
@@ -199,7 +230,8 @@ unit: $(UNIT_TESTS)
 	$(Q)$(TOP)/tools/run-tests.sh "$(RUN)" $(UNIT_TESTS)
 
 integ: all $(JAVA_TARGETS)
-	$(Q)O=$(O) BIN=$(O)/bin RUN="$(RUN)" $(TOP)/tools/run-checks.sh $(INTEG_CHECKS)
+	$(Q)O=$(O) BIN=$(O)/bin HELPERS=$(O)/tests/helpers RUN="$(RUN)" \
+	  $(TOP)/tools/run-checks.sh $(INTEG_CHECKS)
 
 # Everything: sanitizer units, native build + integration, aarch64 units under qemu, format.
 # (test-all.sh installs the test profile first.)

@@ -61,6 +61,8 @@ void usage(FILE *f)
 {
     std::fprintf(
         f, "usage: hyq-sim [options]\n"
+           "HyQ simulated in ODE, served over LCM (HYQ_STATE out, HYQ_CMD in) or, with --bus,\n"
+           "as the valve boards on SocketCAN. Options (all optional):\n"
            "  --lcm URL                LCM URL (default $LCM_DEFAULT_URL, else\n"
            "                           " HYQ_LCM_DEFAULT_URL ")\n"
            "  --bus URL                pose as the 12 valve boards (and the IMU with ?imu=IF)\n"
@@ -101,7 +103,8 @@ void usage(FILE *f)
            "                           sag unpowered while its controller starts)\n"
            "  --truth-every N          publish ground truth every N periods (default 1)\n"
            "  --quiet                  no progress messages on stderr\n"
-           "  --help\n");
+           "  -h, --help               this help, exit 0\n"
+           "  --version                the version (git describe at build time), exit 0\n");
 }
 
 [[noreturn]] void bad_option(const char *opt, const char *why)
@@ -168,7 +171,8 @@ options parse_options(int argc, char **argv)
         O_WAIT,
         O_TRUTH,
         O_QUIET,
-        O_HELP
+        O_HELP,
+        O_VERSION
     };
     static const option longopts[] = {
         {"lcm", required_argument, nullptr, O_LCM},
@@ -203,6 +207,7 @@ options parse_options(int argc, char **argv)
         {"truth-every", required_argument, nullptr, O_TRUTH},
         {"quiet", no_argument, nullptr, O_QUIET},
         {"help", no_argument, nullptr, O_HELP},
+        {"version", no_argument, nullptr, O_VERSION},
         {nullptr, 0, nullptr, 0},
     };
     hyq_sim_config_t &c = o.cfg;
@@ -210,7 +215,7 @@ options parse_options(int argc, char **argv)
     int idx = 0;
     for (;;) {
         idx = -1;
-        const int ch = getopt_long(argc, argv, "", longopts, &idx);
+        const int ch = getopt_long(argc, argv, "h", longopts, &idx);
         if (ch == -1) {
             break;
         }
@@ -272,7 +277,9 @@ options parse_options(int argc, char **argv)
             break;
         case O_TRUTH: o.truth_every = static_cast<int>(parse_int(name, a, 1, 1000000)); break;
         case O_QUIET: o.quiet = true; break;
+        case 'h':
         case O_HELP: usage(stdout); std::exit(0);
+        case O_VERSION: std::printf("hyq-sim %s\n", HYQ_VERSION); std::exit(0);
         default: {
             const char *bad = optind > 0 && optind <= argc ? argv[optind - 1] : "?";
             std::fprintf(stderr, "hyq-sim: bad option %s (unknown or missing its value)\n", bad);

@@ -64,8 +64,11 @@ static void usage(FILE *f)
     fputs("usage: hyqctl --hal URL [--config FILE] [--lcm URL] [--autostart] [--duration S]\n"
           "              [--no-rt]\n"
           "       hyqctl [--config FILE] --print-config\n"
-          "  --hal URL        sim:// | sim://udpm://ADDR:PORT?ttl=0 | sim://memq://\n"
-          "                   | socketcan://can0,can1,can2,can3\n"
+          "       hyqctl -h|--help | --version\n"
+          "The HyQ controller: the 1 kHz loop between the robot (or hyq-sim) and LCM.\n"
+          "  --hal URL        the robot: sim:// (hyq-sim on the default LCM URL)\n"
+          "                   | sim://udpm://ADDR:PORT?ttl=0 | sim://memq://\n"
+          "                   | socketcan://can0,can1,can2,can3[?imu=can4&...] (one bus per leg)\n"
           "  --config FILE    key = value config (hyqctl --print-config documents every key)\n"
           "  --lcm URL        LCM for status, events and gait commands (default: the one\n"
           "                   the HAL URL names, else $LCM_DEFAULT_URL, else\n"
@@ -73,7 +76,11 @@ static void usage(FILE *f)
           "  --autostart      start the trot at once (tests, demos); else wait for hyq-gait start\n"
           "  --duration S     stop (safe state, exit 0) after S seconds of wall time\n"
           "  --no-rt          do not try SCHED_FIFO and mlockall\n"
-          "  --print-config   print the configuration (defaults, or FILE applied) and exit\n",
+          "  --print-config   print the configuration (defaults, or FILE applied) and exit\n"
+          "  -h, --help       this help, exit 0\n"
+          "  --version        the version (git describe at build time), exit 0\n"
+          "SIGINT or SIGTERM: every valve to its safe state, exit 0. Exit status 2: a bad\n"
+          "option, URL or config; 1: the HAL or LCM could not be opened.\n",
           f);
 }
 
@@ -93,20 +100,16 @@ static int parse_double(const char *s, double *out)
 static int parse_opts(int argc, char **argv, opts_t *o)
 {
     static const struct option longopts[] = {
-        {"hal", required_argument, NULL, 'H'},
-        {"config", required_argument, NULL, 'c'},
-        {"lcm", required_argument, NULL, 'l'},
-        {"autostart", no_argument, NULL, 'a'},
-        {"duration", required_argument, NULL, 'd'},
-        {"print-config", no_argument, NULL, 'p'},
-        {"no-rt", no_argument, NULL, 'n'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
+        {"hal", required_argument, NULL, 'H'},      {"config", required_argument, NULL, 'c'},
+        {"lcm", required_argument, NULL, 'l'},      {"autostart", no_argument, NULL, 'a'},
+        {"duration", required_argument, NULL, 'd'}, {"print-config", no_argument, NULL, 'p'},
+        {"no-rt", no_argument, NULL, 'n'},          {"help", no_argument, NULL, 'h'},
+        {"version", no_argument, NULL, 'V'},        {NULL, 0, NULL, 0},
     };
     memset(o, 0, sizeof *o);
     int ch;
     opterr = 0; /* our own messages */
-    while ((ch = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
+    while ((ch = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
         switch (ch) {
         case 'H': o->hal_url = optarg; break;
         case 'c': o->config_path = optarg; break;
@@ -115,6 +118,7 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         case 'p': o->print_config = 1; break;
         case 'n': o->no_rt = 1; break;
         case 'h': usage(stdout); exit(0);
+        case 'V': printf("hyqctl %s\n", HYQ_VERSION); exit(0);
         case 'd':
             if (parse_double(optarg, &o->duration_s) != 0 || o->duration_s <= 0.0 ||
                 o->duration_s > 1e9) {
@@ -122,9 +126,12 @@ static int parse_opts(int argc, char **argv, opts_t *o)
                 return -1;
             }
             break;
+        case ':': /* ":" first in optstring: a missing value is told apart from a bad option */
+            fprintf(stderr, "hyqctl: option '%s' needs a value\n", argv[optind - 1]);
+            return -1;
         default:
-            if (optopt != 0) {
-                fprintf(stderr, "hyqctl: option '%s' needs a value\n", argv[optind - 1]);
+            if (optopt != 0) { /* an unknown short option: optopt is its letter */
+                fprintf(stderr, "hyqctl: unknown option '-%c'\n", optopt);
             } else {
                 fprintf(stderr, "hyqctl: unknown option '%s'\n", argv[optind - 1]);
             }

@@ -14,7 +14,7 @@ expect "bus-off seen and said" 'grep -q "bus vcan1: bus-off" "$dir/hal.out"'
 expect "robot in the safe state, no node lost" \
   '(( $(hal_val safe) == 1 )) && [[ $(hal_val lost_mask) == 0x000 ]]'
 expect "said on LCM" '(( $(hal_val lcm_safe_events) == 1 ))'
-"$BIN/hyq-canmon" --dump -e 0 -l "$dir/bus.log" >"$dir/canmon.dump"
+"$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 expect "the error frame is in the log" 'grep -q " ERROR class=0x040" "$dir/canmon.dump"'
 expect "no torque command after the NMT" \
   '! awk "/ NMT cmd=0x80 /{p=1} p && / CMD / && !/ mode=0 /{bad=1} END{exit !bad}" "$dir/canmon.dump"'

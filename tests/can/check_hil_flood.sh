@@ -18,7 +18,7 @@ python3 tests/can/flood_gen.py "$seed" >"$dir/flood.log" || { echo "FAIL: flood_
 echo "flood seed $seed (FLOOD_SEED=$seed repeats it)"
 failed=0
 # The flood, decoded by the C codec: junk as documented, at the ids it must cover.
-"$BIN/hyq-canmon" --dump -e 0 -l "$dir/flood.log" >"$dir/flood.dump"
+"$BIN/hyq-canmon" --dump -p 0 -I "$dir/flood.log" >"$dir/flood.dump"
 expect "flood: $(wc -l <"$dir/flood.log") frames, no valid NMT or SYNC" \
   '(( $(wc -l <"$dir/flood.log") == 6500 )) && ! grep -q " NMT \| SYNC " "$dir/flood.dump"'
 expect "flood: no valid fault report of a node on its own bus (EMCY, FAULT heartbeat, faulty state)" \
@@ -50,5 +50,5 @@ expect "emulator stepped 3000 cycles, none split, no watchdog trip" \
   'grep -q "cycles 3000 partial 0 .* wd_trips 0 " "$dir/emu.out"'
 expect "no board left OPERATIONAL before the HAL closed (12 exits, all at close)" \
   'grep -q " left_operational 12$" "$dir/emu.out"'
-"$BIN/hyq-canmon" -e 0 -l "$dir/bus.log" | tail -n1
+"$BIN/hyq-canmon" -p 0 -I "$dir/bus.log" | tail -n1
 exit "$failed"

@@ -30,7 +30,7 @@ expect "IMU sample arrives: roll 0.05 sin(1.3 t), its rate, gravity in the trunk
 expect "emulator stepped $n cycles, none partial, no watchdog trip" \
   'grep -q "cycles $n partial 0 .* wd_trips 0" "$dir/emu.out"'
 # The log, decoded by the C codec and by the DBC.
-"$BIN/hyq-canmon" --dump -e 0 -l "$dir/bus.log" >"$dir/canmon.dump"
+"$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 tail -n1 "$dir/canmon.dump"
 expect "SYNC on 5 buses every cycle" \
   '(( $(grep -c " SYNC " "$dir/canmon.dump") == 5 * n ))'
@@ -42,8 +42,8 @@ expect "the NaN cycle went out as 12 SAFE commands (+12 at close)" \
   '(( $(grep -c " CMD .* mode=0 " "$dir/canmon.dump") == 24 ))'
 py=build/venv/bin/python
 if [[ -x $py ]] && $py -c "import cantools" 2>/dev/null; then
-  expect "DBC agrees with the C codec on every frame" \
-    '$py tests/can/dbc_check.py hal/canbus/hyq.dbc "$dir/bus.log" "$dir/canmon.dump"'
+  expect "DBC agrees with the C codec on every frame, each on the bus its HyqBus names" \
+    '$py tests/can/dbc_check.py hal/canbus/hyq.dbc "$dir/bus.log" "$dir/canmon.dump" vcan0,vcan1,vcan2,vcan3,vcan4'
   $py -m cantools decode hal/canbus/hyq.dbc <"$dir/bus.log" >"$dir/cantools.out" 2>&1
   expect "cantools decode: every frame known" \
     '! grep -qi "unknown\|error" "$dir/cantools.out" && (( $(grep -c "STATE_" "$dir/cantools.out") == 12 * n ))'

@@ -27,7 +27,7 @@ expect "missed cycles: the 3 before the verdict (+ stalls, at most 1 % of the cy
 echo "note: $(hal_val timeouts) timeouts (stalls over 200 ms), max latency $(hal_val lat_max_us) us"
 expect "the other 11 nodes each answered >= 99 % of the $(hal_val after_loss_cycles) cycles after the loss" \
   '(( $(hal_val after_loss_cycles) >= 990 && 100 * $(hal_val after_loss_min_answered) >= 99 * $(hal_val after_loss_cycles) ))'
-"$BIN/hyq-canmon" --dump -e 0 -l "$dir/bus.log" >"$dir/canmon.dump"
+"$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 # After the enter-preop NMT, every command on the bus must be SAFE.
 expect "NMT enter-preop to all on every bus" \
   '(( $(grep -c " NMT cmd=0x80 node=0" "$dir/canmon.dump") >= 4 ))'

@@ -24,7 +24,7 @@ sim=${HYQ_SIM:-$BIN/hyq-sim}
   { echo "SKIP: $sim, $BIN/hyqctl or $BIN/hyq-canmon not built"; exit 77; }
 "$sim" --help 2>&1 | grep -q -- "--bus" || { echo "FAIL: $sim has no --bus"; exit 1; }
 seed=${TROT_SEED:-1} dur=${TROT_DURATION_S:-20} dist=${TROT_DISTANCE:-0.55}
-rec="$BIN/hyq-canrec vcan0 vcan1 vcan2 vcan3 vcan4"
+rec="$BIN/hyq-canrec vcan0,vcan1,vcan2,vcan3,vcan4"
 [[ ${TROT_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]] && rec="candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4"
 dir=$O/can-hil/trot
 mkdir -p "$dir"
@@ -62,7 +62,7 @@ expect "no cycle split, nothing dropped, no watchdog trip on the bus" \
   'grep -q "(0 partial), 0 frames dropped as unknown or malformed, 0 watchdog trips" "$dir/sim.err"'
 grep -q "hyq-canrec:" "$dir/rec.err" &&
   expect "the recorder lost no frame" 'grep -q " 0 dropped by the kernel" "$dir/rec.err"'
-"$BIN/hyq-canmon" --dump -e 0 -l "$dir/bus.log" >"$dir/canmon.dump"
+"$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 tail -n1 "$dir/canmon.dump"
 n=$(awk -v d="$dur" 'BEGIN {printf "%d", d * 1000}')
 expect "the log holds the whole run: $n SYNCs on each of the 5 buses, every frame decodes" \
@@ -70,8 +70,8 @@ expect "the log holds the whole run: $n SYNCs on each of the 5 buses, every fram
    grep -q "dropped: unknown 0 bad_len 0 bad_value 0" "$dir/canmon.dump"'
 py=build/venv/bin/python
 if [[ -x $py ]] && $py -c "import cantools" 2>/dev/null; then
-  expect "DBC (cantools) agrees with the C codec on every frame" \
-    '$py tests/can/dbc_check.py hal/canbus/hyq.dbc "$dir/bus.log" "$dir/canmon.dump"'
+  expect "DBC (cantools) agrees with the C codec on every frame, each on the bus its HyqBus names" \
+    '$py tests/can/dbc_check.py hal/canbus/hyq.dbc "$dir/bus.log" "$dir/canmon.dump" vcan0,vcan1,vcan2,vcan3,vcan4'
 else
   echo "note: cantools not in build/venv; DBC not checked (tools/deps.sh installs it)"
 fi

@@ -10,7 +10,7 @@ hil_run watchdog; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/emu.out"; exit 1; }
 failed=0
-"$BIN/hyq-canmon" --dump -e 0 -l "$dir/bus.log" >"$dir/canmon.dump"
+"$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 tail -n1 "$dir/canmon.dump"
 expect "all 12 boards end in fault" \
   'grep -q "node states fault fault fault fault fault fault fault fault fault fault fault fault" "$dir/emu.out"'

@@ -8,8 +8,8 @@ hil_run() { # scenario -> sets $dir; returns the guest's status (77: skip)
   local name=$1
   dir=$O/can-hil/$name
   mkdir -p "$dir"
-  for b in valve-emu hyq-canhal hyq-canmon; do
-    [[ -x $BIN/$b ]] || { echo "FAIL: $BIN/$b not built"; return 1; }
+  for b in "$BIN/valve-emu" "$O/tests/helpers/hyq-canhal" "$BIN/hyq-canmon"; do
+    [[ -x $b ]] || { echo "FAIL: $b not built"; return 1; }
   done
   local rc=0
   tools/can/uml-run.sh -n 5 -t 240 -o "$dir/guest.out" -- \

@@ -8,6 +8,7 @@
 set -u
 name=$1 outdir=$2
 BIN=${BIN:-${O:-build}/bin}
+HELPERS=${O:-build}/tests/helpers # hyq-canhal: a test helper
 buses=vcan0,vcan1,vcan2,vcan3
 url="socketcan://$buses?pace=0"
 imu=()
@@ -18,7 +19,7 @@ fi
 mkdir -p "$outdir"
 rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
 
-for b in "$BIN/valve-emu" "$BIN/hyq-canhal" "$(command -v candump)"; do
+for b in "$BIN/valve-emu" "$HELPERS/hyq-canhal" "$(command -v candump)"; do
   [[ -x $b ]] || { echo "hil: missing $b"; exit 1; }
 done
 
@@ -33,7 +34,7 @@ start_candump() { # a large receive buffer: UML stalls when the host is busy
   if [[ ${HIL_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]]; then
     candump -L -r 16777216 vcan0,0:0,#FFFFFFFF vcan1,0:0,#FFFFFFFF vcan2 vcan3 vcan4 >"$outdir/bus.log" 2>"$outdir/candump.err" &
   else
-    "$BIN/hyq-canrec" -e vcan0 vcan1 vcan2 vcan3 vcan4 >"$outdir/bus.log" 2>"$outdir/candump.err" &
+    "$BIN/hyq-canrec" -e vcan0,vcan1,vcan2,vcan3,vcan4 >"$outdir/bus.log" 2>"$outdir/candump.err" &
   fi
   dump_pid=$!
 }
@@ -58,22 +59,22 @@ esac
 sleep 0.3 # both sockets bound before the first NMT
 case $name in
   lockstep)
-    "$BIN/hyq-canhal" --cycles "${HIL_CYCLES:-3000}" --timeout-us 2000000 --nan-at 1500 "$url" >"$outdir/hal.out" 2>&1
+    "$HELPERS/hyq-canhal" --cycles "${HIL_CYCLES:-3000}" --timeout-us 2000000 --nan-at 1500 "$url" >"$outdir/hal.out" 2>&1
     echo "hil: hyq-canhal exit $?"
     ;;
   watchdog)
-    "$BIN/hyq-canhal" --cycles 1000000000 "$url" >"$outdir/hal.out" 2>&1 &
+    "$HELPERS/hyq-canhal" --cycles 1000000000 "$url" >"$outdir/hal.out" 2>&1 &
     hal_pid=$!
     sleep 1.5
     kill -KILL "$hal_pid"; wait "$hal_pid" 2>/dev/null
     echo "hil: hyq-canhal killed (SIGKILL) after 1.5 s"
     ;;
   lostnode)
-    "$BIN/hyq-canhal" --cycles 2000 --timeout-us 200000 "$url" >"$outdir/hal.out" 2>&1
+    "$HELPERS/hyq-canhal" --cycles 2000 --timeout-us 200000 "$url" >"$outdir/hal.out" 2>&1
     echo "hil: hyq-canhal exit $?"
     ;;
   flood)
-    "$BIN/hyq-canhal" --cycles 3000 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
+    "$HELPERS/hyq-canhal" --cycles 3000 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
     hal_pid=$!
     sleep 0.3
     # the junk of tests/can/flood_gen.py (written by check_hil_flood.sh), at its own pace:
@@ -85,7 +86,7 @@ case $name in
     wait "$g1"; echo "hil: canplayer exit $?"
     ;;
   busoff)
-    "$BIN/hyq-canhal" --cycles 1500 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
+    "$HELPERS/hyq-canhal" --cycles 1500 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
     hal_pid=$!
     sleep 2
     # what a controller's driver reports on bus-off (CAN_ERR_FLAG | CAN_ERR_BUSOFF), injected

@@ -3,6 +3,9 @@
 $(eval $(call hyq_test,test_canbus,tests/can/test_canbus.c,,))
 $(eval $(call hyq_test,test_canbus_node,tests/can/test_canbus_node.c,hyqhal hyqcan,))
 INTEG_CHECKS += $(TOP)/tests/can/check_fuzz.sh
+# The DBC (tools/can/dbc_gen.py writes it): attributes and comments, and a cantools-encoded log
+# decoded by the C codec, without a bus.
+INTEG_CHECKS += $(TOP)/tests/can/check_dbc.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_lockstep.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_watchdog.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_lostnode.sh

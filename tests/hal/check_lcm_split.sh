@@ -9,7 +9,7 @@ url=$(pick_url)
 need_udpm "$url"
 ops=$(pick_url)
 [[ $ops != "$url" ]] || ops=$(pick_url)
-$RUN "$BIN/hyq-lcm-probe" --lcm "$ops" --duration 60 >"$tmp/ops.log" 2>&1 &
+$RUN "$HELPERS/hyq-lcm-probe" --lcm "$ops" --duration 60 >"$tmp/ops.log" 2>&1 &
 opsp=$!; pids+=("$opsp")
 wait_grep "$tmp/ops.log" "^listening" 10 || fail "hyq-lcm-probe on --lcm did not start"
 EVENT_LOG=$tmp/ops.log start_loop --autostart --config "$conf" --lcm "$ops"

@@ -10,7 +10,7 @@ need_udpm "$url"
 start_loop --autostart --config "$conf"
 sleep 0.2
 for ch in HYQ_STATE HYQ_GAIT_CMD; do
-  $RUN "$BIN/hyq-lcm-probe" --lcm "$url" --duration 0.05 --junk "$ch" >"$tmp/junk.log" 2>&1 ||
+  $RUN "$HELPERS/hyq-lcm-probe" --lcm "$url" --duration 0.05 --junk "$ch" >"$tmp/junk.log" 2>&1 ||
     fail "hyq-lcm-probe --junk $ch failed"
 done
 wait_grep "$tmp/probe.log" "^event kind=5 .*hal sim: 4 malformed" 5 ||

@@ -9,7 +9,7 @@ need hyqctl hyq-lcm-probe
 [[ -x $BIN/hyq-sim ]] || skip "$BIN/hyq-sim is not built yet (sim_rig/)"
 url=$(pick_url)
 need_udpm "$url"
-$RUN "$BIN/hyq-lcm-probe" --lcm "$url" --duration 120 >"$tmp/probe.log" 2>&1 &
+$RUN "$HELPERS/hyq-lcm-probe" --lcm "$url" --duration 120 >"$tmp/probe.log" 2>&1 &
 probe=$!; pids+=("$probe")
 wait_grep "$tmp/probe.log" "^listening" 10 || fail "hyq-lcm-probe did not start"
 $RUN "$BIN/hyqctl" --hal "sim://$url" --autostart --config "$conf" >"$tmp/hyqctl.log" 2>&1 &

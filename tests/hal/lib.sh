@@ -3,6 +3,7 @@
 set -u
 O=${O:-build}
 BIN=${BIN:-$O/bin}
+HELPERS=${HELPERS:-$O/tests/helpers} # programs only the tests run
 RUN=${RUN:-}
 name=$(basename "$0" .sh)
 tmp=$(mktemp -d "/tmp/hyq-$name.XXXXXX")
@@ -30,10 +31,10 @@ fail() {
 }
 skip() { echo "SKIP: $*"; exit 77; }
 
-# need PROGRAM...: each must be built in $BIN.
+# need PROGRAM...: each must be built, in $BIN (user programs) or $HELPERS (test helpers).
 need() {
   local p
-  for p in "$@"; do [[ -x $BIN/$p ]] || fail "$BIN/$p is not built"; done
+  for p in "$@"; do [[ -x $BIN/$p || -x $HELPERS/$p ]] || fail "$p is not built ($BIN, $HELPERS)"; done
 }
 
 # A multicast URL of this run only: ttl=0 keeps it on the host, the port keeps other runs (and
@@ -46,7 +47,7 @@ pick_url() {
 # need_udpm URL: skip if this machine cannot open LCM multicast (a network namespace without a
 # multicast route: `ip route add 224.0.0.0/4 dev lo` fixes it).
 need_udpm() {
-  $RUN "$BIN/hyq-lcm-probe" --lcm "$1" --duration 0.01 >"$tmp/udpm.log" 2>&1 ||
+  $RUN "$HELPERS/hyq-lcm-probe" --lcm "$1" --duration 0.01 >"$tmp/udpm.log" 2>&1 ||
     skip "LCM cannot open $1 here (no multicast route?): $(head -n 1 "$tmp/udpm.log")"
 }
 
@@ -69,7 +70,7 @@ field() {
 # controller's start event is on LCM (in $EVENT_LOG if set, else the probe's log). Sets probe
 # and ctl pids. Extra hyqctl args: "$@".
 start_loop() {
-  $RUN "$BIN/hyq-lcm-probe" --lcm "$url" --feed --duration 60 ${PROBE_ARGS:-} \
+  $RUN "$HELPERS/hyq-lcm-probe" --lcm "$url" --feed --duration 60 ${PROBE_ARGS:-} \
     >"$tmp/probe.log" 2>&1 &
   probe=$!; pids+=("$probe")
   wait_grep "$tmp/probe.log" "^listening" 10 || fail "hyq-lcm-probe did not start"

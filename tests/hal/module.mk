@@ -2,9 +2,9 @@
 tests/hal/test_hal_sim.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_test,test_hal_sim,tests/hal/test_hal_sim.c,hyqhal hyqmodel hyqlcm,$(LCM_LIBS)))
 
-# hyq-lcm-probe: listener (and fake lockstep robot) for the checks below; a program, not a unit.
+# hyq-lcm-probe: listener (and fake lockstep robot) for the checks below; a test helper.
 tests/hal/lcm_probe.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_bin,hyq-lcm-probe,tests/hal/lcm_probe.c,hyqmodel hyqlcm,$(LCM_LIBS)))
+$(eval $(call hyq_helper,hyq-lcm-probe,tests/hal/lcm_probe.c,hyqmodel hyqlcm,$(LCM_LIBS)))
 
 # Closed-loop checks over LCM on loopback (each on a multicast port of its own run).
 INTEG_CHECKS += $(TOP)/tests/hal/check_sim_trot.sh $(TOP)/tests/hal/check_gait_refused.sh \

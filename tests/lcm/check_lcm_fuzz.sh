@@ -44,7 +44,7 @@ t0=$(date +%s.%N)
 sleep 0.5
 kill -0 "$ctl" 2>/dev/null || { stop TERM "$ctl"; fail "hyqctl died during the fuzz (exit $rc)"; }
 # Still working: its status on LCM.
-$RUN "$BIN/hyq-lcm-probe" --lcm "$url" --duration 0.5 >"$tmp/after.log" 2>&1
+$RUN "$HELPERS/hyq-lcm-probe" --lcm "$url" --duration 0.5 >"$tmp/after.log" 2>&1
 n_status=$(field status n "$tmp/after.log")
 sim_alive=yes; kill -0 "$sim" 2>/dev/null || sim_alive="no ($(tail -n 1 "$tmp/hyq-sim.err"))"
 kill "$sampler" 2>/dev/null; wait "$sampler" 2>/dev/null

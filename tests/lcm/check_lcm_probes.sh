@@ -12,10 +12,10 @@
 . "$(dirname "$0")/../hal/lib.sh"
 need hyq-lcm-rx hyq-lcm-fuzz
 debian=1
-[[ -x $BIN/hyq-lcm-rx-debian ]] ||
-  { debian=0; echo "note: $BIN/hyq-lcm-rx-debian not built (no liblcm-dev): no unpatched run"; }
+[[ -x $HELPERS/hyq-lcm-rx-debian ]] ||
+  { debian=0; echo "note: $HELPERS/hyq-lcm-rx-debian not built (no liblcm-dev): no unpatched run"; }
 url=$(pick_url)
-$RUN "$BIN/hyq-lcm-rx" --lcm "$url" --channel HYQ_GAIT_CMD --duration 0.01 >"$tmp/udpm.log" 2>&1 ||
+$RUN "$HELPERS/hyq-lcm-rx" --lcm "$url" --channel HYQ_GAIT_CMD --duration 0.01 >"$tmp/udpm.log" 2>&1 ||
   skip "LCM cannot open $url here (no multicast route?): $(head -n 1 "$tmp/udpm.log")"
 limit_kb=$((20 * 1024))
 valid_size=55 # the encoded hyq_gait_cmd_t hyq-lcm-fuzz --valid sends
@@ -25,7 +25,7 @@ kb() { awk -v k="$1:" '$1 == k {print $2}' "/proc/$2/status" 2>/dev/null; }
 
 # start_rx BINARY LOG: a subscriber on $url, pid in $rx once it listens.
 start_rx() {
-  $RUN "$BIN/$1" --lcm "$url" --channel HYQ_GAIT_CMD --mlock >"$2" 2>&1 &
+  $RUN "$HELPERS/$1" --lcm "$url" --channel HYQ_GAIT_CMD --mlock >"$2" 2>&1 &
   rx=$!; pids+=("$rx")
   wait_grep "$2" "^listening" 10 || fail "$1 did not start"
   grep -q "mlock ok" "$2" || echo "note: $1 could not lock its memory ($(head -n 1 "$2")):" \

@@ -34,7 +34,7 @@ refused "\$LCM_DEFAULT_URL '$tcpq'" env LCM_DEFAULT_URL="$tcpq" "$BIN/hyqctl" --
 refused "\$LCM_DEFAULT_URL '$tcpq'" env LCM_DEFAULT_URL="$tcpq" "$BIN/hyq-gait" stop
 
 # $LCM_DEFAULT_URL is where hyq-gait publishes when --lcm is not given.
-"$BIN/hyq-lcm-rx" --lcm "$url" --channel HYQ_GAIT_CMD --duration 10 >"$tmp/rx.log" 2>&1 &
+"$HELPERS/hyq-lcm-rx" --lcm "$url" --channel HYQ_GAIT_CMD --duration 10 >"$tmp/rx.log" 2>&1 &
 rx=$!; pids+=("$rx")
 wait_grep "$tmp/rx.log" "^listening" 10 || skip "LCM cannot open $url here: $(head -n 1 "$tmp/rx.log")"
 LCM_DEFAULT_URL=$url "$BIN/hyq-gait" stop >"$tmp/gait.log" 2>&1 || fail "hyq-gait on \$LCM_DEFAULT_URL failed"
@@ -42,12 +42,12 @@ wait_grep "$tmp/rx.log" "^recv HYQ_GAIT_CMD" 5 || fail "hyq-gait did not publish
 stop TERM "$rx"
 
 # The library underneath: lcm_handle_timeout on a tcpq:// LCM without a server.
-rc=0; timeout 10 "$BIN/hyq-lcm-rx" --lcm "$tcpq" --channel X --duration 1 >"$tmp/p.log" 2>&1 || rc=$?
+rc=0; timeout 10 "$HELPERS/hyq-lcm-rx" --lcm "$tcpq" --channel X --duration 1 >"$tmp/p.log" 2>&1 || rc=$?
 [[ $rc == 1 ]] && grep -q "lcm_handle_timeout failed" "$tmp/p.log" ||
   fail "project liblcm on $tcpq: exit $rc, expected 1 (lcm_handle_timeout returns an error)"
-if [[ -x $BIN/hyq-lcm-rx-debian ]]; then
+if [[ -x $HELPERS/hyq-lcm-rx-debian ]]; then
   rc_d=0
-  timeout 10 "$BIN/hyq-lcm-rx-debian" --lcm "$tcpq" --channel X --duration 1 >"$tmp/d.log" 2>&1 ||
+  timeout 10 "$HELPERS/hyq-lcm-rx-debian" --lcm "$tcpq" --channel X --duration 1 >"$tmp/d.log" 2>&1 ||
     rc_d=$?
   why=""; (( rc_d == 134 )) && why=" (SIGABRT: $(grep -o 'bit out of range.*fd_set' "$tmp/d.log" | head -n 1))"
   echo "Debian liblcm 1.3.1 on $tcpq: exit $rc_d$why"

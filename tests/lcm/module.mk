@@ -6,18 +6,18 @@ tests/lcm/test_lcm_hardening.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_test,test_lcm_hardening,tests/lcm/test_lcm_hardening.c,,$(LCM_LIBS)))
 
 tests/lcm/lcm_rx.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_bin,hyq-lcm-rx,tests/lcm/lcm_rx.c,,$(LCM_LIBS)))
+$(eval $(call hyq_helper,hyq-lcm-rx,tests/lcm/lcm_rx.c,,$(LCM_LIBS)))
 
 ifeq ($(ARCH),native)
 # The same object against Debian's unpatched liblcm.so.1 (the headers are the same), to show
 # the probes crash it: the check reports that run and never fails on it.
 # Without Debian's liblcm-dev it is not built and the check says so.
 ifneq ($(LCM_DEBIAN_LIBS),)
-BIN_TARGETS += $(O)/bin/hyq-lcm-rx-debian
-$(O)/bin/hyq-lcm-rx-debian: $(call objs,tests/lcm/lcm_rx.c)
+BIN_TARGETS += $(O)/tests/helpers/hyq-lcm-rx-debian
+$(O)/tests/helpers/hyq-lcm-rx-debian: $(call objs,tests/lcm/lcm_rx.c)
 	@mkdir -p $(@D)
 	@echo "  LD    $@"
-	$(Q)$(CXX) $(LDFLAGS) -o $@ $^ $(LCM_DEBIAN_LIBS) -lm
+	$(Q)rm -f $(O)/bin/$(@F) && $(CXX) $(LDFLAGS) -o $@ $^ $(LCM_DEBIAN_LIBS) -lm
 endif
 
 INTEG_CHECKS += $(TOP)/tests/lcm/check_lcm_probes.sh $(TOP)/tests/lcm/check_lcm_fuzz.sh \

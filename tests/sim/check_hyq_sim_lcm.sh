@@ -7,8 +7,9 @@
 # Run from the top with BIN set (run-checks.sh does); exit 0 pass, 77 skip, else fail.
 set -u
 BIN=${BIN:-build/bin}
-for b in hyq-sim hyq-sim-pdclient; do
-  [[ -x $BIN/$b ]] || { echo "FAIL: $BIN/$b missing"; exit 1; }
+HELPERS=${HELPERS:-${O:-build}/tests/helpers}
+for b in "$BIN/hyq-sim" "$HELPERS/hyq-sim-pdclient"; do
+  [[ -x $b ]] || { echo "FAIL: $b missing"; exit 1; }
 done
 command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
@@ -21,7 +22,7 @@ run() { # run NAME SIM_ARGS... -- CLIENT_ARGS...
   local sim_args=() cl_args=()
   while [[ $1 != -- ]]; do sim_args+=("$1"); shift; done; shift
   cl_args=("$@")
-  "$BIN/hyq-sim-pdclient" --lcm "$url" "${cl_args[@]}" 2>"$tmp/$name.client" &
+  "$HELPERS/hyq-sim-pdclient" --lcm "$url" "${cl_args[@]}" 2>"$tmp/$name.client" &
   local cpid=$!
   timeout 60 "$BIN/hyq-sim" --lcm "$url" "${sim_args[@]}" >"$tmp/$name.out" 2>"$tmp/$name.err"
   local rc=$?

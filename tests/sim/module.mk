@@ -4,9 +4,9 @@
 tests/sim/test_sim.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
 $(eval $(call hyq_test,test_sim,tests/sim/test_sim.c hal/hyq_model.c,hyqsim,$(ODE_LIBS)))
 
-# A tiny PD controller over LCM, for the hyq-sim checks.
+# A tiny PD controller over LCM, for the hyq-sim checks (a test helper).
 tests/sim/sim_pd_client.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
-$(eval $(call hyq_bin,hyq-sim-pdclient,tests/sim/sim_pd_client.c hal/hyq_model.c,hyqlcm,$(LCM_LIBS)))
+$(eval $(call hyq_helper,hyq-sim-pdclient,tests/sim/sim_pd_client.c hal/hyq_model.c,hyqlcm,$(LCM_LIBS)))
 INTEG_CHECKS += $(TOP)/tests/sim/check_hyq_sim_lcm.sh
 
 # Benchmark: wall time per simulated second while stepping in place.

@@ -1,12 +1,16 @@
 /* hyq-canmon: per-joint state of the HyQ joint bus, live or from a candump -l log.
  *
- *   hyq-canmon [-e N] [--dump] IF [IF...]     live (Ctrl-C ends)
- *   hyq-canmon [-e N] [--dump] -l FILE        candump -l log ("-" = stdin)
- * -e N: print the joint table every N SYNCs (default 1000; 0: only at the end).
+ *   hyq-canmon [-p N] [--dump] IF[,IF...]       live (Ctrl-C ends)
+ *   hyq-canmon [-p N] [--dump] -I FILE          candump -l log ("-" = stdin)
+ * -p N: print the joint table every N SYNCs (default 1000; 0: only at the end).
  * --dump: one line per decoded frame, physical units (what tests/can/dbc_check.py compares
  * with cantools' decoding of the same log).
- * At the end: frame counts per kind, and the frames dropped as unknown or malformed. */
+ * At the end: frame counts per kind, and the frames dropped as unknown or malformed.
+ * Option names follow can-utils where they meet: -I reads a log as canplayer -I does (candump
+ * -l writes one; the old -l is refused), and -e, candump's error-frame switch, is not the table
+ * period any more (-p). */
 #include <errno.h>
+#include <getopt.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
@@ -16,6 +20,7 @@
 #include "hal/hyq_model.h"
 #include "hal/canbus/can_sock.h"
 #include "hal/canbus/canbus.h"
+#include "tools/can/iflist.h"
 
 typedef struct {
     bool have[CANBUS_N_NODES];
@@ -191,14 +196,10 @@ static int run_log(mon_t *m, const char *path)
     return 0;
 }
 
-static int run_live(mon_t *m, char **ifs, int n)
+static int run_live(mon_t *m, const char *const *ifs, int n)
 {
     can_sock_t s[CANBUS_MAX_BUSES];
     struct pollfd pfd[CANBUS_MAX_BUSES];
-    if (n > CANBUS_MAX_BUSES) {
-        fprintf(stderr, "hyq-canmon: at most %d interfaces\n", CANBUS_MAX_BUSES);
-        return 2;
-    }
     for (int b = 0; b < n; b++) {
         if (can_sock_open(&s[b], ifs[b], NULL, 0, true) < 0) {
             return 1;
@@ -235,31 +236,109 @@ static int run_live(mon_t *m, char **ifs, int n)
     return 0;
 }
 
+static void usage(FILE *f)
+{
+    fputs("usage: hyq-canmon [-p N] [--dump] IF[,IF...]     live, until Ctrl-C\n"
+          "       hyq-canmon [-p N] [--dump] -I FILE        a candump -l / -L log (- = stdin)\n"
+          "       hyq-canmon -h|--help | --version\n"
+          "Per-joint state of the HyQ joint bus (docs/can-bus.md): position, velocity, torque,\n"
+          "status and the last command of each of the 12 boards, and the IMU board.\n"
+          "  IF[,IF...]            CAN interfaces, one comma-separated argument (as in the HAL\n"
+          "                        URL socketcan://can0,can1,...), at most 8\n"
+          "  -I, --infile FILE     read a log in candump -l format instead (as canplayer -I)\n"
+          "  -p, --print-every N   print the joint table every N SYNCs (default 1000; 0: only\n"
+          "                        at the end)\n"
+          "  --dump                one line per decoded frame, in physical units\n"
+          "  -h, --help            this help, exit 0\n"
+          "  --version             the version (git describe at build time), exit 0\n"
+          "At the end: the table, frame counts per kind and the frames dropped as unknown or\n"
+          "malformed (live: also each bus's counters). Exit 0, 1 an I/O error, 2 bad usage.\n",
+          f);
+}
+
+/* The old spellings, refused with the new ones (exit status 2). */
+static int refuse_renamed(int opt)
+{
+    if (opt == 'l') {
+        fputs("hyq-canmon: -l is now -I FILE (--infile FILE): a log is read with -I, as canplayer "
+              "-I does (candump -l writes one)\n",
+              stderr);
+    } else {
+        fputs("hyq-canmon: -e N is now -p N (--print-every N): -e is candump's error-frame "
+              "option\n",
+              stderr);
+    }
+    return 2;
+}
+
 int main(int argc, char **argv)
 {
+    static const struct option longopts[] = {
+        {"print-every", required_argument, NULL, 'p'},
+        {"infile", required_argument, NULL, 'I'},
+        {"dump", no_argument, NULL, 'd'},
+        {"help", no_argument, NULL, 'h'},
+        {"version", no_argument, NULL, 'V'},
+        {NULL, 0, NULL, 0},
+    };
     mon_t m;
     memset(&m, 0, sizeof m);
     m.every = 1000;
     const char *log = NULL;
-    char *ifs[CANBUS_MAX_BUSES + 1];
-    int n_ifs = 0;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "-e") == 0 && i + 1 < argc) {
-            m.every = atol(argv[++i]);
-        } else if (strcmp(argv[i], "--dump") == 0) {
-            m.dump = true;
-        } else if (strcmp(argv[i], "-l") == 0 && i + 1 < argc) {
-            log = argv[++i];
-        } else if (argv[i][0] != '-' && n_ifs <= CANBUS_MAX_BUSES) {
-            ifs[n_ifs++] = argv[i];
-        } else {
-            n_ifs = -1;
+    int ch;
+    opterr = 0;
+    /* "el" are here only to be refused with the new spelling (they take a value). */
+    while ((ch = getopt_long(argc, argv, ":p:I:e:l:h", longopts, NULL)) != -1) {
+        switch (ch) {
+        case 'p': {
+            char *end = NULL;
+            errno = 0;
+            long v = strtol(optarg, &end, 10);
+            if (errno != 0 || end == optarg || *end != '\0' || v < 0 || v > 1000000000L) {
+                fprintf(stderr, "hyq-canmon: -p '%s': expected a count of SYNCs, 0 to 1e9\n",
+                        optarg);
+                return 2;
+            }
+            m.every = v;
             break;
         }
+        case 'I': log = optarg; break;
+        case 'd': m.dump = true; break;
+        case 'h': usage(stdout); return 0;
+        case 'V': printf("hyq-canmon %s\n", HYQ_VERSION); return 0;
+        case 'l':
+        case 'e': return refuse_renamed(ch);
+        case ':':
+            if (optopt == 'l' || optopt == 'e') {
+                return refuse_renamed(optopt);
+            }
+            fprintf(stderr, "hyq-canmon: option '%s' needs a value\n", argv[optind - 1]);
+            return 2;
+        default:
+            if (optopt != 0) {
+                fprintf(stderr, "hyq-canmon: unknown option '-%c' (see hyq-canmon --help)\n",
+                        optopt);
+            } else {
+                fprintf(stderr, "hyq-canmon: unknown option '%s' (see hyq-canmon --help)\n",
+                        argv[optind - 1]);
+            }
+            return 2;
+        }
     }
-    if (n_ifs < 0 || (log == NULL) == (n_ifs == 0)) {
-        fprintf(stderr, "usage: hyq-canmon [-e N] [--dump] (-l FILE | IF [IF...])\n");
+    const char *ifs[CANBUS_MAX_BUSES];
+    char if_buf[256];
+    int n_ifs = 0;
+    if (log != NULL && optind < argc) {
+        fprintf(stderr, "hyq-canmon: -I FILE or interfaces, not both ('%s')\n", argv[optind]);
         return 2;
+    }
+    if (log == NULL) {
+        n_ifs = iflist_from_args("hyq-canmon", argc - optind, argv + optind, if_buf, sizeof if_buf,
+                                 ifs, CANBUS_MAX_BUSES);
+        if (n_ifs < 0) {
+            fputs("hyq-canmon: see hyq-canmon --help\n", stderr);
+            return 2;
+        }
     }
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);

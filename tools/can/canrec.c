@@ -1,7 +1,7 @@
 /* hyq-canrec: records CAN interfaces in candump -L format ("(sec.usec) IF ID#DATA"), like
  * `candump -L IF...`, at a fraction of its cost under User-mode Linux.
  *
- *   hyq-canrec [-e] [-b BATCH_US] IF [IF...] > LOG      (SIGINT/SIGTERM: drain, flush, exit)
+ *   hyq-canrec [-e] [-b BATCH_US] IF[,IF...] > LOG     (SIGINT/SIGTERM: drain, flush, exit)
  *     -e          record error frames too (CAN_ERR_FLAG ids, as candump IF,#FFFFFFFF)
  *     -b BATCH_US sleep between batches (default 5000)
  *
@@ -13,6 +13,7 @@
  * (SO_RXQ_OVFL) are reported on stderr at the end ("hyq-canrec: N frames, M dropped"). */
 
 #include <errno.h>
+#include <getopt.h>
 #include <net/if.h>
 #include <signal.h>
 #include <stdint.h>
@@ -26,6 +27,8 @@
 
 #include <linux/can.h>
 #include <linux/can/raw.h>
+
+#include "tools/can/iflist.h"
 
 enum { BATCH = 256, MAX_IF = 16 };
 
@@ -60,30 +63,78 @@ static void batch_arm(batch_t *b)
     }
 }
 
+static void usage(FILE *f)
+{
+    fputs("usage: hyq-canrec [-e] [-b BATCH_US] IF[,IF...] > LOG\n"
+          "       hyq-canrec -h|--help | --version\n"
+          "Records CAN interfaces in candump -L format, (sec.usec) IF ID#DATA, with batched\n"
+          "reads (cheap under User-mode Linux). SIGINT or SIGTERM: drain, flush, exit 0.\n"
+          "  IF[,IF...]            CAN interfaces, one comma-separated argument (as in the HAL\n"
+          "                        URL socketcan://can0,can1,...)\n"
+          "  -e, --error-frames    record error frames too (as candump -e)\n"
+          "  -b, --batch-us US     sleep between batches, microseconds (default 5000)\n"
+          "  -h, --help            this help, exit 0\n"
+          "  --version             the version (git describe at build time), exit 0\n"
+          "On stderr at the end: frames recorded, frames the kernel dropped.\n",
+          f);
+}
+
 int main(int argc, char **argv)
 {
+    static const struct option longopts[] = {
+        {"error-frames", no_argument, NULL, 'e'},
+        {"batch-us", required_argument, NULL, 'b'},
+        {"help", no_argument, NULL, 'h'},
+        {"version", no_argument, NULL, 'V'},
+        {NULL, 0, NULL, 0},
+    };
     int errors = 0;
     long batch_us = 5000;
     int opt;
-    while ((opt = getopt(argc, argv, "eb:")) != -1) {
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":eb:h", longopts, NULL)) != -1) {
         switch (opt) {
         case 'e': errors = 1; break;
-        case 'b': batch_us = atol(optarg); break;
+        case 'b': {
+            char *end = NULL;
+            errno = 0;
+            batch_us = strtol(optarg, &end, 10);
+            if (errno != 0 || end == optarg || *end != '\0' || batch_us < 0 || batch_us > 1000000) {
+                fprintf(stderr, "hyq-canrec: -b '%s': expected microseconds, 0 to 1000000\n",
+                        optarg);
+                return 2;
+            }
+            break;
+        }
+        case 'h': usage(stdout); return 0;
+        case 'V': printf("hyq-canrec %s\n", HYQ_VERSION); return 0;
+        case ':':
+            fprintf(stderr, "hyq-canrec: option '%s' needs a value\n", argv[optind - 1]);
+            return 2;
         default:
-            fprintf(stderr, "usage: hyq-canrec [-e] [-b BATCH_US] IF [IF...] > LOG\n");
+            if (optopt != 0) {
+                fprintf(stderr, "hyq-canrec: unknown option '-%c' (see hyq-canrec --help)\n",
+                        optopt);
+            } else {
+                fprintf(stderr, "hyq-canrec: unknown option '%s' (see hyq-canrec --help)\n",
+                        argv[optind - 1]);
+            }
             return 2;
         }
     }
-    int n_if = argc - optind;
-    if (n_if < 1 || n_if > MAX_IF || batch_us < 0) {
-        fprintf(stderr, "usage: hyq-canrec [-e] [-b BATCH_US] IF [IF...] > LOG\n");
+    const char *ifname[MAX_IF];
+    char if_buf[512];
+    int n_if = iflist_from_args("hyq-canrec", argc - optind, argv + optind, if_buf, sizeof if_buf,
+                                ifname, MAX_IF);
+    if (n_if < 0) {
+        fputs("hyq-canrec: see hyq-canrec --help\n", stderr);
         return 2;
     }
     int ifindex[MAX_IF];
     for (int i = 0; i < n_if; i++) {
-        ifindex[i] = (int)if_nametoindex(argv[optind + i]);
+        ifindex[i] = (int)if_nametoindex(ifname[i]);
         if (ifindex[i] == 0) {
-            fprintf(stderr, "hyq-canrec: %s: %s\n", argv[optind + i], strerror(errno));
+            fprintf(stderr, "hyq-canrec: %s: %s\n", ifname[i], strerror(errno));
             return 1;
         }
     }
@@ -151,7 +202,7 @@ int main(int argc, char **argv)
                     memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
                 }
             }
-            printf("(%lld.%06ld) %s ", (long long)tv.tv_sec, (long)tv.tv_usec, argv[optind + k]);
+            printf("(%lld.%06ld) %s ", (long long)tv.tv_sec, (long)tv.tv_usec, ifname[k]);
             if (f->can_id & (CAN_EFF_FLAG | CAN_ERR_FLAG)) {
                 printf("%08X#", f->can_id & (CAN_EFF_MASK | CAN_ERR_FLAG));
             } else {

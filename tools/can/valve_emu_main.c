@@ -30,6 +30,7 @@
 
 #include "hal/hyq_model.h"
 #include "hal/valve_emu/valve_emu.h"
+#include "tools/can/iflist.h"
 
 enum { MAX_MUTES = 16 };
 
@@ -97,11 +98,33 @@ static int64_t mono_ms(void)
     return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
 }
 
+static void print_usage(FILE *f)
+{
+    fputs("usage: valve-emu [options] IF[,IF...]\n"
+          "       valve-emu [options] socketcan://IF[,IF...][?imu=IF&...]   (the HAL's URL)\n"
+          "       valve-emu -h|--help | --version\n"
+          "The 12 HyQ valve boards (and with --imu the IMU board) on SocketCAN, with a toy\n"
+          "joint model, for testing the controller's bus side end to end.\n"
+          "  IF[,IF...]         CAN interfaces, one comma-separated argument, as in the URL\n"
+          "  --wd-cycles N      command watchdog in SYNC cycles (default 20)\n"
+          "  --wd-ms N          command watchdog in clock ms (default 50)\n"
+          "  --hb-ms N          heartbeat period, ms (default 100; 0: off)\n"
+          "  --gather-ms N      wait for the other buses' SYNC, ms (default 20; raise under UML)\n"
+          "  --mute J@C         joint J's board goes silent at cycle C (fault injection;\n"
+          "                     repeatable, up to 12)\n"
+          "  --cycles N         exit after N cycles\n"
+          "  --idle-exit-ms N   exit after N ms without a SYNC once cycles ran (default 0: never)\n"
+          "  --imu IF           the IMU board (node 13) on its own bus IF (wins over ?imu=)\n"
+          "  --quiet            no board events on stderr\n"
+          "  -h, --help         this help, exit 0\n"
+          "  --version          the version (git describe at build time), exit 0\n"
+          "Prints the counters and the node states at exit (SIGINT, SIGTERM, --cycles).\n",
+          f);
+}
+
 static int usage(void)
 {
-    fprintf(stderr,
-            "usage: valve-emu [--wd-cycles N] [--wd-ms N] [--hb-ms N] [--mute J@CYCLE]"
-            " [--gather-ms N] [--imu IF] [--cycles N] [--idle-exit-ms N] [--quiet] IF[,IF...]\n");
+    fputs("usage: valve-emu [options] IF[,IF...] | socketcan://URL (valve-emu --help)\n", stderr);
     return 2;
 }
 
@@ -131,14 +154,25 @@ int main(int argc, char **argv)
     long mute_cycle[MAX_MUTES];
     long idle_exit_ms = 0;
     int quiet = 0;
-    char *buses = NULL;
+    char *buses = NULL; /* the URL, parsed in place */
+    enum { MAX_POS = 8 };
+    char *pos[MAX_POS]; /* positional arguments: one is right, more are refused below */
+    int n_pos = 0;
+    char if_buf[256];
     for (int i = 1; i < argc; i++) {
         long v;
         const char *a = argv[i];
         const char *next = i + 1 < argc ? argv[i + 1] : NULL;
         if (strcmp(a, "--quiet") == 0) {
             quiet = 1;
+        } else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+            print_usage(stdout);
+            return 0;
+        } else if (strcmp(a, "--version") == 0) {
+            printf("valve-emu %s\n", HYQ_VERSION);
+            return 0;
         } else if (next == NULL && a[0] == '-') {
+            fprintf(stderr, "valve-emu: %s: unknown, or its value is missing\n", a);
             return usage();
         } else if (strcmp(a, "--wd-cycles") == 0 && parse_long(next, 1, 100000, &v) == 0) {
             cfg.node.wd_cycles = (uint32_t)v;
@@ -165,33 +199,38 @@ int main(int argc, char **argv)
             int j;
             long c;
             if (sscanf(next, "%d@%ld", &j, &c) != 2 || j < 0 || j >= HYQ_N_JOINTS || c < 0) {
+                fprintf(stderr, "valve-emu: --mute '%s': expected J@CYCLE, J 0..%d\n", next,
+                        HYQ_N_JOINTS - 1);
                 return usage();
             }
             mute_joint[n_mutes] = j;
             mute_cycle[n_mutes++] = c;
             i++;
-        } else if (a[0] != '-' && buses == NULL) {
-            buses = strdup(a);
+        } else if (a[0] != '-' && n_pos < MAX_POS) {
+            pos[n_pos++] = argv[i];
         } else {
+            fprintf(stderr, "valve-emu: bad option or value: %s\n", a);
             return usage();
         }
     }
-    if (buses == NULL) {
-        return usage();
+    if (n_pos == 1 && strncmp(pos[0], "socketcan://", 12) == 0) {
+        buses = strdup(pos[0]);
+        if (buses == NULL) {
+            fprintf(stderr, "valve-emu: out of memory\n");
+            return 1;
+        }
     }
-    if (strncmp(buses, "socketcan://", 12) == 0) {
+    if (buses != NULL) {
         const char *imu = cfg.imu_bus; /* --imu wins over the URL's */
         if (vemu_config_parse_url(&cfg, buses) < 0) {
             return usage();
         }
         cfg.imu_bus = imu ? imu : cfg.imu_bus;
     } else {
-        for (char *save = NULL, *t = strtok_r(buses, ",", &save); t;
-             t = strtok_r(NULL, ",", &save)) {
-            if (cfg.n_buses == CANBUS_MAX_BUSES) {
-                return usage();
-            }
-            cfg.buses[cfg.n_buses++] = t;
+        cfg.n_buses = iflist_from_args("valve-emu", n_pos, pos, if_buf, sizeof if_buf, cfg.buses,
+                                       CANBUS_MAX_BUSES);
+        if (cfg.n_buses < 0) {
+            return usage();
         }
     }
     model.dt_s = (double)cfg.period_us * 1e-6;

@@ -56,11 +56,26 @@ static void usage(FILE *f)
 {
     fputs("usage: hyq-gait start|stop|set [--speed M/S] [--step-height M] [--step-length M]\n"
           "                [--frequency HZ] [--reflex on|off] [--adapt on|off] [--lcm URL]\n"
-          "  start: begin trotting (from idle); stop: stand (also leaves the safe state);\n"
-          "  set: only change the given parameters. --step-length 0: derived from the speed.\n"
-          "  --lcm URL: default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL " (this host only)\n"
-          "  --wait: print the controller's answer (1 s): exit 0 accepted, 1 refused, 3 none\n"
-          "  The controller checks the ranges; watch HYQ_EVENT for GAIT_CHANGED or CMD_REFUSED.\n",
+          "                [--wait]\n"
+          "       hyq-gait -h|--help | --version\n"
+          "Sends one gait command to hyqctl (hyq_gait_cmd_t on HYQ_GAIT_CMD).\n"
+          "  start               begin trotting (from idle)\n"
+          "  stop                stand (also the way out of the safe state: stop, then start)\n"
+          "  set                 change only the parameters given, keep trotting or standing\n"
+          "  --speed M/S         forward speed\n"
+          "  --step-height M     swing height of the foot (CPG Hs)\n"
+          "  --step-length M     step length (CPG Ls); 0: derived from the speed\n"
+          "  --frequency HZ      step frequency\n"
+          "  --reflex on|off     the elevator reflex\n"
+          "  --adapt on|off      the ellipse origins follow the terrain\n"
+          "  --lcm URL           default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL "\n"
+          "                      (this host only)\n"
+          "  --wait              print the controller's answer (1 s): exit 0 accepted,\n"
+          "                      1 refused, 3 no answer\n"
+          "  -h, --help          this help, exit 0\n"
+          "  --version           the version (git describe at build time), exit 0\n"
+          "Numbers are sent as given: hyqctl checks the ranges (its config) and answers on\n"
+          "HYQ_EVENT with GAIT_CHANGED or CMD_REFUSED (naming the field). Exit 2: bad usage.\n",
           f);
 }
 
@@ -103,6 +118,7 @@ int main(int argc, char **argv)
         {"lcm", required_argument, NULL, 'l'},
         {"help", no_argument, NULL, 'h'},
         {"wait", no_argument, NULL, 'w'},
+        {"version", no_argument, NULL, 'V'},
         {NULL, 0, NULL, 0},
     };
     hyq_gait_cmd_t m;
@@ -110,7 +126,7 @@ int main(int argc, char **argv)
     const char *url = NULL; /* the default: $LCM_DEFAULT_URL, else HYQ_LCM_DEFAULT_URL */
     int ch, bad = 0, wait = 0;
     opterr = 0;
-    while ((ch = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
+    while ((ch = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
         const char *opt = argv[optind - 1];
         switch (ch) {
         case 's':
@@ -140,9 +156,17 @@ int main(int argc, char **argv)
         case 'l': url = optarg; break;
         case 'w': wait = 1; break;
         case 'h': usage(stdout); return 0;
+        case 'V': printf("hyq-gait %s\n", HYQ_VERSION); return 0;
+        case ':':
+            fprintf(stderr, "hyq-gait: missing value for '%s'\n", opt);
+            bad = 1;
+            break;
         default:
-            fprintf(stderr, "hyq-gait: %s '%s'\n", optopt ? "missing value for" : "unknown option",
-                    opt);
+            if (optopt != 0) {
+                fprintf(stderr, "hyq-gait: unknown option '-%c'\n", optopt);
+            } else {
+                fprintf(stderr, "hyq-gait: unknown option '%s'\n", opt);
+            }
             bad = 1;
         }
     }

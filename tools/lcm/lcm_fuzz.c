@@ -440,6 +440,29 @@ static int parse_dest(const char *url, struct sockaddr_in *dest)
     return inet_pton(AF_INET, host, &dest->sin_addr) == 1 ? 0 : -1;
 }
 
+static void usage(FILE *f)
+{
+    fputs("usage: hyq-lcm-fuzz --lcm URL --probe NAME [--valid]\n"
+          "       hyq-lcm-fuzz --lcm URL --count N [--rate R] [--seed S] [--sockets K]\n"
+          "       hyq-lcm-fuzz --list | -h|--help | --version\n"
+          "Hostile LCM datagrams over UDP multicast, written byte by byte (not through liblcm).\n"
+          "  --lcm URL       udpm://ADDR:PORT?ttl=0 (ttl=0 keeps everything on this host)\n"
+          "  --probe NAME    send one probe of issue 13 (--list names them)\n"
+          "  --valid         after the probe, one well-formed gait command\n"
+          "  --count N       send N random datagrams: LC02 with random fields or payloads,\n"
+          "                  LC03 fragments, truncated, oversized, garbage\n"
+          "  --rate R        datagrams per second (default 20000)\n"
+          "  --seed S        random seed (default 1)\n"
+          "  --sockets K     distinct source ports, 1..",
+          f);
+    fprintf(f, "%d (default 8)\n", MAX_SOCKETS);
+    fputs("  --list          print the probe names, exit 0\n"
+          "  -h, --help      this help, exit 0\n"
+          "  --version       the version (git describe at build time), exit 0\n"
+          "Prints what it sent; exit 0, 1 a send error (probe), 2 bad usage.\n",
+          f);
+}
+
 int main(int argc, char **argv)
 {
     const char *url = NULL, *probe_name = NULL;
@@ -450,7 +473,13 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--list") == 0) {
+        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+            usage(stdout);
+            return 0;
+        } else if (strcmp(a, "--version") == 0) {
+            printf("hyq-lcm-fuzz %s\n", HYQ_VERSION);
+            return 0;
+        } else if (strcmp(a, "--list") == 0) {
             for (size_t k = 0; k < sizeof probe_names / sizeof probe_names[0]; k++) {
                 printf("%s\n", probe_names[k]);
             }
@@ -479,8 +508,7 @@ int main(int argc, char **argv)
     }
     if (url == NULL || (probe_name == NULL && count <= 0) || !(rate > 0.0) || n_sockets < 1 ||
         n_sockets > MAX_SOCKETS) {
-        fprintf(stderr, "usage: hyq-lcm-fuzz --lcm udpm://... (--probe NAME [--valid] | --count N"
-                        " [--rate R] [--seed S] [--sockets K]) | --list\n");
+        usage(stderr);
         return 2;
     }
     static fuzz_t f;

@@ -50,7 +50,7 @@ if grep -q "cannot open LCM" "$out/live1.err"; then
   cat "$out/live1.err"; echo "SKIP (live part): LCM multicast unavailable here"
   [ $fail -eq 0 ] && exit 77 || exit 1
 fi
-"$BIN/lcm-samples" "$url" 7 5 > /dev/null || { echo "FAIL: lcm-samples failed"; fail=1; }
+"${HELPERS:-$O/tests/helpers}/lcm-samples" "$url" 7 5 > /dev/null || { echo "FAIL: lcm-samples failed"; fail=1; }
 PYTHONPATH=build/python "$py" - "$url" <<'PY' || { echo "FAIL: Python publisher failed"; fail=1; }
 import sys, lcm
 from hyq import event_t

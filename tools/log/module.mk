@@ -13,13 +13,14 @@ $(PY_STAMP): $(LCM_DEFS) $(TOP)/tools/log/module.mk | $(DEPS_STAMP)
 	$(Q)cp $(LCM_DEFS) $(PY_DIR)/hyq/lcm/
 	$(Q)touch $@
 
-$(O)/bin/hyq-log: $(TOP)/tools/log/module.mk $(PY_STAMP)
+$(O)/bin/hyq-log: $(TOP)/tools/log/module.mk $(PY_STAMP) $(VERSION_STAMP)
 	@mkdir -p $(@D)
 	@echo "  GEN   $@"
 	$(Q)printf '%s\n' '#!/bin/sh' \
 	  '# hyq-log launcher, written by make (tools/log/module.mk).' \
 	  'py="$(TOP)/build/venv/bin/python"; [ -x "$$py" ] || py=/usr/bin/python3' \
 	  'export PYTHONPYCACHEPREFIX="$(TOP)/build/pycache"  # no __pycache__ in tools/log' \
+	  'export HYQ_LOG_VERSION="$(HYQ_VERSION)"  # hyq-log --version' \
 	  'PYTHONPATH="$(PY_DIR):$(TOP)/tools/log$${PYTHONPATH:+:$$PYTHONPATH}" exec "$$py" -m hyqlog "$$@"' \
 	  > $@.tmp && chmod +x $@.tmp && mv $@.tmp $@
 

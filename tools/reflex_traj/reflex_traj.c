@@ -26,6 +26,8 @@ static const char usage[] =
     "  --dt S         sample period, > 0\n"
     "  --duration S   length of the output, >= dt (default 3 t_rfx)\n"
     "  --r-end M      end threshold on r, in (0, 0.01] (default the firmware's 1e-4)\n"
+    "  -h, --help     this help, exit 0\n"
+    "  --version      the version (git describe at build time), exit 0\n"
     "prints CSV t,r,theta_deg,x,z (s, m, deg, m, m), one row per dt from t = 0\n";
 
 static int fail(const char *opt, const char *why)
@@ -60,6 +62,10 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             fputs(usage, stdout);
+            return 0;
+        }
+        if (!strcmp(argv[i], "--version")) {
+            printf("reflex-traj %s\n", HYQ_VERSION);
             return 0;
         }
         int k = -1;

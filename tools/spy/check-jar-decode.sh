@@ -11,7 +11,7 @@ chans="HYQ_STATE HYQ_CMD HYQ_STATUS HYQ_EVENT HYQ_GAIT_CMD HYQ_BUS_STATS HYQ_SIM
 java -Djava.net.preferIPv4Stack=true -cp "$cp" SpyDecodeCheck "$url" 20 $chans > "$out/java" 2>&1 &
 jpid=$!
 for _ in $(seq 100); do grep -q READY "$out/java" && break; sleep 0.1; done
-"$BIN/lcm-samples" "$url" 7 40 > "$out/pub" || { echo "lcm-samples failed"; exit 1; }
+"${HELPERS:-$O/tests/helpers}/lcm-samples" "$url" 7 40 > "$out/pub" || { echo "lcm-samples failed"; exit 1; }
 wait $jpid; rc=$?
 cat "$out/java"
 [ $rc -eq 0 ] || { echo "decode check exited $rc"; exit 1; }

@@ -2,7 +2,7 @@
 SPY_CHECK_CLASS := $(TOP)/build/java/check/SpyDecodeCheck.class
 
 tools/spy/lcm-samples.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_bin,lcm-samples,tools/spy/lcm-samples.c,hyqlcm,$(LCM_LIBS)))
+$(eval $(call hyq_helper,lcm-samples,tools/spy/lcm-samples.c,hyqlcm,$(LCM_LIBS)))
 
 $(SPY_CHECK_CLASS): $(TOP)/tools/spy/SpyDecodeCheck.java | $(DEPS_STAMP)
 	@mkdir -p $(@D)

@@ -56,6 +56,8 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: hyq-trial [options]\n"
+            "One closed-loop trial: hyqctl's loop and the ODE HyQ in one process, in lockstep\n"
+            "on simulated time (LCM memq://). Options (all optional):\n"
             "  --obstacle-height M    platform height, 0 = flat ground (default 0.11)\n"
             "  --obstacle-distance M  world x of the platform face (default 0.65; trunk starts "
             "near x = 0)\n"
@@ -75,6 +77,10 @@ static void usage(FILE *f)
             "  --config FILE          controller config (docs/hyqctl.conf format)\n"
             "  --print-config         print the documented config (after --config and options)\n"
             "  --quiet                only the JSON line\n"
+            "  -h, --help             this help, exit 0\n"
+            "  --version              the version (git describe at build time), exit 0\n"
+            "Exit status: 0 the trial ran (success or not: see the JSON), 2 a bad option or\n"
+            "config, 1 the trial could not run.\n"
             "Last stdout line: JSON {success, fell, feet_on_platform, reflex_triggers, "
             "shank_contacts, max_abs_pitch_deg, max_abs_roll_deg, distance_m, sim_time_s, "
             "wall_time_s, ...}\n");
@@ -110,7 +116,7 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         {"obstacle-height", required_argument, 0, 'H'},
         {"obstacle-distance", required_argument, 0, 'D'},
         {"obstacle-length", required_argument, 0, 'L'},
-        {"step-height", required_argument, 0, 'h'},
+        {"step-height", required_argument, 0, 'e'},
         {"step-length", required_argument, 0, 'l'},
         {"speed", required_argument, 0, 'v'},
         {"frequency", required_argument, 0, 'f'},
@@ -125,7 +131,8 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         {"config", required_argument, 0, 'c'},
         {"print-config", no_argument, 0, 'P'},
         {"quiet", no_argument, 0, 'q'},
-        {"help", no_argument, 0, '?'},
+        {"help", no_argument, 0, 'h'},
+        {"version", no_argument, 0, 'V'},
         {0, 0, 0, 0},
     };
     *o = (opts_t){.obstacle_height_m = 0.11,
@@ -141,7 +148,7 @@ static int parse_opts(int argc, char **argv, opts_t *o)
                   .adapt = -1};
     opterr = 0;
     int ch;
-    while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
+    while ((ch = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
         double d = 0.0;
         int bad = 0;
         const char *name = optind > 1 ? argv[optind - 1] : "?";
@@ -158,7 +165,7 @@ static int parse_opts(int argc, char **argv, opts_t *o)
             bad = parse_double(optarg, &d) || d < 1.0 || d > 100.0;
             o->obstacle_length_m = d;
             break;
-        case 'h':
+        case 'e':
             bad = parse_double(optarg, &d) || d <= 0.0;
             o->step_height_m = d;
             break;
@@ -201,11 +208,9 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         case 'c': o->config_path = optarg; break;
         case 'P': o->print_config = 1; break;
         case 'q': o->quiet = 1; break;
+        case 'h': usage(stdout); exit(0);
+        case 'V': printf("hyq-trial %s\n", HYQ_VERSION); exit(0);
         default:
-            if (optopt == 0 && ch == '?' && !strcmp(name, "--help")) {
-                usage(stdout);
-                exit(0);
-            }
             fprintf(stderr, "hyq-trial: unknown option or missing value: %s\n", name);
             usage(stderr);
             return -1;

@@ -18,6 +18,9 @@ USAGE = """hyq-log COMMAND ...  (hyq-log COMMAND -h for each)
 def _parser():
     p = argparse.ArgumentParser(prog="hyq-log", usage=USAGE,
                                 description="Watch and analyse the HyQ controller's LCM traffic.")
+    p.add_argument("--version", action="version",
+                   version="hyq-log " + os.environ.get("HYQ_LOG_VERSION", "unknown"),
+                   help="the version (git describe at build time), exit 0")
     sub = p.add_subparsers(dest="cmd", metavar="COMMAND")
 
     e = sub.add_parser("events", help="event tail",
