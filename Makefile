@@ -196,7 +196,7 @@ endef
 # ---------------------------------------------------------------------------------------------
 .DEFAULT_GOAL := all
 .PHONY: all deps unit integ test bench cross demo trials heights figures spy format format-check clean \
-        lcm-types help
+        lcm-types help install deb
 
 include $(sort $(wildcard $(TOP)/*/module.mk))
 
@@ -268,6 +268,8 @@ help:
 	@echo "  bench          controller tick time, simulator real-time factor (medians)"
 	@echo "  spy            lcm-spy with the project's types (installs: tools/deps.sh spy)"
 	@echo "  cross          the aarch64 build in build/aarch64/ (installs: tools/deps.sh cross)"
+	@echo "  install        hyqctl & co, config, pkg-config hyq-lcm: PREFIX=/usr/local DESTDIR="
+	@echo "  deb            Debian packages for amd64 and arm64 in build/deb/ (systemd unit)"
 	@echo "  unit, integ    only the cmocka units / only the integration checks of this tree"
 	@echo "  deps           install what this tree's profile needs, nothing else"
 	@echo "  format         clang-format the tree; format-check: check only"

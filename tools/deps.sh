@@ -51,7 +51,8 @@ want hil && pkgs+=(can-utils iproute2 kmod busybox-static   # candump/cansend, i
                    user-mode-linux patchelf)                # real SocketCAN (vcan) for HIL
 want test && pkgs+=(liblcm-dev                              # Debian's liblcm: the probes' baseline
                     clang clang-format libclang-rt-14-dev   # format check, libFuzzer
-                    python3-venv python3-pip)               # build/venv (cantools)
+                    python3-venv python3-pip                # build/venv (cantools)
+                    lintian systemd)                        # make deb's check (lintian, systemd-analyze)
 # arm64 .debs unpacked (not installed: arm64 liblcm would replace the amd64 one) into the sysroot.
 arm64_debs=(libglib2.0-0 libglib2.0-dev libpcre2-8-0 libpcre2-dev libcmocka0 libcmocka-dev
             libode8 libode-dev libccd2 libccd-dev)
