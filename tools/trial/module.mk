@@ -7,9 +7,16 @@ $(eval $(call hyq_bin,hyq-trial,$(TRIAL_SRC),hyqsim hyqapp hyqhal hyqfw hyqmodel
 demo: $(O)/bin/hyq-trial $(O)/bin/hyq-log
 	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/trial/demo.sh
 
+# SEEDS: a count (5: seeds 1-5, the default), a range (1-20) or a list (1,4,9); tools/trial/tables.py.
 trials: $(O)/bin/hyq-trial
-	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/trial/trials.sh
+	@O=$(O) BIN=$(O)/bin SEEDS="$(SEEDS)" bash $(TOP)/tools/trial/trials.sh
 
-# Beyond the paper: the highest platform stepped up N/N, with and without --adapt.
+# Beyond the paper: the highest platform stepped up in every run, with and without --adapt.
+# SEEDS as for trials; HEIGHTS: platforms in cm (default 4 6 8 10 11 12 13 14).
 heights: $(O)/bin/hyq-trial
-	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/trial/heights.sh
+	@O=$(O) BIN=$(O)/bin SEEDS="$(SEEDS)" HEIGHTS="$(HEIGHTS)" bash $(TOP)/tools/trial/heights.sh
+
+# SEEDS parsing, progress lines, the table and its PNG, on two real trials.
+ifeq ($(ARCH),native)
+INTEG_CHECKS += $(TOP)/tools/trial/check-tables.sh
+endif
