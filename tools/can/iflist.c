@@ -52,8 +52,7 @@ int iflist_from_args(const char *prog, int n_args, char *const *args, char *buf,
             }
         }
         if (n == max) {
-            fprintf(stderr, "%s: interface list '%s': at most %d interfaces\n", prog, args[0],
-                    max);
+            fprintf(stderr, "%s: interface list '%s': at most %d interfaces\n", prog, args[0], max);
             return -1;
         }
         names[n++] = p;
