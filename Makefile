@@ -105,7 +105,8 @@ $(FLAGS_MK): $(DEPS_STAMP) $(TOP)/Makefile
 # The version every program prints (--version): `git describe` of this tree, "unknown" outside
 # git. Baked in with -DHYQ_VERSION into each program's first source (the one with main), which
 # is rebuilt when $(VERSION_STAMP) changes (rewritten only when the version does).
-HYQ_VERSION := $(shell cd $(TOP) && [ -e .git ] && git describe --always --dirty 2>/dev/null \
+# --no-optional-locks: describe --dirty must not take the index lock a concurrent git holds.
+HYQ_VERSION := $(shell cd $(TOP) && [ -e .git ] && git --no-optional-locks describe --always --dirty 2>/dev/null \
                  | tr -c 'A-Za-z0-9.+~\n-' '_' || echo unknown)
 HYQ_VERSION := $(or $(HYQ_VERSION),unknown)
 VERSION_STAMP := $(abspath $(O))/version.txt

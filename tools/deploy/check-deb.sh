@@ -31,8 +31,10 @@ done
 [[ -x build/aarch64/bin/hyqctl ]] || { echo "SKIP: the aarch64 tree is not built (make cross)"; exit 77; }
 [[ -d $sysroot/usr/lib/aarch64-linux-gnu ]] || { echo "SKIP: no aarch64 sysroot (tools/deps.sh cross)"; exit 77; }
 
-make --no-print-directory -s deb >"$tmp/make.log" 2>&1 || { cat "$tmp/make.log"; echo "FAIL: make deb"; exit 1; }
-version=$(cat build/version.txt)
+# with the built version: a commit since the build must not rebuild programs mid-check
+version=$(cat build/version.txt) || { echo "FAIL: build/version.txt missing"; exit 1; }
+make --no-print-directory -s HYQ_VERSION="$version" deb >"$tmp/make.log" 2>&1 ||
+  { cat "$tmp/make.log"; echo "FAIL: make deb"; exit 1; }
 [[ $(cat build/aarch64/version.txt) == "$version" ]] || bad "the two trees have different versions"
 amd=$(ls build/deb/hyqctl_*_amd64.deb 2>/dev/null) arm=$(ls build/deb/hyqctl_*_arm64.deb 2>/dev/null)
 [[ -f $amd && -f $arm ]] || { echo "FAIL: make deb made no packages in build/deb: $(ls build/deb)"; exit 1; }

@@ -13,8 +13,9 @@ fail=0
 ok() { echo "ok: $*"; }
 bad() { echo "FAIL: $*"; fail=1; }
 version=$(cat "$O/version.txt") || { echo "FAIL: $O/version.txt missing"; exit 1; }
+# make with the built version: a commit since the build must not rebuild programs mid-check
 
-make --no-print-directory -s O="$O" install PREFIX=/opt/hyq DESTDIR="$tmp/dest" >"$tmp/make.log" 2>&1 ||
+make --no-print-directory -s O="$O" HYQ_VERSION="$version" install PREFIX=/opt/hyq DESTDIR="$tmp/dest" >"$tmp/make.log" 2>&1 ||
   { cat "$tmp/make.log"; echo "FAIL: make install DESTDIR=... failed"; exit 1; }
 d=$tmp/dest/opt/hyq
 for p in hyqctl hyq-gait hyq-log hyq-canmon hyq-canrec can-up; do
@@ -31,7 +32,7 @@ n_man=$(ls "$d/share/man/man1" 2>/dev/null | wc -l)
 
 # Into a prefix of its own, and run from there.
 p=$tmp/prefix
-make --no-print-directory -s O="$O" install PREFIX="$p" >"$tmp/make2.log" 2>&1 ||
+make --no-print-directory -s O="$O" HYQ_VERSION="$version" install PREFIX="$p" >"$tmp/make2.log" 2>&1 ||
   { cat "$tmp/make2.log"; echo "FAIL: make install PREFIX=$p failed"; exit 1; }
 for prog in hyqctl hyq-gait hyq-log hyq-canmon can-up; do
   out=$("$p/bin/$prog" --version 2>&1)
@@ -94,7 +95,7 @@ fi
 
 # Reinstalling keeps an edited config.
 echo "# edited" >>"$p/etc/hyqctl.conf"
-make --no-print-directory -s O="$O" install PREFIX="$p" >"$tmp/make3.log" 2>&1
+make --no-print-directory -s O="$O" HYQ_VERSION="$version" install PREFIX="$p" >"$tmp/make3.log" 2>&1
 tail -n1 "$p/etc/hyqctl.conf" | grep -q "^# edited" && [[ -f $p/etc/hyqctl.conf.new ]] &&
   ok "a second install keeps the edited hyqctl.conf, writes hyqctl.conf.new" ||
   bad "a second install did not keep the edited config"
