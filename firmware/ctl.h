@@ -60,7 +60,8 @@ typedef struct {
     int adapt_enable;
 } ctl_gait_cmd_t;
 
-enum { CTL_EVENT_TEXT = 96, CTL_MAX_EVENTS = 16 };
+/* CTL_SAFETY_SLOTS of the CTL_MAX_EVENTS of a tick are for FAULT and SAFE_STATE events only. */
+enum { CTL_EVENT_TEXT = 96, CTL_MAX_EVENTS = 16, CTL_SAFETY_SLOTS = 4 };
 typedef struct {
     int64_t t_us;
     int32_t kind; /* enum ctl_event_kind */

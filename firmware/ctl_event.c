@@ -22,7 +22,10 @@ ctl_event_t *ctl_push_event(ctl_events_t *evs, int64_t t_us, int kind, int leg, 
     if (!evs) {
         return NULL;
     }
-    if (evs->n >= CTL_MAX_EVENTS) {
+    /* The last CTL_SAFETY_SLOTS are kept for faults and the safe state: a flood of operator
+     * commands (each refused one an event) must not crowd out the one event that matters. */
+    int safety = kind == CTL_EV_FAULT || kind == CTL_EV_SAFE_STATE;
+    if (evs->n >= (safety ? CTL_MAX_EVENTS : CTL_MAX_EVENTS - CTL_SAFETY_SLOTS)) {
         evs->dropped++;
         return NULL;
     }

@@ -19,7 +19,7 @@
 # HOSTILE_CASES="lost-cmd flood" runs a subset.
 . "$(dirname "$0")/lib.sh"
 need hyqctl hyq-sim hyq-lcm-probe hyq-gait
-attack=$O/tests/helpers/hyq-lcm-attack
+attack=$HELPERS/hyq-lcm-attack
 [[ -x $attack ]] || fail "$attack is not built"
 cases=${HOSTILE_CASES:-lost-cmd seq-max restart flood interleave torque sigstop}
 
@@ -27,7 +27,7 @@ cases=${HOSTILE_CASES:-lost-cmd seq-max restart flood interleave torque sigstop}
 # --autostart. Sets sim, probe, ctl.
 start() {
   local url=$1 mode=$2 dur=$3; shift 3
-  $RUN "$BIN/hyq-lcm-probe" --lcm "$url" --duration 120 >"$tmp/probe.log" 2>&1 &
+  $RUN "$HELPERS/hyq-lcm-probe" --lcm "$url" --duration 120 >"$tmp/probe.log" 2>&1 &
   probe=$!; pids+=("$probe")
   wait_grep "$tmp/probe.log" "^listening" 10 || fail "hyq-lcm-probe did not start"
   $RUN "$BIN/hyqctl" --hal "sim://$url" --autostart "${CTL_ARGS[@]}" >"$tmp/hyqctl.log" 2>&1 &
@@ -104,11 +104,11 @@ for c in $cases; do
     sleep 0.5
     # a stalled simulator during a flood: the SAFE_STATE event must still come
     $attack --lcm "$url" flood-gait --count 30000 >>"$tmp/attack.log" 2>&1 &
+    flood2=$!
     kill -STOP "$sim"; sleep 0.6; kill -CONT "$sim"
-    wait
+    wait "$flood2"
     finish
     grep -q "^event kind=7 .*safe state:" "$tmp/probe.log" || fail "flood: the SAFE_STATE event was lost"
-    lost_before=$(sed -n '1,/^event kind=5 .*state stream lost/p' "$tmp/probe.log" | grep -c "^event kind=5 .*state stream lost")
     python3 - "$tmp/sim.json" <<'PY' || fail "flood: the robot fell before the stall: $(head -c 300 "$tmp/sim.json")"
 import json, sys
 d = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])

@@ -9,12 +9,10 @@ $(eval $(call hyq_helper,hyq-lcm-probe,tests/hal/lcm_probe.c,hyqmodel hyqlcm,$(L
 # Closed-loop checks over LCM on loopback (each on a multicast port of its own run).
 INTEG_CHECKS += $(TOP)/tests/hal/check_sim_trot.sh $(TOP)/tests/hal/check_gait_refused.sh \
                 $(TOP)/tests/hal/check_sigterm_safe.sh $(TOP)/tests/hal/check_stream_lost.sh \
-                $(TOP)/tests/hal/check_lcm_split.sh $(TOP)/tests/hal/check_malformed.sh
+                $(TOP)/tests/hal/check_lcm_split.sh $(TOP)/tests/hal/check_malformed.sh \
+                $(TOP)/tests/hal/check_hostile.sh
 
 # hyq-lcm-attack: well-formed hostile LCM traffic (floods, forged streams, absurd commands) for
 # check_hostile.sh; a test helper, not a user tool.
 tests/hal/lcm_attack.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_link,hyq-lcm-attack,$(O)/tests/helpers/hyq-lcm-attack,tests/hal/lcm_attack.c,hyqlcm,$(LCM_LIBS)))
-ifeq ($(ARCH),native)
-BIN_TARGETS += $(O)/tests/helpers/hyq-lcm-attack
-endif
+$(eval $(call hyq_helper,hyq-lcm-attack,tests/hal/lcm_attack.c,hyqlcm,$(LCM_LIBS)))
