@@ -38,7 +38,8 @@ double ctl_gait_step_length_m(const ctl_t *c, const ctl_gait_t *g)
     if (g->step_length_m > 0.0) {
         return g->step_length_m;
     }
-    double ls = cpg_step_length_for_speed(g->speed_m_s, duty_of(c), freq_of(c, g));
+    double v = stepup_speed_m_s(&c->stepup, &c->cfg.stepup, g->speed_m_s);
+    double ls = cpg_step_length_for_speed(v, duty_of(c), freq_of(c, g));
     /* Zero speed is a trot in place: the oscillator needs a (tiny) ellipse width. */
     return ls > 0.002 ? ls : 0.002;
 }
@@ -256,15 +257,19 @@ static void terrain_and_transition(ctl_t *c, const terrain_in_t *tin, ctl_events
             e->value[1] = te->face_x_m;
         }
     }
-    stepup_in_t sin = {.ter = te, .speed_m_s = c->cpg_out.speed_m_s};
+    stepup_in_t sin = {
+        .ter = te, .speed_m_s = c->cpg_out.speed_m_s, .speed_cmd_m_s = c->gait.speed_m_s};
     stepup_out_t sout;
     stepup_step(&c->stepup, &c->cfg.stepup, &sin, &sout, dt_s);
     if (sout.changed) {
         cpg_config_t cc;
         ctl_gait_cpg_config(c, &c->gait, &cc);
         if (cpg_set_config(&c->cpg, &cc, NULL, 0) == 0) {
-            ctl_push_event(ev, c->last_t_us, CTL_EV_INFO, -1, "hind transition %s: %.2f Hz",
-                           c->stepup.trans ? "on" : "off", cc.step_freq_hz);
+            ctl_push_event(ev, c->last_t_us, CTL_EV_INFO, -1,
+                           "step: hind transition %s, %.2f Hz, %.3f m/s%s",
+                           c->stepup.trans ? "on" : "off", cc.step_freq_hz,
+                           stepup_speed_m_s(&c->stepup, &c->cfg.stepup, c->gait.speed_m_s),
+                           c->stepup.negot ? " (negotiating)" : "");
         }
     }
 }

@@ -65,6 +65,16 @@ const param_t stepup_params[] = {
       "transition gait: the hind legs stand this much longer (hips higher; the forward knee "
       "comes back, so the shank meets the edge nearer the foot); with stepup.level the front "
       "legs take the rest of the step"),
+    P("stepup.speed_min_m_s", speed_min_m_s, 0.08, 0.0, 0.3, "m/s",
+      "negotiation (a front impact or a front foot up a step, until the hind feet are up and "
+      "stepup.hold_m more): the speed is at least this (the hind step-up at 0.05 m/s fell 5 of "
+      "10 seeds, at 0.08-0.15 none); 0 with stepup.speed_max_m_s 0: the operator's speed"),
+    P("stepup.speed_max_m_s", speed_max_m_s, 0.15, 0.0, 0.3, "m/s",
+      "negotiation: the speed is at most this (at 0.25 m/s the second front foot's impact tipped "
+      "the trunk past safety.tilt_deg in 4 of 10 seeds, at 0.2 none)"),
+    P("stepup.face_m", face_m, 0.4, 0.0, 2.0, "m",
+      "negotiation after a front impact on a face that no front foot got up (yet): this much "
+      "commanded travel"),
     P("stepup.hold_m", hold_m, 0.2, 0.0, 2.0, "m",
       "the transition gait is kept for this much commanded travel after both hind feet are "
       "measured up (they stand near the edge; an abrupt change back slid them off it)"),
@@ -112,8 +122,33 @@ void stepup_step(stepup_t *s, const stepup_config_t *cfg, const stepup_in_t *in,
     }
     int trans = (low && cfg->enable && s->fup_travel_m >= cfg->delay_m) ||
                 (s->trans && !low && s->hold_travel_m < cfg->hold_m);
+    double v_before = stepup_speed_m_s(s, cfg, in->speed_cmd_m_s);
     out->changed = trans != s->trans;
     s->trans = trans;
+    /* Negotiation: refilled while on the step, counted down by the travel after it. */
+    int face = isfinite(t->face_x_m);
+    if (face && !s->face_seen && s->negot_left_m < cfg->face_m) {
+        s->negot_left_m = cfg->face_m; /* a face felt ahead: slow down for it */
+    }
+    s->face_seen = face;
+    if (t->one_up || t->front_up || trans) {
+        s->negot_left_m = cfg->hold_m > 1e-3 ? cfg->hold_m : 1e-3;
+    } else {
+        s->negot_left_m -= in->speed_m_s * dt_s;
+    }
+    s->negot = s->negot_left_m > 0.0;
+    /* the CPG is told only of a speed that changes (inside the range nothing does) */
+    out->changed = out->changed || stepup_speed_m_s(s, cfg, in->speed_cmd_m_s) != v_before;
+}
+
+double stepup_speed_m_s(const stepup_t *s, const stepup_config_t *cfg, double speed_m_s)
+{
+    /* a trot in place (0) stays in place: only a walk is taken into the range */
+    if (!s->negot || speed_m_s <= 0.0 || (cfg->speed_min_m_s <= 0.0 && cfg->speed_max_m_s <= 0.0)) {
+        return speed_m_s;
+    }
+    double hi = cfg->speed_max_m_s > 0.0 ? cfg->speed_max_m_s : speed_m_s;
+    return clampd(speed_m_s, cfg->speed_min_m_s, hi);
 }
 
 /* Blind: the front feet are up a step and this foot is not, so the face is somewhere ahead.

@@ -18,6 +18,14 @@
  *                    foot within shank_reach_m (+ odo_margin_m) of the face, rise to the step +
  *                    clearance_m by 25 % of the swing, reach forward to land past_m past the
  *                    face (at most ext_max_m, at least half of it) and land on the step.
+ *   negotiation      from the first front impact on a face (terrain's face_x_m appears) or a front
+ *                    foot up a step, until the transition gait is over and hold_m of travel more
+ *                    (face_m after an impact that led to no step): the trot runs at the operator's
+ *                    speed clamped to [speed_min_m_s, speed_max_m_s] (stepup_speed_m_s; a
+ *                    trot in place, speed 0, stays in place). The
+ *                    step-up was tuned and works at 0.08-0.15 m/s; at 0.25 m/s the second front
+ *                    foot's impact tipped the trunk past the tilt limit (6 of 10 seeds up), at
+ *                    0.05 m/s the hind feet took too long (5 of 10); clamped, 10 of 10 each.
  * Order within a tick: stepup_touchdown / stepup_liftoff per leg -> stepup_step (transition);
  * stepup_offset and stepup_origin_z while building the references.
  * Units: m, s. Pure: no I/O, no globals, no allocation. */
@@ -44,6 +52,9 @@ typedef struct {
     double hold_m;        /* the transition is kept this much travel after the hind feet are up */
     double duty;          /* duty factor during the transition (0: unchanged) */
     double freq_hz;       /* gait frequency during the transition (0: unchanged) */
+    double speed_min_m_s; /* negotiation: the speed range (both 0: the operator's speed) */
+    double speed_max_m_s;
+    double face_m; /* negotiation after a front impact that found no step: this travel */
 } stepup_config_t;
 
 /* Keys, defaults and ranges: stepup_params (stepup.c; docs/hyqctl.conf). */
@@ -62,6 +73,9 @@ typedef struct {
 typedef struct {
     stepup_swing_t leg[HYQ_N_LEGS];
     int trans;            /* the transition gait is in use */
+    int negot;            /* a step is being negotiated: the speed is clamped */
+    double negot_left_m;  /* travel left before the negotiation ends (refilled while on a step) */
+    int face_seen;        /* terrain's face_x_m was finite last tick */
     double fup_travel_m;  /* commanded travel since a front foot was first up a step */
     double hold_travel_m; /* commanded travel since both hind feet were up */
 } stepup_t;
@@ -69,17 +83,18 @@ typedef struct {
 /* Inputs. ter: terrain_'s estimate (read only). */
 typedef struct {
     const terrain_est_t *ter;
-    double speed_m_s;    /* commanded forward speed in use */
-    double step_freq_hz; /* gait frequency in use (stepup_liftoff) */
-    double zs_m;         /* stepup_liftoff: the leg's stance height above its nominal origin */
-    double foot_x_m;     /* stepup_liftoff: the foot's x, horizontal frame, trunk origin */
+    double speed_m_s;     /* forward speed in use (the CPG's) */
+    double speed_cmd_m_s; /* stepup_step: the operator's speed (before stepup_speed_m_s) */
+    double step_freq_hz;  /* gait frequency in use (stepup_liftoff) */
+    double zs_m;          /* stepup_liftoff: the leg's stance height above its nominal origin */
+    double foot_x_m;      /* stepup_liftoff: the foot's x, horizontal frame, trunk origin */
 } stepup_in_t;
 
 enum stepup_plan { STEPUP_NONE = 0, STEPUP_HIGH = 1, STEPUP_ODO = 2 };
 typedef struct {
     int plan;      /* stepup_liftoff: enum stepup_plan of the swing just planned */
     double face_m; /* STEPUP_ODO: foot centre to the face at lift-off */
-    int changed;   /* stepup_step: the transition gait went on or off this tick */
+    int changed;   /* stepup_step: the transition gait or the negotiation went on or off */
 } stepup_out_t;
 
 void stepup_default_config(stepup_config_t *cfg);
@@ -113,5 +128,8 @@ double stepup_origin_z(const stepup_t *s, const stepup_config_t *cfg, int leg,
  * lower, a duty if set). */
 double stepup_freq_hz(const stepup_t *s, const stepup_config_t *cfg, double freq_hz);
 double stepup_duty(const stepup_t *s, const stepup_config_t *cfg, double duty);
+/* Forward speed in use: the operator's, clamped to [speed_min_m_s, speed_max_m_s] while a step
+ * is negotiated. */
+double stepup_speed_m_s(const stepup_t *s, const stepup_config_t *cfg, double speed_m_s);
 
 #endif

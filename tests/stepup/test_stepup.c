@@ -124,6 +124,69 @@ static void test_freq_and_duty(void **st)
     assert_true(stepup_duty(&s, &cfg, 0.5) == 0.5);
 }
 
+/* Negotiation: from a face felt (or a front foot up) until the hind feet are up and hold_m more,
+ * the speed in use is the operator's clamped to [0.08, 0.15] (0 stays 0); outside, untouched. */
+static void test_negotiation_speed(void **st)
+{
+    (void)st;
+    stepup_config_t cfg;
+    stepup_default_config(&cfg); /* 0.08 .. 0.15 m/s, face_m 0.4, hold 0.2 */
+    stepup_t s;
+    stepup_init(&s);
+    terrain_est_t e;
+    memset(&e, 0, sizeof e);
+    e.face_x_m = NAN;
+    stepup_in_t in = {.ter = &e, .speed_m_s = 0.25, .speed_cmd_m_s = 0.25};
+    stepup_out_t out;
+    stepup_step(&s, &cfg, &in, &out, 0.001);
+    assert_false(out.changed || s.negot);
+    assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.25);
+    /* a front impact: the face appears in terrain_'s estimate */
+    e.face_x_m = 0.5;
+    stepup_step(&s, &cfg, &in, &out, 0.001);
+    assert_true(out.changed && s.negot);
+    assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.15);
+    assert_true(stepup_speed_m_s(&s, &cfg, 0.05) == 0.08);
+    assert_true(stepup_speed_m_s(&s, &cfg, 0.1) == 0.1);
+    assert_true(stepup_speed_m_s(&s, &cfg, 0.0) == 0.0); /* in place stays in place */
+    /* no step follows: over after face_m = 0.4 m of travel at the speed in use (0.15 m/s) */
+    in.speed_m_s = 0.15;
+    int k = 1;
+    for (; k <= 5000 && s.negot; k++) {
+        stepup_step(&s, &cfg, &in, &out, 0.001);
+    }
+    assert_true(k >= 2660 && k <= 2670); /* 0.4 / 0.15 s in 1 ms ticks, from the impact */
+    assert_true(out.changed);
+    assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.25);
+    /* the same face (still finite) does not start it again */
+    stepup_step(&s, &cfg, &in, &out, 0.001);
+    assert_false(s.negot);
+    /* a front foot up: on while up, then hold_m of travel */
+    e.one_up = 1;
+    stepup_step(&s, &cfg, &in, &out, 0.001);
+    assert_true(s.negot && out.changed);
+    for (int i = 0; i < 20000; i++) {
+        stepup_step(&s, &cfg, &in, &out, 0.001);
+        assert_true(s.negot);
+    }
+    e.one_up = 0;
+    for (k = 1; k <= 5000 && s.negot; k++) {
+        stepup_step(&s, &cfg, &in, &out, 0.001);
+    }
+    assert_true(k >= 1330 && k <= 1336); /* 0.2 / 0.15 s */
+    /* inside the range nothing changes: the CPG is not told */
+    stepup_reset(&s);
+    in.speed_cmd_m_s = 0.1;
+    e.face_x_m = NAN;
+    stepup_step(&s, &cfg, &in, &out, 0.001);
+    e.face_x_m = 0.3;
+    stepup_step(&s, &cfg, &in, &out, 0.001);
+    assert_true(s.negot && !out.changed);
+    /* both 0: off */
+    cfg.speed_min_m_s = cfg.speed_max_m_s = 0.0;
+    assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.25);
+}
+
 static void test_high_swing_plan(void **st)
 {
     (void)st;
@@ -346,6 +409,7 @@ int main(void)
         cmocka_unit_test(test_config),
         cmocka_unit_test(test_transition_on_and_off),
         cmocka_unit_test(test_freq_and_duty),
+        cmocka_unit_test(test_negotiation_speed),
         cmocka_unit_test(test_high_swing_plan),
         cmocka_unit_test(test_high_swing_profile),
         cmocka_unit_test(test_odometry_plan_and_profile),
