@@ -40,6 +40,7 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
         reflex_init(&c->reflex[l], &c->cfg.reflex, NULL, 0);
     }
     jctl_init(&c->jctl);
+    plaus_init(&c->plaus);
     return 0;
 }
 
@@ -65,6 +66,7 @@ static void ctl_go(ctl_t *c, enum ctl_go go, const ctl_sense_t *s, const char *w
         c->state = CTL_IDLE;
         c->have_ramp0 = 0;
         jctl_reset(&c->jctl);
+        plaus_reset(&c->plaus); /* a frozen board's history starts over too */
         break;
     case CTL_GO_START:
         if (c->state == CTL_IDLE) {
@@ -148,7 +150,10 @@ static uint32_t take_sample(ctl_t *c, const hyq_state_t *in, double dt_s)
     if (ok && (!c->have_state || in->seq != c->last_seq || in->t_us != c->last_t_us)) {
         c->clock_us = in->t_us;
     } else {
-        c->clock_us += (int64_t)llround(dt_s * 1e6);
+        /* saturating: a forged t_us near INT64_MAX must not overflow the clock (it is refused
+         * as stale by jctl_ either way) */
+        int64_t step = (int64_t)llround(dt_s * 1e6);
+        c->clock_us = c->clock_us > INT64_MAX - step ? INT64_MAX : c->clock_us + step;
     }
     if (ok) {
         c->have_state = 1;
@@ -156,6 +161,39 @@ static uint32_t take_sample(ctl_t *c, const hyq_state_t *in, double dt_s)
         c->last_t_us = in->t_us;
     }
     return bits;
+}
+
+/* plaus_ on a finite sample: a dropped one is replaced by the last good sample (the same sample
+ * again: jctl_ ages it, so a run of them ends in the safe state by the stale timeout, or by
+ * plaus.drop_max); no good one yet: no state. *fault: the stream itself is wrong (frozen board or
+ * IMU, too many drops): the reason, for the safe state. */
+static const hyq_state_t *plausible(ctl_t *c, const hyq_state_t *in, ctl_events_t *ev, char *fault,
+                                    size_t n)
+{
+    plaus_in_t pin = {in, c->tau_cmd_prev_nm};
+    plaus_out_t po;
+    uint32_t r = plaus_step(&c->plaus, &c->cfg.plaus, &pin, &po);
+    const char *joint = po.joint >= 0 ? hyq_joint_name(po.joint) : "IMU";
+    if (po.fault) {
+        snprintf(fault, n, "implausible state: %s (%s)", plaus_reason_text(r), joint);
+    }
+    if (!po.drop) {
+        c->last_good = *in;
+        c->have_good = 1;
+        return in;
+    }
+    double since_us = (double)in->t_us - (double)c->plaus_said_us; /* no overflow */
+    if (c->plaus_said_us == 0 || since_us > 1e6 || since_us < 0.0) {
+        ctl_event_t *e = ctl_push_event(ev, c->last_t_us, CTL_EV_FAULT, -1,
+                                        "state dropped: %s (%s); %u dropped so far",
+                                        plaus_reason_text(r), joint, c->plaus.n_dropped);
+        if (e) {
+            e->joint = (int8_t)po.joint;
+            e->code = (int32_t)r;
+        }
+        c->plaus_said_us = in->t_us == 0 ? 1 : in->t_us;
+    }
+    return c->have_good ? &c->last_good : NULL;
 }
 
 /* Why this sample sends the controller to the safe state (NULL: it does not). */
@@ -252,6 +290,10 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
     if (status) {
         memset(status, 0, sizeof *status);
     }
+    char fault[96] = "";
+    if (!(jctl_check_state(in) & JCTL_R_STATE)) {
+        in = plausible(c, in, ev, fault, sizeof fault);
+    }
     uint32_t bits = take_sample(c, in, dt_s);
     int ok = !(bits & JCTL_R_STATE);
     if (c->pending_stop) {
@@ -263,7 +305,7 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
         ok = 0;
     }
     char buf[64];
-    const char *why = unsafe(c, in, ok, bits, &s, buf, sizeof buf);
+    const char *why = fault[0] ? fault : unsafe(c, in, ok, bits, &s, buf, sizeof buf);
     if (why) {
         ctl_go(c, CTL_GO_SAFE, NULL, why, ev);
     }
@@ -288,6 +330,9 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
     default: mode_safe(c, ok ? in : NULL, out); break;
     }
     out->seq = ++c->cmd_seq;
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        c->tau_cmd_prev_nm[j] = out->mode[j] == HYQ_MODE_TORQUE ? out->tau_ff_nm[j] : 0.0;
+    }
     if (status) {
         fill_status(c, in, &s, ok, status);
     }

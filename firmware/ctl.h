@@ -22,6 +22,7 @@
 #include "firmware/grf.h"
 #include "hal/hyq_io.h"
 #include "firmware/jctl.h"
+#include "firmware/plaus.h"
 #include "firmware/reflex.h"
 #include "firmware/stepup.h"
 #include "firmware/terrain.h"
@@ -114,6 +115,7 @@ typedef struct {
     reflex_config_t reflex;
     terrain_config_t terrain;
     stepup_config_t stepup;
+    plaus_config_t plaus;
 } ctl_config_t;
 
 /* ---- Status: mirrors lcm_types/ctl_status_t.lcm field by field ------------------------- */
@@ -173,6 +175,11 @@ typedef struct {
     ctl_events_t pending;            /* events raised outside ctl_step (gait commands) */
     /* modules (their configs: cfg) */
     jctl_t jctl;
+    plaus_t plaus;         /* is the sample physically possible? (before anything uses it) */
+    hyq_state_t last_good; /* the last plausible sample: used again in place of a dropped one */
+    int have_good;
+    int64_t plaus_said_us;                /* the last drop event's time (at most one a second) */
+    double tau_cmd_prev_nm[HYQ_N_JOINTS]; /* the torques last commanded (plaus_: frozen boards) */
     cpg_t cpg;
     cpg_out_t cpg_out;
     contact_t contact;

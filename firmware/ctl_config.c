@@ -87,6 +87,7 @@ MODULE(contact)
 MODULE(reflex)
 MODULE(terrain)
 MODULE(stepup)
+MODULE(plaus)
 #undef MODULE
 
 static void default_ctl(ctl_config_t *c)
@@ -115,6 +116,7 @@ static const group_t groups[] = {
     GROUP(trunk),
     GROUP(grf),
     GROUP(jctl),
+    GROUP(plaus),
 };
 #undef GROUP
 enum { N_GROUPS = (int)(sizeof groups / sizeof groups[0]), MAX_KEYS = 160 };

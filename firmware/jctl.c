@@ -249,7 +249,7 @@ uint32_t jctl_step(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
     /* filter gain from the real sample spacing (first sample: take the reference as is) */
     double a = 1.0;
     if (s->have_prev && cfg->qd_filter_s > 0.0) {
-        double dt = (double)(st->t_us - s->prev_t_us) * 1e-6;
+        double dt = ((double)st->t_us - (double)s->prev_t_us) * 1e-6;
         a = dt / (cfg->qd_filter_s + dt);
     }
     double tau[HYQ_N_JOINTS], qdes[HYQ_N_JOINTS], qdf[HYQ_N_JOINTS];

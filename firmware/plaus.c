@@ -6,64 +6,60 @@
 #include <stdio.h>
 #include <string.h>
 
-void plaus_default_config(plaus_config_t *cfg)
-{
-    cfg->q_margin_rad = 0.2;
-    cfg->qd_max_rad_s = 30.0;
-    cfg->tau_max_nm = 400.0;
-    cfg->quat_norm_tol = 0.02;
-    cfg->gyro_max_rad_s = 35.0;
-    cfg->acc_max_m_s2 = 160.0;
-    cfg->q_jump_rad = 0.03;
-    cfg->imu_jump_rad = 0.05;
-    cfg->stuck_ticks = 50;
-    cfg->stuck_cmd_nm = 5.0;
-    cfg->imu_stuck_q_rad = 0.02;
-    cfg->drop_max = 20;
-}
-
 static int in_range(double v, double lo, double hi)
 {
     return v >= lo && v <= hi; /* false for NaN */
 }
 
+#define P(key, field, def, lo, hi, unit, doc)                                                      \
+    PARAM_D(plaus_config_t, key, field, def, lo, hi, unit, doc)
+#define I(key, field, def, lo, hi, doc) PARAM_I(plaus_config_t, key, field, def, lo, hi, "", doc)
+const param_t plaus_params[] = {
+    P("plaus.q_margin_rad", q_margin_rad, 0.2, 0.0, 1.0, "rad",
+      "a joint angle this far outside its URDF range is not a reading (dropped)"),
+    P("plaus.qd_max_rad_s", qd_max_rad_s, 30.0, 0.1, 100.0, "rad/s",
+      "a joint velocity beyond this is not a reading (the URDF limit is 12; impacts read higher)"),
+    P("plaus.tau_max_nm", tau_max_nm, 400.0, 1.0, 1000.0, "N m",
+      "a measured torque beyond this is not a reading (the valves give at most 150)"),
+    P("plaus.quat_norm_tol", quat_norm_tol, 0.02, 0.001, 0.5, "",
+      "the IMU quaternion's norm must be within 1 +- this"),
+    P("plaus.gyro_max_rad_s", gyro_max_rad_s, 35.0, 0.1, 100.0, "rad/s",
+      "an angular rate beyond this (2000 deg/s, a common IMU range) is not a reading"),
+    P("plaus.acc_max_m_s2", acc_max_m_s2, 160.0, 1.0, 1000.0, "m/s^2",
+      "a specific force beyond this (16 g) is not a reading"),
+    P("plaus.q_jump_rad", q_jump_rad, 0.03, 0.001, 1.0, "rad",
+      "a joint's angle may differ from what its velocity says by this per sample"),
+    P("plaus.imu_jump_rad", imu_jump_rad, 0.05, 0.001, 1.0, "rad",
+      "the orientation may turn by this more per sample than the gyro says"),
+    I("plaus.stuck_ticks", stuck_ticks, 50, 2, 10000,
+      "samples with a joint's q, qd and tau exactly repeated (while its command moved by "
+      "plaus.stuck_cmd_nm) before the board counts as frozen: a fault"),
+    P("plaus.stuck_cmd_nm", stuck_cmd_nm, 5.0, 0.0, 1000.0, "N m",
+      "how far the commanded torque must move meanwhile for a repeat to count as frozen"),
+    P("plaus.imu_stuck_q_rad", imu_stuck_q_rad, 0.02, 0.0, 1.0, "rad",
+      "an IMU repeating itself for plaus.stuck_ticks while a joint moved this far: frozen"),
+    I("plaus.drop_max", drop_max, 20, 1, 1000,
+      "implausible samples in a row before that is a fault (fewer: each dropped, the last good "
+      "one used)"),
+    PARAM_END,
+};
+#undef P
+#undef I
+
+void plaus_default_config(plaus_config_t *cfg)
+{
+    param_defaults(cfg, plaus_params);
+}
+
 int plaus_check_config(const plaus_config_t *cfg, char *err, size_t n)
 {
-    const char *bad = NULL;
     if (!cfg) {
-        bad = "plaus: no config";
-    } else if (!in_range(cfg->q_margin_rad, 0.0, 1.0)) {
-        bad = "plaus.q_margin_rad: outside [0, 1]";
-    } else if (!(cfg->qd_max_rad_s > 0.0 && cfg->qd_max_rad_s <= 100.0)) {
-        bad = "plaus.qd_max_rad_s: outside (0, 100]";
-    } else if (!(cfg->tau_max_nm > 0.0 && cfg->tau_max_nm <= 1000.0)) {
-        bad = "plaus.tau_max_nm: outside (0, 1000]";
-    } else if (!(cfg->quat_norm_tol > 0.0 && cfg->quat_norm_tol <= 0.5)) {
-        bad = "plaus.quat_norm_tol: outside (0, 0.5]";
-    } else if (!(cfg->gyro_max_rad_s > 0.0 && cfg->gyro_max_rad_s <= 100.0)) {
-        bad = "plaus.gyro_max_rad_s: outside (0, 100]";
-    } else if (!(cfg->acc_max_m_s2 > 0.0 && cfg->acc_max_m_s2 <= 1000.0)) {
-        bad = "plaus.acc_max_m_s2: outside (0, 1000]";
-    } else if (!(cfg->q_jump_rad > 0.0 && cfg->q_jump_rad <= 1.0)) {
-        bad = "plaus.q_jump_rad: outside (0, 1]";
-    } else if (!(cfg->imu_jump_rad > 0.0 && cfg->imu_jump_rad <= 1.0)) {
-        bad = "plaus.imu_jump_rad: outside (0, 1]";
-    } else if (cfg->stuck_ticks < 2 || cfg->stuck_ticks > 10000) {
-        bad = "plaus.stuck_ticks: outside [2, 10000]";
-    } else if (!in_range(cfg->stuck_cmd_nm, 0.0, 1000.0)) {
-        bad = "plaus.stuck_cmd_nm: outside [0, 1000]";
-    } else if (!in_range(cfg->imu_stuck_q_rad, 0.0, 1.0)) {
-        bad = "plaus.imu_stuck_q_rad: outside [0, 1]";
-    } else if (cfg->drop_max < 1 || cfg->drop_max > 1000) {
-        bad = "plaus.drop_max: outside [1, 1000]";
+        if (err && n) {
+            snprintf(err, n, "plaus: no config");
+        }
+        return -EINVAL;
     }
-    if (!bad) {
-        return 0;
-    }
-    if (err && n) {
-        snprintf(err, n, "%s", bad);
-    }
-    return -EINVAL;
+    return param_check(cfg, plaus_params, err, n);
 }
 
 void plaus_init(plaus_t *s)
@@ -205,7 +201,8 @@ uint32_t plaus_step(plaus_t *s, const plaus_config_t *cfg, const plaus_in_t *in,
         return 0;
     }
     uint32_t r = check_sample(cfg, st, &out->joint);
-    double dt_s = s->have_prev ? (double)(st->t_us - s->prev.t_us) * 1e-6 : 0.0;
+    /* in doubles: forged t_us near INT64_MIN/MAX must not overflow */
+    double dt_s = s->have_prev ? ((double)st->t_us - (double)s->prev.t_us) * 1e-6 : 0.0;
     if (!r && s->have_prev && dt_s > 0.0 && dt_s <= 0.1) {
         r |= check_jumps(cfg, &s->prev, st, dt_s, &out->joint);
     }

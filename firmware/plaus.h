@@ -32,10 +32,11 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "firmware/param.h"
 #include "hal/hyq_io.h"
 
 typedef struct {
-    double q_margin_rad;    /* [0, 1], default 0.2 */
+    double q_margin_rad;    /* plaus.* keys: ranges and defaults in plaus_params */
     double qd_max_rad_s;    /* (0, 100], default 30 (URDF limit 12; impacts read higher) */
     double tau_max_nm;      /* (0, 1000], default 400 (valves give at most 150) */
     double quat_norm_tol;   /* (0, 0.5], default 0.02 */
@@ -87,6 +88,9 @@ typedef struct {
     uint32_t n_dropped; /* counters: samples dropped, faults raised */
     uint32_t n_faults;
 } plaus_t;
+
+/* Keys, defaults and ranges: plaus_params (plaus.c; docs/hyqctl.conf). */
+extern const param_t plaus_params[];
 
 void plaus_default_config(plaus_config_t *cfg);
 /* 0 if valid; else -EINVAL and err names the field ("plaus.q_margin_rad"). */

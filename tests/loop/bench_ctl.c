@@ -56,6 +56,17 @@ static int cmp_i64(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* Sensor noise as the sim rig's (sd 1e-4 rad, 5e-3 rad/s, 0.5 N m; uniform here): a real
+ * sensor never repeats itself exactly, and plaus_ takes a frozen joint for a dead board. */
+static double noise(void)
+{
+    static uint64_t x = 88172645463325252ull;
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return (double)(x >> 11) / (double)(1ull << 52) - 1.0;
+}
+
 static void stand_state(hyq_state_t *s, int64_t seq)
 {
     memset(s, 0, sizeof *s);
@@ -64,7 +75,9 @@ static void stand_state(hyq_state_t *s, int64_t seq)
     s->imu_quat_wxyz[0] = 1.0;
     s->imu_acc_m_s2[2] = 9.81;
     for (int j = 0; j < HYQ_N_JOINTS; j++) {
-        s->q_rad[j] = hyq_stand_pose_rad(j);
+        s->q_rad[j] = hyq_stand_pose_rad(j) + 1e-4 * noise();
+        s->qd_rad_s[j] = 5e-3 * noise();
+        s->tau_nm[j] = 0.5 * noise();
     }
 }
 
@@ -108,7 +121,7 @@ int main(int argc, char **argv)
             if (!c.reflex[l].active) {
                 reflex_start(&c.reflex[l], 0.3, 0.13, 2.356, 0.03, NULL, 0);
             }
-            s.tau_nm[3 * l + 1] = 20.0 * sin(0.01 * k + l); /* forces that change */
+            s.tau_nm[3 * l + 1] += 20.0 * sin(0.01 * k + l); /* forces that change */
         }
         int64_t t0 = now_ns();
         ctl_step(&c, &s, &out, &st, &ev, 0.001);
