@@ -105,11 +105,16 @@ static int parse_double(const char *s, double *out)
 static int parse_opts(int argc, char **argv, opts_t *o)
 {
     static const struct option longopts[] = {
-        {"hal", required_argument, NULL, 'H'},      {"config", required_argument, NULL, 'c'},
-        {"lcm", required_argument, NULL, 'l'},      {"autostart", no_argument, NULL, 'a'},
-        {"duration", required_argument, NULL, 'd'}, {"lost-after", required_argument, NULL, 'L'},
-        {"print-config", no_argument, NULL, 'p'},   {"no-rt", no_argument, NULL, 'n'},
-        {"help", no_argument, NULL, 'h'},           {"version", no_argument, NULL, 'V'},
+        {"hal", required_argument, NULL, 'H'},
+        {"config", required_argument, NULL, 'c'},
+        {"lcm", required_argument, NULL, 'l'},
+        {"autostart", no_argument, NULL, 'a'},
+        {"duration", required_argument, NULL, 'd'},
+        {"lost-after", required_argument, NULL, 'L'},
+        {"print-config", no_argument, NULL, 'p'},
+        {"no-rt", no_argument, NULL, 'n'},
+        {"help", no_argument, NULL, 'h'},
+        {"version", no_argument, NULL, 'V'},
         {NULL, 0, NULL, 0},
     };
     memset(o, 0, sizeof *o);

@@ -3,6 +3,7 @@
  * random and structured samples (extreme times and sequence numbers, NaN, huge values, forged
  * quaternions) never yields a non-finite command, a torque beyond the valves' limit, or
  * undefined behaviour (this runs under ASan+UBSan in make test). */
+#include <errno.h>
 #include <float.h>
 #include <math.h>
 #include <setjmp.h>
@@ -106,7 +107,7 @@ static void test_absurd_sample_dropped(void **st)
         double v;
         const char *why;
     } cases[] = {
-        {0, 4, 1e300, "joint angle out of range"}, {1, 7, -1e300, "joint velocity out of range"},
+        {0, 4, 1e300, "joint angle out of range"},  {1, 7, -1e300, "joint velocity out of range"},
         {2, 0, 1e300, "joint torque out of range"}, {3, -1, 1.09, "IMU quaternion not unit"},
         {0, 2, 3.0, "joint angle out of range"},
     };
@@ -217,6 +218,33 @@ static void test_time_extremes(void **st)
     assert_true(all_safe(&cmd)); /* time went back and jumped: stale, safe */
 }
 
+/* The probe: a flood of refused gait commands (each one an event) filled the tick's 16 event
+ * slots, and the SAFE_STATE event of that tick was lost. Slots are kept for it now. */
+static void test_safe_state_event_never_crowded_out(void **st)
+{
+    (void)st;
+    init_trot();
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    ctl_events_t ev;
+    for (int64_t seq = 1; seq < 300; seq++) {
+        stand_state(&s, seq);
+        ctl_step(&ctl, &s, &cmd, NULL, &ev, 0.001);
+    }
+    char err[128];
+    ctl_gait_cmd_t bad = {.set_mask = CTL_SET_SPEED, .speed_m_s = 5.0};
+    for (int i = 0; i < 100; i++) {
+        assert_int_equal(ctl_gait_command(&ctl, &bad, err, sizeof err), -EINVAL);
+    }
+    stand_state(&s, 300);
+    s.fault_mask = 1u << 7; /* a board reports a fault */
+    ctl_step(&ctl, &s, &cmd, NULL, &ev, 0.001);
+    assert_true(all_safe(&cmd));
+    assert_true(has_event(&ev, CTL_EV_SAFE_STATE, "joint fault"));
+    assert_true(ev.dropped > 0); /* the refusals beyond the slots, counted */
+    assert_true(ev.n <= CTL_MAX_EVENTS);
+}
+
 static uint64_t rng = 0x9e3779b97f4a7c15ull;
 static uint64_t rnd(void)
 {
@@ -227,9 +255,8 @@ static uint64_t rnd(void)
 }
 static double rnd_double(void)
 {
-    static const double special[] = {0.0,    -0.0,  1e300, -1e300, INFINITY, -INFINITY,
-                                     NAN,    3.0,   -3.0,  1e-300, 150.0,    1e6,
-                                     DBL_MAX, -DBL_MAX};
+    static const double special[] = {0.0, -0.0, 1e300,  -1e300, INFINITY, -INFINITY, NAN,
+                                     3.0, -3.0, 1e-300, 150.0,  1e6,      DBL_MAX,   -DBL_MAX};
     uint64_t r = rnd();
     if (r % 4 == 0) {
         return special[(r >> 8) % (sizeof special / sizeof special[0])];
@@ -287,7 +314,8 @@ static void test_fuzz_ctl_step(void **st)
         case 4: s.fault_mask = (uint32_t)rnd(); break;
         default: break; /* good */
         }
-        ctl_step(&ctl, (r >> 60) == 0 ? NULL : &s, &cmd, &status, &ev, (r >> 50) % 64 == 0 ? rnd_double() : 0.001);
+        ctl_step(&ctl, (r >> 60) == 0 ? NULL : &s, &cmd, &status, &ev,
+                 (r >> 50) % 64 == 0 ? rnd_double() : 0.001);
         assert_cmd_sane(&cmd);
         safe_ticks += all_safe(&cmd);
         if (k % 5000 == 4999) { /* stop (leaves safe) and start again now and then */
@@ -308,6 +336,7 @@ int main(void)
         cmocka_unit_test(test_absurd_sample_dropped),
         cmocka_unit_test(test_frozen_board_faulted),
         cmocka_unit_test(test_time_extremes),
+        cmocka_unit_test(test_safe_state_event_never_crowded_out),
         cmocka_unit_test(test_fuzz_ctl_step),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
