@@ -7,6 +7,9 @@
 #   spy     make spy: Java, lcm-spy's jars, X11 for its window
 #   cross   make cross: aarch64 compilers, qemu-user, the aarch64 sysroot in build/
 #   hil     HIL checks: can-utils, User-mode Linux that boots on this CPU (system or build/uml/)
+#   view    hyq-log view, make viewer: node and npm (npm installs three.js and esbuild from
+#           tools/log/viewer/package-lock.json into build/viewer/, a make rule)
+#   video   hyq-log video, make demo's video: view, chromium (driven by playwright-core), ffmpeg
 #   test    make test: all of the above, clang (format check, libFuzzer), the venv build/venv
 # Nothing here changes apt's configuration: arm64 .debs and the newer UML are fetched through a
 # private apt configuration under build/apt/ (own sources, lists and cache) and unpacked with
@@ -27,13 +30,13 @@ check=0 profiles=()
 for a in "$@"; do
   case $a in
     --check) check=1;;
-    build|spy|cross|hil|test) profiles+=("$a");;
-    -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0;;
-    *) echo "deps: unknown profile '$a' (build, spy, cross, hil, test)" >&2; exit 2;;
+    build|spy|cross|hil|view|video|test) profiles+=("$a");;
+    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0;;
+    *) echo "deps: unknown profile '$a' (build, spy, cross, hil, view, video, test)" >&2; exit 2;;
   esac
 done
 (( ${#profiles[@]} )) || profiles=(build)
-want() { local p; for p in "${profiles[@]}"; do [[ $p == "$1" || $p == test ]] && return 0; done; return 1; }
+want() { local p; for p in "${profiles[@]}"; do [[ $p == "$1" || $p == test || $p$1 == videoview ]] && return 0; done; return 1; }
 want build || profiles+=(build) # every profile builds natively
 
 say() { printf 'deps: %s\n' "$*" >&2; }
@@ -49,6 +52,9 @@ want spy && pkgs+=(liblcm-java libjchart2d-java default-jdk-headless  # lcm-spy,
 want cross && pkgs+=(gcc-aarch64-linux-gnu g++-aarch64-linux-gnu qemu-user)
 want hil && pkgs+=(can-utils iproute2 kmod busybox-static   # candump/cansend, ip, insmod in UML
                    user-mode-linux patchelf)                # real SocketCAN (vcan) for HIL
+# A node from elsewhere (NodeSource) brings its own npm, and Debian's npm conflicts with it.
+want view && ! command -v npm >/dev/null && pkgs+=(nodejs npm)  # hyq-log view: npm, esbuild
+want video && pkgs+=(chromium ffmpeg)                           # hyq-log video: render, encode
 want test && pkgs+=(liblcm-dev                              # Debian's liblcm: the probes' baseline
                     clang clang-format libclang-rt-14-dev   # format check, libFuzzer
                     python3-venv python3-pip)               # build/venv (cantools)

@@ -42,10 +42,33 @@ $(eval $(call hyq_link,lcmlog-tool,$(O)/tests/helpers/lcmlog-tool,tools/log/lcml
 ifeq ($(ARCH),native)
 BIN_TARGETS += $(O)/bin/hyq-log $(O)/tests/helpers/lcmlog-tool
 INTEG_CHECKS += $(TOP)/tools/log/check-export.sh $(TOP)/tools/log/check-events.sh \
-                $(TOP)/tools/log/check-stats.sh $(TOP)/tools/log/check-fig4.sh
+                $(TOP)/tools/log/check-stats.sh $(TOP)/tools/log/check-fig4.sh \
+                $(TOP)/tools/log/check-view.sh
+integ: viewer
 endif
+
+# hyq-log view/video (tools/log/README.md): three.js, esbuild and playwright-core from npm, at
+# the versions of tools/log/viewer/package-lock.json, into build/viewer/node_modules (node and
+# npm: tools/deps.sh view); the page's script bundled with three.js into build/viewer/viewer.js.
+# Only `make viewer` (and make demo, make test) builds them: a plain make needs no node.
+VIEWER_DIR := $(TOP)/build/viewer
+VIEWER_NPM := $(VIEWER_DIR)/node_modules/.stamp
+VIEWER_JS  := $(VIEWER_DIR)/viewer.js
+$(VIEWER_NPM): $(TOP)/tools/log/viewer/package.json $(TOP)/tools/log/viewer/package-lock.json \
+               | $(TOP)/build/.deps-view
+	@echo "  NPM   $(VIEWER_DIR)"
+	$(Q)mkdir -p $(VIEWER_DIR) && cp $^ $(VIEWER_DIR)/
+	$(Q)cd $(VIEWER_DIR) && npm ci --ignore-scripts --no-audit --no-fund --loglevel=error >/dev/null
+	$(Q)touch $@
+$(VIEWER_JS): $(TOP)/tools/log/viewer/main.js $(VIEWER_NPM)
+	@echo "  BUNDLE $@"
+	$(Q)NODE_PATH=$(VIEWER_DIR)/node_modules $(VIEWER_DIR)/node_modules/.bin/esbuild \
+	  $(TOP)/tools/log/viewer/main.js --bundle --minify --format=iife --target=es2020 \
+	  --legal-comments=inline --log-level=warning --outfile=$@.tmp && mv $@.tmp $@
+.PHONY: viewer
+viewer: $(VIEWER_JS) $(O)/bin/hyq-log
 
 .PHONY: log-clean
 clean: log-clean
 log-clean:
-	rm -rf $(PY_DIR) $(TOP)/build/pycache
+	rm -rf $(PY_DIR) $(TOP)/build/pycache $(VIEWER_DIR)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # make demo: the paper's experiment (trot 0.1 m/s, Hs 9 cm, 1.7 Hz, 11 cm platform, r_max 13 cm,
 # theta0 135 deg: the controller's defaults, docs/hyqctl.conf), with the LCM log, the JSON
-# result and the paper's Fig. 4 drawn from the log (hyq-log fig4) in $O/demo/.
+# result, the paper's Fig. 4 drawn from the log (hyq-log fig4) and the run's 3D replay page
+# (hyq-log view: index.html) in $O/demo/; with VIDEO=1 also its video (hyq-log video: demo.mp4).
 set -eu
 O=${O:-build}
 BIN=${BIN:-$O/bin}
@@ -25,4 +26,9 @@ print("  success %s, fell %s, max |pitch| %.1f deg, max |roll| %.1f deg, %.2f m 
 print("  %.1f s simulated in %.1f s wall" % (d["sim_time_s"], d["wall_time_s"]))
 PY
 "$BIN/hyq-log" fig4 "$OUT/demo.lcmlog" --out "$OUT/fig4.png"
+"$BIN/hyq-log" view "$OUT/demo.lcmlog" --out "$OUT" --trial "$OUT/result.json"
+if [[ ${VIDEO:-} == 1 ]]; then
+  "$BIN/hyq-log" video "$OUT/demo.lcmlog" --out "$OUT/demo.mp4" --trial "$OUT/result.json"
+fi
 echo "log: $OUT/demo.lcmlog (hyq-log events $OUT/demo.lcmlog; lcm-logplayer; make spy)"
+echo "3D replay: $OUT/index.html (open it in a browser)$([[ ${VIDEO:-} == 1 ]] || echo "; its video: make demo VIDEO=1")"

@@ -563,9 +563,11 @@ int main(int argc, char **argv)
     printf("%s, %s, \"seed\": %" PRIu64 ", \"obstacle_distance_m\": %.4f, "
            "\"step_height_m\": %.4f, \"step_length_m\": %.4f, \"speed_m_s\": %.4f, "
            "\"frequency_hz\": %.3f, \"reflex\": %d, \"adapt\": %d, "
+           "\"obstacle_length_m\": %.3f, \"obstacle_width_m\": %.3f, "
            "\"lockstep_errors\": %" PRId64 "}\n",
            hj, extra, o.seed, o.obstacle_distance_m, cfg.step_height_m, cfg.step_length_m,
-           cfg.speed_m_s, cfg.frequency_hz, cfg.reflex_enable, cfg.adapt_enable, lockstep_errors);
+           cfg.speed_m_s, cfg.frequency_hz, cfg.reflex_enable, cfg.adapt_enable,
+           sc.obstacle_length_m, sc.obstacle_width_m, lockstep_errors);
     free(hj);
     return exit_code;
 }

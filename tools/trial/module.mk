@@ -4,8 +4,11 @@ TRIAL_SRC := tools/trial/hyq_trial.c tools/trial/grade.c
 $(foreach s,$(TRIAL_SRC),$(eval $(s)_FLAGS += $(LCM_CFLAGS)))
 $(eval $(call hyq_bin,hyq-trial,$(TRIAL_SRC),hyqsim hyqapp hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS)))
 
-demo: $(O)/bin/hyq-trial $(O)/bin/hyq-log
-	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/trial/demo.sh
+# The 3D replay page always (build/demo/index.html: node and npm, tools/deps.sh view); the
+# video with VIDEO=1 (build/demo/demo.mp4: chromium and ffmpeg, tools/deps.sh video, ~540 MB,
+# and ~1.5 min of rendering: more than the rest of the demo, so only when asked).
+demo: $(O)/bin/hyq-trial $(O)/bin/hyq-log viewer $(if $(filter 1,$(VIDEO)),$(TOP)/build/.deps-video)
+	@O=$(O) BIN=$(O)/bin VIDEO=$(VIDEO) bash $(TOP)/tools/trial/demo.sh
 
 trials: $(O)/bin/hyq-trial
 	@O=$(O) BIN=$(O)/bin bash $(TOP)/tools/trial/trials.sh

@@ -12,7 +12,9 @@ USAGE = """hyq-log COMMAND ...  (hyq-log COMMAND -h for each)
   stats LOG                     messages, rate, gaps and losses per channel
   export LOG --format csv --out DIR      one CSV per channel
   export LOG --format mcap --out FILE    MCAP (JSON Schema + JSON) for Foxglove and the mcap library
-  fig4 LOG --out PNG [--leg auto|LF|RF|LH|RH]   the paper's Fig. 4 from the status channel"""
+  fig4 LOG --out PNG [--leg auto|LF|RF|LH|RH]   the paper's Fig. 4 from the status channel
+  view LOG --out DIR            a 3D replay: DIR/index.html, self-contained (three.js inside)
+  video LOG --out FILE.mp4|.gif the same scene rendered in headless Chromium, encoded by ffmpeg"""
 
 
 def _parser():
@@ -68,6 +70,32 @@ def _parser():
     f.add_argument("--window", metavar="T0:T1", help="time window in s (default: around the "
                    "reflexes of the plotted legs)")
     f.add_argument("--data", metavar="JSON", help="also write the plotted series as JSON")
+
+    desc = ("A 3D replay of the run: the robot posed from the joint angles (HYQ_STATE) and the "
+            "trunk pose of the simulator's truth (HYQ_SIM_TRUTH; without it, a robot log, from "
+            "the IMU at a fixed height), the feet's contact forces, the ground and the platform, "
+            "the reflexes and touchdowns (HYQ_EVENT) on a timeline and on the legs.")
+    v = sub.add_parser("view", help="3D replay page (HTML)", description=desc + " Writes "
+                       "DIR/index.html: one file, three.js inside, no network needed to view it.")
+    vid = sub.add_parser("video", help="3D replay video (MP4 or GIF)", description=desc +
+                         " Rendered frame by frame in headless Chromium (each frame stepped to "
+                         "its time, not played in real time) and encoded with ffmpeg: H.264 MP4 "
+                         "or GIF, as long as the run.")
+    for x_ in (v, vid):
+        x_.add_argument("log", metavar="LOG")
+        x_.add_argument("--window", metavar="T0:T1", help="only this time window, in s")
+        x_.add_argument("--trial", metavar="JSON", help="hyq-trial's result (its last line): "
+                        "the platform's length and width")
+    v.add_argument("--out", required=True, metavar="DIR")
+    v.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+                   help="frames per second of the page (the log decimated; default 100)")
+    vid.add_argument("--out", required=True, metavar="FILE.mp4|FILE.gif")
+    vid.add_argument("--fps", type=float, default=0.0, metavar="FPS",
+                     help="video frame rate (default 25 for MP4, 10 for GIF)")
+    vid.add_argument("--size", default="960x540", metavar="WxH", help="frame size "
+                     "(default 960x540)")
+    vid.add_argument("--rate", type=float, default=0.0, metavar="HZ",
+                     help="frames taken from the log per second (default max(100, FPS))")
     return p
 
 
@@ -101,6 +129,9 @@ def main(argv=None):
         if a.cmd == "fig4":
             from . import fig4
             return fig4.run(reg, a)
+        if a.cmd in ("view", "video"):
+            from . import view
+            return (view.run_view if a.cmd == "view" else view.run_video)(reg, a)
     except lcmlog.LogError as e:
         print(f"hyq-log: {e}", file=sys.stderr)
         return 1
