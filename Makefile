@@ -228,6 +228,8 @@ help:
 	@echo "make [target] [O=DIR] [ARCH=native|aarch64] [SAN=1] [V=1]   (docs/build.md)"
 	@echo "  all (default)  build everything native into build/ (installs: tools/deps.sh build)"
 	@echo "  demo           the paper's experiment: trot onto an 11 cm platform, build/demo/"
+	@echo "                 (its 3D replay index.html; VIDEO=1: demo.mp4, installs tools/deps.sh video)"
+	@echo "  viewer         hyq-log view/video's script and npm packages (installs: tools/deps.sh view)"
 	@echo "  test           every test: units (ASan+UBSan), integration, HIL in UML, aarch64"
 	@echo "                 (installs: tools/deps.sh test, everything)"
 	@echo "  trials         the paper's protocol, reflex on and off, as a table"

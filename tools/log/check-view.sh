@@ -4,12 +4,13 @@
 # the first reflex (its time from hyq-log events) and screenshot with and without the robot.
 # Checked: no console error or exception; the feet the page draws (its kinematics, from the
 # joint angles and the trunk pose) are the simulator's foot_pos_m (read apart, hyq-log export)
-# within 5 mm at every 5th frame; the robot is drawn (pixels in its screen box differ from
+# within 2 mm at every 5th frame; the robot is drawn (pixels in its screen box differ from
 # the same view without it, the trunk's blue and the reflex leg's red are there, the picture
-# is not blank); the page's reflexes are the log's; the platform is the trial's. A log without
-# HYQ_SIM_TRUTH (a robot log) gives a page that says so, poses the trunk from the IMU and
-# draws the legs the same relative to the trunk. The video: ffprobe finds H.264 at >= 25 fps
-# lasting the log's time within 5 %; a GIF of a window is a GIF of that length.
+# is not blank); play/pause and the slider move it; the page's reflexes are the log's; the
+# platform is the trial's. A log without HYQ_SIM_TRUTH (a robot log) gives a page that says
+# so, poses the trunk from the IMU and draws the legs the same relative to the trunk (within
+# 5 mm). The video: ffprobe finds H.264 at >= 25 fps lasting the log's time within 5 %; a GIF
+# of a window is a GIF of that length. About 30 s on 2 busy cores.
 set -u
 out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
 helper=$O/tests/helpers/lcmlog-tool
@@ -30,12 +31,12 @@ export NODE_PATH=$PWD/build/viewer/node_modules
 t_rfx=$(awk 'NR == 1 {print $1}' "$out/reflex.txt")
 [[ -n $t_rfx ]] || { echo "FAIL: the trial's log has no reflex"; exit 1; }
 t_at=$(awk -v t="$t_rfx" 'BEGIN {printf "%.3f", t + 0.02}')
-"$BIN/hyq-log" export "$out/t.lcmlog" --format csv --out "$out/csv" 2>/dev/null &&
+"$BIN/hyq-log" export "$out/t.lcmlog" --format csv --out "$out/csv" > /dev/null 2>&1 &&
   "$BIN/hyq-log" stats --json "$out/t.lcmlog" > "$out/stats.json" ||
   { echo "FAIL: hyq-log export/stats failed"; exit 1; }
 mkdir -p "$out/sim" "$out/robot"
 "$BIN/hyq-log" view "$out/t.lcmlog" --out "$out/sim" --trial "$out/trial.json" &&
-  "$BIN/hyq-log" view "$out/robot.lcmlog" --out "$out/robot" ||
+  "$BIN/hyq-log" view "$out/robot.lcmlog" --out "$out/robot" 2>&1 ||
   { echo "FAIL: hyq-log view failed"; exit 1; }
 for w in sim robot; do
   timeout 90 node tools/log/viewer/check.cjs --page "$out/$w/index.html" --at "$t_at" \
@@ -129,7 +130,7 @@ for w in ("sim", "robot"):
     errs = np.array(errs)
     print(f"  {w}: feet vs HYQ_SIM_TRUTH foot_pos_m over {len(errs)} frames: max "
           f"{errs.max() * 1e3:.2f} mm, median {np.median(errs) * 1e3:.2f} mm")
-    lim = 0.005 if w == "sim" else 0.01
+    lim = 0.002 if w == "sim" else 0.005
     if len(errs) < 50 or errs.max() > lim:
         fail.append(f"{w}: the page's feet are {errs.max() * 1e3:.1f} mm from the truth "
                     f"(limit {lim * 1e3:.0f} mm, {len(errs)} frames)")
@@ -142,6 +143,10 @@ for w in ("sim", "robot"):
     if "REFLEX_START" not in pg["events_text"]:
         fail.append(f"{w}: the event panel does not show the reflex: {pg['events_text']!r}")
     fail += robot_drawn(w, pg, True)
+    c = pg["controls"]
+    if not (c["after"]["t"] > c["before"]["t"] + 0.05 and not c["after"]["playing"]
+            and c["slider"]["frame"] == (info["n"] - 1) // 2):
+        fail.append(f"{w}: play/pause or the slider do nothing: {c}")
     if w == "sim":
         p = info["platform"]
         if (p is None or abs(p["height_m"] - trial["obstacle_height_m"]) > 1e-6 or

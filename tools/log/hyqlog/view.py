@@ -355,7 +355,7 @@ def page_html(d):
         page = fh.read()
     # Inside <script>: no "</script" from the data (texts come from the log) or the bundle.
     data = json.dumps(d, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
-    app = app.replace("</script", "<\\/script")
+    app = app.replace("</script", "<\\/script").replace("<!--", "<\\!--")
     title = re.sub(r"[^A-Za-z0-9._ -]", "_", d["log"])
     return (page.replace("@TITLE@", title).replace("/*@DATA@*/", data)
             .replace("/*@APP@*/", app))
@@ -379,7 +379,7 @@ def run_view(reg, a):
           f"{len(html) / 1e6:.2f} MB, pose from "
           + ("the simulator's truth" if d["source"] == "truth" else
              "the joint angles and the IMU (no truth channel: trunk at a fixed height)")
-          + f"; {sum(1 for ev in d['events'] if ev['kind'] == 'REFLEX_START')} reflexes")
+          + f"; reflexes: {sum(1 for ev in d['events'] if ev['kind'] == 'REFLEX_START')}")
     return 0
 
 

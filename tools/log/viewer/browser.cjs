@@ -13,8 +13,7 @@ const FLAGS = ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader',
 
 async function openPage({ chromiumPath, profile, page: pagePath, width, height, hash }) {
   const context = await chromium.launchPersistentContext(profile, {
-    executablePath: chromiumPath, headless: true,
-    args: FLAGS.concat((process.env.HYQ_CHROMIUM_EXTRA || '').split(' ').filter(Boolean)),
+    executablePath: chromiumPath, headless: true, args: FLAGS,
     viewport: { width, height }, deviceScaleFactor: 1, offline: true,
   });
   const errors = [];

@@ -31,6 +31,18 @@ async function main() {
         return n.style.display === 'none' ? '' : n.innerText;
       });
       res.clock = await page.evaluate(() => document.getElementById('clock').innerText);
+      // the controls: play for a while (wall clock), pause; the slider to its middle
+      const before = await page.evaluate(() => window.hyq.now());
+      await page.click('#play');
+      await page.waitForTimeout(1000);
+      await page.click('#play');
+      const after = await page.evaluate(() => window.hyq.now());
+      await page.evaluate(() => {
+        const s = document.getElementById('slider');
+        s.value = String(Math.floor(Number(s.max) / 2));
+        s.dispatchEvent(new Event('input'));
+      });
+      res.controls = { before, after, slider: await page.evaluate(() => window.hyq.now()) };
     }
   } catch (e) {
     errors.push(`check driver: ${e.message.split('\n')[0]}`);

@@ -384,7 +384,7 @@ function resetCamera() {
 // ---- HUD ------------------------------------------------------------------------------------
 const $ = (id) => document.getElementById(id);
 const fmt = (t) => (data.wall_clock ? '+' : '') + t.toFixed(3) + ' s';
-$('title').textContent = `${data.log} - ${LEGS.length} legs, ${N} frames at ${data.rate_hz} Hz`;
+$('title').textContent = `${data.log}: ${N} frames at ${data.rate_hz} Hz`;
 if (!TRUTH) {
   $('notice').style.display = 'block';
   $('notice').textContent = `Robot log: no HYQ_SIM_TRUTH channel. The trunk is posed from the IMU ` +
@@ -558,6 +558,7 @@ window.hyq = {
     fixed_height_m: TRUTH ? null : fixedHeight, reflexes: REFLEXES,
     reflex_flags: reflexStarts.length, platform: plat }),
   seek: (t) => { seek(t); return { frame: cur, t: curT }; },
+  now: () => ({ frame: cur, t: curT, playing }),
   setRobotVisible: (v) => { robotVisible = !!v; seek(curT); },
   // the feet (sphere centres) in the world at time t, as drawn: [[x, y, z] x 4]
   feetWorld: (t) => { poseScene(t); return legs.map((L) => L.world[3].toArray()); },
