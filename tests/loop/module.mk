@@ -10,4 +10,5 @@ LOOP_WRAP := $(foreach f,malloc calloc realloc free,-Wl$(LOOP_COMMA)--wrap=$(f))
 $(eval $(call hyq_bench,hyq_bench,tests/loop/bench_ctl.c,hyqfw hyqmodel,$(LOOP_WRAP)))
 
 INTEG_CHECKS += $(TOP)/tests/loop/check_conf.sh $(TOP)/tests/loop/check_trial_options.sh $(TOP)/tests/loop/check_flat.sh \
-                $(TOP)/tests/loop/check_step8.sh $(TOP)/tests/loop/check_step11.sh
+                $(TOP)/tests/loop/check_step8.sh $(TOP)/tests/loop/check_step11.sh \
+                $(TOP)/tests/loop/check_reflex_matters.sh

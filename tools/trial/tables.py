@@ -122,7 +122,7 @@ def trials(path, png):
     print("\n%-18s %6s %8s %6s %14s" % ("trial", "runs", "success", "falls", "mean feet up"))
     table = []
     for k, (n, ok, fell, feet) in agg.items():
-        print("%-18s %6d %5d/%-2d %6d %14.1f" % (k, n, ok, n, fell, feet / n))
+        print("%-22s %6d %5d/%-2d %6d %14.1f" % (k, n, ok, n, fell, feet / n))
         table.append([k, n, f"{ok}/{n}", fell, f"{feet / n:.1f}"])
 
     def plot(ax):
@@ -135,11 +135,13 @@ def trials(path, png):
             ax.bar(xs, ys, 0.35, label=f"reflex {reflex[4:]}",
                    color="tab:green" if reflex == "rfx-on" else "tab:gray")
         ax.set_xticks(range(len(groups)))
-        ax.set_xticklabels([f"{g} (obstacle / step height)" for g in groups])
+        ax.set_xticklabels(groups, fontsize=8)
+        ax.set_xlabel("obstacle / step height [@ speed m/s]")
         ax.set_ylim(0, 1.05)
         ax.set_ylabel("success rate")
         ax.legend(fontsize=8)
-    table_png(png, f"make trials: the paper's protocol, seeds {seed_text(seeds)}",
+    table_png(png, f"make trials: the paper's protocol and where the reflex decides, seeds "
+              f"{seed_text(seeds)}",
               ["trial", "runs", "success", "falls", "mean feet up"], table, plot)
     print(f"table also in {png}")
 

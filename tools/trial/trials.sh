@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # The paper's protocol: 5 trials at 8 cm obstacle / 7 cm step height and 5 at 11 cm / 9 cm,
 # different seeds (start position, hence the CPG phase at which each foot meets the step),
-# with the reflex and then without it (baseline); then 60 s of trot on flat ground.
+# with the reflex and then without it (baseline); then the regimes where the reflex decides
+# (at the paper's two points the sphere foot often rolls over the corner without it): a step
+# height well below the step (11 cm / 5 cm) and a faster trot (11 cm / 9 cm at 0.2 m/s); then
+# 60 s of trot on flat ground.
 # A line per trial on stderr as it ends ([k/N], ~time left), the table at the end, also as
 # $O/trials/trials.png; every result in $O/trials/results.jsonl.
 # Usage: trials.sh [SEEDS]   (or SEEDS=...; make trials SEEDS=...): a count (5, the default:
@@ -16,7 +19,7 @@ n=$(wc -l <<<"$seeds")
 OUT=$O/trials
 mkdir -p "$OUT"
 : > "$OUT/results.jsonl"
-total=$(( 4 * n + 1 ))
+total=$(( 8 * n + 1 ))
 echo "trials: $total trials (seeds $(tr '\n' ' ' <<<"$seeds")for each height, reflex on and off; 60 s flat)" >&2
 run() { # label reflex height step_height seed [extra options]
   local label=$1 reflex=$2 h=$3 hs=$4 seed=$5; shift 5
@@ -29,6 +32,8 @@ run() { # label reflex height step_height seed [extra options]
   for reflex in on off; do
     for s in $seeds; do run "8cm/7cm rfx-$reflex" $reflex 0.08 0.07 "$s"; done
     for s in $seeds; do run "11cm/9cm rfx-$reflex" $reflex 0.11 0.09 "$s"; done
+    for s in $seeds; do run "11cm/5cm rfx-$reflex" $reflex 0.11 0.05 "$s"; done
+    for s in $seeds; do run "11cm/9cm@0.2 rfx-$reflex" $reflex 0.11 0.09 "$s" --speed 0.2; done
   done
   run "flat 60s" on 0 0.09 1 --duration 60
 } | /usr/bin/python3 "$here/tables.py" progress --out "$OUT/results.jsonl" --total "$total"
