@@ -3,6 +3,7 @@
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 enum { CONF_FILE_MAX = 64 * 1024 };
 
@@ -11,6 +12,14 @@ int conf_file_load(const char *prog, const char *path, ctl_config_t *cfg)
     FILE *f = fopen(path, "r");
     if (f == NULL) {
         fprintf(stderr, "%s: fopen(%s): %s\n", prog, path, strerror(errno));
+        return -1;
+    }
+    /* a directory opens, then fails to read ("fread failed" said nothing): say what it is */
+    struct stat st;
+    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
+        fprintf(stderr, "%s: %s: not a regular file (a config is a text file of key = value)\n",
+                prog, path);
+        fclose(f);
         return -1;
     }
     char *text = malloc(CONF_FILE_MAX);

@@ -15,7 +15,8 @@
 #   interleave realtime, 3000 forged states of another stream at 1 kHz: dropped, said, no
 #              fall (probe 9)
 #   torque     realtime, joint commands of 1e6 N m to hyq-sim: applied at most 150 N m (13)
-#   sigstop    realtime, hyqctl stopped for 80 ms: late wake-ups and overruns counted (12)
+#   sigstop    realtime, hyqctl stopped for 80 ms: late wake-ups and overruns counted (12);
+#              the simulated valves safe within 20 ms of simulated time of the last answer
 # HOSTILE_CASES="lost-cmd flood" runs a subset.
 . "$(dirname "$0")/lib.sh"
 need hyqctl hyq-sim hyq-lcm-probe hyq-gait
@@ -150,7 +151,10 @@ PY
     # (seq gaps) if it dropped them; either way the tick after the stop is an overrun
     [[ ${over:-0} -ge 1 && $(( ${late:-0} + ${lost:-0} )) -ge 1 ]] ||
       fail "sigstop: overruns $over, late wake-ups $late, states lost $lost"
-    echo "ok: sigstop: 80 ms stop counted: $over overruns, $late late wake-ups, $lost states lost"
+    lag=$(sed -n 's/.*valves safe [0-9]* times, at most \([0-9.]*\) ms.*/\1/p' "$tmp/sim.err")
+    awk -v l="$lag" 'BEGIN {exit !(l != "" && l > 0 && l <= 20.0)}' ||
+      fail "sigstop: the valves went safe $lag ms after the last answered state (limit 20 ms)"
+    echo "ok: sigstop: 80 ms stop counted: $over overruns, $late late wake-ups, $lost states lost; valves safe $lag ms (simulated) after the last answer"
     ;;
   *) fail "unknown case $c";;
   esac
