@@ -8,6 +8,10 @@
 # macros below; nothing else needs to change in this file to add a module.
 
 O    ?= build
+# One spelling of the tree: the objects' dependency files (.d) name their targets by $(O), and
+# a tree built once as build/aarch64 and once as /abs/build/aarch64 (make cross) would not
+# match them: a changed header then rebuilt nothing (seen: stale objects, wrong struct layout).
+override O := $(abspath $(O))
 ARCH ?= native
 SAN  ?= 0
 V    ?= 0

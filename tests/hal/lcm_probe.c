@@ -14,6 +14,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
+#include <stdint.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -63,6 +64,17 @@ static int64_t mono_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
+/* Sensor noise (uniform, the sim rig's sizes): a real sensor never repeats itself exactly, and
+ * the controller's plaus_ takes a joint that does for a dead board. */
+static double noise(void)
+{
+    static uint64_t x = 88172645463325252ull;
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return (double)(x >> 11) / (double)(1ull << 52) - 1.0;
+}
+
 static void feed_state(probe_t *p)
 {
     hyq_robot_state_t m;
@@ -71,7 +83,9 @@ static void feed_state(probe_t *p)
     m.seq = p->seq;
     m.utime = p->seq * 1000; /* 1 kHz simulated clock */
     for (int j = 0; j < HYQ_N_JOINTS; j++) {
-        m.q_rad[j] = hyq_stand_pose_rad(j);
+        m.q_rad[j] = hyq_stand_pose_rad(j) + 1e-4 * noise();
+        m.qd_rad_s[j] = 5e-3 * noise();
+        m.tau_nm[j] = 0.5 * noise();
     }
     m.imu_quat_wxyz[0] = 1.0;
     m.imu_acc_m_s2[2] = 9.81;

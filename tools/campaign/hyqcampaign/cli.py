@@ -24,6 +24,9 @@ def die(msg, code=2):
 
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog=PROG, description="Run a campaign of hyq-trial runs from a JSON spec.")
+    ap.add_argument("--version", action="version",
+                    version=f"{PROG} " + os.environ.get("HYQ_CAMPAIGN_VERSION", "unknown"),
+                    help="the version (git describe at build time), exit 0")
     ap.add_argument("spec", metavar="SPEC.json")
     ap.add_argument("--out", required=True, metavar="DIR", help="results.jsonl, summary.json, map.png")
     ap.add_argument("--engine", choices=sorted(engines.ENGINES), default="local")

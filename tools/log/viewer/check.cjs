@@ -32,6 +32,9 @@ async function main() {
       });
       res.clock = await page.evaluate(() => document.getElementById('clock').innerText);
       // the controls: play for a while (wall clock), pause; the slider to its middle
+      // at 0.1x: a loaded machine may take seconds between the clicks, and at 1x the replay
+      // then ran to its end (and the second click played it again from the start)
+      await page.selectOption('#speed', '0.1');
       const before = await page.evaluate(() => window.hyq.now());
       await page.click('#play');
       await page.waitForTimeout(1000);
