@@ -1,6 +1,8 @@
 /* Trial grading from ground truth: see sim_rig/grade.h. */
 #include "sim_rig/grade.h"
 
+#include "sim_rig/sim_opts.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -36,6 +38,7 @@ extern "C" void hyq_grade_init(hyq_grade_t *g, const hyq_sim_t *sim)
 {
     std::memset(g, 0, sizeof *g);
     const hyq_sim_config_t *c = hyq_sim_get_config(sim);
+    g->cfg = *c;
     g->obstacle_height_m = c->obstacle_height_m;
     g->obstacle_x_m = c->obstacle_distance_m;
     g->obstacle_half_width_m = 0.5 * c->obstacle_width_m;
@@ -66,7 +69,8 @@ extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
     roll_pitch(t.trunk_quat_wxyz, &roll, &pitch);
     g->max_abs_roll_rad = std::max(g->max_abs_roll_rad, std::fabs(roll));
     g->max_abs_pitch_rad = std::max(g->max_abs_pitch_rad, std::fabs(pitch));
-    const double *tp = t.trunk_pos_m;
+    double tp[3];
+    hyq_sim_platform_point(&g->cfg, t.trunk_pos_m, tp);
     const bool over_top = g->obstacle_height_m > 0.0 && tp[0] >= g->obstacle_x_m &&
                           tp[0] <= g->obstacle_x_m + g->obstacle_length_m &&
                           std::fabs(tp[1]) <= g->obstacle_half_width_m;
@@ -74,7 +78,13 @@ extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
         std::min(g->min_trunk_height_m, tp[2] - (over_top ? g->obstacle_height_m : 0.0));
 
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
-        const double *p = &t.foot_pos_m[3 * leg];
+        double p[3];
+        hyq_sim_platform_point(&g->cfg, &t.foot_pos_m[3 * leg], p);
+        if ((c.foot[leg] & HYQ_SIM_TOUCH_PLATFORM) && !g->touched_platform[leg]) {
+            g->touched_platform[leg] = 1;
+            std::memcpy(g->first_platform_contact_m[leg], &t.foot_pos_m[3 * leg],
+                        sizeof g->first_platform_contact_m[leg]);
+        }
         if (g->obstacle_height_m > 0.0 &&
             std::fabs(p[0] - g->obstacle_x_m) <= HYQ_GRADE_EDGE_WINDOW_M) {
             const double d = hyq_grade_sphere_edge_clearance(
@@ -153,6 +163,21 @@ extern "C" int hyq_grade_write_json(const hyq_grade_t *g, int reflex_triggers, d
             std::snprintf(clear[leg], sizeof clear[leg], "null");
         }
     }
+    char first[4][96];
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        const double *p = g->first_platform_contact_m[leg];
+        if (g->touched_platform[leg]) {
+            std::snprintf(first[leg], sizeof first[leg], "[%.5f, %.5f, %.5f]", p[0], p[1], p[2]);
+        } else {
+            std::snprintf(first[leg], sizeof first[leg], "null");
+        }
+    }
+    char domain[2048];
+    const int dn =
+        sim_opt_values_json(sim_opt_domain, sim_opt_domain_n, &g->cfg, domain, sizeof domain);
+    if (dn < 0 || static_cast<size_t>(dn) >= sizeof domain) {
+        return -1;
+    }
     const char *tf[2] = {"false", "true"};
     const int r = std::fprintf(
         f,
@@ -166,6 +191,7 @@ extern "C" int hyq_grade_write_json(const hyq_grade_t *g, int reflex_triggers, d
         "\"last_surface\": {\"LF\": %d, \"RF\": %d, \"LH\": %d, \"RH\": %d}, "
         "\"min_trunk_height_m\": %.4f, \"collapsed\": %s, "
         "\"obstacle_height_m\": %.4f, \"obstacle_x_m\": %.4f, \"start_x_m\": %.5f, "
+        "\"first_platform_contact_m\": {\"LF\": %s, \"RF\": %s, \"LH\": %s, \"RH\": %s}, %s, "
         "\"refused_joint_cmds\": %lld}\n",
         tf[hyq_grade_success(g)], tf[hyq_grade_fell(g)], hyq_grade_feet_on_platform(g),
         reflex_triggers, g->shank_contacts, g->shank_platform_contacts, g->hip_contacts,
@@ -176,6 +202,7 @@ extern "C" int hyq_grade_write_json(const hyq_grade_t *g, int reflex_triggers, d
         g->last_surface[1], g->last_surface[2], g->last_surface[3],
         std::isfinite(g->min_trunk_height_m) ? g->min_trunk_height_m : 0.0,
         tf[g->min_trunk_height_m < HYQ_GRADE_MIN_TRUNK_HEIGHT_M], g->obstacle_height_m,
-        g->obstacle_x_m, g->start_trunk_x_m, static_cast<long long>(g->refused_joint_cmds));
+        g->obstacle_x_m, g->start_trunk_x_m, first[0], first[1], first[2], first[3], domain,
+        static_cast<long long>(g->refused_joint_cmds));
     return r < 0 ? -1 : 0;
 }

@@ -27,7 +27,9 @@ extern "C" {
 #define HYQ_GRADE_EDGE_WINDOW_M 0.15
 
 typedef struct {
-    /* Terrain, copied at init. */
+    hyq_sim_config_t cfg; /* the sim's, copied at init (terrain, the domain for the JSON) */
+    /* Terrain, copied at init. Positions are tested in the platform's frame
+     * (hyq_sim_platform_point), so a turned platform is graded as an unturned one. */
     double obstacle_height_m;
     double obstacle_x_m;
     double obstacle_half_width_m;
@@ -44,6 +46,9 @@ typedef struct {
     double edge_clearance_m[HYQ_N_LEGS];
     uint8_t edge_passed[HYQ_N_LEGS];
     uint8_t last_surface[HYQ_N_LEGS]; /* HYQ_SIM_TOUCH_* of the foot's latest contact, 0 none */
+    /* Where each foot centre was (world) when it first touched the platform (face or top). */
+    double first_platform_contact_m[HYQ_N_LEGS][3];
+    uint8_t touched_platform[HYQ_N_LEGS];
 
     /* Contact onsets (a period with contact after one without), per part type. */
     int shank_contacts;
@@ -71,7 +76,8 @@ int hyq_grade_feet_on_platform(const hyq_grade_t *g);
 int hyq_grade_fell(const hyq_grade_t *g);
 int hyq_grade_success(const hyq_grade_t *g);
 
-/* One JSON object on one line (newline included). Returns 0, or -1 on a write error. */
+/* One JSON object on one line (newline included), the domain's values (sim_rig/sim_opts.h,
+ * by their JSON keys) among them. Returns 0, or -1 on a write error. */
 int hyq_grade_write_json(const hyq_grade_t *g, int reflex_triggers, double wall_time_s, FILE *f);
 
 #ifdef __cplusplus

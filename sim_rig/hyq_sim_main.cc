@@ -3,7 +3,6 @@
  * HYQ_SIM_TRUTH, takes hyq_joint_cmd_t on HYQ_CMD, counts reflex starts on HYQ_EVENT.
  * With --duration it exits after that much simulated time and prints the grading JSON as the
  * last line of stdout. */
-#include <getopt.h>
 #include <signal.h>
 #include <sys/select.h>
 #include <sys/random.h>
@@ -13,6 +12,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -30,6 +30,7 @@
 #include "lcm_types/hyq_msg.h"
 #include "sim_rig/grade.h"
 #include "sim_rig/sim.h"
+#include "sim_rig/sim_opts.h"
 
 namespace
 {
@@ -60,242 +61,115 @@ double now_s()
     return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-void usage(FILE *f)
-{
-    std::fprintf(
-        f, "usage: hyq-sim [options]\n"
-           "  --lcm URL                LCM URL (default $LCM_DEFAULT_URL, else\n"
-           "                           " HYQ_LCM_DEFAULT_URL ")\n"
-           "  --bus URL                pose as the 12 valve boards (and the IMU with ?imu=IF)\n"
-           "                           on SocketCAN, URL socketcan://IF[,IF...][?imu=IF], the\n"
-           "                           controller's HAL URL; steps on each SYNC (lockstep)\n"
-           "  --lockstep               step when the command answering the last state arrives "
-           "(default)\n"
-           "  --realtime               pace to the wall clock, use the latest command\n"
-           "  --duration S             stop after S simulated seconds, print the JSON result\n"
-           "  --obstacle-height M      platform height (0 = flat, default 0)\n"
-           "  --obstacle-distance M    world x of the platform's front face (default 1.0)\n"
-           "  --obstacle-width M       platform width (default 2.0)\n"
-           "  --obstacle-length M      platform length (default 5.0)\n"
-           "  --friction MU            friction coefficient (default 0.8)\n"
-           "  --seed N                 noise seed; also a random start offset in [0, span)\n"
-           "  --start-x M              trunk start x (default 0; disables the seeded offset)\n"
-           "  --start-x-span M         span of the seeded start offset (default 0.05, one step)\n"
-           "  --drop M                 start M above the standing height (default 0)\n"
-           "  --noise-q RAD            joint position noise sd (default 1e-4)\n"
-           "  --noise-qd RAD_S         joint velocity noise sd (default 5e-3)\n"
-           "  --noise-tau NM           joint torque noise sd (default 0.5)\n"
-           "  --noise-imu-angle RAD    orientation noise sd (default 1e-3)\n"
-           "  --noise-gyro RAD_S       angular rate noise sd (default 5e-3)\n"
-           "  --noise-acc M_S2         acceleration noise sd (default 0.05)\n"
-           "  --no-noise               all noise 0\n"
-           "  --contact-stiffness N_M  contact spring (default 5e5)\n"
-           "  --contact-damping N_S_M  contact damper (default 2e3)\n"
-           "  --valve-tau S            valve torque lag time constant (default 0.005)\n"
-           "  --safe-damping NM_S_RAD  safe-mode damping (default 50)\n"
-           "  --substeps N             physics steps per control period (default 1)\n"
-           "  --period S               control period (default 0.001)\n"
-           "  --cmd-timeout S          lockstep: wall time without an answer before the joints\n"
-           "                           go safe (default 1.0); realtime: simulated time since the\n"
-           "                           state the latest command answers (default 0.02)\n"
-           "  --wait-first S           wall time to wait for the first command before the "
-           "clock\n"
-           "                           starts (default 0 = forever; realtime too: the robot "
-           "does not\n"
-           "                           sag unpowered while its controller starts)\n"
-           "  --truth-every N          publish ground truth every N periods (default 1)\n"
-           "  --drop-cmd SEQ           fault injection: lose the (first) command answering state\n"
-           "                           SEQ, as a lost datagram would (lockstep then resends)\n"
-           "  --quiet                  no progress messages on stderr\n"
-           "  --help\n");
-}
+/* hyq-sim's own options (the rig's terrain and start are sim_opt_rig, the physical domain
+ * sim_opt_domain: one table each, in sim_rig/sim_opts.c). Values from the command line, before
+ * they go into `options`. */
+struct cli_t {
+    const char *lcm;
+    const char *bus;
+    int lockstep;
+    int realtime;
+    double duration_s;
+    double start_x_span_m;
+    int no_noise;
+    double cmd_timeout_s; /* NAN: the mode's default */
+    double wait_first_s;
+    int truth_every;
+    int64_t drop_cmd_seq; /* -1: none */
+    int quiet;
+};
 
-[[noreturn]] void bad_option(const char *opt, const char *why)
-{
-    std::fprintf(stderr, "hyq-sim: bad option --%s: %s\n", opt, why);
-    std::exit(2);
-}
+enum { ACT_HELP = 1, ACT_LIST = 2 };
 
-double parse_double(const char *opt, const char *arg)
-{
-    char *end = nullptr;
-    errno = 0;
-    const double v = std::strtod(arg, &end);
-    if (errno != 0 || end == arg || *end != '\0' || !std::isfinite(v)) {
-        bad_option(opt, "not a finite number");
-    }
-    return v;
-}
-
-long long parse_int(const char *opt, const char *arg, long long lo, long long hi)
-{
-    char *end = nullptr;
-    errno = 0;
-    const long long v = std::strtoll(arg, &end, 10);
-    if (errno != 0 || end == arg || *end != '\0' || v < lo || v > hi) {
-        bad_option(opt, "not an integer in range");
-    }
-    return v;
-}
+#define C(f) offsetof(cli_t, f)
+const sim_opt_t sim_main_opts[] = {
+    {"lcm", SIM_OPT_STRING, C(lcm), NAN, 0.0, 0.0, 0, "URL",
+     "LCM URL (default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL ")", nullptr, 0},
+    {"bus", SIM_OPT_STRING, C(bus), NAN, 0.0, 0.0, 0, "URL",
+     "pose as the 12 valve boards (and the IMU with ?imu=IF) on SocketCAN, URL "
+     "socketcan://IF[,IF...][?imu=IF], the controller's HAL URL; steps on each SYNC (lockstep)",
+     nullptr, 0},
+    {"lockstep", SIM_OPT_FLAG, C(lockstep), NAN, 0.0, 0.0, 0, nullptr,
+     "step when the command answering the last state arrives (the default)", nullptr, 0},
+    {"realtime", SIM_OPT_FLAG, C(realtime), NAN, 0.0, 0.0, 0, nullptr,
+     "pace to the wall clock, use the latest command", nullptr, 0},
+    {"duration", SIM_OPT_NUMBER, C(duration_s), 0.0, 0.0, INFINITY, 0, "S",
+     "stop after S simulated seconds and print the JSON result; 0 = until a signal", nullptr, 0},
+    {"start-x-span", SIM_OPT_NUMBER, C(start_x_span_m), 0.05, 0.0, 10.0, 0, "M",
+     "span of the seeded start offset (one step length)", nullptr, 0},
+    {"no-noise", SIM_OPT_FLAG, C(no_noise), NAN, 0.0, 0.0, 0, nullptr,
+     "every noise sd 0 (as --noise-scale 0)", nullptr, 0},
+    {"cmd-timeout", SIM_OPT_NUMBER, C(cmd_timeout_s), NAN, 0.0, 3600.0, SIM_OPT_MIN_OPEN, "S",
+     "lockstep: wall time without an answer before the joints go safe (default 1.0); realtime: "
+     "simulated time since the state the latest command answers (default 0.02)",
+     nullptr, 0},
+    {"wait-first", SIM_OPT_NUMBER, C(wait_first_s), 0.0, 0.0, INFINITY, 0, "S",
+     "wall time to wait for the first command before the clock starts, 0 = forever (realtime "
+     "too: the robot does not sag unpowered while its controller starts)",
+     nullptr, 0},
+    {"truth-every", SIM_OPT_INT, C(truth_every), 1.0, 1.0, 1e6, 0, "N",
+     "publish ground truth every N periods", nullptr, 0},
+    {"drop-cmd", SIM_OPT_I64, C(drop_cmd_seq), NAN, 0.0, INFINITY, 0, "SEQ",
+     "fault injection: lose the (first) command answering state SEQ, as a lost datagram would "
+     "(lockstep then resends)",
+     nullptr, 0},
+    {"quiet", SIM_OPT_FLAG, C(quiet), NAN, 0.0, 0.0, 0, nullptr, "no progress messages on stderr",
+     nullptr, 0},
+    {"list-options", SIM_OPT_ACTION, SIM_OPT_NO_OFFSET, NAN, 0.0, 0.0, 0, nullptr,
+     "print every option (name, type, default, range, unit, JSON key) as JSON, exit", nullptr,
+     ACT_LIST},
+    {"help", SIM_OPT_ACTION, SIM_OPT_NO_OFFSET, NAN, 0.0, 0.0, 0, nullptr, "this help, exit",
+     nullptr, ACT_HELP},
+};
+#undef C
 
 options parse_options(int argc, char **argv)
 {
     options o;
     hyq_sim_config_default(&o.cfg);
-    enum {
-        O_LCM = 256,
-        O_BUS,
-        O_LOCKSTEP,
-        O_REALTIME,
-        O_DURATION,
-        O_OH,
-        O_OD,
-        O_OW,
-        O_OL,
-        O_MU,
-        O_SEED,
-        O_X,
-        O_XSPAN,
-        O_DROP,
-        O_NQ,
-        O_NQD,
-        O_NTAU,
-        O_NANG,
-        O_NGYRO,
-        O_NACC,
-        O_NONOISE,
-        O_KC,
-        O_DC,
-        O_VTAU,
-        O_SAFE,
-        O_SUB,
-        O_PERIOD,
-        O_TIMEOUT,
-        O_WAIT,
-        O_TRUTH,
-        O_DROPCMD,
-        O_QUIET,
-        O_HELP
-    };
-    static const option longopts[] = {
-        {"lcm", required_argument, nullptr, O_LCM},
-        {"bus", required_argument, nullptr, O_BUS},
-        {"lockstep", no_argument, nullptr, O_LOCKSTEP},
-        {"realtime", no_argument, nullptr, O_REALTIME},
-        {"duration", required_argument, nullptr, O_DURATION},
-        {"obstacle-height", required_argument, nullptr, O_OH},
-        {"obstacle-distance", required_argument, nullptr, O_OD},
-        {"obstacle-width", required_argument, nullptr, O_OW},
-        {"obstacle-length", required_argument, nullptr, O_OL},
-        {"friction", required_argument, nullptr, O_MU},
-        {"seed", required_argument, nullptr, O_SEED},
-        {"start-x", required_argument, nullptr, O_X},
-        {"start-x-span", required_argument, nullptr, O_XSPAN},
-        {"drop", required_argument, nullptr, O_DROP},
-        {"noise-q", required_argument, nullptr, O_NQ},
-        {"noise-qd", required_argument, nullptr, O_NQD},
-        {"noise-tau", required_argument, nullptr, O_NTAU},
-        {"noise-imu-angle", required_argument, nullptr, O_NANG},
-        {"noise-gyro", required_argument, nullptr, O_NGYRO},
-        {"noise-acc", required_argument, nullptr, O_NACC},
-        {"no-noise", no_argument, nullptr, O_NONOISE},
-        {"contact-stiffness", required_argument, nullptr, O_KC},
-        {"contact-damping", required_argument, nullptr, O_DC},
-        {"valve-tau", required_argument, nullptr, O_VTAU},
-        {"safe-damping", required_argument, nullptr, O_SAFE},
-        {"substeps", required_argument, nullptr, O_SUB},
-        {"period", required_argument, nullptr, O_PERIOD},
-        {"cmd-timeout", required_argument, nullptr, O_TIMEOUT},
-        {"wait-first", required_argument, nullptr, O_WAIT},
-        {"drop-cmd", required_argument, nullptr, O_DROPCMD},
-        {"truth-every", required_argument, nullptr, O_TRUTH},
-        {"quiet", no_argument, nullptr, O_QUIET},
-        {"help", no_argument, nullptr, O_HELP},
-        {nullptr, 0, nullptr, 0},
-    };
     hyq_sim_config_t &c = o.cfg;
-    opterr = 0;
-    int idx = 0;
-    for (;;) {
-        idx = -1;
-        const int ch = getopt_long(argc, argv, "", longopts, &idx);
-        if (ch == -1) {
-            break;
-        }
-        const char *name = idx >= 0 ? longopts[idx].name : "?";
-        const char *a = optarg;
-        switch (ch) {
-        case O_LCM: o.url = a; break;
-        case O_BUS: o.bus = a; break;
-        case O_LOCKSTEP: o.lockstep = true; break;
-        case O_REALTIME: o.lockstep = false; break;
-        case O_DURATION:
-            o.duration_s = parse_double(name, a);
-            if (o.duration_s < 0.0) {
-                bad_option(name, "must be >= 0");
-            }
-            break;
-        case O_OH: c.obstacle_height_m = parse_double(name, a); break;
-        case O_OD: c.obstacle_distance_m = parse_double(name, a); break;
-        case O_OW: c.obstacle_width_m = parse_double(name, a); break;
-        case O_OL: c.obstacle_length_m = parse_double(name, a); break;
-        case O_MU: c.friction_mu = parse_double(name, a); break;
-        case O_SEED:
-            c.seed = static_cast<uint64_t>(parse_int(name, a, 0, INT64_MAX));
-            o.seed_given = true;
-            break;
-        case O_X:
-            c.start_x_m = parse_double(name, a);
-            o.start_x_given = true;
-            break;
-        case O_XSPAN: o.start_x_span_m = parse_double(name, a); break;
-        case O_DROP: c.start_drop_m = parse_double(name, a); break;
-        case O_NQ: c.noise_q_rad = parse_double(name, a); break;
-        case O_NQD: c.noise_qd_rad_s = parse_double(name, a); break;
-        case O_NTAU: c.noise_tau_nm = parse_double(name, a); break;
-        case O_NANG: c.noise_imu_angle_rad = parse_double(name, a); break;
-        case O_NGYRO: c.noise_gyro_rad_s = parse_double(name, a); break;
-        case O_NACC: c.noise_acc_m_s2 = parse_double(name, a); break;
-        case O_NONOISE:
-            c.noise_q_rad = c.noise_qd_rad_s = c.noise_tau_nm = 0.0;
-            c.noise_imu_angle_rad = c.noise_gyro_rad_s = c.noise_acc_m_s2 = 0.0;
-            break;
-        case O_KC: c.contact_stiffness_n_m = parse_double(name, a); break;
-        case O_DC: c.contact_damping_n_s_m = parse_double(name, a); break;
-        case O_VTAU: c.valve_time_constant_s = parse_double(name, a); break;
-        case O_SAFE: c.safe_damping_nm_s_rad = parse_double(name, a); break;
-        case O_SUB: c.physics_substeps = static_cast<int>(parse_int(name, a, 1, 100)); break;
-        case O_PERIOD: c.control_period_s = parse_double(name, a); break;
-        case O_TIMEOUT:
-            o.cmd_timeout_s = parse_double(name, a);
-            if (o.cmd_timeout_s <= 0.0) {
-                bad_option(name, "must be > 0");
-            }
-            break;
-        case O_WAIT:
-            o.wait_first_s = parse_double(name, a);
-            if (o.wait_first_s < 0.0) {
-                bad_option(name, "must be >= 0");
-            }
-            break;
-        case O_TRUTH: o.truth_every = static_cast<int>(parse_int(name, a, 1, 1000000)); break;
-        case O_DROPCMD: o.drop_cmd_seq = parse_int(name, a, 0, INT64_MAX); break;
-        case O_QUIET: o.quiet = true; break;
-        case O_HELP: usage(stdout); std::exit(0);
-        default: {
-            const char *bad = optind > 0 && optind <= argc ? argv[optind - 1] : "?";
-            std::fprintf(stderr, "hyq-sim: bad option %s (unknown or missing its value)\n", bad);
-            usage(stderr);
-            std::exit(2);
-        }
-        }
+    cli_t cli{};
+    cli.drop_cmd_seq = -1;
+    unsigned char rig_given[SIM_OPT_MAX] = {};
+    const sim_opt_group_t groups[] = {
+        {sim_main_opts, sizeof sim_main_opts / sizeof sim_main_opts[0], &cli, nullptr, "hyq-sim:"},
+        {sim_opt_rig, sim_opt_rig_n, &c, rig_given, "Terrain, start, timing:"},
+        {sim_opt_domain, sim_opt_domain_n, &c, nullptr,
+         "Physical domain (as in hyq-trial; recorded in the JSON):"},
+    };
+    const size_t n_groups = sizeof groups / sizeof groups[0];
+    sim_opt_set_defaults(&groups[0]);
+    const int rc = sim_opt_parse("hyq-sim", groups, n_groups, argc, argv);
+    if (rc == ACT_HELP) {
+        std::printf("usage: hyq-sim [options]\n");
+        sim_opt_print_help(stdout, groups, n_groups);
+        std::exit(0);
     }
-    if (optind < argc) {
-        std::fprintf(stderr, "hyq-sim: bad argument %s (no positional arguments)\n", argv[optind]);
+    if (rc == ACT_LIST) {
+        std::exit(sim_opt_print_list(stdout, groups, n_groups) ? 1 : 0);
+    }
+    if (rc != 0) {
         std::exit(2);
     }
-    if (o.start_x_span_m < 0.0) {
-        bad_option("start-x-span", "must be >= 0");
+    if (cli.lockstep && cli.realtime) {
+        std::fprintf(stderr, "hyq-sim: --lockstep and --realtime exclude each other\n");
+        std::exit(2);
+    }
+    o.url = cli.lcm ? cli.lcm : "";
+    o.bus = cli.bus ? cli.bus : "";
+    o.lockstep = !cli.realtime;
+    o.duration_s = cli.duration_s;
+    o.seed_given = rig_given[sim_opt_find(sim_opt_rig, sim_opt_rig_n, "seed")] != 0;
+    o.start_x_given = rig_given[sim_opt_find(sim_opt_rig, sim_opt_rig_n, "start-x")] != 0;
+    o.start_x_span_m = cli.start_x_span_m;
+    o.cmd_timeout_s = std::isnan(cli.cmd_timeout_s) ? -1.0 : cli.cmd_timeout_s;
+    o.wait_first_s = cli.wait_first_s;
+    o.truth_every = cli.truth_every;
+    o.drop_cmd_seq = cli.drop_cmd_seq;
+    o.quiet = cli.quiet != 0;
+    if (cli.no_noise) {
+        c.noise_q_rad = c.noise_qd_rad_s = c.noise_tau_nm = 0.0;
+        c.noise_imu_angle_rad = c.noise_gyro_rad_s = c.noise_acc_m_s2 = 0.0;
     }
     /* The seeded start offset varies the phase at which the feet meet the step. */
     c.start_x_jitter_m = (o.seed_given && !o.start_x_given) ? o.start_x_span_m : 0.0;
@@ -304,37 +178,9 @@ options parse_options(int argc, char **argv)
     }
     char msg[160];
     if (hyq_sim_config_check(&c, msg, sizeof msg) != 0) {
-        /* The check names the config field; say which option sets it. */
-        static const char *const field_option[][2] = {
-            {"control_period_s", "period"},
-            {"physics_substeps", "substeps"},
-            {"obstacle_height_m", "obstacle-height"},
-            {"obstacle_distance_m", "obstacle-distance"},
-            {"obstacle_width_m", "obstacle-width"},
-            {"obstacle_length_m", "obstacle-length"},
-            {"friction_mu", "friction"},
-            {"contact_stiffness_n_m", "contact-stiffness"},
-            {"contact_damping_n_s_m", "contact-damping"},
-            {"valve_time_constant_s", "valve-tau"},
-            {"safe_damping_nm_s_rad", "safe-damping"},
-            {"start_x_m", "start-x"},
-            {"start_x_jitter_m", "start-x-span"},
-            {"start_drop_m", "drop"},
-            {"noise_q_rad", "noise-q"},
-            {"noise_qd_rad_s", "noise-qd"},
-            {"noise_tau_nm", "noise-tau"},
-            {"noise_imu_angle_rad", "noise-imu-angle"},
-            {"noise_gyro_rad_s", "noise-gyro"},
-            {"noise_acc_m_s2", "noise-acc"},
-        };
-        const char *opt_name = "?";
-        for (const auto &fo : field_option) {
-            const size_t n = std::strlen(fo[0]);
-            if (std::strncmp(msg, fo[0], n) == 0 && msg[n] == ' ') {
-                opt_name = fo[1];
-            }
-        }
-        bad_option(opt_name, msg);
+        /* The tables' ranges are inside the config's; this is a combination they cannot see. */
+        std::fprintf(stderr, "hyq-sim: bad settings: %s\n", msg);
+        std::exit(2);
     }
     return o;
 }

@@ -207,6 +207,39 @@ bool finite_all(const double *v, int n)
 
 std::once_flag ode_init_once;
 
+/* The trunk's inertial with the payload box fixed to it (mass, COM and inertia about the new COM,
+ * by the parallel-axis theorem); the URDF's, unchanged, without a payload. */
+urdf_inertial_t trunk_inertial(const hyq_sim_config_t &c)
+{
+    if (!(c.payload_kg > 0.0)) {
+        return urdf_trunk;
+    }
+    const double mt = urdf_trunk.mass_kg, mp = c.payload_kg, m = mt + mp;
+    const Vector3d ct = com_of(urdf_trunk);
+    const Vector3d cp = ct + Vector3d(c.payload_x_m, c.payload_y_m, c.payload_z_m);
+    const Vector3d cm = (mt * ct + mp * cp) / m;
+    const double *I = urdf_trunk.inertia; /* ixx ixy ixz iyy iyz izz */
+    Matrix3d it;
+    it << I[0], I[1], I[2], I[1], I[3], I[4], I[2], I[4], I[5];
+    const double b[3] = {HYQ_SIM_PAYLOAD_BOX_X_M, HYQ_SIM_PAYLOAD_BOX_Y_M, HYQ_SIM_PAYLOAD_BOX_Z_M};
+    const Matrix3d ip = Eigen::Vector3d(mp / 12.0 * (b[1] * b[1] + b[2] * b[2]),
+                                        mp / 12.0 * (b[0] * b[0] + b[2] * b[2]),
+                                        mp / 12.0 * (b[0] * b[0] + b[1] * b[1]))
+                            .asDiagonal();
+    auto shift = [](double mass, const Vector3d &d) {
+        return Matrix3d(mass * (d.squaredNorm() * Matrix3d::Identity() - d * d.transpose()));
+    };
+    const Matrix3d ic = it + shift(mt, ct - cm) + ip + shift(mp, cp - cm);
+    urdf_inertial_t out;
+    out.mass_kg = m;
+    for (int i = 0; i < 3; ++i) {
+        out.com_m[i] = cm[i];
+    }
+    const double in[6] = {ic(0, 0), ic(0, 1), ic(0, 2), ic(1, 1), ic(1, 2), ic(2, 2)};
+    std::memcpy(out.inertia, in, sizeof in);
+    return out;
+}
+
 } // namespace
 
 struct hyq_sim {
@@ -251,6 +284,11 @@ struct hyq_sim {
     double start_x_m = 0.0;
     double stand_height_m = 0.0;
     rng_t rng_noise{};
+    /* Noise sds in use: the config's times noise_scale (q, qd, tau, imu angle, gyro, acc). */
+    double sd_q = 0.0, sd_qd = 0.0, sd_tau = 0.0, sd_angle = 0.0, sd_gyro = 0.0, sd_acc = 0.0;
+    urdf_inertial_t trunk_in{}; /* the trunk body's inertial: the URDF's, plus the payload */
+    bool imu_off_com = false;   /* payload: the IMU (URDF COM) is not the body's COM */
+    Vector3d imu_rel = Vector3d::Zero(); /* the IMU from the body's COM, body axes */
 
     void read_joints();
     void collide();
@@ -267,6 +305,7 @@ extern "C" void hyq_sim_config_default(hyq_sim_config_t *c)
     c->obstacle_distance_m = 1.0;
     c->obstacle_width_m = 2.0;
     c->obstacle_length_m = 5.0;
+    c->obstacle_yaw_deg = 0.0;
     c->friction_mu = 0.8;
     c->contact_stiffness_n_m = 5e5;
     c->contact_damping_n_s_m = 2e3;
@@ -274,10 +313,15 @@ extern "C" void hyq_sim_config_default(hyq_sim_config_t *c)
     c->torque_limit_nm = HYQ_TORQUE_LIMIT_NM;
     c->safe_damping_nm_s_rad = 50.0;
     c->joint_viscous_nm_s_rad = 0.1;
+    c->payload_kg = 0.0;
+    c->payload_x_m = 0.0;
+    c->payload_y_m = 0.0;
+    c->payload_z_m = 0.0;
     c->start_x_m = 0.0;
     c->start_x_jitter_m = 0.0;
     c->start_drop_m = 0.0;
     c->seed = 1;
+    c->noise_scale = 1.0;
     c->noise_q_rad = 1e-4;
     c->noise_qd_rad_s = 5e-3;
     c->noise_tau_nm = 0.5;
@@ -308,6 +352,8 @@ extern "C" int hyq_sim_config_check(const hyq_sim_config_t *c, char *msg, size_t
         bad = "obstacle_width_m must be > 0";
     } else if (!pos(c->obstacle_length_m)) {
         bad = "obstacle_length_m must be > 0";
+    } else if (!std::isfinite(c->obstacle_yaw_deg) || std::fabs(c->obstacle_yaw_deg) > 60.0) {
+        bad = "obstacle_yaw_deg must be in [-60, 60] deg";
     } else if (!nonneg(c->friction_mu)) {
         bad = "friction_mu must be >= 0";
     } else if (!pos(c->contact_stiffness_n_m)) {
@@ -322,12 +368,22 @@ extern "C" int hyq_sim_config_check(const hyq_sim_config_t *c, char *msg, size_t
         bad = "safe_damping_nm_s_rad must be >= 0";
     } else if (!nonneg(c->joint_viscous_nm_s_rad)) {
         bad = "joint_viscous_nm_s_rad must be >= 0";
+    } else if (!nonneg(c->payload_kg) || c->payload_kg > 100.0) {
+        bad = "payload_kg must be in [0, 100] kg";
+    } else if (!std::isfinite(c->payload_x_m) || std::fabs(c->payload_x_m) > 1.0) {
+        bad = "payload_x_m must be in [-1, 1] m";
+    } else if (!std::isfinite(c->payload_y_m) || std::fabs(c->payload_y_m) > 1.0) {
+        bad = "payload_y_m must be in [-1, 1] m";
+    } else if (!std::isfinite(c->payload_z_m) || std::fabs(c->payload_z_m) > 1.0) {
+        bad = "payload_z_m must be in [-1, 1] m";
     } else if (!std::isfinite(c->start_x_m)) {
         bad = "start_x_m must be finite";
     } else if (!nonneg(c->start_x_jitter_m)) {
         bad = "start_x_jitter_m must be >= 0";
     } else if (!nonneg(c->start_drop_m) || c->start_drop_m > 2.0) {
         bad = "start_drop_m must be in [0, 2] m";
+    } else if (!nonneg(c->noise_scale) || c->noise_scale > 100.0) {
+        bad = "noise_scale must be in [0, 100]";
     } else if (!nonneg(c->noise_q_rad)) {
         bad = "noise_q_rad must be >= 0";
     } else if (!nonneg(c->noise_qd_rad_s)) {
@@ -377,6 +433,15 @@ extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
     s->valve_alpha =
         cfg->valve_time_constant_s > 0.0 ? 1.0 - std::exp(-h_s / cfg->valve_time_constant_s) : 1.0;
     s->rng_noise.seed(cfg->seed);
+    s->sd_q = cfg->noise_q_rad * cfg->noise_scale;
+    s->sd_qd = cfg->noise_qd_rad_s * cfg->noise_scale;
+    s->sd_tau = cfg->noise_tau_nm * cfg->noise_scale;
+    s->sd_angle = cfg->noise_imu_angle_rad * cfg->noise_scale;
+    s->sd_gyro = cfg->noise_gyro_rad_s * cfg->noise_scale;
+    s->sd_acc = cfg->noise_acc_m_s2 * cfg->noise_scale;
+    s->trunk_in = trunk_inertial(*cfg);
+    s->imu_off_com = cfg->payload_kg > 0.0;
+    s->imu_rel = com_of(urdf_trunk) - com_of(s->trunk_in);
     rng_t rng_start;
     rng_start.seed(cfg->seed ^ 0x5354415254ULL); /* its own stream: jitter never moves noise */
 
@@ -414,8 +479,19 @@ extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
     if (cfg->obstacle_height_m > 0.0) {
         dGeomID box = dCreateBox(s->terrain_space, cfg->obstacle_length_m, cfg->obstacle_width_m,
                                  cfg->obstacle_height_m);
-        dGeomSetPosition(box, cfg->obstacle_distance_m + 0.5 * cfg->obstacle_length_m, 0.0,
-                         0.5 * cfg->obstacle_height_m);
+        if (cfg->obstacle_yaw_deg == 0.0) {
+            dGeomSetPosition(box, cfg->obstacle_distance_m + 0.5 * cfg->obstacle_length_m, 0.0,
+                             0.5 * cfg->obstacle_height_m);
+        } else {
+            /* Turned about the vertical through (distance, 0): the centre moves on a circle. */
+            const double yaw = cfg->obstacle_yaw_deg * M_PI / 180.0;
+            const double half = 0.5 * cfg->obstacle_length_m;
+            dGeomSetPosition(box, cfg->obstacle_distance_m + std::cos(yaw) * half,
+                             std::sin(yaw) * half, 0.5 * cfg->obstacle_height_m);
+            dMatrix3 R;
+            dRFromAxisAndAngle(R, 0.0, 0.0, 1.0, yaw);
+            dGeomSetRotation(box, R);
+        }
         dGeomSetData(box, tag(PART_PLATFORM, -1));
     }
 
@@ -470,9 +546,9 @@ extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
     /* ODE capsules lie along their z axis; the leg links along their x axis. */
     const Matrix3d z_to_x = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix();
 
-    s->trunk = make_body(urdf_trunk, zero.trunk);
+    s->trunk = make_body(s->trunk_in, zero.trunk);
     dGeomID tbox = dCreateBox(s->robot_space, kTrunkBox_m[0], kTrunkBox_m[1], kTrunkBox_m[2]);
-    attach(tbox, s->trunk, urdf_trunk, Vector3d(0, 0, kTrunkBoxZ_m), Matrix3d::Identity());
+    attach(tbox, s->trunk, s->trunk_in, Vector3d(0, 0, kTrunkBoxZ_m), Matrix3d::Identity());
     dGeomSetData(tbox, tag(PART_TRUNK, -1));
 
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
@@ -528,7 +604,7 @@ extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
         dBodySetLinearVel(b, 0, 0, 0);
         dBodySetAngularVel(b, 0, 0, 0);
     };
-    place(s->trunk, urdf_trunk, stand.trunk);
+    place(s->trunk, s->trunk_in, stand.trunk);
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
         for (int j = 0; j < 3; ++j) {
             place(s->body[leg][j], urdf_legs[leg].link[j], stand.link[leg][j]);
@@ -716,15 +792,14 @@ void hyq_sim::sample()
         static_cast<int64_t>(std::llround(static_cast<double>(steps) * c.control_period_s * 1e6));
     state.seq = steps;
     for (int j = 0; j < HYQ_N_JOINTS; ++j) {
-        state.q_rad[j] = q_rad[j] + rng_noise.gauss(c.noise_q_rad);
-        state.qd_rad_s[j] = qd_rad_s[j] + rng_noise.gauss(c.noise_qd_rad_s);
-        state.tau_nm[j] = tau_applied_nm[j] + rng_noise.gauss(c.noise_tau_nm);
+        state.q_rad[j] = q_rad[j] + rng_noise.gauss(sd_q);
+        state.qd_rad_s[j] = qd_rad_s[j] + rng_noise.gauss(sd_qd);
+        state.tau_nm[j] = tau_applied_nm[j] + rng_noise.gauss(sd_tau);
     }
     const dReal *qw = dBodyGetQuaternion(trunk);
     Quaterniond q(qw[0], qw[1], qw[2], qw[3]);
-    const Vector3d dth(rng_noise.gauss(c.noise_imu_angle_rad),
-                       rng_noise.gauss(c.noise_imu_angle_rad),
-                       rng_noise.gauss(c.noise_imu_angle_rad));
+    const Vector3d dth(rng_noise.gauss(sd_angle), rng_noise.gauss(sd_angle),
+                       rng_noise.gauss(sd_angle));
     if (dth.norm() > 0.0) {
         q = q * Quaterniond(Eigen::AngleAxisd(dth.norm(), dth.normalized()));
     }
@@ -735,14 +810,19 @@ void hyq_sim::sample()
     state.imu_quat_wxyz[3] = q.z();
     const Matrix3d R = from_ode_matrix(dBodyGetRotation(trunk));
     const Vector3d w = R.transpose() * v3(dBodyGetAngularVel(trunk));
-    /* IMU at the trunk COM; acceleration by differencing over the control period. */
-    const Vector3d v = v3(dBodyGetLinearVel(trunk));
+    /* IMU at the trunk's URDF COM (the body's COM unless a payload moved it); acceleration by
+     * differencing over the control period. */
+    dVector3 v_imu;
+    if (imu_off_com) {
+        dBodyGetRelPointVel(trunk, imu_rel.x(), imu_rel.y(), imu_rel.z(), v_imu);
+    }
+    const Vector3d v = imu_off_com ? v3(v_imu) : v3(dBodyGetLinearVel(trunk));
     const Vector3d a =
         steps > 0 ? Vector3d((v - v3(trunk_vel_prev)) / c.control_period_s) : Vector3d::Zero();
     const Vector3d f = R.transpose() * (a + Vector3d(0, 0, kGravity_m_s2));
     for (int i = 0; i < 3; ++i) {
-        state.imu_gyro_rad_s[i] = w[i] + rng_noise.gauss(c.noise_gyro_rad_s);
-        state.imu_acc_m_s2[i] = f[i] + rng_noise.gauss(c.noise_acc_m_s2);
+        state.imu_gyro_rad_s[i] = w[i] + rng_noise.gauss(sd_gyro);
+        state.imu_acc_m_s2[i] = f[i] + rng_noise.gauss(sd_acc);
         trunk_vel_prev[i] = v[i];
     }
     state.fault_mask = 0;
@@ -759,7 +839,7 @@ extern "C" void hyq_sim_get_truth(const hyq_sim_t *s, hyq_sim_truth_t *t)
     t->utime = s->state.t_us;
     const Matrix3d R = from_ode_matrix(dBodyGetRotation(s->trunk));
     const Vector3d com_w = v3(dBodyGetPosition(s->trunk));
-    const Vector3d origin = com_w - R * com_of(urdf_trunk);
+    const Vector3d origin = com_w - R * com_of(s->trunk_in);
     dVector3 vel;
     dBodyGetPointVel(s->trunk, origin.x(), origin.y(), origin.z(), vel);
     const dReal *qw = dBodyGetQuaternion(s->trunk);
@@ -793,6 +873,22 @@ extern "C" void hyq_sim_get_truth(const hyq_sim_t *s, hyq_sim_truth_t *t)
     }
     t->obstacle_height_m = s->cfg.obstacle_height_m;
     t->obstacle_x_m = s->cfg.obstacle_distance_m;
+}
+
+extern "C" void hyq_sim_platform_point(const hyq_sim_config_t *cfg, const double p[3],
+                                       double out[3])
+{
+    if (cfg->obstacle_yaw_deg == 0.0) {
+        std::memmove(out, p, 3 * sizeof *p);
+        return;
+    }
+    /* Turn back by the yaw about the vertical through (distance, 0). */
+    const double yaw = cfg->obstacle_yaw_deg * M_PI / 180.0;
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    const double dx = p[0] - cfg->obstacle_distance_m, dy = p[1], z = p[2];
+    out[0] = cfg->obstacle_distance_m + c * dx + s * dy;
+    out[1] = -s * dx + c * dy;
+    out[2] = z;
 }
 
 extern "C" void hyq_sim_get_contacts(const hyq_sim_t *s, hyq_sim_contacts_t *c)

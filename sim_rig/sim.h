@@ -21,6 +21,11 @@ extern "C" { /* hal/hyq_model.h has no C++ guards of its own */
 
 typedef struct hyq_sim hyq_sim_t;
 
+/* The payload's box (trunk axes), for its inertia. */
+#define HYQ_SIM_PAYLOAD_BOX_X_M 0.3
+#define HYQ_SIM_PAYLOAD_BOX_Y_M 0.3
+#define HYQ_SIM_PAYLOAD_BOX_Z_M 0.15
+
 /* ODE settings (docs/performance.md compares them on speed and the fidelity checks). */
 enum { HYQ_SIM_SOLVER_STEP = 0, HYQ_SIM_SOLVER_QUICKSTEP = 1 };
 enum { HYQ_SIM_SPACE_SIMPLE = 0, HYQ_SIM_SPACE_HASH = 1, HYQ_SIM_SPACE_QUADTREE = 2 };
@@ -37,7 +42,10 @@ typedef struct {
     double obstacle_distance_m; /* world x of the front face */
     double obstacle_width_m;    /* along y */
     double obstacle_length_m;   /* along x */
-    double friction_mu;         /* Coulomb, every contact */
+    /* The platform turned about the vertical through (obstacle_distance_m, 0), where the
+     * trunk's straight path meets the face; positive counter-clockwise seen from above. */
+    double obstacle_yaw_deg; /* 0 */
+    double friction_mu;      /* Coulomb, every contact */
 
     /* Contact as a spring-damper through soft ERP/CFM, per contact point. */
     double contact_stiffness_n_m;
@@ -49,14 +57,23 @@ typedef struct {
     double safe_damping_nm_s_rad;  /* MODE_SAFE: tau = -safe_damping * qd */
     double joint_viscous_nm_s_rad; /* URDF <dynamics damping>, always acting, not measured */
 
+    /* Payload: a rigid box (HYQ_SIM_PAYLOAD_BOX_*) of payload_kg fixed to the trunk, its centre
+     * at payload_{x,y,z}_m from the trunk's URDF COM in trunk axes: mass and inertia only, no
+     * collision shape. The IMU stays at the URDF COM. */
+    double payload_kg; /* 0 */
+    double payload_x_m;
+    double payload_y_m;
+    double payload_z_m;
+
     /* Start: standing pose, feet on the ground, trunk origin at (start_x_m, 0, h_stand +
      * start_drop_m). start_x_jitter_m > 0 adds a seeded uniform offset in [0, jitter). */
     double start_x_m;
     double start_x_jitter_m;
     double start_drop_m;
 
-    /* Sensor noise, standard deviations (0 = exact). Seeded by seed. */
+    /* Sensor noise, standard deviations (0 = exact), each times noise_scale. Seeded by seed. */
     uint64_t seed;
+    double noise_scale; /* 1 */
     double noise_q_rad;
     double noise_qd_rad_s;
     double noise_tau_nm;
@@ -101,6 +118,11 @@ typedef struct {
 void hyq_sim_config_default(hyq_sim_config_t *cfg);
 /* 0 if cfg is usable; else -1 and a message naming the bad field in msg (NUL-terminated). */
 int hyq_sim_config_check(const hyq_sim_config_t *cfg, char *msg, size_t msg_len);
+
+/* A world point in the platform's frame: the frame of an unturned platform (face at
+ * x = obstacle_distance_m, facing -x, centred on y = 0), so the grading's edge and top tests hold
+ * for any obstacle_yaw_deg. Exactly the point itself when the yaw is 0. */
+void hyq_sim_platform_point(const hyq_sim_config_t *cfg, const double world_m[3], double out_m[3]);
 
 /* NULL if the config is bad (see hyq_sim_config_check) or allocation fails. */
 struct hyq_sim *hyq_sim_create(const hyq_sim_config_t *cfg);

@@ -784,6 +784,173 @@ static void test_grade_foot_against_face(void **st)
     hyq_sim_destroy(sim);
 }
 
+/* Stands the robot with the PD + integral law for n steps; returns the mean vertical contact
+ * force of the last 500 and of the front feet, the feet's mean x (front, hind) from the truth. */
+static void stand_for(hyq_sim_t *sim, int n, double *fz, double *fz_front, double *x_front,
+                      double *x_hind)
+{
+    const hyq_sim_config_t *c = hyq_sim_get_config(sim);
+    stand_ctl_t ctl = {300.0, 10.0, {0}};
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    double sum = 0.0, front = 0.0, xf = 0.0, xh = 0.0;
+    int m = 0;
+    for (int k = 0; k < n; ++k) {
+        hyq_sim_get_state(sim, &s);
+        stand_cmd(&ctl, &s, c->control_period_s, &cmd);
+        hyq_sim_step(sim, &cmd);
+        if (k >= n - 500) {
+            hyq_sim_stats_t ss;
+            hyq_sim_truth_t t;
+            hyq_sim_get_stats(sim, &ss);
+            hyq_sim_get_truth(sim, &t);
+            sum += ss.contact_fz_sum_n;
+            front += t.foot_force_n[3 * HYQ_LF + 2] + t.foot_force_n[3 * HYQ_RF + 2];
+            xf += 0.5 * (t.foot_pos_m[3 * HYQ_LF] + t.foot_pos_m[3 * HYQ_RF]) - t.trunk_pos_m[0];
+            xh += 0.5 * (t.foot_pos_m[3 * HYQ_LH] + t.foot_pos_m[3 * HYQ_RH]) - t.trunk_pos_m[0];
+            ++m;
+        }
+    }
+    *fz = sum / m;
+    *fz_front = front / m;
+    *x_front = xf / m;
+    *x_hind = xh / m;
+}
+
+/* A 10 kg payload 0.2 m ahead of the trunk's COM: the mass counts, the start pose is the same,
+ * the robot's weight rises by m g and the front feet take the share the lever says; the IMU
+ * (at the URDF COM, not the moved body COM) still reads g at rest. */
+static void test_payload(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    hyq_sim_t *bare = hyq_sim_create(&c);
+    c.payload_kg = 10.0;
+    c.payload_x_m = 0.2;
+    hyq_sim_t *sim = hyq_sim_create(&c);
+    hyq_sim_stats_t s0, s1;
+    hyq_sim_get_stats(bare, &s0);
+    hyq_sim_get_stats(sim, &s1);
+    assert_true(fabs(s1.total_mass_kg - s0.total_mass_kg - 10.0) < 1e-9);
+    hyq_sim_truth_t t0, t1;
+    hyq_sim_get_truth(bare, &t0);
+    hyq_sim_get_truth(sim, &t1);
+    for (int i = 0; i < 3; ++i) {
+        assert_true(fabs(t0.trunk_pos_m[i] - t1.trunk_pos_m[i]) < 1e-12);
+    }
+    for (int i = 0; i < 3 * HYQ_N_LEGS; ++i) {
+        assert_true(fabs(t0.foot_pos_m[i] - t1.foot_pos_m[i]) < 1e-12);
+    }
+    double fz0, ff0, xf0, xh0, fz1, ff1, xf1, xh1;
+    stand_for(bare, 3000, &fz0, &ff0, &xf0, &xh0);
+    stand_for(sim, 3000, &fz1, &ff1, &xf1, &xh1);
+    /* The payload's weight on the front pair: the lever from the hind feet to the payload
+     * (trunk COM x 0.01 + 0.2 in the trunk frame) over the front-hind span. */
+    const double w = 10.0 * G_M_S2;
+    const double front_pred = w * (0.01 + 0.2 - xh1) / (xf1 - xh1);
+    print_message("payload 10 kg at +0.2 m: sum Fz %+.2f N (m g %.2f), front %+.2f N (lever "
+                  "%.2f)\n",
+                  fz1 - fz0, w, ff1 - ff0, front_pred);
+    assert_true(fabs(fz1 - s1.total_mass_kg * G_M_S2) < 0.01 * fz1);
+    assert_true(fabs((fz1 - fz0) - w) < 0.02 * w);
+    assert_true(fabs((ff1 - ff0) - front_pred) < 0.1 * front_pred);
+    hyq_state_t st1;
+    hyq_sim_get_state(sim, &st1);
+    assert_true(fabs(st1.imu_acc_m_s2[2] - G_M_S2) < 0.02);
+    assert_true(fabs(st1.imu_acc_m_s2[0]) < 0.05 && fabs(st1.imu_acc_m_s2[1]) < 0.05);
+    hyq_sim_destroy(bare);
+    hyq_sim_destroy(sim);
+}
+
+/* A platform 5 cm high whose face is 1 cm ahead of the front feet: turned by +1 deg about the
+ * point on the trunk's path (y = 0) the face moves 0.56 cm towards the left foot (y = +0.32 m),
+ * not enough; by +3 deg 1.7 cm, and the left front foot touches it, the right one not; -3 deg
+ * the other way round. The platform frame maps a point of the turned face onto x = face. */
+static void test_platform_yaw(void **st)
+{
+    (void)st;
+    hyq_sim_config_t c = quiet_config();
+    hyq_sim_t *flat = hyq_sim_create(&c);
+    hyq_sim_truth_t t;
+    hyq_sim_get_truth(flat, &t);
+    hyq_sim_destroy(flat);
+    const double r_foot = 0.02175;
+    c.obstacle_height_m = 0.05;
+    c.obstacle_distance_m = t.foot_pos_m[3 * HYQ_LF] + r_foot + 0.01;
+    const double yaw[] = {0.0, 1.0, 3.0, -3.0};
+    const int lf[] = {0, 0, 1, 0}, rf[] = {0, 0, 0, 1};
+    for (int i = 0; i < 4; ++i) {
+        c.obstacle_yaw_deg = yaw[i];
+        hyq_sim_t *sim = hyq_sim_create(&c);
+        hyq_grade_t g;
+        hyq_grade_init(&g, sim);
+        hyq_sim_step(sim, NULL);
+        hyq_grade_update(&g, sim);
+        hyq_sim_contacts_t k;
+        hyq_sim_get_contacts(sim, &k);
+        assert_int_equal((k.foot[HYQ_LF] & HYQ_SIM_TOUCH_PLATFORM) != 0, lf[i]);
+        assert_int_equal((k.foot[HYQ_RF] & HYQ_SIM_TOUCH_PLATFORM) != 0, rf[i]);
+        assert_int_equal(g.touched_platform[HYQ_LF], lf[i]);
+        assert_int_equal((k.foot[HYQ_LH] | k.foot[HYQ_RH]) & HYQ_SIM_TOUCH_PLATFORM, 0);
+        hyq_sim_destroy(sim);
+    }
+    const double p[3] = {0.7, 0.2, 0.1};
+    double q[3];
+    c.obstacle_yaw_deg = 0.0;
+    hyq_sim_platform_point(&c, p, q);
+    assert_memory_equal(p, q, sizeof p);
+    c.obstacle_yaw_deg = 20.0;
+    const double a = 20.0 * M_PI / 180.0, along = 0.4;
+    const double on_face[3] = {c.obstacle_distance_m - along * sin(a), along * cos(a), 0.03};
+    hyq_sim_platform_point(&c, on_face, q);
+    assert_true(fabs(q[0] - c.obstacle_distance_m) < 1e-12 && fabs(q[1] - along) < 1e-12);
+    assert_true(q[2] == 0.03);
+}
+
+/* noise_scale multiplies every sd: 2 doubles the joint angle noise, 0 gives exact sensors. */
+static void test_noise_scale(void **st)
+{
+    (void)st;
+    hyq_sim_config_t ce = quiet_config(), c2, c0;
+    hyq_sim_config_default(&c2);
+    c2.noise_scale = 2.0;
+    c0 = c2;
+    c0.noise_scale = 0.0;
+    hyq_sim_t *exact = hyq_sim_create(&ce), *n2 = hyq_sim_create(&c2), *n0 = hyq_sim_create(&c0);
+    hyq_cmd_t cmd;
+    hyq_state_t se, s2, s0;
+    double sq = 0.0, sq_gyro = 0.0;
+    int n = 0, same = 1;
+    for (int k = 0; k < 500; ++k) {
+        hyq_sim_get_state(exact, &se);
+        stepping_cmd(&se, &cmd);
+        hyq_sim_step(exact, &cmd);
+        hyq_sim_step(n2, &cmd);
+        hyq_sim_step(n0, &cmd);
+        hyq_sim_get_state(exact, &se);
+        hyq_sim_get_state(n2, &s2);
+        hyq_sim_get_state(n0, &s0);
+        for (int j = 0; j < HYQ_N_JOINTS; ++j) {
+            sq += (s2.q_rad[j] - se.q_rad[j]) * (s2.q_rad[j] - se.q_rad[j]);
+            ++n;
+        }
+        for (int i = 0; i < 3; ++i) {
+            sq_gyro += (s2.imu_gyro_rad_s[i] - se.imu_gyro_rad_s[i]) *
+                       (s2.imu_gyro_rad_s[i] - se.imu_gyro_rad_s[i]);
+        }
+        same = same && !memcmp(&s0, &se, sizeof se);
+    }
+    const double sd_q = sqrt(sq / n), sd_gyro = sqrt(sq_gyro / 1500.0);
+    print_message("noise scale 2: q sd %.3e rad (2 x %.1e), gyro sd %.3e rad/s (2 x %.1e)\n", sd_q,
+                  c2.noise_q_rad, sd_gyro, c2.noise_gyro_rad_s);
+    assert_true(fabs(sd_q / (2.0 * c2.noise_q_rad) - 1.0) < 0.06);
+    assert_true(fabs(sd_gyro / (2.0 * c2.noise_gyro_rad_s) - 1.0) < 0.08);
+    assert_true(same);
+    hyq_sim_destroy(exact);
+    hyq_sim_destroy(n2);
+    hyq_sim_destroy(n0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -805,6 +972,9 @@ int main(void)
         cmocka_unit_test(test_gyro_frame),
         cmocka_unit_test(test_substeps),
         cmocka_unit_test(test_ode_settings),
+        cmocka_unit_test(test_payload),
+        cmocka_unit_test(test_platform_yaw),
+        cmocka_unit_test(test_noise_scale),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

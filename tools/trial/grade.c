@@ -6,12 +6,13 @@
 
 #define RAD2DEG 57.29577951308232
 
-void grade_init(grade_t *g, double height_m, double face_x_m, double length_m)
+void grade_init(grade_t *g, const hyq_sim_config_t *sc)
 {
     memset(g, 0, sizeof *g);
-    g->height_m = height_m;
-    g->face_x_m = face_x_m;
-    g->length_m = length_m;
+    g->sc = *sc;
+    g->height_m = sc->obstacle_height_m;
+    g->face_x_m = sc->obstacle_distance_m;
+    g->length_m = sc->obstacle_length_m;
     g->min_trunk_z_m = 1e9;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         g->up_t_s[l] = -1.0;
@@ -32,9 +33,12 @@ void grade_event(grade_t *g, const ctl_event_t *e)
     }
 }
 
-/* Foot centre over the platform top (not in front of it, not below its top surface). */
-static int on_top(const grade_t *g, const double *p)
+/* Foot centre over the platform top (not in front of it, not below its top surface), in the
+ * platform's frame (a turned platform is tested as an unturned one). */
+static int on_top(const grade_t *g, const double *world)
 {
+    double p[3];
+    hyq_sim_platform_point(&g->sc, world, p);
     return g->height_m > 0.0 && p[0] > g->face_x_m && p[0] < g->face_x_m + g->length_m &&
            p[2] > g->height_m - 0.005;
 }
@@ -72,6 +76,8 @@ void grade_sample(grade_t *g, const hyq_sim_truth_t *t, const hyq_sim_contacts_t
     g->end_x_m = t->trunk_pos_m[0];
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         const double *p = &t->foot_pos_m[3 * l];
+        double pp[3]; /* in the platform's frame: x along the approach */
+        hyq_sim_platform_point(&g->sc, p, pp);
         int shank = c->shank[l] != 0;
         if (shank && !g->shank_prev[l]) {
             g->shank_contacts++;
@@ -84,12 +90,12 @@ void grade_sample(grade_t *g, const hyq_sim_truth_t *t, const hyq_sim_contacts_t
         }
         if (!touching && !g->in_air[l]) {
             g->in_air[l] = 1;
-            g->swing_start_x[l] = p[0];
+            g->swing_start_x[l] = pp[0];
         } else if (touching && g->in_air[l]) {
             g->in_air[l] = 0;
             /* a step that starts and ends well on the top: walking on the platform */
             if (on_top(g, p) && g->swing_start_x[l] > g->face_x_m + 0.05) {
-                g->top_step_sum_m += p[0] - g->swing_start_x[l];
+                g->top_step_sum_m += pp[0] - g->swing_start_x[l];
                 g->top_steps++;
             }
         }

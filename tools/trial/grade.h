@@ -12,6 +12,7 @@
 #include "sim_rig/sim.h"
 
 typedef struct {
+    hyq_sim_config_t sc; /* the sim's config: the platform, its yaw */
     double height_m, face_x_m, length_m;
     double roll_deg, pitch_deg; /* last sample */
     double max_abs_roll_deg, max_abs_pitch_deg;
@@ -37,7 +38,7 @@ typedef struct {
     double t_s;
 } grade_t;
 
-void grade_init(grade_t *g, double height_m, double face_x_m, double length_m);
+void grade_init(grade_t *g, const hyq_sim_config_t *sc);
 void grade_event(grade_t *g, const ctl_event_t *e);
 /* Once per control period. trotting: the gait was started (the distance counts from then). */
 void grade_sample(grade_t *g, const hyq_sim_truth_t *truth, const hyq_sim_contacts_t *c, double t_s,

@@ -13,6 +13,7 @@
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,13 +33,14 @@
 #include "lcm_types/hyq_msg.h"
 #include "sim_rig/grade.h"
 #include "sim_rig/sim.h"
+#include "sim_rig/sim_opts.h"
 #include "tools/trial/grade.h"
 
 typedef struct {
     double obstacle_height_m;
     double obstacle_distance_m;
     double obstacle_length_m;
-    double duration_s; /* 0: long enough for all four feet at the speed asked */
+    double duration_s; /* NAN: long enough for all four feet at the speed asked */
     double settle_s;   /* idle (stand) time before the trot starts */
     double jitter_m;
     uint64_t seed;
@@ -52,174 +54,86 @@ typedef struct {
     int reflex, adapt; /* -1: keep */
 } opts_t;
 
-static void usage(FILE *f)
+enum { ACT_HELP = 1, ACT_LIST = 2 };
+
+#define T(f) offsetof(opts_t, f)
+/* hyq-trial's own options; the physical domain (friction, payload, ...) is sim_opt_domain,
+ * shared with hyq-sim. The gait's values and the obstacle are recorded in the JSON by main(). */
+static const sim_opt_t trial_opts[] = {
+    {"obstacle-height", SIM_OPT_NUMBER, T(obstacle_height_m), 0.11, 0.0, 0.4, 0, "M",
+     "platform height, 0 = flat ground", NULL, 0},
+    {"obstacle-distance", SIM_OPT_NUMBER, T(obstacle_distance_m), 0.65, 0.45, 20.0, 0, "M",
+     "world x of the platform face (the trunk starts near x = 0)", NULL, 0},
+    {"obstacle-length", SIM_OPT_NUMBER, T(obstacle_length_m), 6.0, 1.0, 100.0, 0, "M",
+     "platform length along x", NULL, 0},
+    {"step-height", SIM_OPT_NUMBER, T(step_height_m), NAN, 0.0, INFINITY, SIM_OPT_MIN_OPEN, "M",
+     "CPG step height Hs (default: the controller config's)", NULL, 0},
+    {"step-length", SIM_OPT_NUMBER, T(step_length_m), NAN, 0.0, INFINITY, 0, "M",
+     "step length Ls, 0 = derived from speed, duty, frequency (default: the config's)", NULL, 0},
+    {"speed", SIM_OPT_NUMBER, T(speed_m_s), NAN, 0.0, INFINITY, 0, "M/S",
+     "forward speed (default: the config's)", NULL, 0},
+    {"frequency", SIM_OPT_NUMBER, T(frequency_hz), NAN, 0.0, INFINITY, SIM_OPT_MIN_OPEN, "HZ",
+     "step frequency (default: the config's)", NULL, 0},
+    {"reflex", SIM_OPT_ONOFF, T(reflex), NAN, 0.0, 0.0, 0, "on|off",
+     "elevator reflex (default: the config's)", NULL, 0},
+    {"adapt", SIM_OPT_ONOFF, T(adapt), NAN, 0.0, 0.0, 0, "on|off",
+     "ellipse origins follow the terrain (default: the config's)", NULL, 0},
+    {"duration", SIM_OPT_NUMBER, T(duration_s), NAN, 0.0, 3600.0, SIM_OPT_MIN_OPEN, "S",
+     "simulated time (default: enough for all four feet)", NULL, 0},
+    {"settle", SIM_OPT_NUMBER, T(settle_s), 1.0, 0.2, 60.0, 0, "S",
+     "stand time before the trot starts", NULL, 0},
+    {"seed", SIM_OPT_U64, T(seed), 0.0, 0.0, INFINITY, 0, "N",
+     "seeds the start position (CPG phase at the step) and the sensor noise", NULL, 0},
+    {"jitter", SIM_OPT_NUMBER, T(jitter_m), 0.12, 0.0, 1.0, 0, "M",
+     "start x jitter range for the seed", NULL, 0},
+    {"log", SIM_OPT_STRING, T(log_path), NAN, 0.0, 0.0, 0, "FILE",
+     "LCM log of every channel (lcm-logplayer replays it)", NULL, 0},
+    {"trace", SIM_OPT_STRING, T(trace_path), NAN, 0.0, 0.0, 0, "FILE",
+     "CSV trace for the Fig. 4 script", NULL, 0},
+    {"config", SIM_OPT_STRING, T(config_path), NAN, 0.0, 0.0, 0, "FILE",
+     "controller config (docs/hyqctl.conf format)", NULL, 0},
+    {"print-config", SIM_OPT_FLAG, T(print_config), NAN, 0.0, 0.0, 0, NULL,
+     "print the documented config (after --config and options; all options checked), exit", NULL,
+     0},
+    {"quiet", SIM_OPT_FLAG, T(quiet), NAN, 0.0, 0.0, 0, NULL, "only the JSON line", NULL, 0},
+    {"list-options", SIM_OPT_ACTION, SIM_OPT_NO_OFFSET, NAN, 0.0, 0.0, 0, NULL,
+     "print every option (name, type, default, range, unit, JSON key) as JSON, exit", NULL,
+     ACT_LIST},
+    {"help", SIM_OPT_ACTION, SIM_OPT_NO_OFFSET, NAN, 0.0, 0.0, 0, NULL, "this help, exit", NULL,
+     ACT_HELP},
+};
+#undef T
+
+static void usage(FILE *f, const sim_opt_group_t *groups, size_t n_groups)
 {
-    fprintf(f,
-            "usage: hyq-trial [options]\n"
-            "  --obstacle-height M    platform height, 0 = flat ground (default 0.11)\n"
-            "  --obstacle-distance M  world x of the platform face (default 0.65; trunk starts "
-            "near x = 0)\n"
-            "  --obstacle-length M    platform length along x (default 6)\n"
-            "  --step-height M        CPG step height Hs\n"
-            "  --step-length M        step length Ls (0 = derived from speed, duty, frequency)\n"
-            "  --speed M/S            forward speed\n"
-            "  --frequency HZ         step frequency\n"
-            "  --reflex on|off        elevator reflex\n"
-            "  --adapt on|off         ellipse origins follow the terrain\n"
-            "  --duration S           simulated time (default: enough for all four feet)\n"
-            "  --settle S             stand time before the trot starts (default 1)\n"
-            "  --seed N               seeds the start position (CPG phase at the step) and noise\n"
-            "  --jitter M             start x jitter range for the seed (default 0.12)\n"
-            "  --log FILE             LCM log of every channel (lcm-logplayer replays it)\n"
-            "  --trace FILE           CSV trace for the Fig. 4 script\n"
-            "  --config FILE          controller config (docs/hyqctl.conf format)\n"
-            "  --print-config         print the documented config (after --config and options)\n"
-            "  --quiet                only the JSON line\n"
-            "Last stdout line: JSON {success, fell, feet_on_platform, reflex_triggers, "
-            "shank_contacts, max_abs_pitch_deg, max_abs_roll_deg, distance_m, sim_time_s, "
-            "wall_time_s, ...}\n");
+    fprintf(f, "usage: hyq-trial [options]\n");
+    sim_opt_print_help(f, groups, n_groups);
+    fprintf(f, "Last stdout line: JSON {success, fell, feet_on_platform, reflex_triggers, "
+               "shank_contacts, max_abs_pitch_deg, max_abs_roll_deg, distance_m, sim_time_s, "
+               "wall_time_s, ..., the physical domain's values by their JSON keys}\n");
 }
 
-static int parse_double(const char *s, double *v)
+/* Options into o (the trial) and sc (the sim's physical domain). 0: go on; 1: done (help or
+ * list printed), exit 0; -1: bad option (named on stderr), exit 2. */
+static int parse_opts(int argc, char **argv, opts_t *o, hyq_sim_config_t *sc)
 {
-    char *end = NULL;
-    errno = 0;
-    double d = strtod(s, &end);
-    if (errno || end == s || *end || !isfinite(d)) {
-        return -1;
-    }
-    *v = d;
-    return 0;
-}
-
-static int parse_onoff(const char *s, int *v)
-{
-    if (!strcmp(s, "on") || !strcmp(s, "1")) {
-        *v = 1;
-    } else if (!strcmp(s, "off") || !strcmp(s, "0")) {
-        *v = 0;
-    } else {
-        return -1;
-    }
-    return 0;
-}
-
-static int parse_opts(int argc, char **argv, opts_t *o)
-{
-    static const struct option lo[] = {
-        {"obstacle-height", required_argument, 0, 'H'},
-        {"obstacle-distance", required_argument, 0, 'D'},
-        {"obstacle-length", required_argument, 0, 'L'},
-        {"step-height", required_argument, 0, 'h'},
-        {"step-length", required_argument, 0, 'l'},
-        {"speed", required_argument, 0, 'v'},
-        {"frequency", required_argument, 0, 'f'},
-        {"reflex", required_argument, 0, 'r'},
-        {"adapt", required_argument, 0, 'a'},
-        {"duration", required_argument, 0, 't'},
-        {"settle", required_argument, 0, 'S'},
-        {"seed", required_argument, 0, 's'},
-        {"jitter", required_argument, 0, 'j'},
-        {"log", required_argument, 0, 'g'},
-        {"trace", required_argument, 0, 'T'},
-        {"config", required_argument, 0, 'c'},
-        {"print-config", no_argument, 0, 'P'},
-        {"quiet", no_argument, 0, 'q'},
-        {"help", no_argument, 0, '?'},
-        {0, 0, 0, 0},
+    const sim_opt_group_t groups[] = {
+        {trial_opts, sizeof trial_opts / sizeof trial_opts[0], o, NULL, "Trial:"},
+        {sim_opt_domain, sim_opt_domain_n, sc, NULL,
+         "Physical domain (as in hyq-sim; recorded in the JSON):"},
     };
-    *o = (opts_t){.obstacle_height_m = 0.11,
-                  .obstacle_distance_m = 0.65,
-                  .obstacle_length_m = 6.0,
-                  .settle_s = 1.0,
-                  .jitter_m = 0.12,
-                  .step_height_m = NAN,
-                  .step_length_m = NAN,
-                  .speed_m_s = NAN,
-                  .frequency_hz = NAN,
-                  .reflex = -1,
-                  .adapt = -1};
-    opterr = 0;
-    int ch;
-    while ((ch = getopt_long(argc, argv, "", lo, NULL)) != -1) {
-        double d = 0.0;
-        int bad = 0;
-        const char *name = optind > 1 ? argv[optind - 1] : "?";
-        switch (ch) {
-        case 'H':
-            bad = parse_double(optarg, &d) || d < 0.0 || d > 0.4;
-            o->obstacle_height_m = d;
-            break;
-        case 'D':
-            bad = parse_double(optarg, &d) || d < 0.45 || d > 20.0;
-            o->obstacle_distance_m = d;
-            break;
-        case 'L':
-            bad = parse_double(optarg, &d) || d < 1.0 || d > 100.0;
-            o->obstacle_length_m = d;
-            break;
-        case 'h':
-            bad = parse_double(optarg, &d) || d <= 0.0;
-            o->step_height_m = d;
-            break;
-        case 'l':
-            bad = parse_double(optarg, &d) || d < 0.0;
-            o->step_length_m = d;
-            break;
-        case 'v':
-            bad = parse_double(optarg, &d) || d < 0.0;
-            o->speed_m_s = d;
-            break;
-        case 'f':
-            bad = parse_double(optarg, &d) || d <= 0.0;
-            o->frequency_hz = d;
-            break;
-        case 'r': bad = parse_onoff(optarg, &o->reflex); break;
-        case 'a': bad = parse_onoff(optarg, &o->adapt); break;
-        case 't':
-            bad = parse_double(optarg, &d) || d <= 0.0 || d > 3600.0;
-            o->duration_s = d;
-            break;
-        case 'S':
-            bad = parse_double(optarg, &d) || d < 0.2 || d > 60.0;
-            o->settle_s = d;
-            break;
-        case 'j':
-            bad = parse_double(optarg, &d) || d < 0.0 || d > 1.0;
-            o->jitter_m = d;
-            break;
-        case 's': {
-            char *end = NULL;
-            errno = 0;
-            unsigned long long s = strtoull(optarg, &end, 10);
-            bad = errno || end == optarg || *end || optarg[0] == '-';
-            o->seed = (uint64_t)s;
-            break;
-        }
-        case 'g': o->log_path = optarg; break;
-        case 'T': o->trace_path = optarg; break;
-        case 'c': o->config_path = optarg; break;
-        case 'P': o->print_config = 1; break;
-        case 'q': o->quiet = 1; break;
-        default:
-            if (optopt == 0 && ch == '?' && !strcmp(name, "--help")) {
-                usage(stdout);
-                exit(0);
-            }
-            fprintf(stderr, "hyq-trial: unknown option or missing value: %s\n", name);
-            usage(stderr);
-            return -1;
-        }
-        if (bad) {
-            fprintf(stderr, "hyq-trial: bad value for %s: '%s'\n", name, optarg);
-            return -1;
-        }
+    const size_t n_groups = sizeof groups / sizeof groups[0];
+    sim_opt_set_defaults(&groups[0]);
+    hyq_sim_config_default(sc);
+    const int rc = sim_opt_parse("hyq-trial", groups, n_groups, argc, argv);
+    if (rc == ACT_HELP) {
+        usage(stdout, groups, n_groups);
+        return 1;
     }
-    if (optind < argc) {
-        fprintf(stderr, "hyq-trial: unexpected argument '%s'\n", argv[optind]);
-        return -1;
+    if (rc == ACT_LIST) {
+        return sim_opt_print_list(stdout, groups, n_groups) ? -1 : 1;
     }
-    return 0;
+    return rc < 0 ? -1 : 0;
 }
 
 /* ---- sim side of the LCM ----------------------------------------------------------------- */
@@ -302,8 +216,10 @@ static double wall_s(void)
 int main(int argc, char **argv)
 {
     opts_t o;
-    if (parse_opts(argc, argv, &o)) {
-        return 2;
+    hyq_sim_config_t sc;
+    const int prc = parse_opts(argc, argv, &o, &sc);
+    if (prc != 0) {
+        return prc > 0 ? 0 : 2;
     }
     char err[256] = "";
     ctl_config_t cfg;
@@ -333,13 +249,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-trial: bad controller settings: %s\n", err);
         return 2;
     }
-    if (o.print_config) {
-        return conf_file_print("hyq-trial", &cfg, stdout) ? 1 : 0;
-    }
 
-    /* Sim rig. */
-    hyq_sim_config_t sc;
-    hyq_sim_config_default(&sc);
+    /* Sim rig: the domain options are in sc already. */
     sc.obstacle_height_m = o.obstacle_height_m;
     sc.obstacle_distance_m = o.obstacle_distance_m;
     sc.obstacle_length_m = o.obstacle_length_m;
@@ -353,9 +264,12 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-trial: sim config: %s\n", err);
         return 2;
     }
+    if (o.print_config) {
+        return conf_file_print("hyq-trial", &cfg, stdout) ? 1 : 0;
+    }
     const double dt_s = sc.control_period_s;
     double duration_s = o.duration_s;
-    if (duration_s <= 0.0) {
+    if (!(duration_s > 0.0)) { /* NAN: not given */
         /* The hind feet start about 0.37 m behind the trunk origin and must end past the face;
          * allow for a walking speed well below the one asked (slip, treading at the step). */
         double v = cfg.speed_m_s > 0.02 ? cfg.speed_m_s : 0.02;
@@ -377,7 +291,7 @@ int main(int argc, char **argv)
     hyq_grade_t hg;
     hyq_grade_init(&hg, sim);
     grade_t grade;
-    grade_init(&grade, o.obstacle_height_m, o.obstacle_distance_m, o.obstacle_length_m);
+    grade_init(&grade, &sc);
     rig_t rig = {.grade = &grade};
     if (o.log_path) {
         rig.log = lcm_eventlog_create(o.log_path, "w");
