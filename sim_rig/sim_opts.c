@@ -355,6 +355,13 @@ int sim_opt_parse(const char *prog, const sim_opt_group_t *groups, size_t n_grou
         }
     }
     lo[n] = (struct option){NULL, 0, NULL, 0};
+    /* -h is --help, when a group has an action called help (the one short option). */
+    int help_k = -1;
+    for (size_t k = 0; k < n; k++) {
+        if (!strcmp(lo[k].name, "help") && groups[grp[k]].opts[ent[k]].type == SIM_OPT_ACTION) {
+            help_k = (int)k;
+        }
+    }
     for (size_t g = 0; g < n_groups; g++) {
         if (groups[g].given) {
             memset(groups[g].given, 0, groups[g].n);
@@ -363,9 +370,12 @@ int sim_opt_parse(const char *prog, const sim_opt_group_t *groups, size_t n_grou
     opterr = 0;
     optind = 0; /* glibc: start over (a second parse in one process) */
     for (;;) {
-        const int ch = getopt_long(argc, argv, "", lo, NULL);
+        int ch = getopt_long(argc, argv, help_k >= 0 ? "h" : "", lo, NULL);
         if (ch == -1) {
             break;
+        }
+        if (ch == 'h' && help_k >= 0) {
+            ch = 1000 + help_k;
         }
         if (ch < 1000 || ch >= 1000 + (int)n) {
             if (optopt >= 1000 && optopt < 1000 + (int)n) {

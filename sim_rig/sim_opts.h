@@ -79,10 +79,10 @@ int sim_opt_check(const sim_opt_group_t *groups, size_t n_groups, char *msg, siz
  * STRING: NULL, FLAG: 0). */
 void sim_opt_set_defaults(const sim_opt_group_t *group);
 
-/* Parses argv (long options only, getopt_long). Returns 0 when every option parsed, the
- * action code of the first ACTION option met (the caller prints help or the list and exits),
- * or -1 after a message on stderr naming the option ("PROG: bad value for --friction: '9'
- * (a number in [0, 3])"; unknown options, missing values, positional arguments). Values are
+/* Parses argv (long options, getopt_long; and -h for an action called "help"). Returns 0 when every
+ * option parsed, the action code of the first ACTION option met (the caller prints help or the list
+ * and exits), or -1 after a message on stderr naming the option ("PROG: bad value for --friction:
+ * '9' (a number in [0, 3])"; unknown options, missing values, positional arguments). Values are
  * stored as they are parsed; on -1 the structs may be partly changed (the caller exits). */
 int sim_opt_parse(const char *prog, const sim_opt_group_t *groups, size_t n_groups, int argc,
                   char **argv);

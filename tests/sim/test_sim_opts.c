@@ -186,6 +186,17 @@ static void test_parse_values(void **st)
             fail();
         }
     }
+    /* -h: the action called help, if a table has one; else unknown. */
+    assert_int_equal(parse_line("-h", &d, given), -1);
+    static const sim_opt_t help_opt[] = {
+        {"help", SIM_OPT_ACTION, SIM_OPT_NO_OFFSET, NAN, 0.0, 0.0, 0, NULL, "help", NULL, 9}};
+    const sim_opt_group_t hg[] = {{demo_opts, DEMO_N, &d, NULL, NULL},
+                                  {help_opt, 1, NULL, NULL, NULL}};
+    char a0[] = "prog", a1[] = "-h", a2[] = "--x", a3[] = "1";
+    char *av[] = {a0, a2, a3, a1, NULL};
+    assert_int_equal(sim_opt_parse("prog", hg, 2, 4, av), 9);
+    assert_true(d.x_m == 1.0);
+
     char msg[120];
     demo_t e;
     assert_int_equal(sim_opt_parse_value(&demo_opts[1], "10", &e, msg, sizeof msg), -1);
