@@ -211,6 +211,13 @@ include $(sort $(wildcard $(TOP)/*/module.mk))
 
 all: $(LIB_TARGETS) $(BIN_TARGETS) $(UNIT_TESTS) $(BENCHES)
 
+# A target named relative to the top (`make build/bin/hyqctl`) is the same file as its $(O)
+# spelling: build that one.
+O_REL := $(patsubst $(TOP)/%,%,$(O))
+ifneq ($(O_REL),$(O))
+$(O_REL)/%: $(O)/% ;
+endif
+
 # Objects. Sources are named relative to $(TOP); generated sources live under $(GEN).
 $(O)/obj/%.c.o: %.c | $(DEPS_STAMP) lcm-types
 	@mkdir -p $(@D)

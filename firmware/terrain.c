@@ -106,14 +106,24 @@ static int foothold(terrain_t *s, const terrain_config_t *cfg, const terrain_in_
     terrain_est_t *e = &s->est;
     double sum = 0.0;
     int n = 0;
-    for (int k = 0; k < HYQ_N_LEGS; k++) {
-        if (k != leg && in->stance[k] && in->loaded[k] && in->fz_n[k] > cfg->load_n &&
-            !s->elev_unsure[k]) {
-            if (fabs(in->vz_m_s[k] - in->vz_m_s[leg]) > cfg->still_m_s) {
-                return 0; /* not settled: retried */
+    /* References: feet measured in their own current stance. Walking forward the front feet
+     * meet a step first, and a front foot just landed on it still carries its old elevation;
+     * measured against it a hind foot read a step down (-11 cm) that is not there, and the step
+     * the hind legs then planned for was half the real one (9 of 300 seeds stalled so at
+     * 11 cm). A front foot with no such reference may use any (it is the one that moved). */
+    for (int pass = 0; pass < 2 && n == 0; pass++) {
+        if (pass == 1 && !hyq_is_front(leg)) {
+            break;
+        }
+        for (int k = 0; k < HYQ_N_LEGS; k++) {
+            if (k != leg && in->stance[k] && in->loaded[k] && in->fz_n[k] > cfg->load_n &&
+                !s->elev_unsure[k] && (pass == 1 || s->elev_done[k])) {
+                if (fabs(in->vz_m_s[k] - in->vz_m_s[leg]) > cfg->still_m_s) {
+                    return 0; /* not settled: retried */
+                }
+                sum += e->elev_m[k] + in->foot_m[leg][2] - in->foot_m[k][2];
+                n++;
             }
-            sum += e->elev_m[k] + in->foot_m[leg][2] - in->foot_m[k][2];
-            n++;
         }
     }
     if (n == 0) {
@@ -145,10 +155,18 @@ void terrain_sense(terrain_t *s, const terrain_config_t *cfg, const terrain_in_t
          * slid off it later in the same stance: it is watched for the rest of the stance. */
         int watch = s->elev_done[l] && e->front_up && !hyq_is_front(l) && in->hind_rules &&
                     !terrain_below(e, l);
+        /* So is a front foot just found up a step: one on the corner slides back off it in the
+         * same stance, and as a reference it then gave the hind feet a step (and the hind legs a
+         * plan) of a fraction of the real one (seen at 11 cm: 0.1 m read for a foot at 0). */
+        watch = watch || (s->elev_done[l] && s->elev_rose[l]);
         if (in->stance[l] && in->loaded[l] && (!s->elev_done[l] || watch) &&
             in->fz_n[l] > cfg->load_n) {
+            double before = e->elev_m[l];
             int r = foothold(s, cfg, in, l);
             s->elev_done[l] = r != 0;
+            if (hyq_is_front(l) && e->elev_m[l] > before + cfg->min_step_m) {
+                s->elev_rose[l] = 1;
+            }
             if (r == 1) {
                 s->elev_unsure[l] = 0;
             } else if (r == 2) {
@@ -167,6 +185,7 @@ void terrain_touchdown(terrain_t *s, int leg, int unsure, double up_m)
         s->est.elev_m[leg] = s->est.elev_m[leg] + up_m;
     }
     s->elev_done[leg] = 0;
+    s->elev_rose[leg] = 0;
 }
 
 /* What the front feet found: a step (its height, and where its face was in odometry). */

@@ -71,6 +71,7 @@ typedef struct {
     terrain_est_t est;
     int elev_done[HYQ_N_LEGS];   /* this stance's foothold is taken */
     int elev_unsure[HYQ_N_LEGS]; /* not measured yet after a high swing: nobody's reference */
+    int elev_rose[HYQ_N_LEGS];   /* a front foot found up a step in this stance: watched */
     double foot_prev_m[HYQ_N_LEGS][3];
     int odo_ok[HYQ_N_LEGS]; /* that foot was a stance foot the tick before */
     double stall_clock_s, odom_hist_m[2];

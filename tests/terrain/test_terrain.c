@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -141,6 +142,42 @@ static void test_elevation_from_references(void **st)
     terrain_sense(&t, &cfg, &in, &out);
     assert_true(fabs(t.est.elev_m[HYQ_LH] - 0.135) < 1e-12);
     assert_false(out.elev_changed[HYQ_LH]);
+}
+
+/* References are feet measured in their own current stance. A trot's diagonal LF + RH just
+ * landed, LF 11 cm up a step, RH on the start ground, the other pair in the air. The old rule
+ * measured RH first against LF's stale elevation (0): RH read -11 cm, a step down that is not
+ * there. Now a hind foot waits for a measured reference, and a front foot without one uses any:
+ * LF = RH's 0 + 0.11, then RH against LF = 0. */
+static void test_hind_needs_measured_references(void **st)
+{
+    (void)st;
+    terrain_t t;
+    terrain_config_t cfg;
+    terrain_in_t in;
+    terrain_out_t out;
+    fixture(&t, &cfg, &in);
+    in.stance[HYQ_RF] = in.loaded[HYQ_RF] = 0;
+    in.stance[HYQ_LH] = in.loaded[HYQ_LH] = 0;
+    terrain_touchdown(&t, HYQ_LF, 0, 0.0);
+    terrain_touchdown(&t, HYQ_RH, 0, 0.0);
+    in.foot_m[HYQ_LF][2] = Z0 + 0.11;
+    /* LF's load still ramping in: RH has no measured reference, it waits */
+    in.loaded[HYQ_LF] = 0;
+    terrain_sense(&t, &cfg, &in, &out);
+    assert_int_equal(t.elev_done[HYQ_RH], 0);
+    assert_true(t.est.elev_m[HYQ_RH] == 0.0);
+    in.loaded[HYQ_LF] = 1;
+    terrain_sense(&t, &cfg, &in, &out);
+    assert_true(fabs(t.est.elev_m[HYQ_LF] - 0.11) < 1e-12);
+    assert_int_equal(t.elev_done[HYQ_RH], 1);
+    assert_true(fabs(t.est.elev_m[HYQ_RH]) < 1e-12); /* not -0.11 */
+    /* LF rose a step in this stance: it is watched; slid back off the corner (its foot down to
+     * the start ground), it reads 0 again before it can mislead anyone */
+    in.foot_m[HYQ_LF][2] = Z0;
+    terrain_sense(&t, &cfg, &in, &out);
+    assert_true(fabs(t.est.elev_m[HYQ_LF]) < 1e-12);
+    assert_true(out.elev_changed[HYQ_LF]);
 }
 
 static void test_dead_band_and_clamp(void **st)
@@ -446,6 +483,7 @@ int main(void)
         cmocka_unit_test(test_reset),
         cmocka_unit_test(test_odometry),
         cmocka_unit_test(test_elevation_from_references),
+        cmocka_unit_test(test_hind_needs_measured_references),
         cmocka_unit_test(test_dead_band_and_clamp),
         cmocka_unit_test(test_rejected_while_feet_move_differently),
         cmocka_unit_test(test_load_and_reference_gates),
