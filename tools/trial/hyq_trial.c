@@ -283,8 +283,21 @@ int main(int argc, char **argv)
         /* The hind feet start about 0.37 m behind the trunk origin and must end past the face;
          * allow for a walking speed well below the one asked (slip, treading at the step). */
         double v = cfg.speed_m_s > 0.02 ? cfg.speed_m_s : 0.02;
-        double travel_m = o.obstacle_height_m > 0.0 ? o.obstacle_distance_m + 0.37 + 0.25 : 1.0;
-        duration_s = o.settle_s + 1.6 * travel_m / v + 2.0;
+        if (o.obstacle_height_m > 0.0) {
+            /* to the face (the front feet 0.37 m ahead of the trunk) at the speed asked, then
+             * over it at the negotiation speed (stepup.speed_*_m_s: slower than a fast trot) */
+            double vn = v;
+            if (cfg.stepup.speed_max_m_s > 0.0 && vn > cfg.stepup.speed_max_m_s) {
+                vn = cfg.stepup.speed_max_m_s;
+            }
+            if (vn < cfg.stepup.speed_min_m_s) {
+                vn = cfg.stepup.speed_min_m_s;
+            }
+            double to_face_m = o.obstacle_distance_m - 0.37;
+            duration_s = o.settle_s + 1.6 * (to_face_m / v + (0.37 + 0.37 + 0.25) / vn) + 2.0;
+        } else {
+            duration_s = o.settle_s + 1.6 * 1.0 / v + 2.0;
+        }
     }
 
     hyq_sim_t *sim = hyq_sim_create(&sc);
