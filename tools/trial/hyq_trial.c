@@ -270,6 +270,16 @@ int main(int argc, char **argv)
     sc.seed = o.seed;
     sc.start_x_m = 0.0;
     sc.start_x_jitter_m = o.jitter_m;
+    /* The front feet stand about 0.37 m ahead of the trunk, which starts up to --jitter ahead
+     * of x = 0: with a face nearer than that (+ 5 cm) a seed could start them in the platform
+     * (one did: safe state before the start, at 0.457 m with the default jitter). */
+    if (o.obstacle_height_m > 0.0 && o.obstacle_distance_m < 0.37 + o.jitter_m + 0.05) {
+        fprintf(stderr,
+                "hyq-trial: --obstacle-distance %.3f: the front feet may start within 5 cm of "
+                "the face (0.37 m + --jitter %.3f m); at least %.3f\n",
+                o.obstacle_distance_m, o.jitter_m, 0.37 + o.jitter_m + 0.05);
+        return 2;
+    }
     if (hyq_sim_config_check(&sc, err, sizeof err)) {
         fprintf(stderr, "hyq-trial: sim config: %s\n", err);
         return 2;
