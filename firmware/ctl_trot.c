@@ -307,6 +307,13 @@ static void leg_reflex(ctl_t *c, const ctl_sense_t *s, const contact_out_t *co, 
             e->value[3] = hypot(fx, fz);
         }
         terrain_impact(&c->terrain, l, s->foot_body[l][0]);
+        /* every front impact slows the trot for the step (the first one may have been a false
+         * one on flat ground, long before the face: seen at 0.28 m/s) */
+        if (stepup_impact(&c->stepup, &c->cfg.stepup, l, c->gait.speed_m_s)) {
+            cpg_config_t cc;
+            ctl_gait_cpg_config(c, &c->gait, &cc);
+            (void)cpg_set_config(&c->cpg, &cc, NULL, 0); /* a valid gait, slower */
+        }
     }
     if (ro->ended) {
         ctl_push_event(ev, c->last_t_us, CTL_EV_REFLEX_END, l, "%s reflex end", hyq_leg_name(l));

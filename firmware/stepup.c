@@ -125,12 +125,8 @@ void stepup_step(stepup_t *s, const stepup_config_t *cfg, const stepup_in_t *in,
     double v_before = stepup_speed_m_s(s, cfg, in->speed_cmd_m_s);
     out->changed = trans != s->trans;
     s->trans = trans;
-    /* Negotiation: refilled while on the step, counted down by the travel after it. */
-    int face = isfinite(t->face_x_m);
-    if (face && !s->face_seen && s->negot_left_m < cfg->face_m) {
-        s->negot_left_m = cfg->face_m; /* a face felt ahead: slow down for it */
-    }
-    s->face_seen = face;
+    /* Negotiation: refilled while on the step (and by stepup_impact), counted down by the
+     * travel after it. */
     if (t->one_up || t->front_up || trans) {
         s->negot_left_m = cfg->hold_m > 1e-3 ? cfg->hold_m : 1e-3;
     } else {
@@ -139,6 +135,19 @@ void stepup_step(stepup_t *s, const stepup_config_t *cfg, const stepup_in_t *in,
     s->negot = s->negot_left_m > 0.0;
     /* the CPG is told only of a speed that changes (inside the range nothing does) */
     out->changed = out->changed || stepup_speed_m_s(s, cfg, in->speed_cmd_m_s) != v_before;
+}
+
+int stepup_impact(stepup_t *s, const stepup_config_t *cfg, int leg, double speed_cmd_m_s)
+{
+    if (!hyq_is_front(leg)) {
+        return 0;
+    }
+    double v_before = stepup_speed_m_s(s, cfg, speed_cmd_m_s);
+    if (s->negot_left_m < cfg->face_m) {
+        s->negot_left_m = cfg->face_m;
+    }
+    s->negot = 1;
+    return stepup_speed_m_s(s, cfg, speed_cmd_m_s) != v_before;
 }
 
 double stepup_speed_m_s(const stepup_t *s, const stepup_config_t *cfg, double speed_m_s)

@@ -18,7 +18,7 @@
  *                    foot within shank_reach_m (+ odo_margin_m) of the face, rise to the step +
  *                    clearance_m by 25 % of the swing, reach forward to land past_m past the
  *                    face (at most ext_max_m, at least half of it) and land on the step.
- *   negotiation      from the first front impact on a face (terrain's face_x_m appears) or a front
+ *   negotiation      from a front impact on a face (every one: stepup_impact) or a front
  *                    foot up a step, until the transition gait is over and hold_m of travel more
  *                    (face_m after an impact that led to no step): the trot runs at the operator's
  *                    speed clamped to [speed_min_m_s, speed_max_m_s] (stepup_speed_m_s; a
@@ -75,7 +75,6 @@ typedef struct {
     int trans;            /* the transition gait is in use */
     int negot;            /* a step is being negotiated: the speed is clamped */
     double negot_left_m;  /* travel left before the negotiation ends (refilled while on a step) */
-    int face_seen;        /* terrain's face_x_m was finite last tick */
     double fup_travel_m;  /* commanded travel since a front foot was first up a step */
     double hold_travel_m; /* commanded travel since both hind feet were up */
 } stepup_t;
@@ -128,6 +127,9 @@ double stepup_origin_z(const stepup_t *s, const stepup_config_t *cfg, int leg,
  * lower, a duty if set). */
 double stepup_freq_hz(const stepup_t *s, const stepup_config_t *cfg, double freq_hz);
 double stepup_duty(const stepup_t *s, const stepup_config_t *cfg, double duty);
+/* A front foot's reflex started (an impact on a face): negotiate for face_m of travel at least.
+ * Returns 1 if the speed in use changed (tell the CPG). Hind legs: nothing. */
+int stepup_impact(stepup_t *s, const stepup_config_t *cfg, int leg, double speed_cmd_m_s);
 /* Forward speed in use: the operator's, clamped to [speed_min_m_s, speed_max_m_s] while a step
  * is negotiated. */
 double stepup_speed_m_s(const stepup_t *s, const stepup_config_t *cfg, double speed_m_s);

@@ -110,14 +110,16 @@ static int foothold(terrain_t *s, const terrain_config_t *cfg, const terrain_in_
      * meet a step first, and a front foot just landed on it still carries its old elevation;
      * measured against it a hind foot read a step down (-11 cm) that is not there, and the step
      * the hind legs then planned for was half the real one (9 of 300 seeds stalled so at
-     * 11 cm). A front foot with no such reference may use any (it is the one that moved). */
+     * 11 cm). A front foot with no such reference may use an unmeasured hind foot (walking
+     * forward, the front foot is the one that met the step), never the other front foot: a
+     * front foot on the ground measured against one just landed on the top read -10 cm. */
     for (int pass = 0; pass < 2 && n == 0; pass++) {
         if (pass == 1 && !hyq_is_front(leg)) {
             break;
         }
         for (int k = 0; k < HYQ_N_LEGS; k++) {
             if (k != leg && in->stance[k] && in->loaded[k] && in->fz_n[k] > cfg->load_n &&
-                !s->elev_unsure[k] && (pass == 1 || s->elev_done[k])) {
+                !s->elev_unsure[k] && (s->elev_done[k] || (pass == 1 && !hyq_is_front(k)))) {
                 if (fabs(in->vz_m_s[k] - in->vz_m_s[leg]) > cfg->still_m_s) {
                     return 0; /* not settled: retried */
                 }

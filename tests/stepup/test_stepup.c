@@ -124,8 +124,9 @@ static void test_freq_and_duty(void **st)
     assert_true(stepup_duty(&s, &cfg, 0.5) == 0.5);
 }
 
-/* Negotiation: from a face felt (or a front foot up) until the hind feet are up and hold_m more,
- * the speed in use is the operator's clamped to [0.08, 0.15] (0 stays 0); outside, untouched. */
+/* Negotiation: from a front impact (or a front foot up) until the hind feet are up and hold_m
+ * more, the speed in use is the operator's clamped to [0.08, 0.15] (0 stays 0); outside,
+ * untouched. Every front impact starts it again; a hind one does not. */
 static void test_negotiation_speed(void **st)
 {
     (void)st;
@@ -141,10 +142,11 @@ static void test_negotiation_speed(void **st)
     stepup_step(&s, &cfg, &in, &out, 0.001);
     assert_false(out.changed || s.negot);
     assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.25);
-    /* a front impact: the face appears in terrain_'s estimate */
-    e.face_x_m = 0.5;
-    stepup_step(&s, &cfg, &in, &out, 0.001);
-    assert_true(out.changed && s.negot);
+    /* a hind impact: nothing; a front impact: on, the speed changes */
+    assert_int_equal(stepup_impact(&s, &cfg, HYQ_LH, 0.25), 0);
+    assert_false(s.negot);
+    assert_int_equal(stepup_impact(&s, &cfg, HYQ_RF, 0.25), 1);
+    assert_true(s.negot);
     assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.15);
     assert_true(stepup_speed_m_s(&s, &cfg, 0.05) == 0.08);
     assert_true(stepup_speed_m_s(&s, &cfg, 0.1) == 0.1);
@@ -158,9 +160,12 @@ static void test_negotiation_speed(void **st)
     assert_true(k >= 2660 && k <= 2670); /* 0.4 / 0.15 s in 1 ms ticks, from the impact */
     assert_true(out.changed);
     assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.25);
-    /* the same face (still finite) does not start it again */
-    stepup_step(&s, &cfg, &in, &out, 0.001);
-    assert_false(s.negot);
+    /* the next front impact (the face a first false one was not): on again */
+    assert_int_equal(stepup_impact(&s, &cfg, HYQ_LF, 0.25), 1);
+    assert_true(s.negot);
+    for (k = 1; k <= 5000 && s.negot; k++) {
+        stepup_step(&s, &cfg, &in, &out, 0.001);
+    }
     /* a front foot up: on while up, then hold_m of travel */
     e.one_up = 1;
     stepup_step(&s, &cfg, &in, &out, 0.001);
@@ -176,12 +181,8 @@ static void test_negotiation_speed(void **st)
     assert_true(k >= 1330 && k <= 1336); /* 0.2 / 0.15 s */
     /* inside the range nothing changes: the CPG is not told */
     stepup_reset(&s);
-    in.speed_cmd_m_s = 0.1;
-    e.face_x_m = NAN;
-    stepup_step(&s, &cfg, &in, &out, 0.001);
-    e.face_x_m = 0.3;
-    stepup_step(&s, &cfg, &in, &out, 0.001);
-    assert_true(s.negot && !out.changed);
+    assert_int_equal(stepup_impact(&s, &cfg, HYQ_LF, 0.1), 0);
+    assert_true(s.negot);
     /* both 0: off */
     cfg.speed_min_m_s = cfg.speed_max_m_s = 0.0;
     assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.25);
