@@ -36,7 +36,11 @@ static double duty_of(const ctl_t *c)
 double ctl_gait_step_length_m(const ctl_t *c, const ctl_gait_t *g)
 {
     if (g->step_length_m > 0.0) {
-        return g->step_length_m;
+        /* an explicit Ls walks Ls * f / duty: the negotiation speed scales it the same way */
+        double per_m_s = cpg_step_length_for_speed(1.0, duty_of(c), freq_of(c, g));
+        double v = per_m_s > 0.0 ? g->step_length_m / per_m_s : 0.0;
+        double vn = stepup_speed_m_s(&c->stepup, &c->cfg.stepup, v);
+        return v > 0.0 && vn != v ? g->step_length_m * vn / v : g->step_length_m;
     }
     double v = stepup_speed_m_s(&c->stepup, &c->cfg.stepup, g->speed_m_s);
     double ls = cpg_step_length_for_speed(v, duty_of(c), freq_of(c, g));
