@@ -195,6 +195,19 @@ int can_sock_recv(can_sock_t *s, canbus_frame_t *f, int64_t *t_us)
     return 1;
 }
 
+int can_sock_take_error(can_sock_t *s)
+{
+    int err = 0;
+    socklen_t len = sizeof err;
+    if (getsockopt(s->fd, SOL_SOCKET, SO_ERROR, &err, &len) < 0) {
+        return fail(s, "getsockopt(SO_ERROR)");
+    }
+    if (err == ENETDOWN || err == ENXIO || err == ENODEV) {
+        s->bus_state = CAN_SOCK_BUS_DOWN;
+    }
+    return -err;
+}
+
 int can_sock_error_state(const canbus_frame_t *f, int prev_state, bool *ctrl_overflow)
 {
     *ctrl_overflow = false;

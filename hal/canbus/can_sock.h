@@ -55,6 +55,10 @@ int can_sock_send(can_sock_t *s, const canbus_frame_t *f);
 /* 1: a frame (error frames too, flag CANBUS_F_ERR, already applied to bus_state), 0: none
  * waiting, -errno. t_us: kernel receive time (CLOCK_REALTIME, us). */
 int can_sock_recv(can_sock_t *s, canbus_frame_t *f, int64_t *t_us);
+/* After poll said POLLERR: takes the socket's pending error (SO_ERROR, which clears it, so that
+ * poll stops reporting it) and returns it as -errno, 0 if none. ENETDOWN (the interface went
+ * down), ENODEV and ENXIO set the bus DOWN. */
+int can_sock_take_error(can_sock_t *s);
 
 /* Pure: the bus state after an error frame (CANBUS_F_ERR set; id = error class bits,
  * data = the kernel's error frame payload). *ctrl_overflow set if the controller lost

@@ -39,6 +39,8 @@ int sc_url_parse(const char *rest, sc_url_t *out)
     out->period_us = 1000;
     out->pace = 1;
     out->lost_cycles = 3;
+    out->passive_limit = 100;
+    out->txfail_limit = 3;
     out->boot_ms = 1000;
     out->bitrate = 1000000;
     snprintf(out->lcm_url, sizeof out->lcm_url, "%s", HYQ_LCM_DEFAULT_URL);
@@ -102,6 +104,12 @@ int sc_url_parse(const char *rest, sc_url_t *out)
         } else if (klen == 4 && strncmp(p, "lost", 4) == 0) {
             rc = parse_int(eq + 1, e, 1, 1000, &v);
             out->lost_cycles = (int)v;
+        } else if (klen == 7 && strncmp(p, "passive", 7) == 0) {
+            rc = parse_int(eq + 1, e, 0, 100000, &v);
+            out->passive_limit = (int)v;
+        } else if (klen == 6 && strncmp(p, "txfail", 6) == 0) {
+            rc = parse_int(eq + 1, e, 1, 1000, &v);
+            out->txfail_limit = (int)v;
         } else if (klen == 7 && strncmp(p, "boot_ms", 7) == 0) {
             rc = parse_int(eq + 1, e, 1, 60000, &v);
             out->boot_ms = (int)v;

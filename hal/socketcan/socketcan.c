@@ -53,6 +53,14 @@ typedef struct {
     int64_t node_seq_errors[CANBUS_N_NODES];
     canbus_counters_t decode[CANBUS_MAX_BUSES + 1];
     int bus_state_reported[CANBUS_MAX_BUSES + 1];
+    /* Transmit faults of the cycle: bit b, a frame on bus b that could not be sent (after the
+     * retry) since the last SYNC; bit b of sync_failed, this cycle's SYNC did not go out on b
+     * (its nodes cannot answer: not waited for). */
+    uint32_t tx_fail_mask;
+    uint32_t sync_failed;
+    int tx_last_err[CANBUS_MAX_BUSES + 1];
+    int32_t tx_fail_run[CANBUS_MAX_BUSES + 1]; /* cycles in a row with tx_fail_mask bit b */
+    int32_t passive_run[CANBUS_MAX_BUSES + 1]; /* cycles in a row with bus b error-passive */
     int64_t next_sync_us; /* pace=1: CLOCK_MONOTONIC deadline of the next SYNC */
     int64_t sync_sent_us; /* CLOCK_REALTIME, the clock of the receive stamps */
     int64_t last_rx_us;
@@ -94,9 +102,24 @@ static void sc_event(sc_t *sc, int32_t kind, int joint, int32_t code, const char
     snprintf(ev->text, sizeof ev->text, "%s", text);
 }
 
-static void send_all(sc_t *sc, int b, const canbus_frame_t *f)
+/* One frame on bus b. A full queue (ENOBUFS: the interface's queue, EAGAIN: the socket's
+ * buffer) gets one immediate retry, which costs a system call and no waiting; a frame that still
+ * fails is dropped and marks bus b's cycle (tx_fail_mask). 0 or -errno. */
+static int send_frame(sc_t *sc, int b, const canbus_frame_t *f)
 {
-    (void)can_sock_send(&sc->bus[b], f); /* failures are counted in tx_errors */
+    int rc = can_sock_send(&sc->bus[b], f); /* every failed write is counted in tx_errors */
+    if (rc == -ENOBUFS || rc == -EAGAIN) {
+        rc = can_sock_send(&sc->bus[b], f);
+        if (rc == 0) {
+            sc->info.tx_retry_ok++;
+        }
+    }
+    if (rc < 0) {
+        sc->info.tx_dropped++;
+        sc->tx_fail_mask |= 1u << b;
+        sc->tx_last_err[b] = -rc;
+    }
+    return rc;
 }
 
 static void send_safe_cmds(sc_t *sc)
@@ -105,7 +128,7 @@ static void send_safe_cmds(sc_t *sc)
     for (int j = 0; j < CANBUS_N_NODES; j++) {
         canbus_frame_t f;
         if (canbus_encode_cmd((uint8_t)canbus_node_of_joint(j), &c, &f) == 0) {
-            send_all(sc, bus_of(sc, j), &f);
+            (void)send_frame(sc, bus_of(sc, j), &f);
         }
     }
 }
@@ -122,7 +145,7 @@ static void latch_safe(sc_t *sc, int joint, const char *why)
     canbus_frame_t f;
     (void)canbus_encode_nmt(CANBUS_NMT_ENTER_PREOP, 0, &f);
     for (int b = 0; b < sc->n_socks; b++) {
-        send_all(sc, b, &f);
+        (void)send_frame(sc, b, &f);
     }
     char text[96];
     snprintf(text, sizeof text, "safe state: %s", why);
@@ -180,9 +203,11 @@ static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
         int st = sc->bus[b].bus_state;
         if (st != sc->bus_state_reported[b]) {
             char text[96];
-            snprintf(text, sizeof text, "bus %s: %s (error class 0x%03x)", sc->bus[b].ifname,
-                     can_sock_bus_state_name(st), (unsigned)f->id);
-            sc_event(sc, HAL_EV_FAULT, -1, st, text);
+            snprintf(text, sizeof text, "bus %s: %s (error class 0x%03x)%s", sc->bus[b].ifname,
+                     can_sock_bus_state_name(st), (unsigned)f->id,
+                     st == CAN_SOCK_BUS_PASSIVE ? "; safe state if it stays" : "");
+            /* back to error-active is news, not a fault */
+            sc_event(sc, st == CAN_SOCK_BUS_ACTIVE ? HAL_EV_INFO : HAL_EV_FAULT, -1, st, text);
             sc->bus_state_reported[b] = st;
             if (st == CAN_SOCK_BUS_OFF) {
                 latch_safe(sc, -1, text);
@@ -249,14 +274,14 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
 {
     struct pollfd pfd[CANBUS_MAX_BUSES + 1];
     int n = sc->n_socks;
+    uint32_t errored = 0; /* buses that reported POLLERR in this call: left out until it ends */
     while (!pred(sc)) {
         int64_t left = deadline_us - mono_us();
         if (left <= 0) {
             return 0;
         }
         for (int b = 0; b < n; b++) {
-            /* a bus that is down keeps POLLERR set: leave it out rather than spin on it */
-            pfd[b].fd = sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN ? -1 : sc->bus[b].fd;
+            pfd[b].fd = (errored & (1u << b)) ? -1 : sc->bus[b].fd;
             pfd[b].events = POLLIN;
             pfd[b].revents = 0;
         }
@@ -273,7 +298,15 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
         }
         for (int b = 0; b < n; b++) {
             if (pfd[b].revents & (POLLERR | POLLHUP | POLLNVAL)) {
-                sc->bus[b].bus_state = CAN_SOCK_BUS_DOWN;
+                /* The interface went down (ENETDOWN): taking the error clears it; the socket
+                 * stays bound and receives again once the interface is back up. Left out for
+                 * the rest of this call whatever the error was, so that it cannot spin. */
+                (void)can_sock_take_error(&sc->bus[b]); /* ENETDOWN: bus DOWN */
+                sc->info.socket_errors++;
+                if (pfd[b].revents & (POLLHUP | POLLNVAL)) {
+                    sc->bus[b].bus_state = CAN_SOCK_BUS_DOWN;
+                }
+                errored |= 1u << b;
             }
             if (!(pfd[b].revents & POLLIN)) {
                 continue;
@@ -302,14 +335,15 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
 static bool all_live_seen(const sc_t *sc)
 {
     int live = 0;
-    if (sc->imu && !sc->imu_lost) {
+    /* a bus whose SYNC did not go out this cycle cannot answer it: nothing to wait for there */
+    if (sc->imu && !sc->imu_lost && !(sc->sync_failed & (1u << sc->url.n_buses))) {
         live++;
         if (sc->imu_seen != IMU_ALL) {
             return false;
         }
     }
     for (int j = 0; j < CANBUS_N_NODES; j++) {
-        if (!sc->lost[j]) {
+        if (!sc->lost[j] && !(sc->sync_failed & (1u << bus_of(sc, j)))) {
             live++;
             if (!sc->seen[j]) {
                 return false;
@@ -370,7 +404,7 @@ static void sc_close(void *ctx)
     (void)canbus_encode_nmt(CANBUS_NMT_ENTER_PREOP, 0, &f);
     for (int b = 0; b < sc->n_socks; b++) {
         if (sc->bus[b].fd >= 0) {
-            send_all(sc, b, &f);
+            (void)send_frame(sc, b, &f);
         }
         can_sock_close(&sc->bus[b]);
     }
@@ -459,7 +493,7 @@ static int sc_open(void **ctx, const char *rest, hal_env_t *env)
     }
     (void)canbus_encode_nmt(CANBUS_NMT_START, 0, &f);
     for (int b = 0; b < sc->n_socks; b++) {
-        send_all(sc, b, &f);
+        (void)send_frame(sc, b, &f);
     }
     if ((rc = collect(sc, deadline, all_operational)) <= 0) {
         if (rc == 0) {
@@ -475,6 +509,7 @@ static int sc_open(void **ctx, const char *rest, hal_env_t *env)
     sc->state.imu_quat_wxyz[0] = 1.0; /* no IMU on the joint bus (header) */
     sc->state.imu_acc_m_s2[2] = 9.81;
     sc->state.seq = -1;
+    sc->tx_fail_mask = 0; /* the bring-up's NMT frames are not a cycle's */
     sc->next_sync_us = mono_us();
     *ctx = sc;
     return 0;
@@ -547,8 +582,12 @@ static int sc_wait(void *ctx, int64_t timeout_us)
     (void)canbus_encode_sync(sc->sync_counter, &f);
     sc->sync_sent_us = can_sock_now_us();
     sc->last_rx_us = 0;
+    sc->sync_failed = 0;
     for (int b = 0; b < sc->n_socks; b++) {
-        int rc = can_sock_send(&sc->bus[b], &f);
+        int rc = send_frame(sc, b, &f);
+        if (rc < 0) {
+            sc->sync_failed |= 1u << b;
+        }
         if (rc < 0 && sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN &&
             sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
             char text[96];
@@ -557,8 +596,35 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             sc->bus_state_reported[b] = CAN_SOCK_BUS_DOWN;
             sc_event(sc, HAL_EV_FAULT, -1, CAN_SOCK_BUS_DOWN, text);
             latch_safe(sc, -1, text);
+        } else if (rc == 0 && sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN) {
+            /* The interface is back. Its boards went safe by their own watchdog meanwhile and
+             * the others were sent to pre-operational: only a new bring-up (hal_close, then
+             * hal_open: NMT reset of every node) may command torque again. */
+            char text[96];
+            snprintf(text, sizeof text, "bus %s up again; the safe state holds until reopened",
+                     sc->bus[b].ifname);
+            sc->bus[b].bus_state = CAN_SOCK_BUS_ACTIVE;
+            sc->bus_state_reported[b] = CAN_SOCK_BUS_ACTIVE;
+            sc_event(sc, HAL_EV_INFO, -1, CAN_SOCK_BUS_ACTIVE, text);
         }
     }
+    /* Transmit faults: the window is the last cycle's commands and this cycle's SYNC. A bus on
+     * which frames could not go out for txfail cycles in a row is as good as lost. */
+    if (sc->tx_fail_mask != 0) {
+        sc->info.tx_missed_cycles++;
+    }
+    for (int b = 0; b < sc->n_socks; b++) {
+        if (!(sc->tx_fail_mask & (1u << b))) {
+            sc->tx_fail_run[b] = 0;
+        } else if (++sc->tx_fail_run[b] == sc->url.txfail_limit) {
+            char text[96];
+            snprintf(text, sizeof text, "bus %s: frames not sent for %d cycles (%s)",
+                     sc->bus[b].ifname, sc->tx_fail_run[b], strerror(sc->tx_last_err[b]));
+            sc_event(sc, HAL_EV_FAULT, -1, sc->tx_last_err[b], text);
+            latch_safe(sc, -1, text);
+        }
+    }
+    sc->tx_fail_mask = 0;
     sc->info.cycles++;
     sc->window_cycles++;
     if (timeout_us < sc->url.wait_us) {
@@ -637,6 +703,7 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             latch_safe(sc, -1, text);
         }
     }
+    bool passive = false;
     for (int b = 0; b < sc->n_socks; b++) {
         int st = sc->bus[b].bus_state;
         if (st == CAN_SOCK_BUS_DOWN && sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
@@ -646,6 +713,23 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             sc_event(sc, HAL_EV_FAULT, -1, st, text);
             latch_safe(sc, -1, text);
         }
+        /* Error-passive (docs/can-bus.md section 6): data still flows, so not at once; a bus
+         * that stays passive for `passive` cycles has not recovered and goes safe. */
+        if (st != CAN_SOCK_BUS_PASSIVE) {
+            sc->passive_run[b] = 0;
+            continue;
+        }
+        passive = true;
+        if (++sc->passive_run[b] == sc->url.passive_limit) {
+            char text[96];
+            snprintf(text, sizeof text, "bus %s: error-passive for %d cycles", sc->bus[b].ifname,
+                     sc->passive_run[b]);
+            sc_event(sc, HAL_EV_FAULT, -1, st, text);
+            latch_safe(sc, -1, text);
+        }
+    }
+    if (passive) {
+        sc->info.passive_cycles++;
     }
     if (missed) {
         sc->info.missed_cycles++;
@@ -725,7 +809,7 @@ static int sc_write(void *ctx, const hyq_cmd_t *cmd)
     }
     sc->info.cmd_saturated += nsat;
     for (int j = 0; j < CANBUS_N_NODES; j++) {
-        send_all(sc, bus_of(sc, j), &f[j]);
+        (void)send_frame(sc, bus_of(sc, j), &f[j]);
     }
     return 0;
 }
@@ -751,8 +835,10 @@ int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out)
         out->decode.bad_value += sc->decode[b].bad_value;
     }
     out->rx_overflow = 0;
+    out->tx_errors = 0;
     for (int b = 0; b < sc->n_socks; b++) {
         out->rx_overflow += (int64_t)(sc->bus[b].cnt.rx_overflow + sc->bus[b].cnt.ctrl_overflow);
+        out->tx_errors += (int64_t)sc->bus[b].cnt.tx_errors;
     }
     out->mean_latency_us =
         sc->latency_n > 0 ? (double)sc->latency_sum_us / (double)sc->latency_n : 0.0;
@@ -793,6 +879,12 @@ static int sc_stats(void *ctx, hal_stats_t *out)
     hal_stats_add(out, "latency_mean_us", (int64_t)i.mean_latency_us);
     hal_stats_add(out, "safe_latched", i.safe_latched ? 1 : 0);
     hal_stats_add(out, "lost_mask", (int64_t)i.lost_mask);
+    hal_stats_add(out, "tx_errors", i.tx_errors);
+    hal_stats_add(out, "tx_retry_ok", i.tx_retry_ok);
+    hal_stats_add(out, "tx_dropped", i.tx_dropped);
+    hal_stats_add(out, "tx_missed_cycles", i.tx_missed_cycles);
+    hal_stats_add(out, "passive_cycles", i.passive_cycles);
+    hal_stats_add(out, "socket_errors", i.socket_errors);
     hal_stats_add(out, "events_dropped", sc->events_dropped);
     return 0;
 }

@@ -47,6 +47,12 @@ typedef struct {
     int64_t last_latency_us;  /* SYNC sent -> last state frame received (kernel stamps) */
     int64_t max_latency_us;
     double mean_latency_us;
+    int64_t tx_errors;        /* failed writes, all buses (a retry that failed counts again) */
+    int64_t tx_retry_ok;      /* frames that went out on the retry after ENOBUFS/EAGAIN */
+    int64_t tx_dropped;       /* frames not sent even after the retry */
+    int64_t tx_missed_cycles; /* cycles in which some frame was not sent */
+    int64_t passive_cycles;   /* cycles with some bus error-passive */
+    int64_t socket_errors;    /* POLLERR on a bus socket (the interface went down) */
     bool safe_latched;
     uint32_t lost_mask;               /* bit j: joint j lost */
     int64_t answered[CANBUS_N_NODES]; /* per joint: cycles whose state arrived in time */

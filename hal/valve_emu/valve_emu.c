@@ -19,6 +19,12 @@ struct vemu {
     can_sock_t bus[CANBUS_MAX_BUSES + 1];
     vnode_t node[CANBUS_N_NODES + 1];
     bool mute[CANBUS_N_NODES + 1];
+    /* Fault injection (vemu_set_freeze): the board's readings as at the first frozen cycle. */
+    bool freeze[CANBUS_N_NODES];
+    bool frozen_set[CANBUS_N_NODES];
+    double freeze_q_rad[CANBUS_N_NODES]; /* NaN: hold the measured q */
+    double frozen_q_rad[CANBUS_N_NODES], frozen_tau_nm[CANBUS_N_NODES];
+    bool bus_down[CANBUS_MAX_BUSES + 1]; /* said once per down episode */
     canbus_cmd_t applied[CANBUS_N_NODES];
     /* The cycle being gathered: SYNC counter, buses that sent it, deadline. */
     bool pending;
@@ -196,6 +202,15 @@ void vemu_set_mute(vemu_t *e, int joint, bool mute)
     }
 }
 
+void vemu_set_freeze(vemu_t *e, int joint, bool freeze, double q_rad)
+{
+    if (joint >= 0 && joint < CANBUS_N_NODES) {
+        e->freeze[joint] = freeze;
+        e->frozen_set[joint] = false;
+        e->freeze_q_rad[joint] = q_rad;
+    }
+}
+
 int vemu_node_state(const vemu_t *e, int joint)
 {
     return (joint >= 0 && joint < n_boards(e)) ? e->node[joint].state : -1;
@@ -284,9 +299,19 @@ static int run_cycle(vemu_t *e, int64_t now)
         if (!(e->pending_mask & (1u << b)) || e->mute[j]) {
             continue;
         }
+        double q = e->state.q_rad[j], qd = e->state.qd_rad_s[j], tau = e->state.tau_nm[j];
+        if (e->freeze[j]) {
+            if (!e->frozen_set[j]) {
+                e->frozen_q_rad[j] = isfinite(e->freeze_q_rad[j]) ? e->freeze_q_rad[j] : q;
+                e->frozen_tau_nm[j] = tau;
+                e->frozen_set[j] = true;
+            }
+            q = e->frozen_q_rad[j];
+            qd = 0.0;
+            tau = e->frozen_tau_nm[j];
+        }
         canbus_frame_t f;
-        vnode_state_frame(&e->node[j], e->state.q_rad[j], e->state.qd_rad_s[j], e->state.tau_nm[j],
-                          &f);
+        vnode_state_frame(&e->node[j], q, qd, tau, &f);
         vnode_out_t o = {.f = {f}, .n = 1};
         send_out(e, j, &o);
     }
@@ -358,8 +383,13 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
     struct pollfd pfd[CANBUS_MAX_BUSES + 1];
     int n = e->n_socks;
     int64_t now = mono_us();
-    if (e->pending) {
-        int64_t left = e->pending_deadline_us - now;
+    int64_t deadline = e->pending ? e->pending_deadline_us : INT64_MAX;
+    for (int j = 0; j < n_boards(e); j++) { /* a board's watchdog fires on time */
+        int64_t d = vnode_next_deadline_us(&e->node[j]);
+        deadline = d < deadline ? d : deadline;
+    }
+    if (deadline != INT64_MAX) {
+        int64_t left = deadline - now;
         if (left < timeout_us) {
             timeout_us = left < 0 ? 0 : left;
         }
@@ -379,15 +409,31 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
     int steps = 0;
     now = mono_us();
     for (int b = 0; b < n && pr > 0; b++) {
+        if (pfd[b].revents & (POLLERR | POLLHUP | POLLNVAL)) {
+            /* The interface went down: taking the error clears it (poll would report it again
+             * and again: a busy loop); the socket receives again once the interface is up. */
+            int err = can_sock_take_error(&e->bus[b]);
+            e->st.bus_errors++;
+            if (!e->bus_down[b]) {
+                fprintf(stderr, "vemu: %s: %s\n", e->bus[b].ifname,
+                        err < 0 ? strerror(-err) : "socket error");
+                e->bus_down[b] = true;
+            }
+        }
         if (!(pfd[b].revents & POLLIN)) {
             continue;
         }
+        e->bus_down[b] = false;
         for (int k = 0; k < 64; k++) { /* bounded: one bus cannot starve the others */
             canbus_frame_t f;
             int64_t t_us;
             int rc = can_sock_recv(&e->bus[b], &f, &t_us);
             if (rc == 0) {
                 break;
+            }
+            if (rc == -ENETDOWN || rc == -ENODEV || rc == -ENXIO) {
+                e->st.bus_errors++;
+                break; /* the interface went down under us: as above */
             }
             if (rc < 0) {
                 fprintf(stderr, "vemu: %s: recvmsg: %s\n", e->bus[b].ifname, strerror(-rc));

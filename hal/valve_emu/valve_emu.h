@@ -54,6 +54,7 @@ typedef struct {
     uint64_t tx_frames;
     uint64_t tx_errors;
     uint64_t rx_overflow;
+    uint64_t bus_errors;      /* socket errors (an interface that went down), taken and cleared */
     canbus_counters_t decode; /* unknown / malformed frames, counted and dropped */
     uint64_t foreign_node;    /* a command for a node that is not on that bus */
     uint64_t wd_trips;
@@ -78,6 +79,9 @@ int vemu_open(vemu_t **out, const vemu_config_t *cfg);
 int vemu_poll(vemu_t *e, int64_t timeout_us);
 /* Fault injection: a muted board sends nothing (a dead or unplugged node). */
 void vemu_set_mute(vemu_t *e, int joint, bool mute);
+/* Fault injection: a frozen board keeps answering with valid seq and status, but its readings
+ * stop: q_rad (NaN: the q it measured at the first frozen cycle), qd 0, tau as at that cycle. */
+void vemu_set_freeze(vemu_t *e, int joint, bool freeze, double q_rad);
 /* Board state of a joint (enum canbus_node_state), -1 if out of range. */
 int vemu_node_state(const vemu_t *e, int joint);
 void vemu_get_stats(const vemu_t *e, vemu_stats_t *out);

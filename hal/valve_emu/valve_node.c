@@ -147,6 +147,19 @@ void vnode_poll(vnode_t *n, int64_t now_us, vnode_out_t *out)
     }
 }
 
+int64_t vnode_next_deadline_us(const vnode_t *n)
+{
+    int64_t t = INT64_MAX;
+    /* saturating: the IMU board's watchdog is INT64_MAX (never) */
+    if (n->state == CANBUS_NODE_OPERATIONAL && n->cfg.wd_us < INT64_MAX - n->last_cmd_us) {
+        t = n->last_cmd_us + n->cfg.wd_us;
+    }
+    if (n->cfg.hb_us > 0 && n->next_hb_us < t) {
+        t = n->next_hb_us;
+    }
+    return t;
+}
+
 uint8_t vnode_status(const vnode_t *n)
 {
     uint8_t st = (uint8_t)(n->state & CANBUS_ST_NODE_MASK) | n->faults;

@@ -73,6 +73,10 @@ void vnode_on_sync(vnode_t *n, uint8_t counter, int64_t now_us, canbus_cmd_t *ap
                    vnode_out_t *out);
 /* Clock watchdog and heartbeat; call often (every few ms). */
 void vnode_poll(vnode_t *n, int64_t now_us, vnode_out_t *out);
+/* When vnode_poll next has something to do (the clock watchdog's deadline, the next
+ * heartbeat), on the caller's clock; INT64_MAX if nothing. A caller that sleeps until then
+ * trips the watchdog on time instead of at its next poll. */
+int64_t vnode_next_deadline_us(const vnode_t *n);
 /* The state frame answering the last SYNC. Non-finite readings are sent as 0 with
  * CANBUS_ST_SENSOR set. */
 void vnode_state_frame(const vnode_t *n, double q_rad, double qd_rad_s, double tau_nm,

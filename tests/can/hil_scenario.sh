@@ -3,8 +3,10 @@
 # kernel with vcan; tools/can/uml-run.sh provides the interfaces). Writes into OUTDIR:
 #   bus.log   candump -L of all buses     emu.out  valve-emu stdout+stderr
 #   hal.out   hyq-canhal stdout+stderr         the check scripts grade these on the host.
-#   hil_scenario.sh lockstep|watchdog|lostnode|flood|busoff OUTDIR
+#   hil_scenario.sh lockstep|watchdog|lostnode|flood|busoff|cmdwd|ifdown|passive|txerr|frozen OUTDIR
 # flood replays OUTDIR/flood.log (tests/can/flood_gen.py; check_hil_flood.sh writes it).
+# cmdwd and passive run several controllers one after the other, each in OUTDIR/CASE/; ifdown
+# and frozen run hyqctl (the real controller; ctl.out) against valve-emu, with the IMU board.
 set -u
 name=$1 outdir=$2
 BIN=${BIN:-${O:-build}/bin}
@@ -12,7 +14,7 @@ HELPERS=${O:-build}/tests/helpers # hyq-canhal: a test helper
 buses=vcan0,vcan1,vcan2,vcan3
 url="socketcan://$buses?pace=0"
 imu=()
-if [[ $name == lockstep ]]; then # the IMU board on its own bus, vcan4
+if [[ $name == lockstep || $name == ifdown || $name == frozen ]]; then # the IMU board, vcan4
   url="socketcan://$buses?pace=0&imu=vcan4"
   imu=(--imu vcan4)
 fi
@@ -48,15 +50,104 @@ finish() { # waits for the emulator (idle exit), stops candump
   return "$emu_rc"
 }
 
+# CPU time (user + system, clock ticks) of a process so far
+cpu_ticks() { awk '{print $14 + $15}' "/proc/$1/stat" 2>/dev/null || echo -1; }
+now_s() { date +%s.%N; }
+
+# The boards' command watchdog: one controller fault per run, from cycle 300 (the SYNC with
+# counter 301). stop, stale, hang: the default watchdog (no --wd-* option: 20 SYNCs / 50 ms);
+# stop-cycles, stale-cycles: the cycle count alone (the clock's limit 10 s), which a slow
+# guest (5-8 ms cycles seen here) would otherwise hide behind the 50 ms.
+cmdwd_case() { # stop|stale|hang|stop-cycles|stale-cycles
+  local sub=$1 base=$outdir
+  local fault=${sub%-cycles} wd=()
+  [[ $sub == *-cycles ]] && wd=(--wd-ms 10000)
+  outdir=$base/$sub
+  mkdir -p "$outdir"
+  rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
+  start_candump
+  start_emu --gather-ms 1000 --idle-exit-ms 600 "${wd[@]}"
+  sleep 0.3
+  case $fault in
+    stop | stale)
+      "$HELPERS/hyq-canhal" --cycles 400 --timeout-us 2000000 "--$fault-cmds-at" 300 "$url" \
+        >"$outdir/hal.out" 2>&1
+      echo "hil: cmdwd $sub: hyq-canhal exit $?";;
+    hang)
+      "$HELPERS/hyq-canhal" --cycles 1000000000 --timeout-us 2000000 --hang-at 300 "$url" \
+        >"$outdir/hal.out" 2>&1 &
+      local pid=$! k
+      for ((k = 0; k < 200; k++)); do # until it hangs (300 cycles: 0.3-2.5 s here), 20 s at most
+        grep -q "hanging at cycle" "$outdir/hal.out" 2>/dev/null && break
+        sleep 0.1
+      done
+      sleep 0.5 # the boards' 50 ms, and time for the EMCYs to be recorded
+      kill -KILL "$pid"; wait "$pid" 2>/dev/null
+      echo "hil: cmdwd hang: hyq-canhal killed (SIGKILL) 0.5 s after it hung";;
+    *) echo "hil: unknown cmdwd case $sub"; return 2;;
+  esac
+  finish; local rc=$?
+  outdir=$base
+  return "$rc"
+}
+
+# Error-passive on vcan1 (the error frame a CAN controller's driver sends, injected): it stays
+# (stay), or error-active follows at once (recover).
+passive_case() { # stay|recover
+  local sub=$1 base=$outdir
+  outdir=$base/$sub
+  mkdir -p "$outdir"
+  rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
+  start_candump
+  start_emu --wd-ms 5000 --gather-ms 1000
+  sleep 0.3
+  # 1.5 s before and 2 s after the error frame: 100 cycles even at 20 ms a cycle
+  # recover: passive=1000, so that starting cansend twice (30-200 ms here) stays well inside
+  local u=$url
+  [[ $sub == recover ]] && u="$url&passive=1000"
+  "$HELPERS/hyq-canhal" --cycles 1000000 --seconds 3.5 --timeout-us 2000000 "$u" \
+    >"$outdir/hal.out" 2>&1 &
+  local pid=$!
+  sleep 1.5
+  # CAN_ERR_FLAG | CAN_ERR_CRTL, data[1] CAN_ERR_CRTL_TX_PASSIVE
+  cansend vcan1 20000004#0020000000000000; echo "hil: passive $sub: cansend passive exit $?"
+  if [[ $sub == recover ]]; then # data[1] CAN_ERR_CRTL_ACTIVE: back to error-active
+    sleep 0.05 # a few cycles (3-50 here) in error-passive
+    cansend vcan1 20000004#0040000000000000; echo "hil: passive $sub: cansend active exit $?"
+  fi
+  wait "$pid"; echo "hil: passive $sub: hyq-canhal exit $?"
+  finish; local rc=$?
+  outdir=$base
+  return "$rc"
+}
+
+case $name in
+  cmdwd | passive)
+    rc=0
+    if [[ $name == cmdwd ]]; then cases=${HIL_CMDWD_CASES:-stop stale hang stop-cycles stale-cycles}; else cases="stay recover"; fi
+    for sub in $cases; do
+      "${name}_case" "$sub" || rc=1
+    done
+    exit "$rc";;
+esac
+
 start_candump
 # Lockstep runs on simulated time; wall-clock limits are generous because a busy host stalls
 # the guest for 100+ ms (measured). The watchdog scenario uses 250 ms.
 case $name in
   watchdog) start_emu --wd-ms 250 --gather-ms 1000;;
   lostnode) start_emu --wd-ms 5000 --gather-ms 1000 --mute 4@1000;;
+  # vcan2 goes down: its SYNC never reaches the emulator, which then runs a cycle after the
+  # gather time without it (200 ms: 5 cycles a second while it is down). The default watchdog.
+  ifdown) start_emu --gather-ms 200;;
+  # joint 4 (rf_hfe) freezes 2000 cycles into the run (the trot has begun)
+  frozen) start_emu --wd-ms 5000 --gather-ms 1000 --freeze 4@2000;;
+  # vcan1's queue fills: the emulator's cycle then waits 50 ms for a SYNC that does not come
+  txerr) start_emu --wd-ms 5000 --gather-ms 50;;
   *) start_emu --wd-ms 5000 --gather-ms 1000;;
 esac
 sleep 0.3 # both sockets bound before the first NMT
+ctl_url="socketcan://$buses?pace=0&wait_us=500000&imu=vcan4"
 case $name in
   lockstep)
     "$HELPERS/hyq-canhal" --cycles "${HIL_CYCLES:-3000}" --timeout-us 2000000 --nan-at 1500 "$url" >"$outdir/hal.out" 2>&1
@@ -92,6 +183,60 @@ case $name in
     # what a controller's driver reports on bus-off (CAN_ERR_FLAG | CAN_ERR_BUSOFF), injected
     cansend vcan1 20000040#0000000000000000; echo "hil: cansend bus-off exit $?"
     wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
+    ;;
+  ifdown)
+    "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 30 >"$outdir/ctl.out" 2>&1 &
+    ctl_pid=$!
+    "$HELPERS/hyq-lcm-probe" --lcm "udpm://239.255.76.67:7667?ttl=0" --duration 40 \
+      >"$outdir/probe.out" 2>&1 &
+    probe_pid=$!
+    sleep 3 # trotting
+    c0=$(cpu_ticks "$ctl_pid") e0=$(cpu_ticks "$emu_pid") t0=$(now_s)
+    ip link set vcan2 down; echo "hil: vcan2 down (ip exit $?) at $t0"
+    sleep 2
+    c1=$(cpu_ticks "$ctl_pid") e1=$(cpu_ticks "$emu_pid") t1=$(now_s)
+    echo "hil: cpu while down: hyqctl $((c1 - c0)) valve-emu $((e1 - e0)) ticks of $(getconf CLK_TCK)/s in $(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.2f", b - a}') s"
+    kill -0 "$ctl_pid" 2>/dev/null && echo "hil: hyqctl alive after 2 s down"
+    ip link set vcan2 up; echo "hil: vcan2 up (ip exit $?) at $(now_s)"
+    sleep 1
+    # the operator: stop, then start (the way out of ctl's own safe state)
+    "$BIN/hyq-gait" stop --wait >"$outdir/gait_stop.out" 2>&1; echo "hil: hyq-gait stop exit $?"
+    sleep 0.5
+    "$BIN/hyq-gait" start --wait >"$outdir/gait_start.out" 2>&1; echo "hil: hyq-gait start exit $?"
+    echo "hil: operator stop/start done at $(now_s)"
+    sleep 1
+    kill -TERM "$ctl_pid"; wait "$ctl_pid"; echo "hil: hyqctl exit $? (SIGTERM)"
+    # the documented way out: a new hyqctl (hal_open resets and starts every node)
+    echo "hil: restart at $(now_s)"
+    "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 3 >"$outdir/ctl2.out" 2>&1
+    echo "hil: second hyqctl exit $?"
+    kill -TERM "$probe_pid"; wait "$probe_pid"
+    ;;
+  frozen)
+    "$HELPERS/hyq-lcm-probe" --lcm "udpm://239.255.76.67:7667?ttl=0" --duration 60 \
+      >"$outdir/probe.out" 2>&1 &
+    probe_pid=$!
+    sleep 0.2
+    # trotting from the start; the board freezes at cycle 2000, stays frozen to the end
+    "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration "${HIL_FROZEN_S:-8}" \
+      >"$outdir/ctl.out" 2>&1
+    echo "hil: hyqctl exit $?"
+    kill -TERM "$probe_pid"; wait "$probe_pid"
+    ;;
+  txerr)
+    "$HELPERS/hyq-canhal" --cycles 100000 --seconds 4 --timeout-us 2000000 "$url" \
+      >"$outdir/hal.out" 2>&1 &
+    hal_pid=$!
+    sleep 2
+    # vcan1's queue as a saturated bus has it: 62 frames a second go out (8 kbit/s of 16-byte
+    # frames), 4 wait; the rest is refused with ENOBUFS, on both sides of the bus
+    read -r _ _ moddir _ <build/uml/.choice 2>/dev/null || moddir=/nonexistent
+    [[ -d /sys/module/sch_tbf ]] || busybox insmod "$moddir/net/sched/sch_tbf.ko" 2>/dev/null
+    tc qdisc add dev vcan1 root tbf rate 8kbit burst 64 limit 64
+    echo "hil: tc tbf on vcan1 exit $? at $(now_s)"
+    wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
+    tc -s qdisc show dev vcan1 | sed 's/^/hil: /'
+    tc qdisc del dev vcan1 root
     ;;
   *) echo "hil: unknown scenario $name"; exit 2;;
 esac

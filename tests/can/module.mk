@@ -12,6 +12,11 @@ INTEG_CHECKS += $(TOP)/tests/can/check_hil_lostnode.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_flood.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_busoff.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_trot.sh
+# CAN faults of issue 13 (docs/reliability.md): the boards' default command watchdog (stop,
+# stale, hang), error-passive, transmit errors (ENOBUFS), an interface down mid-run, a frozen
+# board under hyqctl (probe 10).
+INTEG_CHECKS += $(TOP)/tests/can/check_hil_cmdwd.sh
+INTEG_CHECKS += $(TOP)/tests/can/check_hil_passive.sh
 # The SocketCAN backend's events and counters through the HAL, without a bus (intrusive).
 tests/can/test_sc_events.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_test,test_sc_events,tests/can/test_sc_events.c,hyqhal hyqmodel hyqlcm,$(LCM_LIBS)))

@@ -156,6 +156,8 @@ static void test_node_clock_watchdog(void **st)
     vnode_on_sync(&n, 1, 1000, &applied, &out);
     canbus_msg_t c = cmd_msg(5, 1, 1.0);
     vnode_on_msg(&n, &c, 10000, &out);
+    /* the emulator sleeps until then: the watchdog (before the heartbeat at 100 ms) */
+    assert_int_equal(vnode_next_deadline_us(&n), 10000 + 50000);
     /* the controller died: no SYNC, no command; the clock alone must take the valve safe */
     out.n = 0;
     vnode_poll(&n, 10000 + 49999, &out);
@@ -164,7 +166,17 @@ static void test_node_clock_watchdog(void **st)
     assert_int_equal(n.state, CANBUS_NODE_FAULT);
     canbus_msg_t e = decode(&out.f[0]);
     assert_int_equal(e.kind, CANBUS_MSG_EMCY);
-    assert_int_equal(e.u.emcy.detail, 50); /* ms since the last valid command */
+    assert_int_equal(e.u.emcy.detail, 50);                /* ms since the last valid command */
+    assert_int_equal(vnode_next_deadline_us(&n), 100000); /* in FAULT: the heartbeat only */
+    /* the IMU board's watchdog is INT64_MAX: no overflow, no deadline */
+    const vnode_config_t never = {.wd_cycles = UINT32_MAX, .wd_us = INT64_MAX, .hb_us = 0};
+    vnode_t imu;
+    vnode_init(&imu, 13, &never);
+    vnode_reset(&imu, 5000, NULL);
+    canbus_msg_t go = nmt(CANBUS_NMT_START, 0);
+    vnode_on_msg(&imu, &go, 5000, NULL);
+    assert_int_equal(imu.state, CANBUS_NODE_OPERATIONAL);
+    assert_true(vnode_next_deadline_us(&imu) == INT64_MAX);
     /* periodic heartbeat */
     vnode_t h;
     vnode_init(&h, 1, &cfg);
@@ -213,7 +225,12 @@ static void test_url(void **st)
     assert_int_equal(u.period_us, 1000);
     assert_int_equal(u.pace, 1);
     assert_int_equal(u.lost_cycles, 3);
+    assert_int_equal(u.passive_limit, 100);
+    assert_int_equal(u.txfail_limit, 3);
     assert_string_equal(u.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
+    assert_int_equal(sc_url_parse("vcan0?passive=0&txfail=7", &u), 0);
+    assert_int_equal(u.passive_limit, 0);
+    assert_int_equal(u.txfail_limit, 7);
     assert_int_equal(
         sc_url_parse(
             "vcan0?pace=0&lost=5&period_us=2000&wait_us=50000&lcm=udpm://1.2.3.4:5?ttl=1&x=y", &u),
@@ -237,6 +254,9 @@ static void test_url(void **st)
                          "vcan0?bogus=1",
                          "vcan0?lost=0",
                          "vcan0?pace=2",
+                         "vcan0?txfail=0",
+                         "vcan0?passive=-1",
+                         "vcan0?passive=100001",
                          "vcan0?lost",
                          "vcan0?lost=3x",
                          "a,b,c,d,e,f,g,h,i",

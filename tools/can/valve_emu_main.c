@@ -8,6 +8,8 @@
  *     --hb-ms N       heartbeat period (default 100, 0: off)
  *     --gather-ms N   wait for the other buses' SYNC (default 20; raise under UML)
  *     --mute J@C      joint J's board goes silent at cycle C (fault injection; repeatable)
+ *     --freeze J@C[=Q]  joint J's board freezes at cycle C: valid frames, but q stays (at Q
+ *                     rad if given), qd 0, tau as at cycle C (fault injection; repeatable)
  *     --cycles N      exit after N cycles
  *     --idle-exit-ms N  exit after N ms without a SYNC once cycles ran (default 0: never);
  *                       the bus must also have been quiet (no frame at all) for half of N
@@ -21,6 +23,7 @@
  * 0.05 sin(1.3 t) rad (t simulated), so that a check can verify what arrives. Prints the
  * counters at exit. */
 #include <errno.h>
+#include <stdbool.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -112,6 +115,9 @@ static void print_usage(FILE *f)
           "  --gather-ms N      wait for the other buses' SYNC, ms (default 20; raise under UML)\n"
           "  --mute J@C         joint J's board goes silent at cycle C (fault injection;\n"
           "                     repeatable, up to 12)\n"
+          "  --freeze J@C[=Q]   joint J's board freezes at cycle C: frames stay valid (seq,\n"
+          "                     status), the readings stop: q as at C (or Q rad), qd 0, tau\n"
+          "                     as at C (fault injection; repeatable, up to 12)\n"
           "  --cycles N         exit after N cycles\n"
           "  --idle-exit-ms N   exit after N ms without a SYNC once cycles ran (default 0: never)\n"
           "  --imu IF           the IMU board (node 13) on its own bus IF (wins over ?imu=)\n"
@@ -152,6 +158,9 @@ int main(int argc, char **argv)
     }
     int mute_joint[MAX_MUTES], n_mutes = 0;
     long mute_cycle[MAX_MUTES];
+    int freeze_joint[MAX_MUTES], n_freezes = 0;
+    long freeze_cycle[MAX_MUTES];
+    double freeze_q[MAX_MUTES];
     long idle_exit_ms = 0;
     int quiet = 0;
     char *buses = NULL; /* the URL, parsed in place */
@@ -205,6 +214,30 @@ int main(int argc, char **argv)
             }
             mute_joint[n_mutes] = j;
             mute_cycle[n_mutes++] = c;
+            i++;
+        } else if (strcmp(a, "--freeze") == 0 && n_freezes < MAX_MUTES) {
+            int j, used = 0;
+            long c;
+            double q = NAN;
+            int nf = sscanf(next, "%d@%ld%n", &j, &c, &used);
+            bool ok = nf == 2 && j >= 0 && j < HYQ_N_JOINTS && c >= 0;
+            if (ok && next[used] == '=') {
+                char *end;
+                q = strtod(next + used + 1, &end);
+                ok = end != next + used + 1 && *end == '\0' && isfinite(q) && fabs(q) < 3.2;
+            } else if (ok && next[used] != '\0') {
+                ok = false;
+            }
+            if (!ok) {
+                fprintf(stderr,
+                        "valve-emu: --freeze '%s': expected J@CYCLE or J@CYCLE=Q, J 0..%d, "
+                        "|Q| < 3.2 rad\n",
+                        next, HYQ_N_JOINTS - 1);
+                return usage();
+            }
+            freeze_joint[n_freezes] = j;
+            freeze_cycle[n_freezes] = c;
+            freeze_q[n_freezes++] = q;
             i++;
         } else if (a[0] != '-' && n_pos < MAX_POS) {
             pos[n_pos++] = argv[i];
@@ -282,6 +315,20 @@ int main(int argc, char **argv)
                             hyq_joint_name(mute_joint[k]), (long long)model.cycles);
                 }
             }
+            for (int k = 0; k < n_freezes; k++) {
+                if (model.cycles == freeze_cycle[k]) {
+                    int j = freeze_joint[k];
+                    vemu_set_freeze(e, j, true, freeze_q[k]);
+                    if (isfinite(freeze_q[k])) {
+                        fprintf(stderr,
+                                "valve-emu: joint %d (%s) frozen after cycle %lld at %.4f rad\n", j,
+                                hyq_joint_name(j), (long long)model.cycles, freeze_q[k]);
+                    } else {
+                        fprintf(stderr, "valve-emu: joint %d (%s) frozen after cycle %lld\n", j,
+                                hyq_joint_name(j), (long long)model.cycles);
+                    }
+                }
+            }
         } else if (idle_exit_ms > 0 && model.cycles > 0 && now - last_sync_ms > idle_exit_ms &&
                    quiet_polls * 5 >= idle_exit_ms / 2) {
             break;
@@ -291,7 +338,7 @@ int main(int argc, char **argv)
     vemu_get_stats(e, &s);
     printf("valve-emu: cycles %llu partial %llu rx %llu tx %llu tx_errors %llu rx_overflow %llu "
            "ok %llu unknown %llu bad_len %llu bad_value %llu foreign %llu cmds_ok %llu "
-           "stale %llu refused %llu wd_trips %llu left_operational %llu\n",
+           "stale %llu refused %llu wd_trips %llu left_operational %llu bus_errors %llu\n",
            (unsigned long long)s.cycles, (unsigned long long)s.partial_cycles,
            (unsigned long long)s.rx_frames, (unsigned long long)s.tx_frames,
            (unsigned long long)s.tx_errors, (unsigned long long)s.rx_overflow,
@@ -299,7 +346,8 @@ int main(int argc, char **argv)
            (unsigned long long)s.decode.bad_len, (unsigned long long)s.decode.bad_value,
            (unsigned long long)s.foreign_node, (unsigned long long)s.cmds_ok,
            (unsigned long long)s.cmds_stale, (unsigned long long)s.cmds_refused,
-           (unsigned long long)s.wd_trips, (unsigned long long)s.left_operational);
+           (unsigned long long)s.wd_trips, (unsigned long long)s.left_operational,
+           (unsigned long long)s.bus_errors);
     printf("valve-emu: node states");
     for (int j = 0; j < HYQ_N_JOINTS + (cfg.imu_bus ? 1 : 0); j++) {
         printf(" %s", canbus_node_state_name(vemu_node_state(e, j)));

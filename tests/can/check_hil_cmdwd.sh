@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# HIL on vcan: the boards' command watchdog at its default, 20 SYNCs / 50 ms (valve-emu started
+# without --wd-*; docs/can-bus.md section 3), against three controller faults from cycle 300:
+#   stop   commands stop, SYNC goes on (a controller whose command path hangs)
+#   stale  commands go on with the previous cycle's counter (out of sequence)
+#   hang   the controller hangs right after a SYNC: no command, no SYNC (the clock path)
+# and the cycle path alone (stop-cycles, stale-cycles: the clock's limit raised to 10 s, so that
+# a slow guest cannot hide the count behind the 50 ms). Graded from the candump log by
+# tests/can/wd_grade.py: every board's EMCY 0x8250 at whichever limit comes first (the 21st
+# SYNC after its last valid command: 20 went unanswered; or 50 ms of its clock, its own figure
+# in the EMCY), exactly at the 21st SYNC in the -cycles runs; all 12 boards end in FAULT and the
+# HAL in its safe state. A board that tripped while commands still flowed (a guest paused for
+# more than 50 ms by the busy host) makes the run inconclusive: it runs once more.
+set -u
+. tests/can/hil_common.sh
+failed=0
+run() { # -> grades every case of one guest run; 3: inconclusive
+  hil_run cmdwd; local rc=$? worst=0 g
+  (( rc == 77 )) && exit 77
+  (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; return 1; }
+  expect "the default watchdog is the documented one (20 SYNCs / 50 ms)" \
+    'grep -q "watchdog 20 cycles / 50 ms" "$dir/stop/emu.out"'
+  for sub in stop stale hang stop-cycles stale-cycles; do
+    local d=$dir/$sub mode=limit wd_ms=50
+    [[ $sub == hang ]] && mode=clock
+    [[ $sub == *-cycles ]] && mode=cycles wd_ms=10000
+    echo "== $sub"
+    "$BIN/hyq-canmon" --dump -p 0 -I "$d/bus.log" >"$d/canmon.dump"
+    python3 tests/can/wd_grade.py "$d/canmon.dump" "$mode" 300 20 "$wd_ms"; g=$?
+    (( g > worst )) && worst=$g
+    expect "$sub: all 12 boards end in fault" \
+      'grep -q "node states fault fault fault fault fault fault fault fault fault fault fault fault" "$d/emu.out"'
+    if [[ $sub != hang ]]; then
+      expect "$sub: the HAL saw it and latched its safe state" \
+        '[[ $(tail -n1 "$d/hal.out" | tr " " "\n" | sed -n "s/^safe=//p") == 1 ]] && grep -q "in fault" "$d/hal.out"'
+    fi
+    if [[ $sub == stale* ]]; then
+      expect "$sub: the boards counted the stale commands" \
+        '(( $(grep -o "stale [0-9]*" "$d/emu.out" | tail -n1 | cut -d" " -f2) >= 12 ))'
+    fi
+  done
+  return "$worst"
+}
+run; rc=$?
+if (( rc == 3 )); then
+  echo "note: inconclusive (a board tripped before the fault: guest paused); running again"
+  failed=0
+  run; rc=$?
+fi
+(( rc == 0 && failed == 0 )) || { echo "FAIL: command watchdog"; exit 1; }
+echo "ok: every valve safe within its default watchdog, by the cycle count and by the clock"

@@ -1,0 +1,91 @@
+#!/usr/bin/env python3
+"""Grades a command-watchdog run from its decoded bus log (hyq-canmon --dump).
+
+  wd_grade.py DUMP MODE LAST_SYNC WD_CYCLES WD_MS
+
+For every joint node: its last valid command (a CMD whose seq6 is the last SYNC counter of its
+bus, mod 64), the first EMCY 0x8250 after it, the SYNCs on its bus in between, the time between
+the two in the log (kernel receive stamps) and the board's own figure (EMCY detail: ms since its
+last valid command). LAST_SYNC: the counter (mod 256) the last valid command must answer (the
+controller fault begins with the next SYNC). MODE:
+  limit   the board trips at whichever limit comes first: the (WD_CYCLES + 1)-th SYNC after the
+          last valid command (WD_CYCLES SYNCs went unanswered; the next one shows it) or WD_MS of
+          its clock (the figure in [WD_MS, WD_MS + 6]: the emulator polls its clock every 5 ms)
+  cycles  the cycle path only: exactly WD_CYCLES + 1 SYNCs
+  clock   the clock path only (no SYNC after the fault's): the figure in [WD_MS, WD_MS + 6]
+Exit 0 pass, 1 fail, 3 inconclusive: a node's last valid command answered an earlier SYNC than
+LAST_SYNC (it tripped while commands still flowed: the guest was paused longer than WD_MS by a
+busy host), so the run says nothing about the fault.
+"""
+import re
+import sys
+
+CLOCK_SLACK_MS = 6  # the emulator checks its clock after each poll, 5 ms at most
+LOG_SLACK_MS = 100  # scheduling in User-mode Linux between the board's clock and the log
+
+
+def main():
+    dump, mode, last_sync, wd_cycles, wd_ms = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(
+        sys.argv[4]), int(sys.argv[5])
+    counter = {}  # bus -> last SYNC counter
+    nsync = {}  # bus -> SYNCs so far
+    last_cmd = {}  # node -> (t, counter answered, SYNC index on its bus)
+    emcy = {}  # node -> (t, detail, SYNC index on its bus)
+    bus_of = {}
+    for line in open(dump):
+        f = line.split()
+        if len(f) < 3 or not re.match(r"^\d+\.\d+$", f[0]):
+            continue
+        t, bus, kind = float(f[0]), f[1], f[2]
+        kv = dict(x.split("=", 1) for x in f[3:] if "=" in x)
+        if kind == "SYNC":
+            counter[bus] = int(kv["counter"])
+            nsync[bus] = nsync.get(bus, 0) + 1
+        elif kind == "CMD":
+            n = int(kv["node"])
+            bus_of[n] = bus
+            if n not in emcy and bus in counter and int(kv["seq6"]) == counter[bus] % 64:
+                last_cmd[n] = (t, counter[bus], nsync[bus])
+        elif kind == "EMCY" and kv["code"] == "0x8250":
+            n = int(kv["node"])
+            if n not in emcy:
+                emcy[n] = (t, int(kv["detail"]), nsync.get(bus, 0))
+    bad, stalled, rows = 0, 0, []
+    for n in range(1, 13):
+        if n not in last_cmd or n not in emcy:
+            print(f"FAIL: node {n}: last valid command {last_cmd.get(n)}, EMCY 0x8250 {emcy.get(n)}")
+            bad += 1
+            continue
+        tc, answered, ic = last_cmd[n]
+        te, detail, ie = emcy[n]
+        syncs, dt_ms = ie - ic, (te - tc) * 1e3
+        rows.append((n, syncs, dt_ms, detail))
+        if answered != last_sync % 256:
+            print(f"note: node {n}: last valid command answered SYNC {answered}, not {last_sync % 256}:"
+                  f" tripped {detail} ms after it while commands flowed (a guest pause)")
+            stalled += 1
+            continue
+        by_cycles = syncs == wd_cycles + 1
+        by_clock = wd_ms <= detail <= wd_ms + CLOCK_SLACK_MS and syncs <= wd_cycles + 1
+        ok = {"limit": by_cycles or by_clock, "cycles": by_cycles,
+              "clock": by_clock and syncs <= 1}[mode]
+        if dt_ms > max(wd_ms, 0) + CLOCK_SLACK_MS + LOG_SLACK_MS or dt_ms < 0:
+            ok = False
+        if not ok:
+            print(f"FAIL: node {n}: EMCY {syncs} SYNCs and {dt_ms:.1f} ms (log) after its last valid"
+                  f" command, board figure {detail} ms; want {mode}: {wd_cycles + 1} SYNCs or"
+                  f" {wd_ms} ms")
+            bad += 1
+    if rows:
+        path = ["cycles" if s == wd_cycles + 1 else "clock" for _, s, _, _ in rows]
+        print(f"watchdog {mode}: EMCY after {min(r[1] for r in rows)}-{max(r[1] for r in rows)} SYNCs,"
+              f" {min(r[2] for r in rows):.1f}-{max(r[2] for r in rows):.1f} ms after the last valid"
+              f" command in the log, board figures {min(r[3] for r in rows)}-{max(r[3] for r in rows)} ms;"
+              f" tripped by the cycle count: {path.count('cycles')}, by the clock: {path.count('clock')}")
+    if bad:
+        return 1
+    return 3 if stalled else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
