@@ -108,7 +108,7 @@ int sc_url_parse(const char *rest, sc_url_t *out)
             rc = parse_int(eq + 1, e, 0, 100000, &v);
             out->passive_limit = (int)v;
         } else if (klen == 6 && strncmp(p, "txfail", 6) == 0) {
-            rc = parse_int(eq + 1, e, 1, 1000, &v);
+            rc = parse_int(eq + 1, e, 1, 16, &v); /* SC_TXFAIL_MAX of socketcan.c */
             out->txfail_limit = (int)v;
         } else if (klen == 7 && strncmp(p, "boot_ms", 7) == 0) {
             rc = parse_int(eq + 1, e, 1, 60000, &v);

@@ -8,8 +8,8 @@
  *   lost=3           cycles without a state frame before a node is declared lost
  *   passive=100      cycles a bus may stay error-passive before the safe state (0: never,
  *                    the event only); docs/can-bus.md section 6 says why 100
- *   txfail=3         cycles in a row in which a frame could not be sent on a bus (queue
- *                    full, ENOBUFS, after one retry) before the safe state
+ *   txfail=3         1..16: cycles with a frame that could not be sent on a bus (queue
+ *                    full, ENOBUFS, after one retry) within 100 cycles: the safe state
  *   boot_ms=1000     how long open waits for every node's boot-up and operational heartbeat
  *   bitrate=1000000  for the bus-load figure
  *   imu=IF           the IMU board (node 13) on its own bus IF; without it the state's IMU

@@ -19,6 +19,9 @@
 /* SC_EVENTS_MAX: events kept for hal_events; a burst (every node lost at once: 12 faults, one
  * safe state) fits. */
 enum { SC_STATS_EVERY_CYCLES = 100, SC_EVENTS_MAX = 32 };
+/* Transmit faults: txfail (<= SC_TXFAIL_MAX) cycles with unsent frames on a bus within
+ * SC_TXFAIL_WINDOW cycles are a fault (docs/can-bus.md section 6). */
+enum { SC_TXFAIL_MAX = 16, SC_TXFAIL_WINDOW = 100 };
 
 /* The IMU board's frames: all three make a sample. */
 enum { IMU_QUAT = 1, IMU_GYRO = 2, IMU_ACC = 4, IMU_ALL = 7 };
@@ -59,7 +62,10 @@ typedef struct {
     uint32_t tx_fail_mask;
     uint32_t sync_failed;
     int tx_last_err[CANBUS_MAX_BUSES + 1];
-    int32_t tx_fail_run[CANBUS_MAX_BUSES + 1]; /* cycles in a row with tx_fail_mask bit b */
+    /* per bus, the cycle numbers of the last SC_TXFAIL_MAX cycles with unsent frames (ring) */
+    int64_t tx_fail_cycle[CANBUS_MAX_BUSES + 1][SC_TXFAIL_MAX];
+    int32_t tx_fail_n[CANBUS_MAX_BUSES + 1]; /* how many so far */
+    bool tx_fault_said[CANBUS_MAX_BUSES + 1];
     int32_t passive_run[CANBUS_MAX_BUSES + 1]; /* cycles in a row with bus b error-passive */
     int64_t next_sync_us; /* pace=1: CLOCK_MONOTONIC deadline of the next SYNC */
     int64_t sync_sent_us; /* CLOCK_REALTIME, the clock of the receive stamps */
@@ -608,18 +614,28 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             sc_event(sc, HAL_EV_INFO, -1, CAN_SOCK_BUS_ACTIVE, text);
         }
     }
-    /* Transmit faults: the window is the last cycle's commands and this cycle's SYNC. A bus on
-     * which frames could not go out for txfail cycles in a row is as good as lost. */
+    /* Transmit faults: a cycle's sends are the last cycle's commands and this cycle's SYNC. A
+     * bus that could not send in txfail cycles out of SC_TXFAIL_WINDOW does not keep up with
+     * the load it was sized for: safe, rather than its boards tripping one by one. */
     if (sc->tx_fail_mask != 0) {
         sc->info.tx_missed_cycles++;
     }
+    const int64_t cyc = sc->info.cycles;
+    const int lim = sc->url.txfail_limit;
     for (int b = 0; b < sc->n_socks; b++) {
         if (!(sc->tx_fail_mask & (1u << b))) {
-            sc->tx_fail_run[b] = 0;
-        } else if (++sc->tx_fail_run[b] == sc->url.txfail_limit) {
+            continue;
+        }
+        int32_t k = sc->tx_fail_n[b]++;
+        sc->tx_fail_cycle[b][k % SC_TXFAIL_MAX] = cyc;
+        /* the lim-th failure back from this one (this one is the first) */
+        int64_t oldest = k + 1 >= lim ? sc->tx_fail_cycle[b][(k + 1 - lim) % SC_TXFAIL_MAX] : -1;
+        if (oldest >= 0 && cyc - oldest < SC_TXFAIL_WINDOW && !sc->tx_fault_said[b]) {
+            sc->tx_fault_said[b] = true; /* once: the safe state is latched anyway */
             char text[96];
-            snprintf(text, sizeof text, "bus %s: frames not sent for %d cycles (%s)",
-                     sc->bus[b].ifname, sc->tx_fail_run[b], strerror(sc->tx_last_err[b]));
+            snprintf(text, sizeof text, "bus %s: frames not sent in %d of %lld cycles (%s)",
+                     sc->bus[b].ifname, lim, (long long)(cyc - oldest + 1),
+                     strerror(sc->tx_last_err[b]));
             sc_event(sc, HAL_EV_FAULT, -1, sc->tx_last_err[b], text);
             latch_safe(sc, -1, text);
         }

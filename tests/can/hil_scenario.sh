@@ -228,12 +228,19 @@ case $name in
       >"$outdir/hal.out" 2>&1 &
     hal_pid=$!
     sleep 2
-    # vcan1's queue as a saturated bus has it: 62 frames a second go out (8 kbit/s of 16-byte
-    # frames), 4 wait; the rest is refused with ENOBUFS, on both sides of the bus
+    # The controller's transmit queue on vcan1 as a saturated bus leaves it: its frames (NMT
+    # 0x000, SYNC 0x080, CMD 0x200-0x27f, classified by CAN id) leave at 62 a second (8 kbit/s
+    # of 16-byte frames), 4 may wait, the rest is refused with ENOBUFS. The boards' frames
+    # share the vcan but not that queue (on a real bus each node has its own controller).
     read -r _ _ moddir _ <build/uml/.choice 2>/dev/null || moddir=/nonexistent
-    [[ -d /sys/module/sch_tbf ]] || busybox insmod "$moddir/net/sched/sch_tbf.ko" 2>/dev/null
-    tc qdisc add dev vcan1 root tbf rate 8kbit burst 64 limit 64
-    echo "hil: tc tbf on vcan1 exit $? at $(now_s)"
+    for m in sch_tbf sch_prio cls_basic em_canid; do
+      [[ -d /sys/module/$m ]] || busybox insmod "$moddir/net/sched/$m.ko" || echo "hil: insmod $m failed"
+    done
+    tc qdisc add dev vcan1 root handle 1: prio bands 2 priomap 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 &&
+      tc qdisc add dev vcan1 parent 1:2 handle 20: tbf rate 8kbit burst 64 limit 64 &&
+      tc filter add dev vcan1 parent 1: basic \
+        match 'canid(sff 0x000:0x7ff sff 0x080:0x7ff sff 0x200:0x780)' flowid 1:2
+    echo "hil: tc: controller's queue on vcan1 throttled, exit $? at $(now_s)"
     wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
     tc -s qdisc show dev vcan1 | sed 's/^/hil: /'
     tc qdisc del dev vcan1 root

@@ -255,6 +255,7 @@ static void test_url(void **st)
                          "vcan0?lost=0",
                          "vcan0?pace=2",
                          "vcan0?txfail=0",
+                         "vcan0?txfail=17",
                          "vcan0?passive=-1",
                          "vcan0?passive=100001",
                          "vcan0?lost",
