@@ -158,6 +158,22 @@ static void latch_safe(sc_t *sc, int joint, const char *why)
     sc_event(sc, HAL_EV_SAFE_STATE, joint, 0, text);
 }
 
+/* Bus b went down (now DOWN): said once per episode, and the safe state at once, whichever way
+ * it was noticed (ENETDOWN on a write, POLLERR while waiting): the other buses' boards must not
+ * wait for the end of the cycle. */
+static void bus_went_down(sc_t *sc, int b, const char *how)
+{
+    if (sc->bus[b].bus_state != CAN_SOCK_BUS_DOWN ||
+        sc->bus_state_reported[b] == CAN_SOCK_BUS_DOWN) {
+        return;
+    }
+    char text[96];
+    snprintf(text, sizeof text, "bus %s down%s", sc->bus[b].ifname, how);
+    sc->bus_state_reported[b] = CAN_SOCK_BUS_DOWN;
+    sc_event(sc, HAL_EV_FAULT, -1, CAN_SOCK_BUS_DOWN, text);
+    latch_safe(sc, -1, text);
+}
+
 static void handle_imu(sc_t *sc, int b, const canbus_msg_t *m, int64_t t_us)
 {
     if (!sc->imu || b != sc->url.n_buses) {
@@ -176,7 +192,8 @@ static void handle_imu(sc_t *sc, int b, const canbus_msg_t *m, int64_t t_us)
                  m->u.emcy.err_reg, canbus_node_state_name(m->u.emcy.node_state));
         sc->imu_state = (int8_t)m->u.emcy.node_state;
         sc->imu_fault_said |= m->u.emcy.node_state == CANBUS_NODE_FAULT;
-        sc_event(sc, HAL_EV_FAULT, -1, m->u.emcy.code, text);
+        sc_event(sc, m->u.emcy.code == CANBUS_EMCY_NONE ? HAL_EV_INFO : HAL_EV_FAULT, -1,
+                 m->u.emcy.code, text);
         return;
     }
     case CANBUS_MSG_IMU_QUAT: bit = IMU_QUAT; break;
@@ -268,7 +285,9 @@ static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
                  canbus_node_state_name(m.u.emcy.node_state), m.u.emcy.detail);
         sc->node_state[j] = (int8_t)m.u.emcy.node_state;
         sc->fault_said[j] |= m.u.emcy.node_state == CANBUS_NODE_FAULT;
-        sc_event(sc, HAL_EV_FAULT, j, m.u.emcy.code, text);
+        /* 0x0000 "error reset": an NMT reset cleared the board's latched faults */
+        sc_event(sc, m.u.emcy.code == CANBUS_EMCY_NONE ? HAL_EV_INFO : HAL_EV_FAULT, j,
+                 m.u.emcy.code, text);
         return;
     }
     default: return;
@@ -307,12 +326,15 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
                 /* The interface went down (ENETDOWN): taking the error clears it; the socket
                  * stays bound and receives again once the interface is back up. Left out for
                  * the rest of this call whatever the error was, so that it cannot spin. */
-                (void)can_sock_take_error(&sc->bus[b]); /* ENETDOWN: bus DOWN */
+                int e = can_sock_take_error(&sc->bus[b]); /* ENETDOWN: bus DOWN */
                 sc->info.socket_errors++;
                 if (pfd[b].revents & (POLLHUP | POLLNVAL)) {
                     sc->bus[b].bus_state = CAN_SOCK_BUS_DOWN;
                 }
                 errored |= 1u << b;
+                char how[48];
+                snprintf(how, sizeof how, ": socket error (%s)", e < 0 ? strerror(-e) : "none");
+                bus_went_down(sc, b, how);
             }
             if (!(pfd[b].revents & POLLIN)) {
                 continue;
@@ -342,14 +364,18 @@ static bool all_live_seen(const sc_t *sc)
 {
     int live = 0;
     /* a bus whose SYNC did not go out this cycle cannot answer it: nothing to wait for there */
-    if (sc->imu && !sc->imu_lost && !(sc->sync_failed & (1u << sc->url.n_buses))) {
+    uint32_t mute = sc->sync_failed;
+    for (int b = 0; b < sc->n_socks; b++) { /* nor on a bus that went down meanwhile */
+        mute |= sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN ? 1u << b : 0u;
+    }
+    if (sc->imu && !sc->imu_lost && !(mute & (1u << sc->url.n_buses))) {
         live++;
         if (sc->imu_seen != IMU_ALL) {
             return false;
         }
     }
     for (int j = 0; j < CANBUS_N_NODES; j++) {
-        if (!sc->lost[j] && !(sc->sync_failed & (1u << bus_of(sc, j)))) {
+        if (!sc->lost[j] && !(mute & (1u << bus_of(sc, j)))) {
             live++;
             if (!sc->seen[j]) {
                 return false;
@@ -594,15 +620,11 @@ static int sc_wait(void *ctx, int64_t timeout_us)
         if (rc < 0) {
             sc->sync_failed |= 1u << b;
         }
-        if (rc < 0 && sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN &&
-            sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
-            char text[96];
-            snprintf(text, sizeof text, "bus %s down: write(SYNC): %s", sc->bus[b].ifname,
-                     strerror(-rc));
-            sc->bus_state_reported[b] = CAN_SOCK_BUS_DOWN;
-            sc_event(sc, HAL_EV_FAULT, -1, CAN_SOCK_BUS_DOWN, text);
-            latch_safe(sc, -1, text);
-        } else if (rc == 0 && sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN) {
+        if (rc < 0) {
+            char how[48];
+            snprintf(how, sizeof how, ": write(SYNC): %s", strerror(-rc));
+            bus_went_down(sc, b, how);
+        } else if (sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN) {
             /* The interface is back. Its boards went safe by their own watchdog meanwhile and
              * the others were sent to pre-operational: only a new bring-up (hal_close, then
              * hal_open: NMT reset of every node) may command torque again. */
@@ -623,7 +645,8 @@ static int sc_wait(void *ctx, int64_t timeout_us)
     const int64_t cyc = sc->info.cycles;
     const int lim = sc->url.txfail_limit;
     for (int b = 0; b < sc->n_socks; b++) {
-        if (!(sc->tx_fail_mask & (1u << b))) {
+        /* a bus that is down has its own fault (above) */
+        if (!(sc->tx_fail_mask & (1u << b)) || sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN) {
             continue;
         }
         int32_t k = sc->tx_fail_n[b]++;
@@ -722,13 +745,7 @@ static int sc_wait(void *ctx, int64_t timeout_us)
     bool passive = false;
     for (int b = 0; b < sc->n_socks; b++) {
         int st = sc->bus[b].bus_state;
-        if (st == CAN_SOCK_BUS_DOWN && sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
-            char text[96];
-            snprintf(text, sizeof text, "bus %s down", sc->bus[b].ifname);
-            sc->bus_state_reported[b] = st;
-            sc_event(sc, HAL_EV_FAULT, -1, st, text);
-            latch_safe(sc, -1, text);
-        }
+        bus_went_down(sc, b, ""); /* a receive error said it, if nothing else did */
         /* Error-passive (docs/can-bus.md section 6): data still flows, so not at once; a bus
          * that stays passive for `passive` cycles has not recovered and goes safe. */
         if (st != CAN_SOCK_BUS_PASSIVE) {

@@ -99,6 +99,17 @@ static void log_frames(vemu_t *e, int joint, const vnode_out_t *out)
     }
 }
 
+/* The buses whose SYNC completes a cycle: all but those that went down (a board set on a real
+ * bus does not wait for the other buses; the gather only keeps the physics in step). */
+static uint32_t live_buses(const vemu_t *e)
+{
+    uint32_t m = 0;
+    for (int b = 0; b < e->n_socks; b++) {
+        m |= e->bus_down[b] ? 0u : 1u << b;
+    }
+    return m;
+}
+
 /* Bus index of board k (a joint, or IMU). */
 static int bus_of(const vemu_t *e, int k)
 {
@@ -116,12 +127,17 @@ static void send_out(vemu_t *e, int joint, const vnode_out_t *out)
     if (e->mute[joint]) {
         return;
     }
-    can_sock_t *s = &e->bus[bus_of(e, joint)];
+    int b = bus_of(e, joint);
+    can_sock_t *s = &e->bus[b];
     for (int i = 0; i < out->n; i++) {
-        if (can_sock_send(s, &out->f[i]) == 0) {
+        int rc = can_sock_send(s, &out->f[i]);
+        if (rc == 0) {
             e->st.tx_frames++;
         } else {
             e->st.tx_errors++;
+        }
+        if (rc == -ENETDOWN || rc == -ENODEV || rc == -ENXIO) {
+            e->bus_down[b] = true; /* the send took the socket's error: poll will not say it */
         }
     }
     log_frames(e, joint, out);
@@ -265,7 +281,7 @@ static void send_imu(vemu_t *e)
 static int run_cycle(vemu_t *e, int64_t now)
 {
     uint32_t all = (1u << e->n_socks) - 1u;
-    if (e->pending_mask != all) {
+    if ((e->pending_mask & all) != all) {
         e->st.partial_cycles++;
     }
     memset(&e->cmd, 0, sizeof e->cmd);
@@ -355,7 +371,7 @@ static int handle_frame(vemu_t *e, int b, const canbus_frame_t *f, int64_t now)
             e->pending_deadline_us = now + e->cfg.sync_gather_us;
         }
         e->pending_mask |= 1u << b;
-        if (e->pending_mask == (1u << e->n_socks) - 1u) {
+        if ((e->pending_mask & live_buses(e)) == live_buses(e)) {
             int r = run_cycle(e, now);
             return r < 0 ? r : steps + r;
         }
@@ -409,21 +425,21 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
     int steps = 0;
     now = mono_us();
     for (int b = 0; b < n && pr > 0; b++) {
+        bool errored = false;
         if (pfd[b].revents & (POLLERR | POLLHUP | POLLNVAL)) {
             /* The interface went down: taking the error clears it (poll would report it again
              * and again: a busy loop); the socket receives again once the interface is up. */
             int err = can_sock_take_error(&e->bus[b]);
             e->st.bus_errors++;
-            if (!e->bus_down[b]) {
-                fprintf(stderr, "vemu: %s: %s\n", e->bus[b].ifname,
-                        err < 0 ? strerror(-err) : "socket error");
+            errored = true;
+            if ((err == -ENETDOWN || err == -ENODEV || err == -ENXIO) && !e->bus_down[b]) {
+                fprintf(stderr, "vemu: %s: %s\n", e->bus[b].ifname, strerror(-err));
                 e->bus_down[b] = true;
             }
         }
         if (!(pfd[b].revents & POLLIN)) {
             continue;
         }
-        e->bus_down[b] = false;
         for (int k = 0; k < 64; k++) { /* bounded: one bus cannot starve the others */
             canbus_frame_t f;
             int64_t t_us;
@@ -433,7 +449,11 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
             }
             if (rc == -ENETDOWN || rc == -ENODEV || rc == -ENXIO) {
                 e->st.bus_errors++;
+                e->bus_down[b] = true;
                 break; /* the interface went down under us: as above */
+            }
+            if (rc == 1 && !errored) {
+                e->bus_down[b] = false; /* a frame since the error: the interface is back */
             }
             if (rc < 0) {
                 fprintf(stderr, "vemu: %s: recvmsg: %s\n", e->bus[b].ifname, strerror(-rc));
@@ -447,7 +467,8 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
         }
     }
     now = mono_us();
-    if (e->pending && now >= e->pending_deadline_us) {
+    if (e->pending &&
+        (now >= e->pending_deadline_us || (e->pending_mask & live_buses(e)) == live_buses(e))) {
         int rc = run_cycle(e, now);
         if (rc < 0) {
             return rc;

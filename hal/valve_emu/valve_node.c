@@ -77,7 +77,7 @@ void vnode_on_msg(vnode_t *n, const canbus_msg_t *m, int64_t now_us, vnode_out_t
                 n->have_cmd = false;
                 n->cmd_fresh = false;
                 n->cycles_without_cmd = 0;
-                n->last_cmd_us = now_us; /* the watchdog counts from the start */
+                n->last_cmd_us = now_us; /* armed by the first valid command (below) */
                 send_hb(n, out);
             }
             break;
@@ -126,7 +126,7 @@ void vnode_on_sync(vnode_t *n, uint8_t counter, int64_t now_us, canbus_cmd_t *ap
     if (n->state == CANBUS_NODE_OPERATIONAL) {
         if (n->cmd_fresh) {
             n->cycles_without_cmd = 0;
-        } else if (++n->cycles_without_cmd >= n->cfg.wd_cycles) {
+        } else if (n->have_cmd && ++n->cycles_without_cmd >= n->cfg.wd_cycles) {
             trip(n, now_us, out);
         }
     }
@@ -138,7 +138,8 @@ void vnode_on_sync(vnode_t *n, uint8_t counter, int64_t now_us, canbus_cmd_t *ap
 
 void vnode_poll(vnode_t *n, int64_t now_us, vnode_out_t *out)
 {
-    if (n->state == CANBUS_NODE_OPERATIONAL && now_us - n->last_cmd_us >= n->cfg.wd_us) {
+    if (n->state == CANBUS_NODE_OPERATIONAL && n->have_cmd &&
+        now_us - n->last_cmd_us >= n->cfg.wd_us) {
         trip(n, now_us, out);
     }
     if (n->cfg.hb_us > 0 && now_us >= n->next_hb_us) {
@@ -151,7 +152,8 @@ int64_t vnode_next_deadline_us(const vnode_t *n)
 {
     int64_t t = INT64_MAX;
     /* saturating: the IMU board's watchdog is INT64_MAX (never) */
-    if (n->state == CANBUS_NODE_OPERATIONAL && n->cfg.wd_us < INT64_MAX - n->last_cmd_us) {
+    if (n->state == CANBUS_NODE_OPERATIONAL && n->have_cmd &&
+        n->cfg.wd_us < INT64_MAX - n->last_cmd_us) {
         t = n->last_cmd_us + n->cfg.wd_us;
     }
     if (n->cfg.hb_us > 0 && n->next_hb_us < t) {

@@ -9,9 +9,11 @@
  *   OPERATIONAL --watchdog--> FAULT (valve safe, EMCY 0x8250), left only by NMT reset
  *
  * Watchdog: in OPERATIONAL, a command is valid for a cycle when it decodes and its seq6
- * equals the last SYNC counter (mod 64). The watchdog trips after wd_cycles SYNCs in a row
- * without one, or wd_us of the caller's clock without any valid command (the controller may
- * be dead and send no SYNC at all). Until it trips, the last valid command is held. */
+ * equals the last SYNC counter (mod 64). The first valid command arms it (until then the valve
+ * is safe anyway: a slow first cycle must not latch FAULT); it then trips after wd_cycles
+ * SYNCs in a row without one, or wd_us of the caller's clock without any valid command (the
+ * controller may be dead and send no SYNC at all). Until it trips, the last valid command is
+ * held. */
 #ifndef VALVE_NODE_H
 #define VALVE_NODE_H
 

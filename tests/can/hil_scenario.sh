@@ -50,9 +50,19 @@ finish() { # waits for the emulator (idle exit), stops candump
   return "$emu_rc"
 }
 
-# CPU time (user + system, clock ticks) of a process so far
-cpu_ticks() { awk '{print $14 + $15}' "/proc/$1/stat" 2>/dev/null || echo -1; }
-now_s() { date +%s.%N; }
+# Without forking (a fork and exec costs 10-20 ms of the guest's one CPU, long enough to stall
+# the loop under test): CPU time (user + system, clock ticks) of a process so far into $ticks,
+# $EPOCHREALTIME (bash) is the wall clock, the clock of the log's stamps.
+cpu_ticks() { local f; read -r -a f <"/proc/$1/stat" 2>/dev/null && ticks=$((f[13] + f[14])) || ticks=-1; }
+# voluntary and involuntary context switches so far into $vcs and $ics: a process that blocks
+# (poll) between cycles switches voluntarily; a spinning one is preempted
+ctx_sw() {
+  local k v
+  vcs=-1 ics=-1
+  while read -r k v; do
+    case $k in voluntary_ctxt_switches:) vcs=$v;; nonvoluntary_ctxt_switches:) ics=$v;; esac
+  done <"/proc/$1/status"
+}
 
 # The boards' command watchdog: one controller fault per run, from cycle 300 (the SYNC with
 # counter 301). stop, stale, hang: the default watchdog (no --wd-* option: 20 SYNCs / 50 ms);
@@ -137,9 +147,11 @@ start_candump
 case $name in
   watchdog) start_emu --wd-ms 250 --gather-ms 1000;;
   lostnode) start_emu --wd-ms 5000 --gather-ms 1000 --mute 4@1000;;
-  # vcan2 goes down: its SYNC never reaches the emulator, which then runs a cycle after the
-  # gather time without it (200 ms: 5 cycles a second while it is down). The default watchdog.
-  ifdown) start_emu --gather-ms 200;;
+  # vcan2 goes down: the emulator stops waiting for its SYNC once its socket says so (as the
+  # boards of the other buses would not wait on a real robot). The boards' clock watchdog at
+  # 250 ms as in the watchdog scenario: this guest stalls for 50+ ms at times (seen: the
+  # boards of the bus last written tripped at 50 ms before anything was injected).
+  ifdown) start_emu --wd-ms 250 --gather-ms 1000;;
   # joint 4 (rf_hfe) freezes 2000 cycles into the run (the trot has begun)
   frozen) start_emu --wd-ms 5000 --gather-ms 1000 --freeze 4@2000;;
   # vcan1's queue fills: the emulator's cycle then waits 50 ms for a SYNC that does not come
@@ -190,24 +202,33 @@ case $name in
     "$HELPERS/hyq-lcm-probe" --lcm "udpm://239.255.76.67:7667?ttl=0" --duration 40 \
       >"$outdir/probe.out" 2>&1 &
     probe_pid=$!
-    sleep 3 # trotting
-    c0=$(cpu_ticks "$ctl_pid") e0=$(cpu_ticks "$emu_pid") t0=$(now_s)
-    ip link set vcan2 down; echo "hil: vcan2 down (ip exit $?) at $t0"
+    sleep 1 # trotting
+    cpu_ticks "$ctl_pid"; cp=$ticks; cpu_ticks "$emu_pid"; ep=$ticks; tp=$EPOCHREALTIME
     sleep 2
-    c1=$(cpu_ticks "$ctl_pid") e1=$(cpu_ticks "$emu_pid") t1=$(now_s)
-    echo "hil: cpu while down: hyqctl $((c1 - c0)) valve-emu $((e1 - e0)) ticks of $(getconf CLK_TCK)/s in $(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.2f", b - a}') s"
+    cpu_ticks "$ctl_pid"; c0=$ticks; cpu_ticks "$emu_pid"; e0=$ticks; t0=$EPOCHREALTIME
+    ctx_sw "$ctl_pid"; cv0=$vcs ci0=$ics; ctx_sw "$emu_pid"; ev0=$vcs ei0=$ics
+    ip link set vcan2 down; echo "hil: vcan2 down (ip exit $?) at $t0"
+    echo "hil: ip link set down returned at $EPOCHREALTIME"
+    sleep 2
+    cpu_ticks "$ctl_pid"; c1=$ticks; cpu_ticks "$emu_pid"; e1=$ticks; t1=$EPOCHREALTIME
+    ctx_sw "$ctl_pid"; cv1=$vcs ci1=$ics; ctx_sw "$emu_pid"; ev1=$vcs ei1=$ics
+    echo "hil: ctx switches while down: hyqctl voluntary $((cv1 - cv0)) involuntary $((ci1 - ci0)) valve-emu voluntary $((ev1 - ev0)) involuntary $((ei1 - ei0))"
+    # CPU ticks (1/CLK_TCK s) in the 2 s before and the 2 s while it is down, with the windows'
+    # times: the check divides by the cycles the log shows in each (a busy loop burns CPU
+    # without cycles)
+    echo "hil: cpu: clk_tck $(getconf CLK_TCK) before $tp $t0 hyqctl $((c0 - cp)) valve-emu $((e0 - ep)) down $t0 $t1 hyqctl $((c1 - c0)) valve-emu $((e1 - e0))"
     kill -0 "$ctl_pid" 2>/dev/null && echo "hil: hyqctl alive after 2 s down"
-    ip link set vcan2 up; echo "hil: vcan2 up (ip exit $?) at $(now_s)"
+    ip link set vcan2 up; echo "hil: vcan2 up (ip exit $?) at $EPOCHREALTIME"
     sleep 1
     # the operator: stop, then start (the way out of ctl's own safe state)
     "$BIN/hyq-gait" stop --wait >"$outdir/gait_stop.out" 2>&1; echo "hil: hyq-gait stop exit $?"
     sleep 0.5
     "$BIN/hyq-gait" start --wait >"$outdir/gait_start.out" 2>&1; echo "hil: hyq-gait start exit $?"
-    echo "hil: operator stop/start done at $(now_s)"
+    echo "hil: operator stop/start done at $EPOCHREALTIME"
     sleep 1
     kill -TERM "$ctl_pid"; wait "$ctl_pid"; echo "hil: hyqctl exit $? (SIGTERM)"
     # the documented way out: a new hyqctl (hal_open resets and starts every node)
-    echo "hil: restart at $(now_s)"
+    echo "hil: restart at $EPOCHREALTIME"
     "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 3 >"$outdir/ctl2.out" 2>&1
     echo "hil: second hyqctl exit $?"
     kill -TERM "$probe_pid"; wait "$probe_pid"
@@ -240,7 +261,7 @@ case $name in
       tc qdisc add dev vcan1 parent 1:2 handle 20: tbf rate 8kbit burst 64 limit 64 &&
       tc filter add dev vcan1 parent 1: basic \
         match 'canid(sff 0x000:0x7ff sff 0x080:0x7ff sff 0x200:0x780)' flowid 1:2
-    echo "hil: tc: controller's queue on vcan1 throttled, exit $? at $(now_s)"
+    echo "hil: tc: controller's queue on vcan1 throttled, exit $? at $EPOCHREALTIME"
     wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
     tc -s qdisc show dev vcan1 | sed 's/^/hil: /'
     tc qdisc del dev vcan1 root

@@ -146,6 +146,34 @@ static void test_node_cycle_watchdog(void **st)
     assert_int_equal(vnode_status(&n) & ~CANBUS_ST_NODE_MASK, 0);
 }
 
+/* Not armed before the first valid command: a controller slow to its first cycle (or one that
+ * starts the nodes and never commands) leaves the valves safe, not in FAULT. */
+static void test_node_watchdog_armed_by_first_command(void **st)
+{
+    (void)st;
+    vnode_t n;
+    vnode_out_t out = {.n = 0};
+    started(&n, &out);
+    canbus_cmd_t applied;
+    out.n = 0;
+    for (int k = 1; k <= 100; k++) {
+        vnode_on_sync(&n, (uint8_t)k, k * 1000, &applied, &out);
+        assert_int_equal(applied.mode, CANBUS_MODE_SAFE);
+    }
+    vnode_poll(&n, 1000000, &out);
+    assert_int_equal(n.state, CANBUS_NODE_OPERATIONAL);
+    assert_int_equal(n.cnt.wd_trips, 0);
+    assert_true(vnode_next_deadline_us(&n) == n.next_hb_us); /* the heartbeat only */
+    /* the first command arms it: 50 ms of the clock later, FAULT */
+    canbus_msg_t c = cmd_msg(5, 100, 3.0);
+    vnode_on_msg(&n, &c, 1000000, &out);
+    assert_int_equal(n.cnt.cmds_ok, 1);
+    vnode_poll(&n, 1049999, &out);
+    assert_int_equal(n.state, CANBUS_NODE_OPERATIONAL);
+    vnode_poll(&n, 1050000, &out);
+    assert_int_equal(n.state, CANBUS_NODE_FAULT);
+}
+
 static void test_node_clock_watchdog(void **st)
 {
     (void)st;
@@ -357,9 +385,13 @@ static void test_node_ignores_junk(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_node_applies_commands), cmocka_unit_test(test_node_cycle_watchdog),
-        cmocka_unit_test(test_node_clock_watchdog),   cmocka_unit_test(test_node_enter_preop),
-        cmocka_unit_test(test_node_ignores_junk),     cmocka_unit_test(test_url),
+        cmocka_unit_test(test_node_applies_commands),
+        cmocka_unit_test(test_node_cycle_watchdog),
+        cmocka_unit_test(test_node_clock_watchdog),
+        cmocka_unit_test(test_node_watchdog_armed_by_first_command),
+        cmocka_unit_test(test_node_enter_preop),
+        cmocka_unit_test(test_node_ignores_junk),
+        cmocka_unit_test(test_url),
         cmocka_unit_test(test_error_frames),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

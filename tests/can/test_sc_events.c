@@ -110,6 +110,54 @@ static void test_queue_order_and_drops(void **unused)
     free(sc);
 }
 
+/* Error-passive is a FAULT event without the safe state (that waits for passive= cycles in
+ * sc_wait), back to error-active an INFO; an EMCY "error reset" (0x0000) is INFO, a command
+ * timeout a FAULT. The transmit counters are in hal_stats. */
+static void test_passive_and_emcy_kinds(void **unused)
+{
+    (void)unused;
+    sc_t *sc = fake_sc();
+    hal_t h = {&hal_socketcan_ops, sc};
+    hal_event_t ev[8];
+    sc->bus[1].bus_state = CAN_SOCK_BUS_PASSIVE; /* what can_sock_recv leaves behind */
+    canbus_frame_t f = {.id = 0x004, .len = 8, .flags = CANBUS_F_ERR};
+    handle_frame(sc, 1, &f, 0);
+    assert_false(sc->info.safe_latched);
+    assert_int_equal(hal_events(&h, ev, 8), 1);
+    assert_int_equal(ev[0].kind, HAL_EV_FAULT);
+    assert_int_equal(ev[0].code, CAN_SOCK_BUS_PASSIVE);
+    assert_string_equal(ev[0].text,
+                        "bus vcan1: passive (error class 0x004); safe state if it stays");
+    sc->bus[1].bus_state = CAN_SOCK_BUS_ACTIVE;
+    handle_frame(sc, 1, &f, 0);
+    assert_int_equal(hal_events(&h, ev, 8), 1);
+    assert_int_equal(ev[0].kind, HAL_EV_INFO);
+    assert_false(sc->info.safe_latched);
+    canbus_emcy_t e = {.code = CANBUS_EMCY_NONE, .node_state = CANBUS_NODE_PREOP};
+    canbus_frame_t ef;
+    assert_int_equal(canbus_encode_emcy(5, &e, &ef), 0); /* node 5: rf_hfe, on vcan1 */
+    handle_frame(sc, 1, &ef, 0);
+    e.code = CANBUS_EMCY_CMD_TIMEOUT;
+    e.node_state = CANBUS_NODE_FAULT;
+    assert_int_equal(canbus_encode_emcy(5, &e, &ef), 0);
+    handle_frame(sc, 1, &ef, 0);
+    assert_int_equal(hal_events(&h, ev, 8), 2);
+    assert_int_equal(ev[0].kind, HAL_EV_INFO);
+    assert_int_equal(ev[1].kind, HAL_EV_FAULT);
+    assert_int_equal(ev[1].code, CANBUS_EMCY_CMD_TIMEOUT);
+    hal_stats_t st;
+    assert_int_equal(hal_stats(&h, &st), 0);
+    int64_t v = -1;
+    const char *names[] = {"tx_errors",        "tx_retry_ok",    "tx_dropped",
+                           "tx_missed_cycles", "passive_cycles", "socket_errors"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        if (hal_stats_find(&st, names[i], &v) != 0) {
+            fail_msg("hal_stats has no %s", names[i]);
+        }
+    }
+    free(sc);
+}
+
 static void test_lcm_url(void **unused)
 {
     (void)unused;
@@ -128,6 +176,7 @@ int main(void)
         cmocka_unit_test(test_busoff_is_two_hal_events),
         cmocka_unit_test(test_refused_command_event),
         cmocka_unit_test(test_queue_order_and_drops),
+        cmocka_unit_test(test_passive_and_emcy_kinds),
         cmocka_unit_test(test_lcm_url),
     };
     return cmocka_run_group_tests_name("socketcan events", tests, NULL, NULL);
