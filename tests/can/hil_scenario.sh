@@ -152,8 +152,8 @@ case $name in
   # 250 ms as in the watchdog scenario: this guest stalls for 50+ ms at times (seen: the
   # boards of the bus last written tripped at 50 ms before anything was injected).
   ifdown) start_emu --wd-ms 250 --gather-ms 1000;;
-  # joint 4 (rf_hfe) freezes 2000 cycles into the run (the trot has begun)
-  frozen) start_emu --wd-ms 5000 --gather-ms 1000 --freeze 4@2000;;
+  # joint 4 (rf_hfe) freezes 600 cycles into the run (0.6 s of trot: a step of the 1.7 Hz gait)
+  frozen) start_emu --wd-ms 5000 --gather-ms 1000 --freeze 4@600;;
   # vcan1's queue fills: the emulator's cycle then waits 50 ms for a SYNC that does not come
   txerr) start_emu --wd-ms 5000 --gather-ms 50;;
   *) start_emu --wd-ms 5000 --gather-ms 1000;;
@@ -238,10 +238,16 @@ case $name in
       >"$outdir/probe.out" 2>&1 &
     probe_pid=$!
     sleep 0.2
-    # trotting from the start; the board freezes at cycle 2000, stays frozen to the end
-    "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration "${HIL_FROZEN_S:-8}" \
-      >"$outdir/ctl.out" 2>&1
-    echo "hil: hyqctl exit $?"
+    # trotting from the start; the board freezes at cycle 600 and stays frozen. The run ends
+    # 1 s after the first safe state (or after 60 s: the guest cycles at 1-12 ms here)
+    "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 60 >"$outdir/ctl.out" 2>&1 &
+    ctl_pid=$!
+    for ((k = 0; k < 600; k++)); do
+      grep -q "event 7:" "$outdir/ctl.out" 2>/dev/null && break
+      sleep 0.1
+    done
+    sleep 1
+    kill -TERM "$ctl_pid"; wait "$ctl_pid"; echo "hil: hyqctl exit $? (SIGTERM)"
     kill -TERM "$probe_pid"; wait "$probe_pid"
     ;;
   txerr)

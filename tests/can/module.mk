@@ -19,6 +19,7 @@ INTEG_CHECKS += $(TOP)/tests/can/check_hil_cmdwd.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_passive.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_txerr.sh
 INTEG_CHECKS += $(TOP)/tests/can/check_hil_ifdown.sh
+INTEG_CHECKS += $(TOP)/tests/can/check_hil_frozen.sh
 # The SocketCAN backend's events and counters through the HAL, without a bus (intrusive).
 tests/can/test_sc_events.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_test,test_sc_events,tests/can/test_sc_events.c,hyqhal hyqmodel hyqlcm,$(LCM_LIBS)))

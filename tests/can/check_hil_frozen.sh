@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# HIL on vcan, issue 13 probe 10: a valve board answering frozen values with valid seq and
+# status. hyqctl (the real controller) trots on valve-emu over the bus (IMU on vcan4); joint 4's
+# board (rf_hfe, node 5 on vcan1) freezes after cycle 600 (valve-emu --freeze 4@600: q as it
+# was, qd 0, tau as it was) and stays frozen. The controller must flag it (plaus_: "joint
+# values frozen", its commands moving meanwhile) and go safe, the SAFE_STATE event naming the
+# joint, on stderr and on LCM; from the bus log: the frozen state frames were accepted (seq
+# right, no seq error), and the first SAFE command to node 5 answers the 50th frozen sample
+# (plaus.stuck_ticks = 50), no torque command after it.
+set -u
+. tests/can/hil_common.sh
+for b in "$BIN/hyqctl" "$HELPERS/hyq-lcm-probe"; do
+  [[ -x $b ]] || { echo "FAIL: $b not built"; exit 1; }
+done
+hil_run frozen; rc=$?
+(( rc == 77 )) && exit 77
+(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/ctl.out" "$dir/emu.out"; exit 1; }
+failed=0
+expect "the board froze" 'grep -q "joint 4 (rf_hfe) frozen after cycle 600" "$dir/emu.out"'
+expect "flagged: the safe state names the frozen joint (stderr)" \
+  '[[ $(grep -m1 "event 7:" "$dir/ctl.out") == *"safe state: implausible state: joint values frozen (rf_hfe)"* ]]'
+expect "and on LCM (HYQ_EVENT, kind SAFE_STATE)" \
+  'grep -q "event kind=7 .*text=safe state: implausible state: joint values frozen (rf_hfe)" "$dir/probe.out"'
+expect "the frozen frames were valid (no seq error, no drop at the HAL)" \
+  'grep -q "seq_errors 0," "$dir/ctl.out" && grep -q "decode_bad_value 0," "$dir/ctl.out"'
+"$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
+python3 - "$dir/canmon.dump" <<'PY' || failed=1
+import sys
+states, safe_at, torque_after, syncs = [], None, 0, 0
+for line in open(sys.argv[1]):
+    f = line.split()
+    if len(f) < 4 or "." not in f[0]:
+        continue
+    kv = dict(x.split("=", 1) for x in f[3:] if "=" in x)
+    if f[2] == "SYNC" and f[1] == "vcan1":
+        syncs += 1
+    elif f[2] == "STATE" and kv.get("node") == "5":
+        states.append((kv["q_rad"], kv["qd_rad_s"], kv["tau_nm"], syncs, float(f[0])))
+    elif f[2] == "CMD" and kv.get("node") == "5":
+        if safe_at is None and kv["mode"] == "0" and len(states) > 10:
+            safe_at = (syncs, float(f[0]))
+        elif safe_at is not None and kv["mode"] != "0":
+            torque_after += 1
+# the frozen run: the longest run of identical (q, qd, tau) frames
+best, start = (0, 0), 0
+for i in range(1, len(states) + 1):
+    if i == len(states) or states[i][:3] != states[start][:3]:
+        if i - start > best[1] - best[0]:
+            best = (start, i)
+        start = i
+i0, i1 = best
+q, qd, tau = states[i0][:3]
+print(f"note: node 5 answered q {q} rad, qd {qd}, tau {tau} for {i1 - i0} frames in a row")
+bad = 0
+if safe_at is None:
+    print("FAIL: no SAFE command to node 5")
+    sys.exit(1)
+# samples of the frozen run up to and including the one the first SAFE command answers
+n = sum(1 for s in states[i0:i1] if s[3] <= safe_at[0])
+dt_ms = (safe_at[1] - states[i0][4]) * 1e3
+print(f"note: the first SAFE command to node 5 answers frozen sample {n}, {dt_ms:.1f} ms of wall time"
+      f" ({n} ms of the robot's 1 kHz cycle) after the first frozen frame")
+if not 49 <= n <= 51:
+    print("FAIL: want the 50th frozen sample (plaus.stuck_ticks 50)")
+    bad = 1
+if qd != "0.000":
+    print("FAIL: the frozen velocity is not 0")
+    bad = 1
+if torque_after:
+    print(f"FAIL: {torque_after} torque commands to node 5 after the first SAFE one")
+    bad = 1
+sys.exit(bad)
+PY
+exit "$failed"
