@@ -49,6 +49,6 @@ expect "junk counted by the emulator, bad commands refused" \
 expect "emulator stepped 3000 cycles, none split, no watchdog trip" \
   'grep -q "cycles 3000 partial 0 .* wd_trips 0 " "$dir/emu.out"'
 expect "no board left OPERATIONAL before the HAL closed (12 exits, all at close)" \
-  'grep -q " left_operational 12$" "$dir/emu.out"'
+  'grep -Eq " left_operational 12( |$)" "$dir/emu.out"'
 "$BIN/hyq-canmon" -p 0 -I "$dir/bus.log" | tail -n1
 exit "$failed"

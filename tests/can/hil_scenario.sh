@@ -188,8 +188,9 @@ case $name in
     wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
     wait "$g1"; echo "hil: canplayer exit $?"
     ;;
-  busoff)
-    "$HELPERS/hyq-canhal" --cycles 1500 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
+  busoff) # 2 s before the error frame, 2 s after (1500 cycles took 1.8 s here: done before it)
+    "$HELPERS/hyq-canhal" --cycles 1000000 --seconds 4 --timeout-us 2000000 "$url" \
+      >"$outdir/hal.out" 2>&1 &
     hal_pid=$!
     sleep 2
     # what a controller's driver reports on bus-off (CAN_ERR_FLAG | CAN_ERR_BUSOFF), injected
