@@ -14,10 +14,14 @@
  *        value or an unknown mode is refused as a whole (-EDOM/-EINVAL) and every joint gets
  *        a SAFE command for the cycle instead.
  * safe:  a SAFE command for every joint now.
- * Lost node, bus-off, interface down, a node in FAULT: the backend latches the safe state
- * (NMT enter-preop to every node, SAFE commands from then on, fault_mask bits set) and queues
- * a HAL_EV_FAULT and a HAL_EV_SAFE_STATE event for hal_events (the control loop publishes them
- * on HYQ_EVENT and prints them); it stays safe until closed. Bus statistics (hyq_bus_stats_t)
+ * Lost node, bus-off, interface down (ENETDOWN, POLLERR: at once), a node in FAULT, a bus
+ * error-passive for `passive` cycles, unsent frames (ENOBUFS after one retry) in `txfail` cycles
+ * within 100: the backend latches the safe state (NMT enter-preop to every node, SAFE commands
+ * from then on, fault_mask bits set) and queues a HAL_EV_FAULT and a HAL_EV_SAFE_STATE event
+ * for hal_events (the control loop publishes them on HYQ_EVENT and prints them); it stays safe
+ * until closed, also when a bus that was down is back (a HAL_EV_INFO says so). The nodes of a
+ * bus that is down, or whose SYNC could not be sent, are not waited for. docs/can-bus.md
+ * section 6 has the policies and their reasons. Bus statistics (hyq_bus_stats_t)
  * go on HYQ_BUS_STATS every 100 cycles, on the LCM of the URL's lcm= option (the caller's, if
  * it offers one on that URL with hal_open_env). hal_stats: the counters of
  * hal_socketcan_info by name.

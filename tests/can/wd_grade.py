@@ -10,9 +10,9 @@ last valid command). LAST_SYNC: the counter (mod 256) the last valid command mus
 controller fault begins with the next SYNC). MODE:
   limit   the board trips at whichever limit comes first: the (WD_CYCLES + 1)-th SYNC after the
           last valid command (WD_CYCLES SYNCs went unanswered; the next one shows it) or WD_MS of
-          its clock (the figure in [WD_MS, WD_MS + 6]: the emulator polls its clock every 5 ms)
+          its clock (the figure in [WD_MS, WD_MS + 10]: the emulator's wake-up, late under load)
   cycles  the cycle path only: exactly WD_CYCLES + 1 SYNCs
-  clock   the clock path only (no SYNC after the fault's): the figure in [WD_MS, WD_MS + 6]
+  clock   the clock path only (no SYNC after the fault's): the figure in [WD_MS, WD_MS + 10]
 Exit 0 pass, 1 fail, 3 inconclusive: a node's last valid command answered an earlier SYNC than
 LAST_SYNC (it tripped while commands still flowed: the guest was paused longer than WD_MS by a
 busy host), so the run says nothing about the fault.
@@ -20,7 +20,9 @@ busy host), so the run says nothing about the fault.
 import re
 import sys
 
-CLOCK_SLACK_MS = 6  # the emulator checks its clock after each poll, 5 ms at most
+# the emulator sleeps until a board's deadline (poll in whole ms: +1); the loaded guest
+# schedules it later at times (56 ms seen)
+CLOCK_SLACK_MS = 10
 LOG_SLACK_MS = 100  # scheduling in User-mode Linux between the board's clock and the log
 
 
