@@ -619,8 +619,6 @@ static int sc_wait(void *ctx, int64_t timeout_us)
         int rc = send_frame(sc, b, &f);
         if (rc < 0) {
             sc->sync_failed |= 1u << b;
-        }
-        if (rc < 0) {
             char how[48];
             snprintf(how, sizeof how, ": write(SYNC): %s", strerror(-rc));
             bus_went_down(sc, b, how);
