@@ -19,6 +19,9 @@
 /* SC_EVENTS_MAX: events kept for hal_events; a burst (every node lost at once: 12 faults, one
  * safe state) fits. */
 enum { SC_STATS_EVERY_CYCLES = 100, SC_EVENTS_MAX = 32 };
+/* Transmit faults: txfail (<= SC_TXFAIL_MAX) cycles with unsent frames on a bus within
+ * SC_TXFAIL_WINDOW cycles are a fault (docs/can-bus.md section 6). */
+enum { SC_TXFAIL_MAX = 16, SC_TXFAIL_WINDOW = 100 };
 
 /* The IMU board's frames: all three make a sample. */
 enum { IMU_QUAT = 1, IMU_GYRO = 2, IMU_ACC = 4, IMU_ALL = 7 };
@@ -53,6 +56,17 @@ typedef struct {
     int64_t node_seq_errors[CANBUS_N_NODES];
     canbus_counters_t decode[CANBUS_MAX_BUSES + 1];
     int bus_state_reported[CANBUS_MAX_BUSES + 1];
+    /* Transmit faults of the cycle: bit b, a frame on bus b that could not be sent (after the
+     * retry) since the last SYNC; bit b of sync_failed, this cycle's SYNC did not go out on b
+     * (its nodes cannot answer: not waited for). */
+    uint32_t tx_fail_mask;
+    uint32_t sync_failed;
+    int tx_last_err[CANBUS_MAX_BUSES + 1];
+    /* per bus, the cycle numbers of the last SC_TXFAIL_MAX cycles with unsent frames (ring) */
+    int64_t tx_fail_cycle[CANBUS_MAX_BUSES + 1][SC_TXFAIL_MAX];
+    int32_t tx_fail_n[CANBUS_MAX_BUSES + 1]; /* how many so far */
+    bool tx_fault_said[CANBUS_MAX_BUSES + 1];
+    int32_t passive_run[CANBUS_MAX_BUSES + 1]; /* cycles in a row with bus b error-passive */
     int64_t next_sync_us; /* pace=1: CLOCK_MONOTONIC deadline of the next SYNC */
     int64_t sync_sent_us; /* CLOCK_REALTIME, the clock of the receive stamps */
     int64_t last_rx_us;
@@ -94,9 +108,24 @@ static void sc_event(sc_t *sc, int32_t kind, int joint, int32_t code, const char
     snprintf(ev->text, sizeof ev->text, "%s", text);
 }
 
-static void send_all(sc_t *sc, int b, const canbus_frame_t *f)
+/* One frame on bus b. A full queue (ENOBUFS: the interface's queue, EAGAIN: the socket's
+ * buffer) gets one immediate retry, which costs a system call and no waiting; a frame that still
+ * fails is dropped and marks bus b's cycle (tx_fail_mask). 0 or -errno. */
+static int send_frame(sc_t *sc, int b, const canbus_frame_t *f)
 {
-    (void)can_sock_send(&sc->bus[b], f); /* failures are counted in tx_errors */
+    int rc = can_sock_send(&sc->bus[b], f); /* every failed write is counted in tx_errors */
+    if (rc == -ENOBUFS || rc == -EAGAIN) {
+        rc = can_sock_send(&sc->bus[b], f);
+        if (rc == 0) {
+            sc->info.tx_retry_ok++;
+        }
+    }
+    if (rc < 0) {
+        sc->info.tx_dropped++;
+        sc->tx_fail_mask |= 1u << b;
+        sc->tx_last_err[b] = -rc;
+    }
+    return rc;
 }
 
 static void send_safe_cmds(sc_t *sc)
@@ -105,7 +134,7 @@ static void send_safe_cmds(sc_t *sc)
     for (int j = 0; j < CANBUS_N_NODES; j++) {
         canbus_frame_t f;
         if (canbus_encode_cmd((uint8_t)canbus_node_of_joint(j), &c, &f) == 0) {
-            send_all(sc, bus_of(sc, j), &f);
+            (void)send_frame(sc, bus_of(sc, j), &f);
         }
     }
 }
@@ -122,11 +151,27 @@ static void latch_safe(sc_t *sc, int joint, const char *why)
     canbus_frame_t f;
     (void)canbus_encode_nmt(CANBUS_NMT_ENTER_PREOP, 0, &f);
     for (int b = 0; b < sc->n_socks; b++) {
-        send_all(sc, b, &f);
+        (void)send_frame(sc, b, &f);
     }
     char text[96];
     snprintf(text, sizeof text, "safe state: %s", why);
     sc_event(sc, HAL_EV_SAFE_STATE, joint, 0, text);
+}
+
+/* Bus b went down (now DOWN): said once per episode, and the safe state at once, whichever way
+ * it was noticed (ENETDOWN on a write, POLLERR while waiting): the other buses' boards must not
+ * wait for the end of the cycle. */
+static void bus_went_down(sc_t *sc, int b, const char *how)
+{
+    if (sc->bus[b].bus_state != CAN_SOCK_BUS_DOWN ||
+        sc->bus_state_reported[b] == CAN_SOCK_BUS_DOWN) {
+        return;
+    }
+    char text[96];
+    snprintf(text, sizeof text, "bus %s down%s", sc->bus[b].ifname, how);
+    sc->bus_state_reported[b] = CAN_SOCK_BUS_DOWN;
+    sc_event(sc, HAL_EV_FAULT, -1, CAN_SOCK_BUS_DOWN, text);
+    latch_safe(sc, -1, text);
 }
 
 static void handle_imu(sc_t *sc, int b, const canbus_msg_t *m, int64_t t_us)
@@ -147,7 +192,8 @@ static void handle_imu(sc_t *sc, int b, const canbus_msg_t *m, int64_t t_us)
                  m->u.emcy.err_reg, canbus_node_state_name(m->u.emcy.node_state));
         sc->imu_state = (int8_t)m->u.emcy.node_state;
         sc->imu_fault_said |= m->u.emcy.node_state == CANBUS_NODE_FAULT;
-        sc_event(sc, HAL_EV_FAULT, -1, m->u.emcy.code, text);
+        sc_event(sc, m->u.emcy.code == CANBUS_EMCY_NONE ? HAL_EV_INFO : HAL_EV_FAULT, -1,
+                 m->u.emcy.code, text);
         return;
     }
     case CANBUS_MSG_IMU_QUAT: bit = IMU_QUAT; break;
@@ -180,9 +226,11 @@ static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
         int st = sc->bus[b].bus_state;
         if (st != sc->bus_state_reported[b]) {
             char text[96];
-            snprintf(text, sizeof text, "bus %s: %s (error class 0x%03x)", sc->bus[b].ifname,
-                     can_sock_bus_state_name(st), (unsigned)f->id);
-            sc_event(sc, HAL_EV_FAULT, -1, st, text);
+            snprintf(text, sizeof text, "bus %s: %s (error class 0x%03x)%s", sc->bus[b].ifname,
+                     can_sock_bus_state_name(st), (unsigned)f->id,
+                     st == CAN_SOCK_BUS_PASSIVE ? "; safe state if it stays" : "");
+            /* back to error-active is news, not a fault */
+            sc_event(sc, st == CAN_SOCK_BUS_ACTIVE ? HAL_EV_INFO : HAL_EV_FAULT, -1, st, text);
             sc->bus_state_reported[b] = st;
             if (st == CAN_SOCK_BUS_OFF) {
                 latch_safe(sc, -1, text);
@@ -237,7 +285,9 @@ static void handle_frame(sc_t *sc, int b, const canbus_frame_t *f, int64_t t_us)
                  canbus_node_state_name(m.u.emcy.node_state), m.u.emcy.detail);
         sc->node_state[j] = (int8_t)m.u.emcy.node_state;
         sc->fault_said[j] |= m.u.emcy.node_state == CANBUS_NODE_FAULT;
-        sc_event(sc, HAL_EV_FAULT, j, m.u.emcy.code, text);
+        /* 0x0000 "error reset": an NMT reset cleared the board's latched faults */
+        sc_event(sc, m.u.emcy.code == CANBUS_EMCY_NONE ? HAL_EV_INFO : HAL_EV_FAULT, j,
+                 m.u.emcy.code, text);
         return;
     }
     default: return;
@@ -249,14 +299,14 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
 {
     struct pollfd pfd[CANBUS_MAX_BUSES + 1];
     int n = sc->n_socks;
+    uint32_t errored = 0; /* buses that reported POLLERR in this call: left out until it ends */
     while (!pred(sc)) {
         int64_t left = deadline_us - mono_us();
         if (left <= 0) {
             return 0;
         }
         for (int b = 0; b < n; b++) {
-            /* a bus that is down keeps POLLERR set: leave it out rather than spin on it */
-            pfd[b].fd = sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN ? -1 : sc->bus[b].fd;
+            pfd[b].fd = (errored & (1u << b)) ? -1 : sc->bus[b].fd;
             pfd[b].events = POLLIN;
             pfd[b].revents = 0;
         }
@@ -273,7 +323,18 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
         }
         for (int b = 0; b < n; b++) {
             if (pfd[b].revents & (POLLERR | POLLHUP | POLLNVAL)) {
-                sc->bus[b].bus_state = CAN_SOCK_BUS_DOWN;
+                /* The interface went down (ENETDOWN): taking the error clears it; the socket
+                 * stays bound and receives again once the interface is back up. Left out for
+                 * the rest of this call whatever the error was, so that it cannot spin. */
+                int e = can_sock_take_error(&sc->bus[b]); /* ENETDOWN: bus DOWN */
+                sc->info.socket_errors++;
+                if (pfd[b].revents & (POLLHUP | POLLNVAL)) {
+                    sc->bus[b].bus_state = CAN_SOCK_BUS_DOWN;
+                }
+                errored |= 1u << b;
+                char how[48];
+                snprintf(how, sizeof how, ": socket error (%s)", e < 0 ? strerror(-e) : "none");
+                bus_went_down(sc, b, how);
             }
             if (!(pfd[b].revents & POLLIN)) {
                 continue;
@@ -302,14 +363,19 @@ static int collect(sc_t *sc, int64_t deadline_us, bool (*pred)(const sc_t *))
 static bool all_live_seen(const sc_t *sc)
 {
     int live = 0;
-    if (sc->imu && !sc->imu_lost) {
+    /* a bus whose SYNC did not go out this cycle cannot answer it: nothing to wait for there */
+    uint32_t mute = sc->sync_failed;
+    for (int b = 0; b < sc->n_socks; b++) { /* nor on a bus that went down meanwhile */
+        mute |= sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN ? 1u << b : 0u;
+    }
+    if (sc->imu && !sc->imu_lost && !(mute & (1u << sc->url.n_buses))) {
         live++;
         if (sc->imu_seen != IMU_ALL) {
             return false;
         }
     }
     for (int j = 0; j < CANBUS_N_NODES; j++) {
-        if (!sc->lost[j]) {
+        if (!sc->lost[j] && !(mute & (1u << bus_of(sc, j)))) {
             live++;
             if (!sc->seen[j]) {
                 return false;
@@ -370,7 +436,7 @@ static void sc_close(void *ctx)
     (void)canbus_encode_nmt(CANBUS_NMT_ENTER_PREOP, 0, &f);
     for (int b = 0; b < sc->n_socks; b++) {
         if (sc->bus[b].fd >= 0) {
-            send_all(sc, b, &f);
+            (void)send_frame(sc, b, &f);
         }
         can_sock_close(&sc->bus[b]);
     }
@@ -459,7 +525,7 @@ static int sc_open(void **ctx, const char *rest, hal_env_t *env)
     }
     (void)canbus_encode_nmt(CANBUS_NMT_START, 0, &f);
     for (int b = 0; b < sc->n_socks; b++) {
-        send_all(sc, b, &f);
+        (void)send_frame(sc, b, &f);
     }
     if ((rc = collect(sc, deadline, all_operational)) <= 0) {
         if (rc == 0) {
@@ -475,6 +541,7 @@ static int sc_open(void **ctx, const char *rest, hal_env_t *env)
     sc->state.imu_quat_wxyz[0] = 1.0; /* no IMU on the joint bus (header) */
     sc->state.imu_acc_m_s2[2] = 9.81;
     sc->state.seq = -1;
+    sc->tx_fail_mask = 0; /* the bring-up's NMT frames are not a cycle's */
     sc->next_sync_us = mono_us();
     *ctx = sc;
     return 0;
@@ -547,18 +614,54 @@ static int sc_wait(void *ctx, int64_t timeout_us)
     (void)canbus_encode_sync(sc->sync_counter, &f);
     sc->sync_sent_us = can_sock_now_us();
     sc->last_rx_us = 0;
+    sc->sync_failed = 0;
     for (int b = 0; b < sc->n_socks; b++) {
-        int rc = can_sock_send(&sc->bus[b], &f);
-        if (rc < 0 && sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN &&
-            sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
+        int rc = send_frame(sc, b, &f);
+        if (rc < 0) {
+            sc->sync_failed |= 1u << b;
+            char how[48];
+            snprintf(how, sizeof how, ": write(SYNC): %s", strerror(-rc));
+            bus_went_down(sc, b, how);
+        } else if (sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN) {
+            /* The interface is back. Its boards went safe by their own watchdog meanwhile and
+             * the others were sent to pre-operational: only a new bring-up (hal_close, then
+             * hal_open: NMT reset of every node) may command torque again. */
             char text[96];
-            snprintf(text, sizeof text, "bus %s down: write(SYNC): %s", sc->bus[b].ifname,
-                     strerror(-rc));
-            sc->bus_state_reported[b] = CAN_SOCK_BUS_DOWN;
-            sc_event(sc, HAL_EV_FAULT, -1, CAN_SOCK_BUS_DOWN, text);
+            snprintf(text, sizeof text, "bus %s up again; the safe state holds until reopened",
+                     sc->bus[b].ifname);
+            sc->bus[b].bus_state = CAN_SOCK_BUS_ACTIVE;
+            sc->bus_state_reported[b] = CAN_SOCK_BUS_ACTIVE;
+            sc_event(sc, HAL_EV_INFO, -1, CAN_SOCK_BUS_ACTIVE, text);
+        }
+    }
+    /* Transmit faults: a cycle's sends are the last cycle's commands and this cycle's SYNC. A
+     * bus that could not send in txfail cycles out of SC_TXFAIL_WINDOW does not keep up with
+     * the load it was sized for: safe, rather than its boards tripping one by one. */
+    if (sc->tx_fail_mask != 0) {
+        sc->info.tx_missed_cycles++;
+    }
+    const int64_t cyc = sc->info.cycles;
+    const int lim = sc->url.txfail_limit;
+    for (int b = 0; b < sc->n_socks; b++) {
+        /* a bus that is down has its own fault (above) */
+        if (!(sc->tx_fail_mask & (1u << b)) || sc->bus[b].bus_state == CAN_SOCK_BUS_DOWN) {
+            continue;
+        }
+        int32_t k = sc->tx_fail_n[b]++;
+        sc->tx_fail_cycle[b][k % SC_TXFAIL_MAX] = cyc;
+        /* the lim-th failure back from this one (this one is the first) */
+        int64_t oldest = k + 1 >= lim ? sc->tx_fail_cycle[b][(k + 1 - lim) % SC_TXFAIL_MAX] : -1;
+        if (oldest >= 0 && cyc - oldest < SC_TXFAIL_WINDOW && !sc->tx_fault_said[b]) {
+            sc->tx_fault_said[b] = true; /* once: the safe state is latched anyway */
+            char text[96];
+            snprintf(text, sizeof text, "bus %s: frames not sent in %d of %lld cycles (%s)",
+                     sc->bus[b].ifname, lim, (long long)(cyc - oldest + 1),
+                     strerror(sc->tx_last_err[b]));
+            sc_event(sc, HAL_EV_FAULT, -1, sc->tx_last_err[b], text);
             latch_safe(sc, -1, text);
         }
     }
+    sc->tx_fail_mask = 0;
     sc->info.cycles++;
     sc->window_cycles++;
     if (timeout_us < sc->url.wait_us) {
@@ -637,15 +740,27 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             latch_safe(sc, -1, text);
         }
     }
+    bool passive = false;
     for (int b = 0; b < sc->n_socks; b++) {
         int st = sc->bus[b].bus_state;
-        if (st == CAN_SOCK_BUS_DOWN && sc->bus_state_reported[b] != CAN_SOCK_BUS_DOWN) {
+        bus_went_down(sc, b, ""); /* a receive error said it, if nothing else did */
+        /* Error-passive (docs/can-bus.md section 6): data still flows, so not at once; a bus
+         * that stays passive for `passive` cycles has not recovered and goes safe. */
+        if (st != CAN_SOCK_BUS_PASSIVE) {
+            sc->passive_run[b] = 0;
+            continue;
+        }
+        passive = true;
+        if (++sc->passive_run[b] == sc->url.passive_limit) {
             char text[96];
-            snprintf(text, sizeof text, "bus %s down", sc->bus[b].ifname);
-            sc->bus_state_reported[b] = st;
+            snprintf(text, sizeof text, "bus %s: error-passive for %d cycles", sc->bus[b].ifname,
+                     sc->passive_run[b]);
             sc_event(sc, HAL_EV_FAULT, -1, st, text);
             latch_safe(sc, -1, text);
         }
+    }
+    if (passive) {
+        sc->info.passive_cycles++;
     }
     if (missed) {
         sc->info.missed_cycles++;
@@ -725,7 +840,7 @@ static int sc_write(void *ctx, const hyq_cmd_t *cmd)
     }
     sc->info.cmd_saturated += nsat;
     for (int j = 0; j < CANBUS_N_NODES; j++) {
-        send_all(sc, bus_of(sc, j), &f[j]);
+        (void)send_frame(sc, bus_of(sc, j), &f[j]);
     }
     return 0;
 }
@@ -751,8 +866,10 @@ int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out)
         out->decode.bad_value += sc->decode[b].bad_value;
     }
     out->rx_overflow = 0;
+    out->tx_errors = 0;
     for (int b = 0; b < sc->n_socks; b++) {
         out->rx_overflow += (int64_t)(sc->bus[b].cnt.rx_overflow + sc->bus[b].cnt.ctrl_overflow);
+        out->tx_errors += (int64_t)sc->bus[b].cnt.tx_errors;
     }
     out->mean_latency_us =
         sc->latency_n > 0 ? (double)sc->latency_sum_us / (double)sc->latency_n : 0.0;
@@ -793,6 +910,12 @@ static int sc_stats(void *ctx, hal_stats_t *out)
     hal_stats_add(out, "latency_mean_us", (int64_t)i.mean_latency_us);
     hal_stats_add(out, "safe_latched", i.safe_latched ? 1 : 0);
     hal_stats_add(out, "lost_mask", (int64_t)i.lost_mask);
+    hal_stats_add(out, "tx_errors", i.tx_errors);
+    hal_stats_add(out, "tx_retry_ok", i.tx_retry_ok);
+    hal_stats_add(out, "tx_dropped", i.tx_dropped);
+    hal_stats_add(out, "tx_missed_cycles", i.tx_missed_cycles);
+    hal_stats_add(out, "passive_cycles", i.passive_cycles);
+    hal_stats_add(out, "socket_errors", i.socket_errors);
     hal_stats_add(out, "events_dropped", sc->events_dropped);
     return 0;
 }

@@ -19,6 +19,12 @@ struct vemu {
     can_sock_t bus[CANBUS_MAX_BUSES + 1];
     vnode_t node[CANBUS_N_NODES + 1];
     bool mute[CANBUS_N_NODES + 1];
+    /* Fault injection (vemu_set_freeze): the board's readings as at the first frozen cycle. */
+    bool freeze[CANBUS_N_NODES];
+    bool frozen_set[CANBUS_N_NODES];
+    double freeze_q_rad[CANBUS_N_NODES]; /* NaN: hold the measured q */
+    double frozen_q_rad[CANBUS_N_NODES], frozen_tau_nm[CANBUS_N_NODES];
+    bool bus_down[CANBUS_MAX_BUSES + 1]; /* said once per down episode */
     canbus_cmd_t applied[CANBUS_N_NODES];
     /* The cycle being gathered: SYNC counter, buses that sent it, deadline. */
     bool pending;
@@ -93,6 +99,17 @@ static void log_frames(vemu_t *e, int joint, const vnode_out_t *out)
     }
 }
 
+/* The buses whose SYNC completes a cycle: all but those that went down (a board set on a real
+ * bus does not wait for the other buses; the gather only keeps the physics in step). */
+static uint32_t live_buses(const vemu_t *e)
+{
+    uint32_t m = 0;
+    for (int b = 0; b < e->n_socks; b++) {
+        m |= e->bus_down[b] ? 0u : 1u << b;
+    }
+    return m;
+}
+
 /* Bus index of board k (a joint, or IMU). */
 static int bus_of(const vemu_t *e, int k)
 {
@@ -110,12 +127,17 @@ static void send_out(vemu_t *e, int joint, const vnode_out_t *out)
     if (e->mute[joint]) {
         return;
     }
-    can_sock_t *s = &e->bus[bus_of(e, joint)];
+    int b = bus_of(e, joint);
+    can_sock_t *s = &e->bus[b];
     for (int i = 0; i < out->n; i++) {
-        if (can_sock_send(s, &out->f[i]) == 0) {
+        int rc = can_sock_send(s, &out->f[i]);
+        if (rc == 0) {
             e->st.tx_frames++;
         } else {
             e->st.tx_errors++;
+        }
+        if (rc == -ENETDOWN || rc == -ENODEV || rc == -ENXIO) {
+            e->bus_down[b] = true; /* the send took the socket's error: poll will not say it */
         }
     }
     log_frames(e, joint, out);
@@ -196,6 +218,15 @@ void vemu_set_mute(vemu_t *e, int joint, bool mute)
     }
 }
 
+void vemu_set_freeze(vemu_t *e, int joint, bool freeze, double q_rad)
+{
+    if (joint >= 0 && joint < CANBUS_N_NODES) {
+        e->freeze[joint] = freeze;
+        e->frozen_set[joint] = false;
+        e->freeze_q_rad[joint] = q_rad;
+    }
+}
+
 int vemu_node_state(const vemu_t *e, int joint)
 {
     return (joint >= 0 && joint < n_boards(e)) ? e->node[joint].state : -1;
@@ -250,7 +281,7 @@ static void send_imu(vemu_t *e)
 static int run_cycle(vemu_t *e, int64_t now)
 {
     uint32_t all = (1u << e->n_socks) - 1u;
-    if (e->pending_mask != all) {
+    if ((e->pending_mask & all) != all) {
         e->st.partial_cycles++;
     }
     memset(&e->cmd, 0, sizeof e->cmd);
@@ -284,9 +315,19 @@ static int run_cycle(vemu_t *e, int64_t now)
         if (!(e->pending_mask & (1u << b)) || e->mute[j]) {
             continue;
         }
+        double q = e->state.q_rad[j], qd = e->state.qd_rad_s[j], tau = e->state.tau_nm[j];
+        if (e->freeze[j]) {
+            if (!e->frozen_set[j]) {
+                e->frozen_q_rad[j] = isfinite(e->freeze_q_rad[j]) ? e->freeze_q_rad[j] : q;
+                e->frozen_tau_nm[j] = tau;
+                e->frozen_set[j] = true;
+            }
+            q = e->frozen_q_rad[j];
+            qd = 0.0;
+            tau = e->frozen_tau_nm[j];
+        }
         canbus_frame_t f;
-        vnode_state_frame(&e->node[j], e->state.q_rad[j], e->state.qd_rad_s[j], e->state.tau_nm[j],
-                          &f);
+        vnode_state_frame(&e->node[j], q, qd, tau, &f);
         vnode_out_t o = {.f = {f}, .n = 1};
         send_out(e, j, &o);
     }
@@ -330,7 +371,7 @@ static int handle_frame(vemu_t *e, int b, const canbus_frame_t *f, int64_t now)
             e->pending_deadline_us = now + e->cfg.sync_gather_us;
         }
         e->pending_mask |= 1u << b;
-        if (e->pending_mask == (1u << e->n_socks) - 1u) {
+        if ((e->pending_mask & live_buses(e)) == live_buses(e)) {
             int r = run_cycle(e, now);
             return r < 0 ? r : steps + r;
         }
@@ -358,8 +399,13 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
     struct pollfd pfd[CANBUS_MAX_BUSES + 1];
     int n = e->n_socks;
     int64_t now = mono_us();
-    if (e->pending) {
-        int64_t left = e->pending_deadline_us - now;
+    int64_t deadline = e->pending ? e->pending_deadline_us : INT64_MAX;
+    for (int j = 0; j < n_boards(e); j++) { /* a board's watchdog fires on time */
+        int64_t d = vnode_next_deadline_us(&e->node[j]);
+        deadline = d < deadline ? d : deadline;
+    }
+    if (deadline != INT64_MAX) {
+        int64_t left = deadline - now;
         if (left < timeout_us) {
             timeout_us = left < 0 ? 0 : left;
         }
@@ -379,6 +425,18 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
     int steps = 0;
     now = mono_us();
     for (int b = 0; b < n && pr > 0; b++) {
+        bool errored = false;
+        if (pfd[b].revents & (POLLERR | POLLHUP | POLLNVAL)) {
+            /* The interface went down: taking the error clears it (poll would report it again
+             * and again: a busy loop); the socket receives again once the interface is up. */
+            int err = can_sock_take_error(&e->bus[b]);
+            e->st.bus_errors++;
+            errored = true;
+            if ((err == -ENETDOWN || err == -ENODEV || err == -ENXIO) && !e->bus_down[b]) {
+                fprintf(stderr, "vemu: %s: %s\n", e->bus[b].ifname, strerror(-err));
+                e->bus_down[b] = true;
+            }
+        }
         if (!(pfd[b].revents & POLLIN)) {
             continue;
         }
@@ -388,6 +446,14 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
             int rc = can_sock_recv(&e->bus[b], &f, &t_us);
             if (rc == 0) {
                 break;
+            }
+            if (rc == -ENETDOWN || rc == -ENODEV || rc == -ENXIO) {
+                e->st.bus_errors++;
+                e->bus_down[b] = true;
+                break; /* the interface went down under us: as above */
+            }
+            if (rc == 1 && !errored) {
+                e->bus_down[b] = false; /* a frame since the error: the interface is back */
             }
             if (rc < 0) {
                 fprintf(stderr, "vemu: %s: recvmsg: %s\n", e->bus[b].ifname, strerror(-rc));
@@ -401,7 +467,8 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
         }
     }
     now = mono_us();
-    if (e->pending && now >= e->pending_deadline_us) {
+    if (e->pending &&
+        (now >= e->pending_deadline_us || (e->pending_mask & live_buses(e)) == live_buses(e))) {
         int rc = run_cycle(e, now);
         if (rc < 0) {
             return rc;

@@ -9,9 +9,11 @@
  *   OPERATIONAL --watchdog--> FAULT (valve safe, EMCY 0x8250), left only by NMT reset
  *
  * Watchdog: in OPERATIONAL, a command is valid for a cycle when it decodes and its seq6
- * equals the last SYNC counter (mod 64). The watchdog trips after wd_cycles SYNCs in a row
- * without one, or wd_us of the caller's clock without any valid command (the controller may
- * be dead and send no SYNC at all). Until it trips, the last valid command is held. */
+ * equals the last SYNC counter (mod 64). The first valid command arms it (until then the valve
+ * is safe anyway: a slow first cycle must not latch FAULT); it then trips after wd_cycles
+ * SYNCs in a row without one, or wd_us of the caller's clock without any valid command (the
+ * controller may be dead and send no SYNC at all). Until it trips, the last valid command is
+ * held. */
 #ifndef VALVE_NODE_H
 #define VALVE_NODE_H
 
@@ -73,6 +75,10 @@ void vnode_on_sync(vnode_t *n, uint8_t counter, int64_t now_us, canbus_cmd_t *ap
                    vnode_out_t *out);
 /* Clock watchdog and heartbeat; call often (every few ms). */
 void vnode_poll(vnode_t *n, int64_t now_us, vnode_out_t *out);
+/* When vnode_poll next has something to do (the clock watchdog's deadline, the next
+ * heartbeat), on the caller's clock; INT64_MAX if nothing. A caller that sleeps until then
+ * trips the watchdog on time instead of at its next poll. */
+int64_t vnode_next_deadline_us(const vnode_t *n);
 /* The state frame answering the last SYNC. Non-finite readings are sent as 0 with
  * CANBUS_ST_SENSOR set. */
 void vnode_state_frame(const vnode_t *n, double q_rad, double qd_rad_s, double tau_nm,

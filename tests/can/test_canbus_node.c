@@ -146,6 +146,34 @@ static void test_node_cycle_watchdog(void **st)
     assert_int_equal(vnode_status(&n) & ~CANBUS_ST_NODE_MASK, 0);
 }
 
+/* Not armed before the first valid command: a controller slow to its first cycle (or one that
+ * starts the nodes and never commands) leaves the valves safe, not in FAULT. */
+static void test_node_watchdog_armed_by_first_command(void **st)
+{
+    (void)st;
+    vnode_t n;
+    vnode_out_t out = {.n = 0};
+    started(&n, &out);
+    canbus_cmd_t applied;
+    out.n = 0;
+    for (int k = 1; k <= 100; k++) {
+        vnode_on_sync(&n, (uint8_t)k, k * 1000, &applied, &out);
+        assert_int_equal(applied.mode, CANBUS_MODE_SAFE);
+    }
+    vnode_poll(&n, 1000000, &out);
+    assert_int_equal(n.state, CANBUS_NODE_OPERATIONAL);
+    assert_int_equal(n.cnt.wd_trips, 0);
+    assert_true(vnode_next_deadline_us(&n) == n.next_hb_us); /* the heartbeat only */
+    /* the first command arms it: 50 ms of the clock later, FAULT */
+    canbus_msg_t c = cmd_msg(5, 100, 3.0);
+    vnode_on_msg(&n, &c, 1000000, &out);
+    assert_int_equal(n.cnt.cmds_ok, 1);
+    vnode_poll(&n, 1049999, &out);
+    assert_int_equal(n.state, CANBUS_NODE_OPERATIONAL);
+    vnode_poll(&n, 1050000, &out);
+    assert_int_equal(n.state, CANBUS_NODE_FAULT);
+}
+
 static void test_node_clock_watchdog(void **st)
 {
     (void)st;
@@ -156,6 +184,8 @@ static void test_node_clock_watchdog(void **st)
     vnode_on_sync(&n, 1, 1000, &applied, &out);
     canbus_msg_t c = cmd_msg(5, 1, 1.0);
     vnode_on_msg(&n, &c, 10000, &out);
+    /* the emulator sleeps until then: the watchdog (before the heartbeat at 100 ms) */
+    assert_int_equal(vnode_next_deadline_us(&n), 10000 + 50000);
     /* the controller died: no SYNC, no command; the clock alone must take the valve safe */
     out.n = 0;
     vnode_poll(&n, 10000 + 49999, &out);
@@ -164,7 +194,17 @@ static void test_node_clock_watchdog(void **st)
     assert_int_equal(n.state, CANBUS_NODE_FAULT);
     canbus_msg_t e = decode(&out.f[0]);
     assert_int_equal(e.kind, CANBUS_MSG_EMCY);
-    assert_int_equal(e.u.emcy.detail, 50); /* ms since the last valid command */
+    assert_int_equal(e.u.emcy.detail, 50);                /* ms since the last valid command */
+    assert_int_equal(vnode_next_deadline_us(&n), 100000); /* in FAULT: the heartbeat only */
+    /* the IMU board's watchdog is INT64_MAX: no overflow, no deadline */
+    const vnode_config_t never = {.wd_cycles = UINT32_MAX, .wd_us = INT64_MAX, .hb_us = 0};
+    vnode_t imu;
+    vnode_init(&imu, 13, &never);
+    vnode_reset(&imu, 5000, NULL);
+    canbus_msg_t go = nmt(CANBUS_NMT_START, 0);
+    vnode_on_msg(&imu, &go, 5000, NULL);
+    assert_int_equal(imu.state, CANBUS_NODE_OPERATIONAL);
+    assert_true(vnode_next_deadline_us(&imu) == INT64_MAX);
     /* periodic heartbeat */
     vnode_t h;
     vnode_init(&h, 1, &cfg);
@@ -213,7 +253,12 @@ static void test_url(void **st)
     assert_int_equal(u.period_us, 1000);
     assert_int_equal(u.pace, 1);
     assert_int_equal(u.lost_cycles, 3);
+    assert_int_equal(u.passive_limit, 100);
+    assert_int_equal(u.txfail_limit, 3);
     assert_string_equal(u.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
+    assert_int_equal(sc_url_parse("vcan0?passive=0&txfail=7", &u), 0);
+    assert_int_equal(u.passive_limit, 0);
+    assert_int_equal(u.txfail_limit, 7);
     assert_int_equal(
         sc_url_parse(
             "vcan0?pace=0&lost=5&period_us=2000&wait_us=50000&lcm=udpm://1.2.3.4:5?ttl=1&x=y", &u),
@@ -237,6 +282,10 @@ static void test_url(void **st)
                          "vcan0?bogus=1",
                          "vcan0?lost=0",
                          "vcan0?pace=2",
+                         "vcan0?txfail=0",
+                         "vcan0?txfail=17",
+                         "vcan0?passive=-1",
+                         "vcan0?passive=100001",
                          "vcan0?lost",
                          "vcan0?lost=3x",
                          "a,b,c,d,e,f,g,h,i",
@@ -336,9 +385,13 @@ static void test_node_ignores_junk(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_node_applies_commands), cmocka_unit_test(test_node_cycle_watchdog),
-        cmocka_unit_test(test_node_clock_watchdog),   cmocka_unit_test(test_node_enter_preop),
-        cmocka_unit_test(test_node_ignores_junk),     cmocka_unit_test(test_url),
+        cmocka_unit_test(test_node_applies_commands),
+        cmocka_unit_test(test_node_cycle_watchdog),
+        cmocka_unit_test(test_node_clock_watchdog),
+        cmocka_unit_test(test_node_watchdog_armed_by_first_command),
+        cmocka_unit_test(test_node_enter_preop),
+        cmocka_unit_test(test_node_ignores_junk),
+        cmocka_unit_test(test_url),
         cmocka_unit_test(test_error_frames),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
