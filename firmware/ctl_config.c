@@ -48,8 +48,9 @@ static const param_t ctl_params[] = {
       "operator Ls range, lower (0 is always accepted: derived)"),
     D("limits.step_length_max_m", step_length_max_m, 0.15, 0.0, 0.40, "m",
       "operator Ls range, upper"),
-    D("limits.frequency_min_hz", frequency_min_hz, 1.0, 0.3, 3.0, "Hz",
-      "operator frequency range, lower"),
+    D("limits.frequency_min_hz", frequency_min_hz, 1.3, 0.3, 3.0, "Hz",
+      "operator frequency range, lower (below about 1.08 Hz a duty-0.5 trot fell on flat ground: 6 "
+      "of 6 samples; docs/envelope.md)"),
     D("limits.frequency_max_hz", frequency_max_hz, 2.5, 0.3, 3.0, "Hz",
       "operator frequency range, upper"),
     D("posture.stand_height_m", stand_height_m, 0.57, 0.35, 0.70, "m",
