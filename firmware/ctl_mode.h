@@ -33,6 +33,17 @@ void ctl_gait_cpg_config(const ctl_t *c, const ctl_gait_t *g, cpg_config_t *cc);
 /* Step length of gait g (derived from the speed if g's is 0). */
 double ctl_gait_step_length_m(const ctl_t *c, const ctl_gait_t *g);
 
+/* The sample (ctl_sample.c). ctl_take_sample: the controller clock for jctl_'s freshness (a new
+ * sample sets it; the same again advances it by dt), jctl_check_state's bits. ctl_plausible:
+ * plaus_ on a finite sample; a dropped one is replaced by the last good one (NULL: none yet);
+ * fault gets the reason when the stream itself is wrong. ctl_unsafe: why this sample sends the
+ * controller to the safe state (NULL: it does not; buf may hold the text). */
+uint32_t ctl_take_sample(ctl_t *c, const hyq_state_t *in, double dt_s);
+const hyq_state_t *ctl_plausible(ctl_t *c, const hyq_state_t *in, ctl_events_t *ev, char *fault,
+                                 size_t n);
+const char *ctl_unsafe(const ctl_t *c, const hyq_state_t *in, int ok, uint32_t bits,
+                       const ctl_sense_t *s, char *buf, size_t n);
+
 /* The trot mode (ctl_trot.c). start: entered from idle (yaw_rad: the IMU heading to hold). */
 void ctl_trot_start(ctl_t *c, double yaw_rad, ctl_events_t *ev);
 /* One trot tick: joint references q_des and each leg's load share (0..1) for trunk_. */
