@@ -17,7 +17,7 @@ fail() { echo "FAIL: $*"; exit 1; }
 small_spec() {
   cat > "$1" <<'JSON'
 {"name": "check: 2x2 cells x 2 seeds, 3 s trials",
- "trial": {"duration": 3, "obstacle-distance": 0.5, "step-height": 0.07},
+ "trial": {"duration": 3, "obstacle-distance": 0.55, "step-height": 0.07},
  "grid": {"obstacle-height": [0, 0.08], "speed": [0.1, 0.2]},
  "seeds": {"from": 1, "count": 2}}
 JSON
