@@ -147,14 +147,16 @@ PY
     late=$(sed -n 's/.* \([0-9]*\) late wake-ups.*/\1/p' "$tmp/hyqctl.log")
     over=$(sed -n 's/.* \([0-9]*\) overruns.*/\1/p' "$tmp/hyqctl.log")
     lost=$(hal_count seq_lost)
-    # the states that came during the stop: late wake-ups if the kernel kept them, lost
-    # (seq gaps) if it dropped them; either way the tick after the stop is an overrun
-    [[ ${over:-0} -ge 1 && $(( ${late:-0} + ${lost:-0} )) -ge 1 ]] ||
-      fail "sigstop: overruns $over, late wake-ups $late, states lost $lost"
+    skipped=$(hal_count states_skipped)
+    # the states that came during the stop: skipped (the newest replaced them) or late if the
+    # kernel kept them, lost (seq gaps) if it dropped them; either way the tick after the stop
+    # is an overrun
+    [[ ${over:-0} -ge 1 && $(( ${late:-0} + ${lost:-0} + ${skipped:-0} )) -ge 1 ]] ||
+      fail "sigstop: overruns $over, late wake-ups $late, states lost $lost, skipped $skipped"
     lag=$(sed -n 's/.*valves safe [0-9]* times, at most \([0-9.]*\) ms.*/\1/p' "$tmp/sim.err")
     awk -v l="$lag" 'BEGIN {exit !(l != "" && l > 0 && l <= 20.0)}' ||
       fail "sigstop: the valves went safe $lag ms after the last answered state (limit 20 ms)"
-    echo "ok: sigstop: 80 ms stop counted: $over overruns, $late late wake-ups, $lost states lost; valves safe $lag ms (simulated) after the last answer"
+    echo "ok: sigstop: 80 ms stop counted: $over overruns, $late late wake-ups, $lost states lost, $skipped skipped; valves safe $lag ms (simulated) after the last answer"
     ;;
   *) fail "unknown case $c";;
   esac
