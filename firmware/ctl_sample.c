@@ -33,7 +33,7 @@ uint32_t ctl_take_sample(ctl_t *c, const hyq_state_t *in, double dt_s)
  * plaus.drop_max); no good one yet: no state. *fault: the stream itself is wrong (frozen board or
  * IMU, too many drops): the reason, for the safe state. */
 const hyq_state_t *ctl_plausible(ctl_t *c, const hyq_state_t *in, ctl_events_t *ev, char *fault,
-                                    size_t n)
+                                 size_t n)
 {
     plaus_in_t pin = {in, c->tau_cmd_prev_nm};
     plaus_out_t po;
@@ -63,7 +63,7 @@ const hyq_state_t *ctl_plausible(ctl_t *c, const hyq_state_t *in, ctl_events_t *
 
 /* Why this sample sends the controller to the safe state (NULL: it does not). */
 const char *ctl_unsafe(const ctl_t *c, const hyq_state_t *in, int ok, uint32_t bits,
-                          const ctl_sense_t *s, char *buf, size_t n)
+                       const ctl_sense_t *s, char *buf, size_t n)
 {
     double tilt = c->cfg.safe_tilt_rad;
     if (!ok) {
@@ -79,4 +79,3 @@ const char *ctl_unsafe(const ctl_t *c, const hyq_state_t *in, int ok, uint32_t b
     }
     return NULL;
 }
-

@@ -207,10 +207,13 @@ struct server {
     double cmd_wall_s = 0.0;
     int reflex_triggers = 0;
     int64_t cmds_received = 0;
-    int64_t cmds_lost = 0;    /* seq gaps between the commands taken */
-    int64_t cmds_old = 0;     /* answering an older state than the command in use: ignored */
-    int64_t cmds_stale = 0;   /* periods stepped without a fresh command (joints safe) */
-    int64_t cmds_dropped = 0; /* --drop-cmd */
+    int64_t cmds_lost = 0;       /* seq gaps between the commands taken */
+    int64_t cmds_old = 0;        /* answering an older state than the command in use: ignored */
+    int64_t cmds_stale = 0;      /* periods stepped without a fresh command (joints safe) */
+    int64_t cmds_dropped = 0;    /* --drop-cmd */
+    bool was_fresh = false;      /* realtime: the last step had a fresh command */
+    int64_t safe_episodes = 0;   /* realtime: times the valves went safe for want of commands */
+    double max_safe_lag_s = 0.0; /* ... that long (simulated) after the answered state */
     bool stop = false;
 };
 
@@ -414,7 +417,13 @@ void run_realtime(server *s)
          * stream is lost) has the joints safe after cmd_timeout_s of simulated time. */
         const double lag_s =
             static_cast<double>(s->state.seq - s->cmd.state_seq) * s->opt.cfg.control_period_s;
-        const bool fresh = s->have_cmd && lag_s <= s->opt.cmd_timeout_s + 1e-9;
+        const bool fresh = s->have_cmd && lag_s < s->opt.cmd_timeout_s - 1e-9;
+        if (!fresh && s->ever_cmd && s->was_fresh) {
+            /* the valves go safe: how long after the state the last command answered */
+            ++s->safe_episodes;
+            s->max_safe_lag_s = std::max(s->max_safe_lag_s, lag_s);
+        }
+        s->was_fresh = fresh;
         step_and_publish(s, fresh ? &s->cmd : nullptr);
         next_tick += dt;
         if (t > next_tick + 0.1) {
@@ -570,11 +579,13 @@ int main(int argc, char **argv)
         std::fprintf(stderr,
                      "hyq-sim: %.3f s simulated in %.3f s wall, %lld commands (%lld lost, %lld "
                      "late ignored, %lld dropped on purpose), %lld periods without a fresh one, "
-                     "%lld joint commands refused\n",
+                     "%lld joint commands refused; valves safe %lld times, at most %.1f ms of "
+                     "simulated time after the last answered state\n",
                      st.sim_time_s, wall, static_cast<long long>(s.cmds_received),
                      static_cast<long long>(s.cmds_lost), static_cast<long long>(s.cmds_old),
                      static_cast<long long>(s.cmds_dropped), static_cast<long long>(s.cmds_stale),
-                     static_cast<long long>(st.refused_joint_cmds));
+                     static_cast<long long>(st.refused_joint_cmds),
+                     static_cast<long long>(s.safe_episodes), s.max_safe_lag_s * 1e3);
     }
     std::fflush(stderr);
     hyq_grade_write_json(&s.grade, s.reflex_triggers, wall, stdout);
