@@ -9,6 +9,7 @@
 set -u
 usage() { echo "usage: slurm-local.sh DIR [--cpus N] -- COMMAND [ARG...]" >&2; exit 2; }
 (( $# >= 3 )) || usage
+args=("$@")
 dir=$1; shift
 cpus=$(nproc)
 while (( $# )) && [[ $1 != -- ]]; do
@@ -23,6 +24,22 @@ for prog in munged slurmctld slurmd sbatch squeue scontrol scancel sinfo; do
   command -v "$prog" > /dev/null || { echo "slurm-local: $prog is not installed (Debian: slurm-wlm munge)" >&2; exit 3; }
 done
 [[ $(id -u) == 0 ]] || { echo "slurm-local: needs root (slurmd runs the jobs as their user)" >&2; exit 3; }
+# slurmd 22.05 does not start without a cgroup filesystem at /sys/fs/cgroup (its cgroup plugin
+# initialises even with proctrack/pgid and task/none). A booted system has one; a chroot may not:
+# there the cluster runs in a mount namespace of its own, over an empty named hierarchy that no
+# controller uses, so nothing outside it changes.
+case $(stat -fc %T /sys/fs/cgroup 2> /dev/null) in
+  tmpfs|cgroup2fs) ;;
+  sysfs)
+    if [[ -z ${HYQ_SLURM_LOCAL_NS:-} ]]; then
+      exec env HYQ_SLURM_LOCAL_NS=1 unshare --mount --propagation private -- "$0" "${args[@]}"
+    fi
+    { mount -t tmpfs -o mode=755 hyq-slurm-local /sys/fs/cgroup && mkdir /sys/fs/cgroup/systemd &&
+      mount -t cgroup -o none,name=systemd hyq-slurm-local /sys/fs/cgroup/systemd; } ||
+      { echo "slurm-local: no cgroup filesystem at /sys/fs/cgroup, and mounting one failed" >&2; exit 3; }
+    ;;
+  *) echo "slurm-local: no /sys/fs/cgroup (is /sys mounted?): slurmd needs one" >&2; exit 3;;
+esac
 mkdir -p "$dir" || exit 3
 dir=$(cd "$dir" && pwd)
 if [[ -n $(ls -A "$dir") ]]; then echo "slurm-local: $dir is not empty" >&2; exit 3; fi
