@@ -11,7 +11,8 @@
 #              so, the controller goes safe (the state went back in time), stop then start
 #              is accepted again (probe 4, no lock-out)
 #   flood      realtime, 10^5 refused gait commands as fast as they go: no fall, no state
-#              stream lost; then a stalled simulator: the SAFE_STATE event still comes (6, 7)
+#              stream lost; then a stalled simulator: the controller goes safe and a listener
+#              in the flood hears it (the event, or the status if the flood took the event; 6, 7)
 #   interleave realtime, 3000 forged states of another stream at 1 kHz: dropped, said, no
 #              fall (probe 9)
 #   torque     realtime, joint commands of 1e6 N m to hyq-sim: applied at most 150 N m (13)
@@ -109,14 +110,23 @@ for c in $cases; do
     kill -STOP "$sim"; sleep 0.6; kill -CONT "$sim"
     wait "$flood2"
     finish
-    grep -q "^event kind=7 .*safe state:" "$tmp/probe.log" || fail "flood: the SAFE_STATE event was lost"
+    grep -q "^hyqctl: event 7: safe state:" "$tmp/hyqctl.log" || fail "flood: the controller did not go safe"
+    # LCM over UDP does not promise delivery: a listener drowned by the flood (as the probe is)
+    # may lose the one event datagram, but the status of every period says the state too
+    if grep -q "^event kind=7 .*safe state:" "$tmp/probe.log"; then
+      heard="the SAFE_STATE event heard"
+    elif grep -q "^status .* ctl_state=2 " "$tmp/probe.log"; then
+      heard="the SAFE_STATE event lost at the flooded listener, the status said SAFE"
+    else
+      fail "flood: the listener heard neither the SAFE_STATE event nor a SAFE status"
+    fi
     python3 - "$tmp/sim.json" <<'PY' || fail "flood: the robot fell before the stall: $(head -c 300 "$tmp/sim.json")"
 import json, sys
 d = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])
 # the stall (0.6 s, safe) may let it sag at the end; not the flood
 sys.exit(0 if d["sim_time_s"] > 5.9 else 1)
 PY
-    echo "ok: flood: $(head -n 1 "$tmp/attack.log"); trotted through it; SAFE_STATE said during a second flood"
+    echo "ok: flood: $(head -n 1 "$tmp/attack.log"); trotted through it; safe during a second flood: $heard"
     ;;
   interleave)
     start "$url" realtime 5
