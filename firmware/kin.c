@@ -114,22 +114,25 @@ typedef struct {
     double s23, c23;   /* of q_hfe + q_kfe */
 } leg_trig_t;
 
+/* sincos (glibc, _GNU_SOURCE from the Makefile): one call for both, the values of sin and cos */
 static void leg_trig(const leg_geom_t *g, const double q[3], leg_trig_t *t)
 {
-    double phi = g->s * q[0];
-    t->cphi = cos(phi);
-    t->sphi = sin(phi);
-    t->s2 = sin(q[1]);
-    t->c2 = cos(q[1]);
-    t->s23 = sin(q[1] + q[2]);
-    t->c23 = cos(q[1] + q[2]);
+    sincos(g->s * q[0], &t->sphi, &t->cphi);
+    sincos(q[1], &t->s2, &t->c2);
+    sincos(q[1] + q[2], &t->s23, &t->c23);
+}
+
+static void leg_pos(const leg_geom_t *g, const leg_trig_t *t, double p_m[3])
+{
+    const double l1 = KIN_UPPER_LEN_M, l2 = KIN_LOWER_LEN_M;
+    double v[3] = {-l1 * t->s2 - l2 * t->s23, 0.0, -KIN_HIP_LEN_M - l1 * t->c2 - l2 * t->c23};
+    plane_to_trunk(g, t->cphi, t->sphi, v, p_m);
 }
 
 static void leg_kin(const leg_geom_t *g, const leg_trig_t *t, kin_leg_t *out)
 {
     const double l1 = KIN_UPPER_LEN_M, l2 = KIN_LOWER_LEN_M;
-    double v[3] = {-l1 * t->s2 - l2 * t->s23, 0.0, -KIN_HIP_LEN_M - l1 * t->c2 - l2 * t->c23};
-    plane_to_trunk(g, t->cphi, t->sphi, v, out->p_m);
+    leg_pos(g, t, out->p_m);
 
     /* HAA column: s * (e_x x (Rx v)) */
     double col[3];
@@ -169,12 +172,14 @@ int kin_fk(int leg, const double q_rad[3], double p_m[3])
     if (p_m == NULL) {
         return KIN_EINVAL;
     }
-    kin_leg_t k;
-    int rc = kin_leg(leg, q_rad, &k);
-    for (int r = 0; r < 3; r++) {
-        p_m[r] = k.p_m[r];
+    if (!leg_ok(leg) || q_rad == NULL || !finite3(q_rad)) {
+        zero3(p_m);
+        return KIN_EINVAL;
     }
-    return rc;
+    leg_trig_t t; /* the position only: the Jacobian is half of leg_kin's work */
+    leg_trig(&geom[leg], q_rad, &t);
+    leg_pos(&geom[leg], &t, p_m);
+    return KIN_OK;
 }
 
 int kin_jacobian(int leg, const double q_rad[3], kin_mat3_t *j)

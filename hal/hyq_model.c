@@ -12,10 +12,12 @@ static const char *const leg_names[HYQ_N_LEGS] = {"LF", "RF", "LH", "RH"};
 
 /* URDF limits: HAA -70..25 deg; HFE front -50..70, hind -70..50; KFE front -140..-20,
  * hind 20..140 deg. */
-static const hyq_range_t front_ranges[3] = {
-    {DEG(-70), DEG(25)}, {DEG(-50), DEG(70)}, {DEG(-140), DEG(-20)}};
-static const hyq_range_t hind_ranges[3] = {
-    {DEG(-70), DEG(25)}, {DEG(-70), DEG(50)}, {DEG(20), DEG(140)}};
+const hyq_range_t hyq_joint_ranges_rad[HYQ_N_JOINTS] = {
+    {DEG(-70), DEG(25)}, {DEG(-50), DEG(70)}, {DEG(-140), DEG(-20)}, /* LF */
+    {DEG(-70), DEG(25)}, {DEG(-50), DEG(70)}, {DEG(-140), DEG(-20)}, /* RF */
+    {DEG(-70), DEG(25)}, {DEG(-70), DEG(50)}, {DEG(20), DEG(140)},   /* LH */
+    {DEG(-70), DEG(25)}, {DEG(-70), DEG(50)}, {DEG(20), DEG(140)},   /* RH */
+};
 
 const char *hyq_joint_name(int joint)
 {
@@ -25,15 +27,6 @@ const char *hyq_joint_name(int joint)
 const char *hyq_leg_name(int leg)
 {
     return (leg >= 0 && leg < HYQ_N_LEGS) ? leg_names[leg] : NULL;
-}
-
-hyq_range_t hyq_joint_range(int joint)
-{
-    if (joint < 0 || joint >= HYQ_N_JOINTS) {
-        return (hyq_range_t){0.0, 0.0};
-    }
-    int leg = joint / 3;
-    return hyq_is_front(leg) ? front_ranges[joint % 3] : hind_ranges[joint % 3];
 }
 
 double hyq_stand_pose_rad(int joint)

@@ -29,8 +29,15 @@ typedef struct {
 const char *hyq_joint_name(int joint);
 /* Short leg name "LF".."RH". NULL if out of range. */
 const char *hyq_leg_name(int leg);
-/* URDF position range of a joint (index 0..11); {0,0} if out of range. */
-hyq_range_t hyq_joint_range(int joint);
+/* URDF position ranges by joint index; read them through hyq_joint_range. */
+extern const hyq_range_t hyq_joint_ranges_rad[HYQ_N_JOINTS];
+/* URDF position range of a joint (index 0..11); {0,0} if out of range. Inline: the controller
+ * checks every joint against it several times a tick. */
+static inline hyq_range_t hyq_joint_range(int joint)
+{
+    hyq_range_t none = {0.0, 0.0};
+    return (joint >= 0 && joint < HYQ_N_JOINTS) ? hyq_joint_ranges_rad[joint] : none;
+}
 /* Standing pose of the notes (HAA -0.2, HFE +-0.75, KFE -+1.5 rad front/hind). */
 double hyq_stand_pose_rad(int joint);
 static inline int hyq_is_front(int leg)

@@ -2,8 +2,14 @@
 # project's liblcm and Debian's, the probe check and the fuzz check (tools/lcm/README.md).
 $(eval $(call hyq_test,test_lcm_url,tests/lcm/test_lcm_url.c,hyqlcm,))
 $(eval $(call hyq_test,test_lcm_limits,tests/lcm/test_lcm_limits.c,hyqlcm,$(LCM_LIBS)))
+# memq:// (patch 0005): order, content, no allocation once warm (liblcm's allocator calls
+# counted through --wrap: the library is static). hyqlcm: relinked when liblcm.a is rebuilt.
+LCM_COMMA := ,
+LCM_WRAP := $(foreach f,malloc calloc realloc free,-Wl$(LCM_COMMA)--wrap=$(f))
+tests/lcm/test_lcm_memq.c_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_test,test_lcm_memq,tests/lcm/test_lcm_memq.c,hyqlcm,$(LCM_LIBS) $(LCM_WRAP)))
 tests/lcm/test_lcm_hardening.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_test,test_lcm_hardening,tests/lcm/test_lcm_hardening.c,,$(LCM_LIBS)))
+$(eval $(call hyq_test,test_lcm_hardening,tests/lcm/test_lcm_hardening.c,hyqlcm,$(LCM_LIBS)))
 
 tests/lcm/lcm_rx.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_helper,hyq-lcm-rx,tests/lcm/lcm_rx.c,,$(LCM_LIBS)))

@@ -2,11 +2,15 @@
 """Where the time of a closed-loop tick goes: groups a callgrind profile of hyq-trial by part.
 
 usage: cg_split.py CALLGRIND_OUT STEPS [US_PER_STEP]
+       cg_split.py --heap SHORT.out STEPS_SHORT LONG.out STEPS_LONG
 Reads the call graph (self cost per function, inclusive cost per caller -> callee edge) and
 splits what main() spends into parts by the function it calls (rules below); the simulator step
 is split further by the ODE entry points it reaches. Prints instructions per tick and shares, and
 with US_PER_STEP (measured wall time of one tick) a wall-time estimate per part, pro rata to
 instructions (an estimate: the parts do not run at the same instructions per cycle).
+--heap: the allocator calls per tick in steady state, from two profiles of the same trial run
+for different lengths: (calls of the long run - calls of the short) / (the ticks between), so
+set-up and the first ticks (buffers growing to size) cancel out.
 """
 import re
 import sys
@@ -70,8 +74,10 @@ RULES = [
     ("HAL/transport: state out (encode+publish)", r"^(hyq_robot_state_t_publish|publish_state)$"),
     ("HAL/transport: truth out (encode+publish)", r"^hyq_sim_truth_t_publish$"),
     ("HAL/transport: status+events out",
-     r"^((hyq_ctl_status_t|hyq_event_t)_publish|publish_status|publish_events)$"),
-    ("HAL/transport: hal_wait/read (dispatch, decode state)", r"^(hal_(wait|read)|sim_wait|sim_read)$"),
+     r"^((hyq_ctl_status_t|hyq_event_t)_(publish|encode)|publish_status|publish_events|"
+     r"lcm_publish|lcm_memq_publish|ctl_msg_from_(status|event)|status_counters)$"),
+    ("HAL/transport: hal_wait/read (dispatch, decode state)",
+     r"^(hal_(wait|read|events)|sim_wait|sim_read|hyq_robot_state_t_decode|hyq_msg_to_state)$"),
     ("HAL/transport: hal_write (encode+publish cmd)", r"^(hal_write|sim_write|publish_cmd)$"),
     ("HAL/transport: sim side dispatch (decode cmd)", r"^lcm_handle(_timeout)?$"),
     ("truth/contacts/state copies", r"^hyq_sim_get_(truth|contacts|state)$"),
@@ -83,6 +89,12 @@ RULES = [
      r"hyq_grade_write_json|open_memstream|fclose|free|parse_opts|hyq_sim_get_stats|"
      r"hyq_sim_config_.*|lcm_eventlog_.*)$"),
 ]
+
+# The loop's own functions (firmware/app/loop.c, shared with hyqctl): not a part, a frame.
+# Their callees are split by RULES as main's are; their own instructions are "loop itself".
+TRANSPARENT = {"loop_cycle", "on_state", "on_no_state", "tick", "backend_events", "publish",
+               "publish_event", "echo_state_cmd"}
+LOOP_SELF = "loop itself (loop_cycle, on_state, tick)"
 
 SIM_STEP = "sim step"
 SETUP = "setup and teardown"
@@ -100,7 +112,38 @@ def short(name):
     return re.sub(r"\(.*", "", name)
 
 
+HEAP_FNS = ("malloc", "calloc", "realloc", "free")
+
+
+def heap_calls(path):
+    """Allocator calls in a profile: {fn: count}, {(fn, caller): count}."""
+    parse(path)
+    per, by = defaultdict(int), defaultdict(int)
+    for (f, callee), n in PARSED_CALLS.items():
+        if short(callee) in HEAP_FNS:
+            per[short(callee)] += n
+            by[(short(callee), short(f))] += n
+    return per, by
+
+
+def heap_main(a, steps_a, b, steps_b):
+    (pa, ba), (pb, bb) = heap_calls(a), heap_calls(b)
+    ticks = steps_b - steps_a
+    if ticks <= 0:
+        sys.stderr.write("cg_split --heap: the second run must be the longer\n")
+        return 2
+    print("  heap calls per tick in steady state (ticks %d-%d): %s" % (
+        steps_a, steps_b, ", ".join("%s %.3f" % (f, (pb[f] - pa[f]) / ticks) for f in HEAP_FNS)))
+    grew = sorted(((k, bb[k] - ba.get(k, 0)) for k in bb if bb[k] > ba.get(k, 0)),
+                  key=lambda kv: -kv[1])[:4]
+    if grew:
+        print("  of them: %s" % ", ".join("%s<-%s %d" % (f, c, n) for (f, c), n in grew))
+    return 0
+
+
 def main():
+    if len(sys.argv) == 6 and sys.argv[1] == "--heap":
+        return heap_main(sys.argv[2], int(sys.argv[3]), sys.argv[4], int(sys.argv[5]))
     if len(sys.argv) not in (3, 4):
         sys.stderr.write(__doc__)
         return 2
@@ -126,14 +169,25 @@ def main():
         return 1
     parts = defaultdict(int)
     unmatched = defaultdict(int)
+    callees = defaultdict(list)
     for (f, callee), c in edge.items():
-        if f != main_fn or callee == main_fn:
-            continue
-        part = classify(short(callee))
-        if part:
-            parts[part] += c
-        else:
-            unmatched[short(callee)] += c
+        if f != callee:
+            callees[f].append((callee, c))
+
+    def split(fn, depth):
+        for callee, c in callees[fn]:
+            if callee == main_fn:
+                continue
+            if short(callee) in TRANSPARENT and depth < 8:
+                parts[LOOP_SELF] += self_cost[callee]
+                split(callee, depth + 1)
+                continue
+            part = classify(short(callee))
+            if part:
+                parts[part] += c
+            else:
+                unmatched[short(callee)] += c
+    split(main_fn, 0)
     parts["main itself (loop, inlined publish helpers' copies)"] += self_cost[main_fn]
     parts["other (unmatched callees of main)"] += sum(unmatched.values())
     outside = total - incl[main_fn]
@@ -169,7 +223,7 @@ def main():
         if name.startswith("HAL/transport"):
             transport += c
     order = ["controller (ctl_step)"] + sorted(p for p in parts if p.startswith("HAL/")) + [
-        "truth/contacts/state copies", "grading", "logging (printf, trace)",
+        LOOP_SELF, "truth/contacts/state copies", "grading", "logging (printf, trace)",
         "main itself (loop, inlined publish helpers' copies)", "other (unmatched callees of main)"]
     for name in order:
         if name in parts:

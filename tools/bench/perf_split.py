@@ -52,8 +52,16 @@ def main():
             part = cg_split.SETUP
         else:
             i = names.index("main")
-            child = names[i - 1] if i > 0 else "main"
-            part = cg_split.classify(child) if i > 0 else "main itself"
+            j = i - 1  # frames run leaf first: main's callee, past the loop's own frames
+            while j >= 0 and names[j] in cg_split.TRANSPARENT:
+                j -= 1
+            child = names[j] if j >= 0 else names[i - 1] if i > 0 else "main"
+            if i == 0:
+                part = "main itself"
+            elif j < 0:
+                part = cg_split.LOOP_SELF
+            else:
+                part = cg_split.classify(child)
             if part is None:
                 part = "other (%s)" % child
             if part == cg_split.SIM_STEP:

@@ -4,6 +4,7 @@
 #     toward the 11 cm platform): instruction counts per part (repeatable on a shared machine);
 #  2. if perf can sample here (perf record -e cpu-clock), the wall-time split of the full demo
 #     trial, the kernel included (callgrind does not see system calls).
+#     A second callgrind run 2 s longer gives the allocator calls per tick in steady state.
 # Files in $O/profile/. Needs valgrind (Debian package valgrind) and, for 2, perf
 # (linux-perf); either missing: that part says so and is skipped.
 set -u
@@ -34,6 +35,15 @@ if command -v valgrind >/dev/null; then
     steps=$(/usr/bin/python3 -c 'import json,sys; print(round(json.loads(open(sys.argv[1]).read().splitlines()[-1])["sim_time_s"] * 1000))' "$out/callgrind.json")
     echo "profile: callgrind, hyq-trial --duration $dur ($((SECONDS - t0)) s), $out/callgrind.out"
     /usr/bin/python3 "$here/cg_split.py" "$out/callgrind.out" "$steps" "$us_step"
+    # Allocations in steady state: the same trial 2 s longer, the call counts' difference.
+    if valgrind --tool=callgrind --callgrind-out-file="$out/callgrind-long.out" \
+         "${trial[@]}" --duration "$((dur + 2))" >"$out/callgrind-long.json" 2>>"$out/callgrind.log"; then
+      steps_long=$(/usr/bin/python3 -c 'import json,sys; print(round(json.loads(open(sys.argv[1]).read().splitlines()[-1])["sim_time_s"] * 1000))' "$out/callgrind-long.json")
+      /usr/bin/python3 "$here/cg_split.py" --heap "$out/callgrind.out" "$steps" \
+        "$out/callgrind-long.out" "$steps_long"
+    else
+      echo "profile: callgrind (long run) failed, see $out/callgrind.log"; exit 1
+    fi
   else
     echo "profile: callgrind run failed, see $out/callgrind.log"; exit 1
   fi

@@ -155,6 +155,8 @@ typedef struct {
     int64_t log_events;
     int64_t log_t_us;
     grade_t *grade;
+    int64_t publish_errors; /* state or truth not encoded or not published */
+    uint8_t enc[2048];      /* encoded: state 404 B, truth 345 B */
 } rig_t;
 
 static void on_cmd(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -187,12 +189,20 @@ static void on_any(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     lcm_eventlog_write_event(r->log, &e);
 }
 
-static void publish_state(lcm_t *lcm, const hyq_state_t *s, int64_t stream_id)
+/* Encoded into the rig's buffer: the generated *_publish allocates one per message. */
+static void publish_enc(lcm_t *lcm, rig_t *r, const char *channel, int len)
+{
+    if (len < 0 || lcm_publish(lcm, channel, r->enc, (unsigned)len) != 0) {
+        r->publish_errors++;
+    }
+}
+
+static void publish_state(lcm_t *lcm, rig_t *r, const hyq_state_t *s, int64_t stream_id)
 {
     hyq_robot_state_t m;
     hyq_msg_from_state(s, &m);
     m.stream_id = stream_id; /* from the seed: a trial's log is the same every run */
-    hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
+    publish_enc(lcm, r, HYQ_CH_STATE, hyq_robot_state_t_encode(r->enc, 0, (int)sizeof r->enc, &m));
 }
 
 /* ---- controller side: the robot's own loop (firmware/app/loop.h) on simulated time ------ */
@@ -400,8 +410,9 @@ int main(int argc, char **argv)
         hyq_sim_get_contacts(sim, &contacts);
         rig.log_t_us = s.t_us;
         tr.t_us = s.t_us;
-        publish_state(lcm, &s, (int64_t)(o.seed | 0x7472000000000000ull));
-        hyq_sim_truth_t_publish(lcm, HYQ_CH_SIM_TRUTH, &truth);
+        publish_state(lcm, &rig, &s, (int64_t)(o.seed | 0x7472000000000000ull));
+        publish_enc(lcm, &rig, HYQ_CH_SIM_TRUTH,
+                    hyq_sim_truth_t_encode(rig.enc, 0, (int)sizeof rig.enc, &truth));
 
         /* Controller: one period of the robot's loop (it reads the state just published). */
         if (!started && (double)k * dt_s >= o.settle_s) {
@@ -466,7 +477,7 @@ int main(int argc, char **argv)
     if (trace) {
         fclose(trace);
     }
-    lockstep_errors += loop.n.hal_write_errors;
+    lockstep_errors += loop.n.hal_write_errors + rig.publish_errors;
     loop_close(&loop);
     hal_stats_t hs;
     int64_t hs_read = -1, hs_malformed = -1, hs_refused = -1;
