@@ -27,13 +27,19 @@ done
 # slurmd 22.05 does not start without a cgroup filesystem at /sys/fs/cgroup (its cgroup plugin
 # initialises even with proctrack/pgid and task/none). A booted system has one; a chroot may not:
 # there the cluster runs in a mount namespace of its own, over an empty named hierarchy that no
-# controller uses, so nothing outside it changes.
+# controller uses, so nothing outside it changes. Only the mount holding /sys/fs/cgroup is made
+# private (in the namespace): unshare's default, all of /, fails in a chroot, whose / is not a
+# mount point ("cannot change root filesystem propagation"). A mount still shared would carry
+# ours out to the host, so without private it stops.
 case $(stat -fc %T /sys/fs/cgroup 2> /dev/null) in
   tmpfs|cgroup2fs) ;;
   sysfs)
     if [[ -z ${HYQ_SLURM_LOCAL_NS:-} ]]; then
-      exec env HYQ_SLURM_LOCAL_NS=1 unshare --mount --propagation private -- "$0" "${args[@]}"
+      exec env HYQ_SLURM_LOCAL_NS=1 unshare --mount --propagation unchanged -- "$0" "${args[@]}"
     fi
+    holder=$(findmnt -n -o TARGET --target /sys/fs/cgroup) && mount --make-rprivate "$holder" &&
+      [[ $(findmnt -n -o PROPAGATION --target /sys/fs/cgroup) == private ]] ||
+      { echo "slurm-local: cannot make ${holder:-the mount of /sys/fs/cgroup} private in a namespace: not mounting over it" >&2; exit 3; }
     { mount -t tmpfs -o mode=755 hyq-slurm-local /sys/fs/cgroup && mkdir /sys/fs/cgroup/systemd &&
       mount -t cgroup -o none,name=systemd hyq-slurm-local /sys/fs/cgroup/systemd; } ||
       { echo "slurm-local: no cgroup filesystem at /sys/fs/cgroup, and mounting one failed" >&2; exit 3; }
