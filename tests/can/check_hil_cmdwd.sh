@@ -9,8 +9,11 @@
 # tests/can/wd_grade.py: every board's EMCY 0x8250 at whichever limit comes first (the 21st
 # SYNC after its last valid command: 20 went unanswered; or 50 ms of its clock, its own figure
 # in the EMCY), exactly at the 21st SYNC in the -cycles runs; all 12 boards end in FAULT and the
-# HAL in its safe state. A board that tripped while commands still flowed (a guest paused for
-# more than 50 ms by the busy host) makes the run inconclusive: it runs once more.
+# HAL in its safe state. Where the first EMCYs bring the HAL's safe state (NMT pre-operational
+# to every bus) to a board before its own limit is up, that board passes so (wd_grade.py). A
+# board that tripped while commands still flowed (a guest paused for more than 50 ms by the busy
+# host: 3 of 8 runs on one loaded machine) makes the run inconclusive: it runs again, at most
+# three times in all.
 set -u
 . tests/can/hil_common.sh
 failed=0
@@ -28,8 +31,13 @@ run() { # -> grades every case of one guest run; 3: inconclusive
     "$BIN/hyq-canmon" --dump -p 0 -I "$d/bus.log" >"$d/canmon.dump"
     python3 tests/can/wd_grade.py "$d/canmon.dump" "$mode" 300 20 "$wd_ms"; g=$?
     (( g > worst )) && worst=$g
-    expect "$sub: all 12 boards end in fault" \
-      'grep -q "node states fault fault fault fault fault fault fault fault fault fault fault fault" "$d/emu.out"'
+    if [[ $sub == hang ]]; then # a hung controller cannot put a board safe: every one trips
+      expect "$sub: all 12 boards end in fault" \
+        'grep -q "node states fault fault fault fault fault fault fault fault fault fault fault fault" "$d/emu.out"'
+    else # or pre-operational where the HAL's safe state came first (wd_grade.py checks when)
+      expect "$sub: all 12 boards end in fault or, put there by the HAL, pre-operational" \
+        'grep -Eq "node states( (fault|preop)){12}\$" "$d/emu.out" && grep -q "node states.* fault" "$d/emu.out"'
+    fi
     if [[ $sub != hang ]]; then
       expect "$sub: the HAL saw it and latched its safe state" \
         '[[ $(tail -n1 "$d/hal.out" | tr " " "\n" | sed -n "s/^safe=//p") == 1 ]] && grep -q "in fault" "$d/hal.out"'
@@ -41,11 +49,11 @@ run() { # -> grades every case of one guest run; 3: inconclusive
   done
   return "$worst"
 }
-run; rc=$?
-if (( rc == 3 )); then
-  echo "note: inconclusive (a board tripped before the fault: guest paused); running again"
-  failed=0
+for attempt in 1 2 3; do
   run; rc=$?
-fi
+  (( rc == 3 )) || break
+  echo "note: inconclusive (a board tripped before the fault: guest paused)"
+  (( attempt < 3 )) && { echo "note: running again"; failed=0; }
+done
 (( rc == 0 && failed == 0 )) || { echo "FAIL: command watchdog"; exit 1; }
 echo "ok: every valve safe within its default watchdog, by the cycle count and by the clock"

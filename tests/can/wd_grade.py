@@ -13,6 +13,11 @@ controller fault begins with the next SYNC). MODE:
           its clock (the figure in [WD_MS, WD_MS + 10]: the emulator's wake-up, late under load)
   cycles  the cycle path only: exactly WD_CYCLES + 1 SYNCs
   clock   the clock path only (no SYNC after the fault's): the figure in [WD_MS, WD_MS + 10]
+A board may also be put safe by the HAL before its own limit: once the first boards' EMCYs reach
+it, the HAL latches its safe state and sends safe commands and NMT enter-pre-operational to every
+bus, often less than 1 ms before the other boards' own 50 ms are up (their deadlines differ by
+when each got its last command). Such a board passes if that NMT came within its limit after its
+last valid command and at least one board tripped by its own watchdog.
 Exit 0 pass, 1 fail, 3 inconclusive: a node's last valid command answered an earlier SYNC than
 LAST_SYNC (it tripped while commands still flowed: the guest was paused longer than WD_MS by a
 busy host), so the run says nothing about the fault.
@@ -33,6 +38,7 @@ def main():
     nsync = {}  # bus -> SYNCs so far
     last_cmd = {}  # node -> (t, counter answered, SYNC index on its bus)
     emcy = {}  # node -> (t, detail, SYNC index on its bus)
+    preop = {}  # bus -> [(t, SYNC index)]: NMT enter-pre-operational to all nodes
     bus_of = {}
     for line in open(dump):
         f = line.split()
@@ -46,14 +52,28 @@ def main():
         elif kind == "CMD":
             n = int(kv["node"])
             bus_of[n] = bus
-            if n not in emcy and bus in counter and int(kv["seq6"]) == counter[bus] % 64:
+            # the controller's commands (mode 0 is the HAL's safe command, not one of them)
+            if (n not in emcy and bus in counter and kv.get("mode") != "0"
+                    and int(kv["seq6"]) == counter[bus] % 64):
                 last_cmd[n] = (t, counter[bus], nsync[bus])
+        elif kind == "NMT" and kv.get("cmd") == "0x80" and kv.get("node") == "0":
+            preop.setdefault(bus, []).append((t, nsync.get(bus, 0)))
         elif kind == "EMCY" and kv["code"] == "0x8250":
             n = int(kv["node"])
             if n not in emcy:
                 emcy[n] = (t, int(kv["detail"]), nsync.get(bus, 0))
-    bad, stalled, rows = 0, 0, []
+    bad, stalled, rows, by_hal = 0, 0, [], []
+    limit_ms = max(wd_ms, 0) + CLOCK_SLACK_MS + LOG_SLACK_MS
+    first_emcy = min((e[0] for e in emcy.values()), default=float("inf"))
     for n in range(1, 13):
+        if n in last_cmd and n not in emcy:
+            tc, answered, ic = last_cmd[n]
+            hal = next(((tp, ip) for tp, ip in preop.get(bus_of.get(n), [])
+                        if tp > tc and tp >= first_emcy), None)
+            if (hal and answered == last_sync % 256 and hal[1] - ic <= wd_cycles + 1
+                    and (hal[0] - tc) * 1e3 <= limit_ms):
+                by_hal.append((n, hal[1] - ic, (hal[0] - tc) * 1e3))
+                continue
         if n not in last_cmd or n not in emcy:
             print(f"FAIL: node {n}: last valid command {last_cmd.get(n)}, EMCY 0x8250 {emcy.get(n)}")
             bad += 1
@@ -71,7 +91,7 @@ def main():
         by_clock = wd_ms <= detail <= wd_ms + CLOCK_SLACK_MS and syncs <= wd_cycles + 1
         ok = {"limit": by_cycles or by_clock, "cycles": by_cycles,
               "clock": by_clock and syncs <= 1}[mode]
-        if dt_ms > max(wd_ms, 0) + CLOCK_SLACK_MS + LOG_SLACK_MS or dt_ms < 0:
+        if dt_ms > limit_ms or dt_ms < 0:
             ok = False
         if not ok:
             print(f"FAIL: node {n}: EMCY {syncs} SYNCs and {dt_ms:.1f} ms (log) after its last valid"
@@ -84,6 +104,14 @@ def main():
               f" {min(r[2] for r in rows):.1f}-{max(r[2] for r in rows):.1f} ms after the last valid"
               f" command in the log, board figures {min(r[3] for r in rows)}-{max(r[3] for r in rows)} ms;"
               f" tripped by the cycle count: {path.count('cycles')}, by the clock: {path.count('clock')}")
+    if by_hal:
+        print(f"put safe by the HAL before their own limit (NMT pre-operational after another board's"
+              f" EMCY): nodes {' '.join(str(r[0]) for r in by_hal)},"
+              f" {min(r[1] for r in by_hal)}-{max(r[1] for r in by_hal)} SYNCs and"
+              f" {min(r[2] for r in by_hal):.1f}-{max(r[2] for r in by_hal):.1f} ms after their last valid command")
+        if not rows:
+            print("FAIL: no board tripped by its own watchdog")
+            bad += 1
     if bad:
         return 1
     return 3 if stalled else 0
