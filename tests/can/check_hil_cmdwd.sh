@@ -12,7 +12,7 @@
 # HAL in its safe state. Where the first EMCYs bring the HAL's safe state (NMT pre-operational
 # to every bus) to a board before its own limit is up, that board passes so (wd_grade.py). A
 # board that tripped while commands still flowed (a guest paused for more than 50 ms by the busy
-# host: 3 of 8 runs on one loaded machine) makes the run inconclusive: it runs again, at most
+# host: 5 of 11 runs on one machine had one) makes the run inconclusive: it runs again, at most
 # three times in all.
 set -u
 . tests/can/hil_common.sh
