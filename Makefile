@@ -145,6 +145,11 @@ EIGEN_CFLAGS := -isystem /usr/include/eigen3
 objs = $(patsubst $(GEN)/%,$(O)/obj/gen/%.o,$(filter $(GEN)/%,$(1))) \
        $(patsubst %,$(O)/obj/%.o,$(filter-out $(GEN)/%,$(1)))
 libpaths = $(foreach l,$(1),$(O)/lib/lib$(l).a)
+# -Wl,--wrap=F for each F of $(1) (a comma cannot be written inside $(call ...) arguments)
+COMMA := ,
+wrap = $(foreach f,$(1),-Wl$(COMMA)--wrap=$(f))
+# with tests/common/alloc_count.c: the allocator calls counted (tests/common/alloc_count.h)
+ALLOC_WRAP := $(call wrap,malloc calloc realloc free)
 
 LIB_TARGETS :=
 BIN_TARGETS :=

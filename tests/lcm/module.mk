@@ -4,10 +4,8 @@ $(eval $(call hyq_test,test_lcm_url,tests/lcm/test_lcm_url.c,hyqlcm,))
 $(eval $(call hyq_test,test_lcm_limits,tests/lcm/test_lcm_limits.c,hyqlcm,$(LCM_LIBS)))
 # memq:// (patch 0005): order, content, no allocation once warm (liblcm's allocator calls
 # counted through --wrap: the library is static). hyqlcm: relinked when liblcm.a is rebuilt.
-LCM_COMMA := ,
-LCM_WRAP := $(foreach f,malloc calloc realloc free,-Wl$(LCM_COMMA)--wrap=$(f))
 tests/lcm/test_lcm_memq.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_test,test_lcm_memq,tests/lcm/test_lcm_memq.c,hyqlcm,$(LCM_LIBS) $(LCM_WRAP)))
+$(eval $(call hyq_test,test_lcm_memq,tests/lcm/test_lcm_memq.c tests/common/alloc_count.c,hyqlcm,$(LCM_LIBS) $(ALLOC_WRAP)))
 tests/lcm/test_lcm_hardening.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_test,test_lcm_hardening,tests/lcm/test_lcm_hardening.c,hyqlcm,$(LCM_LIBS)))
 

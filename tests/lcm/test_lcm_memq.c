@@ -11,37 +11,7 @@
 #include <cmocka.h>
 #include <lcm/lcm.h>
 
-static long n_alloc, n_free;
-void *__real_malloc(size_t n);
-void *__real_calloc(size_t a, size_t b);
-void *__real_realloc(void *p, size_t n);
-void __real_free(void *p);
-void *__wrap_malloc(size_t n);
-void *__wrap_calloc(size_t a, size_t b);
-void *__wrap_realloc(void *p, size_t n);
-void __wrap_free(void *p);
-void *__wrap_malloc(size_t n)
-{
-    n_alloc++;
-    return __real_malloc(n);
-}
-void *__wrap_calloc(size_t a, size_t b)
-{
-    n_alloc++;
-    return __real_calloc(a, b);
-}
-void *__wrap_realloc(void *p, size_t n)
-{
-    n_alloc++;
-    return __real_realloc(p, n);
-}
-void __wrap_free(void *p)
-{
-    if (p) {
-        n_free++;
-    }
-    __real_free(p);
-}
+#include "tests/common/alloc_count.h"
 
 enum { MAX_LEN = 100 * 1024, N_SEEN = 256 };
 
@@ -169,8 +139,8 @@ static void test_steady_stream_allocates_nothing(void **state)
     long a0 = 0, f0 = 0;
     for (int t = 0; t < 1100; t++) {
         if (t == 100) {
-            a0 = n_alloc;
-            f0 = n_free;
+            a0 = alloc_count_allocs();
+            f0 = alloc_count_frees();
         }
         for (int j = 0; j < 5; j++) {
             fill(rx, tick[j]);
@@ -183,8 +153,8 @@ static void test_steady_stream_allocates_nothing(void **state)
     }
     assert_int_equal(rx->n, 1100 * 5);
     assert_int_equal(rx->bad, 0);
-    assert_int_equal(n_alloc - a0, 0);
-    assert_int_equal(n_free - f0, 0);
+    assert_int_equal(alloc_count_allocs() - a0, 0);
+    assert_int_equal(alloc_count_frees() - f0, 0);
 }
 
 /* 100 queued at once: 32 are kept for reuse, the other 68 freed (message and data each). */
@@ -195,16 +165,16 @@ static void test_burst_spares_bounded(void **state)
         fill(rx, 200);
         assert_int_equal(lcm_publish(rx->lcm, "A", buf, 200), 0);
     }
-    long f0 = n_free;
+    long f0 = alloc_count_frees();
     assert_int_equal(drain(rx), 100);
     assert_int_equal(rx->bad, 0);
-    assert_int_equal(n_free - f0, 2 * (100 - 32));
+    assert_int_equal(alloc_count_frees() - f0, 2 * (100 - 32));
     /* a message over 64 KiB is freed after dispatch even with room among the spares */
     fill(rx, 70000);
     assert_int_equal(lcm_publish(rx->lcm, "A", buf, 70000), 0);
-    f0 = n_free;
+    f0 = alloc_count_frees();
     assert_int_equal(drain(rx), 1);
-    assert_int_equal(n_free - f0, 2);
+    assert_int_equal(alloc_count_frees() - f0, 2);
     assert_int_equal(rx->bad, 0);
 }
 

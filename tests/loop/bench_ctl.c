@@ -10,38 +10,7 @@
 
 #include "firmware/ctl.h"
 #include "firmware/kin.h"
-
-static long n_alloc;
-void *__real_malloc(size_t n);
-void *__real_calloc(size_t a, size_t b);
-void *__real_realloc(void *p, size_t n);
-void __real_free(void *p);
-void *__wrap_malloc(size_t n);
-void *__wrap_calloc(size_t a, size_t b);
-void *__wrap_realloc(void *p, size_t n);
-void __wrap_free(void *p);
-void *__wrap_malloc(size_t n)
-{
-    n_alloc++;
-    return __real_malloc(n);
-}
-void *__wrap_calloc(size_t a, size_t b)
-{
-    n_alloc++;
-    return __real_calloc(a, b);
-}
-void *__wrap_realloc(void *p, size_t n)
-{
-    n_alloc++;
-    return __real_realloc(p, n);
-}
-void __wrap_free(void *p)
-{
-    if (p) {
-        n_alloc++;
-    }
-    __real_free(p);
-}
+#include "tests/common/alloc_count.h"
 
 static int64_t now_ns(void)
 {
@@ -105,7 +74,7 @@ int main(int argc, char **argv)
     if (!t) {
         return 1;
     }
-    long alloc0 = n_alloc;
+    long alloc0 = alloc_count_allocs() + alloc_count_frees();
     if (alloc0 < 1) { /* the malloc of t above must have been seen, or the wrap is not in */
         printf("ctl_step: allocation counter not working (link without --wrap?)\n");
         return 1;
@@ -131,7 +100,7 @@ int main(int argc, char **argv)
             reflex_ticks += st.reflex_active[l];
         }
     }
-    long allocs = n_alloc - alloc0;
+    long allocs = alloc_count_allocs() + alloc_count_frees() - alloc0;
     qsort(t, (size_t)n, sizeof *t, cmp_i64);
     double med_us = 1e-3 * (double)t[n / 2];
     printf("ctl_step: %d ticks, all legs in swing %.0f %% and in a reflex %.0f %% of leg-ticks\n",

@@ -5,9 +5,7 @@ $(eval $(call hyq_test,test_ctl,tests/loop/test_ctl.c,hyqfw hyqmodel,))
 $(eval $(call hyq_test,test_ctl_hostile,tests/loop/test_ctl_hostile.c,hyqfw hyqmodel,))
 
 # hyq_bench: ctl_step timing (all legs in swing, reflexes running) and no allocation in the tick.
-LOOP_COMMA := ,
-LOOP_WRAP := $(foreach f,malloc calloc realloc free,-Wl$(LOOP_COMMA)--wrap=$(f))
-$(eval $(call hyq_bench,hyq_bench,tests/loop/bench_ctl.c,hyqfw hyqmodel,$(LOOP_WRAP)))
+$(eval $(call hyq_bench,hyq_bench,tests/loop/bench_ctl.c tests/common/alloc_count.c,hyqfw hyqmodel,$(ALLOC_WRAP)))
 
 INTEG_CHECKS += $(TOP)/tests/loop/check_conf.sh $(TOP)/tests/loop/check_trial_options.sh $(TOP)/tests/loop/check_flat.sh \
                 $(TOP)/tests/loop/check_step8.sh $(TOP)/tests/loop/check_step11.sh \

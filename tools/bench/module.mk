@@ -17,8 +17,7 @@ profile: $(O)/bin/hyq-trial
 # (sources named here: tools/trial/module.mk is read after this file)
 # as they are, linked with a shim that takes the ODE fields of the sim config from HYQ_ODE_OPTS
 # and reports the hinge error (tools/bench/ode_opts.c).
-BENCH_COMMA := ,
-ODE_WRAP := $(foreach f,hyq_sim_config_default hyq_sim_step hyq_sim_destroy,-Wl$(BENCH_COMMA)--wrap=$(f))
+ODE_WRAP := $(call wrap,hyq_sim_config_default hyq_sim_step hyq_sim_destroy)
 $(eval $(call hyq_link,hyq-trial-odeopts,$(O)/bin/hyq-trial-odeopts,tools/trial/hyq_trial.c tools/trial/grade.c tools/bench/ode_opts.c,hyqsim hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS) $(ODE_WRAP)))
 $(eval $(call hyq_link,bench_sim-odeopts,$(O)/bin/bench_sim-odeopts,tests/sim/bench_sim.c hal/hyq_model.c tools/bench/ode_opts.c,hyqsim,$(ODE_LIBS) $(ODE_WRAP)))
 ODE_EVAL_BINS := $(O)/bin/hyq-trial-odeopts $(O)/bin/bench_sim-odeopts
