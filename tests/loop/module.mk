@@ -1,8 +1,8 @@
 # Closed-loop tests: cmocka tests of ctl_ (config, operator commands, determinism, safe state)
 # and integration checks that run hyq-trial (flat trot, 8 cm and 11 cm step-ups, fixed seeds).
-$(eval $(call hyq_test,test_ctl,tests/loop/test_ctl.c,hyqfw hyqmodel,))
+$(eval $(call hyq_test,test_ctl,tests/loop/test_ctl.c tests/common/stand.c,hyqfw hyqmodel,))
 # ctl_ against absurd, frozen and fuzzed states (sanitizers catch any undefined behaviour).
-$(eval $(call hyq_test,test_ctl_hostile,tests/loop/test_ctl_hostile.c,hyqfw hyqmodel,))
+$(eval $(call hyq_test,test_ctl_hostile,tests/loop/test_ctl_hostile.c tests/common/stand.c,hyqfw hyqmodel,))
 
 # hyq_bench: ctl_step timing (all legs in swing, reflexes running) and no allocation in the tick.
 $(eval $(call hyq_bench,hyq_bench,tests/loop/bench_ctl.c tests/common/alloc_count.c,hyqfw hyqmodel,$(ALLOC_WRAP)))

@@ -13,30 +13,7 @@
 
 #include "firmware/ctl.h"
 #include "firmware/kin.h"
-
-/* A standing robot as the sensors would see it: stand pose, level trunk, the torques that hold
- * a quarter of the weight on each foot. */
-static void stand_state(hyq_state_t *s, int64_t seq)
-{
-    memset(s, 0, sizeof *s);
-    s->seq = seq;
-    s->t_us = seq * 1000;
-    s->imu_quat_wxyz[0] = 1.0;
-    s->imu_acc_m_s2[2] = 9.81;
-    kin_att_t att;
-    kin_attitude(s->imu_quat_wxyz, KIN_G_M_S2, &att);
-    for (int l = 0; l < HYQ_N_LEGS; l++) {
-        double q[3];
-        for (int j = 0; j < 3; j++) {
-            q[j] = s->q_rad[3 * l + j] = hyq_stand_pose_rad(3 * l + j);
-        }
-        double f[3] = {0.0, 0.0, 0.25 * KIN_ROBOT_MASS_KG * KIN_G_M_S2}, tau[3];
-        grf_torques_for_force(l, q, f, &att, tau);
-        for (int j = 0; j < 3; j++) {
-            s->tau_nm[3 * l + j] = tau[j];
-        }
-    }
-}
+#include "tests/common/stand.h"
 
 static void init_ctl(ctl_t *c)
 {
@@ -145,7 +122,7 @@ static void test_refused_command_changes_nothing(void **st)
     }
     /* the refusals come out of the next tick as events naming the field */
     hyq_state_t s;
-    stand_state(&s, 1);
+    stand_state(&s, 1, NULL);
     hyq_cmd_t out;
     ctl_events_t ev;
     ctl_step(&c, &s, &out, NULL, &ev, 0.001);
@@ -163,7 +140,7 @@ static void test_refused_command_changes_nothing(void **st)
                          .adapt_enable = 1};
     assert_int_equal(ctl_gait_command(&c, &ok, err, sizeof err), 0);
     assert_true(c.gait.speed_m_s == 0.15 && c.gait.adapt_enable == 1);
-    stand_state(&s, 2);
+    stand_state(&s, 2, NULL);
     ctl_step(&c, &s, &out, NULL, &ev, 0.001);
     assert_int_equal(c.state, CTL_TROT);
     ctl_gait_cmd_t again = {.action = CTL_ACTION_START};
@@ -171,7 +148,7 @@ static void test_refused_command_changes_nothing(void **st)
     assert_int_equal(c.state, CTL_TROT);
     ctl_gait_cmd_t stop = {.action = CTL_ACTION_STOP};
     assert_int_equal(ctl_gait_command(&c, &stop, err, sizeof err), 0);
-    stand_state(&s, 3);
+    stand_state(&s, 3, NULL);
     ctl_step(&c, &s, &out, NULL, &ev, 0.001);
     assert_int_equal(c.state, CTL_IDLE);
 }
@@ -187,7 +164,7 @@ static void run(ctl_t *c, hyq_cmd_t *outs, int n)
         if (k == 100) {
             assert_int_equal(ctl_gait_command(c, &start, NULL, 0), 0);
         }
-        stand_state(&s, k + 1);
+        stand_state(&s, k + 1, NULL);
         /* some structured "sensor" motion so that every branch sees changing inputs */
         for (int j = 0; j < HYQ_N_JOINTS; j++) {
             s.q_rad[j] += 0.01 * sin(0.01 * k + j);
@@ -228,16 +205,16 @@ static void test_nan_and_stale_go_safe(void **st)
     hyq_cmd_t out;
     ctl_events_t ev;
     ctl_status_t status;
-    stand_state(&s, 1);
+    stand_state(&s, 1, NULL);
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
     assert_int_equal(out.mode[0], HYQ_MODE_TORQUE);
     ctl_gait_cmd_t start = {.action = CTL_ACTION_START};
     assert_int_equal(ctl_gait_command(&c, &start, NULL, 0), 0);
-    stand_state(&s, 2);
+    stand_state(&s, 2, NULL);
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
     assert_int_equal(c.state, CTL_TROT);
 
-    stand_state(&s, 3);
+    stand_state(&s, 3, NULL);
     s.qd_rad_s[5] = NAN;
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
     assert_int_equal(c.state, CTL_SAFE);
@@ -252,7 +229,7 @@ static void test_nan_and_stale_go_safe(void **st)
                     isfinite(out.kp_nm_rad[j]) && isfinite(out.kd_nm_s_rad[j]));
     }
     /* good data again does not leave safe: only a stop does */
-    stand_state(&s, 4);
+    stand_state(&s, 4, NULL);
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
     assert_int_equal(c.state, CTL_SAFE);
     assert_int_equal(out.mode[3], HYQ_MODE_SAFE);
@@ -260,7 +237,7 @@ static void test_nan_and_stale_go_safe(void **st)
     assert_int_equal(ctl_gait_command(&c, &restart, NULL, 0), -EINVAL);
     ctl_gait_cmd_t stop = {.action = CTL_ACTION_STOP};
     assert_int_equal(ctl_gait_command(&c, &stop, NULL, 0), 0);
-    stand_state(&s, 5);
+    stand_state(&s, 5, NULL);
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
     assert_int_equal(c.state, CTL_IDLE);
     assert_int_equal(out.mode[3], HYQ_MODE_TORQUE);
@@ -280,10 +257,10 @@ static void test_nan_and_stale_go_safe(void **st)
 
     /* a sample older than the last one (seq and time going back): safe, jctl says why */
     init_ctl(&c);
-    stand_state(&s, 10);
+    stand_state(&s, 10, NULL);
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
     assert_int_equal(out.mode[0], HYQ_MODE_TORQUE);
-    stand_state(&s, 9);
+    stand_state(&s, 9, NULL);
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
     assert_int_equal(c.state, CTL_SAFE);
     assert_int_equal(out.mode[0], HYQ_MODE_SAFE);
@@ -298,7 +275,7 @@ static void test_nan_and_stale_go_safe(void **st)
     ctl_step(&c, NULL, &out, &status, &ev, 0.001);
     assert_int_equal(c.state, CTL_SAFE);
     init_ctl(&c);
-    stand_state(&s, 1);
+    stand_state(&s, 1, NULL);
     s.imu_quat_wxyz[0] = 0.0;
     ctl_step(&c, &s, &out, &status, &ev, 0.001);
     assert_int_equal(c.state, CTL_SAFE);
@@ -319,7 +296,7 @@ static void test_tilt_goes_safe(void **st)
     init_ctl(&c);
     hyq_state_t s;
     hyq_cmd_t out;
-    stand_state(&s, 1);
+    stand_state(&s, 1, NULL);
     double a = 40.0 * M_PI / 180.0; /* roll 40 deg */
     s.imu_quat_wxyz[0] = cos(a / 2);
     s.imu_quat_wxyz[1] = sin(a / 2);
@@ -345,11 +322,11 @@ static void test_contact_config_survives_start(void **st)
     assert_int_equal(ctl_init(&c, &cfg, err, sizeof err), 0);
     hyq_state_t s;
     hyq_cmd_t out;
-    stand_state(&s, 1);
+    stand_state(&s, 1, NULL);
     ctl_step(&c, &s, &out, NULL, NULL, 0.001);
     ctl_gait_cmd_t start = {.action = CTL_ACTION_START};
     assert_int_equal(ctl_gait_command(&c, &start, NULL, 0), 0);
-    stand_state(&s, 2);
+    stand_state(&s, 2, NULL);
     ctl_step(&c, &s, &out, NULL, NULL, 0.001);
     assert_int_equal(c.state, CTL_TROT);
     assert_true(c.contact.cfg.td_force_n == 77.0 && c.contact.cfg.impact_force_n == 33.0);

@@ -17,42 +17,10 @@
 
 #include "firmware/ctl.h"
 #include "firmware/kin.h"
+#include "tests/common/stand.h"
 
-/* Sensor noise (a real sensor never repeats itself: plaus_ takes exact repeats for a dead
- * board); deterministic. */
+/* sensor noise for stand_state, deterministic */
 static uint64_t nx = 88172645463325252ull;
-static double noise(void)
-{
-    nx ^= nx << 13;
-    nx ^= nx >> 7;
-    nx ^= nx << 17;
-    return (double)(nx >> 11) / (double)(1ull << 52) - 1.0;
-}
-
-static void stand_state(hyq_state_t *s, int64_t seq)
-{
-    memset(s, 0, sizeof *s);
-    s->seq = seq;
-    s->t_us = seq * 1000;
-    s->imu_quat_wxyz[0] = 1.0;
-    s->imu_acc_m_s2[2] = 9.81;
-    kin_att_t att;
-    kin_attitude(s->imu_quat_wxyz, KIN_G_M_S2, &att);
-    for (int l = 0; l < HYQ_N_LEGS; l++) {
-        double q[3];
-        for (int j = 0; j < 3; j++) {
-            q[j] = s->q_rad[3 * l + j] = hyq_stand_pose_rad(3 * l + j);
-        }
-        double f[3] = {0.0, 0.0, 0.25 * KIN_ROBOT_MASS_KG * KIN_G_M_S2}, tau[3];
-        grf_torques_for_force(l, q, f, &att, tau);
-        for (int j = 0; j < 3; j++) {
-            s->tau_nm[3 * l + j] = tau[j] + 0.5 * noise();
-            s->q_rad[3 * l + j] += 1e-4 * noise();
-            s->qd_rad_s[3 * l + j] = 5e-3 * noise();
-        }
-    }
-    s->imu_gyro_rad_s[0] = 5e-3 * noise();
-}
 
 static ctl_t ctl; /* large */
 
@@ -118,10 +86,10 @@ static void test_absurd_sample_dropped(void **st)
         ctl_events_t ev;
         int64_t seq = 1;
         for (; seq < 400; seq++) { /* stand and start */
-            stand_state(&s, seq);
+            stand_state(&s, seq, &nx);
             ctl_step(&ctl, &s, &prev, NULL, &ev, 0.001);
         }
-        stand_state(&s, seq++);
+        stand_state(&s, seq++, &nx);
         double *f = cases[k].what == 0   ? s.q_rad
                     : cases[k].what == 1 ? s.qd_rad_s
                     : cases[k].what == 2 ? s.tau_nm
@@ -167,7 +135,7 @@ static void test_frozen_board_faulted(void **st)
     int64_t seq = 1;
     int safe_at = -1;
     for (; seq < 3000 && safe_at < 0; seq++) {
-        stand_state(&s, seq);
+        stand_state(&s, seq, &nx);
         /* a real robot trots: the legs move (a small swing in every joint) */
         for (int j = 0; j < HYQ_N_JOINTS; j++) {
             double w = 2.0 * M_PI * 1.7, t = (double)seq * 1e-3;
@@ -201,14 +169,14 @@ static void test_time_extremes(void **st)
     hyq_cmd_t cmd;
     ctl_events_t ev;
     for (int64_t seq = 1; seq < 300; seq++) {
-        stand_state(&s, seq);
+        stand_state(&s, seq, &nx);
         ctl_step(&ctl, &s, &cmd, NULL, &ev, 0.001);
     }
     const int64_t t[] = {INT64_MAX, INT64_MAX, INT64_MIN, INT64_MIN, INT64_MAX - 1, 0};
     const int64_t q[] = {INT64_MAX, INT64_MAX, INT64_MIN, INT64_MAX / 2, 5, INT64_MIN};
     for (unsigned i = 0; i < sizeof t / sizeof t[0]; i++) {
         for (int rep = 0; rep < 3; rep++) {
-            stand_state(&s, 300);
+            stand_state(&s, 300, &nx);
             s.t_us = t[i];
             s.seq = q[i];
             ctl_step(&ctl, &s, &cmd, NULL, &ev, 0.5);
@@ -228,7 +196,7 @@ static void test_safe_state_event_never_crowded_out(void **st)
     hyq_cmd_t cmd;
     ctl_events_t ev;
     for (int64_t seq = 1; seq < 300; seq++) {
-        stand_state(&s, seq);
+        stand_state(&s, seq, &nx);
         ctl_step(&ctl, &s, &cmd, NULL, &ev, 0.001);
     }
     char err[128];
@@ -236,7 +204,7 @@ static void test_safe_state_event_never_crowded_out(void **st)
     for (int i = 0; i < 100; i++) {
         assert_int_equal(ctl_gait_command(&ctl, &bad, err, sizeof err), -EINVAL);
     }
-    stand_state(&s, 300);
+    stand_state(&s, 300, &nx);
     s.fault_mask = 1u << 7; /* a board reports a fault */
     ctl_step(&ctl, &s, &cmd, NULL, &ev, 0.001);
     assert_true(all_safe(&cmd));
@@ -287,7 +255,7 @@ static void test_fuzz_ctl_step(void **st)
     int64_t seq = 1;
     long safe_ticks = 0;
     for (long k = 0; k < 200000; k++) {
-        stand_state(&good, seq++);
+        stand_state(&good, seq++, &nx);
         s = good;
         uint64_t r = rnd();
         switch (r % 8) {
@@ -322,7 +290,7 @@ static void test_fuzz_ctl_step(void **st)
             char err[128];
             ctl_gait_cmd_t stop = {.action = CTL_ACTION_STOP}, start = {.action = CTL_ACTION_START};
             ctl_gait_command(&ctl, &stop, err, sizeof err);
-            stand_state(&good, seq++);
+            stand_state(&good, seq++, &nx);
             ctl_step(&ctl, &good, &cmd, NULL, &ev, 0.001);
             ctl_gait_command(&ctl, &start, err, sizeof err);
         }
