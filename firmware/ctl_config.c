@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "firmware/ctl.h"
+#include "firmware/ctl_mode.h"
 #include "firmware/param.h"
 
 #define D(key, field, def, lo, hi, unit, doc)                                                      \
@@ -133,17 +134,6 @@ static const void *base_c(const ctl_config_t *cfg, const group_t *g)
     return (const char *)cfg + g->offset;
 }
 
-__attribute__((format(printf, 3, 4))) static void set_err(char *err, size_t n, const char *fmt, ...)
-{
-    if (!err || n == 0) {
-        return;
-    }
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, n, fmt, ap);
-    va_end(ap);
-}
-
 void ctl_default_config(ctl_config_t *cfg)
 {
     memset(cfg, 0, sizeof *cfg);
@@ -155,7 +145,7 @@ void ctl_default_config(ctl_config_t *cfg)
 static int check_pair(double lo, double hi, const char *klo, const char *khi, char *err, size_t n)
 {
     if (lo > hi) {
-        set_err(err, n, "%s (%g) is above %s (%g)", klo, lo, khi, hi);
+        ctl_set_err(err, n, "%s (%g) is above %s (%g)", klo, lo, khi, hi);
         return -EINVAL;
     }
     return 0;
@@ -185,15 +175,15 @@ static int check_ctl(const ctl_config_t *cfg, char *err, size_t n)
     };
     for (size_t i = 0; i < sizeof in_range / sizeof in_range[0]; i++) {
         if (in_range[i].v < in_range[i].lo || in_range[i].v > in_range[i].hi) {
-            set_err(err, n, "%s = %g: outside its limits [%g, %g]", in_range[i].key, in_range[i].v,
-                    in_range[i].lo, in_range[i].hi);
+            ctl_set_err(err, n, "%s = %g: outside its limits [%g, %g]", in_range[i].key,
+                        in_range[i].v, in_range[i].lo, in_range[i].hi);
             return -EINVAL;
         }
     }
     if (cfg->step_length_m != 0.0 && (cfg->step_length_m < cfg->step_length_min_m ||
                                       cfg->step_length_m > cfg->step_length_max_m)) {
-        set_err(err, n, "gait.step_length_m = %g: outside its limits [%g, %g]", cfg->step_length_m,
-                cfg->step_length_min_m, cfg->step_length_max_m);
+        ctl_set_err(err, n, "gait.step_length_m = %g: outside its limits [%g, %g]",
+                    cfg->step_length_m, cfg->step_length_min_m, cfg->step_length_max_m);
         return -EINVAL;
     }
     return 0;
@@ -202,7 +192,7 @@ static int check_ctl(const ctl_config_t *cfg, char *err, size_t n)
 int ctl_check_config(const ctl_config_t *cfg, char *err, size_t n)
 {
     if (!cfg) {
-        set_err(err, n, "no config");
+        ctl_set_err(err, n, "no config");
         return -EINVAL;
     }
     /* every key's range first (so a key out of its range is named as such), then each
@@ -248,7 +238,7 @@ static int parse_line(ctl_config_t *cfg, char *s, int line_no, int seen[MAX_KEYS
 {
     char *eq = strchr(s, '=');
     if (!eq) {
-        set_err(err, n, "line %d: expected 'key = value', got '%s'", line_no, s);
+        ctl_set_err(err, n, "line %d: expected 'key = value', got '%s'", line_no, s);
         return -EINVAL;
     }
     char *kend = eq;
@@ -263,35 +253,36 @@ static int parse_line(ctl_config_t *cfg, char *s, int line_no, int seen[MAX_KEYS
     const param_t *k = find_key(s, (size_t)(kend - s), &g, &idx);
     if (!k) {
         *kend = '\0';
-        set_err(err, n, "line %d: unknown key '%s'", line_no, s);
+        ctl_set_err(err, n, "line %d: unknown key '%s'", line_no, s);
         return -EINVAL;
     }
     if (idx >= MAX_KEYS) { /* a table grew past MAX_KEYS: raise it */
-        set_err(err, n, "line %d: %s: more than %d keys known", line_no, k->key, MAX_KEYS);
+        ctl_set_err(err, n, "line %d: %s: more than %d keys known", line_no, k->key, MAX_KEYS);
         return -EINVAL;
     }
     if (seen[idx]) {
-        set_err(err, n, "line %d: %s given twice (first on line %d)", line_no, k->key, seen[idx]);
+        ctl_set_err(err, n, "line %d: %s given twice (first on line %d)", line_no, k->key,
+                    seen[idx]);
         return -EINVAL;
     }
     seen[idx] = line_no;
     if (*val == '\0') {
-        set_err(err, n, "line %d: %s: missing value", line_no, k->key);
+        ctl_set_err(err, n, "line %d: %s: missing value", line_no, k->key);
         return -EINVAL;
     }
     errno = 0;
     char *end = NULL;
     double v = strtod(val, &end);
     if (errno != 0 || end == val || *end != '\0' || !isfinite(v)) {
-        set_err(err, n, "line %d: %s: bad value '%s'", line_no, k->key, val);
+        ctl_set_err(err, n, "line %d: %s: bad value '%s'", line_no, k->key, val);
         return -EINVAL;
     }
     if (param_valid(k, v)) {
         if (k->type == PARAM_BOOL) {
-            set_err(err, n, "line %d: %s: bad value '%s' (0 or 1)", line_no, k->key, val);
+            ctl_set_err(err, n, "line %d: %s: bad value '%s' (0 or 1)", line_no, k->key, val);
         } else {
-            set_err(err, n, "line %d: %s: bad value '%s' (range [%g, %g]%s)", line_no, k->key, val,
-                    k->min, k->max, k->type == PARAM_INT ? ", whole numbers" : "");
+            ctl_set_err(err, n, "line %d: %s: bad value '%s' (range [%g, %g]%s)", line_no, k->key,
+                        val, k->min, k->max, k->type == PARAM_INT ? ", whole numbers" : "");
         }
         return -EINVAL;
     }
@@ -302,7 +293,7 @@ static int parse_line(ctl_config_t *cfg, char *s, int line_no, int seen[MAX_KEYS
 int ctl_config_parse(ctl_config_t *cfg, const char *text, char *err, size_t n)
 {
     if (!cfg || !text) {
-        set_err(err, n, "no config or no text");
+        ctl_set_err(err, n, "no config or no text");
         return -EINVAL;
     }
     ctl_config_t tmp = *cfg; /* all or nothing */
@@ -315,7 +306,7 @@ int ctl_config_parse(ctl_config_t *cfg, const char *text, char *err, size_t n)
         size_t len = eol ? (size_t)(eol - p) : strlen(p);
         char line[512];
         if (len >= sizeof line) {
-            set_err(err, n, "line %d: too long", line_no);
+            ctl_set_err(err, n, "line %d: too long", line_no);
             return -EINVAL;
         }
         memcpy(line, p, len);

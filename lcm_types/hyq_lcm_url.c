@@ -145,6 +145,20 @@ static int check_opts(const ctx_t *c, const char *s, size_t n, const opt_spec_t 
     return 0;
 }
 
+/* The options after '?' at q (NULL: none) up to end. */
+static int check_query(const ctx_t *c, const char *q, const char *end, const opt_spec_t *spec,
+                       size_t n_spec)
+{
+    if (q == NULL) {
+        return 0;
+    }
+    if (q + 1 == end) {
+        bad(c, "empty options after '?'");
+        return -1;
+    }
+    return check_opts(c, q + 1, (size_t)(end - q - 1), spec, n_spec);
+}
+
 static int check_udpm(const ctx_t *c, const char *net, size_t n)
 {
     static const opt_spec_t opts[] = {
@@ -174,14 +188,7 @@ static int check_udpm(const ctx_t *c, const char *net, size_t n)
         bad(c, "port '%.*s' is not a decimal in [1, 65535]", (int)(net + hp_len - p), p);
         return -1;
     }
-    if (q == NULL) {
-        return 0;
-    }
-    if (q + 1 == net + n) {
-        bad(c, "empty options after '?'");
-        return -1;
-    }
-    return check_opts(c, q + 1, (size_t)(net + n - q - 1), opts, sizeof opts / sizeof opts[0]);
+    return check_query(c, q, net + n, opts, sizeof opts / sizeof opts[0]);
 }
 
 static int check_file(const ctx_t *c, const char *net, size_t n)
@@ -196,14 +203,7 @@ static int check_file(const ctx_t *c, const char *net, size_t n)
         bad(c, "expected file://PATH");
         return -1;
     }
-    if (q == NULL) {
-        return 0;
-    }
-    if (q + 1 == net + n) {
-        bad(c, "empty options after '?'");
-        return -1;
-    }
-    return check_opts(c, q + 1, (size_t)(net + n - q - 1), opts, sizeof opts / sizeof opts[0]);
+    return check_query(c, q, net + n, opts, sizeof opts / sizeof opts[0]);
 }
 
 const char *hyq_lcm_url(const char *url, unsigned flags, char *err, size_t err_len)
