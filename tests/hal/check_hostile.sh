@@ -68,7 +68,10 @@ for c in $cases; do
     echo "ok: lost-cmd: one lost command, the state resent and answered again ($(hal_count resends)), no lost stream"
     ;;
   seq-max)
-    start "$url" lockstep 4
+    # 30 s (about 5 s of wall time here): lockstep runs faster than real time; with 4 s the
+    # real stream once ended before the 0.25 s attack did, and the HAL, 100 ms later, took the
+    # forged stream for a restarted one (safe at once, as a restart is)
+    start "$url" lockstep 30
     wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "seq-max: no trot"
     sleep 0.5
     $attack --lcm "$url" seq-max --count 50 --rate 200 >"$tmp/attack.log" 2>&1 || fail "seq-max: attack failed: $(cat "$tmp/attack.log")"
