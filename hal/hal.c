@@ -1,13 +1,15 @@
 #include "hal/hal.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stddef.h>
 #include <string.h>
 
 extern const hal_ops_t hal_sim_ops;       /* hal/sim/ */
 extern const hal_ops_t hal_socketcan_ops; /* hal/socketcan/ */
+extern const hal_ops_t hal_mem_ops;       /* hal/mem/ */
 
-static const hal_ops_t *const backends[] = {&hal_sim_ops, &hal_socketcan_ops};
+static const hal_ops_t *const backends[] = {&hal_sim_ops, &hal_socketcan_ops, &hal_mem_ops};
 
 /* The backend of url's scheme, and the rest after "://"; NULL with *rc set if none. */
 static const hal_ops_t *find_backend(const char *url, const char **rest, int *rc)
@@ -155,4 +157,27 @@ int hal_lcm_url(const char *url, char *out, size_t n)
         return -EINVAL;
     }
     return ops->lcm_url != NULL ? ops->lcm_url(rest, out, n) : -ENOSYS;
+}
+
+static int all_finite(const double *v, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (!isfinite(v[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int hal_cmd_ok(const hyq_cmd_t *cmd)
+{
+    for (int i = 0; i < HYQ_N_JOINTS; i++) {
+        if (cmd->mode[i] > HYQ_MODE_PD) {
+            return 0;
+        }
+    }
+    return all_finite(cmd->q_des_rad, HYQ_N_JOINTS) &&
+           all_finite(cmd->qd_des_rad_s, HYQ_N_JOINTS) &&
+           all_finite(cmd->tau_ff_nm, HYQ_N_JOINTS) && all_finite(cmd->kp_nm_rad, HYQ_N_JOINTS) &&
+           all_finite(cmd->kd_nm_s_rad, HYQ_N_JOINTS);
 }

@@ -4,6 +4,8 @@
  *   sim://[LCM-URL]                  hyq-sim (or the in-process sim) over LCM; lockstep-aware.
  *                                    sim:// alone uses HYQ_LCM_DEFAULT_URL.
  *   socketcan://can0,can1,can2,can3  the valve boards on SocketCAN (any number of buses).
+ *   mem://                           a simulator in the same process, through a mailbox
+ *                                    (hal_env_t.mem_box; hal/mem/hal_mem.h).
  * The cycle, as the control loop (firmware/app/loop.h) runs it:
  *   hal_wait(h, timeout_us)  -> 1: a new state is ready, 0: timeout, <0: -errno
  *   hal_read(h, &state)      -> 0 or -errno (the state of this cycle)
@@ -62,6 +64,7 @@ typedef struct {
     int lcm_shared;      /* out: 1 if the backend uses lcm rather than an LCM of its own */
     int lcm_io;          /* out: 1 if the backend's state and command traffic (HYQ_STATE,
                             HYQ_CMD) is on lcm and hal_wait handles every message there */
+    void *mem_box;       /* in: the mem:// backend's mailbox (hal_mem_box_t); else NULL */
 } hal_env_t;
 
 typedef struct hal_ops {
@@ -101,6 +104,9 @@ int hal_events(hal_t *h, hal_event_t *out, int max);
 int hal_stats(const hal_t *h, hal_stats_t *out);
 /* The value of the counter called name: 0, or -ENOENT. */
 int hal_stats_find(const hal_stats_t *st, const char *name, int64_t *value);
+/* For backends: 1 if every joint's mode is known and every number finite, i.e. the command
+ * may reach the valves; 0: it must be refused whole. */
+int hal_cmd_ok(const hyq_cmd_t *cmd);
 /* For backends: appends a counter (silently ignored beyond HAL_STATS_MAX). */
 void hal_stats_add(hal_stats_t *st, const char *name, int64_t value);
 /* The LCM URL a HAL URL names (sim://URL, socketcan://...?lcm=URL), without opening anything:

@@ -51,6 +51,9 @@ RULES = [
     ("hal/socketcan/", {"project": ["hal/socketcan/", "hal/canbus/", "hal/hal.h",
                                     "hal/hyq_io.h", "hal/hyq_model.h", "lcm_types/"],
                         "gen": True, "system_not": ("ode/", "Eigen/") + LINUX_CAN}),
+    # The mem backend: the contract alone (no LCM: nothing is encoded).
+    ("hal/mem/", {"project": ["hal/mem/", "hal/hal.h", "hal/hyq_io.h", "hal/hyq_model.h"],
+                  "gen": False, "system_not": ("ode/", "Eigen/") + LINUX_CAN}),
     ("hal/", {"project": ["hal/hal.h", "hal/hyq_io.h", "hal/hyq_model.h"], "gen": False,
               "system_not": ("ode/", "Eigen/") + LINUX_CAN}),
     ("lcm_types/", {"project": ["lcm_types/", "hal/hyq_io.h", "hal/hyq_model.h"], "gen": True,

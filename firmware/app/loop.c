@@ -26,8 +26,11 @@ static void publish(loop_t *lp, const char *channel, int len)
 
 static void publish_event(loop_t *lp, const ctl_event_t *e)
 {
-    ctl_msg_from_event(e, &lp->event_msg);
-    publish(lp, HYQ_CH_EVENT, hyq_event_t_encode(lp->enc, 0, (int)sizeof lp->enc, &lp->event_msg));
+    if (lp->lcm != NULL) {
+        ctl_msg_from_event(e, &lp->event_msg);
+        publish(lp, HYQ_CH_EVENT,
+                hyq_event_t_encode(lp->enc, 0, (int)sizeof lp->enc, &lp->event_msg));
+    }
     /* Only a fault or the safe state, after which the valves only damp, go to the terminal
      * too: a blocked terminal must not stall a SCHED_FIFO loop while the robot moves. */
     if (lp->cfg.print_faults && (e->kind == CTL_EV_FAULT || e->kind == CTL_EV_SAFE_STATE)) {
@@ -95,8 +98,9 @@ static void on_gait_cmd(const lcm_recv_buf_t *rbuf, const char *channel, void *u
 int loop_init(loop_t *lp, const loop_config_t *cfg, ctl_t *ctl, const ctl_config_t *ctl_cfg,
               hal_t *hal, lcm_t *lcm)
 {
-    if (lp == NULL || cfg == NULL || ctl == NULL || ctl_cfg == NULL || hal == NULL || lcm == NULL ||
-        cfg->clock_us == NULL || cfg->period_us <= 0 || cfg->stale_timeout_us <= 0) {
+    if (lp == NULL || cfg == NULL || ctl == NULL || ctl_cfg == NULL || hal == NULL ||
+        cfg->clock_us == NULL || cfg->period_us <= 0 || cfg->stale_timeout_us <= 0 ||
+        (lcm == NULL && (cfg->echo || cfg->drain_lcm))) {
         return -EINVAL;
     }
     memset(lp, 0, sizeof *lp);
@@ -112,6 +116,9 @@ int loop_init(loop_t *lp, const loop_config_t *cfg, ctl_t *ctl, const ctl_config
     lp->hal = hal;
     lp->lcm = lcm;
     lp->start_us = now_us(lp);
+    if (lcm == NULL) {
+        return 0;
+    }
     lp->gait_sub = lcm_subscribe(lcm, HYQ_CH_GAIT_CMD, on_gait_cmd, lp);
     return lp->gait_sub != NULL ? 0 : -EIO;
 }
@@ -172,10 +179,12 @@ static void tick(loop_t *lp, const hyq_state_t *s, double dt_s, int64_t t_state_
     lp->status.overruns = (int32_t)(lp->n.overruns > INT32_MAX ? INT32_MAX : lp->n.overruns);
     lp->status.step_time_us = (double)(t1 - t0);
     lp->n.events_dropped += lp->events.dropped;
-    ctl_msg_from_status(&lp->status, &lp->status_msg);
-    status_counters(lp);
-    publish(lp, HYQ_CH_STATUS,
-            hyq_ctl_status_t_encode(lp->enc, 0, (int)sizeof lp->enc, &lp->status_msg));
+    if (lp->lcm != NULL) {
+        ctl_msg_from_status(&lp->status, &lp->status_msg);
+        status_counters(lp);
+        publish(lp, HYQ_CH_STATUS,
+                hyq_ctl_status_t_encode(lp->enc, 0, (int)sizeof lp->enc, &lp->status_msg));
+    }
     for (int i = 0; i < lp->events.n && i < CTL_MAX_EVENTS; i++) {
         publish_event(lp, &lp->events.ev[i]);
     }

@@ -114,8 +114,10 @@ typedef struct {
 } loop_t;
 
 /* ctl: initialised (ctl_init) with *ctl_cfg; hal: open; lcm: where status and events go and
- * gait commands come from. All borrowed: they must outlive lp. Subscribes to HYQ_GAIT_CMD.
- * 0, -EINVAL (a NULL argument, no clock, a period or timeout <= 0) or -EIO (subscribe). */
+ * gait commands come from (subscribes to HYQ_GAIT_CMD), or NULL: no LCM at all, the caller
+ * takes status and events from lp->status and cfg.on_event (hyq-trial without a log; echo and
+ * drain_lcm need an LCM). All borrowed: they must outlive lp. 0, -EINVAL (a NULL argument
+ * other than lcm, no clock, a period or timeout <= 0) or -EIO (subscribe). */
 int loop_init(loop_t *lp, const loop_config_t *cfg, ctl_t *ctl, const ctl_config_t *ctl_cfg,
               hal_t *hal, lcm_t *lcm);
 /* One period (above). 1: ticked on a new state; 0: no tick, or a tick on the last state (the

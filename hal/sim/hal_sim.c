@@ -352,19 +352,6 @@ static int sim_read(void *ctx, hyq_state_t *out)
     return 0;
 }
 
-static int cmd_ok(const hyq_cmd_t *cmd)
-{
-    for (int i = 0; i < HYQ_N_JOINTS; i++) {
-        if (cmd->mode[i] > HYQ_MODE_PD) {
-            return 0;
-        }
-    }
-    return all_finite(cmd->q_des_rad, HYQ_N_JOINTS) &&
-           all_finite(cmd->qd_des_rad_s, HYQ_N_JOINTS) &&
-           all_finite(cmd->tau_ff_nm, HYQ_N_JOINTS) && all_finite(cmd->kp_nm_rad, HYQ_N_JOINTS) &&
-           all_finite(cmd->kd_nm_s_rad, HYQ_N_JOINTS);
-}
-
 static int publish_cmd(sim_ctx_t *c, const hyq_cmd_t *cmd)
 {
     hyq_joint_cmd_t m;
@@ -386,7 +373,7 @@ static int publish_cmd(sim_ctx_t *c, const hyq_cmd_t *cmd)
 static int sim_write(void *ctx, const hyq_cmd_t *cmd)
 {
     sim_ctx_t *c = ctx;
-    if (cmd == NULL || !cmd_ok(cmd)) {
+    if (cmd == NULL || !hal_cmd_ok(cmd)) {
         c->n.cmds_refused++;
         return -EINVAL;
     }

@@ -508,7 +508,16 @@ static void test_init_refusals(void **unused)
     c = f->lc;
     c.stale_timeout_us = -1;
     assert_int_equal(loop_init(&other, &c, &f->ctl, &f->cfg, &f->hal, f->lcm), -EINVAL);
-    assert_int_equal(loop_init(&other, &f->lc, &f->ctl, &f->cfg, &f->hal, NULL), -EINVAL);
+    /* No LCM: fine without echo and drain (hyq-trial without a log), refused with either. */
+    assert_int_equal(loop_init(&other, &f->lc, &f->ctl, &f->cfg, &f->hal, NULL), 0);
+    assert_null(other.gait_sub);
+    loop_close(&other);
+    c = f->lc;
+    c.echo = 1;
+    assert_int_equal(loop_init(&other, &c, &f->ctl, &f->cfg, &f->hal, NULL), -EINVAL);
+    c = f->lc;
+    c.drain_lcm = 1;
+    assert_int_equal(loop_init(&other, &c, &f->ctl, &f->cfg, &f->hal, NULL), -EINVAL);
     assert_int_equal(loop_init(&other, &f->lc, NULL, &f->cfg, &f->hal, f->lcm), -EINVAL);
     fx_close(f);
 }

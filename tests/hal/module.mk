@@ -1,6 +1,9 @@
-# HAL tests: cmocka units for the sim backend (memq://) and the closed-loop integration checks.
+# HAL tests: cmocka units for the sim backend (memq://) and the mem backend, and the closed-loop integration checks.
 tests/hal/test_hal_sim.c_FLAGS := $(LCM_CFLAGS)
 $(eval $(call hyq_test,test_hal_sim,tests/hal/test_hal_sim.c,hyqhal hyqmodel hyqlcm,$(LCM_LIBS)))
+# The mem backend (in-process mailbox: hyq-trial without a log).
+tests/hal/test_hal_mem.c_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_test,test_hal_mem,tests/hal/test_hal_mem.c,hyqhal hyqmodel hyqlcm,$(LCM_LIBS)))
 
 # hyq-lcm-probe: listener (and fake lockstep robot) for the checks below; a test helper.
 tests/hal/lcm_probe.c_FLAGS := $(LCM_CFLAGS)

@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # hyq-trial refuses bad options with exit status 2 and a message; the same seed gives the same
-# result twice (determinism); the LCM log has every channel and lcm-logplayer accepts it.
+# result twice (determinism); the HAL mem backend (the default without --log) and LCM (--lcm)
+# give the same trial; --stop-settled ends a step-up early with the whole run's verdict; the LCM
+# log has every channel and lcm-logplayer accepts it.
 source "$(dirname "$0")/trial_lib.sh"
 need_trial
 rc=0
 for bad in "--speed fast" "--reflex maybe" "--obstacle-height -1" "--bogus" "--seed -3" \
-           "--duration 0"; do
+           "--duration 0" "--stop-settled 0.1" "--stop-settled 2 --obstacle-height 0"; do
   # shellcheck disable=SC2086
   $RUN "$TRIAL" $bad > /dev/null 2> /tmp/hyq_trial_err.$$; st=$?
   if [[ $st -ne 2 || ! -s /tmp/hyq_trial_err.$$ ]]; then
@@ -16,6 +18,26 @@ rm -f /tmp/hyq_trial_err.$$
 a=$($RUN "$TRIAL" --quiet --obstacle-height 0 --duration 3 --seed 5 | tail -n 1 | sed 's/"wall_time_s": [0-9.]*//')
 b=$($RUN "$TRIAL" --quiet --obstacle-height 0 --duration 3 --seed 5 | tail -n 1 | sed 's/"wall_time_s": [0-9.]*//')
 [[ "$a" == "$b" ]] || { echo "FAIL: same seed, different results"; rc=1; }
+# The same step-up trial (contacts, reflexes, touchdowns) through the mailbox and over LCM.
+strip() { sed 's/"wall_time_s": [0-9.]*//; s/, "transport": "[a-z]*"//'; }
+mem=$($RUN "$TRIAL" --quiet --duration 6 --seed 3 | tail -n 1)
+lcm=$($RUN "$TRIAL" --quiet --duration 6 --seed 3 --lcm | tail -n 1)
+[[ $mem == *'"transport": "mem"'* && $lcm == *'"transport": "lcm"'* ]] ||
+  { echo "FAIL: transport not recorded: $mem / $lcm"; rc=1; }
+[[ $(strip <<<"$mem") == "$(strip <<<"$lcm")" ]] ||
+  { echo "FAIL: mem and LCM transports differ:"; echo "$mem"; echo "$lcm"; rc=1; }
+# --stop-settled: the same verdict, sooner.
+full=$($RUN "$TRIAL" --quiet --seed 4 | tail -n 1)
+early=$($RUN "$TRIAL" --quiet --seed 4 --stop-settled 2 | tail -n 1)
+python3 - "$full" "$early" <<'PY' || rc=1
+import json, sys
+f, e = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+ok = (f["success"] and e["success"] and e["stopped_settled"] and "stopped_settled" not in f
+      and e["sim_time_s"] < f["sim_time_s"] - 2.0 and e["sim_time_s"] >= max(e["up_time_s"]) + 2.0)
+print("stop-settled: full %.2f s, early %.2f s (last foot up at %.2f s): %s"
+      % (f["sim_time_s"], e["sim_time_s"], max(e["up_time_s"]), "ok" if ok else "FAIL"))
+sys.exit(0 if ok else 1)
+PY
 log=$(mktemp /tmp/hyq_trial_log.XXXXXX)
 $RUN "$TRIAL" --quiet --obstacle-height 0 --duration 1.5 --log "$log" > /dev/null || rc=1
 for ch in HYQ_STATE HYQ_CMD HYQ_STATUS HYQ_EVENT HYQ_SIM_TRUTH; do

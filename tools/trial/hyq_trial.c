@@ -30,6 +30,7 @@
 #include "hyq_robot_state_t.h"
 #include "hyq_sim_truth_t.h"
 #include "lcm_types/hyq_channels.h"
+#include "hal/mem/hal_mem.h"
 #include "lcm_types/hyq_msg.h"
 #include "sim_rig/grade.h"
 #include "sim_rig/sim.h"
@@ -42,6 +43,7 @@ typedef struct {
     double obstacle_length_m;
     double duration_s; /* NAN: long enough for all four feet at the speed asked */
     double settle_s;   /* idle (stand) time before the trot starts */
+    double stop_settled_s; /* NAN: run the whole duration */
     double jitter_m;
     uint64_t seed;
     const char *log_path;
@@ -49,6 +51,7 @@ typedef struct {
     const char *config_path;
     int print_config;
     int quiet;
+    int lcm; /* state and command over LCM even without --log */
     /* gait overrides (NAN: keep the config's) */
     double step_height_m, step_length_m, speed_m_s, frequency_hz;
     int reflex, adapt; /* -1: keep */
@@ -82,6 +85,10 @@ static const sim_opt_t trial_opts[] = {
      "simulated time (default: enough for all four feet)", NULL, 0},
     {"settle", SIM_OPT_NUMBER, T(settle_s), 1.0, 0.2, 60.0, 0, "S",
      "stand time before the trot starts", NULL, 0},
+    {"stop-settled", SIM_OPT_NUMBER, T(stop_settled_s), NAN, 0.5, 60.0, 0, "S",
+     "end the trial once its verdict, were it to end then, has been success for this long "
+     "(default: run the whole duration)",
+     NULL, 0},
     {"seed", SIM_OPT_U64, T(seed), 0.0, 0.0, INFINITY, 0, "N",
      "seeds the start position (CPG phase at the step) and the sensor noise", NULL, 0},
     {"jitter", SIM_OPT_NUMBER, T(jitter_m), 0.12, 0.0, 1.0, 0, "M",
@@ -96,6 +103,10 @@ static const sim_opt_t trial_opts[] = {
      "print the documented config (after --config and options; all options checked), exit", NULL,
      0},
     {"quiet", SIM_OPT_FLAG, T(quiet), NAN, 0.0, 0.0, 0, NULL, "only the JSON line", NULL, 0},
+    {"lcm", SIM_OPT_FLAG, T(lcm), NAN, 0.0, 0.0, 0, NULL,
+     "state and command over LCM (memq://, the HAL sim backend) as with --log; default without "
+     "--log: the HAL mem backend (nothing encoded; the same trial, bit for bit)",
+     NULL, 0},
     {"list-options", SIM_OPT_ACTION, SIM_OPT_NO_OFFSET, NAN, 0.0, 0.0, 0, NULL,
      "print every option (name, type, default, range, unit, JSON key) as JSON, exit", NULL,
      ACT_LIST},
@@ -290,6 +301,11 @@ int main(int argc, char **argv)
                 o.obstacle_distance_m, o.jitter_m, 0.37 + o.jitter_m + 0.05);
         return 2;
     }
+    if (o.stop_settled_s > 0.0 && !(o.obstacle_height_m > 0.0)) {
+        fprintf(stderr, "hyq-trial: --stop-settled needs a platform (--obstacle-height > 0): on "
+                        "flat ground the verdict is that of the whole run\n");
+        return 2;
+    }
     if (hyq_sim_config_check(&sc, err, sizeof err)) {
         fprintf(stderr, "hyq-trial: sim config: %s\n", err);
         return 2;
@@ -325,8 +341,10 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-trial: hyq_sim_create failed\n");
         return 1;
     }
-    lcm_t *lcm = lcm_create("memq://");
-    if (!lcm) {
+    /* Over LCM when the traffic is recorded (or asked for); else through the HAL's mailbox. */
+    const int use_lcm = o.lcm || o.log_path != NULL;
+    lcm_t *lcm = use_lcm ? lcm_create("memq://") : NULL;
+    if (use_lcm && !lcm) {
         fprintf(stderr, "hyq-trial: lcm_create(memq://) failed\n");
         hyq_sim_destroy(sim);
         return 1;
@@ -343,8 +361,10 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    lcm_subscribe(lcm, HYQ_CH_CMD, on_cmd, &rig);
-    lcm_subscribe(lcm, ".*", on_any, &rig);
+    if (use_lcm) {
+        lcm_subscribe(lcm, HYQ_CH_CMD, on_cmd, &rig);
+        lcm_subscribe(lcm, ".*", on_any, &rig);
+    }
     FILE *trace = NULL;
     if (o.trace_path) {
         trace = fopen(o.trace_path, "w");
@@ -365,10 +385,12 @@ int main(int argc, char **argv)
 
     /* Controller side: the HAL sim backend on the same LCM. */
     hal_t hal;
-    hal_env_t env = {.lcm = lcm, .lcm_url = "memq://"};
-    int rc = hal_open_env(&hal, "sim://memq://", &env);
-    if (rc || !env.lcm_io) {
-        fprintf(stderr, "hyq-trial: hal_open(sim://memq://): %s\n",
+    static hal_mem_box_t box;
+    hal_env_t env = {.lcm = lcm, .lcm_url = "memq://", .mem_box = &box};
+    const char *hal_url = use_lcm ? "sim://memq://" : "mem://";
+    int rc = hal_open_env(&hal, hal_url, &env);
+    if (rc || (use_lcm && !env.lcm_io)) {
+        fprintf(stderr, "hyq-trial: hal_open(%s): %s\n", hal_url,
                 rc ? strerror(-rc) : "the LCM is not shared");
         return 1;
     }
@@ -399,7 +421,8 @@ int main(int argc, char **argv)
 
     const double t0_wall = wall_s();
     const int64_t n_steps = (int64_t)llround(duration_s / dt_s);
-    int started = 0, exit_code = 0;
+    int started = 0, exit_code = 0, stopped_settled = 0;
+    double success_since_s = -1.0; /* --stop-settled: success without a break since then */
     int64_t lockstep_errors = 0;
     for (int64_t k = 0; k < n_steps; k++) {
         hyq_state_t s;
@@ -410,9 +433,14 @@ int main(int argc, char **argv)
         hyq_sim_get_contacts(sim, &contacts);
         rig.log_t_us = s.t_us;
         tr.t_us = s.t_us;
-        publish_state(lcm, &rig, &s, (int64_t)(o.seed | 0x7472000000000000ull));
-        publish_enc(lcm, &rig, HYQ_CH_SIM_TRUTH,
-                    hyq_sim_truth_t_encode(rig.enc, 0, (int)sizeof rig.enc, &truth));
+        if (use_lcm) {
+            publish_state(lcm, &rig, &s, (int64_t)(o.seed | 0x7472000000000000ull));
+            publish_enc(lcm, &rig, HYQ_CH_SIM_TRUTH,
+                        hyq_sim_truth_t_encode(rig.enc, 0, (int)sizeof rig.enc, &truth));
+        } else {
+            box.state = s;
+            box.state_fresh = 1;
+        }
 
         /* Controller: one period of the robot's loop (it reads the state just published). */
         if (!started && (double)k * dt_s >= o.settle_s) {
@@ -431,10 +459,15 @@ int main(int argc, char **argv)
 
         /* Sim side: take the command that answers this state, step. */
         rig.have_cmd = 0;
-        for (int i = 0; i < 64 && !rig.have_cmd; i++) {
+        for (int i = 0; use_lcm && i < 64 && !rig.have_cmd; i++) {
             if (lcm_handle_timeout(lcm, 0) < 0) {
                 break;
             }
+        }
+        if (!use_lcm && box.cmd_fresh) {
+            rig.cmd = box.cmd;
+            rig.have_cmd = 1;
+            box.cmd_fresh = 0;
         }
         if (!rig.have_cmd || rig.cmd.state_seq != s.seq) {
             lockstep_errors++;
@@ -465,6 +498,20 @@ int main(int argc, char **argv)
         if (grade.fell && (double)s.t_us * 1e-6 > grade.fell_t_s + 1.0) {
             break; /* a second after a fall there is nothing more to learn */
         }
+        if (o.stop_settled_s > 0.0) {
+            /* What the JSON would say if the trial ended here: all four feet last on the
+             * top, no fall, no safe state. A late fall after the hold is not seen: the
+             * option's price (docs/performance.md measures how often that changes a verdict). */
+            double t_s = (double)s.t_us * 1e-6;
+            if (!hyq_grade_success(&hg) || grade.safe_state) {
+                success_since_s = -1.0;
+            } else if (success_since_s < 0.0) {
+                success_since_s = t_s;
+            } else if (t_s - success_since_s >= o.stop_settled_s) {
+                stopped_settled = 1;
+                break;
+            }
+        }
     }
     hyq_sim_truth_t truth;
     hyq_sim_get_truth(sim, &truth);
@@ -490,7 +537,9 @@ int main(int argc, char **argv)
     if (rig.log) {
         lcm_eventlog_destroy(rig.log);
     }
-    lcm_destroy(lcm);
+    if (lcm) {
+        lcm_destroy(lcm);
+    }
     hyq_sim_destroy(sim);
 
     /* The JSON line: the sim rig's grading, then what it does not know. */
@@ -514,6 +563,12 @@ int main(int argc, char **argv)
     hj[--hj_len] = '\0';
     char extra[1024];
     grade_json(&grade, extra, sizeof extra);
+    /* Only with the option: without it the JSON stays as it was. */
+    char stop_json[96] = "";
+    if (o.stop_settled_s > 0.0) {
+        snprintf(stop_json, sizeof stop_json, ", \"stop_settled_s\": %.3f, \"stopped_settled\": %s",
+                 o.stop_settled_s, stopped_settled ? "true" : "false");
+    }
     if (!o.quiet) {
         printf("lockstep errors %" PRId64 ", hal: read %" PRId64 " malformed %" PRId64
                " refused %" PRId64 ", sim refused joint cmds %" PRId64 "\n",
@@ -523,10 +578,11 @@ int main(int argc, char **argv)
            "\"step_height_m\": %.4f, \"step_length_m\": %.4f, \"speed_m_s\": %.4f, "
            "\"frequency_hz\": %.3f, \"reflex\": %d, \"adapt\": %d, "
            "\"obstacle_length_m\": %.3f, \"obstacle_width_m\": %.3f, "
-           "\"lockstep_errors\": %" PRId64 "}\n",
+           "\"lockstep_errors\": %" PRId64 ", \"transport\": \"%s\"%s}\n",
            hj, extra, o.seed, o.obstacle_distance_m, cfg.step_height_m, cfg.step_length_m,
            cfg.speed_m_s, cfg.frequency_hz, cfg.reflex_enable, cfg.adapt_enable,
-           sc.obstacle_length_m, sc.obstacle_width_m, lockstep_errors);
+           sc.obstacle_length_m, sc.obstacle_width_m, lockstep_errors, use_lcm ? "lcm" : "mem",
+           stop_json);
     free(hj);
     return exit_code;
 }
