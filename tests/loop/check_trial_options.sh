@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # hyq-trial refuses bad options with exit status 2 and a message; the same seed gives the same
-# result twice (determinism); the HAL mem backend (the default without --log) and LCM (--lcm)
-# give the same trial; --stop-settled ends a step-up early with the whole run's verdict; the LCM
+# result twice (determinism); the HAL mem backend (the default without --log) and LCM
+# (--transport lcm) give the same trial; --stop-settled ends a step-up early with the whole run's verdict; the LCM
 # log has every channel and lcm-logplayer accepts it.
 source "$(dirname "$0")/trial_lib.sh"
 need_trial
 rc=0
 for bad in "--speed fast" "--reflex maybe" "--obstacle-height -1" "--bogus" "--seed -3" \
-           "--duration 0" "--stop-settled 0.1" "--stop-settled 2 --obstacle-height 0"; do
+           "--duration 0" "--stop-settled 0.1" "--stop-settled 2 --obstacle-height 0" \
+           "--transport udp" "--transport mem --log /tmp/hyq_trial_never.log"; do
   # shellcheck disable=SC2086
   $RUN "$TRIAL" $bad > /dev/null 2> /tmp/hyq_trial_err.$$; st=$?
   if [[ $st -ne 2 || ! -s /tmp/hyq_trial_err.$$ ]]; then
@@ -21,7 +22,7 @@ b=$($RUN "$TRIAL" --quiet --obstacle-height 0 --duration 3 --seed 5 | tail -n 1 
 # The same step-up trial (contacts, reflexes, touchdowns) through the mailbox and over LCM.
 strip() { sed 's/"wall_time_s": [0-9.]*//; s/, "transport": "[a-z]*"//'; }
 mem=$($RUN "$TRIAL" --quiet --duration 6 --seed 3 | tail -n 1)
-lcm=$($RUN "$TRIAL" --quiet --duration 6 --seed 3 --lcm | tail -n 1)
+lcm=$($RUN "$TRIAL" --quiet --duration 6 --seed 3 --transport lcm | tail -n 1)
 [[ $mem == *'"transport": "mem"'* && $lcm == *'"transport": "lcm"'* ]] ||
   { echo "FAIL: transport not recorded: $mem / $lcm"; rc=1; }
 [[ $(strip <<<"$mem") == "$(strip <<<"$lcm")" ]] ||

@@ -77,11 +77,12 @@ RULES = [
      r"^((hyq_ctl_status_t|hyq_event_t)_(publish|encode)|publish_status|publish_events|"
      r"lcm_publish|lcm_memq_publish|ctl_msg_from_(status|event)|status_counters)$"),
     ("HAL/transport: hal_wait/read (dispatch, decode state)",
-     r"^(hal_(wait|read|events)|sim_wait|sim_read|hyq_robot_state_t_decode|hyq_msg_to_state)$"),
-    ("HAL/transport: hal_write (encode+publish cmd)", r"^(hal_write|sim_write|publish_cmd)$"),
+     r"^(hal_(wait|read|events)|(sim|mem)_(wait|read)|hyq_robot_state_t_decode|hyq_msg_to_state)$"),
+    ("HAL/transport: hal_write (encode+publish cmd)", r"^(hal_write|(sim|mem)_write|publish_cmd)$"),
     ("HAL/transport: sim side dispatch (decode cmd)", r"^lcm_handle(_timeout)?$"),
     ("truth/contacts/state copies", r"^hyq_sim_get_(truth|contacts|state)$"),
-    ("grading", r"^(hyq_grade_update|hyq_grade_fell|grade_sample|grade_event)$"),
+    ("grading",
+     r"^(hyq_grade_update|hyq_grade_fell|hyq_grade_success|grade_sample|grade_event)$"),
     ("logging (printf, trace)", r"^(printf|fprintf|puts|_IO_printf|__printf_chk|__fprintf_chk)$"),
     ("setup and teardown", r"^(hyq_sim_create|hyq_sim_destroy|ctl_init|ctl_default_config|"
      r"ctl_check_config|lcm_create|lcm_destroy|lcm_subscribe|hal_sim_open_lcm|hal_close|"

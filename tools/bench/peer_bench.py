@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
 """Peer benchmark: our closed-loop trial and physics-only rig beside MuJoCo on the same scenario.
 
-Runs, interleaved (A B C D A B C D ...), and reports medians:
+Runs, interleaved (A L B C D A L B C D ...), and reports medians:
   A  hyq-trial, the 11 cm demo trial (the controller's defaults, seed 6 as `make demo`):
      real-time factor = sim_time_s / wall_time_s of its JSON
+  L  the same with --transport lcm: state and command over memq:// LCM (the HAL sim backend) instead of
+     the HAL mem backend: what the in-process mailbox saves
   B  bench_sim --once 0.11: the rig alone, open-loop stepping (tests/sim/stepping.h), 10 s
   C  MuJoCo, the same stepping, physics only (PD in position actuators, mujoco.rollout)
   D  MuJoCo, the same stepping with the PD loop in Python
@@ -98,7 +100,7 @@ def main():
     else:
         print("MuJoCo: not available (%s): our figures alone" % (a.mj_note or "no venv"))
 
-    res = {k: {"wall": [], "cpu": [], "sim": 0.0} for k in "ABCD"}
+    res = {k: {"wall": [], "cpu": [], "sim": 0.0} for k in "ALBCD"}
     extra = {"pen_B": 0.0, "trial_success": []}
     t_start = time.monotonic()
     for _ in range(a.runs):
@@ -107,6 +109,10 @@ def main():
         res["A"]["cpu"].append(cpu)
         res["A"]["sim"] = j["sim_time_s"]
         extra["trial_success"].append(j["success"])
+        j, cpu = run_json(trial + ["--transport", "lcm"], "hyq-trial --transport lcm")
+        res["L"]["wall"].append(j["wall_time_s"])
+        res["L"]["cpu"].append(cpu)
+        res["L"]["sim"] = j["sim_time_s"]
         j, _ = run_json([bsim, "--once", "0.11"], "bench_sim --once")
         res["B"]["wall"].append(j["wall_time_s"])
         res["B"]["cpu"].append(j["cpu_time_s"])
@@ -119,15 +125,16 @@ def main():
                 res[k]["wall"].append(j["wall_time_s"])
                 res[k]["cpu"].append(j["cpu_time_s"])
                 res[k]["sim"] = j["sim_time_s"]
-    names = {"A": "hyq-trial closed loop, 11 cm demo trial (ODE+ctl+HAL+grading)",
+    names = {"A": "hyq-trial closed loop, 11 cm demo trial (ODE+ctl+HAL mem+grading)",
+             "L": "the same, hyq-trial --transport lcm (state and command over memq:// LCM)",
              "B": "bench_sim physics only (ODE, open-loop stepping, 11 cm platform)",
              "C": "MuJoCo physics only (PD in actuators, rollout)",
              "D": "MuJoCo + PD loop in Python"}
     rtf, rtf_c = {}, {}
-    print("peer bench: medians of %d interleaved runs (A B%s ...), %.0f s" % (
+    print("peer bench: medians of %d interleaved runs (A L B%s ...), %.0f s" % (
         a.runs, " C D" if have_mj else "", time.monotonic() - t_start))
     print("  %-66s %8s %8s %10s %8s" % ("what", "RTF", "RTF cpu", "us/step", "range"))
-    for k in "ABCD":
+    for k in "ALBCD":
         r = res[k]
         if not r["wall"]:
             continue
@@ -140,6 +147,7 @@ def main():
     print("  (A: %d/%d runs stepped up; A's CPU time includes start-up; B max foot penetration "
           "%.2f mm)" % (sum(1 for s in extra["trial_success"] if s), a.runs, 1e3 * extra["pen_B"]))
     print("  (RTF = simulated s / wall s; us/step = wall per 1 ms step; range = min-max RTF)")
+    print("  mem backend / LCM (A / L, real-time factors): %.2f" % (rtf["A"] / rtf["L"]))
     if have_mj:
         print("  ratios (this run): closed loop / MuJoCo physics %.2f (issue 15: >= 0.5, goal "
               ">= 0.7); physics only / MuJoCo physics %.2f (>= 0.8); closed loop / MuJoCo+Python "

@@ -51,7 +51,7 @@ typedef struct {
     const char *config_path;
     int print_config;
     int quiet;
-    int lcm; /* state and command over LCM even without --log */
+    const char *transport; /* "lcm", "mem"; NULL: lcm with --log, else mem */
     /* gait overrides (NAN: keep the config's) */
     double step_height_m, step_length_m, speed_m_s, frequency_hz;
     int reflex, adapt; /* -1: keep */
@@ -103,9 +103,10 @@ static const sim_opt_t trial_opts[] = {
      "print the documented config (after --config and options; all options checked), exit", NULL,
      0},
     {"quiet", SIM_OPT_FLAG, T(quiet), NAN, 0.0, 0.0, 0, NULL, "only the JSON line", NULL, 0},
-    {"lcm", SIM_OPT_FLAG, T(lcm), NAN, 0.0, 0.0, 0, NULL,
-     "state and command over LCM (memq://, the HAL sim backend) as with --log; default without "
-     "--log: the HAL mem backend (nothing encoded; the same trial, bit for bit)",
+    {"transport", SIM_OPT_STRING, T(transport), NAN, 0.0, 0.0, 0, "lcm|mem",
+     "state and command over LCM (memq://, the HAL sim backend; needed by --log) or through the "
+     "HAL mem backend's mailbox (nothing encoded); the same trial either way (default: lcm with "
+     "--log, else mem)",
      NULL, 0},
     {"list-options", SIM_OPT_ACTION, SIM_OPT_NO_OFFSET, NAN, 0.0, 0.0, 0, NULL,
      "print every option (name, type, default, range, unit, JSON key) as JSON, exit", NULL,
@@ -301,6 +302,14 @@ int main(int argc, char **argv)
                 o.obstacle_distance_m, o.jitter_m, 0.37 + o.jitter_m + 0.05);
         return 2;
     }
+    if (o.transport && strcmp(o.transport, "lcm") != 0 && strcmp(o.transport, "mem") != 0) {
+        fprintf(stderr, "hyq-trial: --transport '%s': lcm or mem\n", o.transport);
+        return 2;
+    }
+    if (o.transport && strcmp(o.transport, "mem") == 0 && o.log_path) {
+        fprintf(stderr, "hyq-trial: --log records the LCM traffic: not with --transport mem\n");
+        return 2;
+    }
     if (o.stop_settled_s > 0.0 && !(o.obstacle_height_m > 0.0)) {
         fprintf(stderr, "hyq-trial: --stop-settled needs a platform (--obstacle-height > 0): on "
                         "flat ground the verdict is that of the whole run\n");
@@ -342,7 +351,7 @@ int main(int argc, char **argv)
         return 1;
     }
     /* Over LCM when the traffic is recorded (or asked for); else through the HAL's mailbox. */
-    const int use_lcm = o.lcm || o.log_path != NULL;
+    const int use_lcm = o.transport ? strcmp(o.transport, "lcm") == 0 : o.log_path != NULL;
     lcm_t *lcm = use_lcm ? lcm_create("memq://") : NULL;
     if (use_lcm && !lcm) {
         fprintf(stderr, "hyq-trial: lcm_create(memq://) failed\n");
