@@ -85,6 +85,11 @@ static double shift_target(const ctl_t *c, int leg)
 /* Every module of the trot starts fresh here (reset keeps the configs). */
 void ctl_trot_start(ctl_t *c, double yaw_rad, ctl_events_t *ev)
 {
+    /* The nominal origins are the config's and the stand pose's alone: once per trot, not
+     * every tick (4 forward kinematics a tick were 7 % of ctl_step). */
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        stand_origin(&c->cfg, l, c->stand_org_m[l]);
+    }
     stepup_reset(&c->stepup);
     terrain_reset(&c->terrain);
     cpg_config_t cc;
@@ -377,10 +382,7 @@ static void stance_ref(ctl_t *c, const ctl_sense_t *s, int l, const double org[3
 static void foot_refs(ctl_t *c, const ctl_sense_t *s, ctl_status_t *status, ctl_events_t *ev,
                       double dt_s, double ref[HYQ_N_LEGS][3])
 {
-    double org[HYQ_N_LEGS][3];
-    for (int l = 0; l < HYQ_N_LEGS; l++) {
-        stand_origin(&c->cfg, l, org[l]);
-    }
+    double(*org)[3] = c->stand_org_m; /* read only */
     contact_out_t co;
     cpg_in_t cin;
     touchdowns(c, s, &co, &cin, ev, dt_s);

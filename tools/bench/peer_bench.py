@@ -126,7 +126,7 @@ def main():
                 res[k]["cpu"].append(j["cpu_time_s"])
                 res[k]["sim"] = j["sim_time_s"]
     names = {"A": "hyq-trial closed loop, 11 cm demo trial (ODE+ctl+HAL mem+grading)",
-             "L": "the same, hyq-trial --transport lcm (state and command over memq:// LCM)",
+             "L": "the same over memq:// LCM (hyq-trial --transport lcm)",
              "B": "bench_sim physics only (ODE, open-loop stepping, 11 cm platform)",
              "C": "MuJoCo physics only (PD in actuators, rollout)",
              "D": "MuJoCo + PD loop in Python"}
