@@ -84,6 +84,9 @@ cmdwd_case() { # stop|stale|hang|stop-cycles|stale-cycles
         >"$outdir/hal.out" 2>&1
       echo "hil: cmdwd $sub: hyq-canhal exit $?";;
     hang)
+      # emptied first: the loop below polls it, and the shell may open it for the background
+      # program only after the first poll (the last run's "hanging at cycle" would end it)
+      : >"$outdir/hal.out"
       "$HELPERS/hyq-canhal" --cycles 1000000000 --timeout-us 2000000 --hang-at 300 "$url" \
         >"$outdir/hal.out" 2>&1 &
       local pid=$! k
@@ -240,7 +243,10 @@ case $name in
     probe_pid=$!
     sleep 0.2
     # trotting from the start; the board freezes at cycle 600 and stays frozen. The run ends
-    # 1 s after the first safe state (or after 60 s: the guest cycles at 1-12 ms here)
+    # 1 s after the first safe state (or after 60 s: the guest cycles at 1-12 ms here). ctl.out
+    # emptied first: the loop polls it before the background hyqctl may have truncated it, and
+    # the last run's "event 7:" ended the run at once (2 of 3 reruns failed so).
+    : >"$outdir/ctl.out"
     "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 60 >"$outdir/ctl.out" 2>&1 &
     ctl_pid=$!
     for ((k = 0; k < 600; k++)); do

@@ -18,13 +18,14 @@ profile: $(O)/bin/hyq-trial
 # as they are, linked with a shim that takes the ODE fields of the sim config from HYQ_ODE_OPTS
 # and reports the hinge error (tools/bench/ode_opts.c).
 ODE_WRAP := $(call wrap,hyq_sim_config_default hyq_sim_step hyq_sim_destroy)
-$(eval $(call hyq_link,hyq-trial-odeopts,$(O)/bin/hyq-trial-odeopts,tools/trial/hyq_trial.c tools/trial/grade.c tools/bench/ode_opts.c,hyqsim hyqapp hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS) $(ODE_WRAP)))
-$(eval $(call hyq_link,bench_sim-odeopts,$(O)/bin/bench_sim-odeopts,tests/sim/bench_sim.c hal/hyq_model.c tools/bench/ode_opts.c,hyqsim,$(ODE_LIBS) $(ODE_WRAP)))
-ODE_EVAL_BINS := $(O)/bin/hyq-trial-odeopts $(O)/bin/bench_sim-odeopts
+$(eval $(call hyq_link,hyq-trial-odeopts,$(O)/bench/hyq-trial-odeopts,tools/trial/hyq_trial.c tools/trial/grade.c tools/bench/ode_opts.c,hyqsim hyqapp hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS) $(ODE_WRAP)))
+$(eval $(call hyq_link,bench_sim-odeopts,$(O)/bench/bench_sim-odeopts,tests/sim/bench_sim.c hal/hyq_model.c tools/bench/ode_opts.c,hyqsim,$(ODE_LIBS) $(ODE_WRAP)))
+# In $(O)/bench, not $(O)/bin: they are measuring tools, not programs (check_cli checks bin/).
+ODE_EVAL_BINS := $(O)/bench/hyq-trial-odeopts $(O)/bench/bench_sim-odeopts
 
 .PHONY: ode-eval
 ode-eval: $(ODE_EVAL_BINS)
-	@O=$(O) BIN=$(O)/bin /usr/bin/python3 $(TOP)/tools/bench/ode_eval.py
+	@O=$(O) BIN=$(O)/bench /usr/bin/python3 $(TOP)/tools/bench/ode_eval.py
 
 # What hyq-trial --stop-settled changes: the committed campaigns again with it, every verdict
 # against the stored whole-run results (tools/bench/settled_eval.py; SETTLED_S, SETTLED_CAMPAIGNS).

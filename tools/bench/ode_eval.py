@@ -27,7 +27,7 @@ import sys
 import time
 
 O = os.environ.get("O", "build")
-BIN = os.environ.get("BIN", os.path.join(O, "bin"))
+BIN = os.environ.get("BIN", os.path.join(O, "bench"))  # the *-odeopts builds
 SEEDS = int(os.environ.get("SEEDS", "40"))
 RUNS = int(os.environ.get("RUNS", "3"))
 JOBS = int(os.environ.get("JOBS", "2"))
