@@ -190,9 +190,9 @@ typedef struct {
     stepup_t stepup;
     /* trot mode */
     ctl_leg_t leg[HYQ_N_LEGS];
-    double yaw0_rad; /* IMU heading at the trot start (heading hold) */
+    double yaw0_rad;                   /* IMU heading at the trot start (heading hold) */
     double stand_org_m[HYQ_N_LEGS][3]; /* nominal ellipse origins, set at the trot start */
-    double blend_s;  /* time since the trot start (blend from the stand pose) */
+    double blend_s;                    /* time since the trot start (blend from the stand pose) */
     /* idle mode: the stand ramp from the pose found */
     double ramp_s;
     int have_ramp0;

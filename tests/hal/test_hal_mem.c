@@ -70,8 +70,8 @@ static void test_open_needs_box(void **unused)
     assert_int_equal(hal_open_env(&h, "mem://x", &env), -EINVAL); /* nothing after :// */
     assert_int_equal(hal_open_env(&h, "mem://", &env), 0);
     hyq_state_t s;
-    assert_int_equal(hal_wait(&h, 1000), 0);         /* nothing handed over: no wait */
-    assert_int_equal(hal_read(&h, &s), -EAGAIN);     /* and nothing to read */
+    assert_int_equal(hal_wait(&h, 1000), 0);     /* nothing handed over: no wait */
+    assert_int_equal(hal_read(&h, &s), -EAGAIN); /* and nothing to read */
     assert_int_equal(hal_events(&h, NULL, 0), -ENOSYS);
     hal_close(&h);
 }

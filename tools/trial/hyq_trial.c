@@ -41,8 +41,8 @@ typedef struct {
     double obstacle_height_m;
     double obstacle_distance_m;
     double obstacle_length_m;
-    double duration_s; /* NAN: long enough for all four feet at the speed asked */
-    double settle_s;   /* idle (stand) time before the trot starts */
+    double duration_s;     /* NAN: long enough for all four feet at the speed asked */
+    double settle_s;       /* idle (stand) time before the trot starts */
     double stop_settled_s; /* NAN: run the whole duration */
     double jitter_m;
     uint64_t seed;
