@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # hyq-trial refuses bad options with exit status 2 and a message; the same seed gives the same
 # result twice (determinism); the HAL mem backend (the default without --log) and LCM
-# (--transport lcm) give the same trial; --stop-settled ends a step-up early with the whole run's verdict; the LCM
-# log has every channel and lcm-logplayer accepts it.
+# (--transport lcm) give the same trial; --stop-settled ends a step-up early with the whole
+# run's verdict; the LCM log has every channel and lcm-logplayer accepts it.
 source "$(dirname "$0")/trial_lib.sh"
 need_trial
 rc=0

@@ -4,8 +4,8 @@
 Runs, interleaved (A L B C D A L B C D ...), and reports medians:
   A  hyq-trial, the 11 cm demo trial (the controller's defaults, seed 6 as `make demo`):
      real-time factor = sim_time_s / wall_time_s of its JSON
-  L  the same with --transport lcm: state and command over memq:// LCM (the HAL sim backend) instead of
-     the HAL mem backend: what the in-process mailbox saves
+  L  the same with --transport lcm: state and command over memq:// LCM (the HAL sim backend)
+     instead of the HAL mem backend: what the in-process mailbox saves
   B  bench_sim --once 0.11: the rig alone, open-loop stepping (tests/sim/stepping.h), 10 s
   C  MuJoCo, the same stepping, physics only (PD in position actuators, mujoco.rollout)
   D  MuJoCo, the same stepping with the PD loop in Python

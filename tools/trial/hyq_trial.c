@@ -26,11 +26,11 @@
 #include "firmware/app/loop.h"
 #include "firmware/ctl.h"
 #include "hal/hal.h"
+#include "hal/mem/hal_mem.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "hyq_sim_truth_t.h"
 #include "lcm_types/hyq_channels.h"
-#include "hal/mem/hal_mem.h"
 #include "lcm_types/hyq_msg.h"
 #include "sim_rig/grade.h"
 #include "sim_rig/sim.h"
@@ -392,9 +392,10 @@ int main(int argc, char **argv)
         fprintf(trace, ",trunk_x,trunk_z,pitch_deg,roll_deg\n");
     }
 
-    /* Controller side: the HAL sim backend on the same LCM. */
+    /* Controller side: the HAL sim backend on the same LCM, or the mem backend's mailbox. */
     hal_t hal;
-    static hal_mem_box_t box;
+    hal_mem_box_t box;
+    memset(&box, 0, sizeof box);
     hal_env_t env = {.lcm = lcm, .lcm_url = "memq://", .mem_box = &box};
     const char *hal_url = use_lcm ? "sim://memq://" : "mem://";
     int rc = hal_open_env(&hal, hal_url, &env);
@@ -572,8 +573,7 @@ int main(int argc, char **argv)
     hj[--hj_len] = '\0';
     char extra[1024];
     grade_json(&grade, extra, sizeof extra);
-    /* Only with the option: without it the JSON stays as it was. */
-    char stop_json[96] = "";
+    char stop_json[96] = ""; /* only with the option */
     if (o.stop_settled_s > 0.0) {
         snprintf(stop_json, sizeof stop_json, ", \"stop_settled_s\": %.3f, \"stopped_settled\": %s",
                  o.stop_settled_s, stopped_settled ? "true" : "false");
