@@ -159,7 +159,7 @@ int hal_lcm_url(const char *url, char *out, size_t n)
     return ops->lcm_url != NULL ? ops->lcm_url(rest, out, n) : -ENOSYS;
 }
 
-static int all_finite(const double *v, int n)
+int hal_all_finite(const double *v, int n)
 {
     for (int i = 0; i < n; i++) {
         if (!isfinite(v[i])) {
@@ -176,8 +176,9 @@ int hal_cmd_ok(const hyq_cmd_t *cmd)
             return 0;
         }
     }
-    return all_finite(cmd->q_des_rad, HYQ_N_JOINTS) &&
-           all_finite(cmd->qd_des_rad_s, HYQ_N_JOINTS) &&
-           all_finite(cmd->tau_ff_nm, HYQ_N_JOINTS) && all_finite(cmd->kp_nm_rad, HYQ_N_JOINTS) &&
-           all_finite(cmd->kd_nm_s_rad, HYQ_N_JOINTS);
+    return hal_all_finite(cmd->q_des_rad, HYQ_N_JOINTS) &&
+           hal_all_finite(cmd->qd_des_rad_s, HYQ_N_JOINTS) &&
+           hal_all_finite(cmd->tau_ff_nm, HYQ_N_JOINTS) &&
+           hal_all_finite(cmd->kp_nm_rad, HYQ_N_JOINTS) &&
+           hal_all_finite(cmd->kd_nm_s_rad, HYQ_N_JOINTS);
 }

@@ -107,6 +107,8 @@ int hal_stats_find(const hal_stats_t *st, const char *name, int64_t *value);
 /* For backends: 1 if every joint's mode is known and every number finite, i.e. the command
  * may reach the valves; 0: it must be refused whole. */
 int hal_cmd_ok(const hyq_cmd_t *cmd);
+/* For backends: 1 if all n numbers of v are finite. */
+int hal_all_finite(const double *v, int n);
 /* For backends: appends a counter (silently ignored beyond HAL_STATS_MAX). */
 void hal_stats_add(hal_stats_t *st, const char *name, int64_t value);
 /* The LCM URL a HAL URL names (sim://URL, socketcan://...?lcm=URL), without opening anything:

@@ -3,7 +3,6 @@
 
 #include <errno.h>
 #include <stdarg.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -80,22 +79,12 @@ static int64_t mono_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
-static int all_finite(const double *v, int n)
-{
-    for (int i = 0; i < n; i++) {
-        if (!isfinite(v[i])) {
-            return 0;
-        }
-    }
-    return 1;
-}
-
 /* 1 if the message is a usable state. */
 static int state_ok(const hyq_robot_state_t *m)
 {
-    if (!all_finite(m->q_rad, HYQ_N_JOINTS) || !all_finite(m->qd_rad_s, HYQ_N_JOINTS) ||
-        !all_finite(m->tau_nm, HYQ_N_JOINTS) || !all_finite(m->imu_quat_wxyz, 4) ||
-        !all_finite(m->imu_gyro_rad_s, 3) || !all_finite(m->imu_acc_m_s2, 3)) {
+    if (!hal_all_finite(m->q_rad, HYQ_N_JOINTS) || !hal_all_finite(m->qd_rad_s, HYQ_N_JOINTS) ||
+        !hal_all_finite(m->tau_nm, HYQ_N_JOINTS) || !hal_all_finite(m->imu_quat_wxyz, 4) ||
+        !hal_all_finite(m->imu_gyro_rad_s, 3) || !hal_all_finite(m->imu_acc_m_s2, 3)) {
         return 0;
     }
     /* A quaternion far from unit length is a sender bug, not an orientation. */
