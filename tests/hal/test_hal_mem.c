@@ -57,6 +57,15 @@ static int64_t counter(const hal_t *h, const char *name)
     return v;
 }
 
+/* An empty mailbox and the backend open on it. */
+static void open_mem(hal_t *h, hal_mem_box_t *box)
+{
+    memset(box, 0, sizeof *box);
+    hal_env_t env = {.mem_box = box};
+    assert_int_equal(hal_open_env(h, "mem://", &env), 0);
+    assert_int_equal(env.lcm_io, 0);
+}
+
 static void test_open_needs_box(void **unused)
 {
     (void)unused;
@@ -80,11 +89,8 @@ static void test_state_and_cmd_handed_over(void **unused)
 {
     (void)unused;
     hal_mem_box_t box;
-    memset(&box, 0, sizeof box);
-    hal_env_t env = {.mem_box = &box};
     hal_t h;
-    assert_int_equal(hal_open_env(&h, "mem://", &env), 0);
-    assert_int_equal(env.lcm_io, 0);
+    open_mem(&h, &box);
     for (int64_t k = 1; k <= 3; k++) {
         box.state = sample(k);
         box.state_fresh = 1;
@@ -114,10 +120,8 @@ static void test_bad_cmd_refused_and_safe(void **unused)
 {
     (void)unused;
     hal_mem_box_t box;
-    memset(&box, 0, sizeof box);
-    hal_env_t env = {.mem_box = &box};
     hal_t h;
-    assert_int_equal(hal_open_env(&h, "mem://", &env), 0);
+    open_mem(&h, &box);
     box.state = sample(7);
     box.state_fresh = 1;
     hyq_state_t s;
