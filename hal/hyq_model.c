@@ -29,9 +29,15 @@ const char *hyq_leg_name(int leg)
     return (leg >= 0 && leg < HYQ_N_LEGS) ? leg_names[leg] : NULL;
 }
 
-/* HAA -0.2; HFE +0.75 front, -0.75 hind; KFE -1.5 front, +1.5 hind (knees point backwards in
- * front, forwards behind). */
-const double hyq_stand_pose_table_rad[HYQ_N_JOINTS] = {
-    -0.2, 0.75,  -1.5, -0.2, 0.75,  -1.5, /* LF, RF */
-    -0.2, -0.75, 1.5,  -0.2, -0.75, 1.5,  /* LH, RH */
-};
+double hyq_stand_pose_rad(int joint)
+{
+    if (joint < 0 || joint >= HYQ_N_JOINTS) {
+        return 0.0;
+    }
+    double sign = hyq_is_front(joint / 3) ? 1.0 : -1.0;
+    switch (joint % 3) {
+    case HYQ_HAA: return -0.2;
+    case HYQ_HFE: return sign * 0.75;
+    default: return -sign * 1.5;
+    }
+}

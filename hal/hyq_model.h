@@ -38,14 +38,8 @@ static inline hyq_range_t hyq_joint_range(int joint)
     hyq_range_t none = {0.0, 0.0};
     return (joint >= 0 && joint < HYQ_N_JOINTS) ? hyq_joint_ranges_rad[joint] : none;
 }
-/* Standing pose of the notes by joint index; read it through hyq_stand_pose_rad. */
-extern const double hyq_stand_pose_table_rad[HYQ_N_JOINTS];
-/* Standing pose of the notes (HAA -0.2, HFE +-0.75, KFE -+1.5 rad front/hind); 0 if out of
- * range. Inline, as hyq_joint_range: the gait reads it for every joint every tick. */
-static inline double hyq_stand_pose_rad(int joint)
-{
-    return (joint >= 0 && joint < HYQ_N_JOINTS) ? hyq_stand_pose_table_rad[joint] : 0.0;
-}
+/* Standing pose of the notes (HAA -0.2, HFE +-0.75, KFE -+1.5 rad front/hind). */
+double hyq_stand_pose_rad(int joint);
 static inline int hyq_is_front(int leg)
 {
     return leg == HYQ_LF || leg == HYQ_RF;
