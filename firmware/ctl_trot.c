@@ -86,7 +86,7 @@ static double shift_target(const ctl_t *c, int leg)
 void ctl_trot_start(ctl_t *c, double yaw_rad, ctl_events_t *ev)
 {
     /* The nominal origins are the config's and the stand pose's alone: once per trot, not
-     * every tick (4 forward kinematics a tick were 7 % of ctl_step). */
+     * every tick (4 forward kinematics a tick were 6 % of ctl_step's instructions). */
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         stand_origin(&c->cfg, l, c->stand_org_m[l]);
     }

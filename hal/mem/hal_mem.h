@@ -1,7 +1,7 @@
 /* HAL mem backend: the robot is a simulator in the same process, reached through a mailbox in
  * the caller's memory. hyq-trial uses it when nothing records the traffic (no --log): the state
  * and the command are handed over as they are, nothing is encoded, copied through LCM or
- * signalled through a pipe (issue 15: that was about 4 us of a 34 us tick).
+ * signalled through a pipe (issue 15: that was about 5 us of a 35 us tick).
  *
  * URL (hal_open_env only): mem://   env->mem_box: the hal_mem_box_t, owned by the caller.
  * The simulator side, each period: box->state = the state, box->state_fresh = 1; after the
