@@ -4,7 +4,8 @@
 #     toward the 11 cm platform): instruction counts per part (repeatable on a shared machine);
 #  2. if perf can sample here (perf record -e cpu-clock), the wall-time split of the full demo
 #     trial, the kernel included (callgrind does not see system calls).
-#     A second callgrind run 2 s longer gives the allocator calls per tick in steady state.
+#     A second callgrind run 2 s longer gives the allocator calls per tick in steady state, for
+#     either transport (mem, the default; lcm, as --log runs).
 # Files in $O/profile/. Needs valgrind (Debian package valgrind) and, for 2, perf
 # (linux-perf); either missing: that part says so and is skipped.
 set -u
@@ -28,25 +29,31 @@ sys.stderr.write("profile: unprofiled demo trial: %.1f us CPU, %.1f us wall per 
 print("%.3f" % (1e3 * cpu / d["sim_time_s"]))
 PY
 ) || { echo "profile: hyq-trial failed"; exit 1; }
+# cg NAME DURATION [OPTIONS]: callgrind on the trial into $out/NAME.out; prints its tick count.
+cg() {
+  local name=$1 d=$2; shift 2
+  valgrind --tool=callgrind --callgrind-out-file="$out/$name.out" \
+    "${trial[@]}" --duration "$d" "$@" >"$out/$name.json" 2>>"$out/callgrind.log" || return 1
+  /usr/bin/python3 -c 'import json,sys; print(round(json.loads(open(sys.argv[1]).read().splitlines()[-1])["sim_time_s"] * 1000))' "$out/$name.json"
+}
 if command -v valgrind >/dev/null; then
   t0=$SECONDS
-  if valgrind --tool=callgrind --callgrind-out-file="$out/callgrind.out" \
-       "${trial[@]}" --duration "$dur" >"$out/callgrind.json" 2>"$out/callgrind.log"; then
-    steps=$(/usr/bin/python3 -c 'import json,sys; print(round(json.loads(open(sys.argv[1]).read().splitlines()[-1])["sim_time_s"] * 1000))' "$out/callgrind.json")
-    echo "profile: callgrind, hyq-trial --duration $dur ($((SECONDS - t0)) s), $out/callgrind.out"
-    /usr/bin/python3 "$here/cg_split.py" "$out/callgrind.out" "$steps" "$us_step"
-    # Allocations in steady state: the same trial 2 s longer, the call counts' difference.
-    if valgrind --tool=callgrind --callgrind-out-file="$out/callgrind-long.out" \
-         "${trial[@]}" --duration "$((dur + 2))" >"$out/callgrind-long.json" 2>>"$out/callgrind.log"; then
-      steps_long=$(/usr/bin/python3 -c 'import json,sys; print(round(json.loads(open(sys.argv[1]).read().splitlines()[-1])["sim_time_s"] * 1000))' "$out/callgrind-long.json")
-      /usr/bin/python3 "$here/cg_split.py" --heap "$out/callgrind.out" "$steps" \
-        "$out/callgrind-long.out" "$steps_long"
-    else
-      echo "profile: callgrind (long run) failed, see $out/callgrind.log"; exit 1
-    fi
-  else
-    echo "profile: callgrind run failed, see $out/callgrind.log"; exit 1
-  fi
+  : >"$out/callgrind.log"
+  steps=$(cg callgrind "$dur") || { echo "profile: callgrind run failed, see $out/callgrind.log"; exit 1; }
+  echo "profile: callgrind, hyq-trial --duration $dur ($((SECONDS - t0)) s), $out/callgrind.out"
+  /usr/bin/python3 "$here/cg_split.py" "$out/callgrind.out" "$steps" "$us_step"
+  # Allocations in steady state: the same trial 2 s longer, the call counts' difference; on
+  # both transports (the mem backend's default, and LCM as --log runs it: memq's buffers).
+  steps_long=$(cg callgrind-long "$((dur + 2))") &&
+    steps_lcm=$(cg callgrind-lcm "$dur" --transport lcm) &&
+    steps_lcm_long=$(cg callgrind-lcm-long "$((dur + 2))" --transport lcm) ||
+    { echo "profile: callgrind (allocation runs) failed, see $out/callgrind.log"; exit 1; }
+  echo "profile: allocations, --transport mem (the default):"
+  /usr/bin/python3 "$here/cg_split.py" --heap "$out/callgrind.out" "$steps" \
+    "$out/callgrind-long.out" "$steps_long"
+  echo "profile: allocations, --transport lcm (as with --log):"
+  /usr/bin/python3 "$here/cg_split.py" --heap "$out/callgrind-lcm.out" "$steps_lcm" \
+    "$out/callgrind-lcm-long.out" "$steps_lcm_long"
 else
   echo "profile: SKIP callgrind: valgrind not installed (apt-get install valgrind)"
 fi
