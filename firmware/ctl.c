@@ -29,16 +29,14 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
     char sub[128];
     cpg_config_t cc;
     ctl_gait_cpg_config(c, &c->gait, &cc);
-    if (cpg_init(&c->cpg, &cc, sub, sizeof sub)) {
+    if (cpg_init(&c->trot.cpg, &cc, sub, sizeof sub)) {
         ctl_set_err(err, n, "config: gait: %s", sub);
         return -EINVAL;
     }
-    /* the other configs were checked above; contact_ and reflex_ keep a copy of theirs. The
-     * trot's other modules start fresh at each trot start (ctl_trot_start). */
-    contact_init(&c->contact, &c->cfg.contact, NULL, 0);
-    for (int l = 0; l < HYQ_N_LEGS; l++) {
-        reflex_init(&c->reflex[l], &c->cfg.reflex, NULL, 0);
-    }
+    /* the other configs were checked above; contact_ keeps a copy of its own. The trot's
+     * modules start fresh again at each trot start (ctl_trot_start). */
+    contact_init(&c->trot.contact, &c->cfg.contact, NULL, 0);
+    ctl_trot_reset_mods(c);
     jctl_init(&c->jctl);
     plaus_init(&c->plaus);
     return 0;

@@ -19,14 +19,13 @@
 
 #include "firmware/contact.h"
 #include "firmware/cpg.h"
+#include "firmware/ctl_event.h"
 #include "firmware/grf.h"
-#include "hal/hyq_io.h"
 #include "firmware/jctl.h"
 #include "firmware/plaus.h"
-#include "firmware/reflex.h"
-#include "firmware/stepup.h"
-#include "firmware/terrain.h"
+#include "firmware/trot.h"
 #include "firmware/trunk.h"
+#include "hal/hyq_io.h"
 
 enum ctl_state { CTL_IDLE = 0, CTL_TROT = 1, CTL_SAFE = 2 }; /* as hyq_ctl_status_t STATE_* */
 enum ctl_action { CTL_ACTION_NONE = 0, CTL_ACTION_START = 1, CTL_ACTION_STOP = 2 };
@@ -38,17 +37,6 @@ enum ctl_set {
     CTL_SET_REFLEX = 16,
     CTL_SET_ADAPT = 32,
 }; /* as hyq_gait_cmd_t SET_* */
-enum ctl_event_kind {
-    CTL_EV_REFLEX_START = 1,
-    CTL_EV_REFLEX_END = 2,
-    CTL_EV_TOUCHDOWN = 3,
-    CTL_EV_LIFTOFF = 4,
-    CTL_EV_FAULT = 5,
-    CTL_EV_CMD_REFUSED = 6,
-    CTL_EV_SAFE_STATE = 7,
-    CTL_EV_GAIT_CHANGED = 8,
-    CTL_EV_INFO = 9,
-}; /* as hyq_event_t KIND_* */
 
 typedef struct {
     int action;        /* enum ctl_action */
@@ -61,23 +49,6 @@ typedef struct {
     int adapt_enable;
 } ctl_gait_cmd_t;
 
-/* CTL_SAFETY_SLOTS of the CTL_MAX_EVENTS of a tick are for FAULT and SAFE_STATE events only. */
-enum { CTL_EVENT_TEXT = 96, CTL_MAX_EVENTS = 16, CTL_SAFETY_SLOTS = 4 };
-typedef struct {
-    int64_t t_us;
-    int32_t kind; /* enum ctl_event_kind */
-    int8_t leg;   /* -1 if none */
-    int8_t joint; /* -1 if none */
-    int32_t code;
-    double value[4];
-    char text[CTL_EVENT_TEXT];
-} ctl_event_t;
-
-typedef struct {
-    int n; /* events of this tick (at most CTL_MAX_EVENTS; more are dropped and counted) */
-    int dropped;
-    ctl_event_t ev[CTL_MAX_EVENTS];
-} ctl_events_t;
 
 /* ---- Configuration ---------------------------------------------------------------------
  * Each key of the text config (ctl_config_parse) fills one field: ctl's own below (ctl_params,
@@ -113,10 +84,11 @@ typedef struct {
     trunk_config_t trunk;
     jctl_config_t jctl; /* safety.stale_timeout_s, safety.max_seq_gap are jctl_'s */
     contact_config_t contact;
-    reflex_config_t reflex;
-    terrain_config_t terrain;
-    stepup_config_t stepup;
     plaus_config_t plaus;
+    /* the trot's swing modifiers' (firmware/trot.h): terrain, stepup, reflex */
+#define CTL_MOD_CONFIG(m, type) m##_config_t m;
+    TROT_MODS(CTL_MOD_CONFIG)
+#undef CTL_MOD_CONFIG
 } ctl_config_t;
 
 /* ---- Status: mirrors lcm_types/ctl_status_t.lcm field by field ------------------------- */
@@ -148,20 +120,6 @@ typedef struct {
 } ctl_status_t;
 
 /* ---- Controller state (caller-allocated, e.g. on the stack; no heap anywhere) ---------- */
-/* One leg's foot reference in the trot: horizontal frame, hip-relative or relative to the leg's
- * nominal ellipse origin (see docs/closed-loop.md, "The foot reference"). */
-typedef struct {
-    double hold_m[2];      /* extra offset (x, z) captured at touchdown, held in stance */
-    double hold_fade_m[2]; /* the hold being faded out over the swing */
-    double zs_m;           /* stance foot height above the nominal origin */
-    double shift_z_m;      /* swing ellipse origin shift (terrain), set at lift-off */
-    double swing_t_s;      /* time since lift-off */
-    int td_pending;        /* touchdown felt, not yet passed to the CPG */
-    double td_ref_m[3];    /* where that foot is held meanwhile (hip-relative) */
-    double load;           /* stance load factor of the virtual model, 0..1 */
-    double ref_prev_m[3];  /* the reference of the previous tick (hip-relative) */
-} ctl_leg_t;
-
 /* The gait the operator set (ctl_gait_command; the config's at start-up). */
 typedef struct {
     double speed_m_s, step_height_m, step_length_m, frequency_hz;
@@ -181,18 +139,7 @@ typedef struct {
     int have_good;
     int64_t plaus_said_us;                /* the last drop event's time (at most one a second) */
     double tau_cmd_prev_nm[HYQ_N_JOINTS]; /* the torques last commanded (plaus_: frozen boards) */
-    cpg_t cpg;
-    cpg_out_t cpg_out;
-    contact_t contact;
-    reflex_t reflex[HYQ_N_LEGS];
-    reflex_out_t rfx_out[HYQ_N_LEGS];
-    terrain_t terrain;
-    stepup_t stepup;
-    /* trot mode */
-    ctl_leg_t leg[HYQ_N_LEGS];
-    double yaw0_rad;                   /* IMU heading at the trot start (heading hold) */
-    double stand_org_m[HYQ_N_LEGS][3]; /* nominal ellipse origins, set at the trot start */
-    double blend_s;                    /* time since the trot start (blend from the stand pose) */
+    trot_t trot; /* the trot mode (ctl_trot.c) */
     /* idle mode: the stand ramp from the pose found */
     double ramp_s;
     int have_ramp0;

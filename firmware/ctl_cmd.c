@@ -104,7 +104,7 @@ int ctl_gait_command(ctl_t *c, const ctl_gait_cmd_t *cmd, char *err, size_t n)
     /* All checked: apply. */
     c->gait = g;
     if (c->state == CTL_TROT) {
-        cpg_set_config(&c->cpg, &cc, NULL, 0); /* checked above: cannot fail */
+        cpg_set_config(&c->trot.cpg, &cc, NULL, 0); /* checked above: cannot fail */
     }
     if (cmd->action == CTL_ACTION_START) {
         c->pending_start = 1;

@@ -71,7 +71,8 @@ static const param_t ctl_params[] = {
 static int check_ctl(const ctl_config_t *cfg, char *err, size_t n);
 
 /* One group of keys per module: its table, where its config lives in ctl_config_t, its check
- * and its defaults. Adding a module adds one MODULE() and one GROUP() line here. */
+ * and its defaults. Adding a module adds one MODULE() and one GROUP() line here (a swing
+ * modifier: neither, its line in TROT_MODS, firmware/trot.h, does both). */
 #define MODULE(m)                                                                                  \
     static int check_##m(const ctl_config_t *c, char *e, size_t n)                                 \
     {                                                                                              \
@@ -86,10 +87,10 @@ MODULE(grf)
 MODULE(trunk)
 MODULE(jctl)
 MODULE(contact)
-MODULE(reflex)
-MODULE(terrain)
-MODULE(stepup)
 MODULE(plaus)
+#define MOD_MODULE(m, type) MODULE(m)
+TROT_MODS(MOD_MODULE) /* the trot's swing modifiers (firmware/trot.h) */
+#undef MOD_MODULE
 #undef MODULE
 
 static void default_ctl(ctl_config_t *c)
@@ -112,9 +113,9 @@ static const group_t groups[] = {
     {ctl_params, 0, check_ctl, default_ctl},
     GROUP(cpg),
     GROUP(contact),
-    GROUP(reflex),
-    GROUP(terrain),
-    GROUP(stepup),
+#define MOD_GROUP(m, type) GROUP(m),
+    TROT_MODS(MOD_GROUP)
+#undef MOD_GROUP
     GROUP(trunk),
     GROUP(grf),
     GROUP(jctl),

@@ -1,9 +1,9 @@
-/* ctl_event: the event queue and error strings of ctl_ (ctl_mode.h). */
+/* ctl_event: the event queue and error strings of ctl_ (ctl_event.h). */
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "firmware/ctl_mode.h"
+#include "firmware/ctl_event.h"
 
 void ctl_set_err(char *err, size_t n, const char *fmt, ...)
 {
@@ -42,8 +42,3 @@ ctl_event_t *ctl_push_event(ctl_events_t *evs, int64_t t_us, int kind, int leg, 
     return e;
 }
 
-double ctl_smooth01(double t)
-{
-    t = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
-    return t * t * (3.0 - 2.0 * t);
-}

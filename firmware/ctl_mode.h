@@ -22,13 +22,8 @@ typedef struct {
     double vel_h[HYQ_N_LEGS][3];     /* foot velocity relative to the trunk, horizontal frame */
 } ctl_sense_t;
 
-__attribute__((format(printf, 3, 4))) void ctl_set_err(char *err, size_t n, const char *fmt, ...);
-/* Appends an event (NULL if evs is NULL or full: then counted in evs->dropped). */
-__attribute__((format(printf, 5, 6))) ctl_event_t *
-ctl_push_event(ctl_events_t *evs, int64_t t_us, int kind, int leg, const char *fmt, ...);
-
 double ctl_smooth01(double t);
-/* The CPG parameters of gait g: changed by the hind transition while it is on. */
+/* The CPG parameters of gait g: as the swing modifiers' gait hooks change them. */
 void ctl_gait_cpg_config(const ctl_t *c, const ctl_gait_t *g, cpg_config_t *cc);
 /* Step length of gait g (derived from the speed if g's is 0). */
 double ctl_gait_step_length_m(const ctl_t *c, const ctl_gait_t *g);
@@ -44,7 +39,9 @@ const hyq_state_t *ctl_plausible(ctl_t *c, const hyq_state_t *in, ctl_events_t *
 const char *ctl_unsafe(const ctl_t *c, const hyq_state_t *in, int ok, uint32_t bits,
                        const ctl_sense_t *s, char *buf, size_t n);
 
-/* The trot mode (ctl_trot.c). start: entered from idle (yaw_rad: the IMU heading to hold). */
+/* The trot mode (ctl_trot.c). reset_mods: every swing modifier's reset hook (ctl_init and each
+ * trot start). start: entered from idle (yaw_rad: the IMU heading to hold). */
+void ctl_trot_reset_mods(ctl_t *c);
 void ctl_trot_start(ctl_t *c, double yaw_rad, ctl_events_t *ev);
 /* One trot tick: joint references q_des and each leg's load share (0..1) for trunk_. */
 void ctl_trot_step(ctl_t *c, const ctl_sense_t *s, const hyq_state_t *in, ctl_status_t *status,

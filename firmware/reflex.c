@@ -241,3 +241,85 @@ int reflex_step(reflex_t *s, const reflex_in_t *in, reflex_out_t *out, double dt
     out->ended = ended;
     return 0;
 }
+
+/* ---- the swing modifier (swing.h) ------------------------------------------------------ */
+static void sw_reset(void *self, const void *cfg)
+{
+    reflex_legs_t *s = self;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        reflex_init(&s->leg[l], cfg, NULL, 0); /* checked with the controller's config */
+        memset(&s->out[l], 0, sizeof s->out[l]);
+    }
+}
+
+static void sw_td_felt(void *self, const void *cfg, int leg, swing_ctx_t *x)
+{
+    (void)cfg;
+    reflex_legs_t *s = self;
+    if (s->leg[leg].active) {
+        reflex_reset(&s->leg[leg]);
+        ctl_push_event(x->ev, x->t_us, CTL_EV_REFLEX_END, leg, "%s reflex end (touchdown)",
+                       hyq_leg_name(leg));
+    }
+    memset(&s->out[leg], 0, sizeof s->out[leg]);
+}
+
+/* A frontal impact in the ascending swing of a foot that is blocked: it lags its reference.
+ * Swing dynamics read as 40-60 N "impacts" too, but the foot follows its reference then. */
+static void sw_tick(void *self, const void *cfg, swing_ctx_t *x, double dt_s)
+{
+    (void)cfg;
+    reflex_legs_t *s = self;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        swing_leg_t *g = &x->leg[l];
+        const cpg_leg_out_t *o = g->cpg;
+        /* a reach-over swing lags on purpose; r_max follows the step height in use */
+        reflex_in_t ri = {.trigger = g->impact && !g->intent->no_reflex && x->reflex_enable &&
+                                     o->swing && !g->td_pending,
+                          .alpha_rad = o->alpha_rad,
+                          .swing_time_s = x->cpg->swing_time_s,
+                          .r_scale = x->r_scale,
+                          .lag_m = g->lag_m};
+        reflex_out_t *ro = &s->out[l];
+        reflex_step(&s->leg[l], &ri, ro, dt_s);
+        if (ro->started) {
+            double f = hypot(g->grf_h_n[0], g->grf_h_n[2]);
+            ctl_event_t *e =
+                ctl_push_event(x->ev, x->t_us, CTL_EV_REFLEX_START, l,
+                               "%s reflex: alpha %.0f beta %.0f deg, t_rfx %.2f s, %.0f N",
+                               hyq_leg_name(l), o->alpha_rad * 180.0 / REFLEX_PI,
+                               g->beta_rad * 180.0 / REFLEX_PI, ro->t_rfx_s, f);
+            if (e) {
+                e->value[0] = o->alpha_rad;
+                e->value[1] = g->beta_rad;
+                e->value[2] = ro->t_rfx_s;
+                e->value[3] = f;
+            }
+            g->impact_taken = 1;
+        }
+        if (ro->ended) {
+            ctl_push_event(x->ev, x->t_us, CTL_EV_REFLEX_END, l, "%s reflex end",
+                           hyq_leg_name(l));
+        }
+    }
+}
+
+static void sw_offset(const void *self, const void *cfg, int leg, const swing_ctx_t *x,
+                      swing_offset_t *sum)
+{
+    (void)cfg;
+    (void)x;
+    const reflex_out_t *ro = &((const reflex_legs_t *)self)->out[leg];
+    sum->p_m[0] += ro->x_m;
+    sum->p_m[1] += ro->z_m;
+    sum->v_m_s[0] += ro->xd_m_s;
+    sum->v_m_s[1] += ro->zd_m_s;
+}
+
+const swing_mod_t reflex_swing = {
+    .name = "reflex",
+    .reset = sw_reset,
+    .td_felt = sw_td_felt,
+    .tick = sw_tick,
+    .offset = sw_offset,
+};

@@ -24,6 +24,7 @@
 #include <stddef.h>
 
 #include "firmware/param.h"
+#include "firmware/swing.h"
 
 /* Schedule used by reflex_step() at a trigger (paper section 3: t_rfx from the CPG phase,
  * r_max tied to the step height). Keys, defaults and ranges of the first group: reflex_params
@@ -108,5 +109,17 @@ void reflex_output(const reflex_t *s, reflex_out_t *out);
  * write the output at the new time. dt_s <= 0 or not finite: time does not advance, -EINVAL; else
  * 0. */
 int reflex_step(reflex_t *s, const reflex_in_t *in, reflex_out_t *out, double dt_s);
+
+/* The reflex as a swing modifier of the trot (firmware/swing.h): one reflex per leg, its
+ * output, config reflex_config_t. tick: a frontal impact (contact_) on a leg in its swing, not
+ * held after a felt touchdown and not reaching over on purpose (the swing's intent), with the
+ * reflex enabled, starts the leg's reflex (the impact is then taken: the other modifiers hear of
+ * it); every leg's reflex advances. td_felt: a felt touchdown ends the leg's reflex. offset:
+ * P_rfx and its rate. */
+typedef struct {
+    reflex_t leg[HYQ_N_LEGS];
+    reflex_out_t out[HYQ_N_LEGS];
+} reflex_legs_t;
+extern const swing_mod_t reflex_swing;
 
 #endif

@@ -309,3 +309,155 @@ double stepup_duty(const stepup_t *s, const stepup_config_t *cfg, double duty)
 {
     return s->trans && cfg->duty > 0.0 ? cfg->duty : duty;
 }
+
+/* ---- the swing modifier (swing.h) ------------------------------------------------------ */
+static double dsmooth01(double t)
+{
+    return t > 0.0 && t < 1.0 ? 6.0 * t * (1.0 - t) : 0.0;
+}
+
+static void sw_reset(void *self, const void *cfg)
+{
+    (void)cfg;
+    stepup_reset(self);
+}
+
+static int sw_td_ignore(const void *self, const void *cfg, int leg, const swing_ctx_t *x)
+{
+    return stepup_early(self, cfg, leg, x->leg[leg].swing_t_s, x->cpg->swing_time_s);
+}
+
+static void sw_touchdown(void *self, const void *cfg, int leg, swing_ctx_t *x)
+{
+    (void)cfg;
+    int unsure;
+    double up_m;
+    stepup_touchdown(self, leg, x->leg[leg].td_z_m, &unsure, &up_m);
+}
+
+/* A hind swing planned at lift-off from what the front feet found. */
+static void sw_liftoff(void *self, const void *cfg, int leg, swing_ctx_t *x)
+{
+    stepup_t *s = self;
+    swing_leg_t *g = &x->leg[leg];
+    stepup_in_t in = {.ter = x->ter,
+                      .speed_m_s = x->cpg->speed_m_s,
+                      .step_freq_hz = x->cpg->step_freq_hz,
+                      .zs_m = g->zs_m,
+                      .foot_x_m = g->foot_body_m[0]};
+    stepup_out_t out;
+    stepup_liftoff(s, cfg, leg, &in, &out);
+    const stepup_swing_t *su = &s->leg[leg];
+    g->intent->no_reflex = su->active;
+    g->intent->unsure = su->blind;
+    g->intent->up_check = su->active && !su->blind;
+    g->intent->up_above_m = 0.6 * su->land_m;
+    g->intent->up_m = su->land_m;
+    if (out.plan == STEPUP_HIGH) {
+        ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, leg,
+                       "%s high swing: step %.3f m, apex %.3f m, reach +%.3f m", hyq_leg_name(leg),
+                       su->land_m, su->bump_m, su->ext_m);
+    } else if (out.plan == STEPUP_ODO) {
+        ctl_event_t *e =
+            ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, leg,
+                           "%s step-up swing: face %.3f m ahead, step %.3f m, reach +%.3f m",
+                           hyq_leg_name(leg), out.face_m, su->land_m, su->ext_m);
+        if (e) {
+            e->value[0] = out.face_m;
+            e->value[1] = su->land_m;
+            e->value[2] = su->ext_m;
+        }
+    }
+}
+
+/* The transition gait on or off (which changes the gait: the trot folds it). */
+static void sw_tick(void *self, const void *cfg, swing_ctx_t *x, double dt_s)
+{
+    stepup_t *s = self;
+    stepup_in_t in = {
+        .ter = x->ter, .speed_m_s = x->cpg->speed_m_s, .speed_cmd_m_s = x->speed_cmd_m_s};
+    stepup_out_t out;
+    stepup_step(s, cfg, &in, &out, dt_s);
+    if (out.changed) {
+        ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, -1, "step: hind transition %s, %.2f Hz, %.3f m/s%s",
+                       s->trans ? "on" : "off", stepup_freq_hz(s, cfg, x->freq_cmd_hz),
+                       stepup_speed_m_s(s, cfg, x->speed_cmd_m_s), s->negot ? " (negotiating)" : "");
+    }
+}
+
+static void sw_impact(void *self, const void *cfg, int leg, swing_ctx_t *x)
+{
+    (void)stepup_impact(self, cfg, leg, x->speed_cmd_m_s); /* the trot folds the gait after */
+}
+
+static double sw_origin_z(const void *self, const void *cfg, int leg, const swing_ctx_t *x,
+                          double z_m)
+{
+    return stepup_origin_z(self, cfg, leg, x->ter, x->adapt_enable, z_m);
+}
+
+/* stepup_offset and its time derivative (the progress runs at 1 / swing time). */
+static void sw_offset(const void *self, const void *cfg, int leg, const swing_ctx_t *x,
+                      swing_offset_t *sum)
+{
+    (void)cfg;
+    const stepup_t *s = self;
+    const swing_leg_t *g = &x->leg[leg];
+    const stepup_swing_t *su = &s->leg[leg];
+    double dx, dz;
+    stepup_offset(s, leg, g->progress, g->base.p_m[1], &dx, &dz);
+    sum->p_m[0] += dx;
+    sum->p_m[1] += dz;
+    if (!su->active) {
+        return;
+    }
+    double t_sw = x->cpg->swing_time_s > 1e-3 ? x->cpg->swing_time_s : 1e-3;
+    double rate = 1.0 / t_sw, sp = g->progress, vx, vz;
+    if (su->blind) {
+        double h, dh;
+        if (sp < 0.7) {
+            h = su->bump_m * smooth01(sp / 0.35);
+            dh = su->bump_m * dsmooth01(sp / 0.35) / 0.35;
+        } else if (sp < 0.85) {
+            h = su->land_m + (su->bump_m - su->land_m) * (1.0 - smooth01((sp - 0.7) / 0.15));
+            dh = -(su->bump_m - su->land_m) * dsmooth01((sp - 0.7) / 0.15) / 0.15;
+        } else {
+            h = su->land_m * (1.0 - smooth01((sp - 0.85) / 0.15));
+            dh = -su->land_m * dsmooth01((sp - 0.85) / 0.15) / 0.15;
+        }
+        vz = h > g->base.p_m[1] - su->base_m ? dh * rate - g->base.v_m_s[1] : 0.0;
+        vx = su->ext_m * dsmooth01((sp - 0.3) / 0.4) / 0.4 * rate;
+    } else {
+        vx = su->ext_m * dsmooth01((sp - 0.1) / 0.6) / 0.6 * rate;
+        if (sp < 0.8) {
+            vz = su->bump_m * dsmooth01(sp / 0.25) / 0.25 * rate;
+        } else if (sp < 1.0) {
+            vz = -(su->bump_m - su->land_m) * dsmooth01((sp - 0.8) / 0.2) / 0.2 * rate;
+        } else {
+            vz = -su->land_m * dsmooth01((sp - 1.0) / 0.4) / 0.4 * rate;
+        }
+    }
+    sum->v_m_s[0] += vx;
+    sum->v_m_s[1] += vz;
+}
+
+static void sw_gait(const void *self, const void *cfg, swing_gait_t *g)
+{
+    g->freq_hz = stepup_freq_hz(self, cfg, g->freq_hz);
+    g->duty = stepup_duty(self, cfg, g->duty);
+    g->speed_m_s = stepup_speed_m_s(self, cfg, g->speed_m_s);
+}
+
+const swing_mod_t stepup_swing = {
+    .name = "stepup",
+    .gait_priority = 10,
+    .reset = sw_reset,
+    .td_ignore = sw_td_ignore,
+    .touchdown = sw_touchdown,
+    .liftoff = sw_liftoff,
+    .tick = sw_tick,
+    .impact = sw_impact,
+    .origin_z = sw_origin_z,
+    .offset = sw_offset,
+    .gait = sw_gait,
+};

@@ -134,4 +134,11 @@ int stepup_impact(stepup_t *s, const stepup_config_t *cfg, int leg, double speed
  * is negotiated. */
 double stepup_speed_m_s(const stepup_t *s, const stepup_config_t *cfg, double speed_m_s);
 
+/* stepup_ as a swing modifier of the trot (firmware/swing.h), state stepup_t, config
+ * stepup_config_t: td_ignore (stepup_early), touchdown (the plan ends), liftoff (plan the swing,
+ * its intent: a reach-over, no reflex; a foothold not known yet), tick (the transition gait, as
+ * an event), impact (negotiation), origin_z (stepup_origin_z), offset (stepup_offset and its
+ * rate), gait (frequency, duty, the negotiation speed). */
+extern const swing_mod_t stepup_swing;
+
 #endif

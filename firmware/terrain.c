@@ -272,3 +272,97 @@ double terrain_origin_z(const terrain_est_t *e, const terrain_config_t *cfg, int
     double need = e->elev_m[leg] - (room > 0.0 ? room : 0.0);
     return need > 0.0 ? need : 0.0;
 }
+
+/* ---- the swing modifier (swing.h) ------------------------------------------------------ */
+static void sw_reset(void *self, const void *cfg)
+{
+    (void)cfg;
+    terrain_reset(self);
+}
+
+/* The estimator's input from what the trot sensed this tick (before the phase changes). */
+static void sw_input(const swing_ctx_t *x, terrain_in_t *tin)
+{
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        const swing_leg_t *g = &x->leg[l];
+        tin->stance[l] = g->stance;
+        tin->loaded[l] = g->loaded;
+        tin->fz_n[l] = g->grf_valid ? g->grf_h_n[2] : 0.0;
+        tin->vz_m_s[l] = g->vel_h_m_s[2];
+        memcpy(tin->foot_m[l], g->foot_body_m, sizeof tin->foot_m[l]);
+    }
+    tin->hind_rules = x->hind_rules;
+    tin->adapt = x->adapt_enable;
+    tin->speed_m_s = x->cpg->speed_m_s;
+}
+
+static void sw_sense(void *self, const void *cfg, swing_ctx_t *x)
+{
+    terrain_t *s = self;
+    terrain_in_t tin;
+    sw_input(x, &tin);
+    terrain_out_t tout;
+    terrain_sense(s, cfg, &tin, &tout);
+    const double *el = s->est.elev_m;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        if (tout.elev_changed[l]) {
+            ctl_event_t *e =
+                ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, l, "%s foothold elevation %.3f m (was %.3f)",
+                               hyq_leg_name(l), el[l], tout.elev_before_m[l]);
+            if (e) {
+                e->value[0] = el[l];
+                e->value[1] = tout.elev_before_m[l];
+            }
+        }
+    }
+}
+
+static void sw_touchdown(void *self, const void *cfg, int leg, swing_ctx_t *x)
+{
+    (void)cfg;
+    const swing_leg_t *g = &x->leg[leg];
+    const swing_intent_t *in = g->intent;
+    double up_m = in->up_check && g->td_z_m > in->up_above_m ? in->up_m : 0.0;
+    terrain_touchdown(self, leg, in->unsure, up_m);
+}
+
+static void sw_tick(void *self, const void *cfg, swing_ctx_t *x, double dt_s)
+{
+    terrain_t *s = self;
+    terrain_in_t tin;
+    sw_input(x, &tin);
+    terrain_out_t tout;
+    terrain_step(s, cfg, &tin, &tout, dt_s);
+    if (tout.front_up_now) {
+        ctl_event_t *e = ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, -1,
+                                        "front feet up a %.3f m step, face at odometry x %.3f m",
+                                        s->est.step_h_m, s->est.face_x_m);
+        if (e) {
+            e->value[0] = s->est.step_h_m;
+            e->value[1] = s->est.face_x_m;
+        }
+    }
+}
+
+static void sw_impact(void *self, const void *cfg, int leg, swing_ctx_t *x)
+{
+    (void)cfg;
+    terrain_impact(self, leg, x->leg[leg].foot_body_m[0]);
+}
+
+static double sw_origin_z(const void *self, const void *cfg, int leg, const swing_ctx_t *x,
+                          double z_m)
+{
+    const terrain_t *s = self;
+    return z_m + terrain_origin_z(&s->est, cfg, leg, x->adapt_enable, x->cpg->step_height_m);
+}
+
+const swing_mod_t terrain_swing = {
+    .name = "terrain",
+    .reset = sw_reset,
+    .sense = sw_sense,
+    .touchdown = sw_touchdown,
+    .tick = sw_tick,
+    .impact = sw_impact,
+    .origin_z = sw_origin_z,
+};

@@ -37,6 +37,7 @@
 #include <stddef.h>
 
 #include "firmware/param.h"
+#include "firmware/swing.h"
 #include "hal/hyq_model.h"
 
 typedef struct {
@@ -54,7 +55,7 @@ typedef struct {
 extern const param_t terrain_params[];
 
 /* The estimate: the module's output, kept in its state and always current. */
-typedef struct {
+typedef struct terrain_est {
     double elev_m[HYQ_N_LEGS]; /* foothold elevation per leg above the start ground */
     double odom_x_m;           /* blind odometry: trunk x since the trot started */
     int front_up;              /* both front feet stand a step above the hind ones */
@@ -121,5 +122,11 @@ int terrain_below(const terrain_est_t *e, int leg);
  * foothold (a touchdown above the apex would otherwise never lift off). */
 double terrain_origin_z(const terrain_est_t *e, const terrain_config_t *cfg, int leg, int adapt,
                         double step_height_m);
+
+/* terrain_ as a swing modifier of the trot (firmware/swing.h), state terrain_t, config
+ * terrain_config_t: sense (odometry, footholds; elevation changes as events), touchdown (the
+ * swing's intent: a foothold not known yet, or known to be up), tick (step, stall, body
+ * height; the step found as an event), impact (the face), origin_z (terrain_origin_z). */
+extern const swing_mod_t terrain_swing;
 
 #endif

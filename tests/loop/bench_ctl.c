@@ -85,10 +85,10 @@ int main(int argc, char **argv)
         /* The worst case: every leg in swing with a reflex running. The CPG is steered there
          * (all legs past lift-off) and the reflexes are restarted whenever they end. */
         for (int l = 0; l < HYQ_N_LEGS; l++) {
-            c.cpg.swing[l] = 1;
-            c.leg[l].td_pending = 0;
-            if (!c.reflex[l].active) {
-                reflex_start(&c.reflex[l], 0.3, 0.13, 2.356, 0.03, NULL, 0);
+            c.trot.cpg.swing[l] = 1;
+            c.trot.leg[l].td_pending = 0;
+            if (!c.trot.reflex.leg[l].active) {
+                reflex_start(&c.trot.reflex.leg[l], 0.3, 0.13, 2.356, 0.03, NULL, 0);
             }
             s.tau_nm[3 * l + 1] += 20.0 * sin(0.01 * k + l); /* forces that change */
         }

@@ -329,8 +329,8 @@ static void test_contact_config_survives_start(void **st)
     stand_state(&s, 2, NULL);
     ctl_step(&c, &s, &out, NULL, NULL, 0.001);
     assert_int_equal(c.state, CTL_TROT);
-    assert_true(c.contact.cfg.td_force_n == 77.0 && c.contact.cfg.impact_force_n == 33.0);
-    assert_true(fabs(c.contact.cfg.beta_lo_rad + 100.0 * M_PI / 180.0) < 1e-12);
+    assert_true(c.trot.contact.cfg.td_force_n == 77.0 && c.trot.contact.cfg.impact_force_n == 33.0);
+    assert_true(fabs(c.trot.contact.cfg.beta_lo_rad + 100.0 * M_PI / 180.0) < 1e-12);
 }
 
 /* More refusals, each naming what is wrong; none changes the config. */
@@ -437,7 +437,7 @@ static void test_keys_fill_the_modules(void **st)
                      0);
     static ctl_t c;
     assert_int_equal(ctl_init(&c, &cfg, err, sizeof err), 0);
-    assert_true(c.reflex[3].cfg.t_rfx_ratio == 0.7 && c.reflex[0].cfg.r_max_m == 0.1);
+    assert_true(c.trot.reflex.leg[3].cfg.t_rfx_ratio == 0.7 && c.trot.reflex.leg[0].cfg.r_max_m == 0.1);
     assert_true(c.cfg.jctl.max_seq_gap == 7 && c.cfg.jctl.timeout_s == 0.2);
     assert_true(c.cfg.terrain.load_n == 150.0 && c.cfg.stepup.delay_m == 0.5);
 }
