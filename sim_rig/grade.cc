@@ -3,6 +3,8 @@
 
 #include "sim_rig/sim_opts.h"
 
+#include "hyq_event_t.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -52,6 +54,88 @@ extern "C" void hyq_grade_init(hyq_grade_t *g, const hyq_sim_t *sim)
         g->edge_clearance_m[leg] = INFINITY;
     }
     hyq_sim_get_contacts(sim, &g->prev);
+    g->min_trunk_z_m = 1e9;
+    g->fell_t_s = -1.0;
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        g->up_t_s[leg] = -1.0;
+    }
+    g->pending = t;
+    g->pending_c = g->prev;
+}
+
+namespace
+{
+constexpr double kRad2Deg = 57.29577951308232;
+
+/* Foot centre over the platform top (not in front of it, not below its top surface), in the
+ * platform's frame. */
+bool on_top_sample(const hyq_grade_t *g, const double *world)
+{
+    double p[3];
+    hyq_sim_platform_point(&g->cfg, world, p);
+    return g->obstacle_height_m > 0.0 && p[0] > g->obstacle_x_m &&
+           p[0] < g->obstacle_x_m + g->obstacle_length_m && p[2] > g->obstacle_height_m - 0.005;
+}
+
+/* One sample the controller acted on: attitude, falls, shank onsets, feet on the top. */
+void take_sample(hyq_grade_t *g, const hyq_sim_truth_t *t, const hyq_sim_contacts_t *c)
+{
+    const double t_s = static_cast<double>(t->utime) * 1e-6;
+    double roll, pitch;
+    roll_pitch(t->trunk_quat_wxyz, &roll, &pitch);
+    g->roll_deg = roll * kRad2Deg;
+    g->pitch_deg = pitch * kRad2Deg;
+    g->min_trunk_z_m = std::min(g->min_trunk_z_m, t->trunk_pos_m[2]);
+    const bool body = c->trunk || t->body_contact;
+    if (!g->sample_fell && (std::fabs(g->roll_deg) > 30.0 || std::fabs(g->pitch_deg) > 30.0 || body)) {
+        g->sample_fell = 1;
+        g->fell_t_s = t_s;
+    }
+    for (int l = 0; l < HYQ_N_LEGS; ++l) {
+        const double *p = &t->foot_pos_m[3 * l];
+        double pp[3]; /* in the platform's frame: x along the approach */
+        hyq_sim_platform_point(&g->cfg, p, pp);
+        const uint8_t shank = c->shank[l] != 0;
+        if (shank && !g->shank_prev[l]) {
+            g->shank_per_leg[l]++;
+        }
+        g->shank_prev[l] = shank;
+        const bool touching = c->foot[l] != 0;
+        if (touching && on_top_sample(g, p) && g->up_t_s[l] < 0.0) {
+            g->up_t_s[l] = t_s;
+        }
+        if (!touching && !g->in_air[l]) {
+            g->in_air[l] = 1;
+            g->swing_start_x_m[l] = pp[0];
+        } else if (touching && g->in_air[l]) {
+            g->in_air[l] = 0;
+            /* a step that starts and ends well on the top: walking on the platform */
+            if (on_top_sample(g, p) && g->swing_start_x_m[l] > g->obstacle_x_m + 0.05) {
+                g->top_step_sum_m += pp[0] - g->swing_start_x_m[l];
+                g->top_steps++;
+            }
+        }
+    }
+}
+} // namespace
+
+extern "C" void hyq_grade_event(hyq_grade_t *g, int32_t kind, int leg)
+{
+    if (kind == HYQ_EVENT_T_KIND_REFLEX_START) {
+        g->reflex_triggers++;
+        if (leg >= 0 && leg < HYQ_N_LEGS) {
+            g->reflex_per_leg[leg]++;
+        }
+    } else if (kind == HYQ_EVENT_T_KIND_TOUCHDOWN) {
+        g->touchdowns++;
+    } else if (kind == HYQ_EVENT_T_KIND_SAFE_STATE) {
+        g->safe_state = 1;
+    }
+}
+
+extern "C" double hyq_grade_fell_time_s(const hyq_grade_t *g)
+{
+    return g->sample_fell ? g->fell_t_s : -1.0;
 }
 
 extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
@@ -124,6 +208,16 @@ extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
         g->nonfoot_touched_platform = 1;
     }
     g->prev = c;
+
+    /* The state before this step (the one the controller acted on), then the fall as the
+     * truth up to now says, at that sample's time. */
+    take_sample(g, &g->pending, &g->pending_c);
+    if (hyq_grade_fell(g) && !g->sample_fell) {
+        g->sample_fell = 1;
+        g->fell_t_s = static_cast<double>(g->pending.utime) * 1e-6;
+    }
+    g->pending = t;
+    g->pending_c = c;
 }
 
 extern "C" int hyq_grade_feet_on_platform(const hyq_grade_t *g)
@@ -151,58 +245,107 @@ extern "C" int hyq_grade_success(const hyq_grade_t *g)
     return g->obstacle_height_m > 0.0 ? hyq_grade_feet_on_platform(g) == HYQ_N_LEGS : 1;
 }
 
-extern "C" int hyq_grade_write_json(const hyq_grade_t *g, int reflex_triggers, double wall_time_s,
-                                    FILE *f)
+namespace
+{
+void leg_object(jw_t *w, const char *key, const char *fmt, const double v[HYQ_N_LEGS],
+                const uint8_t valid[HYQ_N_LEGS])
+{
+    jw_obj(w, key);
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        if (valid[leg]) {
+            jw_num(w, hyq_leg_name(leg), fmt, v[leg]);
+        } else {
+            jw_null(w, hyq_leg_name(leg));
+        }
+    }
+    jw_obj_end(w);
+}
+
+void int_array(jw_t *w, const char *key, const int v[HYQ_N_LEGS])
+{
+    jw_arr(w, key);
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        jw_int(w, nullptr, v[leg]);
+    }
+    jw_arr_end(w);
+}
+} // namespace
+
+extern "C" void hyq_grade_json(const hyq_grade_t *g, double wall_time_s, jw_t *w)
 {
     const double deg = 180.0 / M_PI;
-    char clear[4][32];
+    jw_bool(w, "success", hyq_grade_success(g));
+    jw_bool(w, "fell", hyq_grade_fell(g));
+    jw_int(w, "feet_on_platform", hyq_grade_feet_on_platform(g));
+    jw_int(w, "reflex_triggers", g->reflex_triggers);
+    jw_int(w, "shank_contacts", g->shank_contacts);
+    jw_int(w, "shank_platform_contacts", g->shank_platform_contacts);
+    jw_int(w, "hip_contacts", g->hip_contacts);
+    jw_int(w, "upper_leg_contacts", g->upper_leg_contacts);
+    jw_int(w, "trunk_contacts", g->trunk_contacts);
+    jw_bool(w, "nonfoot_touched_platform", g->nonfoot_touched_platform);
+    jw_bool(w, "trunk_touched_ground", g->trunk_touched_ground);
+    jw_bool(w, "trunk_touched_platform", g->trunk_touched_platform);
+    jw_num(w, "max_abs_pitch_deg", "%.3f", g->max_abs_pitch_rad * deg);
+    jw_num(w, "max_abs_roll_deg", "%.3f", g->max_abs_roll_rad * deg);
+    jw_num(w, "distance_m", "%.4f", g->trunk_x_m - g->start_trunk_x_m);
+    jw_num(w, "sim_time_s", "%.3f", g->sim_time_s);
+    jw_num(w, "wall_time_s", "%.3f", wall_time_s);
+    uint8_t clear_ok[HYQ_N_LEGS];
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
-        if (g->edge_passed[leg] && std::isfinite(g->edge_clearance_m[leg])) {
-            std::snprintf(clear[leg], sizeof clear[leg], "%.5f", g->edge_clearance_m[leg]);
-        } else {
-            std::snprintf(clear[leg], sizeof clear[leg], "null");
-        }
+        clear_ok[leg] = g->edge_passed[leg] && std::isfinite(g->edge_clearance_m[leg]);
     }
-    char first[4][96];
+    leg_object(w, "edge_clearance_m", "%.5f", g->edge_clearance_m, clear_ok);
+    jw_obj(w, "last_surface");
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
-        const double *p = g->first_platform_contact_m[leg];
-        if (g->touched_platform[leg]) {
-            std::snprintf(first[leg], sizeof first[leg], "[%.5f, %.5f, %.5f]", p[0], p[1], p[2]);
-        } else {
-            std::snprintf(first[leg], sizeof first[leg], "null");
-        }
+        jw_int(w, hyq_leg_name(leg), g->last_surface[leg]);
     }
-    char domain[2048];
-    const int dn =
-        sim_opt_values_json(sim_opt_domain, sim_opt_domain_n, &g->cfg, domain, sizeof domain);
-    if (dn < 0 || static_cast<size_t>(dn) >= sizeof domain) {
+    jw_obj_end(w);
+    jw_num(w, "min_trunk_height_m", "%.4f",
+           std::isfinite(g->min_trunk_height_m) ? g->min_trunk_height_m : 0.0);
+    jw_bool(w, "collapsed", g->min_trunk_height_m < HYQ_GRADE_MIN_TRUNK_HEIGHT_M);
+    jw_num(w, "obstacle_height_m", "%.4f", g->obstacle_height_m);
+    jw_num(w, "obstacle_x_m", "%.4f", g->obstacle_x_m);
+    jw_num(w, "start_x_m", "%.5f", g->start_trunk_x_m);
+    jw_obj(w, "first_platform_contact_m");
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        if (!g->touched_platform[leg]) {
+            jw_null(w, hyq_leg_name(leg));
+            continue;
+        }
+        jw_arr(w, hyq_leg_name(leg));
+        for (int i = 0; i < 3; ++i) {
+            jw_num(w, nullptr, "%.5f", g->first_platform_contact_m[leg][i]);
+        }
+        jw_arr_end(w);
+    }
+    jw_obj_end(w);
+    sim_opt_values_jw(sim_opt_domain, sim_opt_domain_n, &g->cfg, w);
+    jw_int(w, "refused_joint_cmds", static_cast<long long>(g->refused_joint_cmds));
+    /* the sample part */
+    int_array(w, "reflex_per_leg", g->reflex_per_leg);
+    int_array(w, "shank_per_leg", g->shank_per_leg);
+    jw_bool(w, "safe_state", g->safe_state);
+    jw_num(w, "min_trunk_z_m", "%.4f", g->min_trunk_z_m);
+    jw_arr(w, "up_time_s");
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        jw_num(w, nullptr, "%.3f", g->up_t_s[leg]);
+    }
+    jw_arr_end(w);
+    jw_int(w, "platform_steps", g->top_steps);
+    jw_num(w, "platform_step_length_m", "%.4f",
+           g->top_steps ? g->top_step_sum_m / g->top_steps : 0.0);
+    jw_int(w, "touchdowns", g->touchdowns);
+}
+
+extern "C" int hyq_grade_write_json(const hyq_grade_t *g, double wall_time_s, FILE *f)
+{
+    char buf[16384];
+    jw_t w;
+    jw_begin(&w, buf, sizeof buf);
+    hyq_grade_json(g, wall_time_s, &w);
+    if (jw_end(&w) != 0) {
         return -1;
     }
-    const char *tf[2] = {"false", "true"};
-    const int r = std::fprintf(
-        f,
-        "{\"success\": %s, \"fell\": %s, \"feet_on_platform\": %d, \"reflex_triggers\": %d, "
-        "\"shank_contacts\": %d, \"shank_platform_contacts\": %d, \"hip_contacts\": %d, "
-        "\"upper_leg_contacts\": %d, \"trunk_contacts\": %d, \"nonfoot_touched_platform\": %s, "
-        "\"trunk_touched_ground\": %s, \"trunk_touched_platform\": %s, "
-        "\"max_abs_pitch_deg\": %.3f, \"max_abs_roll_deg\": %.3f, \"distance_m\": %.4f, "
-        "\"sim_time_s\": %.3f, \"wall_time_s\": %.3f, "
-        "\"edge_clearance_m\": {\"LF\": %s, \"RF\": %s, \"LH\": %s, \"RH\": %s}, "
-        "\"last_surface\": {\"LF\": %d, \"RF\": %d, \"LH\": %d, \"RH\": %d}, "
-        "\"min_trunk_height_m\": %.4f, \"collapsed\": %s, "
-        "\"obstacle_height_m\": %.4f, \"obstacle_x_m\": %.4f, \"start_x_m\": %.5f, "
-        "\"first_platform_contact_m\": {\"LF\": %s, \"RF\": %s, \"LH\": %s, \"RH\": %s}, %s, "
-        "\"refused_joint_cmds\": %lld}\n",
-        tf[hyq_grade_success(g)], tf[hyq_grade_fell(g)], hyq_grade_feet_on_platform(g),
-        reflex_triggers, g->shank_contacts, g->shank_platform_contacts, g->hip_contacts,
-        g->upper_leg_contacts, g->trunk_contacts, tf[g->nonfoot_touched_platform != 0],
-        tf[g->trunk_touched_ground != 0], tf[g->trunk_touched_platform != 0],
-        g->max_abs_pitch_rad * deg, g->max_abs_roll_rad * deg, g->trunk_x_m - g->start_trunk_x_m,
-        g->sim_time_s, wall_time_s, clear[0], clear[1], clear[2], clear[3], g->last_surface[0],
-        g->last_surface[1], g->last_surface[2], g->last_surface[3],
-        std::isfinite(g->min_trunk_height_m) ? g->min_trunk_height_m : 0.0,
-        tf[g->min_trunk_height_m < HYQ_GRADE_MIN_TRUNK_HEIGHT_M], g->obstacle_height_m,
-        g->obstacle_x_m, g->start_trunk_x_m, first[0], first[1], first[2], first[3], domain,
-        static_cast<long long>(g->refused_joint_cmds));
-    return r < 0 ? -1 : 0;
+    return std::fprintf(f, "%s\n", buf) < 0 ? -1 : 0;
 }

@@ -1,6 +1,7 @@
-/* Grading of one trial from the simulator's ground truth (used by hyq-sim and by the
- * closed-loop trial program). Call hyq_grade_init() after hyq_sim_create(), then
- * hyq_grade_update() after every hyq_sim_step(), then hyq_grade_write_json().
+/* Grading of one trial from the simulator's ground truth, the one grader of hyq-sim, hyq-trial
+ * and the campaigns. Call hyq_grade_init() after hyq_sim_create(), hyq_grade_update() after
+ * every hyq_sim_step(), hyq_grade_event() for each controller event (the kinds of hyq_event_t;
+ * hyq-sim hears them on HYQ_EVENT, hyq-trial from its loop), then hyq_grade_json().
  *
  * success: obstacle height > 0: all four feet end on the platform top (the surface each foot
  * touched last is the platform), the trunk never passed 30 deg of roll or pitch and never
@@ -8,6 +9,11 @@
  * fall. fell: the trunk touched anything, a hip or upper leg touched the ground, |roll| or
  * |pitch| passed 30 deg, or the robot collapsed: the trunk origin came closer than 0.35 m to
  * the terrain below it (standing: 0.596 m; folded onto the joint stops in safe mode: 0.32 m).
+ *
+ * Besides (the "sample" part): per leg the reflex triggers and shank contact onsets, when each
+ * foot first stood on the platform top, the step length walked on the top, the lowest trunk
+ * origin, a safe state; these are taken from each sample the controller acted on (the state
+ * before a step), as the state it saw and its truth.
  */
 #ifndef HYQ_SIM_GRADE_H
 #define HYQ_SIM_GRADE_H
@@ -15,6 +21,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "sim_rig/jw.h"
 #include "sim_rig/sim.h"
 
 #ifdef __cplusplus
@@ -62,6 +69,25 @@ typedef struct {
     uint8_t body_touched_ground; /* hip or upper leg on the ground */
     hyq_sim_contacts_t prev;
     int64_t refused_joint_cmds;
+
+    /* Controller events (hyq_grade_event). */
+    int reflex_triggers, reflex_per_leg[HYQ_N_LEGS];
+    int touchdowns;
+    uint8_t safe_state;
+    /* The sample part, from the state before each step (pending: the one to take next). */
+    hyq_sim_truth_t pending;
+    hyq_sim_contacts_t pending_c;
+    double roll_deg, pitch_deg; /* of the last sample taken */
+    double min_trunk_z_m;       /* world z of the trunk origin */
+    int shank_per_leg[HYQ_N_LEGS];
+    uint8_t shank_prev[HYQ_N_LEGS];
+    double up_t_s[HYQ_N_LEGS]; /* first time each foot stood on the top (-1: never) */
+    double swing_start_x_m[HYQ_N_LEGS];
+    uint8_t in_air[HYQ_N_LEGS];
+    double top_step_sum_m;
+    int top_steps;
+    uint8_t sample_fell; /* the first fall: tilt past 30 deg, body contact, or fell above */
+    double fell_t_s;
 } hyq_grade_t;
 
 /* Distance between a sphere (centre c, radius r) and the segment x = edge_x, z = edge_z,
@@ -76,9 +102,18 @@ int hyq_grade_feet_on_platform(const hyq_grade_t *g);
 int hyq_grade_fell(const hyq_grade_t *g);
 int hyq_grade_success(const hyq_grade_t *g);
 
-/* One JSON object on one line (newline included), the domain's values (sim_rig/sim_opts.h,
- * by their JSON keys) among them. Returns 0, or -1 on a write error. */
-int hyq_grade_write_json(const hyq_grade_t *g, int reflex_triggers, double wall_time_s, FILE *f);
+/* A controller event: kind is hyq_event_t's KIND_* (REFLEX_START, TOUCHDOWN, SAFE_STATE are
+ * counted), leg -1 if none. */
+void hyq_grade_event(hyq_grade_t *g, int32_t kind, int leg);
+/* The sample time of the first fall (-1: none). */
+double hyq_grade_fell_time_s(const hyq_grade_t *g);
+
+/* The grading as members of the object w is writing, the domain's values (sim_rig/sim_opts.h,
+ * by their JSON keys) among them. */
+void hyq_grade_json(const hyq_grade_t *g, double wall_time_s, jw_t *w);
+/* The grading alone as one JSON object on one line (newline included). 0, or -1 on a write
+ * error. */
+int hyq_grade_write_json(const hyq_grade_t *g, double wall_time_s, FILE *f);
 
 #ifdef __cplusplus
 }

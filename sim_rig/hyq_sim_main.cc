@@ -205,7 +205,6 @@ struct server {
     bool have_cmd = false;
     bool ever_cmd = false;
     double cmd_wall_s = 0.0;
-    int reflex_triggers = 0;
     int64_t cmds_received = 0;
     int64_t cmds_lost = 0;       /* seq gaps between the commands taken */
     int64_t cmds_old = 0;        /* answering an older state than the command in use: ignored */
@@ -244,9 +243,7 @@ void on_cmd(const lcm_recv_buf_t *, const char *, const hyq_joint_cmd_t *m, void
 
 void on_event(const lcm_recv_buf_t *, const char *, const hyq_event_t *m, void *user)
 {
-    if (m->kind == HYQ_EVENT_T_KIND_REFLEX_START) {
-        ++static_cast<server *>(user)->reflex_triggers;
-    }
+    hyq_grade_event(&static_cast<server *>(user)->grade, m->kind, m->leg);
 }
 
 /* Waits up to timeout_s for LCM traffic or a signal and handles what arrived. */
@@ -588,7 +585,7 @@ int main(int argc, char **argv)
                      static_cast<long long>(s.safe_episodes), s.max_safe_lag_s * 1e3);
     }
     std::fflush(stderr);
-    hyq_grade_write_json(&s.grade, s.reflex_triggers, wall, stdout);
+    hyq_grade_write_json(&s.grade, wall, stdout);
     std::fflush(stdout);
     hyq_sim_destroy(s.sim);
     hyq_joint_cmd_t_unsubscribe(s.lcm, sub_cmd);

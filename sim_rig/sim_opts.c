@@ -579,9 +579,8 @@ int sim_opt_print_list(FILE *f, const sim_opt_group_t *groups, size_t n_groups)
     return ferror(f) ? -1 : 0;
 }
 
-int sim_opt_values_json(const sim_opt_t *opts, size_t n, const void *base, char *buf, size_t len)
+void sim_opt_values_jw(const sim_opt_t *opts, size_t n, const void *base, jw_t *w)
 {
-    size_t used = 0;
     for (size_t i = 0; i < n; i++) {
         const sim_opt_t *o = &opts[i];
         if (!o->json || o->offset == SIM_OPT_NO_OFFSET) {
@@ -598,16 +597,6 @@ int sim_opt_values_json(const sim_opt_t *opts, size_t n, const void *base, char 
         case SIM_OPT_U64: snprintf(v, sizeof v, "%" PRIu64, *(const uint64_t *)p); break;
         default: snprintf(v, sizeof v, "null"); break; /* strings are not recorded this way */
         }
-        char *dst = used < len ? buf + used : NULL;
-        const int w = snprintf(dst, used < len ? len - used : 0, "%s\"%s\": %s", used ? ", " : "",
-                               o->json, v);
-        if (w < 0) {
-            return -1;
-        }
-        used += (size_t)w;
+        jw_raw(w, o->json, v);
     }
-    if (len > 0 && used >= len) {
-        buf[len - 1] = '\0';
-    }
-    return (int)used;
 }

@@ -14,6 +14,8 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "sim_rig/jw.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -99,10 +101,10 @@ void sim_opt_print_help(FILE *f, const sim_opt_group_t *groups, size_t n_groups)
  * (the result's key), group. Returns 0, or -1 on a write error. */
 int sim_opt_print_list(FILE *f, const sim_opt_group_t *groups, size_t n_groups);
 
-/* The recorded values of a table (entries with a json key) as JSON members, no braces:
- * "friction_mu": 0.8, "payload_kg": 0, ... Numbers are written so that they read back to the
- * same double. Returns the length written (as snprintf), or -1. */
-int sim_opt_values_json(const sim_opt_t *opts, size_t n, const void *base, char *buf, size_t len);
+/* The recorded values of a table (entries with a json key) as members of the object being
+ * written: "friction_mu": 0.8, "payload_kg": 0, ... Numbers are written so that they read back
+ * to the same double. */
+void sim_opt_values_jw(const sim_opt_t *opts, size_t n, const void *base, jw_t *w);
 
 /* Shortest text that reads back to the same double (at most 17 significant digits). */
 void sim_opt_format_number(double v, char *buf, size_t len);

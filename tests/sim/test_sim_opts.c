@@ -251,13 +251,17 @@ static void test_values_json(void **st)
     (void)st;
     demo_t d = {.x_m = 0.1, .rate_hz = 1.0 / 3.0, .n = 7, .seed = 42};
     char buf[256];
-    const int n = sim_opt_values_json(demo_opts, DEMO_N, &d, buf, sizeof buf);
-    assert_string_equal(buf, "\"x_m\": 0.1, \"rate_hz\": 0.3333333333333333, \"n\": 7, "
-                             "\"seed\": 42");
-    assert_int_equal(n, (int)strlen(buf));
+    jw_t w;
+    jw_begin(&w, buf, sizeof buf);
+    sim_opt_values_jw(demo_opts, DEMO_N, &d, &w);
+    assert_int_equal(jw_end(&w), 0);
+    assert_string_equal(buf, "{\"x_m\": 0.1, \"rate_hz\": 0.3333333333333333, \"n\": 7, "
+                             "\"seed\": 42}");
     char small[12];
-    assert_int_equal(sim_opt_values_json(demo_opts, DEMO_N, &d, small, sizeof small), n);
-    assert_int_equal(strlen(small), sizeof small - 1); /* cut, terminated */
+    jw_begin(&w, small, sizeof small);
+    sim_opt_values_jw(demo_opts, DEMO_N, &d, &w);
+    assert_int_equal(jw_end(&w), -1);
+    assert_true(strlen(small) < sizeof small); /* cut, terminated */
 }
 
 static void test_help_and_list(void **st)

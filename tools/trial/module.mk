@@ -1,6 +1,6 @@
 # hyq-trial: controller + sim rig in lockstep in one process (LCM memq://, HAL sim backend),
 # the demo (the paper's experiment with a Fig. 4 plot) and the trials protocol.
-TRIAL_SRC := tools/trial/hyq_trial.c tools/trial/grade.c
+TRIAL_SRC := tools/trial/hyq_trial.c tools/trial/trial_opts.c tools/trial/trial_run.c tools/trial/trial_report.c
 $(foreach s,$(TRIAL_SRC),$(eval $(s)_FLAGS += $(LCM_CFLAGS)))
 $(eval $(call hyq_bin,hyq-trial,$(TRIAL_SRC),hyqsim hyqapp hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS)))
 
