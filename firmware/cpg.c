@@ -55,8 +55,8 @@ int cpg_check_config(const cpg_config_t *c, char *err, size_t n)
     if (!(in_range(c->step_length_m, 0.0, 1.0) && c->step_length_m > 0.0)) {
         return refuse(err, n, "cpg step_length_m: must be in (0, 1] m");
     }
-    if (!(in_range(c->step_height_m, 0.0, 0.5) && c->step_height_m > 0.0)) {
-        return refuse(err, n, "cpg step_height_m: must be in (0, 0.5] m");
+    if (!in_range(c->step_height_m, CPG_STEP_HEIGHT_MIN_M, CPG_STEP_HEIGHT_MAX_M)) {
+        return refuse(err, n, "cpg step_height_m: must be in [0.01, 0.25] m");
     }
     if (!(in_range(c->step_freq_hz, 0.0, 5.0) && c->step_freq_hz > 0.0)) {
         return refuse(err, n, "cpg step_freq_hz: must be in (0, 5] Hz");

@@ -61,9 +61,15 @@
 #include "firmware/param.h"
 #include "hal/hyq_model.h"
 
+/* The swing height Hs the oscillator takes: the one range of Hs. The controller's start-up value
+ * (gait.step_height_m), the operator's limits (limits.step_height_*) and hyq-trial's
+ * --step-height are checked against it; the operator's limits narrow it (docs/envelope.md). */
+#define CPG_STEP_HEIGHT_MIN_M 0.01
+#define CPG_STEP_HEIGHT_MAX_M 0.25
+
 typedef struct {
     double step_length_m;     /* Ls, (0, 1]                          (default 0.029)           */
-    double step_height_m;     /* Hs, (0, 0.5]                        (default 0.09)            */
+    double step_height_m;     /* Hs, [CPG_STEP_HEIGHT_MIN_M, _MAX_M] (default 0.09)            */
     double step_freq_hz;      /* f = 1/T, (0, 5]                     (default 1.7)             */
     double duty_factor;       /* Df, [0.2, 0.9]                      (default 0.5)             */
     double conv_gain_1_s;     /* a = g, attraction to the cycle, [1, 500]   (default 100)     */

@@ -49,7 +49,6 @@ typedef struct {
     int adapt_enable;
 } ctl_gait_cmd_t;
 
-
 /* ---- Configuration ---------------------------------------------------------------------
  * Each key of the text config (ctl_config_parse) fills one field: ctl's own below (ctl_params,
  * ctl_config.c), a module's in that module's config (<module>_params, in the module's .c, with
@@ -139,7 +138,7 @@ typedef struct {
     int have_good;
     int64_t plaus_said_us;                /* the last drop event's time (at most one a second) */
     double tau_cmd_prev_nm[HYQ_N_JOINTS]; /* the torques last commanded (plaus_: frozen boards) */
-    trot_t trot; /* the trot mode (ctl_trot.c) */
+    trot_t trot;                          /* the trot mode (ctl_trot.c) */
     /* idle mode: the stand ramp from the pose found */
     double ramp_s;
     int have_ramp0;

@@ -20,7 +20,8 @@
 
 static const param_t ctl_params[] = {
     D("gait.speed_m_s", speed_m_s, 0.1, 0.0, 1.0, "m/s", "forward speed at start-up (paper: 0.1)"),
-    D("gait.step_height_m", step_height_m, 0.09, 0.01, 0.25, "m", "step height Hs (paper: 0.09)"),
+    D("gait.step_height_m", step_height_m, 0.09, CPG_STEP_HEIGHT_MIN_M, CPG_STEP_HEIGHT_MAX_M, "m",
+      "step height Hs (paper: 0.09)"),
     D("gait.step_length_m", step_length_m, 0.0, 0.0, 0.40, "m",
       "step length Ls; 0 = derived as speed * duty / frequency (the paper's 5 cm does not fit "
       "0.1 m/s, 1.7 Hz and a trot's duty 0.5: see docs/closed-loop.md)"),
@@ -41,10 +42,10 @@ static const param_t ctl_params[] = {
       "operator speed range, lower end"),
     D("limits.speed_max_m_s", speed_max_m_s, 0.3, 0.0, 1.0, "m/s",
       "operator speed range, upper end"),
-    D("limits.step_height_min_m", step_height_min_m, 0.05, 0.0, 0.25, "m",
-      "operator Hs range, lower (the envelope's: docs/envelope.md)"),
-    D("limits.step_height_max_m", step_height_max_m, 0.10, 0.0, 0.25, "m",
-      "operator Hs range, upper (the envelope's: docs/envelope.md)"),
+    D("limits.step_height_min_m", step_height_min_m, 0.05, CPG_STEP_HEIGHT_MIN_M,
+      CPG_STEP_HEIGHT_MAX_M, "m", "operator Hs range, lower (the envelope's: docs/envelope.md)"),
+    D("limits.step_height_max_m", step_height_max_m, 0.10, CPG_STEP_HEIGHT_MIN_M,
+      CPG_STEP_HEIGHT_MAX_M, "m", "operator Hs range, upper (the envelope's: docs/envelope.md)"),
     D("limits.step_length_min_m", step_length_min_m, 0.0, 0.0, 0.40, "m",
       "operator Ls range, lower (0 is always accepted: derived)"),
     D("limits.step_length_max_m", step_length_max_m, 0.15, 0.0, 0.40, "m",
@@ -116,7 +117,7 @@ static const group_t groups[] = {
 #define MOD_GROUP(m, type) GROUP(m),
     TROT_MODS(MOD_GROUP)
 #undef MOD_GROUP
-    GROUP(trunk),
+        GROUP(trunk),
     GROUP(grf),
     GROUP(jctl),
     GROUP(plaus),

@@ -41,4 +41,3 @@ ctl_event_t *ctl_push_event(ctl_events_t *evs, int64_t t_us, int kind, int leg, 
     va_end(ap);
     return e;
 }
-

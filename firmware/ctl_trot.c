@@ -69,7 +69,8 @@ static void fold_gait(const ctl_t *c, swing_gait_t *g)
     for (int k = 0; k < N_MODS; k++) {
         int next = -1;
         for (int i = 0; i < N_MODS; i++) {
-            if (!done[i] && (next < 0 || mods[i].mod->gait_priority < mods[next].mod->gait_priority)) {
+            if (!done[i] &&
+                (next < 0 || mods[i].mod->gait_priority < mods[next].mod->gait_priority)) {
                 next = i;
             }
         }

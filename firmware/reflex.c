@@ -284,11 +284,10 @@ static void sw_tick(void *self, const void *cfg, swing_ctx_t *x, double dt_s)
         reflex_step(&s->leg[l], &ri, ro, dt_s);
         if (ro->started) {
             double f = hypot(g->grf_h_n[0], g->grf_h_n[2]);
-            ctl_event_t *e =
-                ctl_push_event(x->ev, x->t_us, CTL_EV_REFLEX_START, l,
-                               "%s reflex: alpha %.0f beta %.0f deg, t_rfx %.2f s, %.0f N",
-                               hyq_leg_name(l), o->alpha_rad * 180.0 / REFLEX_PI,
-                               g->beta_rad * 180.0 / REFLEX_PI, ro->t_rfx_s, f);
+            ctl_event_t *e = ctl_push_event(
+                x->ev, x->t_us, CTL_EV_REFLEX_START, l,
+                "%s reflex: alpha %.0f beta %.0f deg, t_rfx %.2f s, %.0f N", hyq_leg_name(l),
+                o->alpha_rad * 180.0 / REFLEX_PI, g->beta_rad * 180.0 / REFLEX_PI, ro->t_rfx_s, f);
             if (e) {
                 e->value[0] = o->alpha_rad;
                 e->value[1] = g->beta_rad;
@@ -298,8 +297,7 @@ static void sw_tick(void *self, const void *cfg, swing_ctx_t *x, double dt_s)
             g->impact_taken = 1;
         }
         if (ro->ended) {
-            ctl_push_event(x->ev, x->t_us, CTL_EV_REFLEX_END, l, "%s reflex end",
-                           hyq_leg_name(l));
+            ctl_push_event(x->ev, x->t_us, CTL_EV_REFLEX_END, l, "%s reflex end", hyq_leg_name(l));
         }
     }
 }

@@ -379,9 +379,10 @@ static void sw_tick(void *self, const void *cfg, swing_ctx_t *x, double dt_s)
     stepup_out_t out;
     stepup_step(s, cfg, &in, &out, dt_s);
     if (out.changed) {
-        ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, -1, "step: hind transition %s, %.2f Hz, %.3f m/s%s",
-                       s->trans ? "on" : "off", stepup_freq_hz(s, cfg, x->freq_cmd_hz),
-                       stepup_speed_m_s(s, cfg, x->speed_cmd_m_s), s->negot ? " (negotiating)" : "");
+        ctl_push_event(
+            x->ev, x->t_us, CTL_EV_INFO, -1, "step: hind transition %s, %.2f Hz, %.3f m/s%s",
+            s->trans ? "on" : "off", stepup_freq_hz(s, cfg, x->freq_cmd_hz),
+            stepup_speed_m_s(s, cfg, x->speed_cmd_m_s), s->negot ? " (negotiating)" : "");
     }
 }
 

@@ -78,9 +78,9 @@ typedef struct {
 } swing_leg_t;
 
 typedef struct {
-    const cpg_out_t *cpg;           /* this tick's oscillators (the gait in use) */
-    const struct terrain_est *ter;  /* terrain_'s estimate */
-    double speed_cmd_m_s;           /* the operator's gait, before any gait hook */
+    const cpg_out_t *cpg;          /* this tick's oscillators (the gait in use) */
+    const struct terrain_est *ter; /* terrain_'s estimate */
+    double speed_cmd_m_s;          /* the operator's gait, before any gait hook */
     double freq_cmd_hz;
     double duty_cmd;
     int reflex_enable, adapt_enable; /* the operator's switches */

@@ -306,9 +306,9 @@ static void sw_sense(void *self, const void *cfg, swing_ctx_t *x)
     const double *el = s->est.elev_m;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         if (tout.elev_changed[l]) {
-            ctl_event_t *e =
-                ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, l, "%s foothold elevation %.3f m (was %.3f)",
-                               hyq_leg_name(l), el[l], tout.elev_before_m[l]);
+            ctl_event_t *e = ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, l,
+                                            "%s foothold elevation %.3f m (was %.3f)",
+                                            hyq_leg_name(l), el[l], tout.elev_before_m[l]);
             if (e) {
                 e->value[0] = el[l];
                 e->value[1] = tout.elev_before_m[l];

@@ -2,6 +2,33 @@
 
 #include <string.h>
 
+/* The mirrored types, checked where they meet: a field whose size differs would be cut by the
+ * copies below; a mode numbered differently would mean another valve state. */
+#define SAME_SIZE(a, b, fa, fb)                                                                    \
+    _Static_assert(sizeof(((const a *)0)->fa) == sizeof(((const b *)0)->fb),                       \
+                   #a "." #fa " vs " #b "." #fb)
+SAME_SIZE(hyq_state_t, hyq_robot_state_t, q_rad, q_rad);
+SAME_SIZE(hyq_state_t, hyq_robot_state_t, qd_rad_s, qd_rad_s);
+SAME_SIZE(hyq_state_t, hyq_robot_state_t, tau_nm, tau_nm);
+SAME_SIZE(hyq_state_t, hyq_robot_state_t, imu_quat_wxyz, imu_quat_wxyz);
+SAME_SIZE(hyq_state_t, hyq_robot_state_t, imu_gyro_rad_s, imu_gyro_rad_s);
+SAME_SIZE(hyq_state_t, hyq_robot_state_t, imu_acc_m_s2, imu_acc_m_s2);
+SAME_SIZE(hyq_state_t, hyq_robot_state_t, t_us, utime);
+SAME_SIZE(hyq_state_t, hyq_robot_state_t, seq, seq);
+SAME_SIZE(hyq_state_t, hyq_robot_state_t, fault_mask, joint_fault_mask);
+SAME_SIZE(hyq_cmd_t, hyq_joint_cmd_t, seq, seq);
+SAME_SIZE(hyq_cmd_t, hyq_joint_cmd_t, state_seq, state_seq);
+SAME_SIZE(hyq_cmd_t, hyq_joint_cmd_t, mode, mode);
+SAME_SIZE(hyq_cmd_t, hyq_joint_cmd_t, q_des_rad, q_des_rad);
+SAME_SIZE(hyq_cmd_t, hyq_joint_cmd_t, qd_des_rad_s, qd_des_rad_s);
+SAME_SIZE(hyq_cmd_t, hyq_joint_cmd_t, tau_ff_nm, tau_ff_nm);
+SAME_SIZE(hyq_cmd_t, hyq_joint_cmd_t, kp_nm_rad, kp_nm_rad);
+SAME_SIZE(hyq_cmd_t, hyq_joint_cmd_t, kd_nm_s_rad, kd_nm_s_rad);
+#undef SAME_SIZE
+_Static_assert(HYQ_MODE_SAFE == HYQ_JOINT_CMD_T_MODE_SAFE, "joint modes");
+_Static_assert(HYQ_MODE_TORQUE == HYQ_JOINT_CMD_T_MODE_TORQUE, "joint modes");
+_Static_assert(HYQ_MODE_PD == HYQ_JOINT_CMD_T_MODE_PD, "joint modes");
+
 void hyq_msg_from_state(const hyq_state_t *s, hyq_robot_state_t *m)
 {
     memset(m, 0, sizeof *m);

@@ -87,7 +87,8 @@ void take_sample(hyq_grade_t *g, const hyq_sim_truth_t *t, const hyq_sim_contact
     g->pitch_deg = pitch * kRad2Deg;
     g->min_trunk_z_m = std::min(g->min_trunk_z_m, t->trunk_pos_m[2]);
     const bool body = c->trunk || t->body_contact;
-    if (!g->sample_fell && (std::fabs(g->roll_deg) > 30.0 || std::fabs(g->pitch_deg) > 30.0 || body)) {
+    if (!g->sample_fell &&
+        (std::fabs(g->roll_deg) > 30.0 || std::fabs(g->pitch_deg) > 30.0 || body)) {
         g->sample_fell = 1;
         g->fell_t_s = t_s;
     }

@@ -344,7 +344,8 @@ extern "C" int hyq_sim_config_check(const hyq_sim_config_t *c, char *msg, size_t
         bad = "control_period_s must be in (0, 0.1] s";
     } else if (c->physics_substeps < 1 || c->physics_substeps > 100) {
         bad = "physics_substeps must be 1..100";
-    } else if (!nonneg(c->obstacle_height_m) || c->obstacle_height_m > 0.5) {
+    } else if (!nonneg(c->obstacle_height_m) ||
+               c->obstacle_height_m > HYQ_SIM_OBSTACLE_HEIGHT_MAX_M) {
         bad = "obstacle_height_m must be in [0, 0.5] m";
     } else if (!std::isfinite(c->obstacle_distance_m)) {
         bad = "obstacle_distance_m must be finite";

@@ -26,6 +26,10 @@ typedef struct hyq_sim hyq_sim_t;
 #define HYQ_SIM_PAYLOAD_BOX_Y_M 0.3
 #define HYQ_SIM_PAYLOAD_BOX_Z_M 0.15
 
+/* The platform's height: the one range (hyq-sim's and hyq-trial's --obstacle-height, the
+ * config check), [0, HYQ_SIM_OBSTACLE_HEIGHT_MAX_M]; 0 is flat ground. */
+#define HYQ_SIM_OBSTACLE_HEIGHT_MAX_M 0.5
+
 /* ODE settings (docs/performance.md compares them on speed and the fidelity checks). */
 enum { HYQ_SIM_SOLVER_STEP = 0, HYQ_SIM_SOLVER_QUICKSTEP = 1 };
 enum { HYQ_SIM_SPACE_SIMPLE = 0, HYQ_SIM_SPACE_HASH = 1, HYQ_SIM_SPACE_QUADTREE = 2 };

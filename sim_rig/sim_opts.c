@@ -63,8 +63,8 @@ const size_t sim_opt_domain_n = sizeof sim_opt_domain / sizeof sim_opt_domain[0]
  * defaults of its own). Not recorded through the table: the grading's JSON has the obstacle and
  * the start. */
 const sim_opt_t sim_opt_rig[] = {
-    {"obstacle-height", SIM_OPT_NUMBER, DOMAIN(obstacle_height_m), 0.0, 0.0, 0.5, 0, "M",
-     "platform height, 0 = flat ground", NULL, 0},
+    {"obstacle-height", SIM_OPT_NUMBER, DOMAIN(obstacle_height_m), 0.0, 0.0,
+     HYQ_SIM_OBSTACLE_HEIGHT_MAX_M, 0, "M", "platform height, 0 = flat ground", NULL, 0},
     {"obstacle-distance", SIM_OPT_NUMBER, DOMAIN(obstacle_distance_m), 1.0, -100.0, 100.0, 0, "M",
      "world x of the platform's front face", NULL, 0},
     {"obstacle-width", SIM_OPT_NUMBER, DOMAIN(obstacle_width_m), 2.0, 0.0, 100.0, SIM_OPT_MIN_OPEN,

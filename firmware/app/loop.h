@@ -41,7 +41,7 @@ enum {
                                  * them can neither stall the loop nor crowd the events of a tick */
     LOOP_HAL_EVENTS = 8,        /* backend events taken per period (the rest wait for the next) */
     LOOP_HAL_STATS_EVERY = 100, /* ticks between reads of the HAL's counters for the status */
-    LOOP_ENC_BUF = 2048, /* encoded messages: status 612 B, state 396 B, cmd 524 B, event 154 B */
+    LOOP_ENC_BUF = 2048, /* encoded messages: status 632 B, state 404 B, cmd 524 B, event 154 B */
 };
 
 typedef int64_t (*loop_clock_fn)(void *user);

@@ -437,7 +437,8 @@ static void test_keys_fill_the_modules(void **st)
                      0);
     static ctl_t c;
     assert_int_equal(ctl_init(&c, &cfg, err, sizeof err), 0);
-    assert_true(c.trot.reflex.leg[3].cfg.t_rfx_ratio == 0.7 && c.trot.reflex.leg[0].cfg.r_max_m == 0.1);
+    assert_true(c.trot.reflex.leg[3].cfg.t_rfx_ratio == 0.7 &&
+                c.trot.reflex.leg[0].cfg.r_max_m == 0.1);
     assert_true(c.cfg.jctl.max_seq_gap == 7 && c.cfg.jctl.timeout_s == 0.2);
     assert_true(c.cfg.terrain.load_n == 150.0 && c.cfg.stepup.delay_m == 0.5);
 }

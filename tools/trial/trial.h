@@ -50,8 +50,9 @@ typedef struct {
     double wall_s;
 } trial_result_t;
 
-/* Options and configs from argv (version: for --version). 1: run it; 0: exit with *status (0 after help, the option list,
- * the version or --print-config; 2 after a bad option or config, said on stderr). */
+/* Options and configs from argv (version: for --version). 1: run it; 0: exit with *status (0 after
+ * help, the option list, the version or --print-config; 2 after a bad option or config, said on
+ * stderr). */
 int trial_setup(int argc, char **argv, const char *version, trial_setup_t *t, int *status);
 
 /* The trial. 0 ran (success or not), 1 it could not run, 2 a file could not be written. */

@@ -13,16 +13,19 @@ enum { ACT_HELP = 1, ACT_LIST = 2, ACT_VERSION = 3 };
 
 #define T(f) offsetof(trial_opts_t, f)
 /* hyq-trial's own options; the physical domain (friction, payload, ...) is sim_opt_domain,
- * shared with hyq-sim. The gait's values and the obstacle are recorded in the JSON (trial_report.c). */
+ * shared with hyq-sim. The gait's values and the obstacle are recorded in the JSON
+ * (trial_report.c). */
 static const sim_opt_t trial_opts[] = {
-    {"obstacle-height", SIM_OPT_NUMBER, T(obstacle_height_m), 0.11, 0.0, 0.4, 0, "M",
-     "platform height, 0 = flat ground", NULL, 0},
+    {"obstacle-height", SIM_OPT_NUMBER, T(obstacle_height_m), 0.11, 0.0,
+     HYQ_SIM_OBSTACLE_HEIGHT_MAX_M, 0, "M", "platform height, 0 = flat ground", NULL, 0},
     {"obstacle-distance", SIM_OPT_NUMBER, T(obstacle_distance_m), 0.65, 0.45, 20.0, 0, "M",
      "world x of the platform face (the trunk starts near x = 0)", NULL, 0},
     {"obstacle-length", SIM_OPT_NUMBER, T(obstacle_length_m), 6.0, 1.0, 100.0, 0, "M",
      "platform length along x", NULL, 0},
-    {"step-height", SIM_OPT_NUMBER, T(step_height_m), NAN, 0.0, INFINITY, SIM_OPT_MIN_OPEN, "M",
-     "CPG step height Hs (default: the controller config's)", NULL, 0},
+    {"step-height", SIM_OPT_NUMBER, T(step_height_m), NAN, CPG_STEP_HEIGHT_MIN_M,
+     CPG_STEP_HEIGHT_MAX_M, 0, "M",
+     "CPG step height Hs (default: the controller config's; within its limits.step_height_*)", NULL,
+     0},
     {"step-length", SIM_OPT_NUMBER, T(step_length_m), NAN, 0.0, INFINITY, 0, "M",
      "step length Ls, 0 = derived from speed, duty, frequency (default: the config's)", NULL, 0},
     {"speed", SIM_OPT_NUMBER, T(speed_m_s), NAN, 0.0, INFINITY, 0, "M/S",
@@ -111,7 +114,6 @@ static int parse_opts(int argc, char **argv, const char *version, trial_opts_t *
     }
     return rc < 0 ? -1 : 0;
 }
-
 
 /* The gait options over the controller's config (NAN or -1: the config's). */
 static void override_gait(const trial_opts_t *o, ctl_config_t *cfg)

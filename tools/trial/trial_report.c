@@ -31,8 +31,8 @@ void trial_trace_row(FILE *f, const hyq_state_t *s, const ctl_status_t *st,
                 st->touchdown[l], st->alpha_rad[l], truth->foot_pos_m[3 * l],
                 truth->foot_pos_m[3 * l + 2], truth->foot_force_n[3 * l + 2]);
     }
-    fprintf(f, ",%.5f,%.5f,%.3f,%.3f\n", truth->trunk_pos_m[0], truth->trunk_pos_m[2],
-            g->pitch_deg, g->roll_deg);
+    fprintf(f, ",%.5f,%.5f,%.3f,%.3f\n", truth->trunk_pos_m[0], truth->trunk_pos_m[2], g->pitch_deg,
+            g->roll_deg);
 }
 
 int trial_report(const trial_setup_t *t, const trial_result_t *r, FILE *f)
