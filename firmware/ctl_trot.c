@@ -275,6 +275,13 @@ static void touchdowns(ctl_t *c, swing_ctx_t *x, contact_out_t *co, cpg_in_t *ci
             /* held at the reference of the previous tick (the force was felt with it
              * commanded); a hold at the measured foot would ratchet the trunk down by its sag */
             memcpy(lg->td_ref_m, lg->ref_prev_m, sizeof lg->td_ref_m);
+            /* the event when it is felt (its latency is graded against the truth); the CPG's
+             * stance may start a few ticks later */
+            ctl_event_t *e = ctl_push_event(x->ev, x->t_us, CTL_EV_TOUCHDOWN, l, "%s touchdown",
+                                            hyq_leg_name(l));
+            if (e) {
+                e->value[0] = x->leg[l].grf_h_n[2];
+            }
             for (int i = 0; i < N_MODS; i++) {
                 if (mods[i].mod->td_felt) {
                     mods[i].mod->td_felt(mod_state(c, i), mod_cfg(c, i), l, x);
@@ -310,7 +317,6 @@ static void phase_changes(ctl_t *c, swing_ctx_t *x, ctl_events_t *ev)
             }
             memset(&lg->intent, 0, sizeof lg->intent);
             lg->load = 0.0;
-            ctl_push_event(ev, c->last_t_us, CTL_EV_TOUCHDOWN, l, "%s touchdown", hyq_leg_name(l));
         }
         if (o->liftoff) {
             memset(&lg->intent, 0, sizeof lg->intent);

@@ -5,6 +5,7 @@ HAL_SRC := hal/hal.c
 include $(sort $(wildcard $(TOP)/hal/*/module.mk))
 $(foreach s,$(HAL_SRC),$(eval $(s)_FLAGS += $(LCM_CFLAGS)))
 $(eval $(call hyq_lib,hyqhal,$(HAL_SRC)))
-# The robot description (joint names, ranges, stand pose): pure C, no LCM, shared by the
+# The robot description (joint names, ranges, stand pose, the URDF table): pure C, no LCM,
+# shared by the
 # firmware, the HAL backends and the sim rig.
-$(eval $(call hyq_lib,hyqmodel,hal/hyq_model.c))
+$(eval $(call hyq_lib,hyqmodel,hal/hyq_model.c hal/hyq_urdf.c))

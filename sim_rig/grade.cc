@@ -61,6 +61,8 @@ extern "C" void hyq_grade_init(hyq_grade_t *g, const hyq_sim_t *sim)
     }
     g->pending = t;
     g->pending_c = g->prev;
+    evg_init(&g->evg);
+    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face);
 }
 
 namespace
@@ -120,7 +122,14 @@ void take_sample(hyq_grade_t *g, const hyq_sim_truth_t *t, const hyq_sim_contact
 }
 } // namespace
 
-extern "C" void hyq_grade_event(hyq_grade_t *g, int32_t kind, int leg)
+extern "C" void hyq_grade_status(hyq_grade_t *g, const int8_t swing[HYQ_N_LEGS],
+                                 const double alpha_rad[HYQ_N_LEGS],
+                                 const int8_t reflex_active[HYQ_N_LEGS])
+{
+    evg_status(&g->evg, swing, alpha_rad, reflex_active);
+}
+
+extern "C" int hyq_grade_event(hyq_grade_t *g, int64_t t_us, int32_t kind, int leg)
 {
     if (kind == HYQ_EVENT_T_KIND_REFLEX_START) {
         g->reflex_triggers++;
@@ -132,6 +141,7 @@ extern "C" void hyq_grade_event(hyq_grade_t *g, int32_t kind, int leg)
     } else if (kind == HYQ_EVENT_T_KIND_SAFE_STATE) {
         g->safe_state = 1;
     }
+    return evg_event(&g->evg, t_us, kind, leg);
 }
 
 extern "C" double hyq_grade_fell_time_s(const hyq_grade_t *g)
@@ -219,6 +229,7 @@ extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
     }
     g->pending = t;
     g->pending_c = c;
+    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face);
 }
 
 extern "C" int hyq_grade_feet_on_platform(const hyq_grade_t *g)
@@ -337,6 +348,9 @@ extern "C" void hyq_grade_json(const hyq_grade_t *g, double wall_time_s, jw_t *w
     jw_num(w, "platform_step_length_m", "%.4f",
            g->top_steps ? g->top_step_sum_m / g->top_steps : 0.0);
     jw_int(w, "touchdowns", g->touchdowns);
+    evg_t done = g->evg; /* impacts still waiting are missed now */
+    evg_finish(&done);
+    evg_json(&done, w);
 }
 
 extern "C" int hyq_grade_write_json(const hyq_grade_t *g, double wall_time_s, FILE *f)

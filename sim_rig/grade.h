@@ -21,6 +21,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "sim_rig/event_grade.h"
 #include "sim_rig/jw.h"
 #include "sim_rig/sim.h"
 
@@ -88,6 +89,7 @@ typedef struct {
     int top_steps;
     uint8_t sample_fell; /* the first fall: tilt past 30 deg, body contact, or fell above */
     double fell_t_s;
+    evg_t evg; /* reflexes and touchdowns against the truth */
 } hyq_grade_t;
 
 /* Distance between a sphere (centre c, radius r) and the segment x = edge_x, z = edge_z,
@@ -102,9 +104,13 @@ int hyq_grade_feet_on_platform(const hyq_grade_t *g);
 int hyq_grade_fell(const hyq_grade_t *g);
 int hyq_grade_success(const hyq_grade_t *g);
 
-/* A controller event: kind is hyq_event_t's KIND_* (REFLEX_START, TOUCHDOWN, SAFE_STATE are
- * counted), leg -1 if none. */
-void hyq_grade_event(hyq_grade_t *g, int32_t kind, int leg);
+/* A controller event at t_us: kind is hyq_event_t's KIND_* (REFLEX_START, TOUCHDOWN, SAFE_STATE
+ * are counted; reflexes and touchdowns graded against the truth), leg -1 if none. Returns as
+ * evg_event. */
+int hyq_grade_event(hyq_grade_t *g, int64_t t_us, int32_t kind, int leg);
+/* The controller's status of a tick (hyq_ctl_status_t's swing, alpha_rad, reflex_active). */
+void hyq_grade_status(hyq_grade_t *g, const int8_t swing[HYQ_N_LEGS],
+                      const double alpha_rad[HYQ_N_LEGS], const int8_t reflex_active[HYQ_N_LEGS]);
 /* The sample time of the first fall (-1: none). */
 double hyq_grade_fell_time_s(const hyq_grade_t *g);
 

@@ -21,6 +21,7 @@
 #include <lcm/lcm.h>
 
 #include "hal/valve_emu/valve_emu.h"
+#include "hyq_ctl_status_t.h"
 #include "hyq_event_t.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
@@ -243,7 +244,13 @@ void on_cmd(const lcm_recv_buf_t *, const char *, const hyq_joint_cmd_t *m, void
 
 void on_event(const lcm_recv_buf_t *, const char *, const hyq_event_t *m, void *user)
 {
-    hyq_grade_event(&static_cast<server *>(user)->grade, m->kind, m->leg);
+    hyq_grade_event(&static_cast<server *>(user)->grade, m->utime, m->kind, m->leg);
+}
+
+/* The controller's status: its swing phases, for grading impacts against the truth. */
+void on_status(const lcm_recv_buf_t *, const char *, const hyq_ctl_status_t *m, void *user)
+{
+    hyq_grade_status(&static_cast<server *>(user)->grade, m->swing, m->alpha_rad, m->reflex_active);
 }
 
 /* Waits up to timeout_s for LCM traffic or a signal and handles what arrived. */
@@ -546,6 +553,8 @@ int main(int argc, char **argv)
         hyq_joint_cmd_t_subscribe(s.lcm, HYQ_CH_CMD, on_cmd, &s);
     hyq_event_t_subscription_t *sub_event =
         hyq_event_t_subscribe(s.lcm, HYQ_CH_EVENT, on_event, &s);
+    hyq_ctl_status_t_subscription_t *sub_status =
+        hyq_ctl_status_t_subscribe(s.lcm, HYQ_CH_STATUS, on_status, &s);
     hyq_sim_stats_t st;
     hyq_sim_get_stats(s.sim, &st);
     if (!s.opt.quiet) {
@@ -590,6 +599,7 @@ int main(int argc, char **argv)
     hyq_sim_destroy(s.sim);
     hyq_joint_cmd_t_unsubscribe(s.lcm, sub_cmd);
     hyq_event_t_unsubscribe(s.lcm, sub_event);
+    hyq_ctl_status_t_unsubscribe(s.lcm, sub_status);
     lcm_destroy(s.lcm);
     close(s.sig_fd);
     return 0;

@@ -8,10 +8,11 @@ SIM_SYS_CFLAGS := -isystem $(SYSROOT)/usr/include
 else
 SIM_SYS_CFLAGS :=
 endif
-SIM_SRC := sim_rig/sim.cc sim_rig/grade.cc sim_rig/sim_opts.c sim_rig/jw.c
+SIM_SRC := sim_rig/sim.cc sim_rig/grade.cc sim_rig/sim_opts.c sim_rig/jw.c sim_rig/event_grade.c
 sim_rig/sim.cc_FLAGS := $(ODE_CFLAGS) $(EIGEN_CFLAGS) $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
 sim_rig/grade.cc_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
 sim_rig/sim_opts.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
+sim_rig/event_grade.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
 $(eval $(call hyq_lib,hyqsim,$(SIM_SRC)))
 
 sim_rig/hyq_sim_main.cc_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)

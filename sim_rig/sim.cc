@@ -2,6 +2,8 @@
  * See sim_rig/README.md for the choices and the measured figures. */
 #include "sim_rig/sim.h"
 
+#include "hal/hyq_urdf.h"
+
 #include <ode/ode.h>
 
 #include <Eigen/Dense>
@@ -18,25 +20,12 @@ using Eigen::Matrix3d;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
-/* ---- The URDF, as a table (sim_rig/gen_urdf_table.py) ---------------------------------- */
-struct urdf_inertial_t {
-    double mass_kg;
-    double com_m[3];   /* in the link frame */
-    double inertia[6]; /* ixx ixy ixz iyy iyz izz about the COM, link-frame axes */
-};
-struct urdf_joint_t {
-    double xyz_m[3];
-    double rpy_rad[3];
-    double axis[3];
-    double lower_rad;
-    double upper_rad;
-};
-struct urdf_leg_t {
-    urdf_inertial_t link[3]; /* hip assembly, upper leg, lower leg */
-    urdf_joint_t joint[3];   /* HAA, HFE, KFE */
-    urdf_joint_t foot;       /* fixed, lower leg -> foot centre */
-};
-#include "sim_rig/urdf_table.inc"
+/* ---- The URDF, as a table (hal/hyq_urdf.h) ---------------------------------------------- */
+using urdf_inertial_t = hyq_urdf_inertial_t;
+using urdf_joint_t = hyq_urdf_joint_t;
+using urdf_leg_t = hyq_urdf_leg_t;
+const urdf_inertial_t &urdf_trunk = hyq_urdf_trunk;
+const urdf_leg_t *const urdf_legs = hyq_urdf_legs;
 
 constexpr double kGravity_m_s2 = 9.81;
 constexpr double kFootRadius_m = 0.02175;
@@ -671,6 +660,10 @@ void near_callback(void *data, dGeomID a, dGeomID b)
         case PART_SHANK: s->contacts_acc.shank[rt->leg] |= bit; break;
         case PART_FOOT:
             s->contacts_acc.foot[rt->leg] |= bit;
+            /* ODE's normal points into the first geom, the foot: out of the terrain */
+            if (cg[i].normal[2] < HYQ_SIM_FACE_NORMAL_Z) {
+                s->contacts_acc.foot_face[rt->leg] = 1;
+            }
             s->foot_pen_m = std::max(s->foot_pen_m, cg[i].depth);
             break;
         default: break;
@@ -864,6 +857,7 @@ extern "C" void hyq_sim_get_truth(const hyq_sim_t *s, hyq_sim_truth_t *t)
             t->foot_force_n[3 * leg + i] = s->foot_force_n[leg][i];
         }
         t->foot_contact[leg] = s->contacts.foot[leg] != 0;
+        t->foot_face[leg] = static_cast<int8_t>(s->contacts.foot_face[leg]);
         t->shank_contact[leg] = s->contacts.shank[leg] != 0;
         if (s->contacts.hip[leg] || s->contacts.upper_leg[leg]) {
             t->body_contact = 1;

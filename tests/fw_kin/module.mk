@@ -2,7 +2,7 @@
 # grf.c, trunk.c, jctl.c). The tests link the module sources directly, not libhyqfw, so that
 # another module's work in progress cannot break them. oracle.cc is an independent Eigen chain
 # built from the URDF file itself (HYQ_URDF, default ../shared/data/hyq/hyq.urdf).
-FWK_SRC := firmware/kin.c hal/hyq_model.c
+FWK_SRC := firmware/kin.c hal/hyq_model.c hal/hyq_urdf.c
 HYQ_URDF ?= $(abspath $(TOP)/../shared/data/hyq/hyq.urdf)
 tests/fw_kin/oracle.cc_FLAGS := $(EIGEN_CFLAGS) -DHYQ_URDF_DEFAULT='"$(HYQ_URDF)"'
 

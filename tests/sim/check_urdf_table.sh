@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The rig's body table (sim_rig/urdf_table.inc) is what sim_rig/gen_urdf_table.py makes of the
+# The URDF table (hal/hyq_urdf.inc) is what hal/gen_urdf_table.py makes of the
 # URDF: regenerate it from shared/data/hyq/hyq.urdf and compare. Skips if the URDF is absent.
 set -u
 # The URDF is not in this repository (no licence to copy it): it sits in ../shared beside the
@@ -11,8 +11,8 @@ if [[ ! -r $urdf ]]; then
 fi
 command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
 tmp=$(mktemp); trap 'rm -f "$tmp"' EXIT
-python3 sim_rig/gen_urdf_table.py "$urdf" >"$tmp" || { echo "FAIL: generator"; exit 1; }
-if ! diff -u sim_rig/urdf_table.inc "$tmp"; then
-  echo "FAIL: sim_rig/urdf_table.inc differs from the URDF (regenerate it)"; exit 1
+python3 hal/gen_urdf_table.py "$urdf" >"$tmp" || { echo "FAIL: generator"; exit 1; }
+if ! diff -u hal/hyq_urdf.inc "$tmp"; then
+  echo "FAIL: hal/hyq_urdf.inc differs from the URDF (regenerate it)"; exit 1
 fi
 echo "urdf table: matches $urdf"

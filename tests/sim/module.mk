@@ -2,10 +2,10 @@
 # hal/hyq_model.c (joint names, ranges, standing pose) is compiled in directly rather than
 # linking all of hyqfw: the rig needs nothing else from the firmware.
 tests/sim/test_sim.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
-$(eval $(call hyq_test,test_sim,tests/sim/test_sim.c hal/hyq_model.c,hyqsim,$(ODE_LIBS)))
+$(eval $(call hyq_test,test_sim,tests/sim/test_sim.c hal/hyq_model.c hal/hyq_urdf.c,hyqsim,$(ODE_LIBS)))
 # The option tables of hyq-sim and hyq-trial (sim_rig/sim_opts.h).
 tests/sim/test_sim_opts.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
-$(eval $(call hyq_test,test_sim_opts,tests/sim/test_sim_opts.c hal/hyq_model.c,hyqsim,$(ODE_LIBS)))
+$(eval $(call hyq_test,test_sim_opts,tests/sim/test_sim_opts.c hal/hyq_model.c hal/hyq_urdf.c,hyqsim,$(ODE_LIBS)))
 
 # A tiny PD controller over LCM, for the hyq-sim checks (a test helper).
 tests/sim/sim_pd_client.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
@@ -16,5 +16,5 @@ INTEG_CHECKS += $(TOP)/tests/sim/check_domain_opts.sh
 
 # Benchmark: wall time per simulated second while stepping in place.
 tests/sim/bench_sim.c_FLAGS := $(SIM_SYS_CFLAGS)
-$(eval $(call hyq_bench,bench_sim,tests/sim/bench_sim.c hal/hyq_model.c,hyqsim,$(ODE_LIBS)))
+$(eval $(call hyq_bench,bench_sim,tests/sim/bench_sim.c hal/hyq_model.c hal/hyq_urdf.c,hyqsim,$(ODE_LIBS)))
 INTEG_CHECKS += $(TOP)/tests/sim/check_urdf_table.sh

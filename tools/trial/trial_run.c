@@ -109,7 +109,7 @@ static int64_t run_clock_us(void *user)
 static void run_event(void *user, const ctl_event_t *e)
 {
     const run_t *r = user;
-    hyq_grade_event(r->grade, e->kind, e->leg);
+    hyq_grade_event(r->grade, e->t_us, e->kind, e->leg);
     if (!r->t->o.quiet && e->kind != CTL_EV_TOUCHDOWN && e->kind != CTL_EV_LIFTOFF) {
         printf("%8.3f %s\n", (double)r->t_us * 1e-6, e->text);
     }
@@ -286,6 +286,8 @@ static void run_loop(run_t *r, loop_t *loop, trial_result_t *res)
         if (loop_cycle(loop) != 1) {
             res->lockstep_errors++; /* no state, or no tick on it */
         }
+        hyq_grade_status(r->grade, loop->status.swing, loop->status.alpha_rad,
+                         loop->status.reflex_active);
         step_sim(r, &s, res);
         if (r->trace && k % 5 == 0) {
             trial_trace_row(r->trace, &s, &loop->status, &truth, r->grade);

@@ -1,0 +1,4 @@
+/* The URDF table (hal/hyq_urdf.h). */
+#include "hal/hyq_urdf.h"
+
+#include "hal/hyq_urdf.inc"

@@ -1,0 +1,81 @@
+/* event_grade: the controller's reflexes and touchdowns graded against the simulator's truth
+ * (docs/grading.md). Fed with what the truth channel carries (per foot: any contact, a contact on
+ * a face or an edge), the controller's status (swing, phase alpha, reflex running) and its
+ * events, in time order; no simulator needed, so a log is graded the same way as a live run.
+ *
+ *   trigger   a REFLEX_START of leg l at t: true if foot l touched a face or an edge at a sample
+ *             in [t - EVG_WINDOW_US, t], else false.
+ *   impact    the start of a face or edge contact of foot l (after EVG_GAP_US without one) while
+ *             the controller had l in swing before the apex (alpha > 90 deg, where the paper's
+ *             reflex may fire). Answered if l's reflex was running then or starts within
+ *             EVG_WINDOW_US after; else missed.
+ *   touchdown a TOUCHDOWN of leg l at t: its latency is t minus the start of foot l's contact
+ *             (gaps shorter than EVG_GAP_US joined); false if foot l touched nothing in
+ *             [t - EVG_GAP_US, t].
+ * Counts are exact; the lists keep the first EVG_LIST entries. Pure C, no allocation. */
+#ifndef SIM_EVENT_GRADE_H
+#define SIM_EVENT_GRADE_H
+
+#include <stdint.h>
+
+#include "hal/hyq_model.h"
+#include "sim_rig/jw.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define EVG_WINDOW_US 60000 /* a trigger's look-back; an impact's answer time */
+#define EVG_GAP_US    10000 /* contacts closer than this are one */
+enum { EVG_LIST = 64, EVG_HIST_MS = 256 };
+
+typedef struct {
+    int64_t t_us;
+    int8_t leg;
+    int8_t ok; /* trigger: true; impact: answered */
+} evg_item_t;
+
+typedef struct {
+    int64_t t_us;                     /* the latest truth sample */
+    int have_truth;
+    int64_t foot_start_us[HYQ_N_LEGS]; /* the current contact's start (-1: none) */
+    int64_t foot_last_us[HYQ_N_LEGS];  /* the latest sample with a contact (-1: none) */
+    int64_t face_last_us[HYQ_N_LEGS];  /* the latest sample on a face or an edge (-1: none) */
+    /* the controller's latest status */
+    uint8_t swing[HYQ_N_LEGS], rfx_active[HYQ_N_LEGS];
+    double alpha_rad[HYQ_N_LEGS];
+    /* impacts waiting for their answer */
+    int64_t pending_us[HYQ_N_LEGS]; /* -1: none */
+    int64_t last_trigger_us[HYQ_N_LEGS];
+    /* results */
+    int triggers, triggers_true, triggers_false;
+    int impacts, impacts_missed;
+    int touchdowns, touchdowns_false;
+    int td_latency_hist[EVG_HIST_MS]; /* 1 ms bins; the last bin takes everything beyond */
+    int n_trig, n_impact;
+    evg_item_t trig[EVG_LIST];
+    evg_item_t impact[EVG_LIST];
+} evg_t;
+
+void evg_init(evg_t *e);
+/* One truth sample: per foot, a contact, and a contact on a face or an edge. */
+void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS],
+               const int8_t face[HYQ_N_LEGS]);
+/* The controller's status of a tick. */
+void evg_status(evg_t *e, const int8_t swing[HYQ_N_LEGS], const double alpha_rad[HYQ_N_LEGS],
+                const int8_t reflex_active[HYQ_N_LEGS]);
+/* A controller event (hyq_event_t KIND_*; only REFLEX_START and TOUCHDOWN are graded). Returns
+ * 1 for a true trigger or a touchdown with contact, 0 for a false one, -1 otherwise. */
+int evg_event(evg_t *e, int64_t t_us, int32_t kind, int leg);
+/* The end of the run: impacts still waiting are missed. */
+void evg_finish(evg_t *e);
+/* Touchdown latency percentile (0..1) in ms, NAN if none. */
+double evg_td_latency_ms(const evg_t *e, double q);
+/* As members of the object w is writing. */
+void evg_json(const evg_t *e, jw_t *w);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
