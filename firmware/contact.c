@@ -20,17 +20,30 @@ static int refuse(char *err, size_t n, const char *what)
 const param_t contact_params[] = {
     P("contact.td_force_n", td_force_n, 50.0, 5.0, 1000.0, "N",
       "estimated normal foot force that means touchdown (locosim's 50 N)"),
-    P("contact.impact_force_n", impact_force_n, 40.0, 5.0, 1000.0, "N",
-      "estimated foot force magnitude that counts as an impact in the reflex area"),
+    P("contact.impact_force_n", impact_force_n, 30.0, 5.0, 1000.0, "N",
+      "estimated foot force magnitude that counts as an impact in the reflex area (with the "
+      "legs' own dynamics out of the estimate, grf.leg_dynamics, a free foot reads under 24 N "
+      "at p99; a foot sliding up a face 25-60 N)"),
     PARAM_DEG(contact_config_t, "contact.beta_lo_deg", beta_lo_rad, -90.0, -180.0, -1.0,
               "frontal impact if the force direction beta = atan2(Fz, Fx) < beta_lo (the paper: "
               "-150; -90 here: a front foot that starts its swing against the face slides up "
               "it and the force reads back and down, about -135 deg with friction, which the "
               "ground never gives; the prototype's friction gave -120 to -145 deg)"),
-    PARAM_DEG(contact_config_t, "contact.beta_hi_deg", beta_hi_rad, 120.0, 1.0, 180.0,
-              "... or beta > beta_hi (the paper: 120)"),
-    P("contact.liftoff_blank_s", liftoff_blank_s, 0.05, 0.0, 0.3, "s",
-      "no impact detection this long after lift-off (the lift-off transient reads 75-108 N)"),
+    PARAM_DEG(contact_config_t, "contact.beta_hi_deg", beta_hi_rad, 135.0, 1.0, 180.0,
+              "... or beta > beta_hi (the paper: 120; 135 here: a rising foot that meets a face "
+              "feels friction downwards, beta < beta_lo; above 120 came mostly feet scuffing or "
+              "dragged on what they stand on, whose friction reads back and up at 120-135)"),
+    P("contact.liftoff_blank_s", liftoff_blank_s, 0.01, 0.0, 0.3, "s",
+      "no impact detection this long after lift-off (the lift-off transient read 75-108 N "
+      "before the legs' dynamics and the free-foot rule; 0.05 then)"),
+    P("contact.free_force_n", free_force_n, 30.0, 1.0, 500.0, "N",
+      "an impact is detected only on a foot that has been free in this swing, its force below "
+      "this for 3 samples (a late lift-off still pushing back on the ground read as an impact: "
+      "most of the false reflexes; in the air the estimate reads under 24 N at p99)"),
+    P("contact.impact_rise_m", impact_rise_m, 0.02, 0.0, 0.2, "m",
+      "an impact is detected only on a foot at least this far above where it lifted off "
+      "(lower it touches the ground it walks on: a hind foot dragged, a scuff, read 40-50 N "
+      "backwards and gave most of the remaining false reflexes)"),
     PARAM_END,
 };
 #undef P
@@ -43,6 +56,7 @@ void contact_default_config(contact_config_t *cfg)
     cfg->td_min_samples = 2;
     cfg->impact_alpha_min_rad = CONTACT_PI / 2.0;
     cfg->impact_min_samples = 2;
+    cfg->free_min_samples = 3;
 }
 
 int contact_check_config(const contact_config_t *c, char *err, size_t n)
@@ -73,6 +87,9 @@ int contact_check_config(const contact_config_t *c, char *err, size_t n)
     }
     if (c->impact_min_samples < 1) {
         return refuse(err, n, "contact impact_min_samples: must be >= 1");
+    }
+    if (c->free_min_samples < 1) {
+        return refuse(err, n, "contact free_min_samples: must be >= 1");
     }
     return 0;
 }
@@ -112,10 +129,10 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
     const contact_config_t *c = &s->cfg;
     for (int i = 0; i < HYQ_N_LEGS; i++) {
         int swing = in->swing[i] != 0;
-        if (swing && !s->was_swing[i]) { /* a new swing: restart the clock and the latch */
+        if (swing && !s->was_swing[i]) { /* a new swing: restart the clock */
             s->swing_time_s[i] = 0.0;
-            s->impact_latched[i] = 0;
             s->td_count[i] = s->impact_count[i] = 0;
+            s->free_count[i] = s->was_free[i] = 0;
         } else if (swing && ok) {
             s->swing_time_s[i] += dt_s;
         }
@@ -127,6 +144,13 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
             s->td_count[i] = s->impact_count[i] = 0;
             continue;
         }
+
+        double f2 = fx * fx + fz * fz;
+        s->free_count[i] = f2 < c->free_force_n * c->free_force_n ? s->free_count[i] + 1 : 0;
+        if (s->free_count[i] >= c->free_min_samples) {
+            s->was_free[i] = 1;
+        }
+        out->free[i] = s->was_free[i];
 
         int td_win = a > c->td_alpha_min_rad && a < c->td_alpha_max_rad;
         out->td_window[i] = td_win;
@@ -142,8 +166,8 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
             a > c->impact_alpha_min_rad && s->swing_time_s[i] >= c->liftoff_blank_s - 1e-9;
         out->impact_window[i] = imp_win;
         int hit = 0;
-        if (imp_win && !s->impact_latched[i] &&
-            fx * fx + fz * fz > c->impact_force_n * c->impact_force_n) {
+        if (imp_win && s->was_free[i] && in->rise_m[i] > c->impact_rise_m &&
+            f2 > c->impact_force_n * c->impact_force_n) {
             double beta = atan2(fz, fx); /* only here: atan2 is most of this module's cost */
             out->beta_rad[i] = beta;
             hit = beta > c->beta_hi_rad || beta < c->beta_lo_rad;
@@ -151,7 +175,8 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
         s->impact_count[i] = hit ? s->impact_count[i] + 1 : 0;
         if (s->impact_count[i] >= c->impact_min_samples) {
             out->impact[i] = 1;
-            s->impact_latched[i] = 1;
+            s->was_free[i] = 0; /* the next impact only after the foot is free again */
+            s->free_count[i] = 0;
             s->impact_count[i] = 0;
         }
     }

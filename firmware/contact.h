@@ -10,13 +10,21 @@
  *   impact:    alpha > impact_alpha_min (the ascending swing, before the apex),
  *              |(Fx, Fz)| > impact_force_n and beta = atan2(Fz, Fx) > beta_hi or < beta_lo,
  *              and at least liftoff_blank_s since the swing started (the lift-off transient
- *              reads 75-108 N in swing and gave false reflexes in the prototype).
+ *              reads 75-108 N in swing and gave false reflexes in the prototype), and only
+ *              once the foot has been free in this swing (|F| below free_force_n for
+ *              free_min_samples samples): an impact is a force that rises on a free foot; a
+ *              foot still loaded from its stance (a late lift-off pushing back) is not one;
+ *              and with the foot at least impact_rise_m above the ground it stands on: lower, it
+ *              touches the ground it walks on (a scuff, a drag) or brushes a wall it stood
+ *              beside, not an obstacle in its way.
  * td_alpha_max <= impact_alpha_min is enforced, so the two areas never overlap. Defaults:
  * touchdown in (-pi/2, pi/2), the whole descending semi-ellipse of the paper's Fig. 2, so a
  * foot that finds no ground at z = 0 (step down) still gets a touchdown below the centre line;
  * set td_alpha_min_rad = 0 for the strict "descending half of the swing above the centre".
  * Each condition must hold for min_samples consecutive valid samples (debounce); an invalid
- * sample resets the counts. One impact per swing at most (latched until the next swing).
+ * sample resets the counts. One impact per contact: after one, the foot must be free again
+ * (free_force_n) before the next is detected (a reflex the caller did not start on the first,
+ * say for lack of lag, can start on a second push against the face in the same swing).
  * Boundaries are open: alpha exactly on a limit, force exactly on a threshold, beta exactly
  * on beta_hi/beta_lo do not detect. Pure: no I/O, no globals, no allocation. */
 #ifndef CONTACT_H
@@ -35,12 +43,15 @@ typedef struct {
     double beta_hi_rad;    /* impact direction limits                                 */
     double beta_lo_rad;
     double liftoff_blank_s; /* no impact this long after lift-off                      */
+    double free_force_n;    /* a foot reads less than this when free in the air        */
+    double impact_rise_m;   /* an impact only this far above the foot's lift-off       */
     /* not in the config file: */
     double td_alpha_min_rad;     /* >= -pi (default -pi/2)                              */
     double td_alpha_max_rad;     /* > min, <= impact_alpha_min_rad (default pi/2)       */
     int td_min_samples;          /* >= 1 (default 2)                                    */
     double impact_alpha_min_rad; /* in [0, pi) (default pi/2)                         */
     int impact_min_samples;      /* >= 1 (default 2)                                    */
+    int free_min_samples;        /* >= 1 (default 3)                                    */
 } contact_config_t;
 
 extern const param_t contact_params[];
@@ -50,6 +61,7 @@ typedef struct {
     int swing[HYQ_N_LEGS];        /* CPG says swing                                      */
     double grf_n[HYQ_N_LEGS][3];  /* force on the foot, horizontal frame (x, y, z)       */
     int grf_valid[HYQ_N_LEGS];    /* estimate usable (joints healthy, Jacobian regular)  */
+    double rise_m[HYQ_N_LEGS];    /* foot height above the ground the robot stands on     */
 } contact_in_t;
 
 typedef struct {
@@ -59,6 +71,7 @@ typedef struct {
                                    /* |F_xz| over impact_force_n (else 0)                  */
     int td_window[HYQ_N_LEGS];     /* leg is in the touchdown area now                     */
     int impact_window[HYQ_N_LEGS]; /* leg is in the reflex area now (after blanking)     */
+    int free[HYQ_N_LEGS];          /* the foot has been free in this swing                */
 } contact_out_t;
 
 typedef struct {
@@ -67,7 +80,8 @@ typedef struct {
     double swing_time_s[HYQ_N_LEGS]; /* time since the swing started */
     int td_count[HYQ_N_LEGS];
     int impact_count[HYQ_N_LEGS];
-    int impact_latched[HYQ_N_LEGS];
+    int free_count[HYQ_N_LEGS]; /* consecutive samples below free_force_n */
+    int was_free[HYQ_N_LEGS];   /* the foot has been free in this swing */
 } contact_t;
 
 void contact_default_config(contact_config_t *cfg);
@@ -75,7 +89,7 @@ void contact_default_config(contact_config_t *cfg);
 int contact_check_config(const contact_config_t *cfg, char *err, size_t n);
 /* 0 or -EINVAL (state initialised with the defaults then). */
 int contact_init(contact_t *s, const contact_config_t *cfg, char *err, size_t n);
-/* Restart (no swing seen, counts and latches cleared), keeping the config. */
+/* Restart (no swing seen, counts cleared), keeping the config. */
 void contact_reset(contact_t *s);
 /* One tick. dt_s (> 0, finite) advances the blanking clocks; if it is not (or in is NULL),
  * nothing is detected this tick, out is all zero and -EINVAL is returned. */

@@ -39,6 +39,7 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
     ctl_trot_reset_mods(c);
     jctl_init(&c->jctl);
     plaus_init(&c->plaus);
+    dyn_model_init(&c->dyn);
     return 0;
 }
 
@@ -109,7 +110,42 @@ static void mode_safe(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out)
 }
 
 /* ---- the tick ----------------------------------------------------------------------------- */
-static int sense(const ctl_t *c, const hyq_state_t *in, ctl_sense_t *s)
+/* The torques the legs' own motion needs: their inverse dynamics at the measured angles, rates
+ * and low-passed accelerations on the trunk turning at the gyro's rate (and its low-passed
+ * derivative; a pitching trunk swings a hind hip 0.37 m from the origin), or gravity alone. */
+static void leg_model_torques(ctl_t *c, const hyq_state_t *in, const ctl_sense_t *s,
+                              const double tau_g[HYQ_N_JOINTS], double dt_s,
+                              double tau[HYQ_N_JOINTS])
+{
+    const grf_config_t *g = &c->cfg.grf;
+    double k = c->have_qd ? dt_s / (g->accel_tau_s + dt_s) : 0.0;
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        double raw = c->have_qd ? (in->qd_rad_s[j] - c->qd_prev_rad_s[j]) / dt_s : 0.0;
+        c->qdd_rad_s2[j] += k * (raw - c->qdd_rad_s2[j]);
+        c->qd_prev_rad_s[j] = in->qd_rad_s[j];
+    }
+    for (int i = 0; i < 3; i++) {
+        double raw = c->have_qd ? (in->imu_gyro_rad_s[i] - c->gyro_prev_rad_s[i]) / dt_s : 0.0;
+        c->dw_rad_s2[i] += k * (raw - c->dw_rad_s2[i]);
+        c->gyro_prev_rad_s[i] = in->imu_gyro_rad_s[i];
+    }
+    c->have_qd = 1;
+    if (!g->leg_dynamics) {
+        memcpy(tau, tau_g, sizeof(double) * HYQ_N_JOINTS);
+        return;
+    }
+    /* the trunk origin's acceleration minus gravity: what the accelerometer (at the trunk's
+     * COM, 1 cm from the origin) reads; the attitude's gravity alone missed the trunk heaving
+     * over a step (a hind foot in the air read 35 N) */
+    const double *a0 = in->imu_acc_m_s2;
+    (void)s;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        dyn_leg_id(&c->dyn.leg[l], &in->q_rad[3 * l], &in->qd_rad_s[3 * l], &c->qdd_rad_s2[3 * l],
+                   in->imu_gyro_rad_s, c->dw_rad_s2, a0, &tau[3 * l]);
+    }
+}
+
+static int sense(ctl_t *c, const hyq_state_t *in, double dt_s, ctl_sense_t *s)
 {
     if (kin_attitude(in->imu_quat_wxyz, KIN_G_M_S2, &s->att) != KIN_OK) {
         return -1;
@@ -120,7 +156,9 @@ static int sense(const ctl_t *c, const hyq_state_t *in, ctl_sense_t *s)
     if (kin_legs_full(in->q_rad, s->att.g_trunk_m_s2, s->legs, tau_g) != KIN_OK) {
         return -1;
     }
-    grf_estimate_kin(&c->cfg.grf, s->legs, tau_g, in->tau_nm, &s->att, in->fault_mask, &s->grf);
+    double tau_model[HYQ_N_JOINTS];
+    leg_model_torques(c, in, s, tau_g, dt_s, tau_model);
+    grf_estimate_kin(&c->cfg.grf, s->legs, tau_model, in->tau_nm, &s->att, in->fault_mask, &s->grf);
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         kin_hip_position(l, s->hip_t[l]);
         for (int j = 0; j < 3; j++) {
@@ -224,7 +262,7 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
         ctl_go(c, CTL_GO_STOP, NULL, NULL, ev);
     }
     ctl_sense_t s;
-    if (ok && sense(c, in, &s) != 0) {
+    if (ok && sense(c, in, dt_s, &s) != 0) {
         ok = 0;
     }
     char buf[64];

@@ -20,6 +20,7 @@
 #include "firmware/contact.h"
 #include "firmware/cpg.h"
 #include "firmware/ctl_event.h"
+#include "firmware/dyn.h"
 #include "firmware/grf.h"
 #include "firmware/jctl.h"
 #include "firmware/plaus.h"
@@ -139,6 +140,12 @@ typedef struct {
     int64_t plaus_said_us;                /* the last drop event's time (at most one a second) */
     double tau_cmd_prev_nm[HYQ_N_JOINTS]; /* the torques last commanded (plaus_: frozen boards) */
     trot_t trot;                          /* the trot mode (ctl_trot.c) */
+    dyn_model_t dyn;                      /* the legs' dynamics (grf.leg_dynamics) */
+    int have_qd;
+    double qd_prev_rad_s[HYQ_N_JOINTS];
+    double qdd_rad_s2[HYQ_N_JOINTS]; /* low-passed joint accelerations */
+    double gyro_prev_rad_s[3];
+    double dw_rad_s2[3]; /* the trunk's low-passed angular acceleration */
     /* idle mode: the stand ramp from the pose found */
     double ramp_s;
     int have_ramp0;

@@ -249,6 +249,14 @@ static void touchdowns(ctl_t *c, swing_ctx_t *x, contact_out_t *co, cpg_in_t *ci
     trot_t *t = &c->trot;
     contact_in_t ci;
     memset(&ci, 0, sizeof ci);
+    /* the ground the robot stands on: its lowest stance foot (trunk origin, horizontal frame;
+     * not the hip: a pitching trunk moves a hind hip by centimetres) */
+    double ground_z = INFINITY;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        if (!t->cpg_out.leg[l].swing && x->leg[l].foot_body_m[2] < ground_z) {
+            ground_z = x->leg[l].foot_body_m[2];
+        }
+    }
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         ci.alpha_rad[l] = t->cpg_out.leg[l].alpha_rad;
         /* Only a real swing is examined; the start blend is not one yet. */
@@ -257,6 +265,8 @@ static void touchdowns(ctl_t *c, swing_ctx_t *x, contact_out_t *co, cpg_in_t *ci
             ci.grf_n[l][i] = x->leg[l].grf_h_n[i];
         }
         ci.grf_valid[l] = x->leg[l].grf_valid;
+        double base_z = isfinite(ground_z) ? ground_z : t->leg[l].liftoff_z_m;
+        ci.rise_m[l] = x->leg[l].foot_body_m[2] - base_z;
     }
     contact_step(&t->contact, &ci, co, dt_s);
 
@@ -325,6 +335,7 @@ static void phase_changes(ctl_t *c, swing_ctx_t *x, ctl_events_t *ev)
             lg->hold_fade_m[1] = lg->zs_m - (lg->shift_z_m - body_z + o->z_m);
             lg->hold_m[0] = 0.0;
             lg->swing_t_s = 0.0;
+            lg->liftoff_z_m = g->foot_body_m[2];
             lg->load = 0.0;
             ctx_legs(c, x);
             for (int i = 0; i < N_MODS; i++) {

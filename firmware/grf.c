@@ -20,6 +20,13 @@ const param_t grf_params[] = {
             "of straight) gives no force estimate"),
     PARAM_D(grf_config_t, "grf.max_force_n", max_force_n, 4000.0, 100.0, 20000.0, "N",
             "an estimated foot force above this (~5 x the weight) is implausible: no estimate"),
+    PARAM_B(grf_config_t, "grf.leg_dynamics", leg_dynamics, 1,
+            "the estimate subtracts the leg's own inverse dynamics (inertia, Coriolis, gravity; "
+            "1), not gravity alone (0, the paper: a swinging foot then reads 40-100 N of its own "
+            "motion as force)"),
+    PARAM_D(grf_config_t, "grf.accel_tau_s", accel_tau_s, 0.002, 0.0, 0.05, "s",
+            "grf.leg_dynamics: the joint accelerations are the measured rates' differences "
+            "low-passed with this time constant"),
     PARAM_END,
 };
 

@@ -5,8 +5,10 @@
  * J: the 3x3 foot Jacobian (kin_), tau: measured joint torques, tau_g: the leg's own gravity
  * torques (kin_gravity_torques, gravity from the IMU). F is the force of the environment on the
  * foot, in the trunk frame and rotated to the horizontal frame (standing: F_h z ~ +weight share;
- * a frontal hit while walking forward: F_h x < 0). It ignores the leg's inertia and Coriolis
- * terms (in swing, about +-20-30 N of noise in the prototype).
+ * a frontal hit while walking forward: F_h x < 0). With grf.leg_dynamics (the default) ctl_
+ * passes the leg's inverse dynamics (firmware/dyn.h: inertia, Coriolis, gravity, from the
+ * measured rates and their filtered derivative) as tau_g, so that a swinging foot reads what
+ * touches it, not the 40-100 N its own motion needs; 0: gravity only (the paper).
  *
  * Validity: a leg near a singular configuration (knee straight, foot on the HAA axis) would turn
  * small torque errors into huge forces. The condition measure is lever_m = 1 / ||J^-1||_F: a
@@ -31,6 +33,8 @@
 typedef struct {
     double min_lever_m; /* condition threshold (see above) */
     double max_force_n; /* implausible force -> invalid */
+    int leg_dynamics;   /* the caller (ctl_) passes the leg's inverse dynamics as tau_g */
+    double accel_tau_s; /* ... with joint accelerations low-passed with this */
 } grf_config_t;
 
 extern const param_t grf_params[];

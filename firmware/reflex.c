@@ -34,9 +34,11 @@ const param_t reflex_params[] = {
       "t_rfx = ratio * the swing time left at the trigger (shorter near the apex)"),
     P("reflex.t_rfx_min_s", t_rfx_min_s, 0.1, 0.02, 2.0, "s", "lower clamp of t_rfx"),
     P("reflex.t_rfx_max_s", t_rfx_max_s, 1.0, 0.02, 2.0, "s", "upper clamp of t_rfx"),
-    P("reflex.min_lag_m", min_lag_m, 0.01, 0.0, 0.2, "m",
-      "trigger only if the foot lags its reference in x by more than this (a blocked foot; "
-      "swing dynamics alone read as 40-60 N impacts while the foot follows)"),
+    P("reflex.min_lag_m", min_lag_m, 0.0, 0.0, 0.2, "m",
+      "trigger only if the foot lags its reference in x by more than this (a blocked foot); 0: "
+      "no lag needed (the default: with the legs' own dynamics out of the force estimate, "
+      "grf.leg_dynamics, swing dynamics no longer read as 40-60 N impacts, and an impact on a "
+      "face lags only once it has held the foot for a while)"),
     PARAM_END,
 };
 #undef P
@@ -197,8 +199,10 @@ void reflex_output(const reflex_t *s, reflex_out_t *out)
 int reflex_step(reflex_t *s, const reflex_in_t *in, reflex_out_t *out, double dt_s)
 {
     int started = 0, ended = 0;
-    if (in && in->trigger && !s->active && in->lag_m > s->cfg.min_lag_m &&
-        pos_finite(in->swing_time_s) && pos_finite(in->r_scale) && isfinite(in->alpha_rad)) {
+    /* min_lag_m 0: no lag needed (an impact confirmed by its force alone) */
+    int lags = s->cfg.min_lag_m <= 0.0 || in->lag_m > s->cfg.min_lag_m;
+    if (in && in->trigger && !s->active && lags && pos_finite(in->swing_time_s) &&
+        pos_finite(in->r_scale) && isfinite(in->alpha_rad)) {
         double t_rfx = reflex_schedule_t_rfx_s(&s->cfg, in->alpha_rad, in->swing_time_s);
         started = reflex_start(s, t_rfx, s->cfg.r_max_m * in->r_scale, s->cfg.theta0_rad,
                                s->cfg.t_ret_frac * t_rfx, NULL, 0) == 0;

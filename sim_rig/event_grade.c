@@ -28,18 +28,29 @@ static void add(evg_item_t *list, int *n, int64_t t_us, int leg, int ok)
 
 static void resolve(evg_t *e, int leg, int answered)
 {
+    if (!answered && e->pending_peak_n[leg] < EVG_IMPACT_N) {
+        e->grazes++;
+        e->pending_us[leg] = -1;
+        return;
+    }
     e->impacts++;
     e->impacts_missed += !answered;
     add(e->impact, &e->n_impact, e->pending_us[leg], leg, answered);
     e->pending_us[leg] = -1;
 }
 
-void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS],
-               const int8_t face[HYQ_N_LEGS])
+void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8_t face[HYQ_N_LEGS],
+               const double foot_z_m[HYQ_N_LEGS], const double foot_f_n[HYQ_N_LEGS])
 {
     for (int l = 0; l < HYQ_N_LEGS; l++) {
+        if (e->pending_us[l] >= 0 && face[l] && foot_f_n[l] > e->pending_peak_n[l]) {
+            e->pending_peak_n[l] = foot_f_n[l];
+        }
         if (e->pending_us[l] >= 0 && t_us > e->pending_us[l] + EVG_WINDOW_US) {
             resolve(e, l, 0);
+        }
+        if (foot[l] && !face[l]) {
+            e->stood_z_m[l] = foot_z_m[l];
         }
         if (foot[l]) {
             if (e->foot_last_us[l] < 0 || t_us - e->foot_last_us[l] > EVG_GAP_US) {
@@ -51,9 +62,13 @@ void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS],
             int onset = e->face_last_us[l] < 0 || t_us - e->face_last_us[l] > EVG_GAP_US;
             e->face_last_us[l] = t_us;
             /* an impact where the paper's reflex may answer it: a swing before its apex */
-            if (onset && e->have_truth && e->swing[l] && e->alpha_rad[l] > EVG_PI_2 &&
-                e->pending_us[l] < 0) {
+            int before_apex = e->have_truth && e->swing[l] && e->alpha_rad[l] > EVG_PI_2;
+            int low = foot_z_m[l] - e->stood_z_m[l] < EVG_RISE_M;
+            if (onset && before_apex && low) {
+                e->brushes++;
+            } else if (onset && before_apex && e->pending_us[l] < 0) {
                 e->pending_us[l] = t_us;
+                e->pending_peak_n[l] = foot_f_n[l];
                 if (e->rfx_active[l]) {
                     resolve(e, l, 1); /* the running reflex is the answer */
                 }
@@ -153,6 +168,8 @@ void evg_json(const evg_t *e, jw_t *w)
     jw_int(w, "reflex_false", e->triggers_false);
     jw_int(w, "impacts", e->impacts);
     jw_int(w, "impacts_missed", e->impacts_missed);
+    jw_int(w, "face_brushes", e->brushes);
+    jw_int(w, "face_grazes", e->grazes);
     jw_int(w, "touchdowns_false", e->touchdowns_false);
     jw_num(w, "touchdown_latency_median_ms", "%.0f", evg_td_latency_ms(e, 0.5));
     jw_num(w, "touchdown_latency_p95_ms", "%.0f", evg_td_latency_ms(e, 0.95));

@@ -7,8 +7,12 @@
  *             in [t - EVG_WINDOW_US, t], else false.
  *   impact    the start of a face or edge contact of foot l (after EVG_GAP_US without one) while
  *             the controller had l in swing before the apex (alpha > 90 deg, where the paper's
- *             reflex may fire). Answered if l's reflex was running then or starts within
- *             EVG_WINDOW_US after; else missed.
+ *             reflex may fire), with the foot centre at least EVG_RISE_M above where it last
+ *             stood. Answered if l's reflex was running then or starts within EVG_WINDOW_US
+ *             after; else missed. Lower, the foot brushes a face it stood beside as it lifts
+ *             off: counted as a brush, not an impact (it is not in the way of the swing); a
+ *             contact whose force stays under EVG_IMPACT_N through the window and that no
+ *             reflex answered is a graze (the foot slides past an edge), not an impact either.
  *   touchdown a TOUCHDOWN of leg l at t: its latency is t minus the start of foot l's contact
  *             (gaps shorter than EVG_GAP_US joined); false if foot l touched nothing in
  *             [t - EVG_GAP_US, t].
@@ -27,6 +31,8 @@ extern "C" {
 
 #define EVG_WINDOW_US 60000 /* a trigger's look-back; an impact's answer time */
 #define EVG_GAP_US    10000 /* contacts closer than this are one */
+#define EVG_RISE_M    0.02  /* an impact's foot above where it stood */
+#define EVG_IMPACT_N  30.0  /* an unanswered face contact weaker than this is a graze */
 enum { EVG_LIST = 64, EVG_HIST_MS = 256 };
 
 typedef struct {
@@ -36,20 +42,22 @@ typedef struct {
 } evg_item_t;
 
 typedef struct {
-    int64_t t_us;                     /* the latest truth sample */
+    int64_t t_us; /* the latest truth sample */
     int have_truth;
     int64_t foot_start_us[HYQ_N_LEGS]; /* the current contact's start (-1: none) */
     int64_t foot_last_us[HYQ_N_LEGS];  /* the latest sample with a contact (-1: none) */
     int64_t face_last_us[HYQ_N_LEGS];  /* the latest sample on a face or an edge (-1: none) */
+    double stood_z_m[HYQ_N_LEGS];      /* foot centre height at its latest ground contact */
     /* the controller's latest status */
     uint8_t swing[HYQ_N_LEGS], rfx_active[HYQ_N_LEGS];
     double alpha_rad[HYQ_N_LEGS];
     /* impacts waiting for their answer */
     int64_t pending_us[HYQ_N_LEGS]; /* -1: none */
+    double pending_peak_n[HYQ_N_LEGS];
     int64_t last_trigger_us[HYQ_N_LEGS];
     /* results */
     int triggers, triggers_true, triggers_false;
-    int impacts, impacts_missed;
+    int impacts, impacts_missed, brushes, grazes;
     int touchdowns, touchdowns_false;
     int td_latency_hist[EVG_HIST_MS]; /* 1 ms bins; the last bin takes everything beyond */
     int n_trig, n_impact;
@@ -58,9 +66,10 @@ typedef struct {
 } evg_t;
 
 void evg_init(evg_t *e);
-/* One truth sample: per foot, a contact, and a contact on a face or an edge. */
-void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS],
-               const int8_t face[HYQ_N_LEGS]);
+/* One truth sample: per foot, a contact, a contact on a face or an edge, the centre's height,
+ * the contact force's magnitude. */
+void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8_t face[HYQ_N_LEGS],
+               const double foot_z_m[HYQ_N_LEGS], const double foot_f_n[HYQ_N_LEGS]);
 /* The controller's status of a tick. */
 void evg_status(evg_t *e, const int8_t swing[HYQ_N_LEGS], const double alpha_rad[HYQ_N_LEGS],
                 const int8_t reflex_active[HYQ_N_LEGS]);

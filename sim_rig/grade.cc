@@ -62,7 +62,13 @@ extern "C" void hyq_grade_init(hyq_grade_t *g, const hyq_sim_t *sim)
     g->pending = t;
     g->pending_c = g->prev;
     evg_init(&g->evg);
-    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face);
+    double fz[HYQ_N_LEGS], ff[HYQ_N_LEGS];
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        const double *f = &t.foot_force_n[3 * leg];
+        fz[leg] = t.foot_pos_m[3 * leg + 2];
+        ff[leg] = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    }
+    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face, fz, ff);
 }
 
 namespace
@@ -229,7 +235,13 @@ extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
     }
     g->pending = t;
     g->pending_c = c;
-    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face);
+    double fz[HYQ_N_LEGS], ff[HYQ_N_LEGS];
+    for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
+        const double *f = &t.foot_force_n[3 * leg];
+        fz[leg] = t.foot_pos_m[3 * leg + 2];
+        ff[leg] = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    }
+    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face, fz, ff);
 }
 
 extern "C" int hyq_grade_feet_on_platform(const hyq_grade_t *g)

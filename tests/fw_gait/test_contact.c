@@ -1,6 +1,7 @@
 /* contact_: touchdown and frontal-impact areas at and around every boundary (alpha 0, +-90,
- * 180 deg; beta 120, -150 deg; force thresholds), debounce, lift-off blanking, one impact per
- * swing, no overlap of the two areas, refusals. */
+ * 180 deg; beta 135, -90, -150 deg; force thresholds), debounce, lift-off blanking, one impact
+ * per contact (the foot free again re-arms it), the free-foot and the height rules, no overlap
+ * of the two areas, refusals. */
 #include <errno.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -24,6 +25,7 @@ static contact_config_t cfg_with(int td_samples, int imp_samples, double blank_s
     c.td_min_samples = td_samples;
     c.impact_min_samples = imp_samples;
     c.liftoff_blank_s = blank_s;
+    c.free_min_samples = 1;
     return c;
 }
 
@@ -34,11 +36,13 @@ static contact_t make(const contact_config_t *c)
     return s;
 }
 
-/* One tick with leg 0 (LF) in swing at alpha_deg, force (fx, 0, fz); other legs in stance. */
-static contact_out_t tick(contact_t *s, double alpha_rad, double fx, double fz)
+/* One tick with leg 0 (LF) in swing at alpha_deg, force (fx, 0, fz), its foot rise_m above the
+ * ground; other legs in stance. */
+static contact_out_t tick_at(contact_t *s, double alpha_rad, double fx, double fz, double rise_m)
 {
     contact_in_t in;
     memset(&in, 0, sizeof in);
+    in.rise_m[0] = rise_m;
     in.alpha_rad[0] = alpha_rad;
     in.swing[0] = 1;
     in.grf_n[0][0] = fx;
@@ -58,6 +62,11 @@ static contact_out_t tick(contact_t *s, double alpha_rad, double fx, double fz)
     return o;
 }
 
+static contact_out_t tick(contact_t *s, double alpha_rad, double fx, double fz)
+{
+    return tick_at(s, alpha_rad, fx, fz, 0.1);
+}
+
 /* Fresh detector, leg 0 in swing, single-sample detection, no blanking. */
 static int td_at(double alpha_rad, double fz)
 {
@@ -66,10 +75,12 @@ static int td_at(double alpha_rad, double fz)
     return tick(&s, alpha_rad, 0.0, fz).touchdown[0];
 }
 
+/* ... a free tick first (an impact needs a foot that has been free) */
 static int impact_at(double alpha_rad, double fx, double fz)
 {
     contact_config_t c = cfg_with(1, 1, 0.0);
     contact_t s = make(&c);
+    tick(&s, alpha_rad, 0.0, 0.0);
     return tick(&s, alpha_rad, fx, fz).impact[0];
 }
 
@@ -163,13 +174,14 @@ static void test_impact_beta_boundaries(void **unused)
 {
     (void)unused;
     const double a = 135 * DEG, f = 100.0, e = 0.01 * DEG;
-    /* around 120 deg */
-    assert_true(impact_at(a, f * cos(120 * DEG + e), f * sin(120 * DEG + e)));
-    assert_false(impact_at(a, f * cos(120 * DEG - e), f * sin(120 * DEG - e)));
+    /* around 135 deg (the default; the paper's 120) */
+    assert_true(impact_at(a, f * cos(135 * DEG + e), f * sin(135 * DEG + e)));
+    assert_false(impact_at(a, f * cos(135 * DEG - e), f * sin(135 * DEG - e)));
+    assert_false(impact_at(a, f * cos(125 * DEG), f * sin(125 * DEG))); /* a scuff's friction */
     /* around -90 deg (the default; the paper's -150 below) */
     assert_true(impact_at(a, f * cos(-90 * DEG - e), f * sin(-90 * DEG - e)));
     assert_false(impact_at(a, f * cos(-90 * DEG + e), f * sin(-90 * DEG + e)));
-    /* between -90 and 120 the long way round: not frontal */
+    /* between -90 and 135 the long way round: not frontal */
     assert_false(impact_at(a, 0, f));     /* 90: pushed up */
     assert_false(impact_at(a, f, 0));     /* 0: pushed forward */
     assert_false(impact_at(a, 0.01, -f)); /* beta -89.99 deg: just not beyond -90 */
@@ -178,15 +190,18 @@ static void test_impact_beta_boundaries(void **unused)
     double fx = -60.0, fz = 80.0;
     c.beta_hi_rad = atan2(fz, fx);
     contact_t s = make(&c);
+    tick(&s, a, 0.0, 0.0);
     assert_false(tick(&s, a, fx, fz).impact[0]);
     c.beta_hi_rad = atan2(80.0, 60.0); /* 53 deg: now 127 deg is beyond it */
     s = make(&c);
+    tick(&s, a, 0.0, 0.0);
     assert_true(tick(&s, a, fx, fz).impact[0]);
     c = cfg_with(1, 1, 0.0);
     fx = -80.0;
     fz = -45.0;
     c.beta_lo_rad = atan2(fz, fx);
     s = make(&c);
+    tick(&s, a, 0.0, 0.0);
     assert_false(tick(&s, a, fx, fz).impact[0]);
     /* The friction case: a foot sliding up the face reads beta -135 deg. Detected with the
      * default -90; not with the paper's -150. */
@@ -194,10 +209,13 @@ static void test_impact_beta_boundaries(void **unused)
     c = cfg_with(1, 1, 0.0);
     c.beta_lo_rad = -150 * DEG;
     s = make(&c);
+    tick(&s, a, 0.0, 0.0);
     assert_false(tick(&s, a, f * cos(-135 * DEG), f * sin(-135 * DEG)).impact[0]);
     s = make(&c);
+    tick(&s, a, 0.0, 0.0);
     assert_true(tick(&s, a, f * cos(-150 * DEG - e), f * sin(-150 * DEG - e)).impact[0]);
     s = make(&c);
+    tick(&s, a, 0.0, 0.0);
     assert_false(tick(&s, a, f * cos(-150 * DEG + e), f * sin(-150 * DEG + e)).impact[0]);
 }
 
@@ -214,14 +232,15 @@ static void test_impact_force_threshold(void **unused)
     assert_false(impact_at(135 * DEG, g * cos(b), g * sin(b)));
 }
 
-static void test_liftoff_blanking_and_latch(void **unused)
+static void test_liftoff_blanking_and_rearm(void **unused)
 {
     (void)unused;
     contact_config_t c = cfg_with(1, 2, 0.05);
     contact_t s = make(&c);
     int first = -1, n_imp = 0;
     for (int k = 0; k < 200; k++) {
-        contact_out_t o = tick(&s, 170 * DEG - k * 0.2 * DEG, -100.0, 0.0);
+        double fx = k < 10 ? 0.0 : -100.0; /* free for 10 ms, then pressed */
+        contact_out_t o = tick(&s, 170 * DEG - k * 0.2 * DEG, fx, 0.0);
         if (o.impact[0]) {
             n_imp++;
             if (first < 0) {
@@ -231,7 +250,11 @@ static void test_liftoff_blanking_and_latch(void **unused)
     }
     /* the window opens at 0.05 s (tick 50, the first swing tick being 0); two samples */
     assert_int_equal(first, 51);
-    assert_int_equal(n_imp, 1); /* latched for the rest of the swing */
+    assert_int_equal(n_imp, 1); /* one per contact: the foot never came free again */
+    /* free again for a sample (free_min_samples 1 here), then pressed: a second impact */
+    assert_false(tick(&s, 120 * DEG, 0.0, 0.0).impact[0]);
+    assert_false(tick(&s, 120 * DEG, -100.0, 0.0).impact[0]);
+    assert_true(tick(&s, 120 * DEG, -100.0, 0.0).impact[0]);
     /* a stance tick and a new swing re-arm, with a new blanking window */
     contact_in_t in;
     memset(&in, 0, sizeof in);
@@ -239,7 +262,7 @@ static void test_liftoff_blanking_and_latch(void **unused)
     contact_step(&s, &in, &o, DT);
     first = -1;
     for (int k = 0; k < 100; k++) {
-        o = tick(&s, 150 * DEG, -100.0, 0.0);
+        o = tick(&s, 150 * DEG, k < 10 ? 0.0 : -100.0, 0.0);
         if (o.impact[0] && first < 0) {
             first = k;
         }
@@ -255,6 +278,7 @@ static void test_areas_never_overlap(void **unused)
     for (int k = -3600; k <= 3600; k++) {
         double a = k * 0.05 * DEG;
         contact_t s = make(&c);
+        tick(&s, a, 0.0, 0.0); /* free */
         contact_out_t o = tick(&s, a, -100.0, 60.0);
         assert_false(o.td_window[0] && o.impact_window[0]);
         assert_false(o.touchdown[0] && o.impact[0]);
@@ -267,6 +291,41 @@ static void test_areas_never_overlap(void **unused)
     char err[160] = "";
     assert_int_equal(contact_check_config(&c, err, sizeof err), -EINVAL);
     assert_non_null(strstr(err, "td_alpha_max_rad"));
+}
+
+/* A foot still loaded from its stance (a late lift-off pushing back) never reads as an impact,
+ * however long; once free, the same push does. */
+static void test_free_foot_rule(void **unused)
+{
+    (void)unused;
+    contact_config_t c;
+    contact_default_config(&c);
+    contact_t s = make(&c);
+    for (int k = 0; k < 300; k++) {
+        assert_false(tick(&s, 150 * DEG, -60.0, 40.0 + (k % 7)).impact[0]); /* loaded */
+    }
+    int n = 0;
+    for (int k = 0; k < c.free_min_samples; k++) {
+        tick(&s, 150 * DEG, 0.0, 5.0);
+    }
+    for (int k = 0; k < 10; k++) {
+        n += tick(&s, 150 * DEG, -100.0, 0.0).impact[0];
+    }
+    assert_int_equal(n, 1);
+}
+
+/* A foot within impact_rise_m of the ground it stands on touches that ground (a scuff, a drag),
+ * not an obstacle: no impact; higher, the same force is one. */
+static void test_height_rule(void **unused)
+{
+    (void)unused;
+    contact_config_t c = cfg_with(1, 1, 0.0);
+    contact_t s = make(&c);
+    tick_at(&s, 120 * DEG, 0.0, 0.0, 0.0);
+    assert_false(tick_at(&s, 120 * DEG, -100.0, -10.0, c.impact_rise_m - 0.001).impact[0]);
+    s = make(&c);
+    tick_at(&s, 120 * DEG, 0.0, 0.0, 0.0);
+    assert_true(tick_at(&s, 120 * DEG, -100.0, -10.0, c.impact_rise_m + 0.001).impact[0]);
 }
 
 static void test_stance_and_invalid_ignored(void **unused)
@@ -354,27 +413,27 @@ static void test_init_in_place(void **state)
     assert_int_equal(contact_init(&s, NULL, NULL, 0), -EINVAL);
 }
 
-/* The first tick of a swing of constant frontal force that detects an impact (-1: none). */
+/* The first tick of a swing, free for 5 ticks then pressed with a constant frontal force, that
+ * detects an impact (-1: none). */
 static int first_impact(contact_t *s)
 {
     for (int k = 0; k < 200; k++) {
-        if (tick(s, 150 * DEG, -100.0, 0.0).impact[0]) {
+        if (tick(s, 150 * DEG, k < 5 ? 0.0 : -100.0, 0.0).impact[0]) {
             return k;
         }
     }
     return -1;
 }
 
-/* contact_reset clears the latch and the swing clock mid-swing, and keeps the config (with the
- * defaults the first impact would come at tick 51, not at this config's). */
+/* contact_reset clears the counts and the swing clock mid-swing, and keeps the config (with the
+ * defaults the first impact would come at tick 11, not at this config's). */
 static void test_reset_keeps_config(void **state)
 {
     (void)state;
     contact_config_t c = cfg_with(1, 3, 0.02);
     contact_t s = make(&c);
     int first = first_impact(&s);
-    assert_true(first > 0 && first != 51);
-    assert_int_equal(first_impact(&s), -1); /* latched for the rest of this swing */
+    assert_true(first > 0 && first != 11);
     contact_reset(&s);
     assert_int_equal(first_impact(&s), first);
     assert_true(s.cfg.liftoff_blank_s == 0.02 && s.cfg.impact_min_samples == 3);
@@ -391,7 +450,9 @@ int main(void)
         cmocka_unit_test(test_impact_alpha_boundaries),
         cmocka_unit_test(test_impact_beta_boundaries),
         cmocka_unit_test(test_impact_force_threshold),
-        cmocka_unit_test(test_liftoff_blanking_and_latch),
+        cmocka_unit_test(test_liftoff_blanking_and_rearm),
+        cmocka_unit_test(test_free_foot_rule),
+        cmocka_unit_test(test_height_rule),
         cmocka_unit_test(test_areas_never_overlap),
         cmocka_unit_test(test_stance_and_invalid_ignored),
         cmocka_unit_test(test_config_refused),

@@ -324,12 +324,22 @@ static void test_schedule(void **unused)
     bad.r_scale = NAN;
     reflex_step(&s2, &bad, &o, 1e-3);
     assert_false(o.active);
-    /* a foot that follows its reference (lag within min_lag_m): not blocked, no start */
+    /* with a lag required (min_lag_m > 0), a foot that follows its reference (lag within
+     * min_lag_m) is not blocked: no start */
+    reflex_config_t cl = c;
+    cl.min_lag_m = 0.01;
+    reflex_init(&s2, &cl, NULL, 0);
     bad.r_scale = 1.0;
-    bad.lag_m = c.min_lag_m;
+    bad.lag_m = cl.min_lag_m;
     reflex_step(&s2, &bad, &o, 1e-3);
     assert_false(o.active);
-    bad.lag_m = c.min_lag_m + 1e-4;
+    bad.lag_m = cl.min_lag_m + 1e-4;
+    reflex_step(&s2, &bad, &o, 1e-3);
+    assert_true(o.started);
+    /* the default (0): no lag needed, a foot ahead of its reference starts too */
+    assert_true(c.min_lag_m == 0.0);
+    reflex_init(&s2, &c, NULL, 0);
+    bad.lag_m = -0.005;
     reflex_step(&s2, &bad, &o, 1e-3);
     assert_true(o.started);
 }

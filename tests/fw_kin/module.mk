@@ -8,6 +8,7 @@ tests/fw_kin/oracle.cc_FLAGS := $(EIGEN_CFLAGS) -DHYQ_URDF_DEFAULT='"$(HYQ_URDF)
 
 $(eval $(call hyq_test,test_kin,tests/fw_kin/test_kin.c tests/fw_kin/oracle.cc $(FWK_SRC),,))
 $(eval $(call hyq_test,test_grf,tests/fw_kin/test_grf.c tests/fw_kin/oracle.cc firmware/grf.c $(FWK_SRC),,))
+$(eval $(call hyq_test,test_dyn,tests/fw_kin/test_dyn.c tests/fw_kin/oracle.cc firmware/dyn.c $(FWK_SRC),,))
 $(eval $(call hyq_test,test_jctl,tests/fw_kin/test_jctl.c firmware/jctl.c hal/hyq_model.c,,))
 $(eval $(call hyq_test,test_trunk,tests/fw_kin/test_trunk.c firmware/trunk.c firmware/grf.c $(FWK_SRC),,))
 $(eval $(call hyq_bench,bench_fwk,tests/fw_kin/bench_fwk.c firmware/jctl.c firmware/trunk.c firmware/grf.c $(FWK_SRC),,))

@@ -26,6 +26,7 @@ struct Joint {
 struct Link {
     double mass = 0;
     Eigen::Vector3d com = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero(); // about the COM, link axes
 };
 
 std::map<std::string, Joint> joints;
@@ -125,6 +126,7 @@ struct Chain {
     Eigen::Vector3d foot;
     Eigen::Vector3d axis[3], org[3]; // joint axes and origins in the trunk frame
     Eigen::Vector3d com[3];
+    Eigen::Matrix3d rot[3]; // link frames in the trunk frame
     double mass[3];
 };
 
@@ -142,6 +144,7 @@ Chain chain(int leg, const double q[3])
         t = t * Eigen::AngleAxisd(q[j], jt.axis);
         const Link &l = links.at(jt.child);
         c.com[j] = t * l.com;
+        c.rot[j] = t.linear();
         c.mass[j] = l.mass;
     }
     c.foot = (t * joints.at(p + "_foot_joint").origin).translation();
@@ -190,6 +193,10 @@ extern "C" int oracle_load(const char *path)
             std::string in = body.substr(a, b - a);
             l.com = vec3(attr(first_tag(in, "origin"), "xyz"));
             l.mass = std::atof(attr(first_tag(in, "mass"), "value").c_str());
+            std::string t = first_tag(in, "inertia");
+            auto v = [&t](const char *k) { return std::atof(attr(t, k).c_str()); };
+            l.inertia << v("ixx"), v("ixy"), v("ixz"), v("ixy"), v("iyy"), v("iyz"), v("ixz"),
+                v("iyz"), v("izz");
         }
         links[attr(open, "name")] = l;
     });
@@ -266,4 +273,64 @@ extern "C" double oracle_sigma_min(double jac[3][3])
     // eigenvalues of J^T J (ascending) = squared singular values
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(m.transpose() * m, Eigen::EigenvaluesOnly);
     return std::sqrt(std::max(0.0, es.eigenvalues().minCoeff()));
+}
+
+namespace
+{
+Eigen::Vector3d vee(const Eigen::Matrix3d &s)
+{
+    return Eigen::Vector3d(0.5 * (s(2, 1) - s(1, 2)), 0.5 * (s(0, 2) - s(2, 0)),
+                           0.5 * (s(1, 0) - s(0, 1)));
+}
+} // namespace
+
+// Inverse dynamics without Newton-Euler recursion: each link's COM acceleration and angular
+// velocity and acceleration by central differences in time of the chain's poses along
+// q(t) = q + qd t + qdd t^2 / 2, then every joint's torque as the moment about its axis of the
+// wrenches the links beyond it need (trunk at rest, gravity g).
+extern "C" int oracle_leg_id(int leg, const double q[3], const double qd[3], const double qdd[3],
+                             const double g[3], double tau[3])
+{
+    if (!loaded || leg < 0 || leg > 3) {
+        return -1;
+    }
+    const double h = 1e-4;
+    Chain c[5];
+    for (int k = 0; k < 5; k++) {
+        double t = (k - 2) * h, qt[3];
+        for (int j = 0; j < 3; j++) {
+            qt[j] = q[j] + qd[j] * t + 0.5 * qdd[j] * t * t;
+        }
+        c[k] = chain(leg, qt);
+    }
+    const Chain &c0 = c[2];
+    Eigen::Vector3d gv(g[0], g[1], g[2]), F[3], N[3];
+    for (int i = 0; i < 3; i++) {
+        Eigen::Vector3d acc = (c[3].com[i] - 2.0 * c0.com[i] + c[1].com[i]) / (h * h);
+        auto omega = [&](int k) {
+            Eigen::Matrix3d rd = (c[k + 1].rot[i] - c[k - 1].rot[i]) / (2.0 * h);
+            return vee(rd * c[k].rot[i].transpose());
+        };
+        Eigen::Vector3d w = omega(2), dw = (omega(3) - omega(1)) / (2.0 * h);
+        Eigen::Matrix3d Iw =
+            c0.rot[i] *
+            links
+                .at(joints
+                        .at(std::string(leg_prefix[leg]) + (i == 0   ? "_haa_joint"
+                                                            : i == 1 ? "_hfe_joint"
+                                                                     : "_kfe_joint"))
+                        .child)
+                .inertia *
+            c0.rot[i].transpose();
+        F[i] = c0.mass[i] * (acc - gv);
+        N[i] = Iw * dw + w.cross(Iw * w);
+    }
+    for (int j = 0; j < 3; j++) {
+        double t = 0.0;
+        for (int i = j; i < 3; i++) {
+            t += c0.axis[j].dot((c0.com[i] - c0.org[j]).cross(F[i]) + N[i]);
+        }
+        tau[j] = t;
+    }
+    return 0;
 }

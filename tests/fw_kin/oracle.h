@@ -11,6 +11,10 @@ int oracle_load(const char *path);
 /* Foot position, geometric Jacobian and leg gravity torques (h(q) for gravity g, trunk frame). */
 int oracle_leg(int leg, const double q[3], const double g[3], double p[3], double jac[3][3],
                double tau_g[3]);
+/* Joint torques for (q, qd, qdd) of a leg on a trunk at rest, gravity g (trunk frame), from
+ * finite differences of the chain's poses (no recursion shared with firmware/dyn.c). */
+int oracle_leg_id(int leg, const double q[3], const double qd[3], const double qdd[3],
+                  const double g[3], double tau[3]);
 /* URDF joint limits. */
 int oracle_range(int leg, int joint, double *lower, double *upper);
 /* Sum of the leg's link masses in the URDF. */
