@@ -222,6 +222,11 @@ static void fill_status(const ctl_t *c, const hyq_state_t *in, const ctl_sense_t
     status->step_height_m = c->gait.step_height_m;
     status->step_length_m = ctl_gait_step_length_m(c, &c->gait);
     status->frequency_hz = c->gait.frequency_hz;
+    if (c->state == CTL_TROT) {
+        status->freq_in_use_hz = c->trot.cpg_out.step_freq_hz;
+        status->speed_in_use_m_s = c->trot.cpg_out.speed_m_s;
+        status->stepup_active = (int8_t)(c->trot.stepup.trans || c->trot.stepup.negot);
+    }
     if (!ok) {
         return;
     }

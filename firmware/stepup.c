@@ -75,6 +75,10 @@ const param_t stepup_params[] = {
     P("stepup.face_m", face_m, 0.4, 0.0, 2.0, "m",
       "negotiation after a front impact on a face that no front foot got up (yet): this much "
       "commanded travel"),
+    P("stepup.max_m", max_m, 1.5, 0.5, 10.0, "m",
+      "the transition, the high swings and the negotiation end once the odometry has walked "
+      "this far past the first front foot up, the hind feet measured up or not (they are 0.75 m "
+      "behind the front feet: a step they never met, a false start, footholds never measured)"),
     P("stepup.hold_m", hold_m, 0.2, 0.0, 2.0, "m",
       "the transition gait is kept for this much commanded travel after both hind feet are "
       "measured up (they stand near the edge; an abrupt change back slid them off it)"),
@@ -107,14 +111,26 @@ void stepup_step(stepup_t *s, const stepup_config_t *cfg, const stepup_in_t *in,
                  double dt_s)
 {
     const terrain_est_t *t = in->ter;
-    /* Commanded travel since the first front foot stood a step above the hind feet. */
+    out->gave_up = 0;
+    /* Commanded travel since the first front foot stood a step above the hind feet; the
+     * odometry's x then. */
     if (t->one_up || s->trans) {
+        if (s->fup_travel_m == 0.0) {
+            s->fup_odom0_m = t->odom_x_m;
+        }
         s->fup_travel_m += in->speed_m_s * dt_s;
     } else {
         s->fup_travel_m = 0.0;
+        s->gave_up = 0; /* the step is behind us (or was never there): the next is a new one */
+    }
+    /* The hind feet are 0.75 m behind the front ones: walked max_m past the first front foot
+     * up, they have met the step (or there is none for them), measured up or not. */
+    if (!s->gave_up && s->fup_travel_m > 0.0 && t->odom_x_m - s->fup_odom0_m > cfg->max_m) {
+        s->gave_up = 1;
+        out->gave_up = 1;
     }
     /* From the front feet up until both hind feet are measured up, and hold_m beyond. */
-    int low = t->front_up && (terrain_below(t, HYQ_LH) || terrain_below(t, HYQ_RH));
+    int low = !s->gave_up && t->front_up && (terrain_below(t, HYQ_LH) || terrain_below(t, HYQ_RH));
     if (s->trans && !low) {
         s->hold_travel_m += in->speed_m_s * dt_s;
     } else {
@@ -127,8 +143,10 @@ void stepup_step(stepup_t *s, const stepup_config_t *cfg, const stepup_in_t *in,
     s->trans = trans;
     /* Negotiation: refilled while on the step (and by stepup_impact), counted down by the
      * travel after it. */
-    if (t->one_up || t->front_up || trans) {
+    if (!s->gave_up && (t->one_up || t->front_up || trans)) {
         s->negot_left_m = cfg->hold_m > 1e-3 ? cfg->hold_m : 1e-3;
+    } else if (s->gave_up && !trans && s->negot_left_m > cfg->hold_m) {
+        s->negot_left_m = cfg->hold_m; /* a face's negotiation winds down as after a step */
     } else {
         s->negot_left_m -= in->speed_m_s * dt_s;
     }
@@ -167,8 +185,8 @@ static void plan_high(stepup_t *s, const stepup_config_t *cfg, int leg, const st
 {
     stepup_swing_t *su = &s->leg[leg];
     const terrain_est_t *t = in->ter;
-    if (!terrain_below(t, leg) || s->fup_travel_m < cfg->delay_m) {
-        return; /* this foot is up, or the hind feet cannot be near the face yet */
+    if (!terrain_below(t, leg) || s->fup_travel_m < cfg->delay_m || s->gave_up) {
+        return; /* this foot is up, the hind feet cannot be near the face yet, or are past it */
     }
     su->active = 1;
     su->blind = 1;
@@ -377,12 +395,30 @@ static void sw_tick(void *self, const void *cfg, swing_ctx_t *x, double dt_s)
     stepup_in_t in = {
         .ter = x->ter, .speed_m_s = x->cpg->speed_m_s, .speed_cmd_m_s = x->speed_cmd_m_s};
     stepup_out_t out;
+    int busy = s->trans || s->negot;
     stepup_step(s, cfg, &in, &out, dt_s);
+    const stepup_config_t *c = cfg;
+    if (out.gave_up) {
+        ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, -1,
+                       "step: %.2f m walked past the first front foot up: hind feet taken as past it",
+                       c->max_m);
+    }
     if (out.changed) {
         ctl_push_event(
             x->ev, x->t_us, CTL_EV_INFO, -1, "step: hind transition %s, %.2f Hz, %.3f m/s%s",
             s->trans ? "on" : "off", stepup_freq_hz(s, cfg, x->freq_cmd_hz),
             stepup_speed_m_s(s, cfg, x->speed_cmd_m_s), s->negot ? " (negotiating)" : "");
+    }
+    if (busy && !s->trans && !s->negot) {
+        /* the gait in use is the operator's again */
+        ctl_event_t *e = ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, -1,
+                                        "step-up done: the operator's trot (%.2f Hz, %.3f m/s)%s",
+                                        x->freq_cmd_hz, x->speed_cmd_m_s,
+                                        s->gave_up ? " (hind feet not measured up)" : "");
+        if (e) {
+            e->code = STEPUP_EVENT_DONE;
+            e->value[0] = s->gave_up;
+        }
     }
 }
 

@@ -50,6 +50,7 @@ typedef struct {
     int level;            /* front legs on the full step height during the transition */
     double extend_m;      /* hind legs this much longer during the transition */
     double hold_m;        /* the transition is kept this much travel after the hind feet are up */
+    double max_m;         /* ... and ends this much odometry travel after the first front foot up */
     double duty;          /* duty factor during the transition (0: unchanged) */
     double freq_hz;       /* gait frequency during the transition (0: unchanged) */
     double speed_min_m_s; /* negotiation: the speed range (both 0: the operator's speed) */
@@ -77,6 +78,8 @@ typedef struct {
     double negot_left_m;  /* travel left before the negotiation ends (refilled while on a step) */
     double fup_travel_m;  /* commanded travel since a front foot was first up a step */
     double hold_travel_m; /* commanded travel since both hind feet were up */
+    double fup_odom0_m;   /* odometry x when a front foot was first up */
+    int gave_up;          /* walked max_m past it: the hind feet are taken as past the step */
 } stepup_t;
 
 /* Inputs. ter: terrain_'s estimate (read only). */
@@ -94,7 +97,12 @@ typedef struct {
     int plan;      /* stepup_liftoff: enum stepup_plan of the swing just planned */
     double face_m; /* STEPUP_ODO: foot centre to the face at lift-off */
     int changed;   /* stepup_step: the transition gait or the negotiation went on or off */
+    int gave_up;   /* stepup_step: max_m walked, this tick */
 } stepup_out_t;
+
+/* INFO event code: the step-up is over, the gait in use is the operator's again (value[0]: 1 if
+ * the hind feet were taken as past it after stepup.max_m, 0 if measured up). */
+enum { STEPUP_EVENT_DONE = 0x5354 };
 
 void stepup_default_config(stepup_config_t *cfg);
 /* 0 if valid; -EINVAL and err (may be NULL) names the field otherwise. */

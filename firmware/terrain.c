@@ -113,13 +113,21 @@ static int foothold(terrain_t *s, const terrain_config_t *cfg, const terrain_in_
      * 11 cm). A front foot with no such reference may use an unmeasured hind foot (walking
      * forward, the front foot is the one that met the step), never the other front foot: a
      * front foot on the ground measured against one just landed on the top read -10 cm. */
+    /* A hind foot after a high swing may also use a front foot known up the step: in the
+     * transition the hind feet are unsure and the front feet's own footholds need a measured
+     * reference, so without this nobody was ever measured again (the transition never ended;
+     * seen on every 45 s run at 11 cm). A front foot standing on the step's top stays there. */
+    int up_ref = e->front_up && !hyq_is_front(leg) && s->elev_unsure[leg];
     for (int pass = 0; pass < 2 && n == 0; pass++) {
         if (pass == 1 && !hyq_is_front(leg)) {
             break;
         }
         for (int k = 0; k < HYQ_N_LEGS; k++) {
+            int known_up = up_ref && hyq_is_front(k) &&
+                           e->elev_m[k] - e->hind_low_m > e->step_full_m - cfg->up_margin_m;
             if (k != leg && in->stance[k] && in->loaded[k] && in->fz_n[k] > cfg->load_n &&
-                !s->elev_unsure[k] && (s->elev_done[k] || (pass == 1 && !hyq_is_front(k)))) {
+                !s->elev_unsure[k] &&
+                (s->elev_done[k] || known_up || (pass == 1 && !hyq_is_front(k)))) {
                 if (fabs(in->vz_m_s[k] - in->vz_m_s[leg]) > cfg->still_m_s) {
                     return 0; /* not settled: retried */
                 }

@@ -56,6 +56,7 @@ extern "C" void hyq_grade_init(hyq_grade_t *g, const hyq_sim_t *sim)
     hyq_sim_get_contacts(sim, &g->prev);
     g->min_trunk_z_m = 1e9;
     g->fell_t_s = -1.0;
+    g->up4_t_s = g->walk_t_s = -1.0;
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
         g->up_t_s[leg] = -1.0;
     }
@@ -83,6 +84,33 @@ bool on_top_sample(const hyq_grade_t *g, const double *world)
     hyq_sim_platform_point(&g->cfg, world, p);
     return g->obstacle_height_m > 0.0 && p[0] > g->obstacle_x_m &&
            p[0] < g->obstacle_x_m + g->obstacle_length_m && p[2] > g->obstacle_height_m - 0.005;
+}
+
+/* The walk-on after the fourth foot was first on the top (see HYQ_GRADE_WALK_S). */
+void walk_on(hyq_grade_t *g, double t_s, const hyq_sim_truth_t *t)
+{
+    if (g->obstacle_height_m <= 0.0 || g->walk_t_s >= 0.0) {
+        return;
+    }
+    if (g->up4_t_s < 0.0) {
+        for (int l = 0; l < HYQ_N_LEGS; ++l) {
+            if (g->up_t_s[l] < 0.0) {
+                return;
+            }
+        }
+        g->up4_t_s = t_s;
+        g->up4_x_m = t->trunk_pos_m[0];
+        return;
+    }
+    if (t_s - g->up4_t_s >= HYQ_GRADE_WALK_S && t->trunk_pos_m[0] - g->up4_x_m >= HYQ_GRADE_WALK_M) {
+        g->walk_t_s = t_s;
+        g->walk_x_m = t->trunk_pos_m[0];
+        const hyq_ctl_status_t &m = g->ctl;
+        auto near = [](double a, double b) { return std::fabs(a - b) <= 0.02 * std::fabs(b); };
+        g->walk_trot_back = g->have_ctl && !m.stepup_active &&
+                            near(m.freq_in_use_hz, m.frequency_hz) &&
+                            near(m.speed_in_use_m_s, m.speed_m_s);
+    }
 }
 
 /* One sample the controller acted on: attitude, falls, shank onsets, feet on the top. */
@@ -125,24 +153,31 @@ void take_sample(hyq_grade_t *g, const hyq_sim_truth_t *t, const hyq_sim_contact
             }
         }
     }
+    walk_on(g, t_s, t);
 }
 } // namespace
 
-extern "C" void hyq_grade_status(hyq_grade_t *g, const int8_t swing[HYQ_N_LEGS],
-                                 const double alpha_rad[HYQ_N_LEGS],
-                                 const int8_t reflex_active[HYQ_N_LEGS])
+extern "C" void hyq_grade_status(hyq_grade_t *g, const hyq_ctl_status_t *m)
 {
-    evg_status(&g->evg, swing, alpha_rad, reflex_active);
+    evg_status(&g->evg, m->swing, m->alpha_rad, m->reflex_active);
+    g->ctl = *m;
+    g->have_ctl = 1;
 }
 
 extern "C" int hyq_grade_event(hyq_grade_t *g, int64_t t_us, int32_t kind, int leg)
 {
     if (kind == HYQ_EVENT_T_KIND_REFLEX_START) {
+        int ok = evg_event(&g->evg, t_us, kind, leg);
         g->reflex_triggers++;
         if (leg >= 0 && leg < HYQ_N_LEGS) {
             g->reflex_per_leg[leg]++;
         }
-    } else if (kind == HYQ_EVENT_T_KIND_TOUCHDOWN) {
+        if (!ok && g->up4_t_s >= 0.0 && static_cast<double>(t_us) * 1e-6 >= g->up4_t_s) {
+            g->walk_false++;
+        }
+        return ok;
+    }
+    if (kind == HYQ_EVENT_T_KIND_TOUCHDOWN) {
         g->touchdowns++;
     } else if (kind == HYQ_EVENT_T_KIND_SAFE_STATE) {
         g->safe_state = 1;
@@ -261,12 +296,45 @@ extern "C" int hyq_grade_fell(const hyq_grade_t *g)
            g->min_trunk_height_m < HYQ_GRADE_MIN_TRUNK_HEIGHT_M;
 }
 
-extern "C" int hyq_grade_success(const hyq_grade_t *g)
+extern "C" int hyq_grade_stepped_up(const hyq_grade_t *g)
 {
     if (hyq_grade_fell(g)) {
         return 0;
     }
     return g->obstacle_height_m > 0.0 ? hyq_grade_feet_on_platform(g) == HYQ_N_LEGS : 1;
+}
+
+extern "C" int hyq_grade_walked_on(const hyq_grade_t *g)
+{
+    return g->obstacle_height_m > 0.0 && g->walk_t_s >= 0.0;
+}
+
+namespace
+{
+double walk_speed(const hyq_grade_t *g)
+{
+    double dt = g->walk_t_s - g->up4_t_s;
+    return g->walk_t_s >= 0.0 && dt > 0.0 ? (g->walk_x_m - g->up4_x_m) / dt : std::nan("");
+}
+
+bool walk_speed_ok(const hyq_grade_t *g)
+{
+    double v = walk_speed(g), cmd = g->ctl.speed_m_s;
+    return g->have_ctl && std::isfinite(v) &&
+           std::fabs(v - cmd) <= std::max(HYQ_GRADE_SPEED_TOL * std::fabs(cmd), 0.01);
+}
+} // namespace
+
+extern "C" int hyq_grade_success(const hyq_grade_t *g)
+{
+    if (!hyq_grade_stepped_up(g)) {
+        return 0;
+    }
+    if (g->obstacle_height_m <= 0.0) {
+        return 1;
+    }
+    return hyq_grade_walked_on(g) && walk_speed_ok(g) && g->walk_trot_back && g->walk_false == 0 &&
+           !g->safe_state;
 }
 
 namespace
@@ -363,6 +431,18 @@ extern "C" void hyq_grade_json(const hyq_grade_t *g, double wall_time_s, jw_t *w
     evg_t done = g->evg; /* impacts still waiting are missed now */
     evg_finish(&done);
     evg_json(&done, w);
+    jw_bool(w, "stepped_up", hyq_grade_stepped_up(g));
+    jw_obj(w, "walk_on");
+    jw_num(w, "up4_t_s", "%.3f", g->up4_t_s);
+    jw_bool(w, "done", hyq_grade_walked_on(g));
+    jw_num(w, "duration_s", "%.3f", g->walk_t_s >= 0.0 ? g->walk_t_s - g->up4_t_s : std::nan(""));
+    jw_num(w, "distance_m", "%.4f", g->walk_t_s >= 0.0 ? g->walk_x_m - g->up4_x_m : std::nan(""));
+    jw_num(w, "speed_m_s", "%.4f", walk_speed(g));
+    jw_num(w, "speed_cmd_m_s", "%.4f", g->have_ctl ? g->ctl.speed_m_s : std::nan(""));
+    jw_bool(w, "speed_ok", walk_speed_ok(g));
+    jw_bool(w, "trot_back", g->walk_trot_back);
+    jw_int(w, "false_reflexes", g->walk_false);
+    jw_obj_end(w);
 }
 
 extern "C" int hyq_grade_write_json(const hyq_grade_t *g, double wall_time_s, FILE *f)

@@ -3,9 +3,11 @@
  * every hyq_sim_step(), hyq_grade_event() for each controller event (the kinds of hyq_event_t;
  * hyq-sim hears them on HYQ_EVENT, hyq-trial from its loop), then hyq_grade_json().
  *
- * success: obstacle height > 0: all four feet end on the platform top (the surface each foot
+ * stepped_up: obstacle height > 0: all four feet end on the platform top (the surface each foot
  * touched last is the platform), the trunk never passed 30 deg of roll or pitch and never
- * touched the ground or the platform, and the robot did not fall. Obstacle height 0: did not
+ * touched the ground or the platform, and the robot did not fall. success: stepped up and
+ * walked on (HYQ_GRADE_WALK_*: 10 s and 1 m past the fourth foot up, at the commanded speed,
+ * the operator's trot back, no false reflex there, no safe state). Obstacle height 0: did not
  * fall. fell: the trunk touched anything, a hip or upper leg touched the ground, |roll| or
  * |pitch| passed 30 deg, or the robot collapsed: the trunk origin came closer than 0.35 m to
  * the terrain below it (standing: 0.596 m; folded onto the joint stops in safe mode: 0.32 m).
@@ -21,6 +23,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "hyq_ctl_status_t.h"
 #include "sim_rig/event_grade.h"
 #include "sim_rig/jw.h"
 #include "sim_rig/sim.h"
@@ -33,6 +36,13 @@ extern "C" {
 #define HYQ_GRADE_MIN_TRUNK_HEIGHT_M 0.35
 /* A foot is "passing" the edge while its centre is within this x distance of the face. */
 #define HYQ_GRADE_EDGE_WINDOW_M 0.15
+/* Walk-on: a step-up succeeds only once the robot has walked on this long and this far past
+ * the moment its fourth foot was first on the top, at the commanded speed within
+ * HYQ_GRADE_SPEED_TOL (or 1 cm/s), in the operator's trot again at the end (no step-up gait),
+ * with no false reflex on the way. */
+#define HYQ_GRADE_WALK_S     10.0
+#define HYQ_GRADE_WALK_M     1.0
+#define HYQ_GRADE_SPEED_TOL  0.2
 
 typedef struct {
     hyq_sim_config_t cfg; /* the sim's, copied at init (terrain, the domain for the JSON) */
@@ -90,6 +100,13 @@ typedef struct {
     uint8_t sample_fell; /* the first fall: tilt past 30 deg, body contact, or fell above */
     double fell_t_s;
     evg_t evg; /* reflexes and touchdowns against the truth */
+    /* walk-on (step-ups) */
+    double up4_t_s, up4_x_m;  /* when all four feet had been on the top (-1: not yet), trunk x */
+    double walk_t_s, walk_x_m; /* the walk-on's end: its time and trunk x (-1: not yet) */
+    int walk_false;            /* false reflexes since up4 */
+    uint8_t walk_trot_back;    /* at the walk-on's end the gait in use was the operator's */
+    hyq_ctl_status_t ctl;      /* the controller's latest status */
+    uint8_t have_ctl;
 } hyq_grade_t;
 
 /* Distance between a sphere (centre c, radius r) and the segment x = edge_x, z = edge_z,
@@ -102,15 +119,20 @@ void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim);
 
 int hyq_grade_feet_on_platform(const hyq_grade_t *g);
 int hyq_grade_fell(const hyq_grade_t *g);
+/* All four feet on the top (a platform) and no fall: the step-up itself. */
+int hyq_grade_stepped_up(const hyq_grade_t *g);
+/* The verdict: flat ground, no fall; a platform, stepped up and walked on (HYQ_GRADE_WALK_*). */
 int hyq_grade_success(const hyq_grade_t *g);
 
 /* A controller event at t_us: kind is hyq_event_t's KIND_* (REFLEX_START, TOUCHDOWN, SAFE_STATE
  * are counted; reflexes and touchdowns graded against the truth), leg -1 if none. Returns as
  * evg_event. */
 int hyq_grade_event(hyq_grade_t *g, int64_t t_us, int32_t kind, int leg);
-/* The controller's status of a tick (hyq_ctl_status_t's swing, alpha_rad, reflex_active). */
-void hyq_grade_status(hyq_grade_t *g, const int8_t swing[HYQ_N_LEGS],
-                      const double alpha_rad[HYQ_N_LEGS], const int8_t reflex_active[HYQ_N_LEGS]);
+/* The controller's status of a tick (its swing phases for the impacts; the commanded and the
+ * in-use gait for the walk-on). */
+void hyq_grade_status(hyq_grade_t *g, const hyq_ctl_status_t *status);
+/* The walk-on is complete (or, flat ground, never needed): a step-up trial may end. */
+int hyq_grade_walked_on(const hyq_grade_t *g);
 /* The sample time of the first fall (-1: none). */
 double hyq_grade_fell_time_s(const hyq_grade_t *g);
 

@@ -250,7 +250,7 @@ void on_event(const lcm_recv_buf_t *, const char *, const hyq_event_t *m, void *
 /* The controller's status: its swing phases, for grading impacts against the truth. */
 void on_status(const lcm_recv_buf_t *, const char *, const hyq_ctl_status_t *m, void *user)
 {
-    hyq_grade_status(&static_cast<server *>(user)->grade, m->swing, m->alpha_rad, m->reflex_active);
+    hyq_grade_status(&static_cast<server *>(user)->grade, m);
 }
 
 /* Waits up to timeout_s for LCM traffic or a signal and handles what arrived. */

@@ -37,7 +37,9 @@ static const sim_opt_t trial_opts[] = {
     {"adapt", SIM_OPT_ONOFF, T(adapt), NAN, 0.0, 0.0, 0, "on|off",
      "ellipse origins follow the terrain (default: the config's)", NULL, 0},
     {"duration", SIM_OPT_NUMBER, T(duration_s), NAN, 0.0, 3600.0, SIM_OPT_MIN_OPEN, "S",
-     "simulated time (default: enough for all four feet)", NULL, 0},
+     "simulated time (default: a step-up runs until it has walked on 10 s and 1 m past the "
+     "fourth foot up, the verdict's end; flat ground 1 m)",
+     NULL, 0},
     {"settle", SIM_OPT_NUMBER, T(settle_s), 1.0, 0.2, 60.0, 0, "S",
      "stand time before the trot starts", NULL, 0},
     {"stop-settled", SIM_OPT_NUMBER, T(stop_settled_s), NAN, 0.5, 60.0, 0, "S",
@@ -208,7 +210,10 @@ static double default_duration_s(const trial_setup_t *t)
         vn = t->cfg.stepup.speed_min_m_s;
     }
     double to_face_m = o->obstacle_distance_m - 0.37;
-    return o->settle_s + 1.6 * (to_face_m / v + (0.37 + 0.37 + 0.25) / vn) + 2.0;
+    /* and the walk-on after the fourth foot up (sim_rig/grade.h); the trial ends when it is
+     * complete, so this is a bound, not the usual length */
+    double walk_s = HYQ_GRADE_WALK_M / v > HYQ_GRADE_WALK_S ? HYQ_GRADE_WALK_M / v : HYQ_GRADE_WALK_S;
+    return o->settle_s + 1.6 * (to_face_m / v + (0.37 + 0.37 + 0.25) / vn) + 2.0 + 1.5 * walk_s;
 }
 
 int trial_setup(int argc, char **argv, const char *version, trial_setup_t *t, int *status)

@@ -17,6 +17,7 @@
 #include <lcm/eventlog.h>
 #include <lcm/lcm.h>
 
+#include "firmware/app/ctl_msg.h"
 #include "firmware/app/loop.h"
 #include "hal/hal.h"
 #include "hal/mem/hal_mem.h"
@@ -243,6 +244,10 @@ static int should_end(run_t *r, double t_s, trial_result_t *res)
     if (fell_t >= 0.0 && t_s > fell_t + 1.0) {
         return 1; /* a second after a fall there is nothing more to learn */
     }
+    if (!(r->t->o.duration_s > 0.0) && !(r->t->o.stop_settled_s > 0.0) &&
+        hyq_grade_walked_on(r->grade)) {
+        return 1; /* the step-up's verdict is in: walked on (see sim_rig/grade.h) */
+    }
     if (!(r->t->o.stop_settled_s > 0.0)) {
         return 0;
     }
@@ -286,8 +291,9 @@ static void run_loop(run_t *r, loop_t *loop, trial_result_t *res)
         if (loop_cycle(loop) != 1) {
             res->lockstep_errors++; /* no state, or no tick on it */
         }
-        hyq_grade_status(r->grade, loop->status.swing, loop->status.alpha_rad,
-                         loop->status.reflex_active);
+        hyq_ctl_status_t m;
+        ctl_msg_from_status(&loop->status, &m);
+        hyq_grade_status(r->grade, &m);
         step_sim(r, &s, res);
         if (r->trace && k % 5 == 0) {
             trial_trace_row(r->trace, &s, &loop->status, &truth, r->grade);
