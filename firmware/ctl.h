@@ -113,7 +113,7 @@ typedef struct {
     double reflex_offset_m[3 * HYQ_N_LEGS];
     double foot_ref_m[3 * HYQ_N_LEGS];
     double foot_meas_m[3 * HYQ_N_LEGS];
-    double freq_in_use_hz;   /* the gait in use (the modifiers' gait hooks applied) */
+    double freq_in_use_hz; /* the gait in use (the modifiers' gait hooks applied) */
     double speed_in_use_m_s;
     int8_t stepup_active; /* a step is being negotiated (stepup_: transition or speed clamp) */
     double roll_rad;

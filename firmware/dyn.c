@@ -57,9 +57,10 @@ static void rpy_matrix(const double rpy[3], dyn_mat3_t *R)
 static void axis_matrix(const double a[3], double q, dyn_mat3_t *R)
 {
     double c = cos(q), s = sin(q), v = 1.0 - c;
-    double o[3][3] = {{c + a[0] * a[0] * v, a[0] * a[1] * v - a[2] * s, a[0] * a[2] * v + a[1] * s},
-                      {a[1] * a[0] * v + a[2] * s, c + a[1] * a[1] * v, a[1] * a[2] * v - a[0] * s},
-                      {a[2] * a[0] * v - a[1] * s, a[2] * a[1] * v + a[0] * s, c + a[2] * a[2] * v}};
+    double o[3][3] = {
+        {c + a[0] * a[0] * v, a[0] * a[1] * v - a[2] * s, a[0] * a[2] * v + a[1] * s},
+        {a[1] * a[0] * v + a[2] * s, c + a[1] * a[1] * v, a[1] * a[2] * v - a[0] * s},
+        {a[2] * a[0] * v - a[1] * s, a[2] * a[1] * v + a[0] * s, c + a[2] * a[2] * v}};
     memcpy(R->m, o, sizeof o);
 }
 

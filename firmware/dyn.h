@@ -20,7 +20,7 @@ typedef struct {
 } dyn_mat3_t;
 
 typedef struct {
-    dyn_mat3_t R[3]; /* per joint: parent <- child rotation of its origin (q = 0) */
+    dyn_mat3_t R[3];   /* per joint: parent <- child rotation of its origin (q = 0) */
     double p_m[3][3];  /* per joint: the child origin in the parent frame */
     double axis[3][3]; /* per joint: its axis in the child frame (unit) */
     double m_kg[3];    /* per link: mass, COM (link frame), inertia about the COM */

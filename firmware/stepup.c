@@ -399,9 +399,10 @@ static void sw_tick(void *self, const void *cfg, swing_ctx_t *x, double dt_s)
     stepup_step(s, cfg, &in, &out, dt_s);
     const stepup_config_t *c = cfg;
     if (out.gave_up) {
-        ctl_push_event(x->ev, x->t_us, CTL_EV_INFO, -1,
-                       "step: %.2f m walked past the first front foot up: hind feet taken as past it",
-                       c->max_m);
+        ctl_push_event(
+            x->ev, x->t_us, CTL_EV_INFO, -1,
+            "step: %.2f m walked past the first front foot up: hind feet taken as past it",
+            c->max_m);
     }
     if (out.changed) {
         ctl_push_event(

@@ -13,6 +13,7 @@ void evg_init(evg_t *e)
     memset(e, 0, sizeof *e);
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         e->foot_start_us[l] = e->foot_last_us[l] = e->face_last_us[l] = -1;
+        e->ground_last_us[l] = e->swing_start_us[l] = -1;
         e->pending_us[l] = -1;
         e->last_trigger_us[l] = -1;
     }
@@ -53,10 +54,13 @@ void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8
             e->stood_z_m[l] = foot_z_m[l];
         }
         if (foot[l]) {
-            if (e->foot_last_us[l] < 0 || t_us - e->foot_last_us[l] > EVG_GAP_US) {
+            e->foot_last_us[l] = t_us;
+        }
+        if (foot[l] && !face[l]) {
+            if (e->ground_last_us[l] < 0 || t_us - e->ground_last_us[l] > EVG_GAP_US) {
                 e->foot_start_us[l] = t_us;
             }
-            e->foot_last_us[l] = t_us;
+            e->ground_last_us[l] = t_us;
         }
         if (face[l]) {
             int onset = e->face_last_us[l] < 0 || t_us - e->face_last_us[l] > EVG_GAP_US;
@@ -79,10 +83,13 @@ void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8
     e->have_truth = 1;
 }
 
-void evg_status(evg_t *e, const int8_t swing[HYQ_N_LEGS], const double alpha_rad[HYQ_N_LEGS],
-                const int8_t reflex_active[HYQ_N_LEGS])
+void evg_status(evg_t *e, int64_t t_us, const int8_t swing[HYQ_N_LEGS],
+                const double alpha_rad[HYQ_N_LEGS], const int8_t reflex_active[HYQ_N_LEGS])
 {
     for (int l = 0; l < HYQ_N_LEGS; l++) {
+        if (swing[l] && !e->swing[l]) {
+            e->swing_start_us[l] = t_us;
+        }
         e->swing[l] = swing[l] != 0;
         e->alpha_rad[l] = alpha_rad[l];
         e->rfx_active[l] = reflex_active[l] != 0;
@@ -112,6 +119,11 @@ int evg_event(evg_t *e, int64_t t_us, int32_t kind, int leg)
         if (!ok) {
             e->touchdowns_false++;
             return 0;
+        }
+        int ground = e->ground_last_us[leg] >= t_us - EVG_GAP_US && e->ground_last_us[leg] >= 0;
+        if (!ground || e->foot_start_us[leg] < e->swing_start_us[leg]) {
+            e->touchdowns_dragged++; /* still on what it stood on, or against a face only */
+            return 1;
         }
         int64_t ms = (t_us - e->foot_start_us[leg]) / 1000;
         ms = ms < 0 ? 0 : ms >= EVG_HIST_MS ? EVG_HIST_MS - 1 : ms;
@@ -171,6 +183,7 @@ void evg_json(const evg_t *e, jw_t *w)
     jw_int(w, "face_brushes", e->brushes);
     jw_int(w, "face_grazes", e->grazes);
     jw_int(w, "touchdowns_false", e->touchdowns_false);
+    jw_int(w, "touchdowns_dragged", e->touchdowns_dragged);
     jw_num(w, "touchdown_latency_median_ms", "%.0f", evg_td_latency_ms(e, 0.5));
     jw_num(w, "touchdown_latency_p95_ms", "%.0f", evg_td_latency_ms(e, 0.95));
     /* the histogram as [ms, count] pairs, for a campaign's own percentiles */

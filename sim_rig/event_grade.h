@@ -14,8 +14,10 @@
  *             contact whose force stays under EVG_IMPACT_N through the window and that no
  *             reflex answered is a graze (the foot slides past an edge), not an impact either.
  *   touchdown a TOUCHDOWN of leg l at t: its latency is t minus the start of foot l's contact
- *             (gaps shorter than EVG_GAP_US joined); false if foot l touched nothing in
- *             [t - EVG_GAP_US, t].
+ *             with ground to stand on (not a face or an edge; gaps shorter than EVG_GAP_US
+ *             joined); false if foot l touched nothing in [t - EVG_GAP_US, t]; dragged if that
+ *             contact began before the swing did (the foot never left the ground: no landing to
+ *             time; counted, not in the latency).
  * Counts are exact; the lists keep the first EVG_LIST entries. Pure C, no allocation. */
 #ifndef SIM_EVENT_GRADE_H
 #define SIM_EVENT_GRADE_H
@@ -44,10 +46,12 @@ typedef struct {
 typedef struct {
     int64_t t_us; /* the latest truth sample */
     int have_truth;
-    int64_t foot_start_us[HYQ_N_LEGS]; /* the current contact's start (-1: none) */
-    int64_t foot_last_us[HYQ_N_LEGS];  /* the latest sample with a contact (-1: none) */
-    int64_t face_last_us[HYQ_N_LEGS];  /* the latest sample on a face or an edge (-1: none) */
-    double stood_z_m[HYQ_N_LEGS];      /* foot centre height at its latest ground contact */
+    int64_t foot_start_us[HYQ_N_LEGS];  /* the current ground contact's start (-1: none) */
+    int64_t swing_start_us[HYQ_N_LEGS]; /* the controller's latest lift-off */
+    int64_t foot_last_us[HYQ_N_LEGS];   /* the latest sample with a contact (-1: none) */
+    int64_t ground_last_us[HYQ_N_LEGS]; /* ... with ground to stand on, not a face (-1: none) */
+    int64_t face_last_us[HYQ_N_LEGS];   /* the latest sample on a face or an edge (-1: none) */
+    double stood_z_m[HYQ_N_LEGS];       /* foot centre height at its latest ground contact */
     /* the controller's latest status */
     uint8_t swing[HYQ_N_LEGS], rfx_active[HYQ_N_LEGS];
     double alpha_rad[HYQ_N_LEGS];
@@ -58,7 +62,7 @@ typedef struct {
     /* results */
     int triggers, triggers_true, triggers_false;
     int impacts, impacts_missed, brushes, grazes;
-    int touchdowns, touchdowns_false;
+    int touchdowns, touchdowns_false, touchdowns_dragged;
     int td_latency_hist[EVG_HIST_MS]; /* 1 ms bins; the last bin takes everything beyond */
     int n_trig, n_impact;
     evg_item_t trig[EVG_LIST];
@@ -71,8 +75,8 @@ void evg_init(evg_t *e);
 void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8_t face[HYQ_N_LEGS],
                const double foot_z_m[HYQ_N_LEGS], const double foot_f_n[HYQ_N_LEGS]);
 /* The controller's status of a tick. */
-void evg_status(evg_t *e, const int8_t swing[HYQ_N_LEGS], const double alpha_rad[HYQ_N_LEGS],
-                const int8_t reflex_active[HYQ_N_LEGS]);
+void evg_status(evg_t *e, int64_t t_us, const int8_t swing[HYQ_N_LEGS],
+                const double alpha_rad[HYQ_N_LEGS], const int8_t reflex_active[HYQ_N_LEGS]);
 /* A controller event (hyq_event_t KIND_*; only REFLEX_START and TOUCHDOWN are graded). Returns
  * 1 for a true trigger or a touchdown with contact, 0 for a false one, -1 otherwise. */
 int evg_event(evg_t *e, int64_t t_us, int32_t kind, int leg);

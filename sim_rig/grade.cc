@@ -102,7 +102,8 @@ void walk_on(hyq_grade_t *g, double t_s, const hyq_sim_truth_t *t)
         g->up4_x_m = t->trunk_pos_m[0];
         return;
     }
-    if (t_s - g->up4_t_s >= HYQ_GRADE_WALK_S && t->trunk_pos_m[0] - g->up4_x_m >= HYQ_GRADE_WALK_M) {
+    if (t_s - g->up4_t_s >= HYQ_GRADE_WALK_S &&
+        t->trunk_pos_m[0] - g->up4_x_m >= HYQ_GRADE_WALK_M) {
         g->walk_t_s = t_s;
         g->walk_x_m = t->trunk_pos_m[0];
         const hyq_ctl_status_t &m = g->ctl;
@@ -159,7 +160,7 @@ void take_sample(hyq_grade_t *g, const hyq_sim_truth_t *t, const hyq_sim_contact
 
 extern "C" void hyq_grade_status(hyq_grade_t *g, const hyq_ctl_status_t *m)
 {
-    evg_status(&g->evg, m->swing, m->alpha_rad, m->reflex_active);
+    evg_status(&g->evg, m->utime, m->swing, m->alpha_rad, m->reflex_active);
     g->ctl = *m;
     g->have_ctl = 1;
 }

@@ -40,9 +40,9 @@ extern "C" {
  * the moment its fourth foot was first on the top, at the commanded speed within
  * HYQ_GRADE_SPEED_TOL (or 1 cm/s), in the operator's trot again at the end (no step-up gait),
  * with no false reflex on the way. */
-#define HYQ_GRADE_WALK_S     10.0
-#define HYQ_GRADE_WALK_M     1.0
-#define HYQ_GRADE_SPEED_TOL  0.2
+#define HYQ_GRADE_WALK_S    10.0
+#define HYQ_GRADE_WALK_M    1.0
+#define HYQ_GRADE_SPEED_TOL 0.2
 
 typedef struct {
     hyq_sim_config_t cfg; /* the sim's, copied at init (terrain, the domain for the JSON) */
@@ -101,7 +101,7 @@ typedef struct {
     double fell_t_s;
     evg_t evg; /* reflexes and touchdowns against the truth */
     /* walk-on (step-ups) */
-    double up4_t_s, up4_x_m;  /* when all four feet had been on the top (-1: not yet), trunk x */
+    double up4_t_s, up4_x_m;   /* when all four feet had been on the top (-1: not yet), trunk x */
     double walk_t_s, walk_x_m; /* the walk-on's end: its time and trunk x (-1: not yet) */
     int walk_false;            /* false reflexes since up4 */
     uint8_t walk_trot_back;    /* at the walk-on's end the gait in use was the operator's */

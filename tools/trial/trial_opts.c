@@ -212,7 +212,8 @@ static double default_duration_s(const trial_setup_t *t)
     double to_face_m = o->obstacle_distance_m - 0.37;
     /* and the walk-on after the fourth foot up (sim_rig/grade.h); the trial ends when it is
      * complete, so this is a bound, not the usual length */
-    double walk_s = HYQ_GRADE_WALK_M / v > HYQ_GRADE_WALK_S ? HYQ_GRADE_WALK_M / v : HYQ_GRADE_WALK_S;
+    double walk_s =
+        HYQ_GRADE_WALK_M / v > HYQ_GRADE_WALK_S ? HYQ_GRADE_WALK_M / v : HYQ_GRADE_WALK_S;
     return o->settle_s + 1.6 * (to_face_m / v + (0.37 + 0.37 + 0.25) / vn) + 2.0 + 1.5 * walk_s;
 }
 

@@ -28,6 +28,18 @@ def classify(result):
     height = result.get("obstacle_height_m")
     if not isinstance(fell, bool) or not isinstance(up, list) or len(up) != len(LEGS):
         return "unclassified"
+    walk = result.get("walk_on")
+    if result.get("stepped_up") is True and isinstance(walk, dict):
+        # up and standing, but the walk-on after it failed (sim_rig/grade.h)
+        if safe is True:
+            return "walkon-safe-state"
+        if not walk.get("done"):
+            return "walkon-incomplete"
+        if walk.get("false_reflexes", 0) > 0:
+            return "walkon-false-reflex"
+        if not walk.get("trot_back"):
+            return "walkon-not-trot"
+        return "walkon-speed"
     if fell or result.get("collapsed") is True:
         what = "fell"
     elif safe is True:
@@ -49,7 +61,7 @@ def classify(result):
 def failure_detail(result):
     """The fields a classification rests on, kept beside it."""
     keys = ("fell", "safe_state", "collapsed", "feet_on_platform", "up_time_s", "max_abs_roll_deg",
-            "max_abs_pitch_deg", "distance_m", "sim_time_s")
+            "max_abs_pitch_deg", "distance_m", "sim_time_s", "walk_on", "reflex_false")
     return {k: result[k] for k in keys if k in result}
 
 
@@ -87,6 +99,65 @@ class Binner:
         return [self.label(self.lo + (i + 0.5) * (self.hi - self.lo) / self.bins) for i in range(self.bins)]
 
 
+EVENT_KEYS = ("reflex_true", "reflex_false", "impacts", "impacts_missed", "touchdowns",
+              "touchdowns_false", "touchdowns_dragged", "face_brushes", "face_grazes")
+
+
+class Events:
+    """The reflexes and touchdowns graded against the truth (sim_rig/event_grade.h), summed over
+    trials: precision of the triggers, recall of the impacts, the touchdown latency's
+    percentiles from the trials' histograms."""
+
+    def __init__(self):
+        self.n = {k: 0 for k in EVENT_KEYS}
+        self.hist = {}
+
+    def add(self, res):
+        for k in EVENT_KEYS:
+            v = res.get(k)
+            if isinstance(v, int):
+                self.n[k] += v
+        for pair in res.get("touchdown_latency_ms_hist") or []:
+            if isinstance(pair, list) and len(pair) == 2:
+                self.hist[pair[0]] = self.hist.get(pair[0], 0) + pair[1]
+
+    def percentile(self, q):
+        total = sum(self.hist.values())
+        if not total:
+            return None
+        cum = 0
+        for ms in sorted(self.hist):
+            cum += self.hist[ms]
+            if cum >= q * total:
+                return ms
+        return max(self.hist)
+
+    def summary(self):
+        t, f = self.n["reflex_true"], self.n["reflex_false"]
+        i, m = self.n["impacts"], self.n["impacts_missed"]
+        return dict(self.n,
+                    precision=t / (t + f) if t + f else None, precision_wilson95=wilson(t, t + f),
+                    recall=(i - m) / i if i else None, recall_wilson95=wilson(i - m, i),
+                    touchdown_latency_median_ms=self.percentile(0.5),
+                    touchdown_latency_p95_ms=self.percentile(0.95))
+
+
+def events_text(e):
+    """precision T/(T+F) [interval], recall answered/impacts [interval], touchdown latency."""
+    def frac(k, n, w):
+        if not n:
+            return "-"
+        return f"{k}/{n} {100 * k / n:.1f}% [{100 * w[0]:.1f}-{100 * w[1]:.1f}]"
+    t, f = e["reflex_true"], e["reflex_false"]
+    i, m = e["impacts"], e["impacts_missed"]
+    lat = "-" if e["touchdown_latency_median_ms"] is None else \
+        f"{e['touchdown_latency_median_ms']}/{e['touchdown_latency_p95_ms']} ms"
+    return (f"reflex precision {frac(t, t + f, e['precision_wilson95'])}, recall "
+            f"{frac(i - m, i, e['recall_wilson95'])}, touchdown latency median/p95 {lat} "
+            f"({e['touchdowns']} touchdowns, {e['touchdowns_false']} false, "
+            f"{e['touchdowns_dragged']} of feet that never left the ground)")
+
+
 def summarize(spec, rows, planned, by, compare):
     """rows: the records of results.jsonl that belong to this spec's trials. planned: number of
     trials in the spec. by: [(option, bins)]. compare: option or None."""
@@ -104,6 +175,7 @@ def summarize(spec, rows, planned, by, compare):
     failures, errors = [], []
     totals = {"success": 0, "failure": 0, "error": 0}
     classes = {}
+    events_all, events_cell = Events(), {}
     for r in rows:
         p = r["params"]
         label = tuple([b.label(p[b.name]) for b in binners] + ([_fmt(p[compare])] if compare else []))
@@ -115,6 +187,8 @@ def summarize(spec, rows, planned, by, compare):
                            "message": r["error"].get("message", "")})
             continue
         res = r["result"]
+        events_all.add(res)
+        events_cell.setdefault(label, Events()).add(res)
         if res.get("success") is True:
             c["success"] += 1
             totals["success"] += 1
@@ -144,7 +218,8 @@ def summarize(spec, rows, planned, by, compare):
         out_cells.append({"cell": dict(zip(dims, label)), "n": n, "success": c["success"],
                           "failure": c["failure"], "error": c["error"],
                           "rate": c["success"] / n if n else None,
-                          "wilson95": wilson(c["success"], n), "failures": c["failures"]})
+                          "wilson95": wilson(c["success"], n), "failures": c["failures"],
+                          "events": events_cell.get(label, Events()).summary()})
     n = totals["success"] + totals["failure"]
     return {
         "name": spec.name,
@@ -161,6 +236,7 @@ def summarize(spec, rows, planned, by, compare):
         "axes": axes,
         "cells": out_cells,
         "failure_classes": dict(sorted(classes.items(), key=lambda kv: -kv[1])),
+        "events": events_all.summary(),
         "failures": failures,
         "errors": errors,
     }
@@ -189,14 +265,21 @@ def table(summary):
         key = tuple(c["cell"][d] for d in by)
         rows.setdefault(key, {})[c["cell"].get(compare)] = c
     cmp_vals = summary["axes"].get(compare, [None]) if compare else [None]
-    head = by + [f"{compare}={v}" if compare else "success [Wilson 95 %]" for v in cmp_vals] + ["failures"]
+    head = (by + [f"{compare}={v}" if compare else "success [Wilson 95 %]" for v in cmp_vals] +
+            ["reflex true/false, impacts answered/n", "failures"])
     lines = []
     for key, per in rows.items():
         cls = "; ".join(f"{compare}={v}: {_class_text(per[v])}" if compare else _class_text(per[v])
                         for v in cmp_vals if v in per and _class_text(per[v]))
-        lines.append(list(key) + [_rate_text(per.get(v)) for v in cmp_vals] + [cls])
+        ev = [per[v].get("events") for v in cmp_vals if v in per and per[v].get("events")]
+        t = sum(e["reflex_true"] for e in ev)
+        f = sum(e["reflex_false"] for e in ev)
+        i = sum(e["impacts"] for e in ev)
+        m = sum(e["impacts_missed"] for e in ev)
+        lines.append(list(key) + [_rate_text(per.get(v)) for v in cmp_vals] +
+                     [f"{t}/{f}, {i - m}/{i}" if ev else "-", cls])
     if not lines:
-        lines.append([""] * len(by) + ["-"] * len(cmp_vals) + [""])
+        lines.append([""] * len(by) + ["-"] * len(cmp_vals) + ["-", ""])
     widths = [max(len(str(x)) for x in col) for col in zip(head, *lines)]
     fmt = lambda row: "  ".join(str(x).ljust(w) for x, w in zip(row, widths)).rstrip()
     out = [fmt(head), fmt(["-" * w for w in widths])] + [fmt(l) for l in lines]
@@ -209,4 +292,6 @@ def table(summary):
                f"{tot['missing']} not run")
     if tot["failure_classes"]:
         out.append("failures: " + ", ".join(f"{k} {v}" for k, v in tot["failure_classes"].items()))
+    if tot.get("events"):
+        out.append("against the truth: " + events_text(tot["events"]))
     return "\n".join(out)
