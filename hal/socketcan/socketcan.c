@@ -446,6 +446,93 @@ static void sc_close(void *ctx)
     free(sc);
 }
 
+/* The LCM for the bus statistics (lcm=): the caller's if it has the same URL, else our own.
+ * 0 or -errno (the caller closes sc). */
+static int open_lcm(sc_t *sc, hal_env_t *env)
+{
+    if (sc->url.lcm_url[0] != '\0') {
+        char why[320];
+        if (hyq_lcm_url(sc->url.lcm_url, 0, why, sizeof why) == NULL) {
+            fprintf(stderr, "hal_socketcan: lcm=: %s\n", why);
+            return -EINVAL;
+        }
+    }
+    if (sc->url.lcm_url[0] != '\0' && env != NULL && env->lcm != NULL && env->lcm_url != NULL &&
+        strcmp(env->lcm_url, sc->url.lcm_url) == 0) {
+        sc->lcm = env->lcm; /* the caller's: the bus statistics go beside its status */
+        env->lcm_shared = 1;
+    } else if (sc->url.lcm_url[0] != '\0') {
+        sc->own_lcm = true;
+        sc->lcm = lcm_create(sc->url.lcm_url);
+        if (sc->lcm == NULL) {
+            fprintf(stderr, "hal_socketcan: lcm_create(%s) failed (multicast route?)\n",
+                    sc->url.lcm_url);
+            return -EIO;
+        }
+    }
+    return 0;
+}
+
+/* One socket per joint bus, and the IMU's (last) if imu=. 0 or -errno (the caller closes sc). */
+static int open_buses(sc_t *sc)
+{
+    sc->imu = sc->url.imu_ifname[0] != '\0';
+    sc->n_socks = sc->url.n_buses + (sc->imu ? 1 : 0);
+    sc->imu_state = -1;
+    /* Joint buses: EMCY, STATE, heartbeat; the IMU bus also its gyro and acc frames. */
+    const can_sock_filter_t filt[] = {{CANBUS_ID_EMCY, 0x780},
+                                      {CANBUS_ID_STATE, 0x780},
+                                      {CANBUS_ID_HB, 0x780},
+                                      {CANBUS_ID_IMU_GYRO, 0x7ff},
+                                      {CANBUS_ID_IMU_ACC, 0x7ff}};
+    for (int b = 0; b < sc->n_socks; b++) {
+        bool imu_bus = b == sc->url.n_buses;
+        int rc = can_sock_open(&sc->bus[b], imu_bus ? sc->url.imu_ifname : sc->url.ifname[b], filt,
+                               imu_bus ? 5 : 3, true);
+        if (rc < 0) {
+            return rc;
+        }
+    }
+    return 0;
+}
+
+/* Bring-up: reset every node, wait for all boot-ups, start, wait for OPERATIONAL. 0 or -errno
+ * (-EHOSTUNREACH: a node did not answer in boot_ms; the caller closes sc). */
+static int bring_up(sc_t *sc)
+{
+    int rc;
+    for (int j = 0; j < CANBUS_N_NODES; j++) {
+        sc->node_state[j] = -1;
+    }
+    canbus_frame_t f;
+    (void)canbus_encode_nmt(CANBUS_NMT_RESET, 0, &f);
+    for (int b = 0; b < sc->n_socks; b++) {
+        if ((rc = can_sock_send(&sc->bus[b], &f)) < 0) {
+            fprintf(stderr, "hal_socketcan: %s: write(NMT reset): %s\n", sc->bus[b].ifname,
+                    strerror(-rc));
+            return rc;
+        }
+    }
+    int64_t deadline = mono_us() + (int64_t)sc->url.boot_ms * 1000;
+    if ((rc = collect(sc, deadline, all_booted)) <= 0) {
+        if (rc == 0) {
+            name_missing(sc, "boot-up heartbeat", -1);
+        }
+        return rc < 0 ? rc : -EHOSTUNREACH;
+    }
+    (void)canbus_encode_nmt(CANBUS_NMT_START, 0, &f);
+    for (int b = 0; b < sc->n_socks; b++) {
+        (void)send_frame(sc, b, &f);
+    }
+    if ((rc = collect(sc, deadline, all_operational)) <= 0) {
+        if (rc == 0) {
+            name_missing(sc, "operational heartbeat", CANBUS_NODE_OPERATIONAL);
+        }
+        return rc < 0 ? rc : -EHOSTUNREACH;
+    }
+    return 0;
+}
+
 static int sc_open(void **ctx, const char *rest, hal_env_t *env)
 {
     *ctx = NULL;
@@ -461,78 +548,9 @@ static int sc_open(void **ctx, const char *rest, hal_env_t *env)
         free(sc);
         return rc;
     }
-    if (sc->url.lcm_url[0] != '\0') {
-        char why[320];
-        if (hyq_lcm_url(sc->url.lcm_url, 0, why, sizeof why) == NULL) {
-            fprintf(stderr, "hal_socketcan: lcm=: %s\n", why);
-            sc_close(sc);
-            return -EINVAL;
-        }
-    }
-    if (sc->url.lcm_url[0] != '\0' && env != NULL && env->lcm != NULL && env->lcm_url != NULL &&
-        strcmp(env->lcm_url, sc->url.lcm_url) == 0) {
-        sc->lcm = env->lcm; /* the caller's: the bus statistics go beside its status */
-        env->lcm_shared = 1;
-    } else if (sc->url.lcm_url[0] != '\0') {
-        sc->own_lcm = true;
-        sc->lcm = lcm_create(sc->url.lcm_url);
-        if (sc->lcm == NULL) {
-            fprintf(stderr, "hal_socketcan: lcm_create(%s) failed (multicast route?)\n",
-                    sc->url.lcm_url);
-            sc_close(sc);
-            return -EIO;
-        }
-    }
-    sc->imu = sc->url.imu_ifname[0] != '\0';
-    sc->n_socks = sc->url.n_buses + (sc->imu ? 1 : 0);
-    sc->imu_state = -1;
-    /* Joint buses: EMCY, STATE, heartbeat; the IMU bus also its gyro and acc frames. */
-    const can_sock_filter_t filt[] = {{CANBUS_ID_EMCY, 0x780},
-                                      {CANBUS_ID_STATE, 0x780},
-                                      {CANBUS_ID_HB, 0x780},
-                                      {CANBUS_ID_IMU_GYRO, 0x7ff},
-                                      {CANBUS_ID_IMU_ACC, 0x7ff}};
-    for (int b = 0; b < sc->n_socks; b++) {
-        bool imu_bus = b == sc->url.n_buses;
-        rc = can_sock_open(&sc->bus[b], imu_bus ? sc->url.imu_ifname : sc->url.ifname[b], filt,
-                           imu_bus ? 5 : 3, true);
-        if (rc < 0) {
-            sc_close(sc);
-            return rc;
-        }
-    }
-    /* Bring-up: reset every node, wait for all boot-ups, start, wait for OPERATIONAL. */
-    for (int j = 0; j < CANBUS_N_NODES; j++) {
-        sc->node_state[j] = -1;
-    }
-    canbus_frame_t f;
-    (void)canbus_encode_nmt(CANBUS_NMT_RESET, 0, &f);
-    for (int b = 0; b < sc->n_socks; b++) {
-        if ((rc = can_sock_send(&sc->bus[b], &f)) < 0) {
-            fprintf(stderr, "hal_socketcan: %s: write(NMT reset): %s\n", sc->bus[b].ifname,
-                    strerror(-rc));
-            sc_close(sc);
-            return rc;
-        }
-    }
-    int64_t deadline = mono_us() + (int64_t)sc->url.boot_ms * 1000;
-    if ((rc = collect(sc, deadline, all_booted)) <= 0) {
-        if (rc == 0) {
-            name_missing(sc, "boot-up heartbeat", -1);
-        }
+    if ((rc = open_lcm(sc, env)) < 0 || (rc = open_buses(sc)) < 0 || (rc = bring_up(sc)) < 0) {
         sc_close(sc);
-        return rc < 0 ? rc : -EHOSTUNREACH;
-    }
-    (void)canbus_encode_nmt(CANBUS_NMT_START, 0, &f);
-    for (int b = 0; b < sc->n_socks; b++) {
-        (void)send_frame(sc, b, &f);
-    }
-    if ((rc = collect(sc, deadline, all_operational)) <= 0) {
-        if (rc == 0) {
-            name_missing(sc, "operational heartbeat", CANBUS_NODE_OPERATIONAL);
-        }
-        sc_close(sc);
-        return rc < 0 ? rc : -EHOSTUNREACH;
+        return rc;
     }
     /* A FAULT said before the NMT reset took effect (a board that tripped in an earlier run)
      * is history: every node has said OPERATIONAL since. */
@@ -589,24 +607,28 @@ static void publish_stats(sc_t *sc)
     }
 }
 
-static int sc_wait(void *ctx, int64_t timeout_us)
+/* pace=1: sleeps until the next SYNC's deadline; a late call counts an overrun and restarts
+ * the schedule from now. */
+static void pace_sync(sc_t *sc)
 {
-    sc_t *sc = ctx;
-    if (sc->url.pace) {
-        int64_t now = mono_us();
-        if (now < sc->next_sync_us) {
-            struct timespec ts = {.tv_sec = sc->next_sync_us / 1000000,
-                                  .tv_nsec = (sc->next_sync_us % 1000000) * 1000};
-            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
-            }
-            sc->next_sync_us += sc->url.period_us;
-        } else {
-            if (now - sc->next_sync_us > sc->url.period_us) {
-                sc->info.overruns++;
-            }
-            sc->next_sync_us = now + sc->url.period_us;
+    int64_t now = mono_us();
+    if (now < sc->next_sync_us) {
+        struct timespec ts = {.tv_sec = sc->next_sync_us / 1000000,
+                              .tv_nsec = (sc->next_sync_us % 1000000) * 1000};
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
         }
+        sc->next_sync_us += sc->url.period_us;
+    } else {
+        if (now - sc->next_sync_us > sc->url.period_us) {
+            sc->info.overruns++;
+        }
+        sc->next_sync_us = now + sc->url.period_us;
     }
+}
+
+/* A new cycle: its SYNC on every bus (sync_failed: where it did not go out). */
+static void send_sync(sc_t *sc)
+{
     sc->sync_counter++;
     memset(sc->seen, 0, sizeof sc->seen);
     sc->imu_seen = 0;
@@ -634,9 +656,13 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             sc_event(sc, HAL_EV_INFO, -1, CAN_SOCK_BUS_ACTIVE, text);
         }
     }
-    /* Transmit faults: a cycle's sends are the last cycle's commands and this cycle's SYNC. A
-     * bus that could not send in txfail cycles out of SC_TXFAIL_WINDOW does not keep up with
-     * the load it was sized for: safe, rather than its boards tripping one by one. */
+}
+
+/* Transmit faults: a cycle's sends are the last cycle's commands and this cycle's SYNC. A
+ * bus that could not send in txfail cycles out of SC_TXFAIL_WINDOW does not keep up with
+ * the load it was sized for: safe, rather than its boards tripping one by one. */
+static void check_tx_faults(sc_t *sc)
+{
     if (sc->tx_fail_mask != 0) {
         sc->info.tx_missed_cycles++;
     }
@@ -662,25 +688,16 @@ static int sc_wait(void *ctx, int64_t timeout_us)
         }
     }
     sc->tx_fail_mask = 0;
-    sc->info.cycles++;
-    sc->window_cycles++;
-    if (timeout_us < sc->url.wait_us) {
-        timeout_us = sc->url.wait_us;
-    }
-    int rc = collect(sc, mono_us() + (timeout_us > 0 ? timeout_us : 0), all_live_seen);
-    if (rc < 0) {
-        return rc;
-    }
-    sc->state.seq++;
-    /* The sample answering the k-th SYNC (seq k - 1) ends the k-th period: the emulator's
-     * physics clock, and hyq-sim's. */
-    sc->state.t_us = (sc->state.seq + 1) * sc->url.period_us;
-    sc->state.fault_mask = 0;
-    int answered = 0;
+}
+
+/* The joint nodes after the cycle's wait: ages, lost nodes, faults, the state's fault_mask.
+ * *answered: the nodes that answered; returns whether a live node missed the cycle. */
+static bool check_joints(sc_t *sc, int *answered)
+{
     bool missed = false;
     for (int j = 0; j < CANBUS_N_NODES; j++) {
         if (sc->seen[j]) {
-            answered++;
+            (*answered)++;
             sc->info.answered[j]++;
             sc->age[j] = 0;
         } else {
@@ -716,30 +733,42 @@ static int sc_wait(void *ctx, int64_t timeout_us)
             sc->state.fault_mask |= 1u << j;
         }
     }
-    if (sc->imu) {
-        if (sc->imu_seen == IMU_ALL) {
-            sc->imu_age = 0;
-        } else if (!sc->imu_lost) {
-            missed = true;
-            if (++sc->imu_age >= sc->url.lost_cycles) {
-                sc->imu_lost = true;
-                char text[96];
-                snprintf(text, sizeof text, "IMU (node 13 on %s) lost: no sample for %d cycles",
-                         sc->url.imu_ifname, sc->imu_age);
-                sc_event(sc, HAL_EV_FAULT, -1, 0, text);
-                latch_safe(sc, -1, text);
-            }
-        }
-        bool bad = sc->imu_state == CANBUS_NODE_FAULT || (sc->imu_status & CANBUS_ST_SENSOR) ||
-                   sc->imu_fault_said;
-        if (bad && !sc->imu_fault_reported) {
-            sc->imu_fault_reported = true;
+    return missed;
+}
+
+/* The IMU board after the cycle's wait (if imu=): its age, lost, fault. Returns whether it
+ * missed the cycle while not lost. */
+static bool check_imu(sc_t *sc)
+{
+    bool missed = false;
+    if (sc->imu_seen == IMU_ALL) {
+        sc->imu_age = 0;
+    } else if (!sc->imu_lost) {
+        missed = true;
+        if (++sc->imu_age >= sc->url.lost_cycles) {
+            sc->imu_lost = true;
             char text[96];
-            snprintf(text, sizeof text, "IMU (node 13) in fault, status 0x%02x", sc->imu_status);
-            sc_event(sc, HAL_EV_FAULT, -1, sc->imu_status, text);
+            snprintf(text, sizeof text, "IMU (node 13 on %s) lost: no sample for %d cycles",
+                     sc->url.imu_ifname, sc->imu_age);
+            sc_event(sc, HAL_EV_FAULT, -1, 0, text);
             latch_safe(sc, -1, text);
         }
     }
+    bool bad = sc->imu_state == CANBUS_NODE_FAULT || (sc->imu_status & CANBUS_ST_SENSOR) ||
+               sc->imu_fault_said;
+    if (bad && !sc->imu_fault_reported) {
+        sc->imu_fault_reported = true;
+        char text[96];
+        snprintf(text, sizeof text, "IMU (node 13) in fault, status 0x%02x", sc->imu_status);
+        sc_event(sc, HAL_EV_FAULT, -1, sc->imu_status, text);
+        latch_safe(sc, -1, text);
+    }
+    return missed;
+}
+
+/* The buses' states after the cycle's wait: down, or error-passive for too long. */
+static void check_buses(sc_t *sc)
+{
     bool passive = false;
     for (int b = 0; b < sc->n_socks; b++) {
         int st = sc->bus[b].bus_state;
@@ -762,6 +791,36 @@ static int sc_wait(void *ctx, int64_t timeout_us)
     if (passive) {
         sc->info.passive_cycles++;
     }
+}
+
+static int sc_wait(void *ctx, int64_t timeout_us)
+{
+    sc_t *sc = ctx;
+    if (sc->url.pace) {
+        pace_sync(sc);
+    }
+    send_sync(sc);
+    check_tx_faults(sc);
+    sc->info.cycles++;
+    sc->window_cycles++;
+    if (timeout_us < sc->url.wait_us) {
+        timeout_us = sc->url.wait_us;
+    }
+    int rc = collect(sc, mono_us() + (timeout_us > 0 ? timeout_us : 0), all_live_seen);
+    if (rc < 0) {
+        return rc;
+    }
+    sc->state.seq++;
+    /* The sample answering the k-th SYNC (seq k - 1) ends the k-th period: the emulator's
+     * physics clock, and hyq-sim's. */
+    sc->state.t_us = (sc->state.seq + 1) * sc->url.period_us;
+    sc->state.fault_mask = 0;
+    int answered = 0;
+    bool missed = check_joints(sc, &answered);
+    if (sc->imu && check_imu(sc)) {
+        missed = true;
+    }
+    check_buses(sc);
     if (missed) {
         sc->info.missed_cycles++;
     }
