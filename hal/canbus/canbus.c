@@ -271,6 +271,62 @@ static int decode_imu(const canbus_frame_t *f, uint32_t fn, canbus_msg_t *out)
     return 0;
 }
 
+/* An NMT frame (broadcast: no node in the id). */
+static int decode_nmt(const canbus_frame_t *f, canbus_msg_t *out)
+{
+    const uint8_t *d = f->data;
+    if (f->len != CANBUS_LEN_NMT) {
+        return -EMSGSIZE;
+    }
+    if ((d[0] != CANBUS_NMT_START && d[0] != CANBUS_NMT_ENTER_PREOP && d[0] != CANBUS_NMT_RESET) ||
+        d[1] > CANBUS_IMU_NODE) {
+        return -ERANGE;
+    }
+    out->kind = CANBUS_MSG_NMT;
+    out->node = d[1];
+    out->u.nmt.cmd = d[0];
+    return 0;
+}
+
+/* A joint board's state frame. */
+static int decode_state(const canbus_frame_t *f, canbus_msg_t *out)
+{
+    const uint8_t *d = f->data;
+    if (f->len != CANBUS_LEN_STATE) {
+        return -EMSGSIZE;
+    }
+    canbus_state_t *s = &out->u.state;
+    if (decode_i16(&d[0], CANBUS_Q_RAD_LSB, &s->q_rad) < 0 ||
+        decode_i16(&d[2], CANBUS_QD_RAD_S_LSB, &s->qd_rad_s) < 0 ||
+        decode_i16(&d[4], CANBUS_TAU_NM_LSB, &s->tau_nm) < 0 || (d[6] & CANBUS_ST_RESERVED)) {
+        return -ERANGE;
+    }
+    s->status = d[6];
+    s->seq = d[7];
+    out->kind = CANBUS_MSG_STATE;
+    return 0;
+}
+
+/* A command frame to a joint board. */
+static int decode_cmd(const canbus_frame_t *f, canbus_msg_t *out)
+{
+    const uint8_t *d = f->data;
+    if (f->len != CANBUS_LEN_CMD) {
+        return -EMSGSIZE;
+    }
+    uint8_t mode = d[0] & 0x03u;
+    int16_t tau = get_i16(&d[1]);
+    if (mode > CANBUS_MODE_TORQUE || tau > CANBUS_CMD_TAU_RAW_MAX ||
+        tau < -CANBUS_CMD_TAU_RAW_MAX || (mode == CANBUS_MODE_SAFE && tau != 0)) {
+        return -ERANGE;
+    }
+    out->kind = CANBUS_MSG_CMD;
+    out->u.cmd.mode = mode;
+    out->u.cmd.seq6 = (uint8_t)(d[0] >> 2);
+    out->u.cmd.tau_ff_nm = tau * CANBUS_TAU_NM_LSB;
+    return 0;
+}
+
 int canbus_decode(const canbus_frame_t *f, canbus_msg_t *out)
 {
     if (f == NULL || out == NULL) {
@@ -284,18 +340,7 @@ int canbus_decode(const canbus_frame_t *f, canbus_msg_t *out)
     uint32_t node = f->id & 0x07fu;
     const uint8_t *d = f->data;
     if (f->id == CANBUS_ID_NMT) {
-        if (f->len != CANBUS_LEN_NMT) {
-            return -EMSGSIZE;
-        }
-        if ((d[0] != CANBUS_NMT_START && d[0] != CANBUS_NMT_ENTER_PREOP &&
-             d[0] != CANBUS_NMT_RESET) ||
-            d[1] > CANBUS_IMU_NODE) {
-            return -ERANGE;
-        }
-        out->kind = CANBUS_MSG_NMT;
-        out->node = d[1];
-        out->u.nmt.cmd = d[0];
-        return 0;
+        return decode_nmt(f, out);
     }
     if (f->id == CANBUS_ID_SYNC) {
         if (f->len != CANBUS_LEN_SYNC) {
@@ -326,37 +371,8 @@ int canbus_decode(const canbus_frame_t *f, canbus_msg_t *out)
         out->u.emcy.node_state = d[3];
         out->u.emcy.detail = (uint32_t)get_u16(&d[4]) | ((uint32_t)get_u16(&d[6]) << 16);
         return 0;
-    case CANBUS_ID_STATE: {
-        if (f->len != CANBUS_LEN_STATE) {
-            return -EMSGSIZE;
-        }
-        canbus_state_t *s = &out->u.state;
-        if (decode_i16(&d[0], CANBUS_Q_RAD_LSB, &s->q_rad) < 0 ||
-            decode_i16(&d[2], CANBUS_QD_RAD_S_LSB, &s->qd_rad_s) < 0 ||
-            decode_i16(&d[4], CANBUS_TAU_NM_LSB, &s->tau_nm) < 0 || (d[6] & CANBUS_ST_RESERVED)) {
-            return -ERANGE;
-        }
-        s->status = d[6];
-        s->seq = d[7];
-        out->kind = CANBUS_MSG_STATE;
-        return 0;
-    }
-    case CANBUS_ID_CMD: {
-        if (f->len != CANBUS_LEN_CMD) {
-            return -EMSGSIZE;
-        }
-        uint8_t mode = d[0] & 0x03u;
-        int16_t tau = get_i16(&d[1]);
-        if (mode > CANBUS_MODE_TORQUE || tau > CANBUS_CMD_TAU_RAW_MAX ||
-            tau < -CANBUS_CMD_TAU_RAW_MAX || (mode == CANBUS_MODE_SAFE && tau != 0)) {
-            return -ERANGE;
-        }
-        out->kind = CANBUS_MSG_CMD;
-        out->u.cmd.mode = mode;
-        out->u.cmd.seq6 = (uint8_t)(d[0] >> 2);
-        out->u.cmd.tau_ff_nm = tau * CANBUS_TAU_NM_LSB;
-        return 0;
-    }
+    case CANBUS_ID_STATE: return decode_state(f, out);
+    case CANBUS_ID_CMD: return decode_cmd(f, out);
     case CANBUS_ID_HB:
         if (f->len != CANBUS_LEN_HB) {
             return -EMSGSIZE;
@@ -464,17 +480,14 @@ static int hexval(char c)
     return -1;
 }
 
-int canbus_parse_log_line(const char *line, canbus_frame_t *f, char *ifname, int ifname_size,
-                          double *t_s)
+/* The timestamp "(SECS.FRAC) " at *pp, parsed by hand (strtod would accept "nan", "inf", hex);
+ * *pp moves past it. 0 or -EINVAL. */
+static int parse_stamp(const char **pp, double *t_s)
 {
-    if (line == NULL || f == NULL || ifname == NULL || ifname_size < 1 || t_s == NULL) {
-        return -EINVAL;
-    }
-    const char *p = line;
+    const char *p = *pp;
     if (*p++ != '(') {
         return -EINVAL;
     }
-    /* Timestamp: digits '.' digits, parsed by hand (strtod would accept "nan", "inf", hex). */
     double secs = 0.0;
     int ndig = 0;
     while (*p >= '0' && *p <= '9' && ndig < 12) {
@@ -492,6 +505,50 @@ int canbus_parse_log_line(const char *line, canbus_frame_t *f, char *ifname, int
         nfrac++;
     }
     if (nfrac == 0 || *p++ != ')' || *p++ != ' ') {
+        return -EINVAL;
+    }
+    *pp = p;
+    *t_s = secs + frac;
+    return 0;
+}
+
+/* The frame's payload after the "ID#": "R[LEN]" (remote) or hex bytes, to the end of the
+ * line. 0 or -EINVAL. */
+static int parse_payload(const char *p, canbus_frame_t *f)
+{
+    if (*p == '#') {
+        return -EINVAL; /* CAN FD */
+    }
+    if (*p == 'R' || *p == 'r') {
+        f->flags |= CANBUS_F_RTR;
+        p++;
+        if (hexval(*p) >= 0 && hexval(*p) <= 8) {
+            f->len = (uint8_t)hexval(*p++);
+        }
+    } else {
+        while (hexval(p[0]) >= 0) {
+            if (hexval(p[1]) < 0 || f->len >= 8) {
+                return -EINVAL;
+            }
+            f->data[f->len++] = (uint8_t)(hexval(p[0]) * 16 + hexval(p[1]));
+            p += 2;
+        }
+    }
+    if (*p != '\0' && *p != '\n' && *p != ' ' && *p != '\r') {
+        return -EINVAL;
+    }
+    return 0;
+}
+
+int canbus_parse_log_line(const char *line, canbus_frame_t *f, char *ifname, int ifname_size,
+                          double *t_s)
+{
+    if (line == NULL || f == NULL || ifname == NULL || ifname_size < 1 || t_s == NULL) {
+        return -EINVAL;
+    }
+    const char *p = line;
+    double stamp_s;
+    if (parse_stamp(&p, &stamp_s) < 0) {
         return -EINVAL;
     }
     int n = 0;
@@ -527,28 +584,10 @@ int canbus_parse_log_line(const char *line, canbus_frame_t *f, char *ifname, int
         f->flags |= CANBUS_F_EXT;
     }
     f->id = id;
-    if (*p == '#') {
-        return -EINVAL; /* CAN FD */
-    }
-    if (*p == 'R' || *p == 'r') {
-        f->flags |= CANBUS_F_RTR;
-        p++;
-        if (hexval(*p) >= 0 && hexval(*p) <= 8) {
-            f->len = (uint8_t)hexval(*p++);
-        }
-    } else {
-        while (hexval(p[0]) >= 0) {
-            if (hexval(p[1]) < 0 || f->len >= 8) {
-                return -EINVAL;
-            }
-            f->data[f->len++] = (uint8_t)(hexval(p[0]) * 16 + hexval(p[1]));
-            p += 2;
-        }
-    }
-    if (*p != '\0' && *p != '\n' && *p != ' ' && *p != '\r') {
+    if (parse_payload(p, f) < 0) {
         return -EINVAL;
     }
-    *t_s = secs + frac;
+    *t_s = stamp_s;
     return 0;
 }
 
