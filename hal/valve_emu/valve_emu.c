@@ -394,10 +394,10 @@ static int handle_frame(vemu_t *e, int b, const canbus_frame_t *f, int64_t now)
     }
 }
 
-int vemu_poll(vemu_t *e, int64_t timeout_us)
+/* timeout_us, shortened to the pending cycle's gather deadline and the boards' watchdogs, so
+ * that each fires on time. */
+static int64_t poll_timeout_us(const vemu_t *e, int64_t timeout_us)
 {
-    struct pollfd pfd[CANBUS_MAX_BUSES + 1];
-    int n = e->n_socks;
     int64_t now = mono_us();
     int64_t deadline = e->pending ? e->pending_deadline_us : INT64_MAX;
     for (int j = 0; j < n_boards(e); j++) { /* a board's watchdog fires on time */
@@ -410,6 +410,62 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
             timeout_us = left < 0 ? 0 : left;
         }
     }
+    return timeout_us;
+}
+
+/* Bus b after poll said revents: its socket error taken, then up to 64 frames handled. The
+ * physics steps taken (0 or more), or -errno. */
+static int read_bus(vemu_t *e, int b, short revents, int64_t now)
+{
+    int steps = 0;
+    bool errored = false;
+    if (revents & (POLLERR | POLLHUP | POLLNVAL)) {
+        /* The interface went down: taking the error clears it (poll would report it again
+         * and again: a busy loop); the socket receives again once the interface is up. */
+        int err = can_sock_take_error(&e->bus[b]);
+        e->st.bus_errors++;
+        errored = true;
+        if ((err == -ENETDOWN || err == -ENODEV || err == -ENXIO) && !e->bus_down[b]) {
+            fprintf(stderr, "vemu: %s: %s\n", e->bus[b].ifname, strerror(-err));
+            e->bus_down[b] = true;
+        }
+    }
+    if (!(revents & POLLIN)) {
+        return 0;
+    }
+    for (int k = 0; k < 64; k++) { /* bounded: one bus cannot starve the others */
+        canbus_frame_t f;
+        int64_t t_us;
+        int rc = can_sock_recv(&e->bus[b], &f, &t_us);
+        if (rc == 0) {
+            break;
+        }
+        if (rc == -ENETDOWN || rc == -ENODEV || rc == -ENXIO) {
+            e->st.bus_errors++;
+            e->bus_down[b] = true;
+            break; /* the interface went down under us: as above */
+        }
+        if (rc == 1 && !errored) {
+            e->bus_down[b] = false; /* a frame since the error: the interface is back */
+        }
+        if (rc < 0) {
+            fprintf(stderr, "vemu: %s: recvmsg: %s\n", e->bus[b].ifname, strerror(-rc));
+            return rc;
+        }
+        rc = handle_frame(e, b, &f, now);
+        if (rc < 0) {
+            return rc;
+        }
+        steps += rc;
+    }
+    return steps;
+}
+
+int vemu_poll(vemu_t *e, int64_t timeout_us)
+{
+    struct pollfd pfd[CANBUS_MAX_BUSES + 1];
+    int n = e->n_socks;
+    timeout_us = poll_timeout_us(e, timeout_us);
     for (int b = 0; b < n; b++) {
         pfd[b].fd = e->bus[b].fd;
         pfd[b].events = POLLIN;
@@ -423,48 +479,13 @@ int vemu_poll(vemu_t *e, int64_t timeout_us)
         return -err;
     }
     int steps = 0;
-    now = mono_us();
+    int64_t now = mono_us();
     for (int b = 0; b < n && pr > 0; b++) {
-        bool errored = false;
-        if (pfd[b].revents & (POLLERR | POLLHUP | POLLNVAL)) {
-            /* The interface went down: taking the error clears it (poll would report it again
-             * and again: a busy loop); the socket receives again once the interface is up. */
-            int err = can_sock_take_error(&e->bus[b]);
-            e->st.bus_errors++;
-            errored = true;
-            if ((err == -ENETDOWN || err == -ENODEV || err == -ENXIO) && !e->bus_down[b]) {
-                fprintf(stderr, "vemu: %s: %s\n", e->bus[b].ifname, strerror(-err));
-                e->bus_down[b] = true;
-            }
+        int rc = read_bus(e, b, pfd[b].revents, now);
+        if (rc < 0) {
+            return rc;
         }
-        if (!(pfd[b].revents & POLLIN)) {
-            continue;
-        }
-        for (int k = 0; k < 64; k++) { /* bounded: one bus cannot starve the others */
-            canbus_frame_t f;
-            int64_t t_us;
-            int rc = can_sock_recv(&e->bus[b], &f, &t_us);
-            if (rc == 0) {
-                break;
-            }
-            if (rc == -ENETDOWN || rc == -ENODEV || rc == -ENXIO) {
-                e->st.bus_errors++;
-                e->bus_down[b] = true;
-                break; /* the interface went down under us: as above */
-            }
-            if (rc == 1 && !errored) {
-                e->bus_down[b] = false; /* a frame since the error: the interface is back */
-            }
-            if (rc < 0) {
-                fprintf(stderr, "vemu: %s: recvmsg: %s\n", e->bus[b].ifname, strerror(-rc));
-                return rc;
-            }
-            rc = handle_frame(e, b, &f, now);
-            if (rc < 0) {
-                return rc;
-            }
-            steps += rc;
-        }
+        steps += rc;
     }
     now = mono_us();
     if (e->pending &&
