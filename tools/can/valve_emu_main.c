@@ -146,34 +146,80 @@ static int parse_long(const char *s, long lo, long hi, long *out)
     return 0;
 }
 
-int main(int argc, char **argv)
-{
-    vemu_config_t cfg;
-    vemu_config_default(&cfg);
-    toy_model_t model;
-    memset(&model, 0, sizeof model);
-
-    for (int j = 0; j < HYQ_N_JOINTS; j++) {
-        model.q_rad[j] = hyq_stand_pose_rad(j);
-    }
-    int mute_joint[MAX_MUTES], n_mutes = 0;
+/* The fault injections of the command line (--mute, --freeze), applied at their cycle. */
+typedef struct {
+    int mute_joint[MAX_MUTES], n_mutes;
     long mute_cycle[MAX_MUTES];
-    int freeze_joint[MAX_MUTES], n_freezes = 0;
+    int freeze_joint[MAX_MUTES], n_freezes;
     long freeze_cycle[MAX_MUTES];
     double freeze_q[MAX_MUTES];
-    long idle_exit_ms = 0;
-    int quiet = 0;
-    char *buses = NULL; /* the URL, parsed in place */
-    enum { MAX_POS = 8 };
-    char *pos[MAX_POS]; /* positional arguments: one is right, more are refused below */
-    int n_pos = 0;
-    char if_buf[256];
+} faults_t;
+
+enum { MAX_POS = 8 };
+
+/* What the command line sets besides the emulator's config and the model. */
+typedef struct {
+    faults_t faults;
+    long idle_exit_ms;
+    int quiet;
+    char *pos[MAX_POS]; /* positional arguments: one is right, more are refused (setup_buses) */
+    int n_pos;
+} opts_t;
+
+/* --mute J@C into f. 0, or usage()'s 2. */
+static int parse_mute(const char *next, faults_t *f)
+{
+    int j;
+    long c;
+    if (sscanf(next, "%d@%ld", &j, &c) != 2 || j < 0 || j >= HYQ_N_JOINTS || c < 0) {
+        fprintf(stderr, "valve-emu: --mute '%s': expected J@CYCLE, J 0..%d\n", next,
+                HYQ_N_JOINTS - 1);
+        return usage();
+    }
+    f->mute_joint[f->n_mutes] = j;
+    f->mute_cycle[f->n_mutes++] = c;
+    return 0;
+}
+
+/* --freeze J@C[=Q] into f (NAN: no Q). 0, or usage()'s 2. */
+static int parse_freeze(const char *next, faults_t *f)
+{
+    int j, used = 0;
+    long c;
+    double q = NAN;
+    int nf = sscanf(next, "%d@%ld%n", &j, &c, &used);
+    bool ok = nf == 2 && j >= 0 && j < HYQ_N_JOINTS && c >= 0;
+    if (ok && next[used] == '=') {
+        char *end;
+        q = strtod(next + used + 1, &end);
+        ok = end != next + used + 1 && *end == '\0' && isfinite(q) && fabs(q) < 3.2;
+    } else if (ok && next[used] != '\0') {
+        ok = false;
+    }
+    if (!ok) {
+        fprintf(stderr,
+                "valve-emu: --freeze '%s': expected J@CYCLE or J@CYCLE=Q, J 0..%d, "
+                "|Q| < 3.2 rad\n",
+                next, HYQ_N_JOINTS - 1);
+        return usage();
+    }
+    f->freeze_joint[f->n_freezes] = j;
+    f->freeze_cycle[f->n_freezes] = c;
+    f->freeze_q[f->n_freezes++] = q;
+    return 0;
+}
+
+/* The options into cfg, model and o. -1: go on; otherwise the exit status (help, version: 0;
+ * a bad option: 2). */
+static int parse_args(int argc, char **argv, vemu_config_t *cfg, toy_model_t *model, opts_t *o)
+{
+    faults_t *f = &o->faults;
     for (int i = 1; i < argc; i++) {
         long v;
         const char *a = argv[i];
         const char *next = i + 1 < argc ? argv[i + 1] : NULL;
         if (strcmp(a, "--quiet") == 0) {
-            quiet = 1;
+            o->quiet = 1;
         } else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
             print_usage(stdout);
             return 0;
@@ -184,122 +230,113 @@ int main(int argc, char **argv)
             fprintf(stderr, "valve-emu: %s: unknown, or its value is missing\n", a);
             return usage();
         } else if (strcmp(a, "--wd-cycles") == 0 && parse_long(next, 1, 100000, &v) == 0) {
-            cfg.node.wd_cycles = (uint32_t)v;
+            cfg->node.wd_cycles = (uint32_t)v;
             i++;
         } else if (strcmp(a, "--wd-ms") == 0 && parse_long(next, 1, 100000, &v) == 0) {
-            cfg.node.wd_us = v * 1000;
+            cfg->node.wd_us = v * 1000;
             i++;
         } else if (strcmp(a, "--hb-ms") == 0 && parse_long(next, 0, 100000, &v) == 0) {
-            cfg.node.hb_us = v * 1000;
+            cfg->node.hb_us = v * 1000;
             i++;
         } else if (strcmp(a, "--imu") == 0) {
-            cfg.imu_bus = next;
+            cfg->imu_bus = next;
             i++;
         } else if (strcmp(a, "--gather-ms") == 0 && parse_long(next, 1, 100000, &v) == 0) {
-            cfg.sync_gather_us = v * 1000;
+            cfg->sync_gather_us = v * 1000;
             i++;
         } else if (strcmp(a, "--cycles") == 0 && parse_long(next, 1, 1000000000, &v) == 0) {
-            model.max_cycles = v;
+            model->max_cycles = v;
             i++;
         } else if (strcmp(a, "--idle-exit-ms") == 0 && parse_long(next, 0, 1000000, &v) == 0) {
-            idle_exit_ms = v;
+            o->idle_exit_ms = v;
             i++;
-        } else if (strcmp(a, "--mute") == 0 && n_mutes < MAX_MUTES) {
-            int j;
-            long c;
-            if (sscanf(next, "%d@%ld", &j, &c) != 2 || j < 0 || j >= HYQ_N_JOINTS || c < 0) {
-                fprintf(stderr, "valve-emu: --mute '%s': expected J@CYCLE, J 0..%d\n", next,
-                        HYQ_N_JOINTS - 1);
-                return usage();
+        } else if (strcmp(a, "--mute") == 0 && f->n_mutes < MAX_MUTES) {
+            int rc = parse_mute(next, f);
+            if (rc != 0) {
+                return rc;
             }
-            mute_joint[n_mutes] = j;
-            mute_cycle[n_mutes++] = c;
             i++;
-        } else if (strcmp(a, "--freeze") == 0 && n_freezes < MAX_MUTES) {
-            int j, used = 0;
-            long c;
-            double q = NAN;
-            int nf = sscanf(next, "%d@%ld%n", &j, &c, &used);
-            bool ok = nf == 2 && j >= 0 && j < HYQ_N_JOINTS && c >= 0;
-            if (ok && next[used] == '=') {
-                char *end;
-                q = strtod(next + used + 1, &end);
-                ok = end != next + used + 1 && *end == '\0' && isfinite(q) && fabs(q) < 3.2;
-            } else if (ok && next[used] != '\0') {
-                ok = false;
+        } else if (strcmp(a, "--freeze") == 0 && f->n_freezes < MAX_MUTES) {
+            int rc = parse_freeze(next, f);
+            if (rc != 0) {
+                return rc;
             }
-            if (!ok) {
-                fprintf(stderr,
-                        "valve-emu: --freeze '%s': expected J@CYCLE or J@CYCLE=Q, J 0..%d, "
-                        "|Q| < 3.2 rad\n",
-                        next, HYQ_N_JOINTS - 1);
-                return usage();
-            }
-            freeze_joint[n_freezes] = j;
-            freeze_cycle[n_freezes] = c;
-            freeze_q[n_freezes++] = q;
             i++;
-        } else if (a[0] != '-' && n_pos < MAX_POS) {
-            pos[n_pos++] = argv[i];
+        } else if (a[0] != '-' && o->n_pos < MAX_POS) {
+            o->pos[o->n_pos++] = argv[i];
         } else {
             fprintf(stderr, "valve-emu: bad option or value: %s\n", a);
             return usage();
         }
     }
-    if (n_pos == 1 && strncmp(pos[0], "socketcan://", 12) == 0) {
-        buses = strdup(pos[0]);
-        if (buses == NULL) {
+    return -1;
+}
+
+/* The buses into cfg: from the URL (copied into *buses, parsed in place) or from the interface
+ * list (names kept in if_buf). -1: go on; otherwise the exit status. */
+static int setup_buses(vemu_config_t *cfg, opts_t *o, char *if_buf, size_t if_size, char **buses)
+{
+    if (o->n_pos == 1 && strncmp(o->pos[0], "socketcan://", 12) == 0) {
+        *buses = strdup(o->pos[0]);
+        if (*buses == NULL) {
             fprintf(stderr, "valve-emu: out of memory\n");
             return 1;
         }
     }
-    if (buses != NULL) {
-        const char *imu = cfg.imu_bus; /* --imu wins over the URL's */
-        if (vemu_config_parse_url(&cfg, buses) < 0) {
+    if (*buses != NULL) {
+        const char *imu = cfg->imu_bus; /* --imu wins over the URL's */
+        if (vemu_config_parse_url(cfg, *buses) < 0) {
             return usage();
         }
-        cfg.imu_bus = imu ? imu : cfg.imu_bus;
+        cfg->imu_bus = imu ? imu : cfg->imu_bus;
     } else {
-        cfg.n_buses = iflist_from_args("valve-emu", n_pos, pos, if_buf, sizeof if_buf, cfg.buses,
-                                       CANBUS_MAX_BUSES);
-        if (cfg.n_buses < 0) {
+        cfg->n_buses = iflist_from_args("valve-emu", o->n_pos, o->pos, if_buf, if_size, cfg->buses,
+                                        CANBUS_MAX_BUSES);
+        if (cfg->n_buses < 0) {
             return usage();
         }
     }
-    model.dt_s = (double)cfg.period_us * 1e-6;
-    cfg.step = toy_step;
-    cfg.user = &model;
-    cfg.log = quiet ? NULL : log_event;
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    if (sigaction(SIGINT, &sa, NULL) < 0 || sigaction(SIGTERM, &sa, NULL) < 0) {
-        perror("valve-emu: sigaction");
-        return 1;
+    return -1;
+}
+
+/* The faults due at this cycle, switched on. */
+static void apply_faults(vemu_t *e, const faults_t *f, int64_t cycle)
+{
+    for (int k = 0; k < f->n_mutes; k++) {
+        if (cycle == f->mute_cycle[k]) {
+            vemu_set_mute(e, f->mute_joint[k], true);
+            fprintf(stderr, "valve-emu: joint %d (%s) muted at cycle %lld\n", f->mute_joint[k],
+                    hyq_joint_name(f->mute_joint[k]), (long long)cycle);
+        }
     }
-    vemu_t *e;
-    int rc = vemu_open(&e, &cfg);
-    if (rc < 0) {
-        fprintf(stderr, "valve-emu: vemu_open: %s\n", strerror(-rc));
-        return 1;
+    for (int k = 0; k < f->n_freezes; k++) {
+        if (cycle == f->freeze_cycle[k]) {
+            int j = f->freeze_joint[k];
+            vemu_set_freeze(e, j, true, f->freeze_q[k]);
+            if (isfinite(f->freeze_q[k])) {
+                fprintf(stderr, "valve-emu: joint %d (%s) frozen after cycle %lld at %.4f rad\n", j,
+                        hyq_joint_name(j), (long long)cycle, f->freeze_q[k]);
+            } else {
+                fprintf(stderr, "valve-emu: joint %d (%s) frozen after cycle %lld\n", j,
+                        hyq_joint_name(j), (long long)cycle);
+            }
+        }
     }
-    if (!quiet) {
-        fprintf(stderr, "valve-emu: 12 boards on %d bus(es)%s%s, watchdog %u cycles / %lld ms\n",
-                cfg.n_buses, cfg.imu_bus ? ", IMU on " : "", cfg.imu_bus ? cfg.imu_bus : "",
-                cfg.node.wd_cycles, (long long)(cfg.node.wd_us / 1000));
-    }
+}
+
+/* The boards until a signal, --cycles, --idle-exit-ms or a bus error. The exit status. */
+static int run_loop(vemu_t *e, const toy_model_t *model, const opts_t *o)
+{
     int64_t last_sync_ms = mono_ms();
     int64_t quiet_polls = 0; /* polls in a row that received no frame at all */
     uint64_t rx_seen = 0;
-    int status = 0;
     while (!stop_requested) {
-        rc = vemu_poll(e, 5000);
+        int rc = vemu_poll(e, 5000);
         if (rc == -ECANCELED) {
             break;
         }
         if (rc < 0) {
-            status = 1;
-            break;
+            return 1;
         }
         int64_t now = mono_ms();
         vemu_stats_t q;
@@ -308,32 +345,18 @@ int main(int argc, char **argv)
         rx_seen = q.rx_frames;
         if (rc > 0) {
             last_sync_ms = now;
-            for (int k = 0; k < n_mutes; k++) {
-                if (model.cycles == mute_cycle[k]) {
-                    vemu_set_mute(e, mute_joint[k], true);
-                    fprintf(stderr, "valve-emu: joint %d (%s) muted at cycle %lld\n", mute_joint[k],
-                            hyq_joint_name(mute_joint[k]), (long long)model.cycles);
-                }
-            }
-            for (int k = 0; k < n_freezes; k++) {
-                if (model.cycles == freeze_cycle[k]) {
-                    int j = freeze_joint[k];
-                    vemu_set_freeze(e, j, true, freeze_q[k]);
-                    if (isfinite(freeze_q[k])) {
-                        fprintf(stderr,
-                                "valve-emu: joint %d (%s) frozen after cycle %lld at %.4f rad\n", j,
-                                hyq_joint_name(j), (long long)model.cycles, freeze_q[k]);
-                    } else {
-                        fprintf(stderr, "valve-emu: joint %d (%s) frozen after cycle %lld\n", j,
-                                hyq_joint_name(j), (long long)model.cycles);
-                    }
-                }
-            }
-        } else if (idle_exit_ms > 0 && model.cycles > 0 && now - last_sync_ms > idle_exit_ms &&
-                   quiet_polls * 5 >= idle_exit_ms / 2) {
+            apply_faults(e, &o->faults, model->cycles);
+        } else if (o->idle_exit_ms > 0 && model->cycles > 0 &&
+                   now - last_sync_ms > o->idle_exit_ms && quiet_polls * 5 >= o->idle_exit_ms / 2) {
             break;
         }
     }
+    return 0;
+}
+
+/* The counters and the node states, on stdout. */
+static void print_stats(const vemu_t *e, const vemu_config_t *cfg)
+{
     vemu_stats_t s;
     vemu_get_stats(e, &s);
     printf("valve-emu: cycles %llu partial %llu rx %llu tx %llu tx_errors %llu rx_overflow %llu "
@@ -349,11 +372,57 @@ int main(int argc, char **argv)
            (unsigned long long)s.wd_trips, (unsigned long long)s.left_operational,
            (unsigned long long)s.bus_errors);
     printf("valve-emu: node states");
-    for (int j = 0; j < HYQ_N_JOINTS + (cfg.imu_bus ? 1 : 0); j++) {
+    for (int j = 0; j < HYQ_N_JOINTS + (cfg->imu_bus ? 1 : 0); j++) {
         printf(" %s", canbus_node_state_name(vemu_node_state(e, j)));
     }
     printf("\n");
     fflush(stdout);
+}
+
+int main(int argc, char **argv)
+{
+    vemu_config_t cfg;
+    vemu_config_default(&cfg);
+    toy_model_t model;
+    memset(&model, 0, sizeof model);
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        model.q_rad[j] = hyq_stand_pose_rad(j);
+    }
+    opts_t o;
+    memset(&o, 0, sizeof o);
+    char *buses = NULL; /* the URL, parsed in place */
+    char if_buf[256];
+    int rc = parse_args(argc, argv, &cfg, &model, &o);
+    if (rc < 0) {
+        rc = setup_buses(&cfg, &o, if_buf, sizeof if_buf, &buses);
+    }
+    if (rc >= 0) {
+        return rc;
+    }
+    model.dt_s = (double)cfg.period_us * 1e-6;
+    cfg.step = toy_step;
+    cfg.user = &model;
+    cfg.log = o.quiet ? NULL : log_event;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    if (sigaction(SIGINT, &sa, NULL) < 0 || sigaction(SIGTERM, &sa, NULL) < 0) {
+        perror("valve-emu: sigaction");
+        return 1;
+    }
+    vemu_t *e;
+    rc = vemu_open(&e, &cfg);
+    if (rc < 0) {
+        fprintf(stderr, "valve-emu: vemu_open: %s\n", strerror(-rc));
+        return 1;
+    }
+    if (!o.quiet) {
+        fprintf(stderr, "valve-emu: 12 boards on %d bus(es)%s%s, watchdog %u cycles / %lld ms\n",
+                cfg.n_buses, cfg.imu_bus ? ", IMU on " : "", cfg.imu_bus ? cfg.imu_bus : "",
+                cfg.node.wd_cycles, (long long)(cfg.node.wd_us / 1000));
+    }
+    int status = run_loop(e, &model, &o);
+    print_stats(e, &cfg);
     vemu_close(e);
     free(buses);
     return status;
