@@ -79,7 +79,9 @@ static void usage(FILE *f)
           f);
 }
 
-int main(int argc, char **argv)
+/* The options into *errors and *batch_us. -1: go on; otherwise the exit status (help,
+ * version: 0; a bad option: 2). */
+static int parse_args(int argc, char **argv, int *errors, long *batch_us)
 {
     static const struct option longopts[] = {
         {"error-frames", no_argument, NULL, 'e'},
@@ -88,18 +90,17 @@ int main(int argc, char **argv)
         {"version", no_argument, NULL, 'V'},
         {NULL, 0, NULL, 0},
     };
-    int errors = 0;
-    long batch_us = 5000;
     int opt;
     opterr = 0;
     while ((opt = getopt_long(argc, argv, ":eb:h", longopts, NULL)) != -1) {
         switch (opt) {
-        case 'e': errors = 1; break;
+        case 'e': *errors = 1; break;
         case 'b': {
             char *end = NULL;
             errno = 0;
-            batch_us = strtol(optarg, &end, 10);
-            if (errno != 0 || end == optarg || *end != '\0' || batch_us < 0 || batch_us > 1000000) {
+            *batch_us = strtol(optarg, &end, 10);
+            if (errno != 0 || end == optarg || *end != '\0' || *batch_us < 0 ||
+                *batch_us > 1000000) {
                 fprintf(stderr, "hyq-canrec: -b '%s': expected microseconds, 0 to 1000000\n",
                         optarg);
                 return 2;
@@ -122,26 +123,17 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    const char *ifname[MAX_IF];
-    char if_buf[512];
-    int n_if = iflist_from_args("hyq-canrec", argc - optind, argv + optind, if_buf, sizeof if_buf,
-                                ifname, MAX_IF);
-    if (n_if < 0) {
-        fputs("hyq-canrec: see hyq-canrec --help\n", stderr);
-        return 2;
-    }
-    int ifindex[MAX_IF];
-    for (int i = 0; i < n_if; i++) {
-        ifindex[i] = (int)if_nametoindex(ifname[i]);
-        if (ifindex[i] == 0) {
-            fprintf(stderr, "hyq-canrec: %s: %s\n", ifname[i], strerror(errno));
-            return 1;
-        }
-    }
+    return -1;
+}
+
+/* One raw socket on every CAN interface (the ones asked for are picked by index), with
+ * timestamps, drop counts and a large buffer. The socket, or -1 (said on stderr). */
+static int open_socket(int errors)
+{
     int fd = socket(PF_CAN, SOCK_RAW, CAN_RAW);
     if (fd < 0) {
         fprintf(stderr, "hyq-canrec: socket(PF_CAN): %s\n", strerror(errno));
-        return 1;
+        return -1;
     }
     int one = 1, rcvbuf = 16 * 1024 * 1024;
     if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof rcvbuf) < 0) {
@@ -159,6 +151,76 @@ int main(int argc, char **argv)
     sa.can_ifindex = 0; /* every CAN interface; the ones asked for are kept below */
     if (bind(fd, (struct sockaddr *)&sa, sizeof sa) < 0) {
         fprintf(stderr, "hyq-canrec: bind: %s\n", strerror(errno));
+        return -1;
+    }
+    return fd;
+}
+
+/* Message i of the batch as one log line, if it is a frame from one of the n_if interfaces;
+ * *dropped: the kernel's drop count, if the message carries it. 1 if printed, else 0. */
+static int print_frame(batch_t *b, int i, const int *ifindex, const char *const *ifname, int n_if,
+                       uint32_t *dropped)
+{
+    const struct can_frame *f = &b->frame[i];
+    int k = 0;
+    while (k < n_if && ifindex[k] != b->addr[i].can_ifindex) {
+        k++;
+    }
+    if (k == n_if || b->msg[i].msg_len < sizeof *f) {
+        return 0;
+    }
+    struct timeval tv = {0, 0};
+    struct msghdr *h = &b->msg[i].msg_hdr; /* not const: CMSG_NXTHDR takes none */
+    for (struct cmsghdr *c = CMSG_FIRSTHDR(h); c != NULL; c = CMSG_NXTHDR(h, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_TIMESTAMP) {
+            memcpy(&tv, CMSG_DATA(c), sizeof tv);
+        } else if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
+            memcpy(dropped, CMSG_DATA(c), sizeof *dropped);
+        }
+    }
+    printf("(%lld.%06ld) %s ", (long long)tv.tv_sec, (long)tv.tv_usec, ifname[k]);
+    if (f->can_id & (CAN_EFF_FLAG | CAN_ERR_FLAG)) {
+        printf("%08X#", f->can_id & (CAN_EFF_MASK | CAN_ERR_FLAG));
+    } else {
+        printf("%03X#", f->can_id & CAN_SFF_MASK);
+    }
+    if (f->can_id & CAN_RTR_FLAG) {
+        printf("R");
+    } else {
+        for (int d = 0; d < f->can_dlc && d < 8; d++) {
+            printf("%02X", f->data[d]);
+        }
+    }
+    printf("\n");
+    return 1;
+}
+
+int main(int argc, char **argv)
+{
+    int errors = 0;
+    long batch_us = 5000;
+    int rc = parse_args(argc, argv, &errors, &batch_us);
+    if (rc >= 0) {
+        return rc;
+    }
+    const char *ifname[MAX_IF];
+    char if_buf[512];
+    int n_if = iflist_from_args("hyq-canrec", argc - optind, argv + optind, if_buf, sizeof if_buf,
+                                ifname, MAX_IF);
+    if (n_if < 0) {
+        fputs("hyq-canrec: see hyq-canrec --help\n", stderr);
+        return 2;
+    }
+    int ifindex[MAX_IF];
+    for (int i = 0; i < n_if; i++) {
+        ifindex[i] = (int)if_nametoindex(ifname[i]);
+        if (ifindex[i] == 0) {
+            fprintf(stderr, "hyq-canrec: %s: %s\n", ifname[i], strerror(errno));
+            return 1;
+        }
+    }
+    int fd = open_socket(errors);
+    if (fd < 0) {
         return 1;
     }
     struct sigaction act;
@@ -185,38 +247,7 @@ int main(int argc, char **argv)
             break;
         }
         for (int i = 0; i < n; i++) {
-            const struct can_frame *f = &b.frame[i];
-            int k = 0;
-            while (k < n_if && ifindex[k] != b.addr[i].can_ifindex) {
-                k++;
-            }
-            if (k == n_if || b.msg[i].msg_len < sizeof *f) {
-                continue;
-            }
-            struct timeval tv = {0, 0};
-            for (struct cmsghdr *c = CMSG_FIRSTHDR(&b.msg[i].msg_hdr); c != NULL;
-                 c = CMSG_NXTHDR(&b.msg[i].msg_hdr, c)) {
-                if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_TIMESTAMP) {
-                    memcpy(&tv, CMSG_DATA(c), sizeof tv);
-                } else if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
-                    memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
-                }
-            }
-            printf("(%lld.%06ld) %s ", (long long)tv.tv_sec, (long)tv.tv_usec, ifname[k]);
-            if (f->can_id & (CAN_EFF_FLAG | CAN_ERR_FLAG)) {
-                printf("%08X#", f->can_id & (CAN_EFF_MASK | CAN_ERR_FLAG));
-            } else {
-                printf("%03X#", f->can_id & CAN_SFF_MASK);
-            }
-            if (f->can_id & CAN_RTR_FLAG) {
-                printf("R");
-            } else {
-                for (int d = 0; d < f->can_dlc && d < 8; d++) {
-                    printf("%02X", f->data[d]);
-                }
-            }
-            printf("\n");
-            frames++;
+            frames += (unsigned long long)print_frame(&b, i, ifindex, ifname, n_if, &dropped);
         }
         if (!stop && batch_us > 0) {
             struct timespec ts = {.tv_sec = batch_us / 1000000,
