@@ -75,6 +75,47 @@ static void print_table(const mon_t *m, double t_s)
     fflush(stdout);
 }
 
+/* --dump: one line for a decoded frame, in physical units. */
+static void dump_msg(const canbus_msg_t *msg, const char *ifname, double t_s)
+{
+    switch (msg->kind) {
+    case CANBUS_MSG_SYNC:
+        printf("%.6f %s SYNC counter=%u\n", t_s, ifname, msg->u.sync_counter);
+        break;
+    case CANBUS_MSG_NMT:
+        printf("%.6f %s NMT cmd=0x%02x node=%u\n", t_s, ifname, msg->u.nmt.cmd, msg->node);
+        break;
+    case CANBUS_MSG_STATE:
+        printf("%.6f %s STATE node=%u q_rad=%.4f qd_rad_s=%.3f tau_nm=%.2f status=%u "
+               "seq=%u\n",
+               t_s, ifname, msg->node, msg->u.state.q_rad, msg->u.state.qd_rad_s,
+               msg->u.state.tau_nm, msg->u.state.status, msg->u.state.seq);
+        break;
+    case CANBUS_MSG_CMD:
+        printf("%.6f %s CMD node=%u mode=%u seq6=%u tau_ff_nm=%.2f\n", t_s, ifname, msg->node,
+               msg->u.cmd.mode, msg->u.cmd.seq6, msg->u.cmd.tau_ff_nm);
+        break;
+    case CANBUS_MSG_HB:
+        printf("%.6f %s HB node=%u state=%u\n", t_s, ifname, msg->node, msg->u.hb_state);
+        break;
+    case CANBUS_MSG_IMU_QUAT:
+    case CANBUS_MSG_IMU_GYRO:
+    case CANBUS_MSG_IMU_ACC: {
+        static const char *const names[] = {"IMU_QUAT", "IMU_GYRO", "IMU_ACC"};
+        int k = msg->kind == CANBUS_MSG_IMU_QUAT ? 0 : msg->kind == CANBUS_MSG_IMU_GYRO ? 1 : 2;
+        printf("%.6f %s %s node=13 v0=%.5f v1=%.5f v2=%.5f v3=%.5f status=%u seq=%u\n", t_s, ifname,
+               names[k], msg->u.imu.v[0], msg->u.imu.v[1], msg->u.imu.v[2], msg->u.imu.v[3],
+               msg->u.imu.status, msg->u.imu.seq);
+        break;
+    }
+    case CANBUS_MSG_EMCY:
+        printf("%.6f %s EMCY node=%u code=0x%04x err_reg=%u state=%u detail=%u\n", t_s, ifname,
+               msg->node, msg->u.emcy.code, msg->u.emcy.err_reg, msg->u.emcy.node_state,
+               msg->u.emcy.detail);
+        break;
+    }
+}
+
 static void handle(mon_t *m, const canbus_frame_t *f, const char *ifname, double t_s)
 {
     if (f->flags & CANBUS_F_ERR) {
@@ -95,46 +136,25 @@ static void handle(mon_t *m, const canbus_frame_t *f, const char *ifname, double
         return;
     }
     m->kinds[msg.kind < 6 ? msg.kind : CANBUS_MSG_STATE]++; /* IMU frames count as states */
+    if (m->dump) {
+        dump_msg(&msg, ifname, t_s); /* before a SYNC's table */
+    }
     int j = msg.node - 1;
     switch (msg.kind) {
     case CANBUS_MSG_SYNC:
         m->syncs++;
-        if (m->dump) {
-            printf("%.6f %s SYNC counter=%u\n", t_s, ifname, msg.u.sync_counter);
-        }
         if (m->every > 0 && m->syncs % (uint64_t)m->every == 0) {
             print_table(m, t_s);
         }
         break;
-    case CANBUS_MSG_NMT:
-        if (m->dump) {
-            printf("%.6f %s NMT cmd=0x%02x node=%u\n", t_s, ifname, msg.u.nmt.cmd, msg.node);
-        }
-        break;
+    case CANBUS_MSG_NMT: break;
     case CANBUS_MSG_STATE:
         m->have[j] = true;
         m->st[j] = msg.u.state;
         m->node_state[j] = msg.u.state.status & CANBUS_ST_NODE_MASK;
-        if (m->dump) {
-            printf("%.6f %s STATE node=%u q_rad=%.4f qd_rad_s=%.3f tau_nm=%.2f status=%u "
-                   "seq=%u\n",
-                   t_s, ifname, msg.node, msg.u.state.q_rad, msg.u.state.qd_rad_s,
-                   msg.u.state.tau_nm, msg.u.state.status, msg.u.state.seq);
-        }
         break;
-    case CANBUS_MSG_CMD:
-        m->cmd[j] = msg.u.cmd;
-        if (m->dump) {
-            printf("%.6f %s CMD node=%u mode=%u seq6=%u tau_ff_nm=%.2f\n", t_s, ifname, msg.node,
-                   msg.u.cmd.mode, msg.u.cmd.seq6, msg.u.cmd.tau_ff_nm);
-        }
-        break;
-    case CANBUS_MSG_HB:
-        m->node_state[j] = msg.u.hb_state;
-        if (m->dump) {
-            printf("%.6f %s HB node=%u state=%u\n", t_s, ifname, msg.node, msg.u.hb_state);
-        }
-        break;
+    case CANBUS_MSG_CMD: m->cmd[j] = msg.u.cmd; break;
+    case CANBUS_MSG_HB: m->node_state[j] = msg.u.hb_state; break;
     case CANBUS_MSG_IMU_QUAT:
     case CANBUS_MSG_IMU_GYRO:
     case CANBUS_MSG_IMU_ACC: {
@@ -144,22 +164,11 @@ static void handle(mon_t *m, const canbus_frame_t *f, const char *ifname, double
         if (k == 0) {
             m->node_state[CANBUS_N_NODES] = msg.u.imu.status & CANBUS_ST_NODE_MASK;
         }
-        if (m->dump) {
-            static const char *const names[] = {"IMU_QUAT", "IMU_GYRO", "IMU_ACC"};
-            printf("%.6f %s %s node=13 v0=%.5f v1=%.5f v2=%.5f v3=%.5f status=%u seq=%u\n", t_s,
-                   ifname, names[k], msg.u.imu.v[0], msg.u.imu.v[1], msg.u.imu.v[2], msg.u.imu.v[3],
-                   msg.u.imu.status, msg.u.imu.seq);
-        }
         break;
     }
     case CANBUS_MSG_EMCY:
         m->last_emcy[j] = msg.u.emcy.code;
         m->node_state[j] = msg.u.emcy.node_state;
-        if (m->dump) {
-            printf("%.6f %s EMCY node=%u code=0x%04x err_reg=%u state=%u detail=%u\n", t_s, ifname,
-                   msg.node, msg.u.emcy.code, msg.u.emcy.err_reg, msg.u.emcy.node_state,
-                   msg.u.emcy.detail);
-        }
         break;
     }
 }
@@ -271,7 +280,9 @@ static int refuse_renamed(int opt)
     return 2;
 }
 
-int main(int argc, char **argv)
+/* The options into m and *log. -1: go on; otherwise the exit status (help, version: 0; a bad
+ * option: 2). */
+static int parse_args(int argc, char **argv, mon_t *m, const char **log)
 {
     static const struct option longopts[] = {
         {"print-every", required_argument, NULL, 'p'},
@@ -281,10 +292,6 @@ int main(int argc, char **argv)
         {"version", no_argument, NULL, 'V'},
         {NULL, 0, NULL, 0},
     };
-    mon_t m;
-    memset(&m, 0, sizeof m);
-    m.every = 1000;
-    const char *log = NULL;
     int ch;
     opterr = 0;
     /* "el" are here only to be refused with the new spelling (they take a value). */
@@ -299,11 +306,11 @@ int main(int argc, char **argv)
                         optarg);
                 return 2;
             }
-            m.every = v;
+            m->every = v;
             break;
         }
-        case 'I': log = optarg; break;
-        case 'd': m.dump = true; break;
+        case 'I': *log = optarg; break;
+        case 'd': m->dump = true; break;
         case 'h': usage(stdout); return 0;
         case 'V': printf("hyq-canmon %s\n", HYQ_VERSION); return 0;
         case 'l':
@@ -324,6 +331,33 @@ int main(int argc, char **argv)
             }
             return 2;
         }
+    }
+    return -1;
+}
+
+/* The frame counts per kind and the frames dropped, on stdout. */
+static void print_counts(const mon_t *m)
+{
+    printf(
+        "frames: sync %llu nmt %llu state %llu cmd %llu heartbeat %llu emcy %llu "
+        "error %llu; dropped: unknown %llu bad_len %llu bad_value %llu\n",
+        (unsigned long long)m->kinds[CANBUS_MSG_SYNC], (unsigned long long)m->kinds[CANBUS_MSG_NMT],
+        (unsigned long long)m->kinds[CANBUS_MSG_STATE],
+        (unsigned long long)m->kinds[CANBUS_MSG_CMD], (unsigned long long)m->kinds[CANBUS_MSG_HB],
+        (unsigned long long)m->kinds[CANBUS_MSG_EMCY], (unsigned long long)m->error_frames,
+        (unsigned long long)m->cnt.unknown_id, (unsigned long long)m->cnt.bad_len,
+        (unsigned long long)m->cnt.bad_value);
+}
+
+int main(int argc, char **argv)
+{
+    mon_t m;
+    memset(&m, 0, sizeof m);
+    m.every = 1000;
+    const char *log = NULL;
+    int rc = parse_args(argc, argv, &m, &log);
+    if (rc >= 0) {
+        return rc;
     }
     const char *ifs[CANBUS_MAX_BUSES];
     char if_buf[256];
@@ -347,14 +381,7 @@ int main(int argc, char **argv)
         perror("hyq-canmon: sigaction");
         return 1;
     }
-    int rc = log ? run_log(&m, log) : run_live(&m, ifs, n_ifs);
-    printf(
-        "frames: sync %llu nmt %llu state %llu cmd %llu heartbeat %llu emcy %llu "
-        "error %llu; dropped: unknown %llu bad_len %llu bad_value %llu\n",
-        (unsigned long long)m.kinds[CANBUS_MSG_SYNC], (unsigned long long)m.kinds[CANBUS_MSG_NMT],
-        (unsigned long long)m.kinds[CANBUS_MSG_STATE], (unsigned long long)m.kinds[CANBUS_MSG_CMD],
-        (unsigned long long)m.kinds[CANBUS_MSG_HB], (unsigned long long)m.kinds[CANBUS_MSG_EMCY],
-        (unsigned long long)m.error_frames, (unsigned long long)m.cnt.unknown_id,
-        (unsigned long long)m.cnt.bad_len, (unsigned long long)m.cnt.bad_value);
+    rc = log ? run_log(&m, log) : run_live(&m, ifs, n_ifs);
+    print_counts(&m);
     return rc;
 }
