@@ -106,7 +106,10 @@ static int parse_onoff(const char *opt, const char *s, int8_t *out)
     return 0;
 }
 
-int main(int argc, char **argv)
+/* The options into m, *url and *wait; *bad set on a bad one (said on stderr, parsing goes on).
+ * 1 if help or the version was printed (exit 0), else 0. */
+static int parse_opts(int argc, char **argv, hyq_gait_cmd_t *m, const char **url, int *wait,
+                      int *bad)
 {
     static const struct option longopts[] = {
         {"speed", required_argument, NULL, 's'},
@@ -121,45 +124,42 @@ int main(int argc, char **argv)
         {"version", no_argument, NULL, 'V'},
         {NULL, 0, NULL, 0},
     };
-    hyq_gait_cmd_t m;
-    memset(&m, 0, sizeof m);
-    const char *url = NULL; /* the default: $LCM_DEFAULT_URL, else HYQ_LCM_DEFAULT_URL */
-    int ch, bad = 0, wait = 0;
+    int ch;
     opterr = 0;
     while ((ch = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
         const char *opt = argv[optind - 1];
         switch (ch) {
         case 's':
-            bad |= parse_number(opt, optarg, &m.speed_m_s);
-            m.set_mask |= HYQ_GAIT_CMD_T_SET_SPEED;
+            *bad |= parse_number(opt, optarg, &m->speed_m_s);
+            m->set_mask |= HYQ_GAIT_CMD_T_SET_SPEED;
             break;
         case 'H':
-            bad |= parse_number(opt, optarg, &m.step_height_m);
-            m.set_mask |= HYQ_GAIT_CMD_T_SET_STEP_HEIGHT;
+            *bad |= parse_number(opt, optarg, &m->step_height_m);
+            m->set_mask |= HYQ_GAIT_CMD_T_SET_STEP_HEIGHT;
             break;
         case 'L':
-            bad |= parse_number(opt, optarg, &m.step_length_m);
-            m.set_mask |= HYQ_GAIT_CMD_T_SET_STEP_LENGTH;
+            *bad |= parse_number(opt, optarg, &m->step_length_m);
+            m->set_mask |= HYQ_GAIT_CMD_T_SET_STEP_LENGTH;
             break;
         case 'f':
-            bad |= parse_number(opt, optarg, &m.frequency_hz);
-            m.set_mask |= HYQ_GAIT_CMD_T_SET_FREQUENCY;
+            *bad |= parse_number(opt, optarg, &m->frequency_hz);
+            m->set_mask |= HYQ_GAIT_CMD_T_SET_FREQUENCY;
             break;
         case 'r':
-            bad |= parse_onoff(opt, optarg, &m.reflex_enable);
-            m.set_mask |= HYQ_GAIT_CMD_T_SET_REFLEX;
+            *bad |= parse_onoff(opt, optarg, &m->reflex_enable);
+            m->set_mask |= HYQ_GAIT_CMD_T_SET_REFLEX;
             break;
         case 'a':
-            bad |= parse_onoff(opt, optarg, &m.adapt_enable);
-            m.set_mask |= HYQ_GAIT_CMD_T_SET_ADAPT;
+            *bad |= parse_onoff(opt, optarg, &m->adapt_enable);
+            m->set_mask |= HYQ_GAIT_CMD_T_SET_ADAPT;
             break;
-        case 'l': url = optarg; break;
-        case 'w': wait = 1; break;
-        case 'h': usage(stdout); return 0;
-        case 'V': printf("hyq-gait %s\n", HYQ_VERSION); return 0;
+        case 'l': *url = optarg; break;
+        case 'w': *wait = 1; break;
+        case 'h': usage(stdout); return 1;
+        case 'V': printf("hyq-gait %s\n", HYQ_VERSION); return 1;
         case ':':
             fprintf(stderr, "hyq-gait: missing value for '%s'\n", opt);
-            bad = 1;
+            *bad = 1;
             break;
         default:
             if (optopt != 0) {
@@ -167,22 +167,64 @@ int main(int argc, char **argv)
             } else {
                 fprintf(stderr, "hyq-gait: unknown option '%s'\n", opt);
             }
-            bad = 1;
+            *bad = 1;
         }
     }
+    return 0;
+}
+
+/* The one positional argument (start, stop, set) into m->action. 0, or 1 if missing or bad. */
+static int parse_action(int argc, char **argv, hyq_gait_cmd_t *m)
+{
     if (optind != argc - 1) {
         fprintf(stderr, "hyq-gait: expected one of start, stop, set\n");
-        bad = 1;
+        return 1;
     } else if (strcmp(argv[optind], "start") == 0) {
-        m.action = HYQ_GAIT_CMD_T_ACTION_START;
+        m->action = HYQ_GAIT_CMD_T_ACTION_START;
     } else if (strcmp(argv[optind], "stop") == 0) {
-        m.action = HYQ_GAIT_CMD_T_ACTION_STOP;
+        m->action = HYQ_GAIT_CMD_T_ACTION_STOP;
     } else if (strcmp(argv[optind], "set") == 0) {
-        m.action = HYQ_GAIT_CMD_T_ACTION_NONE;
+        m->action = HYQ_GAIT_CMD_T_ACTION_NONE;
     } else {
         fprintf(stderr, "hyq-gait: '%s': expected start, stop or set\n", argv[optind]);
-        bad = 1;
+        return 1;
     }
+    return 0;
+}
+
+/* --wait: the controller's answer within WAIT_MS, printed. The exit status: 0 accepted,
+ * 1 refused, EXIT_NO_ANSWER. */
+static int await_answer(lcm_t *lcm, const answer_t *ans)
+{
+    int64_t deadline_ms = mono_ms() + WAIT_MS;
+    while (!ans->answered) {
+        int64_t left_ms = deadline_ms - mono_ms();
+        if (left_ms <= 0) {
+            break;
+        }
+        if (lcm_handle_timeout(lcm, (int)left_ms) < 0) {
+            fprintf(stderr, "hyq-gait: lcm_handle_timeout failed\n");
+            break;
+        }
+    }
+    if (ans->answered) {
+        printf("%s: %s\n", ans->answered == 1 ? "accepted" : "refused", ans->text);
+        return ans->answered == 1 ? 0 : 1;
+    }
+    fprintf(stderr, "hyq-gait: no answer in %d ms (hyqctl running, state stream up?)\n", WAIT_MS);
+    return EXIT_NO_ANSWER;
+}
+
+int main(int argc, char **argv)
+{
+    hyq_gait_cmd_t m;
+    memset(&m, 0, sizeof m);
+    const char *url = NULL; /* the default: $LCM_DEFAULT_URL, else HYQ_LCM_DEFAULT_URL */
+    int bad = 0, wait = 0;
+    if (parse_opts(argc, argv, &m, &url, &wait, &bad)) {
+        return 0;
+    }
+    bad |= parse_action(argc, argv, &m);
     char why[320];
     if (!bad && (url = hyq_lcm_url(url, 0, why, sizeof why)) == NULL) {
         fprintf(stderr, "hyq-gait: %s\n", why);
@@ -226,25 +268,7 @@ int main(int argc, char **argv)
     if (rc != 0) {
         fprintf(stderr, "hyq-gait: publishing on %s failed\n", HYQ_CH_GAIT_CMD);
     } else if (wait) {
-        int64_t deadline_ms = mono_ms() + WAIT_MS;
-        while (!ans.answered) {
-            int64_t left_ms = deadline_ms - mono_ms();
-            if (left_ms <= 0) {
-                break;
-            }
-            if (lcm_handle_timeout(lcm, (int)left_ms) < 0) {
-                fprintf(stderr, "hyq-gait: lcm_handle_timeout failed\n");
-                break;
-            }
-        }
-        if (ans.answered) {
-            printf("%s: %s\n", ans.answered == 1 ? "accepted" : "refused", ans.text);
-            rc = ans.answered == 1 ? 0 : 1;
-        } else {
-            fprintf(stderr, "hyq-gait: no answer in %d ms (hyqctl running, state stream up?)\n",
-                    WAIT_MS);
-            rc = EXIT_NO_ANSWER;
-        }
+        rc = await_answer(lcm, &ans);
     }
     if (sub != NULL) {
         hyq_event_t_unsubscribe(lcm, sub);
