@@ -52,13 +52,14 @@ static int parse(const char *s, double *v)
     return 1;
 }
 
-int main(int argc, char **argv)
+enum { T_RFX, R_MAX, THETA0, T_RET, DT, DURATION, R_END, N_OPT };
+static const char *const names[N_OPT] = {"--t-rfx", "--r-max",    "--theta0", "--t-ret",
+                                         "--dt",    "--duration", "--r-end"};
+
+/* The options into val (have: given). -1: go on; otherwise the exit status (help, version:
+ * 0; a bad or missing option: 2). */
+static int parse_args(int argc, char **argv, double val[N_OPT], int have[N_OPT])
 {
-    enum { T_RFX, R_MAX, THETA0, T_RET, DT, DURATION, R_END, N_OPT };
-    static const char *const names[N_OPT] = {"--t-rfx", "--r-max",    "--theta0", "--t-ret",
-                                             "--dt",    "--duration", "--r-end"};
-    double val[N_OPT] = {0};
-    int have[N_OPT] = {0};
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             fputs(usage, stdout);
@@ -92,6 +93,13 @@ int main(int argc, char **argv)
             return fail(names[j], "required");
         }
     }
+    return -1;
+}
+
+/* The ranges of the values, and the number of rows past the first into *steps. -1: go on;
+ * otherwise the exit status (2). */
+static int check_values(const double val[N_OPT], const int have[N_OPT], double *steps)
+{
     if (!(val[T_RFX] > 0)) {
         return fail(names[T_RFX], "must be > 0");
     }
@@ -111,9 +119,24 @@ int main(int argc, char **argv)
     if (have[DURATION] && !(duration >= val[DT])) {
         return fail(names[DURATION], "must be >= dt");
     }
-    double steps = floor(duration / val[DT] + 1e-9);
-    if (steps > 1e7) {
+    *steps = floor(duration / val[DT] + 1e-9);
+    if (*steps > 1e7) {
         return fail(names[DT], "more than 1e7 rows: use a larger dt or a shorter duration");
+    }
+    return -1;
+}
+
+int main(int argc, char **argv)
+{
+    double val[N_OPT] = {0};
+    int have[N_OPT] = {0};
+    double steps = 0;
+    int rc = parse_args(argc, argv, val, have);
+    if (rc < 0) {
+        rc = check_values(val, have, &steps);
+    }
+    if (rc >= 0) {
+        return rc;
     }
 
     reflex_config_t cfg;
