@@ -498,13 +498,10 @@ int run_bus(server *s)
     return 0;
 }
 
-} // namespace
-
-int main(int argc, char **argv)
+/* Signals, the LCM URL, the stream id, the LCM and the simulation into s. 0, or the exit
+ * status (1; 2: a bad LCM URL). */
+int open_server(server *s)
 {
-    server s;
-    s.opt = parse_options(argc, argv);
-
     /* Signals arrive through a file descriptor, so the loop can stop cleanly and still print
      * the result. */
     sigset_t mask;
@@ -512,34 +509,66 @@ int main(int argc, char **argv)
     sigaddset(&mask, SIGINT);
     sigaddset(&mask, SIGTERM);
     sigprocmask(SIG_BLOCK, &mask, nullptr);
-    s.sig_fd = signalfd(-1, &mask, SFD_CLOEXEC);
-    if (s.sig_fd < 0) {
+    s->sig_fd = signalfd(-1, &mask, SFD_CLOEXEC);
+    if (s->sig_fd < 0) {
         std::perror("hyq-sim: signalfd");
         return 1;
     }
     char why[320];
-    const char *url = hyq_lcm_url(s.opt.url.c_str(), 0, why, sizeof why);
+    const char *url = hyq_lcm_url(s->opt.url.c_str(), 0, why, sizeof why);
     if (!url) {
         std::fprintf(stderr, "hyq-sim: %s\n", why);
         return 2;
     }
-    s.opt.url = url;
+    s->opt.url = url;
     /* A stream id of its own: the controller's HAL tells a restart (or a second simulator)
      * from a stream gone back in time. Not from the seed: two runs of one seed are two. */
-    if (getrandom(&s.stream_id, sizeof s.stream_id, 0) != sizeof s.stream_id) {
+    if (getrandom(&s->stream_id, sizeof s->stream_id, 0) != sizeof s->stream_id) {
         timespec ts;
         clock_gettime(CLOCK_REALTIME, &ts);
-        s.stream_id = static_cast<int64_t>(ts.tv_nsec) ^ (static_cast<int64_t>(getpid()) << 32);
+        s->stream_id = static_cast<int64_t>(ts.tv_nsec) ^ (static_cast<int64_t>(getpid()) << 32);
     }
-    s.lcm = lcm_create(url);
-    if (!s.lcm) {
-        std::fprintf(stderr, "hyq-sim: cannot create LCM for %s\n", s.opt.url.c_str());
+    s->lcm = lcm_create(url);
+    if (!s->lcm) {
+        std::fprintf(stderr, "hyq-sim: cannot create LCM for %s\n", s->opt.url.c_str());
         return 1;
     }
-    s.sim = hyq_sim_create(&s.opt.cfg);
-    if (!s.sim) {
+    s->sim = hyq_sim_create(&s->opt.cfg);
+    if (!s->sim) {
         std::fprintf(stderr, "hyq-sim: cannot create the simulation\n");
         return 1;
+    }
+    return 0;
+}
+
+/* The run's counts on stderr (unless --quiet), wall_s of wall time. */
+void print_summary(const server *s, double wall_s)
+{
+    hyq_sim_stats_t st;
+    hyq_sim_get_stats(s->sim, &st);
+    if (!s->opt.quiet) {
+        std::fprintf(stderr,
+                     "hyq-sim: %.3f s simulated in %.3f s wall, %lld commands (%lld lost, %lld "
+                     "late ignored, %lld dropped on purpose), %lld periods without a fresh one, "
+                     "%lld joint commands refused; valves safe %lld times, at most %.1f ms of "
+                     "simulated time after the last answered state\n",
+                     st.sim_time_s, wall_s, static_cast<long long>(s->cmds_received),
+                     static_cast<long long>(s->cmds_lost), static_cast<long long>(s->cmds_old),
+                     static_cast<long long>(s->cmds_dropped), static_cast<long long>(s->cmds_stale),
+                     static_cast<long long>(st.refused_joint_cmds),
+                     static_cast<long long>(s->safe_episodes), s->max_safe_lag_s * 1e3);
+    }
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    server s;
+    s.opt = parse_options(argc, argv);
+    const int rc = open_server(&s);
+    if (rc != 0) {
+        return rc;
     }
     hyq_grade_init(&s.grade, s.sim);
     hyq_joint_cmd_t_subscription_t *sub_cmd =
@@ -571,19 +600,7 @@ int main(int argc, char **argv)
         }
     }
     const double wall = now_s() - wall0;
-    hyq_sim_get_stats(s.sim, &st);
-    if (!s.opt.quiet) {
-        std::fprintf(stderr,
-                     "hyq-sim: %.3f s simulated in %.3f s wall, %lld commands (%lld lost, %lld "
-                     "late ignored, %lld dropped on purpose), %lld periods without a fresh one, "
-                     "%lld joint commands refused; valves safe %lld times, at most %.1f ms of "
-                     "simulated time after the last answered state\n",
-                     st.sim_time_s, wall, static_cast<long long>(s.cmds_received),
-                     static_cast<long long>(s.cmds_lost), static_cast<long long>(s.cmds_old),
-                     static_cast<long long>(s.cmds_dropped), static_cast<long long>(s.cmds_stale),
-                     static_cast<long long>(st.refused_joint_cmds),
-                     static_cast<long long>(s.safe_episodes), s.max_safe_lag_s * 1e3);
-    }
+    print_summary(&s, wall);
     std::fflush(stderr);
     hyq_grade_write_json(&s.grade, wall, stdout);
     std::fflush(stdout);
