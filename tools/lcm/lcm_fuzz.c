@@ -463,13 +463,19 @@ static void usage(FILE *f)
           f);
 }
 
-int main(int argc, char **argv)
+/* The command line's settings. */
+typedef struct {
+    const char *url, *probe_name;
+    long long count;
+    double rate;
+    unsigned long long seed;
+    int n_sockets, valid;
+} opts_t;
+
+/* The options into o. -1: go on; otherwise the exit status (help, version, --list: 0; a bad
+ * option: 2). */
+static int parse_args(int argc, char **argv, opts_t *o)
 {
-    const char *url = NULL, *probe_name = NULL;
-    long long count = 0;
-    double rate = 20000.0;
-    unsigned long long seed = 1;
-    int n_sockets = 8, valid = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -485,66 +491,86 @@ int main(int argc, char **argv)
             }
             return 0;
         } else if (strcmp(a, "--valid") == 0) {
-            valid = 1;
+            o->valid = 1;
         } else if (v == NULL) {
             fprintf(stderr, "hyq-lcm-fuzz: '%s' needs a value (or is unknown)\n", a);
             return 2;
         } else if (strcmp(a, "--lcm") == 0) {
-            url = v, i++;
+            o->url = v, i++;
         } else if (strcmp(a, "--probe") == 0) {
-            probe_name = v, i++;
+            o->probe_name = v, i++;
         } else if (strcmp(a, "--count") == 0) {
-            count = strtoll(v, NULL, 10), i++;
+            o->count = strtoll(v, NULL, 10), i++;
         } else if (strcmp(a, "--rate") == 0) {
-            rate = strtod(v, NULL), i++;
+            o->rate = strtod(v, NULL), i++;
         } else if (strcmp(a, "--seed") == 0) {
-            seed = strtoull(v, NULL, 10), i++;
+            o->seed = strtoull(v, NULL, 10), i++;
         } else if (strcmp(a, "--sockets") == 0) {
-            n_sockets = atoi(v), i++;
+            o->n_sockets = atoi(v), i++;
         } else {
             fprintf(stderr, "hyq-lcm-fuzz: unknown option '%s'\n", a);
             return 2;
         }
     }
-    if (url == NULL || (probe_name == NULL && count <= 0) || !(rate > 0.0) || n_sockets < 1 ||
-        n_sockets > MAX_SOCKETS) {
+    if (o->url == NULL || (o->probe_name == NULL && o->count <= 0) || !(o->rate > 0.0) ||
+        o->n_sockets < 1 || o->n_sockets > MAX_SOCKETS) {
         usage(stderr);
         return 2;
     }
-    static fuzz_t f;
-    if (parse_dest(url, &f.dest) != 0) {
-        return 2;
-    }
-    f.rng = seed * 0x9E3779B97F4A7C15ull + 1; /* never 0 */
-    f.n_fd = n_sockets;
-    for (int i = 0; i < n_sockets; i++) {
-        f.fd[i] = socket(AF_INET, SOCK_DGRAM, 0);
+    return -1;
+}
+
+/* n sending sockets into f (each its own source port), multicast kept on this host. 0, or 1
+ * (said on stderr). */
+static int open_sockets(fuzz_t *f, int n)
+{
+    f->n_fd = n;
+    for (int i = 0; i < n; i++) {
+        f->fd[i] = socket(AF_INET, SOCK_DGRAM, 0);
         unsigned char ttl = 0, loop = 1;
-        if (f.fd[i] < 0 ||
-            setsockopt(f.fd[i], IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl) != 0 ||
-            setsockopt(f.fd[i], IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop) != 0) {
+        if (f->fd[i] < 0 ||
+            setsockopt(f->fd[i], IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl) != 0 ||
+            setsockopt(f->fd[i], IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop) != 0) {
             fprintf(stderr, "hyq-lcm-fuzz: socket: %s\n", strerror(errno));
             return 1;
         }
     }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    opts_t o = {.rate = 20000.0, .seed = 1, .n_sockets = 8};
+    int rc = parse_args(argc, argv, &o);
+    if (rc >= 0) {
+        return rc;
+    }
+    static fuzz_t f;
+    if (parse_dest(o.url, &f.dest) != 0) {
+        return 2;
+    }
+    f.rng = o.seed * 0x9E3779B97F4A7C15ull + 1; /* never 0 */
+    if (open_sockets(&f, o.n_sockets) != 0) {
+        return 1;
+    }
     init_types();
     static uint8_t buf[DGRAM_MAX + 16], data[DGRAM_MAX + 16];
-    if (probe_name != NULL) {
+    if (o.probe_name != NULL) {
         /* one source port, like one sender: the probe's fragments meet in one buffer */
         f.n_fd = 1;
         f.pace_s = 0.005;
-        probe(&f, probe_name, buf, data);
-        if (valid) {
+        probe(&f, o.probe_name, buf, data);
+        if (o.valid) {
             sleep_s(0.02);
             send_valid(&f, buf);
         }
-        printf("probe %s sent%s; send errors %lld\n", probe_name, valid ? ", then a valid one" : "",
-               f.errors);
+        printf("probe %s sent%s; send errors %lld\n", o.probe_name,
+               o.valid ? ", then a valid one" : "", f.errors);
     } else {
-        fuzz(&f, count, rate, buf, data);
+        fuzz(&f, o.count, o.rate, buf, data);
     }
-    for (int i = 0; i < n_sockets; i++) {
+    for (int i = 0; i < o.n_sockets; i++) {
         close(f.fd[i]);
     }
-    return f.errors == 0 || probe_name == NULL ? 0 : 1;
+    return f.errors == 0 || o.probe_name == NULL ? 0 : 1;
 }
