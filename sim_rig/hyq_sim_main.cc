@@ -151,6 +151,11 @@ options parse_options(int argc, char **argv)
                     "HyQ simulated in ODE, served over LCM (HYQ_STATE out, HYQ_CMD in) or, with "
                     "--bus,\nas the valve boards on SocketCAN. Options (all optional):\n");
         sim_opt_print_help(stdout, groups, n_groups);
+        std::printf(
+            "The result, on stdout at the end: one JSON line, the grading (sim_rig/README.md)\n"
+            "and \"link\": {cmds, cmds_lost, cmds_late, cmds_dropped (--drop-cmd),\n"
+            "periods_stale, safe_episodes, max_safe_lag_ms, free_runs, rejoins, and with\n"
+            "--bus \"bus\": {cycles, partial_cycles, dropped, wd_trips}}: what stderr says.\n");
         std::exit(0);
     }
     if (rc == ACT_LIST) {
@@ -213,6 +218,10 @@ struct server {
     bool was_fresh = false;      /* realtime: the last step had a fresh command */
     int64_t safe_episodes = 0;   /* realtime: times the valves went safe for want of commands */
     double max_safe_lag_s = 0.0; /* ... that long (simulated) after the answered state */
+    int64_t free_runs = 0;       /* lockstep: times it went free-running (no command in time) */
+    int64_t rejoins = 0;         /* ... and came back to lockstep */
+    bool have_bus_stats = false; /* --bus: the emulated boards' counters at the end */
+    vemu_stats_t bus_stats{};
     bool stop = false;
 };
 
@@ -345,6 +354,7 @@ void run_lockstep(server *s)
                     next_tick = t;
                     free_run_seq = s->state.seq;
                     free_run_cmds = s->cmds_received;
+                    ++s->free_runs;
                     if (!s->opt.quiet) {
                         std::fprintf(stderr,
                                      "hyq-sim: no command for %.2f s at t = %.3f s: joints "
@@ -372,6 +382,7 @@ void run_lockstep(server *s)
             if (rejoined()) {
                 use = &s->cmd;
                 free_run = false;
+                ++s->rejoins;
                 if (!s->opt.quiet) {
                     std::fprintf(stderr,
                                  "hyq-sim: commands again at t = %.3f s, back to "
@@ -484,6 +495,8 @@ int run_bus(server *s)
     }
     vemu_stats_t st;
     vemu_get_stats(e, &st);
+    s->bus_stats = st;
+    s->have_bus_stats = true;
     if (!s->opt.quiet) {
         std::fprintf(stderr,
                      "hyq-sim: bus: %llu cycles (%llu partial), %llu frames dropped as unknown or "
@@ -496,6 +509,40 @@ int run_bus(server *s)
     }
     vemu_close(e);
     return 0;
+}
+
+/* The result: the grader's JSON, then "link": how the commands came (what stderr says in words),
+ * with "bus" (the emulated boards' counters) under --bus. */
+int write_json(const server *s, double wall_s)
+{
+    char buf[16384];
+    jw_t w;
+    jw_begin(&w, buf, sizeof buf);
+    hyq_grade_json(&s->grade, wall_s, &w);
+    jw_obj(&w, "link");
+    jw_int(&w, "cmds", s->cmds_received);
+    jw_int(&w, "cmds_lost", s->cmds_lost);
+    jw_int(&w, "cmds_late", s->cmds_old);
+    jw_int(&w, "cmds_dropped", s->cmds_dropped);
+    jw_int(&w, "periods_stale", s->cmds_stale);
+    jw_int(&w, "safe_episodes", s->safe_episodes);
+    jw_num(&w, "max_safe_lag_ms", "%.3f", s->max_safe_lag_s * 1e3);
+    jw_int(&w, "free_runs", s->free_runs);
+    jw_int(&w, "rejoins", s->rejoins);
+    if (s->have_bus_stats) {
+        const vemu_stats_t &b = s->bus_stats;
+        jw_obj(&w, "bus");
+        jw_uint(&w, "cycles", b.cycles);
+        jw_uint(&w, "partial_cycles", b.partial_cycles);
+        jw_uint(&w, "dropped", b.decode.unknown_id + b.decode.bad_len + b.decode.bad_value);
+        jw_uint(&w, "wd_trips", b.wd_trips);
+        jw_obj_end(&w);
+    }
+    jw_obj_end(&w);
+    if (jw_end(&w) != 0) {
+        return -1;
+    }
+    return std::printf("%s\n", buf) < 0 ? -1 : 0;
 }
 
 } // namespace
@@ -585,7 +632,10 @@ int main(int argc, char **argv)
                      static_cast<long long>(s.safe_episodes), s.max_safe_lag_s * 1e3);
     }
     std::fflush(stderr);
-    hyq_grade_write_json(&s.grade, wall, stdout);
+    if (write_json(&s, wall) != 0) {
+        std::fprintf(stderr, "hyq-sim: the result does not fit its JSON buffer\n");
+        return 1;
+    }
     std::fflush(stdout);
     hyq_sim_destroy(s.sim);
     hyq_joint_cmd_t_unsubscribe(s.lcm, sub_cmd);

@@ -3,7 +3,7 @@
 #   1. unit tests under ASan+UBSan (build/san)
 #   2. native build, integration checks (closed loop, LCM, HIL on vcan)  (build/)
 #   3. aarch64 cross build (all), unit tests and one trial under qemu     (build/aarch64),
-#      then the Debian packages of both trees (tools/deploy/check-deb.sh)
+#      then the Debian packages of both trees (tools/deploy/check_deb.sh)
 #   4. format check
 # The last line sums the counts of all stages: "test: N passed, M failed, K skipped".
 set -u
@@ -26,7 +26,7 @@ if make --no-print-directory $jobs O=build/aarch64 ARCH=aarch64 all; then
   NATIVE=build/bin CROSS=build/aarch64/bin tools/run-checks.sh tests/cross/check_cross_trial.sh \
     || status=1
   # Both trees built: the amd64 and arm64 packages (make deb), lintian, arm64 under qemu.
-  O=build BIN=build/bin tools/run-checks.sh tools/deploy/check-deb.sh || status=1
+  O=build BIN=build/bin tools/run-checks.sh tools/deploy/check_deb.sh || status=1
 else
   status=1; echo "0 1 0" >> "$TEST_COUNTS"
 fi

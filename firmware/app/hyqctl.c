@@ -58,6 +58,8 @@ typedef struct {
     hal_t hal;
     lcm_t *lcm;
     loop_t loop;
+    int rt_priority; /* SCHED_FIFO priority got, 0: none */
+    int mem_locked;  /* mlockall succeeded */
 } app_t;
 
 static void usage(FILE *f)
@@ -85,7 +87,11 @@ static void usage(FILE *f)
           "  -h, --help       this help, exit 0\n"
           "  --version        the version (git describe at build time), exit 0\n"
           "SIGINT or SIGTERM: every valve to its safe state, exit 0. Exit status 2: a bad\n"
-          "option, URL or config; 1: the HAL or LCM could not be opened.\n",
+          "option, URL or config; 1: the HAL or LCM could not be opened.\n"
+          "At exit stderr ends with the counters, and a line of them for scripts:\n"
+          "  hyqctl: result stop=SIGTERM|SIGINT|duration|error sched_fifo=PRIO|0 mem_locked=0|1\n"
+          "  ticks=N stale_ticks=N overruns=N late_wakeups=N lost_episodes=N gait_accepted=N\n"
+          "  gait_refused=N gait_malformed=N ... hal=BACKEND hal.COUNTER=N ...\n",
           f);
 }
 
@@ -174,8 +180,9 @@ static int parse_opts(int argc, char **argv, opts_t *o)
     return 0;
 }
 
-static const char *try_realtime(int no_rt, char *why, size_t n)
+static const char *try_realtime(app_t *a, char *why, size_t n)
 {
+    const int no_rt = a->opt.no_rt;
     if (no_rt) {
         snprintf(why, n, "--no-rt");
         return "plain loop";
@@ -187,11 +194,13 @@ static const char *try_realtime(int no_rt, char *why, size_t n)
         snprintf(why, n, "sched_setscheduler(SCHED_FIFO): %s", strerror(errno));
         return "plain loop";
     }
+    a->rt_priority = RT_PRIORITY;
     /* Page faults in the loop are the next-worst latency after preemption. */
     if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
         snprintf(why, n, "SCHED_FIFO %d, but mlockall: %s", RT_PRIORITY, strerror(errno));
         return "real-time loop without locked memory";
     }
+    a->mem_locked = 1;
     snprintf(why, n, "SCHED_FIFO %d, memory locked", RT_PRIORITY);
     return "real-time loop";
 }
@@ -285,7 +294,7 @@ static int setup(app_t *a, int argc, char **argv)
     /* Before any LCM or HAL thread exists: threads inherit the policy (the LCM receive thread
      * the loop waits on must not run below it), and their memory gets locked too. */
     char why[128];
-    const char *mode = try_realtime(a->opt.no_rt, why, sizeof why);
+    const char *mode = try_realtime(a, why, sizeof why);
     char url_buf[256];
     const char *url = lcm_url(a, url_buf, sizeof url_buf);
     if (url == NULL) {
@@ -370,6 +379,14 @@ int main(int argc, char **argv)
     }
     if (a->loop.gait_sub != NULL) { /* the loop ran, or --autostart was refused */
         loop_print_counters(&a->loop, stderr);
+        fprintf(stderr, "hyqctl: result stop=%s sched_fifo=%d mem_locked=%d",
+                status != 0             ? "error"
+                : !stop_signal          ? "duration"
+                : stop_signal == SIGINT ? "SIGINT"
+                                        : "SIGTERM",
+                a->rt_priority, a->mem_locked);
+        loop_print_counters_kv(&a->loop, stderr);
+        fputc('\n', stderr);
         loop_close(&a->loop);
     }
     hal_close(&a->hal); /* safe state once more, then the backend's resources */

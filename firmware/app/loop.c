@@ -358,3 +358,25 @@ void loop_print_counters(const loop_t *lp, FILE *f)
         fputc('\n', f);
     }
 }
+
+void loop_print_counters_kv(const loop_t *lp, FILE *f)
+{
+    const loop_counters_t *n = &lp->n;
+    fprintf(f,
+            " ticks=%lld stale_ticks=%lld overruns=%lld late_wakeups=%lld lost_episodes=%lld "
+            "gait_accepted=%lld gait_refused=%lld gait_malformed=%lld hal_read_errors=%lld "
+            "hal_wait_errors=%lld hal_write_errors=%lld publish_errors=%lld lcm_errors=%lld "
+            "events_dropped=%lld",
+            (long long)n->ticks, (long long)n->stale_ticks, (long long)n->overruns,
+            (long long)n->late_wakeups, (long long)n->lost_episodes, (long long)n->gait_cmds,
+            (long long)n->gait_refused, (long long)n->gait_malformed, (long long)n->hal_read_errors,
+            (long long)n->hal_wait_errors, (long long)n->hal_write_errors,
+            (long long)n->publish_errors, (long long)n->lcm_errors, (long long)n->events_dropped);
+    hal_stats_t st;
+    if (hal_stats(lp->hal, &st) == 0) {
+        fprintf(f, " hal=%s", st.backend);
+        for (int i = 0; i < st.n; i++) {
+            fprintf(f, " hal.%s=%lld", st.c[i].name, (long long)st.c[i].value);
+        }
+    }
+}

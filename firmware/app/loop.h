@@ -136,5 +136,10 @@ int loop_finish(loop_t *lp);
 void loop_close(loop_t *lp);
 /* The counters, and the HAL's (hal_stats), as two lines on f. */
 void loop_print_counters(const loop_t *lp, FILE *f);
+/* The same counters as " KEY=VALUE" pairs (a space before each, no newline), for scripts: ticks,
+ * stale_ticks, overruns, late_wakeups, lost_episodes, gait_accepted, gait_refused,
+ * gait_malformed, hal_read_errors, hal_wait_errors, hal_write_errors, publish_errors,
+ * lcm_errors, events_dropped, then hal=BACKEND and the backend's counters as hal.NAME. */
+void loop_print_counters_kv(const loop_t *lp, FILE *f);
 
 #endif

@@ -2,20 +2,34 @@
 # HIL on vcan: a bus-off error frame (CAN_ERR_BUSOFF, what a CAN controller's driver reports)
 # arrives on vcan1 mid-run. The backend must see it through its error filter, latch the safe
 # state naming the bus, say so on stderr and LCM, and command SAFE from then on.
-set -u
-. tests/can/hil_common.sh
-hil_run busoff; rc=$?
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+hil_guest() {
+  start_candump
+  start_emu --wd-ms 5000 --gather-ms 1000
+  sleep 0.3 # both sockets bound before the first NMT
+  # 2 s before the error frame, 2 s after (1500 cycles took 1.8 s here: done before it)
+  "$HELPERS/hyq-canhal" --cycles 1000000 --seconds 4 --timeout-us 2000000 "$url" \
+    >"$outdir/hal.out" 2>&1 &
+  local hal_pid=$!
+  sleep 2
+  # what a controller's driver reports on bus-off (CAN_ERR_FLAG | CAN_ERR_BUSOFF), injected
+  cansend vcan1 20000040#0000000000000000; echo "hil: cansend_busoff_exit=$?"
+  wait "$hal_pid"; echo "hil: hyq_canhal_exit=$?"
+  finish
+}
+hil_scenario busoff "$@"
+hil_run; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
 failed=0
 tail -n1 "$dir/hal.out"
-expect "the error frame was injected" 'grep -q "cansend bus-off exit 0" "$dir/guest.out"'
+expect "the error frame was injected" '[[ $(guest_val cansend_busoff_exit) == 0 ]]'
 expect "bus-off seen and said" 'grep -q "bus vcan1: bus-off" "$dir/hal.out"'
 expect "robot in the safe state, no node lost" \
   '(( $(hal_val safe) == 1 )) && [[ $(hal_val lost_mask) == 0x000 ]]'
 expect "said on LCM" '(( $(hal_val lcm_safe_events) == 1 ))'
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 expect "the error frame is in the log" 'grep -q " ERROR class=0x040" "$dir/canmon.dump"'
-expect "no torque command after the NMT" \
-  '! awk "/ NMT cmd=0x80 /{p=1} p && / CMD / && !/ mode=0 /{bad=1} END{exit !bad}" "$dir/canmon.dump"'
+expect "no torque command after the NMT" 'no_torque_after_nmt "$dir/canmon.dump"'
 exit "$failed"

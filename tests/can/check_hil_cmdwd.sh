@@ -14,11 +14,59 @@
 # board that tripped while commands still flowed (a guest paused for more than 50 ms by the busy
 # host: 5 of 11 runs on one machine had one) makes the run inconclusive: it runs again, at most
 # three times in all.
-set -u
-. tests/can/hil_common.sh
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+# The guest: the five cases one after the other, each in $dir/CASE/ (HIL_CMDWD_CASES: a subset).
+# One controller fault per run, from cycle 300 (the SYNC with counter 301). stop, stale, hang: the
+# default watchdog (no --wd-* option: 20 SYNCs / 50 ms); stop-cycles, stale-cycles: the cycle
+# count alone (the clock's limit 10 s), which a slow guest (5-8 ms cycles seen here) would
+# otherwise hide behind the 50 ms.
+cmdwd_case() { # stop|stale|hang|stop-cycles|stale-cycles
+  local sub=$1 base=$outdir
+  local fault=${sub%-cycles} wd=()
+  [[ $sub == *-cycles ]] && wd=(--wd-ms 10000)
+  outdir=$base/$sub
+  mkdir -p "$outdir"
+  rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
+  start_candump
+  start_emu --gather-ms 1000 --idle-exit-ms 600 "${wd[@]}"
+  sleep 0.3
+  case $fault in
+    stop | stale)
+      "$HELPERS/hyq-canhal" --cycles 400 --timeout-us 2000000 "--$fault-cmds-at" 300 "$url" \
+        >"$outdir/hal.out" 2>&1
+      echo "hil: cmdwd_${sub}_canhal_exit=$?";;
+    hang)
+      # emptied first: the loop below polls it, and the shell may open it for the background
+      # program only after the first poll (the last run's "hanging at cycle" would end it)
+      : >"$outdir/hal.out"
+      "$HELPERS/hyq-canhal" --cycles 1000000000 --timeout-us 2000000 --hang-at 300 "$url" \
+        >"$outdir/hal.out" 2>&1 &
+      local pid=$! k
+      for ((k = 0; k < 200; k++)); do # until it hangs (300 cycles: 0.3-2.5 s here), 20 s at most
+        grep -q "hanging at cycle" "$outdir/hal.out" 2>/dev/null && break
+        sleep 0.1
+      done
+      sleep 0.5 # the boards' 50 ms, and time for the EMCYs to be recorded
+      kill -KILL "$pid"; wait "$pid" 2>/dev/null
+      echo "hil: cmdwd hang: hyq-canhal killed (SIGKILL) 0.5 s after it hung";;
+    *) echo "hil: unknown cmdwd case $sub"; return 2;;
+  esac
+  finish; local rc=$?
+  outdir=$base
+  return "$rc"
+}
+hil_guest() {
+  local rc=0 sub
+  for sub in ${HIL_CMDWD_CASES:-stop stale hang stop-cycles stale-cycles}; do
+    cmdwd_case "$sub" || rc=1
+  done
+  return "$rc"
+}
+hil_scenario cmdwd "$@"
 failed=0
 run() { # -> grades every case of one guest run; 3: inconclusive
-  hil_run cmdwd; local rc=$? worst=0 g
+  hil_run; local rc=$? worst=0 g
   (( rc == 77 )) && exit 77
   (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; return 1; }
   expect "the default watchdog is the documented one (20 SYNCs / 50 ms)" \
@@ -33,18 +81,18 @@ run() { # -> grades every case of one guest run; 3: inconclusive
     (( g > worst )) && worst=$g
     if [[ $sub == hang ]]; then # a hung controller cannot put a board safe: every one trips
       expect "$sub: all 12 boards end in fault" \
-        'grep -q "node states fault fault fault fault fault fault fault fault fault fault fault fault" "$d/emu.out"'
+        '[[ $(emu_states "$d") == "fault fault fault fault fault fault fault fault fault fault fault fault" ]]'
     else # or pre-operational where the HAL's safe state came first (wd_grade.py checks when)
       expect "$sub: all 12 boards end in fault or, put there by the HAL, pre-operational" \
-        'grep -Eq "node states( (fault|preop)){12}\$" "$d/emu.out" && grep -q "node states.* fault" "$d/emu.out"'
+        '[[ $(emu_states "$d") =~ ^(fault|preop)( (fault|preop)){11}$ && " $(emu_states "$d") " == *" fault "* ]]'
     fi
     if [[ $sub != hang ]]; then
       expect "$sub: the HAL saw it and latched its safe state" \
-        '[[ $(tail -n1 "$d/hal.out" | tr " " "\n" | sed -n "s/^safe=//p") == 1 ]] && grep -q "in fault" "$d/hal.out"'
+        '[[ $(kv "$d/hal.out" safe) == 1 ]] && grep -q "in fault" "$d/hal.out"'
     fi
     if [[ $sub == stale* ]]; then
       expect "$sub: the boards counted the stale commands" \
-        '(( $(grep -o "stale [0-9]*" "$d/emu.out" | tail -n1 | cut -d" " -f2) >= 12 ))'
+        '(( $(emu_val "$d" stale) >= 12 ))'
     fi
   done
   return "$worst"

@@ -9,8 +9,25 @@
 # as they must be). No cycle may be missed or split, no board may leave OPERATIONAL, the
 # robot must not go safe, and the junk must be counted (unknown, bad length, bad value,
 # stale seq, foreign) and dropped. FLOOD_SEED=N repeats a flood (default: a new seed).
-set -u
-. tests/can/hil_common.sh
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+hil_guest() {
+  start_candump
+  start_emu --wd-ms 5000 --gather-ms 1000
+  sleep 0.3 # both sockets bound before the first NMT
+  "$HELPERS/hyq-canhal" --cycles 3000 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
+  local hal_pid=$! g1
+  sleep 0.3
+  # the junk of tests/can/flood_gen.py (written below, on the host, before the guest starts), at
+  # its own pace: random ids, lengths and data on vcan0 (no valid NMT/SYNC, no valid fault
+  # report of a node on its own bus), node 2's state id on its bus, node 1's state id on vcan2
+  canplayer -I "$outdir/flood.log" &
+  g1=$!
+  wait "$hal_pid"; echo "hil: hyq_canhal_exit=$?"
+  wait "$g1"; echo "hil: canplayer_exit=$?"
+  finish
+}
+hil_scenario flood "$@"
 seed=${FLOOD_SEED:-$(( (RANDOM << 15) | RANDOM ))}
 dir=$O/can-hil/flood
 mkdir -p "$dir"
@@ -33,22 +50,22 @@ expect "flood: >= 80 undecodable frames at each of the NMT, SYNC, EMCY, state, c
        (( $(grep -c "vcan0 DROP id=$p " "$dir/flood.dump") >= 80 )) || exit 1; done )'
 expect "flood: >= 400 well-formed stale state frames of node 2" \
   '(( $(grep -c "vcan0 STATE node=2 " "$dir/flood.dump") >= 400 ))'
-hil_run flood; rc=$?
+hil_run; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
 tail -n1 "$dir/hal.out"
 grep "valve-emu: cycles" "$dir/emu.out"
-expect "canplayer sent the flood" 'grep -q "canplayer exit 0" "$dir/guest.out"'
+expect "canplayer sent the flood" '[[ $(guest_val canplayer_exit) == 0 ]]'
 expect "all 3000 cycles, none missed, no timeout" \
   '(( $(hal_val cycles) == 3000 && $(hal_val missed) == 0 && $(hal_val timeouts) == 0 ))'
 expect "no safe state" '(( $(hal_val safe) == 0 ))'
 expect "junk counted by the backend" \
   '(( $(hal_val unknown) + $(hal_val bad_len) + $(hal_val bad_value) > 100 && $(hal_val foreign) > 100 && $(hal_val seq_errors) > 100 ))'
 expect "junk counted by the emulator, bad commands refused" \
-  'grep -q "unknown [1-9][0-9]* bad_len [1-9][0-9]* .* refused [1-9][0-9]* " "$dir/emu.out"'
+  '(( $(emu_val unknown) > 0 && $(emu_val bad_len) > 0 && $(emu_val refused) > 0 ))'
 expect "emulator stepped 3000 cycles, none split, no watchdog trip" \
-  'grep -q "cycles 3000 partial 0 .* wd_trips 0 " "$dir/emu.out"'
+  '(( $(emu_val cycles) == 3000 && $(emu_val partial) == 0 && $(emu_val wd_trips) == 0 ))'
 expect "no board left OPERATIONAL before the HAL closed (12 exits, all at close)" \
-  'grep -Eq " left_operational 12( |$)" "$dir/emu.out"'
+  '(( $(emu_val left_operational) == 12 ))'
 "$BIN/hyq-canmon" -p 0 -I "$dir/bus.log" | tail -n1
 exit "$failed"

@@ -7,12 +7,40 @@
 # joint, on stderr and on LCM; from the bus log: the frozen state frames were accepted (seq
 # right, no seq error), and the first SAFE command to node 5 answers the 50th frozen sample
 # (plaus.stuck_ticks = 50), no torque command after it.
-set -u
-. tests/can/hil_common.sh
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+hil_imu=1
+hil_guest() {
+  start_candump
+  # joint 4 (rf_hfe) freezes 600 cycles into the run (0.6 s of trot: a step of the 1.7 Hz gait)
+  start_emu --wd-ms 5000 --gather-ms 1000 --freeze 4@600
+  sleep 0.3 # both sockets bound before the first NMT
+  local ctl_url="socketcan://$buses?pace=0&wait_us=500000&imu=vcan4" ctl_pid probe_pid k
+  "$HELPERS/hyq-lcm-probe" --lcm "udpm://239.255.76.67:7667?ttl=0" --duration 60 \
+    >"$outdir/probe.out" 2>&1 &
+  probe_pid=$!
+  sleep 0.2
+  # trotting from the start; the board freezes at cycle 600 and stays frozen. The run ends
+  # 1 s after the first safe state (or after 60 s: the guest cycles at 1-12 ms here). ctl.out
+  # emptied first: the loop polls it before the background hyqctl may have truncated it, and
+  # the last run's "event 7:" ended the run at once (2 of 3 reruns failed so).
+  : >"$outdir/ctl.out"
+  "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 60 >"$outdir/ctl.out" 2>&1 &
+  ctl_pid=$!
+  for ((k = 0; k < 600; k++)); do
+    grep -q "event 7:" "$outdir/ctl.out" 2>/dev/null && break
+    sleep 0.1
+  done
+  sleep 1
+  kill -TERM "$ctl_pid"; wait "$ctl_pid"; echo "hil: ctl_sigterm_exit=$?"
+  kill -TERM "$probe_pid"; wait "$probe_pid"
+  finish
+}
+hil_scenario frozen "$@"
 for b in "$BIN/hyqctl" "$HELPERS/hyq-lcm-probe"; do
   [[ -x $b ]] || { echo "FAIL: $b not built"; exit 1; }
 done
-hil_run frozen; rc=$?
+hil_run; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/ctl.out" "$dir/emu.out"; exit 1; }
 failed=0

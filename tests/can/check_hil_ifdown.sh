@@ -10,21 +10,76 @@
 # it (ctl stands, sees the joints in fault, goes safe again; start is refused), no torque
 # command appears on any bus; a new hyqctl (hal_open: NMT reset and start of every node) trots
 # again, vcan2's boards included.
-set -u
-. tests/can/hil_common.sh
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+hil_imu=1
+hil_guest() {
+  start_candump
+  # vcan2 goes down: the emulator stops waiting for its SYNC once its socket says so (as the
+  # boards of the other buses would not wait on a real robot). The boards' clock watchdog at
+  # 250 ms as in the watchdog scenario: this guest stalls for 50+ ms at times (seen: the
+  # boards of the bus last written tripped at 50 ms before anything was injected).
+  start_emu --wd-ms 250 --gather-ms 1000
+  sleep 0.3 # both sockets bound before the first NMT
+  local ctl_url="socketcan://$buses?pace=0&wait_us=500000&imu=vcan4"
+  local ctl_pid probe_pid cp ep tp c0 e0 t0 cv0 ci0 ev0 ei0 c1 e1 t1 cv1 ci1 ev1 ei1
+  "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 30 >"$outdir/ctl.out" 2>&1 &
+  ctl_pid=$!
+  "$HELPERS/hyq-lcm-probe" --lcm "udpm://239.255.76.67:7667?ttl=0" --duration 40 \
+    >"$outdir/probe.out" 2>&1 &
+  probe_pid=$!
+  sleep 1 # trotting
+  cpu_ticks "$ctl_pid"; cp=$ticks; cpu_ticks "$emu_pid"; ep=$ticks; tp=$EPOCHREALTIME
+  sleep 2
+  cpu_ticks "$ctl_pid"; c0=$ticks; cpu_ticks "$emu_pid"; e0=$ticks; t0=$EPOCHREALTIME
+  ctx_sw "$ctl_pid"; cv0=$vcs ci0=$ics; ctx_sw "$emu_pid"; ev0=$vcs ei0=$ics
+  ip link set vcan2 down; echo "hil: ip_down_exit=$?"
+  echo "hil: t_down=$t0"
+  echo "hil: ip link set down returned at $EPOCHREALTIME"
+  sleep 2
+  cpu_ticks "$ctl_pid"; c1=$ticks; cpu_ticks "$emu_pid"; e1=$ticks; t1=$EPOCHREALTIME
+  ctx_sw "$ctl_pid"; cv1=$vcs ci1=$ics; ctx_sw "$emu_pid"; ev1=$vcs ei1=$ics
+  echo "hil: ctx switches while down: hyqctl voluntary $((cv1 - cv0)) involuntary $((ci1 - ci0)) valve-emu voluntary $((ev1 - ev0)) involuntary $((ei1 - ei0))"
+  # CPU ticks (1/CLK_TCK s) in the 2 s before and the 2 s while it is down, with the windows'
+  # times: the check divides by the cycles the log shows in each (a busy loop burns CPU
+  # without cycles)
+  echo "hil: clk_tck=$(getconf CLK_TCK)"
+  echo "hil: before_t0=$tp"; echo "hil: before_t1=$t0"
+  echo "hil: before_ctl_ticks=$((c0 - cp))"; echo "hil: before_emu_ticks=$((e0 - ep))"
+  echo "hil: down_t0=$t0"; echo "hil: down_t1=$t1"
+  echo "hil: down_ctl_ticks=$((c1 - c0))"; echo "hil: down_emu_ticks=$((e1 - e0))"
+  kill -0 "$ctl_pid" 2>/dev/null && echo "hil: ctl_alive_after_down=1"
+  ip link set vcan2 up; echo "hil: ip_up_exit=$?"
+  echo "hil: t_up=$EPOCHREALTIME"
+  sleep 1
+  # the operator: stop, then start (the way out of ctl's own safe state)
+  "$BIN/hyq-gait" stop --wait >"$outdir/gait_stop.out" 2>&1; echo "hil: gait_stop_exit=$?"
+  sleep 0.5
+  "$BIN/hyq-gait" start --wait >"$outdir/gait_start.out" 2>&1; echo "hil: gait_start_exit=$?"
+  echo "hil: t_operator=$EPOCHREALTIME"
+  sleep 1
+  kill -TERM "$ctl_pid"; wait "$ctl_pid"; echo "hil: ctl_sigterm_exit=$?"
+  # the documented way out: a new hyqctl (hal_open resets and starts every node)
+  echo "hil: t_restart=$EPOCHREALTIME"
+  "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 3 >"$outdir/ctl2.out" 2>&1
+  echo "hil: ctl2_exit=$?"
+  kill -TERM "$probe_pid"; wait "$probe_pid"
+  finish
+}
+hil_scenario ifdown "$@"
 for b in "$BIN/hyqctl" "$BIN/hyq-gait" "$HELPERS/hyq-lcm-probe"; do
   [[ -x $b ]] || { echo "FAIL: $b not built"; exit 1; }
 done
-hil_run ifdown; rc=$?
+hil_run; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/ctl.out" "$dir/emu.out"; exit 1; }
 failed=0
-g() { sed -n "s|^hil: $1.* at \([0-9.]*\)$|\1|p" "$dir/guest.out" | head -n1; } # a time stamp
-t_down=$(g "vcan2 down") t_up=$(g "vcan2 up") t_op=$(g "operator stop/start done") t_re=$(g "restart")
+t_down=$(guest_val t_down) t_up=$(guest_val t_up) t_op=$(guest_val t_operator) t_re=$(guest_val t_restart)
 echo "note: down $t_down, up $t_up, operator $t_op, restart $t_re"
-expect "vcan2 went down and came back" '[[ -n $t_down && -n $t_up && -n $t_re ]]'
+expect "vcan2 went down and came back" \
+  '[[ $(guest_val ip_down_exit) == 0 && $(guest_val ip_up_exit) == 0 && -n $t_down && -n $t_up && -n $t_re ]]'
 expect "hyqctl survived (alive while down, exit 0 on SIGTERM)" \
-  'grep -q "hyqctl alive after 2 s down" "$dir/guest.out" && grep -q "hyqctl exit 0 (SIGTERM)" "$dir/guest.out"'
+  '[[ $(guest_val ctl_alive_after_down) == 1 && $(guest_val ctl_sigterm_exit) == 0 ]]'
 expect "said as a FAULT naming the bus, then the safe state" \
   'grep -q "event 5: bus vcan2 down" "$dir/ctl.out" && grep -q "event 7: safe state: bus vcan2 down" "$dir/ctl.out"'
 # (the error reaches the HAL as POLLERR, socket_errors, or on its next write, which takes it)
@@ -32,7 +87,9 @@ expect "the HAL counted the failed sends (hal stats)" \
   'grep -q "safe_latched 1" "$dir/ctl.out" && grep -Eq "tx_errors [1-9]" "$dir/ctl.out"'
 # No busy loop: CPU per cycle (SYNCs on vcan0 in the log) while vcan2 was down against the 2 s
 # before; a process spinning on the dead socket burns CPU without cycles.
-read -r tck tb0 tb1 cb eb td0 td1 cd ed < <(sed -n 's/^hil: cpu: clk_tck \([0-9]*\) before \([0-9.]*\) \([0-9.]*\) hyqctl \([0-9-]*\) valve-emu \([0-9-]*\) down \([0-9.]*\) \([0-9.]*\) hyqctl \([0-9-]*\) valve-emu \([0-9-]*\)$/\1 \2 \3 \4 \5 \6 \7 \8 \9/p' "$dir/guest.out")
+tck=$(guest_val clk_tck) tb0=$(guest_val before_t0) tb1=$(guest_val before_t1)
+cb=$(guest_val before_ctl_ticks) eb=$(guest_val before_emu_ticks)
+td0=$(guest_val down_t0) td1=$(guest_val down_t1) cd=$(guest_val down_ctl_ticks) ed=$(guest_val down_emu_ticks)
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 syncs() { awk -v a="$1" -v b="$2" '$2 == "vcan0" && $3 == "SYNC" && $1 >= a && $1 < b { n++ } END { print n + 0 }' "$dir/canmon.dump"; }
 nb=$(syncs "${tb0:-0}" "${tb1:-0}") nd=$(syncs "${td0:-0}" "${td1:-0}")
@@ -44,7 +101,7 @@ grep "^hil: ctx switches" "$dir/guest.out" | sed 's/^hil: /note: /'
 expect "no busy loop: cycles went on while down, CPU per cycle within 5x of before (both processes)" \
   '(( nb > 0 && nd >= nb / 4 )) && awk -v cb="$cb" -v eb="$eb" -v cd="$cd" -v ed="$ed" -v nb="$nb" -v nd="$nd" "BEGIN { exit !(cd / nd <= 5 * (cb + 1) / nb && ed / nd <= 5 * (eb + 1) / nb) }"'
 expect "up again said; the operator's start refused (safe: stop first)" \
-  'grep -q "text=bus vcan2 up again; the safe state holds until reopened" "$dir/probe.out" && grep -q "hyq-gait start exit 1" "$dir/guest.out" && grep -q "now safe; stop first" "$dir/gait_start.out"'
+  'grep -q "text=bus vcan2 up again; the safe state holds until reopened" "$dir/probe.out" && [[ $(guest_val gait_start_exit) == 1 ]] && grep -q "now safe; stop first" "$dir/gait_start.out"'
 expect "after the operator's stop, safe again at once (the joints are in fault or implausible)" \
   'awk "/text=stop: standing/ { s = 1 } s && /text=safe state: / { ok = 1 } END { exit !ok }" "$dir/probe.out"'
 python3 - "$dir/canmon.dump" "$t_down" "$t_up" "$t_re" <<'PY' || failed=1
@@ -106,5 +163,5 @@ if not bad:
 sys.exit(bad)
 PY
 expect "the restarted hyqctl trotted and stopped only at its --duration" \
-  'grep -q "second hyqctl exit 0" "$dir/guest.out" && grep -c "event 7:" "$dir/ctl2.out" | grep -qx 1 && grep -q "duration 3 s reached" "$dir/ctl2.out" && grep -q "safe_latched 0" "$dir/ctl2.out"'
+  '[[ $(guest_val ctl2_exit) == 0 ]] && grep -c "event 7:" "$dir/ctl2.out" | grep -qx 1 && grep -q "duration 3 s reached" "$dir/ctl2.out" && grep -q "safe_latched 0" "$dir/ctl2.out"'
 exit "$failed"

@@ -3,9 +3,19 @@
 # on a fifth, HIL_CYCLES (3000) cycles in lockstep: no missed cycle, no timeout, PD holds the stand pose, bus statistics
 # arrive on LCM; a NaN command (cycle 1500) is refused and the bus carries SAFE instead; the
 # candump log decodes with the DBC (cantools) to the same values as the C codec.
-set -u
-. tests/can/hil_common.sh
-hil_run lockstep; rc=$?
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+hil_imu=1
+hil_guest() {
+  start_candump
+  start_emu --wd-ms 5000 --gather-ms 1000
+  sleep 0.3 # both sockets bound before the first NMT
+  "$HELPERS/hyq-canhal" --cycles "${HIL_CYCLES:-3000}" --timeout-us 2000000 --nan-at 1500 "$url" >"$outdir/hal.out" 2>&1
+  echo "hil: hyq_canhal_exit=$?"
+  finish
+}
+hil_scenario lockstep "$@"
+hil_run; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
 failed=0
@@ -28,7 +38,7 @@ expect "IMU sample arrives: roll 0.05 sin(1.3 t), its rate, gravity in the trunk
      rr = 0.05 * sin(1.3 * t); e1 = r - rr; e2 = g - 0.065 * cos(1.3 * t); e3 = ay - 9.81 * sin(rr)
      exit !(t > 2.9 && e1 * e1 < 4e-8 && e2 * e2 < 1e-6 && e3 * e3 < 1e-4 && az > 9.7 && az < 9.82)}"'
 expect "emulator stepped $n cycles, none partial, no watchdog trip" \
-  'grep -q "cycles $n partial 0 .* wd_trips 0" "$dir/emu.out"'
+  '(( $(emu_val cycles) == n && $(emu_val partial) == 0 && $(emu_val wd_trips) == 0 ))'
 # The log, decoded by the C codec and by the DBC.
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 tail -n1 "$dir/canmon.dump"
@@ -36,7 +46,7 @@ expect "SYNC on 5 buses every cycle" \
   '(( $(grep -c " SYNC " "$dir/canmon.dump") == 5 * n ))'
 expect "12 state frames per cycle" '(( $(grep -c " STATE " "$dir/canmon.dump") == 12 * n ))'
 expect "3 IMU frames per cycle" '(( $(grep -c " IMU_" "$dir/canmon.dump") == 3 * n ))'
-expect "nothing dropped" 'grep -q "dropped: unknown 0 bad_len 0 bad_value 0" "$dir/canmon.dump"'
+expect "nothing dropped" '[[ $(canmon_dropped "$dir/canmon.dump") == 0 ]]'
 # the refused NaN cycle: its 12 commands SAFE, and 12 more from hal_close; the rest torque
 expect "the NaN cycle went out as 12 SAFE commands (+12 at close)" \
   '(( $(grep -c " CMD .* mode=0 " "$dir/canmon.dump") == 24 ))'

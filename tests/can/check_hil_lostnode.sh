@@ -9,9 +9,18 @@
 # the cycles after the verdict) rather than as zero timeouts, and stalls may add up to 1 % of
 # the cycles to the 3 missed before the verdict. A backend that waited for, or kept counting,
 # the lost node, or lost the others, still fails both.
-set -u
-. tests/can/hil_common.sh
-hil_run lostnode; rc=$?
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+hil_guest() {
+  start_candump
+  start_emu --wd-ms 5000 --gather-ms 1000 --mute 4@1000
+  sleep 0.3 # both sockets bound before the first NMT
+  "$HELPERS/hyq-canhal" --cycles 2000 --timeout-us 200000 "$url" >"$outdir/hal.out" 2>&1
+  echo "hil: hyq_canhal_exit=$?"
+  finish
+}
+hil_scenario lostnode "$@"
+hil_run; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
 failed=0
@@ -31,8 +40,7 @@ expect "the other 11 nodes each answered >= 99 % of the $(hal_val after_loss_cyc
 # After the enter-preop NMT, every command on the bus must be SAFE.
 expect "NMT enter-preop to all on every bus" \
   '(( $(grep -c " NMT cmd=0x80 node=0" "$dir/canmon.dump") >= 4 ))'
-expect "no torque command after the NMT" \
-  '! awk "/ NMT cmd=0x80 /{p=1} p && / CMD / && !/ mode=0 /{bad=1} END{exit !bad}" "$dir/canmon.dump"'
+expect "no torque command after the NMT" 'no_torque_after_nmt "$dir/canmon.dump"'
 expect "boards left operational (preop)" \
-  '(( $(grep -o "node states.*" "$dir/emu.out" | grep -o preop | wc -l) == 12 ))'
+  '[[ $(emu_states) == "preop preop preop preop preop preop preop preop preop preop preop preop" ]]'
 exit "$failed"

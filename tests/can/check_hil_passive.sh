@@ -8,9 +8,46 @@
 #   recover  error-active (CAN_ERR_CRTL_ACTIVE) follows 50 ms later: an INFO event, no safe
 #            state (run with passive=1000: starting cansend twice takes 30-200 ms of a guest
 #            that cycles at 1-8 ms)
-set -u
-. tests/can/hil_common.sh
-hil_run passive; rc=$?
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+# The guest: error-passive on vcan1 (the error frame a CAN controller's driver sends, injected):
+# it stays (stay), or error-active follows at once (recover); each case in $dir/CASE/.
+passive_case() { # stay|recover
+  local sub=$1 base=$outdir
+  outdir=$base/$sub
+  mkdir -p "$outdir"
+  rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
+  start_candump
+  start_emu --wd-ms 5000 --gather-ms 1000
+  sleep 0.3
+  # 1.5 s before and 2 s after the error frame: 100 cycles even at 20 ms a cycle
+  # recover: passive=1000, so that starting cansend twice (30-200 ms here) stays well inside
+  local u=$url
+  [[ $sub == recover ]] && u="$url&passive=1000"
+  "$HELPERS/hyq-canhal" --cycles 1000000 --seconds 3.5 --timeout-us 2000000 "$u" \
+    >"$outdir/hal.out" 2>&1 &
+  local pid=$!
+  sleep 1.5
+  # CAN_ERR_FLAG | CAN_ERR_CRTL, data[1] CAN_ERR_CRTL_TX_PASSIVE
+  cansend vcan1 20000004#0020000000000000; echo "hil: passive_${sub}_cansend_passive_exit=$?"
+  if [[ $sub == recover ]]; then # data[1] CAN_ERR_CRTL_ACTIVE: back to error-active
+    sleep 0.05 # a few cycles (3-50 here) in error-passive
+    cansend vcan1 20000004#0040000000000000; echo "hil: passive_${sub}_cansend_active_exit=$?"
+  fi
+  wait "$pid"; echo "hil: passive_${sub}_canhal_exit=$?"
+  finish; local rc=$?
+  outdir=$base
+  return "$rc"
+}
+hil_guest() {
+  local rc=0 sub
+  for sub in stay recover; do
+    passive_case "$sub" || rc=1
+  done
+  return "$rc"
+}
+hil_scenario passive "$@"
+hil_run; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; exit 1; }
 failed=0
@@ -25,7 +62,7 @@ for sub in stay recover; do
     END { if (!found) print n + 0, -1 }')
   echo "== $sub: $n_sync SYNCs after the error frame, enter-preop at $dt_ms ms (-1: none)"
   expect "$sub: the error frame was injected and recorded" \
-    'grep -q "passive $sub: cansend passive exit 0" "$dir/guest.out" && grep -q " ERROR class=0x004" "$dir/$sub/canmon.dump"'
+    '[[ $(guest_val passive_${sub}_cansend_passive_exit) == 0 ]] && grep -q " ERROR class=0x004" "$dir/$sub/canmon.dump"'
   expect "$sub: said at once (a FAULT event naming the bus)" \
     'grep -q "event 5: bus vcan1: passive" "$dir/$sub/hal.out"'
   expect "$sub: all its cycles ran, nothing lost" '(( $(val $sub missed) == 0 )) && [[ $(val $sub lost_mask) == 0x000 ]]'
@@ -36,8 +73,7 @@ read -r n_sync _ < <(awk '$2 == "vcan1"' "$dir/stay/canmon.dump" | awk '/ ERROR 
 expect "stay: 99-100 SYNCs from the error frame to the safe state (got ${n_sync:-none})" \
   '(( ${n_sync:-0} >= 99 && ${n_sync:-0} <= 100 ))'
 expect "stay: the HAL counted the passive cycles" '(( $(val stay passive_cycles) >= 100 ))'
-expect "stay: no torque command after the NMT" \
-  '! awk "/ NMT cmd=0x80 /{p=1} p && / CMD / && !/ mode=0 /{bad=1} END{exit !bad}" "$dir/stay/canmon.dump"'
+expect "stay: no torque command after the NMT" 'no_torque_after_nmt "$dir/stay/canmon.dump"'
 expect "recover: back to error-active said (INFO), no safe state" \
   'grep -q "event 9: bus vcan1: active" "$dir/recover/hal.out" && (( $(val recover safe) == 0 ))'
 expect "recover: passive for some cycles, fewer than its 1000 ($(val recover passive_cycles))" \

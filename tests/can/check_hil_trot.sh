@@ -17,38 +17,38 @@
 # The boards' clock watchdog is 10 s here (--cmd-timeout): a loaded host stalls the whole guest
 # for a second at times (seen: a 1 s gap tripped all 12 boards at 1 s), which is not the
 # controller's fault; the cycle watchdog (20 SYNCs) still runs in simulated time.
-set -u
-. tests/can/hil_common.sh
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
 sim=${HYQ_SIM:-$BIN/hyq-sim}
 [[ -x $sim && -x $BIN/hyqctl && -x $BIN/hyq-canmon ]] ||
-  { echo "SKIP: $sim, $BIN/hyqctl or $BIN/hyq-canmon not built"; exit 77; }
-"$sim" --help 2>&1 | grep -q -- "--bus" || { echo "FAIL: $sim has no --bus"; exit 1; }
+  skip "$sim, $BIN/hyqctl or $BIN/hyq-canmon not built"
+json_get "$("$sim" --list-options)" '"bus" in [o["name"] for o in d]' | grep -qx true ||
+  fail "$sim has no --bus (its --list-options)"
 seed=${TROT_SEED:-1} dur=${TROT_DURATION_S:-20} dist=${TROT_DISTANCE:-0.55}
-rec="$BIN/hyq-canrec vcan0,vcan1,vcan2,vcan3,vcan4"
-[[ ${TROT_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]] && rec="candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4"
-dir=$O/can-hil/trot
-mkdir -p "$dir"
-rm -f "$dir/bus.log" "$dir/sim.json" "$dir/sim.err" "$dir/ctl.out" "$dir/rec.err"
-cat >"$dir/guest.sh" <<GUEST
-set -u
-buses=vcan0,vcan1,vcan2,vcan3
-echo 16777216 >/proc/sys/net/core/rmem_max 2>/dev/null
-$rec >"$dir/bus.log" 2>"$dir/rec.err" &
-dump=\$!
-"$sim" --bus "socketcan://\$buses?imu=vcan4" --seed $seed --obstacle-height 0.11 \
-  --obstacle-distance $dist --obstacle-length 6 --duration $dur --cmd-timeout 10 \
-  --truth-every 100 >"$dir/sim.json" 2>"$dir/sim.err" &
-simpid=\$!
-sleep 0.5
-"$BIN/hyqctl" --hal "socketcan://\$buses?pace=0&wait_us=500000&imu=vcan4" --autostart --no-rt \
-  >"$dir/ctl.out" 2>&1 &
-ctl=\$!
-wait \$simpid; echo "hyq-sim exit \$?"
-kill -INT \$ctl; wait \$ctl; echo "hyqctl exit \$?"
-kill -INT \$dump; wait \$dump 2>/dev/null
-exit 0
-GUEST
-tools/can/uml-run.sh -n 5 -t 900 -o "$dir/guest.out" -- bash "$dir/guest.sh"; rc=$?
+rec=("$BIN/hyq-canrec" vcan0,vcan1,vcan2,vcan3,vcan4)
+[[ ${TROT_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]] && rec=(candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4)
+hil_progs="hyq-canmon" # hyq-sim --bus is the boards
+hil_guest() {
+  local dump simpid ctl
+  rm -f "$dir/sim.json" "$dir/sim.err" "$dir/ctl.out" "$dir/rec.err"
+  echo 16777216 >/proc/sys/net/core/rmem_max 2>/dev/null
+  "${rec[@]}" >"$dir/bus.log" 2>"$dir/rec.err" &
+  dump=$!
+  "$sim" --bus "socketcan://$buses?imu=vcan4" --seed "$seed" --obstacle-height 0.11 \
+    --obstacle-distance "$dist" --obstacle-length 6 --duration "$dur" --cmd-timeout 10 \
+    --truth-every 100 >"$dir/sim.json" 2>"$dir/sim.err" &
+  simpid=$!
+  sleep 0.5
+  "$BIN/hyqctl" --hal "socketcan://$buses?pace=0&wait_us=500000&imu=vcan4" --autostart --no-rt \
+    >"$dir/ctl.out" 2>&1 &
+  ctl=$!
+  wait $simpid; echo "hil: sim_exit=$?"
+  kill -INT $ctl; wait $ctl; echo "hil: ctl_exit=$?"
+  kill -INT $dump; wait $dump 2>/dev/null
+  return 0
+}
+hil_scenario trot "$@"
+hil_run 900; rc=$?
 (( rc == 77 )) && exit 77
 cat "$dir/guest.out"
 grep -h "uml-run:" "$dir/guest.out.console" 2>/dev/null
@@ -67,7 +67,7 @@ tail -n1 "$dir/canmon.dump"
 n=$(awk -v d="$dur" 'BEGIN {printf "%d", d * 1000}')
 expect "the log holds the whole run: $n SYNCs on each of the 5 buses, every frame decodes" \
   '(( $(grep -c " SYNC " "$dir/canmon.dump") >= 5 * n )) &&
-   grep -q "dropped: unknown 0 bad_len 0 bad_value 0" "$dir/canmon.dump"'
+   [[ $(canmon_dropped "$dir/canmon.dump") == 0 ]]'
 py=build/venv/bin/python
 if [[ -x $py ]] && $py -c "import cantools" 2>/dev/null; then
   expect "DBC (cantools) agrees with the C codec on every frame, each on the bus its HyqBus names" \

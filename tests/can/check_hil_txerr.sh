@@ -7,14 +7,43 @@
 # with unsent frames on the bus within 100 (txfail=3; the queue trickles, so they need not be in
 # a row) latch the safe state naming the bus and the error, before the lost-node rule would;
 # SAFE commands everywhere from then on.
-set -u
-. tests/can/hil_common.sh
-hil_run txerr; rc=$?
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+hil_guest() {
+  start_candump
+  # vcan1's queue fills: the emulator's cycle then waits 50 ms for a SYNC that does not come
+  start_emu --wd-ms 5000 --gather-ms 50
+  sleep 0.3 # both sockets bound before the first NMT
+  "$HELPERS/hyq-canhal" --cycles 100000 --seconds 4 --timeout-us 2000000 "$url" \
+    >"$outdir/hal.out" 2>&1 &
+  local hal_pid=$! m moddir
+  sleep 2
+  # The controller's transmit queue on vcan1 as a saturated bus leaves it: its frames (NMT
+  # 0x000, SYNC 0x080, CMD 0x200-0x27f, classified by CAN id) leave at 62 a second (8 kbit/s
+  # of 16-byte frames), 4 may wait, the rest is refused with ENOBUFS. The boards' frames
+  # share the vcan but not that queue (on a real bus each node has its own controller).
+  read -r _ _ moddir _ <build/uml/.choice 2>/dev/null || moddir=/nonexistent
+  for m in sch_tbf sch_prio cls_basic em_canid; do
+    [[ -d /sys/module/$m ]] || busybox insmod "$moddir/net/sched/$m.ko" || echo "hil: insmod $m failed"
+  done
+  tc qdisc add dev vcan1 root handle 1: prio bands 2 priomap 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 &&
+    tc qdisc add dev vcan1 parent 1:2 handle 20: tbf rate 8kbit burst 64 limit 64 &&
+    tc filter add dev vcan1 parent 1: basic \
+      match 'canid(sff 0x000:0x7ff sff 0x080:0x7ff sff 0x200:0x780)' flowid 1:2
+  echo "hil: tc_throttle_exit=$?"
+  echo "hil: tc: controller's queue on vcan1 throttled at $EPOCHREALTIME"
+  wait "$hal_pid"; echo "hil: hyq_canhal_exit=$?"
+  tc -s qdisc show dev vcan1 | sed 's/^/hil: /'
+  tc qdisc del dev vcan1 root
+  finish
+}
+hil_scenario txerr "$@"
+hil_run; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
 failed=0
 tail -n1 "$dir/hal.out"
-expect "the queue was throttled" 'grep -q "queue on vcan1 throttled, exit 0" "$dir/guest.out"'
+expect "the queue was throttled" '[[ $(guest_val tc_throttle_exit) == 0 ]]'
 expect "send errors counted (tx_errors, tx_dropped, tx_missed_cycles)" \
   '(( $(hal_val tx_errors) > 0 && $(hal_val tx_dropped) > 0 && $(hal_val tx_missed_cycles) > 0 ))'
 echo "note: $(hal_val tx_errors) failed writes, $(hal_val tx_retry_ok) frames out on the retry, $(hal_val tx_dropped) dropped, $(hal_val tx_missed_cycles) cycles with unsent frames"
@@ -47,6 +76,5 @@ PY
 echo "note: $n_sync cycles ($n_unsent of their SYNCs unsent on vcan1) and $dt_ms ms from the first SYNC that did not reach vcan1 to the safe state"
 expect "safe by the 3rd unsent SYNC at the latest (a cycle may fail by its commands alone), within 100 cycles" \
   '(( n_unsent >= 1 && n_unsent <= 3 && n_sync <= 100 ))'
-expect "no torque command after the NMT, on any bus" \
-  '! awk "/ NMT cmd=0x80 /{p=1} p && / CMD / && !/ mode=0 /{bad=1} END{exit !bad}" "$dir/canmon.dump"'
+expect "no torque command after the NMT, on any bus" 'no_torque_after_nmt "$dir/canmon.dump"'
 exit "$failed"

@@ -4,16 +4,29 @@
 # (250 ms here: the busy host stalls the guest for 100+ ms, which must not trip it early): an EMCY 0x8250 and a FAULT heartbeat from all 12 nodes in the candump log,
 # the board's own figure (EMCY detail, ms since the last valid command) within 250 + 20 ms,
 # and the log's time from each node's last command to its EMCY within 250 ms + 150 ms UML slack.
-set -u
-. tests/can/hil_common.sh
-hil_run watchdog; rc=$?
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
+hil_guest() {
+  start_candump
+  # the boards' watchdog at 250 ms: a busy host stalls the guest for 100+ ms (measured)
+  start_emu --wd-ms 250 --gather-ms 1000
+  sleep 0.3 # both sockets bound before the first NMT
+  "$HELPERS/hyq-canhal" --cycles 1000000000 "$url" >"$outdir/hal.out" 2>&1 &
+  local hal_pid=$!
+  sleep 1.5
+  kill -KILL "$hal_pid"; wait "$hal_pid" 2>/dev/null
+  echo "hil: hyq-canhal killed (SIGKILL) after 1.5 s"
+  finish
+}
+hil_scenario watchdog "$@"
+hil_run; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/emu.out"; exit 1; }
 failed=0
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 tail -n1 "$dir/canmon.dump"
 expect "all 12 boards end in fault" \
-  'grep -q "node states fault fault fault fault fault fault fault fault fault fault fault fault" "$dir/emu.out"'
+  '[[ $(emu_states) == "fault fault fault fault fault fault fault fault fault fault fault fault" ]]'
 python3 - "$dir/canmon.dump" <<'PY' || failed=1
 import re, sys
 last_cmd, emcy, hb_fault = {}, {}, {}

@@ -3,7 +3,8 @@
 # hyq-gait to a running hyqctl (sim backend, fake lockstep robot), each give a KIND_CMD_REFUSED
 # event naming the field (seen by the probe and by hyq-gait --wait, exit 1), and the gait stays as
 # it was (HYQ_STATUS); an accepted command after them (reflex off, exit 0) shows the path works.
-. "$(dirname "$0")/lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/lcm_loop.sh"
 need hyqctl hyq-gait hyq-lcm-probe
 url=$(pick_url)
 need_udpm "$url"
@@ -28,10 +29,10 @@ stop TERM "$ctl"
 stop TERM "$probe"
 s=$tmp/probe.log
 [[ $(grep -c '^event kind=6 ' "$s") == 3 ]] || fail "expected 3 CMD_REFUSED events"
-[[ $(field status n "$s") -gt 100 ]] || fail "too few HYQ_STATUS messages"
-[[ $(field status running "$s") == 1 ]] || fail "gait no longer running"
-[[ $(field status speed "$s") == 0.1 ]] || fail "speed changed: $(field status speed "$s")"
-[[ $(field status step_height "$s") == 0.09 ]] || fail "step height changed"
-[[ $(field status reflex "$s") == 0 ]] || fail "accepted reflex off not applied"
+[[ $(kv "$s" n status) -gt 100 ]] || fail "too few HYQ_STATUS messages"
+[[ $(kv "$s" running status) == 1 ]] || fail "gait no longer running"
+[[ $(kv "$s" speed status) == 0.1 ]] || fail "speed changed: $(kv "$s" speed status)"
+[[ $(kv "$s" step_height status) == 0.09 ]] || fail "step height changed"
+[[ $(kv "$s" reflex status) == 0 ]] || fail "accepted reflex off not applied"
 echo "ok: 3 commands refused with reasons, gait unchanged (0.1 m/s, Hs 0.09 m), reflex off applied"
 grep '^event kind=6 ' "$s"

@@ -19,7 +19,8 @@
 #   sigstop    realtime, hyqctl stopped for 80 ms: late wake-ups and overruns counted (12);
 #              the simulated valves safe within 20 ms of simulated time of the last answer
 # HOSTILE_CASES="lost-cmd flood" runs a subset.
-. "$(dirname "$0")/lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/lcm_loop.sh"
 need hyqctl hyq-sim hyq-lcm-probe hyq-gait
 attack=$HELPERS/hyq-lcm-attack
 [[ -x $attack ]] || fail "$attack is not built"
@@ -47,10 +48,10 @@ finish() {
   stop TERM "$probe"
 }
 not_fallen() {
-  python3 -c 'import json,sys; d=json.loads(open(sys.argv[1]).read().strip().splitlines()[-1]); sys.exit(0 if not d["fell"] else 1)' \
-    "$tmp/sim.json" || fail "$1: the robot fell ($(head -c 200 "$tmp/sim.json"))"
+  [[ $(json_get "@$tmp/sim.json" 'd["fell"]') == false ]] || fail "$1: the robot fell ($(head -c 200 "$tmp/sim.json"))"
 }
-hal_count() { sed -n "s/.* $1 \([0-9]*\).*/\1/p" "$tmp/hyqctl.log" | tail -n 1; }
+hal_count() { ctl_val "hal.$1"; } # the sim backend's counter NAME at hyqctl's exit
+sim_link() { json_get "@$tmp/sim.json" "d['link']['$1']"; } # hyq-sim's count of the commands
 CTL_ARGS=()
 
 for c in $cases; do
@@ -60,9 +61,9 @@ for c in $cases; do
   lost-cmd)
     start "$url" lockstep 3 --drop-cmd 1500
     finish
-    grep -q "1 dropped on purpose" "$tmp/sim.err" || fail "lost-cmd: hyq-sim did not drop the command"
+    [[ $(sim_link cmds_dropped) == 1 ]] || fail "lost-cmd: hyq-sim did not drop the command ($(sim_link cmds_dropped))"
     [[ $(hal_count resends) -ge 1 ]] || fail "lost-cmd: the resent state was not answered ($(hal_count resends))"
-    grep -q "0 lost-stream episodes" "$tmp/hyqctl.log" || fail "lost-cmd: the stream was taken for lost"
+    [[ $(ctl_val lost_episodes) == 0 ]] || fail "lost-cmd: the stream was taken for lost ($(ctl_val lost_episodes))"
     grep -q "^event kind=7 .*safe state:" "$tmp/probe.log" && fail "lost-cmd: the controller went safe"
     not_fallen lost-cmd
     echo "ok: lost-cmd: one lost command, the state resent and answered again ($(hal_count resends)), no lost stream"
@@ -147,7 +148,7 @@ PY
     wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "torque: no trot"
     $attack --lcm "$url" torque --count 300 --rate 1000 >"$tmp/attack.log" 2>&1 || fail "torque: attack failed"
     finish
-    max=$(sed -n 's/max |tau| heard \([0-9.]*\) N m/\1/p' "$tmp/attack.log")
+    max=$(sed -n 's/^max_tau_nm=//p' "$tmp/attack.log" | tail -n 1)
     awk -v m="$max" 'BEGIN {exit !(m != "" && m <= 152)}' || fail "torque: measured |tau| $max N m > the valve's 150"
     echo "ok: torque: 300 commands of 1e6 N m, the valves gave at most $max N m"
     ;;
@@ -157,8 +158,8 @@ PY
     sleep 0.5
     kill -STOP "$ctl"; sleep 0.08; kill -CONT "$ctl"
     finish
-    late=$(sed -n 's/.* \([0-9]*\) late wake-ups.*/\1/p' "$tmp/hyqctl.log")
-    over=$(sed -n 's/.* \([0-9]*\) overruns.*/\1/p' "$tmp/hyqctl.log")
+    late=$(ctl_val late_wakeups)
+    over=$(ctl_val overruns)
     lost=$(hal_count seq_lost)
     skipped=$(hal_count states_skipped)
     # the states that came during the stop: skipped (the newest replaced them) or late if the
@@ -166,7 +167,8 @@ PY
     # is an overrun
     [[ ${over:-0} -ge 1 && $(( ${late:-0} + ${lost:-0} + ${skipped:-0} )) -ge 1 ]] ||
       fail "sigstop: overruns $over, late wake-ups $late, states lost $lost, skipped $skipped"
-    lag=$(sed -n 's/.*valves safe [0-9]* times, at most \([0-9.]*\) ms.*/\1/p' "$tmp/sim.err")
+    lag=$(sim_link max_safe_lag_ms)
+    (( $(sim_link safe_episodes) >= 1 )) || fail "sigstop: the valves never went safe ($(sim_link safe_episodes) episodes)"
     awk -v l="$lag" 'BEGIN {exit !(l != "" && l > 0 && l <= 20.0)}' ||
       fail "sigstop: the valves went safe $lag ms after the last answered state (limit 20 ms)"
     echo "ok: sigstop: 80 ms stop counted: $over overruns, $late late wake-ups, $lost states lost, $skipped skipped; valves safe $lag ms (simulated) after the last answer"

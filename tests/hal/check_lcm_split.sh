@@ -3,7 +3,8 @@
 # do echoes of the states read and commands written (as on the robot, for lcm-spy); the robot's
 # LCM carries no status or events. (With the sim backend on the status LCM, as in the other
 # checks, hyqctl does not echo: the backend's own HYQ_STATE/HYQ_CMD are already there.)
-. "$(dirname "$0")/lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/lcm_loop.sh"
 need hyqctl hyq-gait hyq-lcm-probe
 url=$(pick_url)
 need_udpm "$url"
@@ -22,14 +23,14 @@ sleep 0.1
 stop TERM "$opsp"
 stop TERM "$probe"
 o=$tmp/ops.log r=$tmp/probe.log
-[[ $(field status n "$o") -gt 100 ]] || fail "no HYQ_STATUS on --lcm"
-[[ $(field state n "$o") -gt 100 ]] || fail "no HYQ_STATE echo on --lcm"
-[[ $(field cmd n "$o") -gt 100 ]] || fail "no HYQ_CMD echo on --lcm"
-[[ $(field cmd last_all_safe "$o") == 1 ]] || fail "last echoed command not MODE_SAFE"
+[[ $(kv "$o" n status) -gt 100 ]] || fail "no HYQ_STATUS on --lcm"
+[[ $(kv "$o" n state) -gt 100 ]] || fail "no HYQ_STATE echo on --lcm"
+[[ $(kv "$o" n cmd) -gt 100 ]] || fail "no HYQ_CMD echo on --lcm"
+[[ $(kv "$o" last_all_safe cmd) == 1 ]] || fail "last echoed command not MODE_SAFE"
 grep -q "^event kind=7 .*SIGTERM" "$o" || fail "no SAFE_STATE event on --lcm"
-[[ $(field status n "$r") == 0 && $(field state events "$r") == 0 ]] ||
+[[ $(kv "$r" n status) == 0 && $(kv "$r" events state) == 0 ]] ||
   fail "status or events on the robot's LCM"
-[[ $(field cmd n "$r") -gt 100 && $(field cmd last_all_safe "$r") == 1 ]] ||
+[[ $(kv "$r" n cmd) -gt 100 && $(kv "$r" last_all_safe cmd) == 1 ]] ||
   fail "robot's LCM: commands missing or last not MODE_SAFE"
-echo "ok: --lcm $ops: $(field status n "$o") status, $(field state n "$o") state and" \
-  "$(field cmd n "$o") command echoes; robot LCM: $(field cmd n "$r") commands, no status"
+echo "ok: --lcm $ops: $(kv "$o" n status) status, $(kv "$o" n state) state and" \
+  "$(kv "$o" n cmd) command echoes; robot LCM: $(kv "$r" n cmd) commands, no status"

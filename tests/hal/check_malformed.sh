@@ -3,7 +3,8 @@
 # a trailing byte, another type, a NaN state far ahead in seq) and on HYQ_GAIT_CMD (garbage, a
 # "stop" with a trailing byte, another type) sent to a trotting hyqctl. It keeps trotting on the
 # real states, says so on HYQ_EVENT (KIND_FAULT, the backend's counts) and counts them at exit.
-. "$(dirname "$0")/lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/lcm_loop.sh"
 need hyqctl hyq-lcm-probe
 url=$(pick_url)
 need_udpm "$url"
@@ -21,9 +22,11 @@ stop TERM "$ctl"
 stop TERM "$probe"
 l=$tmp/hyqctl.log s=$tmp/probe.log
 # (the one accepted command is --autostart's start)
-grep -q "gait commands 1 accepted, 0 refused, 3 malformed" "$l" || fail "gait junk not counted as 3 malformed"
-grep -q "hal sim: states_accepted [0-9]*, states_read [0-9]*, states_skipped 0, malformed 4, stale 0," "$l" ||
-  fail "state junk not counted as 4 malformed (or stale states: the NaN state was taken)"
+[[ $(ctl_val gait_accepted) == 1 && $(ctl_val gait_refused) == 0 && $(ctl_val gait_malformed) == 3 ]] ||
+  fail "gait junk not counted as 3 malformed: $(grep '^hyqctl: result ' "$l")"
+[[ $(ctl_val hal) == sim && $(ctl_val hal.states_accepted) -gt 0 && $(ctl_val hal.states_read) -gt 0 &&
+   $(ctl_val hal.states_skipped) == 0 && $(ctl_val hal.malformed) == 4 && $(ctl_val hal.stale) == 0 ]] ||
+  fail "state junk not counted as 4 malformed (or stale states: the NaN state was taken): $(grep '^hyqctl: result ' "$l")"
 ! grep -q "^event kind=5 .*state stream lost" "$s" || fail "the stream was lost"
-[[ $(field status running "$s") == 1 ]] || fail "the trot stopped (junk stop applied?)"
+[[ $(kv "$s" running status) == 1 ]] || fail "the trot stopped (junk stop applied?)"
 echo "ok: 4 malformed states and 3 malformed gait commands counted and dropped; still trotting"

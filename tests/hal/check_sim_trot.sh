@@ -4,7 +4,8 @@
 # robot did not fall in 5 s of simulated time and trotted forward more than 0.1 m, hyqctl started
 # the trot and answered every state (none skipped), and it ends in the safe state on SIGTERM
 # (exit 0).
-. "$(dirname "$0")/lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/lcm_loop.sh"
 need hyqctl hyq-lcm-probe
 [[ -x $BIN/hyq-sim ]] || skip "$BIN/hyq-sim is not built yet (sim_rig/)"
 url=$(pick_url)
@@ -16,7 +17,7 @@ $RUN "$BIN/hyqctl" --hal "sim://$url" --autostart --config "$conf" >"$tmp/hyqctl
 ctl=$!; pids+=("$ctl")
 wait_grep "$tmp/hyqctl.log" "loop" 10 || fail "hyqctl did not start"
 # The simulator waits for each answer (lockstep), so wall time does not matter; 120 s is a hang.
-timeout 120 $RUN "$BIN/hyq-sim" --lockstep --duration 5 --lcm "$url" >"$tmp/hyq-sim.log" 2>"$tmp/hyq-sim.err"
+run_timeout 120 "$BIN/hyq-sim" --lockstep --duration 5 --lcm "$url" >"$tmp/hyq-sim.log" 2>"$tmp/hyq-sim.err"
 sim_rc=$?
 [[ $sim_rc == 0 ]] || fail "hyq-sim exit status $sim_rc"
 stop TERM "$ctl"
@@ -38,12 +39,12 @@ PY
 s=$tmp/probe.log
 # Lockstep runs at several kHz of wall time, and a listener may drop some of that flood: the
 # exact count is hyqctl's (states read, above); here only that status flows.
-[[ $(field status n "$s") -gt 2500 ]] || fail "only $(field status n "$s") HYQ_STATUS messages in 5 s"
+[[ $(kv "$s" n status) -gt 2500 ]] || fail "only $(kv "$s" n status) HYQ_STATUS messages in 5 s"
 grep -q "^event kind=8 .*action 1" "$s" || fail "no start (GAIT_CHANGED) event"
 # Lockstep: every state the simulator sent was read and answered, none skipped. (The stream
 # does end when hyq-sim exits, so a lost-stream event after that is expected, not checked.)
-read_n=$(sed -n 's/.* states_read \([0-9]*\), states_skipped \([0-9]*\),.*/\1 \2/p' "$tmp/hyqctl.log")
-[[ ${read_n% *} -ge 4990 && ${read_n#* } == 0 ]] || fail "hyqctl read/skipped states: $read_n"
+[[ $(ctl_val hal.states_read) -ge 4990 && $(ctl_val hal.states_skipped) == 0 ]] ||
+  fail "hyqctl read/skipped states: $(ctl_val hal.states_read)/$(ctl_val hal.states_skipped)"
 grep -q "^event kind=7 .*SIGTERM" "$s" || fail "no SAFE_STATE event on SIGTERM"
-[[ $(field cmd last_all_safe "$s") == 1 ]] || fail "last command not MODE_SAFE"
-echo "ok: 5 s lockstep over LCM, no fall, $(field status n "$s") status messages, safe at the end"
+[[ $(kv "$s" last_all_safe cmd) == 1 ]] || fail "last command not MODE_SAFE"
+echo "ok: 5 s lockstep over LCM, no fall, $(kv "$s" n status) status messages, safe at the end"

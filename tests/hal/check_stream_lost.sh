@@ -2,7 +2,8 @@
 # A lost state stream: the fake robot stops after 1 s; hyqctl says so (KIND_FAULT "state stream
 # lost"), ctl enters its safe state, and MODE_SAFE commands keep coming every period while the
 # controller runs on.
-. "$(dirname "$0")/lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/lcm_loop.sh"
 need hyqctl hyq-lcm-probe
 url=$(pick_url)
 need_udpm "$url"
@@ -14,9 +15,10 @@ sleep 0.5
 kill -0 "$ctl" 2>/dev/null || fail "hyqctl exited on a lost stream"
 stop TERM "$probe"
 s=$tmp/probe.log
-[[ $(field cmd last_all_safe "$s") == 1 ]] || fail "commands not MODE_SAFE while the stream is lost"
-[[ $(field status ctl_state "$s") == 2 ]] || fail "ctl not in STATE_SAFE"
+[[ $(kv "$s" last_all_safe cmd) == 1 ]] || fail "commands not MODE_SAFE while the stream is lost"
+[[ $(kv "$s" ctl_state status) == 2 ]] || fail "ctl not in STATE_SAFE"
 stop TERM "$ctl"
 [[ $rc == 0 ]] || fail "hyqctl exit status $rc"
-grep -q "stale" "$tmp/hyqctl.log" || fail "hyqctl log does not count stale ticks"
-echo "ok: stream lost -> FAULT event, STATE_SAFE, MODE_SAFE commands; $(grep -o '[0-9]* ticks ([0-9]* stale)' "$tmp/hyqctl.log")"
+(( $(ctl_val stale_ticks) > 0 && $(ctl_val lost_episodes) >= 1 )) ||
+  fail "hyqctl did not count the stale ticks and the lost stream: $(grep '^hyqctl: result ' "$tmp/hyqctl.log")"
+ok "stream lost -> FAULT event, STATE_SAFE, MODE_SAFE commands; $(ctl_val ticks) ticks ($(ctl_val stale_ticks) stale)"

@@ -206,7 +206,7 @@ int main(int argc, char **argv)
     }
     if (l.watch) {
         pump(lcm, 0.05);
-        printf("max |tau| heard %.1f N m\n", l.max_tau_nm);
+        printf("max_tau_nm=%.1f\n", l.max_tau_nm); /* the largest |tau| heard on HYQ_STATE */
     }
     printf("sent %ld in %.2f s\n", sent, now_s() - t0);
     lcm_destroy(lcm);

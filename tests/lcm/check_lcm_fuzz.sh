@@ -9,7 +9,8 @@
 # was sent and what hyqctl counted (malformed gait commands and states, lost-stream episodes).
 # Whether the robot kept trotting is not judged: forged states and commands that decode are
 # issue 13's other probes. About 10 s for 10^5 datagrams.
-. "$(dirname "$0")/../hal/lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/../hal/lcm_loop.sh"
 need hyqctl hyq-sim hyq-lcm-fuzz hyq-lcm-probe
 count=${FUZZ_COUNT:-100000}
 rate=${FUZZ_RATE:-20000}
@@ -45,7 +46,7 @@ sleep 0.5
 kill -0 "$ctl" 2>/dev/null || { stop TERM "$ctl"; fail "hyqctl died during the fuzz (exit $rc)"; }
 # Still working: its status on LCM.
 $RUN "$HELPERS/hyq-lcm-probe" --lcm "$url" --duration 0.5 >"$tmp/after.log" 2>&1
-n_status=$(field status n "$tmp/after.log")
+n_status=$(kv "$tmp/after.log" n status)
 sim_alive=yes; kill -0 "$sim" 2>/dev/null || sim_alive="no ($(tail -n 1 "$tmp/hyq-sim.err"))"
 kill "$sampler" 2>/dev/null; wait "$sampler" 2>/dev/null
 stop TERM "$ctl"
@@ -70,5 +71,6 @@ echo "hyq-sim alive after the fuzz: $sim_alive; status messages in 0.5 s after i
 (( ${n_status:-0} > 0 )) || fail "hyqctl published no status after the fuzz"
 (( rss_max - rss0 <= limit_kb )) || fail "hyqctl VmRSS rose $(( (rss_max - rss0) / 1024 )) MB"
 (( lck_max - lck0 <= limit_kb )) || fail "hyqctl VmLck rose $(( (lck_max - lck0) / 1024 )) MB"
-grep -q "^hyqctl: hal sim:" "$l" || fail "hyqctl printed no counters"
+[[ $(ctl_val hal) == sim && -n $(ctl_val hal.malformed) && -n $(ctl_val gait_malformed) ]] ||
+  fail "hyqctl printed no counters (its result line)"
 echo "ok: hyqctl survived $count datagrams in ${dt} s, memory within +$((limit_kb / 1024)) MB"

@@ -9,7 +9,8 @@
 #                      to it is reported (a crash, a forged delivery, an allocation), never
 #                      failed on: it shows the probes reach the bugs the patches fix.
 # About 15 s.
-. "$(dirname "$0")/../hal/lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/../hal/lcm_loop.sh"
 need hyq-lcm-rx hyq-lcm-fuzz
 debian=1
 [[ -x $HELPERS/hyq-lcm-rx-debian ]] ||

@@ -5,7 +5,8 @@
 # when no URL is given (checked the same way), and the project's liblcm itself returns an error
 # where Debian's aborts (a bare subscriber on tcpq:// with no server; reported, not failed on).
 # About 2 s.
-. "$(dirname "$0")/../hal/lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/../hal/lcm_loop.sh"
 need hyqctl hyq-sim hyq-gait hyq-lcm-rx
 url=$(pick_url)
 

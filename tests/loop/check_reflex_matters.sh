@@ -5,7 +5,8 @@
 # REFLEX_FORCE=off runs the "on" half with the reflex off too, to show that (docs/closed-loop.md).
 # At the paper's own points the baseline succeeds as well (the sphere foot rolls over the
 # corner), so they cannot show it; `make trials` has both side by side.
-source "$(dirname "$0")/trial_lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/trial_lib.sh"
 need_trial
 on=${REFLEX_FORCE:-on}
 rc=0

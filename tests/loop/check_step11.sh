@@ -2,7 +2,8 @@
 # The paper's experiment (11 cm platform, 9 cm step height), two fixed seeds: all four feet end
 # on the platform, no fall. (Seeds 1-200 at the defaults: 189/200 succeed; seed 21, used here
 # before, is one of the 11 that fall, so the check moved to 11 and 22.)
-source "$(dirname "$0")/trial_lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/trial_lib.sh"
 need_trial
 rc=0
 for seed in 11 22; do

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The paper's first protocol (8 cm platform, 7 cm step height), two fixed seeds: all four feet
 # end on the platform, no fall.
-source "$(dirname "$0")/trial_lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/trial_lib.sh"
 need_trial
 rc=0
 for seed in 11 12; do

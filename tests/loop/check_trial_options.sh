@@ -3,30 +3,28 @@
 # result twice (determinism); the HAL mem backend (the default without --log) and LCM
 # (--transport lcm) give the same trial; --stop-settled ends a step-up early with the whole
 # run's verdict; the LCM log has every channel and lcm-logplayer accepts it.
-source "$(dirname "$0")/trial_lib.sh"
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/trial_lib.sh"
 need_trial
 rc=0
 for bad in "--speed fast" "--reflex maybe" "--obstacle-height -1" "--bogus" "--seed -3" \
            "--duration 0" "--stop-settled 0.1" "--stop-settled 2 --obstacle-height 0" \
-           "--transport udp" "--transport mem --log /tmp/hyq_trial_never.log"; do
+           "--transport udp" "--transport mem --log $tmp/never.log"; do
   # shellcheck disable=SC2086
-  $RUN "$TRIAL" $bad > /dev/null 2> /tmp/hyq_trial_err.$$; st=$?
-  if [[ $st -ne 2 || ! -s /tmp/hyq_trial_err.$$ ]]; then
+  $RUN "$TRIAL" $bad > /dev/null 2> "$tmp/err"; st=$?
+  if [[ $st -ne 2 || ! -s $tmp/err ]]; then
     echo "FAIL: '$bad' gave exit $st"; rc=1
   fi
 done
-rm -f /tmp/hyq_trial_err.$$
-a=$($RUN "$TRIAL" --quiet --obstacle-height 0 --duration 3 --seed 5 | tail -n 1 | sed 's/"wall_time_s": [0-9.]*//')
-b=$($RUN "$TRIAL" --quiet --obstacle-height 0 --duration 3 --seed 5 | tail -n 1 | sed 's/"wall_time_s": [0-9.]*//')
-[[ "$a" == "$b" ]] || { echo "FAIL: same seed, different results"; rc=1; }
+a=$($RUN "$TRIAL" --quiet --obstacle-height 0 --duration 3 --seed 5 | tail -n 1)
+b=$($RUN "$TRIAL" --quiet --obstacle-height 0 --duration 3 --seed 5 | tail -n 1)
+trial_same "same seed, the same result (determinism)" "$a" "$b" wall_time_s || rc=1
 # The same step-up trial (contacts, reflexes, touchdowns) through the mailbox and over LCM.
-strip() { sed 's/"wall_time_s": [0-9.]*//; s/, "transport": "[a-z]*"//'; }
 mem=$($RUN "$TRIAL" --quiet --duration 6 --seed 3 | tail -n 1)
 lcm=$($RUN "$TRIAL" --quiet --duration 6 --seed 3 --transport lcm | tail -n 1)
-[[ $mem == *'"transport": "mem"'* && $lcm == *'"transport": "lcm"'* ]] ||
-  { echo "FAIL: transport not recorded: $mem / $lcm"; rc=1; }
-[[ $(strip <<<"$mem") == "$(strip <<<"$lcm")" ]] ||
-  { echo "FAIL: mem and LCM transports differ:"; echo "$mem"; echo "$lcm"; rc=1; }
+json_expect "transport recorded: mem" "$mem" 'd["transport"] == "mem"'
+json_expect "transport recorded: lcm" "$lcm" 'd["transport"] == "lcm"'
+trial_same "mem and LCM transports: the same trial" "$mem" "$lcm" wall_time_s transport || rc=1
 # --stop-settled: the same verdict, sooner.
 full=$($RUN "$TRIAL" --quiet --seed 4 | tail -n 1)
 early=$($RUN "$TRIAL" --quiet --seed 4 --stop-settled 2 | tail -n 1)
@@ -39,14 +37,15 @@ print("stop-settled: full %.2f s, early %.2f s (last foot up at %.2f s): %s"
       % (f["sim_time_s"], e["sim_time_s"], max(e["up_time_s"]), "ok" if ok else "FAIL"))
 sys.exit(0 if ok else 1)
 PY
-log=$(mktemp /tmp/hyq_trial_log.XXXXXX)
+log=$tmp/trial.lcmlog
 $RUN "$TRIAL" --quiet --obstacle-height 0 --duration 1.5 --log "$log" > /dev/null || rc=1
+# messages per channel, by liblcm's own eventlog reader
+"$HELPERS/lcmlog-tool" count "$log" > "$tmp/count" || { echo "FAIL: lcmlog-tool count"; rc=1; }
 for ch in HYQ_STATE HYQ_CMD HYQ_STATUS HYQ_EVENT HYQ_SIM_TRUTH; do
-  grep -q "$ch" "$log" || { echo "FAIL: $ch not in the log"; rc=1; }
+  (( $(awk -v c="$ch" '$1 == c {print $2}' "$tmp/count") > 0 )) 2>/dev/null || { echo "FAIL: $ch not in the log"; rc=1; }
 done
 if command -v lcm-logplayer > /dev/null; then
-  timeout 20 lcm-logplayer --speed=100 --lcm-url=memq:// "$log" > /dev/null 2>&1 || { echo "FAIL: lcm-logplayer"; rc=1; }
+  run_timeout 20 lcm-logplayer --speed=100 --lcm-url=memq:// "$log" > /dev/null 2>&1 || { echo "FAIL: lcm-logplayer"; rc=1; }
 fi
-rm -f "$log"
-[[ $rc -eq 0 ]] && echo "options, determinism, log: ok"
-exit $rc
+(( rc == 0 )) || failed=1
+check_done "options, determinism, log"

@@ -5,14 +5,9 @@
 # HYQ_EVENT counted; --realtime for 0.3 s must take 0.3 s of wall time. Then a client that stalls
 # for 0.6 s: hyq-sim must go safe, free-run, take the client back and still finish.
 # Run from the top with BIN set (run-checks.sh does); exit 0 pass, 77 skip, else fail.
-set -u
-BIN=${BIN:-build/bin}
-HELPERS=${HELPERS:-${O:-build}/tests/helpers}
-for b in "$BIN/hyq-sim" "$HELPERS/hyq-sim-pdclient"; do
-  [[ -x $b ]] || { echo "FAIL: $b missing"; exit 1; }
-done
-command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/../lib/check.sh"
+need hyq-sim hyq-sim-pdclient
+need_cmd "Debian: python3" python3
 # A port of its own so that parallel checks on this host do not hear each other.
 port=$((7700 + RANDOM % 250))
 url="udpm://239.255.76.67:$port?ttl=0"
@@ -28,10 +23,10 @@ run() { # run NAME SIM_ARGS... -- CLIENT_ARGS...
   local rc=$?
   wait "$cpid"; local crc=$?
   if grep -q "cannot create LCM" "$tmp/$name.err"; then
-    echo "SKIP: LCM udpm unusable here: $(cat "$tmp/$name.err")"; exit 77
+    skip "LCM udpm unusable here: $(cat "$tmp/$name.err")"
   fi
-  (( rc == 0 )) || { echo "FAIL: hyq-sim ($name) exit $rc"; cat "$tmp/$name.err"; exit 1; }
-  (( crc == 0 )) || { echo "FAIL: pd client ($name) exit $crc"; cat "$tmp/$name.client"; exit 1; }
+  (( rc == 0 )) || { cat "$tmp/$name.err"; fail "hyq-sim ($name) exit $rc"; }
+  (( crc == 0 )) || { cat "$tmp/$name.client"; fail "pd client ($name) exit $crc"; }
 }
 
 run a --lockstep --duration 1 --seed 3 -- --until 1.0 --fake-reflex 3
@@ -39,7 +34,7 @@ run b --lockstep --duration 1 --seed 3 -- --until 1.0 --fake-reflex 3
 run rt --realtime --duration 0.3 --no-noise -- --until 0.3
 run stall --lockstep --duration 2 --seed 3 --cmd-timeout 0.2 -- --until 2.0 --stall-at 0.5 --stall-for 0.6
 
-python3 - "$tmp" <<'PY' || exit 1
+python3 - "$tmp" <<'PY' || fail "hyq-sim's results (above)"
 import json, sys
 tmp = sys.argv[1]
 def last_json(name):
@@ -59,12 +54,13 @@ assert rt["success"] is True, rt
 assert a["max_abs_pitch_deg"] < 2.0 and a["max_abs_roll_deg"] < 2.0, a
 assert abs(a["distance_m"]) < 0.01, a
 assert 0.0 <= a["start_x_m"] < 0.05, a  # seeded start offset within the default span
-a.pop("wall_time_s"); b.pop("wall_time_s")
+for d in (a, b):
+    d.pop("wall_time_s"); d.pop("link")  # the wall clock; how the commands came over UDP
 assert a == b, f"same seed, different results:\n{a}\n{b}"
 assert abs(s["sim_time_s"] - 2.0) < 1e-6, s
+# the stalled client: the simulator went safe and free-running, and took the client back
+assert s["link"]["free_runs"] >= 1 and s["link"]["rejoins"] >= 1, s["link"]
 print(f"lockstep 1 s: wall {last_json('a')['wall_time_s']:.3f} s, pitch {a['max_abs_pitch_deg']:.3f} deg;"
       f" stalled client: wall {s['wall_time_s']:.3f} s, fell {s['fell']}")
 PY
-grep -q "free-running" "$tmp/stall.err" && grep -q "back to lockstep" "$tmp/stall.err" || {
-  echo "FAIL: the stalled run did not go safe and come back"; cat "$tmp/stall.err"; exit 1; }
-echo "hyq-sim LCM check: ok"
+ok "hyq-sim LCM check (the stalled run went safe, free-running, and came back)"

@@ -4,7 +4,8 @@
 # results.jsonl holds; map.png is a PNG; a trial that fails (here: killed by --timeout) is an
 # error, counted apart, exit 1, and run again with --retry-errors. About 12 s (25 s on a loaded
 # machine).
-source "$(dirname "$0")/check_lib.sh"
+. "$(dirname "$0")/../../tests/lib/check.sh"
+. "$(dirname "$0")/campaign_lib.sh"
 command -v parallel > /dev/null || { echo "SKIP: GNU parallel not installed (Debian: parallel)"; exit 77; }
 small_spec "$TMP/spec.json"
 "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/local" --engine local --jobs 2 > "$TMP/local.txt" 2> "$TMP/local.err" \

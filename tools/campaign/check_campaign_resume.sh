@@ -4,7 +4,8 @@
 # kill in the middle of a write would leave) and restarted each time; in the end every trial
 # of the spec is in results.jsonl exactly once, each restart ran only what was missing, and no
 # trial process is left behind. About 20 s.
-source "$(dirname "$0")/check_lib.sh"
+. "$(dirname "$0")/../../tests/lib/check.sh"
+. "$(dirname "$0")/campaign_lib.sh"
 # Two of the stops are of the parallel engine; without GNU parallel, of the local one.
 par=parallel
 command -v parallel > /dev/null || { par=local; echo "(GNU parallel not installed: local engine throughout)"; }

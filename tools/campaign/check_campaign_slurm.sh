@@ -4,7 +4,8 @@
 # sbatch --array gives the same results as the local engine; a campaign stopped with SIGTERM
 # cancels its array; one killed (SIGKILL) while its array runs is followed to the end by the next
 # run, with no trial twice; afterwards no daemon, job or trial is left. About 30 s.
-source "$(dirname "$0")/check_lib.sh"
+. "$(dirname "$0")/../../tests/lib/check.sh"
+. "$(dirname "$0")/campaign_lib.sh"
 for prog in munged slurmctld slurmd sbatch squeue scancel; do
   command -v "$prog" > /dev/null || { echo "SKIP: $prog not installed (Debian: slurm-wlm munge)"; exit 77; }
 done
@@ -54,8 +55,8 @@ same_results "$TMP/local/results.jsonl" "$TMP/kill/results.jsonl" || fail "after
 none_left "the slurm campaigns"
 EOS
 {
-  declare -f fail same_results own_trials none_left
-  echo "PY=$PY TMP=$TMP CAMPAIGN=$CAMPAIGN"
+  declare -f fail check_show_logs same_results own_trials none_left
+  echo "PY=$PY TMP=$TMP tmp=$tmp CAMPAIGN=$CAMPAIGN"
 } > "$TMP/funcs.sh"
 CHECK_LIB_FUNCS=$TMP/funcs.sh "$here/slurm-local.sh" "$TMP/slurm" --cpus 2 -- bash "$TMP/inside.sh"
 st=$?

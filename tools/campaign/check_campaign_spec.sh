@@ -2,7 +2,8 @@
 # Bad specs are refused before anything runs: exit 2, a message naming the bad key, no output
 # folder. The values hyq-trial itself refuses are caught too (it is asked, with --print-config).
 # A good spec's --dry-run counts its trials. About 3 s.
-source "$(dirname "$0")/check_lib.sh"
+. "$(dirname "$0")/../../tests/lib/check.sh"
+. "$(dirname "$0")/campaign_lib.sh"
 n=0
 # refused KEY-REGEX SPEC-JSON
 refused() {

@@ -27,9 +27,9 @@ deb:
 
 # make install, run: the files, the config, a user's C program built with pkg-config hyq-lcm
 # and run against memq:// (native, with make test); the .debs (both trees) are checked by
-# tools/deploy/check-deb.sh after the aarch64 build (tools/test-all.sh).
+# tools/deploy/check_deb.sh after the aarch64 build (tools/test-all.sh).
 ifeq ($(ARCH),native)
-INTEG_CHECKS += $(TOP)/tools/deploy/check-install.sh
+INTEG_CHECKS += $(TOP)/tools/deploy/check_install.sh
 endif
 
 .PHONY: deploy-clean

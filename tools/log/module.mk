@@ -42,9 +42,9 @@ $(eval $(call hyq_link,lcmlog-tool,$(O)/tests/helpers/lcmlog-tool,tools/log/lcml
 
 ifeq ($(ARCH),native)
 BIN_TARGETS += $(O)/bin/hyq-log $(O)/tests/helpers/lcmlog-tool
-INTEG_CHECKS += $(TOP)/tools/log/check-export.sh $(TOP)/tools/log/check-events.sh \
-                $(TOP)/tools/log/check-stats.sh $(TOP)/tools/log/check-fig4.sh \
-                $(TOP)/tools/log/check-view.sh
+INTEG_CHECKS += $(TOP)/tools/log/check_export.sh $(TOP)/tools/log/check_events.sh \
+                $(TOP)/tools/log/check_stats.sh $(TOP)/tools/log/check_fig4.sh \
+                $(TOP)/tools/log/check_view.sh
 integ: viewer
 endif
 

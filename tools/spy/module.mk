@@ -9,7 +9,7 @@ $(SPY_CHECK_CLASS): $(TOP)/tools/spy/SpyDecodeCheck.java | $(DEPS_STAMP)
 	$(Q)javac -nowarn -d $(@D) -cp /usr/share/java/lcm.jar $<
 ifeq ($(ARCH),native)
 JAVA_TARGETS += $(SPY_CHECK_CLASS)
-INTEG_CHECKS += $(TOP)/tools/spy/check-jar-decode.sh $(TOP)/tools/spy/check-spy-starts.sh
+INTEG_CHECKS += $(TOP)/tools/spy/check_jar_decode.sh $(TOP)/tools/spy/check_spy_starts.sh
 endif
 
 spy: $(LCM_JAR)

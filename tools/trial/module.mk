@@ -21,5 +21,5 @@ heights: $(O)/bin/hyq-trial
 
 # SEEDS parsing, progress lines, the table and its PNG, on two real trials.
 ifeq ($(ARCH),native)
-INTEG_CHECKS += $(TOP)/tools/trial/check-tables.sh
+INTEG_CHECKS += $(TOP)/tools/trial/check_tables.sh
 endif

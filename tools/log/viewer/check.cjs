@@ -1,4 +1,4 @@
-// The viewer's check (tools/log/check-view.sh), in headless Chromium: opens a page, seeks to
+// The viewer's check (tools/log/check_view.sh), in headless Chromium: opens a page, seeks to
 // a time, screenshots it with and without the robot, and writes what the check compares to
 // the log (read apart, by hyq-log export): the feet as the page draws them at every STEP-th
 // frame, the robot's screen box, the page's timeline and event texts, every console error.

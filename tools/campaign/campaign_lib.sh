@@ -1,17 +1,13 @@
-# Helpers for hyq-campaign's integration checks (sourced). Each check gets a temporary folder,
-# removed at exit, and a private copy of hyq-trial there, so that a check can tell its own trial
-# processes from anyone else's (by that path) when it verifies that nothing is left running.
+# hyq-campaign's checks (sourced after tests/lib/check.sh). Each check gets a private copy of
+# hyq-trial in its temporary folder, so that it can tell its own trial processes from anyone
+# else's (by that path) when it verifies that nothing is left running.
 # shellcheck shell=bash
-BIN=${BIN:-${O:-build}/bin}
 CAMPAIGN=$BIN/hyq-campaign
 PY=/usr/bin/python3
-[[ -x $CAMPAIGN && -x $BIN/hyq-trial ]] || { echo "SKIP: $CAMPAIGN or $BIN/hyq-trial not built"; exit 77; }
-TMP=$(mktemp -d /tmp/hyq_campaign_check.XXXXXX)
+[[ -x $CAMPAIGN && -x $BIN/hyq-trial ]] || skip "$CAMPAIGN or $BIN/hyq-trial not built"
+TMP=$tmp
 mkdir -p "$TMP/bin" && cp "$BIN/hyq-trial" "$TMP/bin/hyq-trial"
 export HYQ_TRIAL=$TMP/bin/hyq-trial
-cleanup_tmp() { rm -rf "$TMP"; }
-trap cleanup_tmp EXIT
-fail() { echo "FAIL: $*"; exit 1; }
 
 # The small campaign of these checks: 2 x 2 cells x 2 seeds of 3 s trials (about 0.3 s each).
 small_spec() {

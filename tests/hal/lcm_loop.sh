@@ -1,20 +1,6 @@
-# Helpers for the closed-loop checks (sourced). Run from the top of the tree with O, BIN, RUN
-# set (tools/run-checks.sh); BIN defaults to $O/bin, O to build.
-set -u
-O=${O:-build}
-BIN=${BIN:-$O/bin}
-HELPERS=${HELPERS:-$O/tests/helpers} # programs only the tests run
-RUN=${RUN:-}
-name=$(basename "$0" .sh)
-tmp=$(mktemp -d "/tmp/hyq-$name.XXXXXX")
-pids=()
-cleanup() {
-  local p
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
-  wait 2>/dev/null
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+# The LCM loop of the closed-loop checks (sourced after tests/lib/check.sh): hyqctl on the sim
+# backend against the fake lockstep robot (hyq-lcm-probe --feed) on a multicast port of this
+# run only.
 
 # hyqctl config for the checks that are not about a lost stream: this machine (2 vCPU VM) pauses
 # SCHED_OTHER processes for 100 ms now and then under load (CFS bandwidth throttling, measured),
@@ -22,20 +8,6 @@ trap cleanup EXIT
 # would rightly count as a lost stream and end the trot. Also exercises --config.
 conf=$tmp/hyqctl-test.conf
 printf '# integration checks: survive 100 ms pauses of the state source\nsafety.stale_timeout_s = 0.5\n' >"$conf"
-
-fail() {
-  echo "FAIL: $*"
-  local f
-  for f in "$tmp"/*.log; do [[ -f $f ]] && { echo "---- $(basename "$f")"; tail -n 30 "$f"; }; done
-  exit 1
-}
-skip() { echo "SKIP: $*"; exit 77; }
-
-# need PROGRAM...: each must be built, in $BIN (user programs) or $HELPERS (test helpers).
-need() {
-  local p
-  for p in "$@"; do [[ -x $BIN/$p || -x $HELPERS/$p ]] || fail "$p is not built ($BIN, $HELPERS)"; done
-}
 
 # A multicast URL of this run only: ttl=0 keeps it on the host, the port keeps other runs (and
 # anyone on the default port 7667) out of it.
@@ -49,21 +21,6 @@ pick_url() {
 need_udpm() {
   $RUN "$HELPERS/hyq-lcm-probe" --lcm "$1" --duration 0.01 >"$tmp/udpm.log" 2>&1 ||
     skip "LCM cannot open $1 here (no multicast route?): $(head -n 1 "$tmp/udpm.log")"
-}
-
-# wait_grep FILE PATTERN SECONDS: until PATTERN appears in FILE (0) or the time is up (1).
-wait_grep() {
-  local i
-  for (( i = 0; i < $3 * 20; i++ )); do
-    grep -q -- "$2" "$1" 2>/dev/null && return 0
-    sleep 0.05
-  done
-  return 1
-}
-
-# field LINE-PREFIX KEY FILE: the value of KEY=... on the last line starting with LINE-PREFIX.
-field() {
-  grep "^$1 " "$3" | tail -n 1 | tr ' ' '\n' | sed -n "s/^$2=//p"
 }
 
 # Starts the probe (fake lockstep robot with --feed) and hyqctl on $url; waits until the
@@ -80,10 +37,6 @@ start_loop() {
     fail "no GAIT_CHANGED event from hyqctl --autostart"
 }
 
-# stop SIGNAL PID: signal it and wait; its exit status in $rc (not in a subshell: only this
-# shell can wait for its children).
-stop() {
-  kill "-$1" "$2" 2>/dev/null
-  rc=0
-  wait "$2" || rc=$?
-}
+# ctl_val KEY [LOG]: a counter of hyqctl's "hyqctl: result KEY=VALUE ..." line at exit (its
+# --help), in LOG (default $tmp/hyqctl.log); the HAL's as hal.NAME
+ctl_val() { kv "${2:-$tmp/hyqctl.log}" "$1" "hyqctl: result"; }
