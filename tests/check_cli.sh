@@ -5,14 +5,8 @@
 # exits 2 with a message. The bus tools take one comma-separated interface list and refuse
 # space-separated ones with a message saying so; hyq-canmon's old -l and -e name the new
 # spellings. No test helper in $BIN. About 2 s.
-set -u
-O=${O:-build}
-BIN=${BIN:-$O/bin}
-HELPERS=${HELPERS:-$O/tests/helpers}
-want_version=$(cat "$O/version.txt" 2>/dev/null) || { echo "FAIL: $O/version.txt missing (run make)"; exit 1; }
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-fail=0
-bad() { echo "FAIL: $*"; fail=1; }
+. "$(dirname "$0")/lib/check.sh"
+want_version=$(cat "$O/version.txt" 2>/dev/null) || fail "$O/version.txt missing (run make)"
 
 progs=()
 for p in "$BIN"/*; do [[ -f $p && -x $p ]] && progs+=("$p"); done
@@ -31,32 +25,32 @@ for p in "${progs[@]}"; do
   [[ $out == "$name $want_version" ]] || bad "$name --version: '$out', want '$name $want_version'"
   rc=0; "$p" --no-such-option >/dev/null 2>"$tmp/err" </dev/null || rc=$?
   [[ $rc == 2 && -s $tmp/err ]] || bad "$name --no-such-option: exit $rc, stderr '$(head -c 200 "$tmp/err")' (want 2 and a message)"
-  echo "ok: $name: -h, --help, --version ($out), a bad option refused"
+  ok "$name: -h, --help, --version ($out), a bad option refused"
 done
 
-# The interface list: one comma-separated argument, as in the HAL URL.
-refused() { # WHAT GREP PROGRAM ARGS...: exit 2 and GREP on stderr
-  local what=$1 pat=$2; shift 2
+# The interface list: one comma-separated argument, as in the HAL URL. A refusal exits 2 and its
+# message names what to use instead (the comma form, the new option) or the bad list.
+refused() { # WHAT WANT PROGRAM ARGS...: exit 2, and stderr names WANT (a fixed string)
+  local what=$1 want=$2; shift 2
   local rc=0; "$@" >/dev/null 2>"$tmp/err" </dev/null || rc=$?
-  if [[ $rc == 2 ]] && grep -q -- "$pat" "$tmp/err"; then echo "ok: $what"
+  if [[ $rc == 2 ]] && grep -qF -- "$want" "$tmp/err"; then ok "$what"
   else bad "$what: exit $rc, stderr: $(head -c 300 "$tmp/err")"; fi
 }
 for prog in hyq-canmon hyq-canrec valve-emu can-up; do
   refused "$prog: space-separated interfaces refused, the comma form shown" \
-    "comma-separated.*: vcan0,vcan1" "$BIN/$prog" vcan0 vcan1
-  refused "$prog: an empty interface name refused" "empty" "$BIN/$prog" vcan0,,vcan1
+    "vcan0,vcan1" "$BIN/$prog" vcan0 vcan1
+  refused "$prog: an empty interface name refused, the list named" "'vcan0,,vcan1'" "$BIN/$prog" vcan0,,vcan1
 done
-refused "hyq-canmon -l: points to -I (as canplayer)" "now -I FILE" "$BIN/hyq-canmon" -l "$tmp/x.log"
-refused "hyq-canmon -e: points to -p" "now -p N" "$BIN/hyq-canmon" -e 0 -I "$tmp/x.log"
+refused "hyq-canmon -l: points to -I (as canplayer)" "-I FILE" "$BIN/hyq-canmon" -l "$tmp/x.log"
+refused "hyq-canmon -e: points to -p" "-p N" "$BIN/hyq-canmon" -e 0 -I "$tmp/x.log"
 # -I reads a candump -l log: one SYNC frame (id 0x080, counter 7) is decoded.
 echo "(1.000000) vcan0 080#07" >"$tmp/one.log"
 "$BIN/hyq-canmon" --dump -p 0 -I "$tmp/one.log" | grep -q "SYNC counter=7" &&
-  echo "ok: hyq-canmon -I reads a candump log" || bad "hyq-canmon -I did not decode the SYNC"
+  ok "hyq-canmon -I reads a candump log" || bad "hyq-canmon -I did not decode the SYNC"
 
 # Test helpers are not beside the user's programs.
 for h in "$HELPERS"/*; do
   [[ -e $BIN/$(basename "$h") ]] && bad "test helper $(basename "$h") is in $BIN"
 done
-[[ -d $HELPERS ]] && echo "ok: no test helper of $HELPERS in $BIN"
-(( fail == 0 )) && echo "cli: ${#progs[@]} programs checked"
-exit $fail
+[[ -d $HELPERS ]] && ok "no test helper of $HELPERS in $BIN"
+check_done "cli: ${#progs[@]} programs checked"

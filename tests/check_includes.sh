@@ -4,12 +4,9 @@
 # added (the sim rig including the controller, firmware including LCM, ...) it must fail and
 # name that file and line; on the unchanged copy it must pass. About 2 s of CPU (16 runs of the
 # checker; 3-7 s of wall time on the loaded 2-core build machine).
-set -u
+. "$(dirname "$0")/lib/check.sh"
 cd "$(dirname "$0")/.."
 rules=tools/include_rules.py
-tmp=$(mktemp -d /tmp/check_includes.XXXXXX)
-trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
 
 out=$(python3 "$rules" .) || { echo "$out"; fail "the tree breaks the include rules"; }
 echo "$out" | tail -n 1
@@ -56,4 +53,4 @@ wrong hal/hyq_model.c '"hal/hal.h"'                     # the description needs 
 wrong lcm_types/hyq_msg.c '"firmware/ctl.h"'            # the messages need the controller
 wrong newfolder/x.c '"firmware/ctl.h"' "newfolder/x.c: in no rule's folder" # needs a rule
 python3 "$rules" "$tmp/tree" >/dev/null || fail "the copy, put back, does not pass"
-echo "ok: include rules hold; $n wrong-way includes refused"
+ok "include rules hold; $n wrong-way includes refused"

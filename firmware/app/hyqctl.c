@@ -89,9 +89,9 @@ static void usage(FILE *f)
           "SIGINT or SIGTERM: every valve to its safe state, exit 0. Exit status 2: a bad\n"
           "option, URL or config; 1: the HAL or LCM could not be opened.\n"
           "At exit stderr ends with the counters, and a line of them for scripts:\n"
-          "  hyqctl: result stop=SIGTERM|SIGINT|duration|error sched_fifo=PRIO|0 mem_locked=0|1\n"
-          "  ticks=N stale_ticks=N overruns=N late_wakeups=N lost_episodes=N gait_accepted=N\n"
-          "  gait_refused=N gait_malformed=N ... hal=BACKEND hal.COUNTER=N ...\n",
+          "  hyqctl: result stop=SIGTERM|SIGINT|duration|error safe=1|0 sched_fifo=PRIO|0\n"
+          "  mem_locked=0|1 ticks=N stale_ticks=N overruns=N late_wakeups=N lost_episodes=N\n"
+          "  gait_accepted=N gait_refused=N gait_malformed=N ... hal=BACKEND hal.COUNTER=N ...\n",
           f);
 }
 
@@ -363,11 +363,14 @@ int main(int argc, char **argv)
         return 1;
     }
     int status = setup(a, argc, argv);
+    int safe = 0; /* the valves commanded safe at the end (hal_safe succeeded) */
     if (status == 0) {
         run(a);
         /* Out of the loop (signal or --duration): valves to their safe state, then say so. */
         if (loop_finish(&a->loop) < 0) {
             fprintf(stderr, "hyqctl: hal_safe failed\n");
+        } else {
+            safe = 1;
         }
         if (stop_signal) {
             loop_event(&a->loop, CTL_EV_SAFE_STATE, (int32_t)stop_signal, "%s: safe state, exiting",
@@ -379,12 +382,12 @@ int main(int argc, char **argv)
     }
     if (a->loop.gait_sub != NULL) { /* the loop ran, or --autostart was refused */
         loop_print_counters(&a->loop, stderr);
-        fprintf(stderr, "hyqctl: result stop=%s sched_fifo=%d mem_locked=%d",
+        fprintf(stderr, "hyqctl: result stop=%s safe=%d sched_fifo=%d mem_locked=%d",
                 status != 0             ? "error"
                 : !stop_signal          ? "duration"
                 : stop_signal == SIGINT ? "SIGINT"
                                         : "SIGTERM",
-                a->rt_priority, a->mem_locked);
+                safe, a->rt_priority, a->mem_locked);
         loop_print_counters_kv(&a->loop, stderr);
         fputc('\n', stderr);
         loop_close(&a->loop);

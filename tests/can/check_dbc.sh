@@ -5,22 +5,18 @@
 # and bit rate. Then a candump log that cantools encodes (every message of the DBC, random
 # in-range values, each on the interface its HyqBus names) is decoded by the C codec
 # (hyq-canmon --dump -I) and compared by tests/can/dbc_check.py, bus check included. About 2 s.
-set -u
-O=${O:-build}
-BIN=${BIN:-$O/bin}
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh" # canmon_dropped
 py=build/venv/bin/python
-[[ -x $py ]] && $py -c "import cantools" 2>/dev/null ||
-  { echo "SKIP: cantools not in build/venv (tools/deps.sh test installs it)"; exit 77; }
-[[ -x $BIN/hyq-canmon ]] || { echo "FAIL: $BIN/hyq-canmon not built"; exit 1; }
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-fail=0
+need_py "tools/deps.sh test installs it in build/venv" "$py" cantools
+need hyq-canmon
 
-python3 tools/can/dbc_gen.py "$tmp/gen.dbc" || { echo "FAIL: dbc_gen.py failed"; exit 1; }
-if cmp -s "$tmp/gen.dbc" hal/canbus/hyq.dbc; then echo "ok: hal/canbus/hyq.dbc is dbc_gen.py's output"
-else echo "FAIL: hal/canbus/hyq.dbc differs from tools/can/dbc_gen.py's output (edit the script, then: tools/can/dbc_gen.py hal/canbus/hyq.dbc)"
-  diff "$tmp/gen.dbc" hal/canbus/hyq.dbc | head -n 10; fail=1; fi
+python3 tools/can/dbc_gen.py "$tmp/gen.dbc" || fail "dbc_gen.py failed"
+if cmp -s "$tmp/gen.dbc" hal/canbus/hyq.dbc; then ok "hal/canbus/hyq.dbc is dbc_gen.py's output"
+else bad "hal/canbus/hyq.dbc differs from tools/can/dbc_gen.py's output (edit the script, then: tools/can/dbc_gen.py hal/canbus/hyq.dbc)"
+  diff "$tmp/gen.dbc" hal/canbus/hyq.dbc | head -n 10; fi
 
-$py - hal/canbus/hyq.dbc "$tmp/synth.log" <<'PY' || fail=1
+$py - hal/canbus/hyq.dbc "$tmp/synth.log" <<'PY' || bad "cantools' reading of the DBC (above)"
 import random, sys
 import cantools
 db = cantools.database.load_file(sys.argv[1])
@@ -92,12 +88,12 @@ with open(sys.argv[2], "w") as f:
                 t += 0.0001
                 f.write(f"({t:.6f}) {ifname} {m.frame_id:03X}#{data.hex().upper()}\n")
 PY
-(( fail == 0 )) || exit 1
-"$BIN/hyq-canmon" --dump -p 0 -I "$tmp/synth.log" >"$tmp/synth.dump" || { echo "FAIL: hyq-canmon -I failed"; exit 1; }
+(( failed == 0 )) || exit 1
+"$BIN/hyq-canmon" --dump -p 0 -I "$tmp/synth.log" >"$tmp/synth.dump" || fail "hyq-canmon -I failed"
 tail -n1 "$tmp/synth.dump"
-grep -q "dropped: unknown 0 bad_len 0 bad_value 0" "$tmp/synth.dump" &&
-  echo "ok: the C codec decodes every one of the $(wc -l <"$tmp/synth.log") frames cantools encoded" ||
-  { echo "FAIL: the C codec dropped frames cantools encoded"; fail=1; }
+[[ $(canmon_dropped "$tmp/synth.dump") == 0 ]] &&
+  ok "the C codec decodes every one of the $(wc -l <"$tmp/synth.log") frames cantools encoded" ||
+  bad "the C codec dropped frames cantools encoded"
 $py tests/can/dbc_check.py hal/canbus/hyq.dbc "$tmp/synth.log" "$tmp/synth.dump" \
-  vcan0,vcan1,vcan2,vcan3,vcan4 || fail=1
-exit $fail
+  vcan0,vcan1,vcan2,vcan3,vcan4 || bad "dbc_check.py: the C codec and the DBC differ (above)"
+check_done

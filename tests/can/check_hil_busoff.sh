@@ -20,8 +20,8 @@ hil_guest() {
 }
 hil_scenario busoff "$@"
 hil_run; rc=$?
-(( rc == 77 )) && exit 77
-(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
+(( rc == 77 )) && exit 77 # uml-run said SKIP: why
+(( rc == 0 )) || { cat "$dir/hal.out" "$dir/emu.out"; fail "scenario exit $rc"; }
 failed=0
 tail -n1 "$dir/hal.out"
 expect "the error frame was injected" '[[ $(guest_val cansend_busoff_exit) == 0 ]]'

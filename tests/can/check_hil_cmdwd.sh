@@ -67,8 +67,8 @@ hil_scenario cmdwd "$@"
 failed=0
 run() { # -> grades every case of one guest run; 3: inconclusive
   hil_run; local rc=$? worst=0 g
-  (( rc == 77 )) && exit 77
-  (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; return 1; }
+  (( rc == 77 )) && exit 77 # uml-run said SKIP: why
+  (( rc == 0 )) || { bad "scenario exit $rc"; return 1; }
   expect "the default watchdog is the documented one (20 SYNCs / 50 ms)" \
     'grep -q "watchdog 20 cycles / 50 ms" "$dir/stop/emu.out"'
   for sub in stop stale hang stop-cycles stale-cycles; do
@@ -103,5 +103,5 @@ for attempt in 1 2 3; do
   echo "note: inconclusive (a board tripped before the fault: guest paused)"
   (( attempt < 3 )) && { echo "note: running again"; failed=0; }
 done
-(( rc == 0 && failed == 0 )) || { echo "FAIL: command watchdog"; exit 1; }
+(( rc == 0 && failed == 0 )) || fail "command watchdog"
 echo "ok: every valve safe within its default watchdog, by the cycle count and by the clock"

@@ -31,7 +31,7 @@ hil_scenario flood "$@"
 seed=${FLOOD_SEED:-$(( (RANDOM << 15) | RANDOM ))}
 dir=$O/can-hil/flood
 mkdir -p "$dir"
-python3 tests/can/flood_gen.py "$seed" >"$dir/flood.log" || { echo "FAIL: flood_gen.py"; exit 1; }
+python3 tests/can/flood_gen.py "$seed" >"$dir/flood.log" || fail "flood_gen.py"
 echo "flood seed $seed (FLOOD_SEED=$seed repeats it)"
 failed=0
 # The flood, decoded by the C codec: junk as documented, at the ids it must cover.
@@ -51,8 +51,8 @@ expect "flood: >= 80 undecodable frames at each of the NMT, SYNC, EMCY, state, c
 expect "flood: >= 400 well-formed stale state frames of node 2" \
   '(( $(grep -c "vcan0 STATE node=2 " "$dir/flood.dump") >= 400 ))'
 hil_run; rc=$?
-(( rc == 77 )) && exit 77
-(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
+(( rc == 77 )) && exit 77 # uml-run said SKIP: why
+(( rc == 0 )) || { cat "$dir/hal.out" "$dir/emu.out"; fail "scenario exit $rc"; }
 tail -n1 "$dir/hal.out"
 grep "valve-emu: cycles" "$dir/emu.out"
 expect "canplayer sent the flood" '[[ $(guest_val canplayer_exit) == 0 ]]'

@@ -37,12 +37,10 @@ hil_guest() {
   finish
 }
 hil_scenario frozen "$@"
-for b in "$BIN/hyqctl" "$HELPERS/hyq-lcm-probe"; do
-  [[ -x $b ]] || { echo "FAIL: $b not built"; exit 1; }
-done
+need hyqctl hyq-lcm-probe
 hil_run; rc=$?
-(( rc == 77 )) && exit 77
-(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/ctl.out" "$dir/emu.out"; exit 1; }
+(( rc == 77 )) && exit 77 # uml-run said SKIP: why
+(( rc == 0 )) || { cat "$dir/ctl.out" "$dir/emu.out"; fail "scenario exit $rc"; }
 failed=0
 expect "the board froze" 'grep -q "joint 4 (rf_hfe) frozen after cycle 600" "$dir/emu.out"'
 expect "flagged: the safe state names the frozen joint (stderr)" \

@@ -67,12 +67,10 @@ hil_guest() {
   finish
 }
 hil_scenario ifdown "$@"
-for b in "$BIN/hyqctl" "$BIN/hyq-gait" "$HELPERS/hyq-lcm-probe"; do
-  [[ -x $b ]] || { echo "FAIL: $b not built"; exit 1; }
-done
+need hyqctl hyq-gait hyq-lcm-probe
 hil_run; rc=$?
-(( rc == 77 )) && exit 77
-(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/ctl.out" "$dir/emu.out"; exit 1; }
+(( rc == 77 )) && exit 77 # uml-run said SKIP: why
+(( rc == 0 )) || { cat "$dir/ctl.out" "$dir/emu.out"; fail "scenario exit $rc"; }
 failed=0
 t_down=$(guest_val t_down) t_up=$(guest_val t_up) t_op=$(guest_val t_operator) t_re=$(guest_val t_restart)
 echo "note: down $t_down, up $t_up, operator $t_op, restart $t_re"

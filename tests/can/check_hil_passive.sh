@@ -48,8 +48,8 @@ hil_guest() {
 }
 hil_scenario passive "$@"
 hil_run; rc=$?
-(( rc == 77 )) && exit 77
-(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; exit 1; }
+(( rc == 77 )) && exit 77 # uml-run said SKIP: why
+(( rc == 0 )) || fail "scenario exit $rc"
 failed=0
 val() { tail -n1 "$dir/$1/hal.out" | tr ' ' '\n' | sed -n "s/^$2=//p"; }
 for sub in stay recover; do

@@ -49,7 +49,7 @@ hil_guest() {
 }
 hil_scenario trot "$@"
 hil_run 900; rc=$?
-(( rc == 77 )) && exit 77
+(( rc == 77 )) && exit 77 # uml-run said SKIP: why
 cat "$dir/guest.out"
 grep -h "uml-run:" "$dir/guest.out.console" 2>/dev/null
 tail -n 3 "$dir/sim.err"
@@ -58,8 +58,8 @@ grep "ticks" "$dir/ctl.out"
 res=$(tail -n1 "$dir/sim.json")
 echo "$res"
 failed=0
-expect "no cycle split, nothing dropped, no watchdog trip on the bus" \
-  'grep -q "(0 partial), 0 frames dropped as unknown or malformed, 0 watchdog trips" "$dir/sim.err"'
+json_expect "no cycle split, nothing dropped, no watchdog trip on the bus (hyq-sim's link.bus)" "$res" \
+  'd["link"]["bus"]["cycles"] > 0 and d["link"]["bus"]["partial_cycles"] == 0 and d["link"]["bus"]["dropped"] == 0 and d["link"]["bus"]["wd_trips"] == 0'
 grep -q "hyq-canrec:" "$dir/rec.err" &&
   expect "the recorder lost no frame" 'grep -q " 0 dropped by the kernel" "$dir/rec.err"'
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
@@ -77,7 +77,10 @@ else
 fi
 # The same run over LCM on this host (same binaries and options, the sim:// HAL backend; a
 # port of its own), and the in-process trial (hyq-trial: 1 s stand before the trot).
-outcome() { grep -o '"success": [a-z]*, "fell": [a-z]*, "feet_on_platform": [0-9]*' | tail -n1; }
+outcome() { # the verdict of a JSON line on stdin
+  local line; line=$(grep '^{' | tail -n 1)
+  json_get "$line" '"success %s, fell %s, feet on the platform %d" % (d["success"], d["fell"], d["feet_on_platform"])'
+}
 lcm_url="udpm://239.255.76.67:$((7700 + $$ % 200))?ttl=0"
 "$sim" --lcm "$lcm_url" --seed "$seed" --obstacle-height 0.11 --obstacle-distance "$dist" \
   --obstacle-length 6 --duration "$dur" --cmd-timeout 10 --quiet >"$dir/lcm-sim.json" 2>&1 &
@@ -94,5 +97,5 @@ if [[ -x $BIN/hyq-trial ]]; then
     --duration "$dur" | outcome)"
 fi
 echo "over the bus: $(echo "$res" | outcome)"
-expect "trot onto the platform: success" '[[ $res == *"\"success\": true"* ]]'
+json_expect "trot onto the platform: success" "$res" 'd["success"] is True'
 exit "$failed"

@@ -20,8 +20,8 @@ hil_guest() {
 }
 hil_scenario watchdog "$@"
 hil_run; rc=$?
-(( rc == 77 )) && exit 77
-(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/emu.out"; exit 1; }
+(( rc == 77 )) && exit 77 # uml-run said SKIP: why
+(( rc == 0 )) || { cat "$dir/emu.out"; fail "scenario exit $rc"; }
 failed=0
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 tail -n1 "$dir/canmon.dump"

@@ -8,13 +8,13 @@
 # where the margins are thinner, one seed of one succeeded natively and fell under qemu. The
 # counts are printed; the check asserts the outcome.
 # Run by tools/test-all.sh after the aarch64 build, with NATIVE and CROSS pointing at both bins.
-set -u
+. "$(dirname "$0")/../lib/check.sh"
 sysroot=$PWD/build/sysroot-aarch64
-command -v qemu-aarch64 >/dev/null || { echo "SKIP: qemu-aarch64 missing"; exit 77; }
+need_cmd "tools/deps.sh cross" qemu-aarch64
 opts=(--quiet --obstacle-height 0.08 --step-height 0.07 --seed 1)
-nat=$("$NATIVE/hyq-trial" "${opts[@]}" | tail -n 1) || { echo "native hyq-trial failed"; exit 1; }
+nat=$("$NATIVE/hyq-trial" "${opts[@]}" | tail -n 1) || fail "native hyq-trial failed"
 x=$(qemu-aarch64 -L /usr/aarch64-linux-gnu -E LD_LIBRARY_PATH=$sysroot/usr/lib/aarch64-linux-gnu \
-    "$CROSS/hyq-trial" "${opts[@]}" | tail -n 1) || { echo "aarch64 hyq-trial failed"; exit 1; }
+    "$CROSS/hyq-trial" "${opts[@]}" | tail -n 1) || fail "aarch64 hyq-trial failed"
 echo "native:  $nat"
 echo "aarch64: $x"
 python3 - "$nat" "$x" <<'PY'

@@ -10,29 +10,30 @@
 need hyqctl hyq-sim hyq-gait hyq-lcm-rx
 url=$(pick_url)
 
-# refused WANT CMD...: exits 2 and says WANT on stderr.
+# refused WANT... -- CMD...: exits 2, and the first line of its message names every WANT (the
+# option or variable, the URL, its bad part: fixed strings).
 refused() {
-  local want=$1; shift
-  local rc=0
+  local want=() w rc=0
+  while [[ $1 != -- ]]; do want+=("$1"); shift; done; shift
   timeout 10 "$@" >"$tmp/out.log" 2>&1 || rc=$?
   [[ $rc == 2 ]] || fail "'$*': exit $rc, expected 2 (usage): $(head -n 3 "$tmp/out.log")"
-  grep -qF -- "$want" "$tmp/out.log" || fail "'$*': no \"$want\" in: $(head -n 3 "$tmp/out.log")"
+  for w in "${want[@]}"; do
+    head -n 1 "$tmp/out.log" | grep -qF -- "$w" || fail "'$*': the message does not name \"$w\": $(head -n 1 "$tmp/out.log")"
+  done
   n=$((n + 1))
 }
 n=0
 tcpq="tcpq://127.0.0.1:1"
-refused "LCM URL '$tcpq': scheme 'tcpq://' is not supported" \
-  "$BIN/hyqctl" --hal "sim://$tcpq" --no-rt --duration 1
-refused "--lcm: LCM URL '$tcpq': scheme 'tcpq://' is not supported" \
-  "$BIN/hyqctl" --hal sim:// --lcm "$tcpq" --no-rt --duration 1
-refused "scheme 'tcpq://' is not supported" "$BIN/hyq-sim" --lcm "$tcpq" --duration 0.1 --quiet
-refused "scheme 'tcpq://' is not supported" "$BIN/hyq-gait" --lcm "$tcpq" stop
-refused "scheme 'mpudpm://'" "$BIN/hyqctl" --hal "sim://mpudpm://239.255.76.67:7667" --no-rt
-refused "(the port is required)" "$BIN/hyqctl" --hal "sim://udpm://239.255.76.67" --no-rt
-refused "is not multicast" "$BIN/hyq-gait" --lcm "udpm://127.0.0.1:7667?ttl=0" stop
-refused "unknown option 'tll'" "$BIN/hyq-sim" --lcm "udpm://239.255.76.67:7667?tll=0" --quiet
-refused "\$LCM_DEFAULT_URL '$tcpq'" env LCM_DEFAULT_URL="$tcpq" "$BIN/hyqctl" --hal sim:// --no-rt
-refused "\$LCM_DEFAULT_URL '$tcpq'" env LCM_DEFAULT_URL="$tcpq" "$BIN/hyq-gait" stop
+refused "--hal" "'$tcpq'" "'tcpq://'" -- "$BIN/hyqctl" --hal "sim://$tcpq" --no-rt --duration 1
+refused "--lcm" "'$tcpq'" "'tcpq://'" -- "$BIN/hyqctl" --hal sim:// --lcm "$tcpq" --no-rt --duration 1
+refused "'$tcpq'" "'tcpq://'" -- "$BIN/hyq-sim" --lcm "$tcpq" --duration 0.1 --quiet
+refused "'$tcpq'" "'tcpq://'" -- "$BIN/hyq-gait" --lcm "$tcpq" stop
+refused "'mpudpm://'" -- "$BIN/hyqctl" --hal "sim://mpudpm://239.255.76.67:7667" --no-rt
+refused "'udpm://239.255.76.67'" "PORT" -- "$BIN/hyqctl" --hal "sim://udpm://239.255.76.67" --no-rt
+refused "'127.0.0.1'" -- "$BIN/hyq-gait" --lcm "udpm://127.0.0.1:7667?ttl=0" stop
+refused "'tll'" -- "$BIN/hyq-sim" --lcm "udpm://239.255.76.67:7667?tll=0" --quiet
+refused "\$LCM_DEFAULT_URL" "'$tcpq'" -- env LCM_DEFAULT_URL="$tcpq" "$BIN/hyqctl" --hal sim:// --no-rt
+refused "\$LCM_DEFAULT_URL" "'$tcpq'" -- env LCM_DEFAULT_URL="$tcpq" "$BIN/hyq-gait" stop
 
 # $LCM_DEFAULT_URL is where hyq-gait publishes when --lcm is not given.
 "$HELPERS/hyq-lcm-rx" --lcm "$url" --channel HYQ_GAIT_CMD --duration 10 >"$tmp/rx.log" 2>&1 &
@@ -53,5 +54,5 @@ if [[ -x $HELPERS/hyq-lcm-rx-debian ]]; then
   why=""; (( rc_d == 134 )) && why=" (SIGABRT: $(grep -o 'bit out of range.*fd_set' "$tmp/d.log" | head -n 1))"
   echo "Debian liblcm 1.3.1 on $tcpq: exit $rc_d$why"
 fi
-echo "ok: $n unsupported URLs refused with exit 2 and the reason; \$LCM_DEFAULT_URL honoured;" \
-     "the project's liblcm returns -1 from lcm_handle_timeout without a descriptor"
+ok "$n unsupported URLs refused with exit 2, the URL and its bad part named; \$LCM_DEFAULT_URL honoured;" \
+  "the project's liblcm returns -1 from lcm_handle_timeout without a descriptor"

@@ -13,7 +13,7 @@ for bad in "--speed fast" "--reflex maybe" "--obstacle-height -1" "--bogus" "--s
   # shellcheck disable=SC2086
   $RUN "$TRIAL" $bad > /dev/null 2> "$tmp/err"; st=$?
   if [[ $st -ne 2 || ! -s $tmp/err ]]; then
-    echo "FAIL: '$bad' gave exit $st"; rc=1
+    bad "'$bad' gave exit $st"
   fi
 done
 a=$($RUN "$TRIAL" --quiet --obstacle-height 0 --duration 3 --seed 5 | tail -n 1)
@@ -40,12 +40,12 @@ PY
 log=$tmp/trial.lcmlog
 $RUN "$TRIAL" --quiet --obstacle-height 0 --duration 1.5 --log "$log" > /dev/null || rc=1
 # messages per channel, by liblcm's own eventlog reader
-"$HELPERS/lcmlog-tool" count "$log" > "$tmp/count" || { echo "FAIL: lcmlog-tool count"; rc=1; }
+"$HELPERS/lcmlog-tool" count "$log" > "$tmp/count" || bad "lcmlog-tool count"
 for ch in HYQ_STATE HYQ_CMD HYQ_STATUS HYQ_EVENT HYQ_SIM_TRUTH; do
-  (( $(awk -v c="$ch" '$1 == c {print $2}' "$tmp/count") > 0 )) 2>/dev/null || { echo "FAIL: $ch not in the log"; rc=1; }
+  (( $(awk -v c="$ch" '$1 == c {print $2}' "$tmp/count") > 0 )) 2>/dev/null || bad "$ch not in the log"
 done
 if command -v lcm-logplayer > /dev/null; then
-  run_timeout 20 lcm-logplayer --speed=100 --lcm-url=memq:// "$log" > /dev/null 2>&1 || { echo "FAIL: lcm-logplayer"; rc=1; }
+  run_timeout 20 lcm-logplayer --speed=100 --lcm-url=memq:// "$log" > /dev/null 2>&1 || bad "lcm-logplayer"
 fi
 (( rc == 0 )) || failed=1
 check_done "options, determinism, log"

@@ -17,13 +17,9 @@
 #     yaw (hyq-sim, the start pose, face 1 cm ahead of the front feet): +1 deg no foot on the
 #     platform, +3 deg the left front foot only, -3 deg the right front foot only.
 # Run from the top with BIN set; exit 0 pass, 77 skip, else fail. About 10 s.
-set -u
-BIN=${BIN:-build/bin}
-for b in hyq-sim hyq-trial; do
-  [[ -x $BIN/$b ]] || { echo "FAIL: $BIN/$b missing"; exit 1; }
-done
-command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/../lib/check.sh"
+need hyq-sim hyq-trial
+need_cmd "Debian: python3" python3
 TOP=$(pwd)
 RUN=${RUN:-} BIN=$BIN TMP=$tmp TOP=$TOP python3 - <<'PY'
 import csv, json, os, re, statistics, subprocess, sys
@@ -251,5 +247,5 @@ print(f"domain options: {len(domain)} in both programs' tables, {refusals} bad v
 sys.exit(1 if fails else 0)
 PY
 rc=$?
-[[ $rc == 0 ]] && echo "domain options: ok"
-exit $rc
+(( rc == 0 )) || fail "domain options (above)"
+ok "domain options"

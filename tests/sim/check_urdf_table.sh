@@ -1,18 +1,15 @@
 #!/usr/bin/env bash
 # The rig's body table (sim_rig/urdf_table.inc) is what sim_rig/gen_urdf_table.py makes of the
 # URDF: regenerate it from shared/data/hyq/hyq.urdf and compare. Skips if the URDF is absent.
-set -u
+. "$(dirname "$0")/../lib/check.sh"
 # The URDF is not in this repository (no licence to copy it): it sits in ../shared beside the
 # clone, as on CI; under CI its absence is a failure, elsewhere a skip.
 urdf=${HYQ_URDF:-$PWD/../shared/data/hyq/hyq.urdf}
 if [[ ! -r $urdf ]]; then
-  [[ -n ${CI:-} ]] && { echo "FAIL: $urdf not readable under CI (set HYQ_URDF)"; exit 1; }
-  echo "SKIP: $urdf not readable (set HYQ_URDF)"; exit 77
+  [[ -n ${CI:-} ]] && fail "$urdf not readable under CI (set HYQ_URDF)"
+  skip "$urdf not readable (set HYQ_URDF)"
 fi
-command -v python3 >/dev/null || { echo "SKIP: python3 missing"; exit 77; }
-tmp=$(mktemp); trap 'rm -f "$tmp"' EXIT
-python3 sim_rig/gen_urdf_table.py "$urdf" >"$tmp" || { echo "FAIL: generator"; exit 1; }
-if ! diff -u sim_rig/urdf_table.inc "$tmp"; then
-  echo "FAIL: sim_rig/urdf_table.inc differs from the URDF (regenerate it)"; exit 1
-fi
-echo "urdf table: matches $urdf"
+need_cmd "Debian: python3" python3
+python3 sim_rig/gen_urdf_table.py "$urdf" >"$tmp/table.inc" || fail "generator"
+diff -u sim_rig/urdf_table.inc "$tmp/table.inc" || fail "sim_rig/urdf_table.inc differs from the URDF (regenerate it)"
+ok "urdf table: matches $urdf"

@@ -6,7 +6,7 @@
 # machine).
 . "$(dirname "$0")/../../tests/lib/check.sh"
 . "$(dirname "$0")/campaign_lib.sh"
-command -v parallel > /dev/null || { echo "SKIP: GNU parallel not installed (Debian: parallel)"; exit 77; }
+need_cmd "Debian: parallel" parallel
 small_spec "$TMP/spec.json"
 "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/local" --engine local --jobs 2 > "$TMP/local.txt" 2> "$TMP/local.err" \
   || { cat "$TMP/local.err"; fail "local engine exit $?"; }
@@ -23,7 +23,8 @@ echo ":" > "$TMP/sshlogins"
 same_results "$TMP/local/results.jsonl" "$TMP/par3/results.jsonl" || fail "local and parallel --chunk 3 differ"
 [[ $(tail -n +2 "$TMP/par3/work/parallel.joblog" | wc -l) == 3 ]] || fail "parallel --chunk 3: not 3 jobs"
 none_left "the campaigns"
-grep -q 'wall time .* 8 trials run, .* trials/s' "$TMP/par.txt" || fail "no wall time / trials/s line"
+json_get "$(tr -d '\n' < "$TMP/par/summary.json")" 'd["run"]["ran"] == 8 and d["run"]["wall_s"] > 0 and d["run"]["trials_per_s"] > 0' |
+  grep -qx true || fail "summary.json's run: not 8 trials run with a wall time and trials/s"
 grep -q '^\[8/8\] 100%' "$TMP/par.err" || fail "no progress line on stderr"
 
 "$PY" - "$TMP/par" <<'PY' || exit 1
@@ -61,13 +62,15 @@ st=$?
 import json, sys
 s = json.load(open(f"{sys.argv[1]}/summary.json"))
 assert (s["error"], s["success"], s["failure"], s["rate"]) == (8, 0, 0, None), s
-assert all("timed out" in e["message"] for e in s["errors"]), s["errors"][0]
+assert all(e["timed_out"] is True for e in s["errors"]), s["errors"][0]
 print("errors: counted apart, ok")
 PY
 none_left "the timed-out campaign"
 # A rerun leaves the errors alone; --retry-errors runs them again and replaces them.
 "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/err" > /dev/null 2> "$TMP/err2.err"
-grep -q '8 trials, 8 done, 0 to run' "$TMP/err2.err" || { cat "$TMP/err2.err"; fail "errors were rerun without --retry-errors"; }
+run_of() { json_get "$(tr -d '\n' < "$1/summary.json")" "$2"; } # this run's record in summary.json
+[[ $(run_of "$TMP/err" '(d["run"]["planned"], d["run"]["done_before"], d["run"]["to_run"], d["run"]["ran"])') == "(8, 8, 0, 0)" ]] ||
+  { cat "$TMP/err2.err"; fail "errors were rerun without --retry-errors"; }
 "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/err" --retry-errors > /dev/null 2> "$TMP/err2.err" \
   || { cat "$TMP/err2.err"; fail "--retry-errors exit $?"; }
 same_results "$TMP/local/results.jsonl" "$TMP/err/results.jsonl" || fail "--retry-errors"

@@ -31,15 +31,18 @@ stop_after() {
   return $st
 }
 
-# started_with: the "N trials, D done, P to run" line of the last run must show D = lines before.
+# started_with D: the last run (its run.json, written before it ran anything) found D of the 16
+# done and set out to run the rest.
 started_with() {
-  grep -q "16 trials, $1 done, $((16 - $1)) to run" "$TMP/run.err" || { cat "$TMP/run.err"; fail "run did not resume from $1"; }
+  [[ $(json_get "@$out/run.json" '(d["planned"], d["done_before"], d["to_run"])') == "(16, $1, $((16 - $1)))" ]] ||
+    { cat "$TMP/run.err"; fail "run did not resume from $1"; }
 }
 
 before=$(lines)
 stop_after 3 TERM local; st=$?
 [[ $st == 130 ]] || fail "SIGTERM: exit $st, not 130"
-grep -q interrupted "$TMP/run.err" || fail "SIGTERM: no 'interrupted' message"
+[[ $(json_get "$(tr -d '\n' < "$out/summary.json")" 'd["run"]["interrupted"]') == true ]] ||
+  fail "SIGTERM: summary.json's run not marked interrupted"
 none_left "SIGTERM (local)"
 n1=$(lines); (( n1 >= 3 && n1 < 16 )) || fail "after SIGTERM $n1 results"
 
@@ -62,7 +65,8 @@ printf '{"params": {"speed": 0.2, "seed": 99}, "res' >> "$out/results.jsonl"
 "$CAMPAIGN" "$TMP/spec.json" --out "$out" --engine "$par" --jobs 2 > "$TMP/run.txt" 2> "$TMP/run.err" \
   || { cat "$TMP/run.err"; fail "the last run exited $?"; }
 started_with "$n3"
-grep -q "$((16 - n3)) trials run" "$TMP/run.txt" || fail "the last run did not run exactly the $((16 - n3)) missing trials"
+[[ $(json_get "$(tr -d '\n' < "$out/summary.json")" 'd["run"]["ran"]') == $((16 - n3)) ]] ||
+  fail "the last run did not run exactly the $((16 - n3)) missing trials"
 none_left "the last run"
 
 "$PY" - "$out/results.jsonl" <<'PY' || exit 1

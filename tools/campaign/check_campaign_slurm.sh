@@ -6,10 +6,8 @@
 # run, with no trial twice; afterwards no daemon, job or trial is left. About 30 s.
 . "$(dirname "$0")/../../tests/lib/check.sh"
 . "$(dirname "$0")/campaign_lib.sh"
-for prog in munged slurmctld slurmd sbatch squeue scancel; do
-  command -v "$prog" > /dev/null || { echo "SKIP: $prog not installed (Debian: slurm-wlm munge)"; exit 77; }
-done
-[[ $(id -u) == 0 ]] || { echo "SKIP: a throwaway slurmd needs root"; exit 77; }
+need_cmd "Debian: slurm-wlm munge" munged slurmctld slurmd sbatch squeue scancel
+[[ $(id -u) == 0 ]] || skip "a throwaway slurmd needs root"
 here=$(cd "$(dirname "$0")" && pwd)
 small_spec "$TMP/spec.json"
 "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/local" --jobs 2 > /dev/null 2>&1 || fail "local reference run"
@@ -24,7 +22,8 @@ queued() { [[ -n $(squeue -h -j "$1" 2> /dev/null) ]]; }
 echo "-- the small campaign through sbatch --array"
 "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/sl" --engine slurm > "$TMP/sl.txt" 2> "$TMP/sl.err" \
   || { cat "$TMP/sl.err"; fail "slurm engine exit $?"; }
-grep -q 'slurm job [0-9]*: 8 array tasks of 1 trials' "$TMP/sl.err" || { cat "$TMP/sl.err"; fail "no array of 8 tasks"; }
+[[ $(json_get "@$TMP/sl/slurm/jobs.jsonl" '(d["trials"], d["chunk"])') == "(8, 1)" ]] ||
+  { cat "$TMP/sl.err"; fail "no array of 8 tasks of 1 trial (slurm/jobs.jsonl)"; }
 (( $(ls "$TMP"/sl/slurm/run-*/*_[0-7].out | wc -l) == 8 )) || fail "not 8 array output files"
 same_results "$TMP/local/results.jsonl" "$TMP/sl/results.jsonl" || fail "slurm and local differ"
 grep 'wall time' "$TMP/sl.txt"
@@ -50,13 +49,15 @@ job=$(first_job "$TMP/kill")
 queued "$job" || fail "job $job finished before the kill: the check proves nothing (make it longer)"
 "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/kill" --engine slurm > /dev/null 2> "$TMP/kill2.err" \
   || { cat "$TMP/kill2.err"; fail "the run after SIGKILL exit $?"; }
-grep -q "following slurm job $job" "$TMP/kill2.err" || { cat "$TMP/kill2.err"; fail "did not follow job $job"; }
+[[ $(json_get "$(tr -d '\n' < "$TMP/kill/summary.json")" 'd["run"]["followed_jobs"]') == "[\"$job\"]" ]] ||
+  { cat "$TMP/kill2.err"; fail "did not follow job $job"; }
 same_results "$TMP/local/results.jsonl" "$TMP/kill/results.jsonl" || fail "after SIGKILL + rerun"
 none_left "the slurm campaigns"
 EOS
 {
-  declare -f fail check_show_logs same_results own_trials none_left
-  echo "PY=$PY TMP=$TMP tmp=$tmp CAMPAIGN=$CAMPAIGN"
+  declare -f fail check_show_logs json_get same_results own_trials none_left
+  declare -p check_json_py
+  echo "PY=$PY CHECK_PY=$CHECK_PY TMP=$TMP tmp=$tmp CAMPAIGN=$CAMPAIGN"
 } > "$TMP/funcs.sh"
 CHECK_LIB_FUNCS=$TMP/funcs.sh "$here/slurm-local.sh" "$TMP/slurm" --cpus 2 -- bash "$TMP/inside.sh"
 st=$?

@@ -16,31 +16,23 @@
 #   amd64 unpacked (dpkg -x): the same natively, SIGTERM -> safe state, exit 0; hyq-log from the
 #     package's own Python files reads a trial's log.
 # About 15 s (lintian most of it).
-set -u
-O=${O:-build}
-BIN=${BIN:-$O/bin}
+. "$(dirname "$0")/../../tests/lib/check.sh"
 top=$PWD
 sysroot=$top/build/sysroot-aarch64
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-fail=0
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; fail=1; }
-for t in dpkg-deb lintian qemu-aarch64 systemd-analyze; do
-  command -v "$t" >/dev/null || { echo "SKIP: $t not installed (tools/deps.sh test)"; exit 77; }
-done
-[[ -x build/aarch64/bin/hyqctl ]] || { echo "SKIP: the aarch64 tree is not built (make cross)"; exit 77; }
-[[ -d $sysroot/usr/lib/aarch64-linux-gnu ]] || { echo "SKIP: no aarch64 sysroot (tools/deps.sh cross)"; exit 77; }
+need_cmd "tools/deps.sh test" dpkg-deb lintian qemu-aarch64 systemd-analyze
+[[ -x build/aarch64/bin/hyqctl ]] || skip "the aarch64 tree is not built (make cross)"
+[[ -d $sysroot/usr/lib/aarch64-linux-gnu ]] || skip "no aarch64 sysroot (tools/deps.sh cross)"
 
 # with the built version: a commit since the build must not rebuild programs mid-check
-version=$(cat build/version.txt) || { echo "FAIL: build/version.txt missing"; exit 1; }
+version=$(cat build/version.txt) || fail "build/version.txt missing"
 make --no-print-directory -s HYQ_VERSION="$version" deb >"$tmp/make.log" 2>&1 ||
-  { cat "$tmp/make.log"; echo "FAIL: make deb"; exit 1; }
+  { cat "$tmp/make.log"; fail "make deb"; }
 [[ $(cat build/aarch64/version.txt) == "$version" ]] || bad "the two trees have different versions"
 amd=$(ls build/deb/hyqctl_*_amd64.deb 2>/dev/null) arm=$(ls build/deb/hyqctl_*_arm64.deb 2>/dev/null)
-[[ -f $amd && -f $arm ]] || { echo "FAIL: make deb made no packages in build/deb: $(ls build/deb)"; exit 1; }
+[[ -f $amd && -f $arm ]] || fail "make deb made no packages in build/deb: $(ls build/deb)"
 echo "packages: $(basename "$amd") $(basename "$arm")"
 
-field() { dpkg-deb -f "$1" "$2"; }
+field() { dpkg-deb -f "$1" "$2"; } # a control field of a package
 for deb in "$amd" "$arm"; do
   a=$(field "$deb" Architecture)
   [[ $(field "$deb" Package) == hyqctl && $deb == *_"$a".deb ]] || bad "$deb: package $(field "$deb" Package), arch $a"
@@ -76,7 +68,7 @@ else ok "lintian: no errors ($(grep -c '^W: ' "$tmp/lintian") warnings, $(grep -
 
 # Unpacked.
 x=$tmp/amd64 y=$tmp/arm64
-dpkg -x "$amd" "$x" && dpkg -x "$arm" "$y" || { echo "FAIL: dpkg -x"; exit 1; }
+dpkg -x "$amd" "$x" && dpkg -x "$arm" "$y" || fail "dpkg -x"
 for p in hyqctl hyq-gait hyq-canmon; do
   readelf -h "$x/usr/bin/$p" | grep -q "Machine:.*X86-64" || bad "amd64 $p is not x86-64"
   readelf -h "$y/usr/bin/$p" | grep -q "Machine:.*AArch64" || bad "arm64 $p is not AArch64"
@@ -100,7 +92,7 @@ grep -v "sysinit.target\|^$" "$tmp/verify" | grep . && bad "systemd-analyze veri
 if prlimit --rtprio="$rtprio" true 2>/dev/null && id nobody >/dev/null 2>&1; then
   lim=(prlimit --rtprio="$rtprio" --memlock=unlimited setpriv --reuid=nobody --regid=nogroup --clear-groups)
   "${lim[@]}" "$x/usr/bin/hyqctl" --hal sim://memq:// --duration 0.2 >/dev/null 2>"$tmp/rt.err"
-  grep -q "real-time loop (SCHED_FIFO $prio, memory locked)" "$tmp/rt.err" &&
+  [[ $(kv "$tmp/rt.err" sched_fifo "hyqctl: result") == "$prio" && $(kv "$tmp/rt.err" mem_locked "hyqctl: result") == 1 ]] &&
     ok "as nobody with the unit's limits: $(head -n1 "$tmp/rt.err" | cut -d';' -f1)" ||
     bad "as nobody with the unit's limits: $(head -n1 "$tmp/rt.err")"
 else
@@ -115,7 +107,7 @@ out=$("${q[@]}" "$y/usr/bin/hyqctl" --version 2>&1)
   ok "arm64 hyqctl --print-config under qemu = the packaged /etc/hyqctl.conf ($(grep -c ' = ' "$tmp/arm.conf") keys)" ||
   bad "arm64 hyqctl --print-config differs from /etc/hyqctl.conf"
 "${q[@]}" "$y/usr/bin/hyqctl" --hal sim://memq:// --no-rt --duration 0.3 >/dev/null 2>"$tmp/arm.err" &&
-  grep -q "safe state, exiting" "$tmp/arm.err" && ok "arm64 hyqctl runs under qemu (memq://, 0.3 s, safe state)" ||
+  [[ $(kv "$tmp/arm.err" stop "hyqctl: result") == duration && $(kv "$tmp/arm.err" safe "hyqctl: result") == 1 ]] && ok "arm64 hyqctl runs under qemu (memq://, 0.3 s, safe state)" ||
   bad "arm64 hyqctl run: $(tail -n2 "$tmp/arm.err")"
 "${q[@]}" "$y/usr/bin/hyq-gait" --version >/dev/null && "${q[@]}" "$y/usr/bin/hyq-canmon" --help >/dev/null ||
   bad "arm64 hyq-gait/hyq-canmon do not run under qemu"
@@ -128,11 +120,12 @@ out=$("$x/usr/bin/hyqctl" --version 2>&1)
 "$x/usr/bin/hyqctl" --hal sim://memq:// --no-rt >/dev/null 2>"$tmp/amd.err" &
 pid=$!
 sleep 0.5; kill -TERM "$pid"; rc=0; wait "$pid" || rc=$?
-[[ $rc == 0 ]] && grep -q "SIGTERM: safe state, exiting" "$tmp/amd.err" &&
+[[ $rc == 0 && $(kv "$tmp/amd.err" stop "hyqctl: result") == SIGTERM && $(kv "$tmp/amd.err" safe "hyqctl: result") == 1 ]] &&
   ok "amd64 hyqctl: SIGTERM -> safe state, exit 0" || bad "amd64 hyqctl on SIGTERM: exit $rc, $(tail -n2 "$tmp/amd.err")"
 "$BIN/hyq-trial" --duration 2.5 --obstacle-height 0 --log "$tmp/t.lcmlog" --quiet >/dev/null
 (cd "$tmp" && env -i PATH=/usr/bin:/bin PYTHONPATH="$x/usr/share/hyqctl/python" \
-   python3 -m hyqlog stats t.lcmlog >"$tmp/stats" 2>&1) && grep -q "^HYQ_STATUS " "$tmp/stats" &&
+   python3 -m hyqlog stats --json t.lcmlog >"$tmp/stats" 2>&1) &&
+  [[ $(json_get "$(tr -d '\n' <"$tmp/stats")" '[c["messages"] > 0 for c in d["channels"] if c["channel"] == "HYQ_STATUS"]') == "[true]" ]] &&
   ok "the package's hyq-log reads a trial's log" || { bad "the package's hyq-log"; cat "$tmp/stats"; }
 grep -q "/usr/share/hyqctl/python" "$x/usr/bin/hyq-log" || bad "hyq-log's launcher does not point at /usr/share/hyqctl/python"
-exit $fail
+check_done

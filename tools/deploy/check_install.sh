@@ -5,18 +5,12 @@
 # log with the installed Python copy, not the tree's); a user's C program built only with
 # `pkg-config hyq-lcm` publishes and receives an event over memq:// and links no liblcm.so; a
 # second install keeps an edited config and writes hyqctl.conf.new. About 3 s.
-set -u
-O=${O:-build}
-BIN=${BIN:-$O/bin}
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-fail=0
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; fail=1; }
-version=$(cat "$O/version.txt") || { echo "FAIL: $O/version.txt missing"; exit 1; }
+. "$(dirname "$0")/../../tests/lib/check.sh"
+version=$(cat "$O/version.txt") || fail "$O/version.txt missing"
 # make with the built version: a commit since the build must not rebuild programs mid-check
 
 make --no-print-directory -s O="$O" HYQ_VERSION="$version" install PREFIX=/opt/hyq DESTDIR="$tmp/dest" >"$tmp/make.log" 2>&1 ||
-  { cat "$tmp/make.log"; echo "FAIL: make install DESTDIR=... failed"; exit 1; }
+  { cat "$tmp/make.log"; fail "make install DESTDIR=... failed"; }
 d=$tmp/dest/opt/hyq
 for p in hyqctl hyq-gait hyq-log hyq-canmon hyq-canrec can-up; do
   [[ -x $d/bin/$p ]] || bad "$p not installed in $d/bin"
@@ -33,7 +27,7 @@ n_man=$(ls "$d/share/man/man1" 2>/dev/null | wc -l)
 # Into a prefix of its own, and run from there.
 p=$tmp/prefix
 make --no-print-directory -s O="$O" HYQ_VERSION="$version" install PREFIX="$p" >"$tmp/make2.log" 2>&1 ||
-  { cat "$tmp/make2.log"; echo "FAIL: make install PREFIX=$p failed"; exit 1; }
+  { cat "$tmp/make2.log"; fail "make install PREFIX=$p failed"; }
 for prog in hyqctl hyq-gait hyq-log hyq-canmon can-up; do
   out=$("$p/bin/$prog" --version 2>&1)
   [[ $out == "$prog $version" ]] || bad "installed $prog --version: '$out'"
@@ -42,8 +36,9 @@ ok "the installed programs run (--version $version)"
 "$BIN/hyq-trial" --duration 2.5 --obstacle-height 0 --log "$tmp/trial.lcmlog" --quiet >/dev/null ||
   bad "hyq-trial --log failed"
 # the tree's Python must not be reachable: a clean environment and another working directory
-(cd "$tmp" && env -i PATH=/usr/bin:/bin "$p/bin/hyq-log" stats trial.lcmlog >"$tmp/stats.out" 2>&1) &&
-  grep -q "^HYQ_STATE " "$tmp/stats.out" && ok "installed hyq-log stats reads a trial's log" ||
+(cd "$tmp" && env -i PATH=/usr/bin:/bin "$p/bin/hyq-log" stats --json trial.lcmlog >"$tmp/stats.out" 2>&1) &&
+  [[ $(json_get "$(tr -d '\n' <"$tmp/stats.out")" '[c["messages"] > 0 for c in d["channels"] if c["channel"] == "HYQ_STATE"]') == "[true]" ]] &&
+  ok "installed hyq-log stats reads a trial's log" ||
   { bad "installed hyq-log stats"; cat "$tmp/stats.out"; }
 grep -rq "$PWD" "$p/bin/hyq-log" && bad "installed hyq-log refers to the source tree"
 
@@ -99,4 +94,4 @@ make --no-print-directory -s O="$O" HYQ_VERSION="$version" install PREFIX="$p" >
 tail -n1 "$p/etc/hyqctl.conf" | grep -q "^# edited" && [[ -f $p/etc/hyqctl.conf.new ]] &&
   ok "a second install keeps the edited hyqctl.conf, writes hyqctl.conf.new" ||
   bad "a second install did not keep the edited config"
-exit $fail
+check_done

@@ -3,20 +3,19 @@
 # LCM log, the CSVs as many rows. The LCM log is counted by lcmlog-tool (liblcm's own eventlog
 # reader), the MCAP by the mcap library (iterating the messages, not trusting the summary),
 # the CSVs by Python's csv module; each MCAP message must be JSON with its schema's fields.
-set -u
+. "$(dirname "$0")/../../tests/lib/check.sh"
 py=build/venv/bin/python
-helper=$O/tests/helpers/lcmlog-tool
-[ -x "$py" ] && "$py" -c "import mcap" 2>/dev/null ||
-  { echo "SKIP: the mcap Python package is missing in build/venv (tools/deps.sh installs it)"; exit 77; }
-out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
+helper=$HELPERS/lcmlog-tool
+need_py "tools/deps.sh installs it in build/venv" "$py" mcap
+out=$tmp
 "$BIN/hyq-trial" --seed 5 --duration 5 --quiet --log "$out/t.lcmlog" > "$out/trial.json" ||
-  { echo "hyq-trial failed"; exit 1; }
-"$helper" count "$out/t.lcmlog" > "$out/lcm.count" || { echo "lcmlog-tool failed"; exit 1; }
-"$BIN/hyq-log" export "$out/t.lcmlog" --format mcap --out "$out/t.mcap" || { echo "export mcap failed"; exit 1; }
-"$BIN/hyq-log" export "$out/t.lcmlog" --format csv --out "$out/csv" || { echo "export csv failed"; exit 1; }
+  fail "hyq-trial failed"
+"$helper" count "$out/t.lcmlog" > "$out/lcm.count" || fail "lcmlog-tool failed"
+"$BIN/hyq-log" export "$out/t.lcmlog" --format mcap --out "$out/t.mcap" || fail "export mcap failed"
+"$BIN/hyq-log" export "$out/t.lcmlog" --format csv --out "$out/csv" || fail "export csv failed"
 
 "$py" - "$out" <<'PY'
-import csv, json, os, sys
+import csv, json, os, re, sys
 from mcap.reader import make_reader
 
 d = sys.argv[1]
@@ -69,10 +68,11 @@ st = list(csv.DictReader(open(os.path.join(d, "csv", "HYQ_STATE.csv"), newline="
 if "q_rad_RH_KFE" not in st[0] or [int(r["seq"]) for r in st] != list(range(int(st[0]["seq"]), int(st[0]["seq"]) + len(st))):
     fail.append("HYQ_STATE.csv: no q_rad_RH_KFE column, or seq not consecutive")
 ev = list(csv.DictReader(open(os.path.join(d, "csv", "HYQ_EVENT.csv"), newline="")))
-n_rfx = sum(1 for r in ev if "reflex:" in r["text"])
+rfx_kind = int(re.search(r"KIND_REFLEX_START\s*=\s*(\d+)", open("lcm_types/event_t.lcm").read()).group(1))
+n_rfx = sum(1 for r in ev if int(r["kind"]) == rfx_kind)
 want_rfx = json.load(open(os.path.join(d, "trial.json")))["reflex_triggers"]
 if want_rfx == 0 or n_rfx != want_rfx:
-    fail.append(f"HYQ_EVENT.csv: {n_rfx} reflex texts, the trial counted {want_rfx}")
+    fail.append(f"HYQ_EVENT.csv: {n_rfx} REFLEX_START events, the trial counted {want_rfx}")
 for f in fail:
     print("FAIL:", f)
 sys.exit(1 if fail else 0)

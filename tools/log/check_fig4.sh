@@ -6,16 +6,15 @@
 # the reflex. The odometry world (what a robot log gets) agrees with the simulator's truth
 # within 5 cm in X and Z, after their offset. A leg without a reflex plots without a reflex
 # part; a log without the status channel is refused.
-set -u
-out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
-helper=$O/tests/helpers/lcmlog-tool
-/usr/bin/python3 -c "import numpy, matplotlib" 2>/dev/null ||
-  { echo "SKIP: python3-numpy/python3-matplotlib missing"; exit 77; }
+. "$(dirname "$0")/../../tests/lib/check.sh"
+out=$tmp
+helper=$HELPERS/lcmlog-tool
+need_py "Debian: python3-numpy python3-matplotlib" /usr/bin/python3 numpy matplotlib
 "$BIN/hyq-trial" --seed 5 --duration 5 --quiet --log "$out/t.lcmlog" > "$out/trial.json" ||
-  { echo "hyq-trial failed"; exit 1; }
+  fail "hyq-trial failed"
 "$BIN/hyq-log" fig4 "$out/t.lcmlog" --out "$out/auto.png" --data "$out/auto.json" &&
   "$BIN/hyq-log" fig4 "$out/t.lcmlog" --out "$out/odo.png" --data "$out/odo.json" --world odometry \
-    --leg LF,RF,LH || { echo "FAIL: fig4 failed"; exit 1; }
+    --leg LF,RF,LH || fail "fig4 failed"
 "$helper" drop "$out/t.lcmlog" "$out/nostatus.lcmlog" HYQ_STATUS 0-999999999 > /dev/null
 "$BIN/hyq-log" fig4 "$out/nostatus.lcmlog" --out "$out/x.png" 2> "$out/nostatus.err"; ns_rc=$?
 

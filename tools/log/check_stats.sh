@@ -4,20 +4,20 @@
 # HYQ_CMD 10 (1), HYQ_SIM_TRUTH 500-509 (10, a channel without seq: estimated from utime).
 # The untouched log must report 0 lost. A log cut short is read up to the cut, and one with
 # corrupt events in the middle around them, with warnings; a file that is not a log is refused.
-set -u
-out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
-helper=$O/tests/helpers/lcmlog-tool
-"$BIN/hyq-trial" --seed 5 --duration 4 --quiet --log "$out/t.lcmlog" > /dev/null || { echo "hyq-trial failed"; exit 1; }
+. "$(dirname "$0")/../../tests/lib/check.sh"
+out=$tmp
+helper=$HELPERS/lcmlog-tool
+"$BIN/hyq-trial" --seed 5 --duration 4 --quiet --log "$out/t.lcmlog" > /dev/null || fail "hyq-trial failed"
 "$helper" drop "$out/t.lcmlog" "$out/a" HYQ_STATE 100-104,300,2000-2049 &&
   "$helper" drop "$out/a" "$out/b" HYQ_CMD 10 &&
-  "$helper" drop "$out/b" "$out/c.lcmlog" HYQ_SIM_TRUTH 500-509 || { echo "lcmlog-tool drop failed"; exit 1; }
+  "$helper" drop "$out/b" "$out/c.lcmlog" HYQ_SIM_TRUTH 500-509 || fail "lcmlog-tool drop failed"
 "$helper" count "$out/t.lcmlog" > "$out/count.orig"
-"$BIN/hyq-log" stats --json "$out/t.lcmlog" > "$out/orig.json" || { echo "stats failed"; exit 1; }
-"$BIN/hyq-log" stats --json "$out/c.lcmlog" > "$out/cut.json" || { echo "stats failed"; exit 1; }
+"$BIN/hyq-log" stats --json "$out/t.lcmlog" > "$out/orig.json" || fail "stats failed"
+"$BIN/hyq-log" stats --json "$out/c.lcmlog" > "$out/cut.json" || fail "stats failed"
 "$BIN/hyq-log" stats "$out/c.lcmlog" | tee "$out/table"
 size=$(stat -c %s "$out/t.lcmlog")
 head -c $((size - 100)) "$out/t.lcmlog" > "$out/short.lcmlog"
-"$BIN/hyq-log" stats --json "$out/short.lcmlog" > "$out/short.json" || { echo "stats of a cut log failed"; exit 1; }
+"$BIN/hyq-log" stats --json "$out/short.lcmlog" > "$out/short.json" || fail "stats of a cut log failed"
 # two corrupt events in the middle (a sync word zeroed, a channel length of 2^31 - 1)
 /usr/bin/python3 - "$out/t.lcmlog" "$out/bad.lcmlog" <<'PY'
 import struct, sys
@@ -31,14 +31,15 @@ b[starts[10]:starts[10] + 4] = bytes(4)
 struct.pack_into(">I", b, starts[20] + 20, 0x7FFFFFFF)
 open(sys.argv[2], "wb").write(b)
 PY
-"$BIN/hyq-log" stats --json "$out/bad.lcmlog" > "$out/bad.json" || { echo "stats of a corrupt log failed"; exit 1; }
+"$BIN/hyq-log" stats --json "$out/bad.lcmlog" > "$out/bad.json" || fail "stats of a corrupt log failed"
 echo "not a log" > "$out/junk"
 "$BIN/hyq-log" stats "$out/junk" > /dev/null 2> "$out/junk.err"; junk_rc=$?
 
 /usr/bin/python3 - "$out" "$junk_rc" <<'PY'
 import json, os, sys
 d, junk_rc = sys.argv[1], int(sys.argv[2])
-orig = {r["channel"]: r for r in json.load(open(os.path.join(d, "orig.json")))["channels"]}
+orig_all = json.load(open(os.path.join(d, "orig.json")))
+orig = {r["channel"]: r for r in orig_all["channels"]}
 cut = {r["channel"]: r for r in json.load(open(os.path.join(d, "cut.json")))["channels"]}
 counts = dict(l.split() for l in open(os.path.join(d, "count.orig")))
 fail = []
@@ -64,17 +65,18 @@ table = open(os.path.join(d, "table")).read()
 if "longest loss 50 msgs" not in table:
     fail.append("the table does not say 'longest loss 50 msgs'")
 short = json.load(open(os.path.join(d, "short.json")))
-if not any("cut short" in w for w in short["warnings"]):
-    fail.append(f"a log cut short gives no warning: {short['warnings']}")
+if short["cut_short_at_byte"] is None or not short["warnings"] or short["bad_events"] != 0:
+    fail.append(f"a log cut short: cut_short_at_byte {short['cut_short_at_byte']}, "
+                f"bad_events {short['bad_events']}, warnings {short['warnings']}")
+expect("the untouched log: whole, no bad event", (orig_all["cut_short_at_byte"], orig_all["bad_events"]), (None, 0))
 n_short = sum(r["messages"] for r in short["channels"])
 expect("messages read from the cut log", n_short, sum(int(v) for k, v in counts.items() if k != "total") - 1)
 bad = json.load(open(os.path.join(d, "bad.json")))
-n_bad_warn = sum("bad event at byte" in w for w in bad["warnings"])
-expect("warnings for the 2 corrupt events", n_bad_warn, 2)
+expect("the 2 corrupt events counted, each with a warning", (bad["bad_events"], len(bad["warnings"])), (2, 2))
 expect("messages read around them", sum(r["messages"] for r in bad["channels"]),
        sum(int(v) for k, v in counts.items() if k != "total") - 2)
 err = open(os.path.join(d, "junk.err")).read()
-if junk_rc != 1 or "not an LCM log" not in err:
+if junk_rc != 1 or os.path.join(d, "junk") not in err:  # refused, the file named
     fail.append(f"a non-log file: exit {junk_rc}, {err.strip()}")
 for f in fail:
     print("FAIL:", f)

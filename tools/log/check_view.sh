@@ -11,44 +11,41 @@
 # so, poses the trunk from the IMU and draws the legs the same relative to the trunk (within
 # 5 mm). The video: ffprobe finds H.264 at >= 25 fps lasting the log's time within 5 %; a GIF
 # of a window is a GIF of that length. About 30 s on 2 busy cores.
-set -u
-out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
-helper=$O/tests/helpers/lcmlog-tool
-for t in node chromium ffmpeg ffprobe; do
-  command -v "$t" >/dev/null || { echo "SKIP: $t missing (tools/deps.sh video)"; exit 77; }
-done
-/usr/bin/python3 -c "import numpy, PIL" 2>/dev/null ||
-  { echo "SKIP: python3-numpy/python3-pil missing"; exit 77; }
+. "$(dirname "$0")/../../tests/lib/check.sh"
+out=$tmp
+helper=$HELPERS/lcmlog-tool
+need_cmd "tools/deps.sh video" node chromium ffmpeg ffprobe
+need_py "Debian: python3-numpy python3-pil" /usr/bin/python3 numpy PIL
 [[ -f build/viewer/viewer.js && -d build/viewer/node_modules/playwright-core ]] ||
-  { echo "FAIL: build/viewer is not built (make viewer)"; exit 1; }
+  fail "build/viewer is not built (make viewer)"
 export NODE_PATH=$PWD/build/viewer/node_modules
 
 "$BIN/hyq-trial" --seed 6 --duration 5 --quiet --log "$out/t.lcmlog" > "$out/trial.json" ||
-  { echo "FAIL: hyq-trial failed"; exit 1; }
+  fail "hyq-trial failed"
 "$helper" drop "$out/t.lcmlog" "$out/robot.lcmlog" HYQ_SIM_TRUTH 0-999999999 > /dev/null ||
-  { echo "FAIL: lcmlog-tool drop failed"; exit 1; }
-"$BIN/hyq-log" events "$out/t.lcmlog" --kind REFLEX_START > "$out/reflex.txt" 2>/dev/null
-t_rfx=$(awk 'NR == 1 {print $1}' "$out/reflex.txt")
-[[ -n $t_rfx ]] || { echo "FAIL: the trial's log has no reflex"; exit 1; }
+  fail "lcmlog-tool drop failed"
+"$BIN/hyq-log" events "$out/t.lcmlog" --json --kind REFLEX_START > "$out/reflex.jsonl" 2>/dev/null
+t_rfx=$(json_get "$(head -n 1 "$out/reflex.jsonl")" 'd["t_s"]' 2>/dev/null)
+[[ -n $t_rfx ]] || fail "the trial's log has no reflex"
 t_at=$(awk -v t="$t_rfx" 'BEGIN {printf "%.3f", t + 0.02}')
 "$BIN/hyq-log" export "$out/t.lcmlog" --format csv --out "$out/csv" > /dev/null 2>&1 &&
   "$BIN/hyq-log" stats --json "$out/t.lcmlog" > "$out/stats.json" ||
-  { echo "FAIL: hyq-log export/stats failed"; exit 1; }
+  fail "hyq-log export/stats failed"
 mkdir -p "$out/sim" "$out/robot"
 "$BIN/hyq-log" view "$out/t.lcmlog" --out "$out/sim" --trial "$out/trial.json" &&
   "$BIN/hyq-log" view "$out/robot.lcmlog" --out "$out/robot" 2>&1 ||
-  { echo "FAIL: hyq-log view failed"; exit 1; }
+  fail "hyq-log view failed"
 for w in sim robot; do
-  timeout 90 node tools/log/viewer/check.cjs --page "$out/$w/index.html" --at "$t_at" \
-    --out "$out/$w" --step 5 --profile "$out/profile-$w" || { echo "FAIL: check.cjs ($w)"; exit 1; }
+  run_timeout 90 node tools/log/viewer/check.cjs --page "$out/$w/index.html" --at "$t_at" \
+    --out "$out/$w" --step 5 --profile "$out/profile-$w" || fail "check.cjs ($w)"
 done
-timeout 120 "$BIN/hyq-log" video "$out/t.lcmlog" --out "$out/v.mp4" --size 640x360 &&
-  timeout 60 "$BIN/hyq-log" video "$out/t.lcmlog" --out "$out/v.gif" --window 3:4 \
-    --size 320x180 || { echo "FAIL: hyq-log video failed"; exit 1; }
+run_timeout 120 "$BIN/hyq-log" video "$out/t.lcmlog" --out "$out/v.mp4" --size 640x360 &&
+  run_timeout 60 "$BIN/hyq-log" video "$out/t.lcmlog" --out "$out/v.gif" --window 3:4 \
+    --size 320x180 || fail "hyq-log video failed"
 for v in mp4 gif; do
   ffprobe -v error -select_streams v:0 -show_entries stream=codec_name,avg_frame_rate,nb_frames \
     -show_entries format=duration -of json "$out/v.$v" > "$out/probe-$v.json" ||
-    { echo "FAIL: ffprobe cannot read the $v"; exit 1; }
+    fail "ffprobe cannot read the $v"
 done
 
 /usr/bin/python3 - "$out" "$t_rfx" <<'PY'

@@ -2,12 +2,11 @@
 # reflex-traj: header, first row (r = 0, theta = theta0), peak of r = r_max within 0.1 % for a
 # few settings, the peak after the pulse, one row per dt, theta falling, x^2 + z^2 = r^2; exit
 # status 2 on bad input.
-set -u
-tool=${BIN:-build/bin}/reflex-traj
-[[ -x $tool ]] || { echo "FAIL: $tool missing"; exit 1; }
-run() { ${RUN:-} "$tool" "$@"; }
-bad=0
-err() { echo "FAIL: $*"; bad=1; }
+. "$(dirname "$0")/../../tests/lib/check.sh"
+need reflex-traj
+tool=$BIN/reflex-traj
+run() { $RUN "$tool" "$@"; }
+err() { bad "$*"; }
 
 for set in "0.5 0.1 150 0.05 0.001" "0.1 0.13 135 0.02 0.001" "1.0 0.05 120 0.2 0.0007"; do
   read -r trfx rmax th tret dt <<<"$set"
@@ -52,4 +51,4 @@ expect2 --duration "${good[@]}" --duration 0
 expect2 --bogus "${good[@]}" --bogus 1
 expect2 --t-ret --t-rfx 0.5 --r-max 0.1 --theta0 150 --dt 0.001
 expect2 --dt --t-rfx 0.5 --r-max 0.1 --theta0 150 --t-ret 0.05 --dt
-exit $bad
+check_done

@@ -3,13 +3,7 @@
 # range, a list; bad ones refused with exit 2 before any trial runs); a two-trial heights run
 # (4 cm, seed 3, adapt off and on) prints a progress line per trial on stderr, writes both
 # results and the PNG, and its table counts exactly those results. About 4 s.
-set -u
-O=${O:-build}
-BIN=${BIN:-$O/bin}
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-fail=0
-ok() { echo "ok: $*"; }
-bad() { echo "FAIL: $*"; fail=1; }
+. "$(dirname "$0")/../../tests/lib/check.sh"
 t=tools/trial/tables.py
 [[ $(/usr/bin/python3 $t seeds 3 | tr '\n' ' ') == "1 2 3 " &&
    $(/usr/bin/python3 $t seeds 4-6 | tr '\n' ' ') == "4 5 6 " &&
@@ -28,8 +22,8 @@ cat "$tmp/err"
 (( $(wc -l <"$tmp/heights/results.jsonl") == 2 )) || bad "results.jsonl: $(wc -l <"$tmp/heights/results.jsonl") lines"
 ok_runs=$(/usr/bin/python3 -c 'import json,sys; print(sum(json.loads(l)["result"]["success"] for l in open(sys.argv[1])))' "$tmp/heights/results.jsonl")
 cat "$tmp/out"
-got=$(awk '/^adapt (off|on) +success/ {split($NF, a, "/"); s += a[1]; n += a[2]} END {print s "/" n}' "$tmp/out")
+got=$(json_get "@$tmp/heights/heights.json" '"%d/%d" % (sum(c["success"] for c in d["cells"]), sum(c["runs"] for c in d["cells"]))')
 [[ $got == "$ok_runs/2" ]] && ok "the table counts the results: $got" || bad "table $got, results $ok_runs/2"
 [[ $(head -c 8 "$tmp/heights/heights.png" | od -An -tx1 | tr -d ' ') == 89504e470d0a1a0a ]] &&
   ok "heights.png written" || bad "no heights.png"
-exit $fail
+check_done

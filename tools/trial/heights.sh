@@ -5,7 +5,8 @@
 # A line per trial on stderr as it ends ([k/N], ~time left); then a table of successes and the
 # step length walked on the platform top (ground truth, mean of the runs that walked there),
 # the highest height stepped up in every run each way (with every lower height too), and the
-# same as $O/heights/heights.png; every result in $O/heights/results.jsonl.
+# same as $O/heights/heights.png (its numbers in heights.json); every result in
+# $O/heights/results.jsonl.
 # Usage: heights.sh [SEEDS [HEIGHTS_CM...]]   (or SEEDS=..., HEIGHTS="..."; make heights
 # SEEDS=... HEIGHTS=...). SEEDS: a count (5, the default: seeds 1-5), a range (1-20) or a list
 # (1,4,9 or 1-3,7). HEIGHTS default: 4 6 8 10 11 12 13 14 (cm).
@@ -37,5 +38,6 @@ done | xargs -P2 -L1 bash -c '
   echo "{\"h_cm\": $h, \"adapt\": \"$adapt\", \"result\": ${line:-null}}"' |
   /usr/bin/python3 "$here/tables.py" progress --out "$OUT/results.jsonl" --total "$total"
 rc=$?
-/usr/bin/python3 "$here/tables.py" heights "$OUT/results.jsonl" --png "$OUT/heights.png" || rc=1
+/usr/bin/python3 "$here/tables.py" heights "$OUT/results.jsonl" --png "$OUT/heights.png" \
+  --json "$OUT/heights.json" || rc=1
 exit $rc

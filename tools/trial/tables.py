@@ -4,7 +4,8 @@
     tables.py progress --out RESULTS.jsonl --total N     one JSON result per stdin line: append
                                                          it, print "[k/N] ..." on stderr
     tables.py trials RESULTS.jsonl --png PNG             the protocol's table (stdout) and PNG
-    tables.py heights RESULTS.jsonl --png PNG            success per platform height, adapt off/on
+    tables.py heights RESULTS.jsonl --png PNG [--json F] success per platform height, adapt off/on
+                                                         (--json: the table's numbers as JSON)
     tables.py seeds SPEC                                 the seeds SPEC names, one per line
 
 SPEC (SEEDS= of make trials / make heights): a count N (seeds 1..N), a range A-B, or a list
@@ -154,7 +155,7 @@ def seed_text(seeds):
     return ",".join(map(str, seeds))
 
 
-def heights(path, png):
+def heights(path, png, json_out=None):
     rows = load(path)
     t = collections.defaultdict(lambda: [0, 0, []])
     for r in rows:
@@ -176,6 +177,7 @@ def heights(path, png):
         table.append([f"adapt {adapt}: success"] + [f"{t[(h, adapt)][1]}/{t[(h, adapt)][0]}"
                                                     for h in hs])
         table.append([f"adapt {adapt}: step on top (cm)"] + steps)
+    highest = {}
     for adapt in ("off", "on"):
         # the highest height every run stepped up, with every lower height the same (a lucky
         # full score above a miss is listed apart: the margins are thin up there)
@@ -187,6 +189,7 @@ def heights(path, png):
             else:
                 break
         above = [h for h in full if best is not None and h > best]
+        highest[adapt] = best
         print(f"highest platform stepped up in every run with adapt {adapt}: "
               + (f"{best} cm" if best else "none")
               + (f" (also every run above a miss: {', '.join(map(str, above))} cm)" if above else ""))
@@ -204,6 +207,15 @@ def heights(path, png):
     table_png(png, f"make heights: platforms stepped up (reflex on), seeds {seed_text(seeds)}",
               ["platform (cm)"] + [str(h) for h in hs], table, plot)
     print(f"table also in {png}")
+    if json_out:
+        cells = [{"h_cm": h, "adapt": adapt, "runs": t[(h, adapt)][0], "success": t[(h, adapt)][1],
+                  "step_on_top_cm": (100 * sum(t[(h, adapt)][2]) / len(t[(h, adapt)][2])
+                                     if t[(h, adapt)][2] else None)}
+                 for adapt in ("off", "on") for h in hs]
+        with open(json_out, "w") as f:
+            json.dump({"heights_cm": hs, "seeds": seeds, "cells": cells,
+                       "highest_every_run_cm": highest}, f)
+            f.write("\n")
 
 
 def main():
@@ -216,6 +228,8 @@ def main():
         p = sub.add_parser(name)
         p.add_argument("results")
         p.add_argument("--png", required=True)
+        if name == "heights":
+            p.add_argument("--json", help="also write the table's numbers here, as JSON")
     p = sub.add_parser("seeds")
     p.add_argument("spec")
     a = ap.parse_args()
@@ -228,7 +242,10 @@ def main():
         return 0
     if a.cmd == "progress":
         return progress(a.out, a.total)
-    (trials if a.cmd == "trials" else heights)(a.results, a.png)
+    if a.cmd == "trials":
+        trials(a.results, a.png)
+    else:
+        heights(a.results, a.png, a.json)
     return 0
 
 

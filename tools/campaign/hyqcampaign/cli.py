@@ -204,10 +204,12 @@ def main(argv):
             progress.add(rec)
 
     interrupted = False
+    followed, done_before, to_run = [], 0, 0
     signal.signal(signal.SIGTERM, _on_term)
     try:
         # Records that an earlier run's slurm array wrote after that run stopped following it.
-        engines.harvest_earlier(a.out, lambda r: store.add(r), attach=a.engine == "slurm" and not a.report_only)
+        followed = engines.harvest_earlier(a.out, lambda r: store.add(r),
+                                           attach=a.engine == "slurm" and not a.report_only)
         if a.retry_errors:
             store.drop([k for k in planned if store.has(k) and "error" in store.records[k]])
         pending = [p for k, p in planned.items() if not store.has(k)]
@@ -218,6 +220,12 @@ def main(argv):
             limited = f", {a.limit} of them now (--limit)"
             pending = pending[:a.limit]
             progress.total = progress.done + len(pending)
+        done_before, to_run = progress.done, len(pending)
+        # What this run found and set out to do, before it runs anything (a killed run leaves it)
+        with open(os.path.join(a.out, "run.json"), "w") as f:
+            json.dump({"started": started, "engine": a.engine, "planned": len(trials),
+                       "done_before": done_before, "to_run": to_run}, f)
+            f.write("\n")
         print(f"{PROG}: {len(trials)} trials, {progress.done} done, {len(trials) - progress.done} to run{limited}"
               + ("" if a.report_only or not pending else f" ({a.engine}, jobs {jobs if jobs_given or a.engine != 'slurm' else 'unthrottled'})"),
               file=sys.stderr)
@@ -243,7 +251,9 @@ def main(argv):
     run = {"started": started, "engine": a.engine, "jobs": jobs if (jobs_given or a.engine != "slurm") else None,
            "ran": progress.ran, "wall_s": round(wall_s, 3),
            "trials_per_s": round(progress.ran / wall_s, 4) if wall_s > 0 else None,
-           "interrupted": interrupted, "hyq_trial": trial_bin}
+           "interrupted": interrupted, "hyq_trial": trial_bin,
+           "planned": len(trials), "done_before": done_before, "to_run": to_run,
+           "followed_jobs": followed}
     # Every run that ran trials, so a --report-only (or a resumed run) keeps the earlier timings.
     try:
         with open(os.path.join(a.out, "summary.json")) as f:

@@ -265,10 +265,12 @@ def wait_job(job, run_dir, record, poll_s):
 
 def harvest_earlier(outdir, record, attach):
     """Records of slurm runs of this campaign that an earlier hyq-campaign did not collect (it
-    was killed while the array ran). attach: wait for a job still in the queue; else refuse."""
+    was killed while the array ran). attach: wait for a job still in the queue; else refuse.
+    Returns the ids of the jobs it followed (waited for)."""
     path = SlurmEngine.jobs_file(outdir)
+    followed = []
     if not os.path.exists(path):
-        return
+        return followed
     with open(path) as f:
         jobs = [json.loads(l) for l in f if l.strip()]
     for j in jobs:
@@ -280,8 +282,10 @@ def harvest_earlier(outdir, record, attach):
                                       "wait for it, scancel it, or rerun with --engine slurm to follow it")
                 print(f"hyq-campaign: following slurm job {j['job']} of an earlier run", file=sys.stderr)
                 wait_job(j["job"], j["dir"], record, SlurmEngine.POLL_S)
+                followed.append(j["job"])
             else:
                 Harvester(j["dir"]).collect(record)
+    return followed
 
 
 ENGINES = {"local": LocalEngine, "parallel": ParallelEngine, "slurm": SlurmEngine}

@@ -112,6 +112,7 @@ def summarize(spec, rows, planned, by, compare):
             c["error"] += 1
             totals["error"] += 1
             errors.append({"params": p, "exit": r["error"].get("exit"),
+                           "timed_out": r["error"].get("timed_out", False),
                            "message": r["error"].get("message", "")})
             continue
         res = r["result"]

@@ -27,7 +27,8 @@ def run_trial(trial_bin, argv, params, timeout_s=None, started=None):
     except subprocess.TimeoutExpired:
         proc.kill()
         out, err = proc.communicate()
-        return {"params": params, "error": {"exit": None, "message": f"timed out after {timeout_s} s",
+        return {"params": params, "error": {"exit": None, "timed_out": True,
+                                            "message": f"timed out after {timeout_s} s",
                                             "stderr": err[-STDERR_KEEP:]}}
     rc = proc.returncode
     lines = [l for l in out.splitlines() if l.strip()]

@@ -41,6 +41,10 @@ def _parser():
     e.add_argument("--all", action="store_true", help="also touchdown and lift-off")
     e.add_argument("--color", choices=("auto", "always", "never"), default="auto",
                    help="colour the kinds (auto: when stdout is a terminal)")
+    e.add_argument("--json", action="store_true",
+                   help="one JSON object per event (utime, t_s, kind, leg, joint, code, value, "
+                   "text) instead of the table, and the counts at the end as JSON on stderr "
+                   "({\"shown\", \"hidden\", \"undecodable\"})")
     e.add_argument("--count", type=int, default=0, metavar="N", help="stop after N events")
     e.add_argument("--timeout", type=float, default=0.0, metavar="S",
                    help="live: stop after S seconds")
@@ -49,7 +53,10 @@ def _parser():
                        description="Messages, rate, first/last time, gaps and losses per channel "
                        "(losses from the seq field where the type has one).")
     s.add_argument("log", metavar="LOG")
-    s.add_argument("--json", action="store_true", help="machine-readable output")
+    s.add_argument("--json", action="store_true",
+                   help="machine-readable output: {log, events, channels: [one object per "
+                   "channel], warnings (in words), cut_short_at_byte (null if the log is whole), "
+                   "bad_events (corrupt events skipped)}")
 
     x = sub.add_parser("export", help="CSV or MCAP export",
                        description="Export every channel of an LCM log.")
@@ -162,6 +169,7 @@ def _events(p, a, reg):
     kinds = events.parse_kinds(a.kind, kind_names) if a.kind else None
     legs = events.parse_legs(a.leg) if a.leg else None
     flt = events.Filter(kind_names, kinds, legs, a.all)
+    flt.json = a.json
     colour = a.color == "always" or (a.color == "auto" and sys.stdout.isatty()
                                      and os.environ.get("TERM") != "dumb"
                                      and "NO_COLOR" not in os.environ)

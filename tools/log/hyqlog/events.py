@@ -1,5 +1,6 @@
 """hyq-log events: the event tail, from a log or live from LCM."""
 import datetime
+import json
 import math
 import os
 import re
@@ -26,6 +27,7 @@ class Filter:
         self.kinds = kinds                    # set of values or None
         self.legs = legs                      # set of leg indices or None
         self.show_all = show_all
+        self.json = False                     # --json: one JSON object per event
         self.shown = 0
         self.hidden = 0
 
@@ -114,12 +116,31 @@ def format_event(ev, kind_names, colour=False):
     return line
 
 
+def event_json(ev, kind_names):
+    """--json: the event as one JSON object: utime, t_s, kind (its name, or KIND_N), leg (LF..RH
+    or null), joint (its name or null), code, value (4 numbers), text."""
+    return json.dumps({
+        "utime": ev["utime"], "t_s": ev["utime"] / 1e6,
+        "kind": kind_names.get(ev["kind"], "KIND_%d" % ev["kind"]),
+        "leg": LEGS[ev["leg"]] if 0 <= ev["leg"] < 4 else None,
+        "joint": JOINTS[ev["joint"]] if 0 <= ev["joint"] < 12 else None,
+        "code": ev["code"], "value": list(ev["value"]), "text": ev["text"]})
+
+
+def _show(msg, flt, colour):
+    _out(event_json(msg, flt.kind_names) if flt.json else format_event(msg, flt.kind_names, colour))
+
+
 def _out(line):
     sys.stdout.write(line + "\n")
     sys.stdout.flush()  # a tail: each line as it comes
 
 
-def _summary(flt, extra=""):
+def _summary(flt, extra="", bad=0):
+    if flt.json:  # the counts as a JSON object on stderr
+        print(json.dumps({"shown": flt.shown, "hidden": flt.hidden, "undecodable": bad}),
+              file=sys.stderr)
+        return
     msg = f"hyq-log: {flt.shown} events shown"
     if flt.hidden:
         msg += f", {flt.hidden} touchdown/lift-off hidden (--all shows them)"
@@ -142,13 +163,13 @@ def from_log(reg, path, channel_re, flt, colour, max_count):
                           f"({msg})", file=sys.stderr)
                 continue
             if flt.wants(msg):
-                _out(format_event(msg, flt.kind_names, colour))
+                _show(msg, flt, colour)
                 flt.shown += 1
                 if max_count and flt.shown >= max_count:
                     break
         for w in rd.warnings:
             print("hyq-log: " + w, file=sys.stderr)
-    _summary(flt, f", {bad} undecodable messages" if bad else "")
+    _summary(flt, f", {bad} undecodable messages" if bad else "", bad)
     return 0
 
 
@@ -182,7 +203,7 @@ def live(reg, url, channel_re_text, flt, colour, max_count, timeout_s):
                 print(f"hyq-log: message on {name}: not an event_t ({msg})", file=sys.stderr)
             return
         if flt.wants(msg) and not state["done"]:
-            _out(format_event(msg, flt.kind_names, colour))
+            _show(msg, flt, colour)
             flt.shown += 1
             if max_count and flt.shown >= max_count:
                 state["done"] = True
@@ -202,5 +223,5 @@ def live(reg, url, channel_re_text, flt, colour, max_count, timeout_s):
             lc.handle_timeout(wait_ms)
     except KeyboardInterrupt:
         pass
-    _summary(flt, f", {state['bad']} undecodable messages" if state["bad"] else "")
+    _summary(flt, f", {state['bad']} undecodable messages" if state["bad"] else "", state["bad"])
     return 0

@@ -27,11 +27,15 @@ class Event:
 
 
 class Reader:
-    """for ev in Reader(path): ...; afterwards .warnings lists what was skipped."""
+    """for ev in Reader(path): ...; afterwards .warnings lists what was skipped (in words), and
+    .cut_short_at (the byte where a truncated last event starts, else None) and .bad_events
+    (events skipped as corrupt) count it."""
 
     def __init__(self, path):
         self.path = path
         self.warnings = []
+        self.cut_short_at = None
+        self.bad_events = 0
         try:
             self._fh = open(path, "rb")
         except OSError as e:
@@ -68,6 +72,7 @@ class Reader:
             if size - pos < _HEAD.size:
                 self.warnings.append(f"{self.path}: log cut short at byte {pos} "
                                      f"({size - pos} bytes of a header)")
+                self.cut_short_at = pos
                 return
             sync, num, ts, clen, dlen = _HEAD.unpack_from(m, pos)
             bad = None
@@ -80,12 +85,14 @@ class Reader:
             if bad is None and pos + _HEAD.size + clen + dlen > size:
                 self.warnings.append(f"{self.path}: log cut short at byte {pos} (event {num} "
                                      f"needs {clen + dlen} bytes, {size - pos - _HEAD.size} left)")
+                self.cut_short_at = pos
                 return
             if bad is not None:
                 nxt = m.find(_SYNC_BYTES, pos + 1)
                 skip_to = size if nxt < 0 else nxt
                 self.warnings.append(f"{self.path}: bad event at byte {pos} ({bad}): skipped "
                                      f"{skip_to - pos} bytes to the next sync word")
+                self.bad_events += 1
                 pos = skip_to
                 continue
             start = pos + _HEAD.size

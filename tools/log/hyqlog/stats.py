@@ -109,6 +109,7 @@ def analyse(reg, path):
                     ch.seq = SeqTracker()
                 ch.seq.add(msg["seq"], msg.get("utime", e.timestamp_us))
         warnings = list(rd.warnings)
+        cut_short_at, bad_events = rd.cut_short_at, rd.bad_events
     rows = []
     for name in sorted(chans):
         c = chans[name]
@@ -141,7 +142,8 @@ def analyse(reg, path):
             else:
                 r.update({"loss_from": None})
         rows.append(r)
-    return {"log": path, "events": n_events, "channels": rows, "warnings": warnings}
+    return {"log": path, "events": n_events, "channels": rows, "warnings": warnings,
+            "cut_short_at_byte": cut_short_at, "bad_events": bad_events}
 
 
 def _t(t_s):
