@@ -48,7 +48,7 @@ expect "flagged: the safe state names the frozen joint (stderr)" \
 expect "and on LCM (HYQ_EVENT, kind SAFE_STATE)" \
   'grep -q "event kind=7 .*text=safe state: implausible state: joint values frozen (rf_hfe)" "$dir/probe.out"'
 expect "the frozen frames were valid (no seq error, no drop at the HAL)" \
-  'grep -q "seq_errors 0," "$dir/ctl.out" && grep -q "decode_bad_value 0," "$dir/ctl.out"'
+  '[[ $(ctl_result "$dir/ctl.out" hal.seq_errors) == 0 && $(ctl_result "$dir/ctl.out" hal.decode_bad_value) == 0 ]]'
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 python3 - "$dir/canmon.dump" <<'PY' || failed=1
 import sys

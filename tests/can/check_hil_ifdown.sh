@@ -82,7 +82,7 @@ expect "said as a FAULT naming the bus, then the safe state" \
   'grep -q "event 5: bus vcan2 down" "$dir/ctl.out" && grep -q "event 7: safe state: bus vcan2 down" "$dir/ctl.out"'
 # (the error reaches the HAL as POLLERR, socket_errors, or on its next write, which takes it)
 expect "the HAL counted the failed sends (hal stats)" \
-  'grep -q "safe_latched 1" "$dir/ctl.out" && grep -Eq "tx_errors [1-9]" "$dir/ctl.out"'
+  '[[ $(ctl_result "$dir/ctl.out" hal.safe_latched) == 1 ]] && (( $(ctl_result "$dir/ctl.out" hal.tx_errors) > 0 ))'
 # No busy loop: CPU per cycle (SYNCs on vcan0 in the log) while vcan2 was down against the 2 s
 # before; a process spinning on the dead socket burns CPU without cycles.
 tck=$(guest_val clk_tck) tb0=$(guest_val before_t0) tb1=$(guest_val before_t1)
@@ -161,5 +161,5 @@ if not bad:
 sys.exit(bad)
 PY
 expect "the restarted hyqctl trotted and stopped only at its --duration" \
-  '[[ $(guest_val ctl2_exit) == 0 ]] && grep -c "event 7:" "$dir/ctl2.out" | grep -qx 1 && grep -q "duration 3 s reached" "$dir/ctl2.out" && grep -q "safe_latched 0" "$dir/ctl2.out"'
+  '[[ $(guest_val ctl2_exit) == 0 ]] && grep -c "event 7:" "$dir/ctl2.out" | grep -qx 1 && [[ $(ctl_result "$dir/ctl2.out" stop) == duration && $(ctl_result "$dir/ctl2.out" hal.safe_latched) == 0 ]]'
 exit "$failed"

@@ -107,6 +107,9 @@ ctx_sw() {
 no_torque_after_nmt() {
   ! awk '/ NMT cmd=0x80 /{p=1} p && / CMD / && !/ mode=0 /{bad=1} END{exit !bad}' "$1"
 }
+# ctl_result FILE KEY: KEY of hyqctl's "hyqctl: result KEY=VALUE ..." line at exit (its --help;
+# the socketcan backend's counters as hal.NAME)
+ctl_result() { kv "$1" "$2" "hyqctl: result"; }
 # guest_val KEY: the value of the guest's last "hil: KEY=VALUE" line (guest.out)
 guest_val() { sed -n "s/^hil: $1=//p" "$dir/guest.out" | tail -n 1; }
 # emu_val [DIR] KEY: a counter of valve-emu's summary line ("valve-emu: cycles N partial N ...",
