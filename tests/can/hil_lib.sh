@@ -32,6 +32,8 @@ hil_scenario() {
   fi
   [[ ${1:-} == --hil-guest ]] || return 0
   hil_guest_mode=1
+  # the guest halts when this exits: no waiting at exit for what a scenario left running
+  trap 'rm -rf "$tmp"' EXIT
   outdir=$dir
   mkdir -p "$outdir"
   rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
