@@ -17,39 +17,39 @@
 # The boards' clock watchdog is 10 s here (--cmd-timeout): a loaded host stalls the whole guest
 # for a second at times (seen: a 1 s gap tripped all 12 boards at 1 s), which is not the
 # controller's fault; the cycle watchdog (20 SYNCs) still runs in simulated time.
-set -u
-. tests/can/hil_common.sh
+. "$(dirname "$0")/../lib/check.sh"
+. "$(dirname "$0")/hil_lib.sh"
 sim=${HYQ_SIM:-$BIN/hyq-sim}
 [[ -x $sim && -x $BIN/hyqctl && -x $BIN/hyq-canmon ]] ||
-  { echo "SKIP: $sim, $BIN/hyqctl or $BIN/hyq-canmon not built"; exit 77; }
-"$sim" --help 2>&1 | grep -q -- "--bus" || { echo "FAIL: $sim has no --bus"; exit 1; }
+  skip "$sim, $BIN/hyqctl or $BIN/hyq-canmon not built"
+json_get "$("$sim" --list-options)" '"bus" in [o["name"] for o in d]' | grep -qx true ||
+  fail "$sim has no --bus (its --list-options)"
 seed=${TROT_SEED:-1} dur=${TROT_DURATION_S:-20} dist=${TROT_DISTANCE:-0.55}
-rec="$BIN/hyq-canrec vcan0,vcan1,vcan2,vcan3,vcan4"
-[[ ${TROT_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]] && rec="candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4"
-dir=$O/can-hil/trot
-mkdir -p "$dir"
-rm -f "$dir/bus.log" "$dir/sim.json" "$dir/sim.err" "$dir/ctl.out" "$dir/rec.err"
-cat >"$dir/guest.sh" <<GUEST
-set -u
-buses=vcan0,vcan1,vcan2,vcan3
-echo 16777216 >/proc/sys/net/core/rmem_max 2>/dev/null
-$rec >"$dir/bus.log" 2>"$dir/rec.err" &
-dump=\$!
-"$sim" --bus "socketcan://\$buses?imu=vcan4" --seed $seed --obstacle-height 0.11 \
-  --obstacle-distance $dist --obstacle-length 6 --duration $dur --cmd-timeout 10 \
-  --truth-every 100 >"$dir/sim.json" 2>"$dir/sim.err" &
-simpid=\$!
-sleep 0.5
-"$BIN/hyqctl" --hal "socketcan://\$buses?pace=0&wait_us=500000&imu=vcan4" --autostart --no-rt \
-  >"$dir/ctl.out" 2>&1 &
-ctl=\$!
-wait \$simpid; echo "hyq-sim exit \$?"
-kill -INT \$ctl; wait \$ctl; echo "hyqctl exit \$?"
-kill -INT \$dump; wait \$dump 2>/dev/null
-exit 0
-GUEST
-tools/can/uml-run.sh -n 5 -t 900 -o "$dir/guest.out" -- bash "$dir/guest.sh"; rc=$?
-(( rc == 77 )) && exit 77
+rec=("$BIN/hyq-canrec" vcan0,vcan1,vcan2,vcan3,vcan4)
+[[ ${TROT_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]] && rec=(candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4)
+hil_progs="hyq-canmon" # hyq-sim --bus is the boards
+hil_guest() {
+  local dump simpid ctl
+  rm -f "$dir/sim.json" "$dir/sim.err" "$dir/ctl.out" "$dir/rec.err"
+  echo 16777216 >/proc/sys/net/core/rmem_max 2>/dev/null
+  "${rec[@]}" >"$dir/bus.log" 2>"$dir/rec.err" &
+  dump=$!
+  "$sim" --bus "socketcan://$buses?imu=vcan4" --seed "$seed" --obstacle-height 0.11 \
+    --obstacle-distance "$dist" --obstacle-length 6 --duration "$dur" --cmd-timeout 10 \
+    --truth-every 100 >"$dir/sim.json" 2>"$dir/sim.err" &
+  simpid=$!
+  sleep 0.5
+  "$BIN/hyqctl" --hal "socketcan://$buses?pace=0&wait_us=500000&imu=vcan4" --autostart --no-rt \
+    >"$dir/ctl.out" 2>&1 &
+  ctl=$!
+  wait $simpid; echo "hil: sim_exit=$?"
+  kill -INT $ctl; wait $ctl; echo "hil: ctl_exit=$?"
+  kill -INT $dump; wait $dump 2>/dev/null
+  return 0
+}
+hil_scenario trot "$@"
+hil_run 900; rc=$?
+(( rc == 77 )) && exit 77 # uml-run said SKIP: why
 cat "$dir/guest.out"
 grep -h "uml-run:" "$dir/guest.out.console" 2>/dev/null
 tail -n 3 "$dir/sim.err"
@@ -58,8 +58,8 @@ grep "ticks" "$dir/ctl.out"
 res=$(tail -n1 "$dir/sim.json")
 echo "$res"
 failed=0
-expect "no cycle split, nothing dropped, no watchdog trip on the bus" \
-  'grep -q "(0 partial), 0 frames dropped as unknown or malformed, 0 watchdog trips" "$dir/sim.err"'
+json_expect "no cycle split, nothing dropped, no watchdog trip on the bus (hyq-sim's link.bus)" "$res" \
+  'd["link"]["bus"]["cycles"] > 0 and d["link"]["bus"]["partial_cycles"] == 0 and d["link"]["bus"]["dropped"] == 0 and d["link"]["bus"]["wd_trips"] == 0'
 grep -q "hyq-canrec:" "$dir/rec.err" &&
   expect "the recorder lost no frame" 'grep -q " 0 dropped by the kernel" "$dir/rec.err"'
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
@@ -67,7 +67,7 @@ tail -n1 "$dir/canmon.dump"
 n=$(awk -v d="$dur" 'BEGIN {printf "%d", d * 1000}')
 expect "the log holds the whole run: $n SYNCs on each of the 5 buses, every frame decodes" \
   '(( $(grep -c " SYNC " "$dir/canmon.dump") >= 5 * n )) &&
-   grep -q "dropped: unknown 0 bad_len 0 bad_value 0" "$dir/canmon.dump"'
+   [[ $(canmon_dropped "$dir/canmon.dump") == 0 ]]'
 py=build/venv/bin/python
 if [[ -x $py ]] && $py -c "import cantools" 2>/dev/null; then
   expect "DBC (cantools) agrees with the C codec on every frame, each on the bus its HyqBus names" \
@@ -77,7 +77,10 @@ else
 fi
 # The same run over LCM on this host (same binaries and options, the sim:// HAL backend; a
 # port of its own), and the in-process trial (hyq-trial: 1 s stand before the trot).
-outcome() { grep -o '"success": [a-z]*, "fell": [a-z]*, "feet_on_platform": [0-9]*' | tail -n1; }
+outcome() { # the verdict of a JSON line on stdin
+  local line; line=$(grep '^{' | tail -n 1)
+  json_get "$line" '"success %s, fell %s, feet on the platform %d" % (d["success"], d["fell"], d["feet_on_platform"])'
+}
 lcm_url="udpm://239.255.76.67:$((7700 + $$ % 200))?ttl=0"
 "$sim" --lcm "$lcm_url" --seed "$seed" --obstacle-height 0.11 --obstacle-distance "$dist" \
   --obstacle-length 6 --duration "$dur" --cmd-timeout 10 --quiet >"$dir/lcm-sim.json" 2>&1 &
@@ -94,5 +97,5 @@ if [[ -x $BIN/hyq-trial ]]; then
     --duration "$dur" | outcome)"
 fi
 echo "over the bus: $(echo "$res" | outcome)"
-expect "trot onto the platform: success" '[[ $res == *"\"success\": true"* ]]'
+json_expect "trot onto the platform: success" "$res" 'd["success"] is True'
 exit "$failed"
