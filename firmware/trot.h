@@ -14,6 +14,7 @@
 #include "firmware/contact.h"
 #include "firmware/cpg.h"
 #include "firmware/reflex.h"
+#include "firmware/stepdown.h"
 #include "firmware/stepup.h"
 #include "firmware/swing.h"
 #include "firmware/terrain.h"
@@ -21,7 +22,8 @@
 #define TROT_MODS(X)                                                                               \
     X(terrain, terrain_t)                                                                          \
     X(stepup, stepup_t)                                                                            \
-    X(reflex, reflex_legs_t)
+    X(reflex, reflex_legs_t)                                                                       \
+    X(stepdown, stepdown_t)
 
 /* One leg's foot reference in the trot: horizontal frame, hip-relative or relative to the leg's
  * nominal ellipse origin (see docs/closed-loop.md, "The foot reference"). */
