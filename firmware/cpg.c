@@ -323,20 +323,12 @@ int cpg_set_config(cpg_t *s, const cpg_config_t *cfg, char *err, size_t n)
     return rc;
 }
 
-int cpg_step(cpg_t *s, const cpg_in_t *in, cpg_out_t *out, double dt_s)
+/* Touchdown: the force was measured with the previous reference commanded, so the stance line
+ * starts there. */
+static void take_touchdowns(cpg_t *s, const cpg_in_t *in, int td_now[HYQ_N_LEGS])
 {
-    if (!(isfinite(dt_s) && dt_s > 0.0)) {
-        for (int i = 0; i < HYQ_N_LEGS; i++) {
-            memset(&out->leg[i], 0, sizeof out->leg[i]);
-            set_leg_out(&out->leg[i], s->x_prev_m[i], s->z_prev_m[i], 0.0, 0.0, s->swing[i]);
-        }
-        fill_common(s, out);
-        return -EINVAL;
-    }
-    int td_now[HYQ_N_LEGS] = {0};
-    /* Touchdown: the force was measured with the previous reference commanded, so the stance
-     * line starts there. */
     for (int i = 0; i < HYQ_N_LEGS; i++) {
+        td_now[i] = 0;
         if (in && in->touchdown[i] && s->swing[i]) {
             s->swing[i] = 0;
             s->z_td_m[i] = s->z_prev_m[i];
@@ -346,8 +338,17 @@ int cpg_step(cpg_t *s, const cpg_in_t *in, cpg_out_t *out, double dt_s)
             td_now[i] = 1;
         }
     }
+}
 
-    /* Parameters: first-order approach (backward Euler, no exp), rates for the velocities. */
+/* The rates of the smoothed parameters (for the velocities). */
+typedef struct {
+    double dls, dhs, dsl;
+} param_rates_t;
+
+/* Parameters: first-order approach (backward Euler, no exp), then the oscillators over dt_s in
+ * RK4 substeps; du, dv: their rates at the end. */
+static param_rates_t advance(cpg_t *s, double dt_s, double du[HYQ_N_LEGS], double dv[HYQ_N_LEGS])
+{
     double k = dt_s / (s->cfg.param_tau_s + dt_s);
     double ls0 = s->ls_m, hs0 = s->hs_m, sl0 = s->sl;
     s->ls_m += k * (s->cfg.step_length_m - s->ls_m);
@@ -355,7 +356,7 @@ int cpg_step(cpg_t *s, const cpg_in_t *in, cpg_out_t *out, double dt_s)
     s->f_hz += k * (s->cfg.step_freq_hz - s->f_hz);
     s->df += k * (s->cfg.duty_factor - s->df);
     s->sl += k * ((s->cfg.soft_landing ? 1.0 : 0.0) - s->sl);
-    double dls = (s->ls_m - ls0) / dt_s, dhs = (s->hs_m - hs0) / dt_s, dsl = (s->sl - sl0) / dt_s;
+    param_rates_t r = {(s->ls_m - ls0) / dt_s, (s->hs_m - hs0) / dt_s, (s->sl - sl0) / dt_s};
 
     rhs_par_t p = rhs_params(s);
     int nsub = (int)ceil(dt_s / CPG_MAX_H_S - 1e-9);
@@ -366,8 +367,67 @@ int cpg_step(cpg_t *s, const cpg_in_t *in, cpg_out_t *out, double dt_s)
     for (int j = 0; j < nsub; j++) {
         rk4(&p, s->u, s->v, h);
     }
-    double du[HYQ_N_LEGS], dv[HYQ_N_LEGS];
     rhs(&p, s->u, s->v, du, dv);
+    return r;
+}
+
+/* Stance: along the stance line; lift-off when the oscillator, rising on its rear half, is at or
+ * above the stance line (normally the tick it crosses it; a line at or below the bottom of the
+ * cycle lets go as soon as the oscillator rises, instead of holding the stance). */
+static void stance_leg(cpg_t *s, int i, int td_now, double u, double v, double xo, double zo,
+                       double vf, double dt_s, cpg_leg_out_t *o)
+{
+    s->x_st_m[i] -= vf * dt_s;
+    if (u < 0.0) {
+        s->rear_seen[i] = 1;
+    }
+    /* Safety net: a line the oscillator never reaches (above its rear half) lets go when the
+     * oscillator passes the apex. */
+    int over_apex = s->rear_seen[i] && u >= 0.0 && v > 0.0;
+    if (!td_now && ((u < 0.0 && zo > s->zo_prev_m[i] && zo >= s->z_td_m[i]) || over_apex)) {
+        s->swing[i] = 1;
+        o->liftoff = 1;
+        s->blend_dx_m[i] = s->x_st_m[i] - xo;
+        s->blend_dz_m[i] = s->z_td_m[i] - zo;
+        s->blend_d0_rad[i] = apex_dist(u, v);
+    }
+}
+
+/* Swing: the oscillator, and the gap from the stance at lift-off faded out up to the apex. */
+static void swing_leg(cpg_t *s, int i, double u, double v, double du, double dv, double x, double z,
+                      double xd, double zd, cpg_leg_out_t *o)
+{
+    if (s->blend_d0_rad[i] > 0.0) {
+        double d = apex_dist(u, v);
+        if (d > s->blend_d0_rad[i]) { /* passed the apex: the gap is gone */
+            s->blend_dx_m[i] = s->blend_dz_m[i] = s->blend_d0_rad[i] = 0.0;
+        } else {
+            double t = d / s->blend_d0_rad[i];
+            double ddot = (u * dv - v * du) / (u * u + v * v); /* phase rate */
+            double wb = smooth3(t), dwb = dsmooth3(t) * ddot / s->blend_d0_rad[i];
+            x += s->blend_dx_m[i] * wb;
+            z += s->blend_dz_m[i] * wb;
+            xd += s->blend_dx_m[i] * dwb;
+            zd += s->blend_dz_m[i] * dwb;
+        }
+    }
+    set_leg_out(o, x, z, xd, zd, 1);
+}
+
+int cpg_step(cpg_t *s, const cpg_in_t *in, cpg_out_t *out, double dt_s)
+{
+    if (!(isfinite(dt_s) && dt_s > 0.0)) {
+        for (int i = 0; i < HYQ_N_LEGS; i++) {
+            memset(&out->leg[i], 0, sizeof out->leg[i]);
+            set_leg_out(&out->leg[i], s->x_prev_m[i], s->z_prev_m[i], 0.0, 0.0, s->swing[i]);
+        }
+        fill_common(s, out);
+        return -EINVAL;
+    }
+    int td_now[HYQ_N_LEGS];
+    take_touchdowns(s, in, td_now);
+    double du[HYQ_N_LEGS], dv[HYQ_N_LEGS];
+    param_rates_t r = advance(s, dt_s, du, dv);
 
     double vf = s->ls_m * s->f_hz / s->df;
     for (int i = 0; i < HYQ_N_LEGS; i++) {
@@ -375,49 +435,15 @@ int cpg_step(cpg_t *s, const cpg_in_t *in, cpg_out_t *out, double dt_s)
         memset(o, 0, sizeof *o);
         double u = s->u[i], v = s->v[i];
         double zn, dzn;
-        shaped_v(u, v, du[i], dv[i], s->sl, dsl, &zn, &dzn);
-        double xo = 0.5 * s->ls_m * u, dxo = 0.5 * (s->ls_m * du[i] + dls * u);
-        double zo = s->hs_m * zn, dzo = s->hs_m * dzn + dhs * zn;
-
+        shaped_v(u, v, du[i], dv[i], s->sl, r.dsl, &zn, &dzn);
+        double xo = 0.5 * s->ls_m * u, dxo = 0.5 * (s->ls_m * du[i] + r.dls * u);
+        double zo = s->hs_m * zn, dzo = s->hs_m * dzn + r.dhs * zn;
         if (!s->swing[i]) {
-            s->x_st_m[i] -= vf * dt_s;
-            /* Lift-off: the oscillator, rising on its rear half, is at or above the stance line
-             * (normally the tick it crosses it; a line at or below the bottom of the cycle
-             * lets go as soon as the oscillator rises, instead of holding the stance). */
-            if (u < 0.0) {
-                s->rear_seen[i] = 1;
-            }
-            /* Safety net: a line the oscillator never reaches (above its rear half) lets go
-             * when the oscillator passes the apex. */
-            int over_apex = s->rear_seen[i] && u >= 0.0 && v > 0.0;
-            if (!td_now[i] &&
-                ((u < 0.0 && zo > s->zo_prev_m[i] && zo >= s->z_td_m[i]) || over_apex)) {
-                s->swing[i] = 1;
-                o->liftoff = 1;
-                s->blend_dx_m[i] = s->x_st_m[i] - xo;
-                s->blend_dz_m[i] = s->z_td_m[i] - zo;
-                s->blend_d0_rad[i] = apex_dist(u, v);
-            }
+            stance_leg(s, i, td_now[i], u, v, xo, zo, vf, dt_s, o);
         }
         s->zo_prev_m[i] = zo;
-
         if (s->swing[i]) {
-            double x = xo, z = zo, xd = dxo, zd = dzo;
-            if (s->blend_d0_rad[i] > 0.0) {
-                double d = apex_dist(u, v);
-                if (d > s->blend_d0_rad[i]) { /* passed the apex: the gap is gone */
-                    s->blend_dx_m[i] = s->blend_dz_m[i] = s->blend_d0_rad[i] = 0.0;
-                } else {
-                    double t = d / s->blend_d0_rad[i];
-                    double ddot = (u * dv[i] - v * du[i]) / (u * u + v * v); /* phase rate */
-                    double wb = smooth3(t), dwb = dsmooth3(t) * ddot / s->blend_d0_rad[i];
-                    x += s->blend_dx_m[i] * wb;
-                    z += s->blend_dz_m[i] * wb;
-                    xd += s->blend_dx_m[i] * dwb;
-                    zd += s->blend_dz_m[i] * dwb;
-                }
-            }
-            set_leg_out(o, x, z, xd, zd, 1);
+            swing_leg(s, i, u, v, du[i], dv[i], xo, zo, dxo, dzo, o);
         } else {
             set_leg_out(o, s->x_st_m[i], s->z_td_m[i], -vf, 0.0, 0);
         }

@@ -219,6 +219,72 @@ const char *jctl_reason_text(uint32_t reason)
     return "none";
 }
 
+/* Why this state and reference cannot be answered (0: they can). */
+static uint32_t refusal(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
+                        const jctl_ref_t *ref, int64_t now_us)
+{
+    uint32_t reason = jctl_check_state(st);
+    if (ref == NULL || !all_finite(ref->q_des_rad, HYQ_N_JOINTS) ||
+        !all_finite(ref->qd_des_rad_s, HYQ_N_JOINTS) || !all_finite(ref->tau_ff_nm, HYQ_N_JOINTS)) {
+        reason |= JCTL_R_REF;
+    }
+    if (st != NULL) {
+        reason |= check_time(s, cfg, st, now_us);
+    }
+    if (s->latched) {
+        reason |= JCTL_R_LATCHED;
+    }
+    return reason;
+}
+
+/* One joint's torque: PD on the reference kept inside the range by the margin (its rate
+ * filtered with gain a, within the URDF limit), a spring back from beyond it, saturation.
+ * *qdes, *qdf: the position and rate used; sat, lim: its bit set when saturated, at a limit. */
+static double joint_torque(const jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
+                           const jctl_ref_t *ref, int i, double a, double *qdes, double *qdf,
+                           uint32_t *sat, uint32_t *lim)
+{
+    hyq_range_t r = hyq_joint_range(i);
+    const double m = cfg->limit_margin_rad;
+    double lo = r.lower_rad + m, hi = r.upper_rad - m;
+    double f = s->have_prev ? s->qd_filt_rad_s[i] : ref->qd_des_rad_s[i];
+    f = (a >= 1.0) ? ref->qd_des_rad_s[i] : f + a * (ref->qd_des_rad_s[i] - f);
+    /* never ask for more than the URDF velocity limit */
+    f = fmax(-HYQ_VELOCITY_LIMIT_RAD_S, fmin(HYQ_VELOCITY_LIMIT_RAD_S, f));
+    *qdf = f;
+    double qd_use = f;
+    double qt = ref->q_des_rad[i];
+    if (qt > hi) {
+        qt = hi;
+        qd_use = fmin(qd_use, 0.0);
+    } else if (qt < lo) {
+        qt = lo;
+        qd_use = fmax(qd_use, 0.0);
+    }
+    *qdes = qt;
+    double q = st->q_rad[i];
+    double t = ref->tau_ff_nm[i] + cfg->kp_nm_rad[i % 3] * (qt - q) +
+               cfg->kd_nm_s_rad[i % 3] * (qd_use - st->qd_rad_s[i]);
+    if (q > hi) {
+        t = fmin(t, 0.0) - cfg->limit_k_nm_rad * (q - hi);
+        *lim |= 1u << i;
+    } else if (q < lo) {
+        t = fmax(t, 0.0) + cfg->limit_k_nm_rad * (lo - q);
+        *lim |= 1u << i;
+    }
+    if (!isfinite(t)) {
+        return t; /* an overflow is refused, not saturated: the caller goes safe */
+    }
+    if (t > cfg->tau_max_nm) {
+        t = cfg->tau_max_nm;
+        *sat |= 1u << i;
+    } else if (t < -cfg->tau_max_nm) {
+        t = -cfg->tau_max_nm;
+        *sat |= 1u << i;
+    }
+    return t;
+}
+
 uint32_t jctl_step(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
                    const jctl_ref_t *ref, int64_t now_us, hyq_cmd_t *cmd)
 {
@@ -231,17 +297,7 @@ uint32_t jctl_step(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
     if (jctl_check_config(cfg, NULL, 0) != 0) {
         return go_safe(s, cfg, st, JCTL_R_CONFIG, cmd);
     }
-    uint32_t reason = jctl_check_state(st);
-    if (ref == NULL || !all_finite(ref->q_des_rad, HYQ_N_JOINTS) ||
-        !all_finite(ref->qd_des_rad_s, HYQ_N_JOINTS) || !all_finite(ref->tau_ff_nm, HYQ_N_JOINTS)) {
-        reason |= JCTL_R_REF;
-    }
-    if (st != NULL) {
-        reason |= check_time(s, cfg, st, now_us);
-    }
-    if (s->latched) {
-        reason |= JCTL_R_LATCHED;
-    }
+    uint32_t reason = refusal(s, cfg, st, ref, now_us);
     if (reason) {
         return go_safe(s, cfg, st, reason, cmd);
     }
@@ -254,46 +310,11 @@ uint32_t jctl_step(jctl_t *s, const jctl_config_t *cfg, const hyq_state_t *st,
     }
     double tau[HYQ_N_JOINTS], qdes[HYQ_N_JOINTS], qdf[HYQ_N_JOINTS];
     uint32_t sat = 0, lim = 0;
-    const double m = cfg->limit_margin_rad;
     for (int i = 0; i < HYQ_N_JOINTS; i++) {
-        hyq_range_t r = hyq_joint_range(i);
-        double lo = r.lower_rad + m, hi = r.upper_rad - m;
-        double f = s->have_prev ? s->qd_filt_rad_s[i] : ref->qd_des_rad_s[i];
-        f = (a >= 1.0) ? ref->qd_des_rad_s[i] : f + a * (ref->qd_des_rad_s[i] - f);
-        /* never ask for more than the URDF velocity limit */
-        f = fmax(-HYQ_VELOCITY_LIMIT_RAD_S, fmin(HYQ_VELOCITY_LIMIT_RAD_S, f));
-        qdf[i] = f;
-        double qd_use = f;
-        double qt = ref->q_des_rad[i];
-        if (qt > hi) {
-            qt = hi;
-            qd_use = fmin(qd_use, 0.0);
-        } else if (qt < lo) {
-            qt = lo;
-            qd_use = fmax(qd_use, 0.0);
-        }
-        qdes[i] = qt;
-        double q = st->q_rad[i];
-        double t = ref->tau_ff_nm[i] + cfg->kp_nm_rad[i % 3] * (qt - q) +
-                   cfg->kd_nm_s_rad[i % 3] * (qd_use - st->qd_rad_s[i]);
-        if (q > hi) {
-            t = fmin(t, 0.0) - cfg->limit_k_nm_rad * (q - hi);
-            lim |= 1u << i;
-        } else if (q < lo) {
-            t = fmax(t, 0.0) + cfg->limit_k_nm_rad * (lo - q);
-            lim |= 1u << i;
-        }
-        if (!isfinite(t)) {
+        tau[i] = joint_torque(s, cfg, st, ref, i, a, &qdes[i], &qdf[i], &sat, &lim);
+        if (!isfinite(tau[i])) {
             return go_safe(s, cfg, st, JCTL_R_OUTPUT, cmd);
         }
-        if (t > cfg->tau_max_nm) {
-            t = cfg->tau_max_nm;
-            sat |= 1u << i;
-        } else if (t < -cfg->tau_max_nm) {
-            t = -cfg->tau_max_nm;
-            sat |= 1u << i;
-        }
-        tau[i] = t;
     }
 
     s->cmd_seq++;

@@ -242,6 +242,90 @@ static int legs_finite(const kin_leg_t k[HYQ_N_LEGS])
     return 1;
 }
 
+/* The stance feet's lever arms about the COM (horizontal frame), the trunk height over them and
+ * its rate. */
+static void geometry(const trunk_config_t *cfg, const kin_leg_t k[HYQ_N_LEGS],
+                     const double qd_rad_s[HYQ_N_JOINTS], const double w[3], const kin_att_t *att,
+                     const int stance[HYQ_N_LEGS], int n, double px[HYQ_N_LEGS],
+                     double py[HYQ_N_LEGS], trunk_out_t *out)
+{
+    double wh[3], com_h[3];
+    kin_trunk_to_h(att, w, wh);
+    kin_trunk_to_h(att, cfg->com_trunk_m, com_h);
+    double h = 0.0, hd = 0.0;
+    for (int i = 0; i < HYQ_N_LEGS; i++) {
+        double ph[3], vt[3], vh[3];
+        kin_trunk_to_h(att, k[i].p_m, ph);
+        px[i] = ph[0] - com_h[0];
+        py[i] = ph[1] - com_h[1];
+        if (!stance[i]) {
+            continue;
+        }
+        kin_mul_jv(&k[i].jac, &qd_rad_s[3 * i], vt);
+        kin_trunk_to_h(att, vt, vh);
+        /* z of v_h + (w_h x p_h) */
+        double vz = vh[2] + wh[0] * ph[1] - wh[1] * ph[0];
+        h -= ph[2] / n;
+        hd -= vz / n;
+    }
+    out->height_m = h;
+    out->height_rate_m_s = hd;
+}
+
+/* The legs' vertical forces within [fz_min_n, fz_max_n]: bounds, then the remainder once over
+ * the legs still free. */
+static void bound_forces(const trunk_config_t *cfg, const int stance[HYQ_N_LEGS],
+                         double f[HYQ_N_LEGS], trunk_out_t *out)
+{
+    double rest = 0.0;
+    int free_legs = 0, bound[HYQ_N_LEGS] = {0};
+    for (int i = 0; i < HYQ_N_LEGS; i++) {
+        if (!stance[i]) {
+            continue;
+        }
+        double c = clampd(f[i], cfg->fz_min_n, cfg->fz_max_n);
+        if (c != f[i]) {
+            out->clamped = 1;
+            bound[i] = 1;
+            rest += f[i] - c;
+            f[i] = c;
+        } else {
+            free_legs++;
+        }
+    }
+    if (out->clamped && free_legs > 0) {
+        for (int i = 0; i < HYQ_N_LEGS; i++) {
+            if (stance[i] && !bound[i]) {
+                f[i] = clampd(f[i] + rest / free_legs, cfg->fz_min_n, cfg->fz_max_n);
+            }
+        }
+    }
+}
+
+/* The stance legs' forces as joint torques, -J^T F. TRUNK_OK, or TRUNK_EINVAL (zeroed) if any
+ * is not finite. */
+static int torques(const kin_leg_t k[HYQ_N_LEGS], const kin_att_t *att,
+                   const int stance[HYQ_N_LEGS], const double f[HYQ_N_LEGS], trunk_out_t *out)
+{
+    for (int i = 0; i < HYQ_N_LEGS; i++) {
+        if (!stance[i]) {
+            continue; /* exactly zero, already */
+        }
+        out->f_h_n[i][2] = f[i];
+        kin_h_to_trunk(att, out->f_h_n[i], out->f_trunk_n[i]);
+        double jtf[3];
+        kin_mul_jtf(&k[i].jac, out->f_trunk_n[i], jtf);
+        for (int j = 0; j < 3; j++) {
+            out->tau_nm[3 * i + j] = -jtf[j];
+        }
+    }
+    if (!all_finite(out->tau_nm, HYQ_N_JOINTS)) {
+        zero_out(out);
+        return TRUNK_EINVAL;
+    }
+    return TRUNK_OK;
+}
+
 int trunk_step_kin(const trunk_config_t *cfg, const trunk_in_t *in_, const kin_leg_t k[HYQ_N_LEGS],
                    const double qd_rad_s[HYQ_N_JOINTS], const double gyro_rad_s[3],
                    const kin_att_t *att, trunk_out_t *out)
@@ -273,28 +357,9 @@ int trunk_step_kin(const trunk_config_t *cfg, const trunk_in_t *in_, const kin_l
         return TRUNK_NO_STANCE;
     }
 
-    double wh[3], com_h[3], px[HYQ_N_LEGS], py[HYQ_N_LEGS];
-    kin_trunk_to_h(att, w, wh);
-    kin_trunk_to_h(att, cfg->com_trunk_m, com_h);
-    double h = 0.0, hd = 0.0;
-    for (int i = 0; i < HYQ_N_LEGS; i++) {
-        double ph[3], vt[3], vh[3];
-        kin_trunk_to_h(att, k[i].p_m, ph);
-        px[i] = ph[0] - com_h[0];
-        py[i] = ph[1] - com_h[1];
-        if (!stance[i]) {
-            continue;
-        }
-        kin_mul_jv(&k[i].jac, &qd_rad_s[3 * i], vt);
-        kin_trunk_to_h(att, vt, vh);
-        /* z of v_h + (w_h x p_h) */
-        double vz = vh[2] + wh[0] * ph[1] - wh[1] * ph[0];
-        h -= ph[2] / n;
-        hd -= vz / n;
-    }
-    out->height_m = h;
-    out->height_rate_m_s = hd;
-
+    double px[HYQ_N_LEGS], py[HYQ_N_LEGS];
+    geometry(cfg, k, qd_rad_s, w, att, stance, n, px, py, out);
+    const double h = out->height_m, hd = out->height_rate_m_s;
     double fz = cfg->mass_kg * cfg->g_m_s2 + cfg->kp_height_n_m * (cfg->height_des_m - h) -
                 cfg->kd_height_n_s_m * hd;
     fz = clampd(fz, 0.0, n * cfg->fz_max_n);
@@ -308,46 +373,6 @@ int trunk_step_kin(const trunk_config_t *cfg, const trunk_in_t *in_, const kin_l
 
     double f[HYQ_N_LEGS];
     distribute(cfg, px, py, stance, fz, mx, my, f);
-    /* bounds, then the remainder once over the legs still free */
-    double rest = 0.0;
-    int free_legs = 0, bound[HYQ_N_LEGS] = {0};
-    for (int i = 0; i < HYQ_N_LEGS; i++) {
-        if (!stance[i]) {
-            continue;
-        }
-        double c = clampd(f[i], cfg->fz_min_n, cfg->fz_max_n);
-        if (c != f[i]) {
-            out->clamped = 1;
-            bound[i] = 1;
-            rest += f[i] - c;
-            f[i] = c;
-        } else {
-            free_legs++;
-        }
-    }
-    if (out->clamped && free_legs > 0) {
-        for (int i = 0; i < HYQ_N_LEGS; i++) {
-            if (stance[i] && !bound[i]) {
-                f[i] = clampd(f[i] + rest / free_legs, cfg->fz_min_n, cfg->fz_max_n);
-            }
-        }
-    }
-
-    for (int i = 0; i < HYQ_N_LEGS; i++) {
-        if (!stance[i]) {
-            continue; /* exactly zero, already */
-        }
-        out->f_h_n[i][2] = f[i];
-        kin_h_to_trunk(att, out->f_h_n[i], out->f_trunk_n[i]);
-        double jtf[3];
-        kin_mul_jtf(&k[i].jac, out->f_trunk_n[i], jtf);
-        for (int j = 0; j < 3; j++) {
-            out->tau_nm[3 * i + j] = -jtf[j];
-        }
-    }
-    if (!all_finite(out->tau_nm, HYQ_N_JOINTS)) {
-        zero_out(out);
-        return TRUNK_EINVAL;
-    }
-    return TRUNK_OK;
+    bound_forces(cfg, stance, f, out);
+    return torques(k, att, stance, f, out);
 }

@@ -191,6 +191,50 @@ extern "C" double hyq_grade_fell_time_s(const hyq_grade_t *g)
     return g->sample_fell ? g->fell_t_s : -1.0;
 }
 
+namespace
+{
+/* One leg's truth after a step: first platform contact, edge clearance, last surface, contact
+ * onsets of its parts. */
+void grade_leg(hyq_grade_t *g, int leg, const hyq_sim_truth_t &t, const hyq_sim_contacts_t &c)
+{
+    double p[3];
+    hyq_sim_platform_point(&g->cfg, &t.foot_pos_m[3 * leg], p);
+    if ((c.foot[leg] & HYQ_SIM_TOUCH_PLATFORM) && !g->touched_platform[leg]) {
+        g->touched_platform[leg] = 1;
+        std::memcpy(g->first_platform_contact_m[leg], &t.foot_pos_m[3 * leg],
+                    sizeof g->first_platform_contact_m[leg]);
+    }
+    if (g->obstacle_height_m > 0.0 &&
+        std::fabs(p[0] - g->obstacle_x_m) <= HYQ_GRADE_EDGE_WINDOW_M) {
+        const double d = hyq_grade_sphere_edge_clearance(
+            p, kFootRadius_m, g->obstacle_x_m, g->obstacle_height_m, g->obstacle_half_width_m);
+        g->edge_clearance_m[leg] = std::min(g->edge_clearance_m[leg], d);
+        g->edge_passed[leg] = 1;
+    }
+    /* Platform wins if a foot touches both in one period (standing on the edge line). A
+     * foot on the platform counts only on its top: centre beyond the face and above the top
+     * (within the penetration allowed); one pressed against the face keeps its last
+     * surface, since it has not stepped up. */
+    const bool on_top = p[0] > g->obstacle_x_m && p[2] > g->obstacle_height_m + 0.5 * kFootRadius_m;
+    if ((c.foot[leg] & HYQ_SIM_TOUCH_PLATFORM) && on_top) {
+        g->last_surface[leg] = HYQ_SIM_TOUCH_PLATFORM;
+    } else if (c.foot[leg] & HYQ_SIM_TOUCH_GROUND) {
+        g->last_surface[leg] = HYQ_SIM_TOUCH_GROUND;
+    }
+    g->shank_contacts += onset(c.shank[leg], g->prev.shank[leg]);
+    g->shank_platform_contacts +=
+        onset(c.shank[leg] & HYQ_SIM_TOUCH_PLATFORM, g->prev.shank[leg] & HYQ_SIM_TOUCH_PLATFORM);
+    g->hip_contacts += onset(c.hip[leg], g->prev.hip[leg]);
+    g->upper_leg_contacts += onset(c.upper_leg[leg], g->prev.upper_leg[leg]);
+    if ((c.shank[leg] | c.hip[leg] | c.upper_leg[leg]) & HYQ_SIM_TOUCH_PLATFORM) {
+        g->nonfoot_touched_platform = 1;
+    }
+    if ((c.hip[leg] | c.upper_leg[leg]) & HYQ_SIM_TOUCH_GROUND) {
+        g->body_touched_ground = 1;
+    }
+}
+} // namespace
+
 extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
 {
     hyq_sim_truth_t t;
@@ -215,42 +259,7 @@ extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
         std::min(g->min_trunk_height_m, tp[2] - (over_top ? g->obstacle_height_m : 0.0));
 
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
-        double p[3];
-        hyq_sim_platform_point(&g->cfg, &t.foot_pos_m[3 * leg], p);
-        if ((c.foot[leg] & HYQ_SIM_TOUCH_PLATFORM) && !g->touched_platform[leg]) {
-            g->touched_platform[leg] = 1;
-            std::memcpy(g->first_platform_contact_m[leg], &t.foot_pos_m[3 * leg],
-                        sizeof g->first_platform_contact_m[leg]);
-        }
-        if (g->obstacle_height_m > 0.0 &&
-            std::fabs(p[0] - g->obstacle_x_m) <= HYQ_GRADE_EDGE_WINDOW_M) {
-            const double d = hyq_grade_sphere_edge_clearance(
-                p, kFootRadius_m, g->obstacle_x_m, g->obstacle_height_m, g->obstacle_half_width_m);
-            g->edge_clearance_m[leg] = std::min(g->edge_clearance_m[leg], d);
-            g->edge_passed[leg] = 1;
-        }
-        /* Platform wins if a foot touches both in one period (standing on the edge line). A
-         * foot on the platform counts only on its top: centre beyond the face and above the top
-         * (within the penetration allowed); one pressed against the face keeps its last
-         * surface, since it has not stepped up. */
-        const bool on_top =
-            p[0] > g->obstacle_x_m && p[2] > g->obstacle_height_m + 0.5 * kFootRadius_m;
-        if ((c.foot[leg] & HYQ_SIM_TOUCH_PLATFORM) && on_top) {
-            g->last_surface[leg] = HYQ_SIM_TOUCH_PLATFORM;
-        } else if (c.foot[leg] & HYQ_SIM_TOUCH_GROUND) {
-            g->last_surface[leg] = HYQ_SIM_TOUCH_GROUND;
-        }
-        g->shank_contacts += onset(c.shank[leg], g->prev.shank[leg]);
-        g->shank_platform_contacts += onset(c.shank[leg] & HYQ_SIM_TOUCH_PLATFORM,
-                                            g->prev.shank[leg] & HYQ_SIM_TOUCH_PLATFORM);
-        g->hip_contacts += onset(c.hip[leg], g->prev.hip[leg]);
-        g->upper_leg_contacts += onset(c.upper_leg[leg], g->prev.upper_leg[leg]);
-        if ((c.shank[leg] | c.hip[leg] | c.upper_leg[leg]) & HYQ_SIM_TOUCH_PLATFORM) {
-            g->nonfoot_touched_platform = 1;
-        }
-        if ((c.hip[leg] | c.upper_leg[leg]) & HYQ_SIM_TOUCH_GROUND) {
-            g->body_touched_ground = 1;
-        }
+        grade_leg(g, leg, t, c);
     }
     g->trunk_contacts += onset(c.trunk, g->prev.trunk);
     if (c.trunk & HYQ_SIM_TOUCH_GROUND) {

@@ -403,18 +403,11 @@ extern "C" int hyq_sim_config_check(const hyq_sim_config_t *c, char *msg, size_t
     return bad ? -1 : 0;
 }
 
-extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
+namespace
 {
-    if (!cfg || hyq_sim_config_check(cfg, nullptr, 0) != 0) {
-        return nullptr;
-    }
-    std::call_once(ode_init_once, [] { dInitODE2(0); });
-    dAllocateODEDataForThread(dAllocateMaskAll);
-
-    hyq_sim_t *s = new (std::nothrow) hyq_sim_t;
-    if (!s) {
-        return nullptr;
-    }
+/* The numbers the step and the sensors need, from the config. */
+void set_params(hyq_sim_t *s, const hyq_sim_config_t *cfg)
+{
     s->cfg = *cfg;
     const double h_s = cfg->control_period_s / cfg->physics_substeps;
     s->soft_erp = h_s * cfg->contact_stiffness_n_m /
@@ -432,62 +425,163 @@ extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
     s->trunk_in = trunk_inertial(*cfg);
     s->imu_off_com = cfg->payload_kg > 0.0;
     s->imu_rel = com_of(urdf_trunk) - com_of(s->trunk_in);
-    rng_t rng_start;
-    rng_start.seed(cfg->seed ^ 0x5354415254ULL); /* its own stream: jitter never moves noise */
+}
 
+dSpaceID make_space(const hyq_sim_config_t *cfg)
+{
+    switch (cfg->ode_space) {
+    case HYQ_SIM_SPACE_HASH: return dHashSpaceCreate(nullptr);
+    case HYQ_SIM_SPACE_QUADTREE: {
+        /* Centred on the start, 40 m square: the trials stay well inside it. */
+        const dVector3 centre = {cfg->start_x_m, 0.0, 0.0, 0.0};
+        const dVector3 extents = {40.0, 40.0, 10.0, 0.0};
+        return dQuadTreeSpaceCreate(nullptr, centre, extents, 4);
+    }
+    default: return dSimpleSpaceCreate(nullptr);
+    }
+}
+
+/* The world, its two collision spaces and the contact group. */
+void make_world(hyq_sim_t *s, const hyq_sim_config_t *cfg)
+{
     s->world = dWorldCreate();
     dWorldSetGravity(s->world, 0.0, 0.0, -kGravity_m_s2);
     dWorldSetAutoDisableFlag(s->world, 0);
-    auto make_space = [cfg]() {
-        switch (cfg->ode_space) {
-        case HYQ_SIM_SPACE_HASH: return dHashSpaceCreate(nullptr);
-        case HYQ_SIM_SPACE_QUADTREE: {
-            /* Centred on the start, 40 m square: the trials stay well inside it. */
-            const dVector3 centre = {cfg->start_x_m, 0.0, 0.0, 0.0};
-            const dVector3 extents = {40.0, 40.0, 10.0, 0.0};
-            return dQuadTreeSpaceCreate(nullptr, centre, extents, 4);
-        }
-        default: return dSimpleSpaceCreate(nullptr);
-        }
-    };
-    s->robot_space = make_space();
-    s->terrain_space = make_space();
+    s->robot_space = make_space(cfg);
+    s->terrain_space = make_space(cfg);
     if (cfg->ode_solver == HYQ_SIM_SOLVER_QUICKSTEP) {
         dWorldSetQuickStepNumIterations(s->world, cfg->quickstep_iterations);
         dWorldSetQuickStepW(s->world, cfg->quickstep_sor);
     }
     s->contact_group = dJointGroupCreate(0);
+}
 
-    auto tag = [s](int kind, int leg) {
-        geom_tag *t = &s->tags[static_cast<size_t>(s->n_tags++)];
-        t->kind = kind;
-        t->leg = leg;
-        return t;
-    };
+geom_tag *tag(hyq_sim_t *s, int kind, int leg)
+{
+    geom_tag *t = &s->tags[static_cast<size_t>(s->n_tags++)];
+    t->kind = kind;
+    t->leg = leg;
+    return t;
+}
+
+/* The ground plane and, with a height, the platform (turned by its yaw). */
+void make_terrain(hyq_sim_t *s, const hyq_sim_config_t *cfg)
+{
     dGeomID ground = dCreatePlane(s->terrain_space, 0.0, 0.0, 1.0, 0.0);
-    dGeomSetData(ground, tag(PART_GROUND, -1));
-    if (cfg->obstacle_height_m > 0.0) {
-        dGeomID box = dCreateBox(s->terrain_space, cfg->obstacle_length_m, cfg->obstacle_width_m,
-                                 cfg->obstacle_height_m);
-        if (cfg->obstacle_yaw_deg == 0.0) {
-            dGeomSetPosition(box, cfg->obstacle_distance_m + 0.5 * cfg->obstacle_length_m, 0.0,
-                             0.5 * cfg->obstacle_height_m);
-        } else {
-            /* Turned about the vertical through (distance, 0): the centre moves on a circle. */
-            const double yaw = cfg->obstacle_yaw_deg * M_PI / 180.0;
-            const double half = 0.5 * cfg->obstacle_length_m;
-            dGeomSetPosition(box, cfg->obstacle_distance_m + std::cos(yaw) * half,
-                             std::sin(yaw) * half, 0.5 * cfg->obstacle_height_m);
-            dMatrix3 R;
-            dRFromAxisAndAngle(R, 0.0, 0.0, 1.0, yaw);
-            dGeomSetRotation(box, R);
-        }
-        dGeomSetData(box, tag(PART_PLATFORM, -1));
+    dGeomSetData(ground, tag(s, PART_GROUND, -1));
+    if (cfg->obstacle_height_m <= 0.0) {
+        return;
     }
+    dGeomID box = dCreateBox(s->terrain_space, cfg->obstacle_length_m, cfg->obstacle_width_m,
+                             cfg->obstacle_height_m);
+    if (cfg->obstacle_yaw_deg == 0.0) {
+        dGeomSetPosition(box, cfg->obstacle_distance_m + 0.5 * cfg->obstacle_length_m, 0.0,
+                         0.5 * cfg->obstacle_height_m);
+    } else {
+        /* Turned about the vertical through (distance, 0): the centre moves on a circle. */
+        const double yaw = cfg->obstacle_yaw_deg * M_PI / 180.0;
+        const double half = 0.5 * cfg->obstacle_length_m;
+        dGeomSetPosition(box, cfg->obstacle_distance_m + std::cos(yaw) * half, std::sin(yaw) * half,
+                         0.5 * cfg->obstacle_height_m);
+        dMatrix3 R;
+        dRFromAxisAndAngle(R, 0.0, 0.0, 1.0, yaw);
+        dGeomSetRotation(box, R);
+    }
+    dGeomSetData(box, tag(s, PART_PLATFORM, -1));
+}
 
-    /* Bodies are created at the URDF zero pose (all q = 0, trunk level at the origin) so that
-     * every hinge reads the URDF angle directly (ODE's hinge reads zero at its creation pose),
-     * then moved to the standing pose. */
+dBodyID make_body(hyq_sim_t *s, const urdf_inertial_t &in, const frame_t &f)
+{
+    dBodyID b = dBodyCreate(s->world);
+    dMass m;
+    const double *I = in.inertia;
+    dMassSetParameters(&m, in.mass_kg, 0.0, 0.0, 0.0, I[0], I[3], I[5], I[1], I[2], I[4]);
+    dBodySetMass(b, &m);
+    const Vector3d c = f.p + f.R * com_of(in);
+    dBodySetPosition(b, c.x(), c.y(), c.z());
+    dMatrix3 R;
+    to_ode_matrix(f.R, R);
+    dBodySetRotation(b, R);
+    s->total_mass_kg += in.mass_kg;
+    return b;
+}
+
+/* A geom fixed to a link: pose given in the link frame; ODE bodies sit at the COM. */
+void attach(dGeomID g, dBodyID b, const urdf_inertial_t &in, const Vector3d &p_link,
+            const Matrix3d &R_link)
+{
+    dGeomSetBody(g, b);
+    const Vector3d off = p_link - com_of(in);
+    dGeomSetOffsetPosition(g, off.x(), off.y(), off.z());
+    dMatrix3 R;
+    to_ode_matrix(R_link, R);
+    dGeomSetOffsetRotation(g, R);
+}
+
+/* One leg's three bodies and hinges at the zero pose, and its collision shapes. */
+void make_leg(hyq_sim_t *s, int leg, const robot_frames_t &zero)
+{
+    /* ODE capsules lie along their z axis; the leg links along their x axis. */
+    const Matrix3d z_to_x = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix();
+    const urdf_leg_t &L = urdf_legs[leg];
+    dBodyID parent = s->trunk;
+    for (int j = 0; j < 3; ++j) {
+        const frame_t &f = zero.link[leg][j];
+        dBodyID b = make_body(s, L.link[j], f);
+        s->body[leg][j] = b;
+        dJointID h = dJointCreateHinge(s->world, nullptr);
+        /* Child first: the angle, its rate and the torque then follow the URDF axis. */
+        dJointAttach(h, b, parent);
+        dJointSetHingeAnchor(h, f.p.x(), f.p.y(), f.p.z());
+        const Vector3d ax =
+            f.R * Vector3d(L.joint[j].axis[0], L.joint[j].axis[1], L.joint[j].axis[2]);
+        dJointSetHingeAxis(h, ax.x(), ax.y(), ax.z());
+        dVector3 a;
+        dBodyVectorFromWorld(b, ax.x(), ax.y(), ax.z(), a);
+        s->axis_child[3 * leg + j] = v3(a);
+        dBodyVectorFromWorld(parent, ax.x(), ax.y(), ax.z(), a);
+        s->axis_parent[3 * leg + j] = v3(a);
+        /* Lo first: ODE ignores a lo stop above the current hi stop. */
+        dJointSetHingeParam(h, dParamLoStop, L.joint[j].lower_rad);
+        dJointSetHingeParam(h, dParamHiStop, L.joint[j].upper_rad);
+        dJointSetHingeParam(h, dParamBounce, 0.0);
+        s->hinge[3 * leg + j] = h;
+        parent = b;
+    }
+    dGeomID hip = dCreateSphere(s->robot_space, kHipRadius_m);
+    attach(hip, s->body[leg][0], L.link[0], Vector3d(L.joint[1].xyz_m[0], 0, 0),
+           Matrix3d::Identity());
+    dGeomSetData(hip, tag(s, PART_HIP, leg));
+    const double ul0 = 0.04, ul1 = L.joint[2].xyz_m[0] - 0.02; /* HFE housing .. knee */
+    dGeomID upper = dCreateCapsule(s->robot_space, kUpperLegRadius_m, ul1 - ul0);
+    attach(upper, s->body[leg][1], L.link[1], Vector3d(0.5 * (ul0 + ul1), 0, 0), z_to_x);
+    dGeomSetData(upper, tag(s, PART_UPPER, leg));
+    dGeomID shank = dCreateCapsule(s->robot_space, kShankRadius_m, kShankAxisLength_m);
+    attach(shank, s->body[leg][2], L.link[2], Vector3d(0.5 * kShankAxisLength_m, 0, 0), z_to_x);
+    dGeomSetData(shank, tag(s, PART_SHANK, leg));
+    dGeomID foot = dCreateSphere(s->robot_space, kFootRadius_m);
+    attach(foot, s->body[leg][2], L.link[2], Vector3d(L.foot.xyz_m[0], 0, 0), Matrix3d::Identity());
+    dGeomSetData(foot, tag(s, PART_FOOT, leg));
+}
+
+void place(dBodyID b, const urdf_inertial_t &in, const frame_t &f)
+{
+    const Vector3d c = f.p + f.R * com_of(in);
+    dBodySetPosition(b, c.x(), c.y(), c.z());
+    dMatrix3 R;
+    to_ode_matrix(f.R, R);
+    dBodySetRotation(b, R);
+    dBodySetLinearVel(b, 0, 0, 0);
+    dBodySetAngularVel(b, 0, 0, 0);
+}
+
+/* Bodies are created at the URDF zero pose (all q = 0, trunk level at the origin) so that every
+ * hinge reads the URDF angle directly (ODE's hinge reads zero at its creation pose), then moved
+ * to the standing pose, feet on the ground, at the (jittered) start. */
+void make_robot(hyq_sim_t *s, const hyq_sim_config_t *cfg)
+{
+    rng_t rng_start;
+    rng_start.seed(cfg->seed ^ 0x5354415254ULL); /* its own stream: jitter never moves noise */
     double q_zero[HYQ_N_JOINTS] = {};
     double q_stand[HYQ_N_JOINTS];
     for (int j = 0; j < HYQ_N_JOINTS; ++j) {
@@ -509,97 +603,38 @@ extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
     start.p = Vector3d(s->start_x_m, 0.0, s->stand_height_m + cfg->start_drop_m);
     const robot_frames_t stand = robot_fk(start, q_stand);
 
-    auto make_body = [s](const urdf_inertial_t &in, const frame_t &f) {
-        dBodyID b = dBodyCreate(s->world);
-        dMass m;
-        const double *I = in.inertia;
-        dMassSetParameters(&m, in.mass_kg, 0.0, 0.0, 0.0, I[0], I[3], I[5], I[1], I[2], I[4]);
-        dBodySetMass(b, &m);
-        const Vector3d c = f.p + f.R * com_of(in);
-        dBodySetPosition(b, c.x(), c.y(), c.z());
-        dMatrix3 R;
-        to_ode_matrix(f.R, R);
-        dBodySetRotation(b, R);
-        s->total_mass_kg += in.mass_kg;
-        return b;
-    };
-    /* A geom fixed to a link: pose given in the link frame; ODE bodies sit at the COM. */
-    auto attach = [](dGeomID g, dBodyID b, const urdf_inertial_t &in, const Vector3d &p_link,
-                     const Matrix3d &R_link) {
-        dGeomSetBody(g, b);
-        const Vector3d off = p_link - com_of(in);
-        dGeomSetOffsetPosition(g, off.x(), off.y(), off.z());
-        dMatrix3 R;
-        to_ode_matrix(R_link, R);
-        dGeomSetOffsetRotation(g, R);
-    };
-    /* ODE capsules lie along their z axis; the leg links along their x axis. */
-    const Matrix3d z_to_x = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix();
-
-    s->trunk = make_body(s->trunk_in, zero.trunk);
+    s->trunk = make_body(s, s->trunk_in, zero.trunk);
     dGeomID tbox = dCreateBox(s->robot_space, kTrunkBox_m[0], kTrunkBox_m[1], kTrunkBox_m[2]);
     attach(tbox, s->trunk, s->trunk_in, Vector3d(0, 0, kTrunkBoxZ_m), Matrix3d::Identity());
-    dGeomSetData(tbox, tag(PART_TRUNK, -1));
-
+    dGeomSetData(tbox, tag(s, PART_TRUNK, -1));
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
-        const urdf_leg_t &L = urdf_legs[leg];
-        dBodyID parent = s->trunk;
-        for (int j = 0; j < 3; ++j) {
-            const frame_t &f = zero.link[leg][j];
-            dBodyID b = make_body(L.link[j], f);
-            s->body[leg][j] = b;
-            dJointID h = dJointCreateHinge(s->world, nullptr);
-            /* Child first: the angle, its rate and the torque then follow the URDF axis. */
-            dJointAttach(h, b, parent);
-            dJointSetHingeAnchor(h, f.p.x(), f.p.y(), f.p.z());
-            const Vector3d ax =
-                f.R * Vector3d(L.joint[j].axis[0], L.joint[j].axis[1], L.joint[j].axis[2]);
-            dJointSetHingeAxis(h, ax.x(), ax.y(), ax.z());
-            dVector3 a;
-            dBodyVectorFromWorld(b, ax.x(), ax.y(), ax.z(), a);
-            s->axis_child[3 * leg + j] = v3(a);
-            dBodyVectorFromWorld(parent, ax.x(), ax.y(), ax.z(), a);
-            s->axis_parent[3 * leg + j] = v3(a);
-            /* Lo first: ODE ignores a lo stop above the current hi stop. */
-            dJointSetHingeParam(h, dParamLoStop, L.joint[j].lower_rad);
-            dJointSetHingeParam(h, dParamHiStop, L.joint[j].upper_rad);
-            dJointSetHingeParam(h, dParamBounce, 0.0);
-            s->hinge[3 * leg + j] = h;
-            parent = b;
-        }
-        dGeomID hip = dCreateSphere(s->robot_space, kHipRadius_m);
-        attach(hip, s->body[leg][0], L.link[0], Vector3d(L.joint[1].xyz_m[0], 0, 0),
-               Matrix3d::Identity());
-        dGeomSetData(hip, tag(PART_HIP, leg));
-        const double ul0 = 0.04, ul1 = L.joint[2].xyz_m[0] - 0.02; /* HFE housing .. knee */
-        dGeomID upper = dCreateCapsule(s->robot_space, kUpperLegRadius_m, ul1 - ul0);
-        attach(upper, s->body[leg][1], L.link[1], Vector3d(0.5 * (ul0 + ul1), 0, 0), z_to_x);
-        dGeomSetData(upper, tag(PART_UPPER, leg));
-        dGeomID shank = dCreateCapsule(s->robot_space, kShankRadius_m, kShankAxisLength_m);
-        attach(shank, s->body[leg][2], L.link[2], Vector3d(0.5 * kShankAxisLength_m, 0, 0), z_to_x);
-        dGeomSetData(shank, tag(PART_SHANK, leg));
-        dGeomID foot = dCreateSphere(s->robot_space, kFootRadius_m);
-        attach(foot, s->body[leg][2], L.link[2], Vector3d(L.foot.xyz_m[0], 0, 0),
-               Matrix3d::Identity());
-        dGeomSetData(foot, tag(PART_FOOT, leg));
+        make_leg(s, leg, zero);
     }
-
-    /* Move every body to the standing start pose. */
-    auto place = [](dBodyID b, const urdf_inertial_t &in, const frame_t &f) {
-        const Vector3d c = f.p + f.R * com_of(in);
-        dBodySetPosition(b, c.x(), c.y(), c.z());
-        dMatrix3 R;
-        to_ode_matrix(f.R, R);
-        dBodySetRotation(b, R);
-        dBodySetLinearVel(b, 0, 0, 0);
-        dBodySetAngularVel(b, 0, 0, 0);
-    };
     place(s->trunk, s->trunk_in, stand.trunk);
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
         for (int j = 0; j < 3; ++j) {
             place(s->body[leg][j], urdf_legs[leg].link[j], stand.link[leg][j]);
         }
     }
+}
+} // namespace
+
+extern "C" hyq_sim_t *hyq_sim_create(const hyq_sim_config_t *cfg)
+{
+    if (!cfg || hyq_sim_config_check(cfg, nullptr, 0) != 0) {
+        return nullptr;
+    }
+    std::call_once(ode_init_once, [] { dInitODE2(0); });
+    dAllocateODEDataForThread(dAllocateMaskAll);
+
+    hyq_sim_t *s = new (std::nothrow) hyq_sim_t;
+    if (!s) {
+        return nullptr;
+    }
+    set_params(s, cfg);
+    make_world(s, cfg);
+    make_terrain(s, cfg);
+    make_robot(s, cfg);
     s->read_joints();
     s->collide(); /* contacts of the start pose, for the first sample */
     s->contacts = s->contacts_acc;
