@@ -20,7 +20,7 @@ static int refuse(char *err, size_t n, const char *what)
 const param_t contact_params[] = {
     P("contact.td_force_n", td_force_n, 50.0, 5.0, 1000.0, "N",
       "estimated normal foot force that means touchdown (locosim's 50 N)"),
-    P("contact.impact_force_n", impact_force_n, 30.0, 5.0, 1000.0, "N",
+    P("contact.impact_force_n", impact_force_n, 25.0, 5.0, 1000.0, "N",
       "estimated foot force magnitude that counts as an impact in the reflex area (with the "
       "legs' own dynamics out of the estimate, grf.leg_dynamics, a free foot reads under 24 N "
       "at p99; a foot sliding up a face 25-60 N)"),
@@ -36,7 +36,7 @@ const param_t contact_params[] = {
     P("contact.liftoff_blank_s", liftoff_blank_s, 0.01, 0.0, 0.3, "s",
       "no impact detection this long after lift-off (the lift-off transient read 75-108 N "
       "before the legs' dynamics and the free-foot rule; 0.05 then)"),
-    P("contact.free_force_n", free_force_n, 30.0, 1.0, 500.0, "N",
+    P("contact.free_force_n", free_force_n, 25.0, 1.0, 500.0, "N",
       "an impact is detected only on a foot that has been free in this swing, its force below "
       "this for 3 samples (a late lift-off still pushing back on the ground read as an impact: "
       "most of the false reflexes; in the air the estimate reads under 24 N at p99)"),
@@ -166,7 +166,7 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
             a > c->impact_alpha_min_rad && s->swing_time_s[i] >= c->liftoff_blank_s - 1e-9;
         out->impact_window[i] = imp_win;
         int hit = 0;
-        if (imp_win && s->was_free[i] && in->rise_m[i] > c->impact_rise_m &&
+        if (imp_win && s->was_free[i] && !in->at_limit[i] && in->rise_m[i] > c->impact_rise_m &&
             f2 > c->impact_force_n * c->impact_force_n) {
             double beta = atan2(fz, fx); /* only here: atan2 is most of this module's cost */
             out->beta_rad[i] = beta;

@@ -62,6 +62,7 @@ typedef struct {
     double grf_n[HYQ_N_LEGS][3];  /* force on the foot, horizontal frame (x, y, z)       */
     int grf_valid[HYQ_N_LEGS];    /* estimate usable (joints healthy, Jacobian regular)  */
     double rise_m[HYQ_N_LEGS];    /* foot height above the ground the robot stands on     */
+    int at_limit[HYQ_N_LEGS];     /* a joint of the leg is on its stop: no impact from it */
 } contact_in_t;
 
 typedef struct {

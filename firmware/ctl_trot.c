@@ -197,7 +197,11 @@ void ctl_trot_start(ctl_t *c, double yaw_rad, ctl_events_t *ev)
 }
 
 /* ---- the context the hooks see ------------------------------------------------------------ */
-static void ctx_init(ctl_t *c, const ctl_sense_t *s, ctl_events_t *ev, swing_ctx_t *x)
+/* A joint of the leg within this of its URDF range's end. */
+#define AT_LIMIT_RAD 0.02
+
+static void ctx_init(ctl_t *c, const ctl_sense_t *s, const hyq_state_t *in, ctl_events_t *ev,
+                     swing_ctx_t *x)
 {
     trot_t *t = &c->trot;
     memset(x, 0, sizeof *x);
@@ -222,6 +226,11 @@ static void ctx_init(ctl_t *c, const ctl_sense_t *s, ctl_events_t *ev, swing_ctx
         }
         g->grf_valid = s->grf.valid[l];
         g->intent = &t->leg[l].intent;
+        for (int j = 0; j < 3; j++) {
+            hyq_range_t r = hyq_joint_range(3 * l + j);
+            double q = in->q_rad[3 * l + j];
+            g->at_limit |= q < r.lower_rad + AT_LIMIT_RAD || q > r.upper_rad - AT_LIMIT_RAD;
+        }
     }
 }
 
@@ -265,8 +274,14 @@ static void touchdowns(ctl_t *c, swing_ctx_t *x, contact_out_t *co, cpg_in_t *ci
             ci.grf_n[l][i] = x->leg[l].grf_h_n[i];
         }
         ci.grf_valid[l] = x->leg[l].grf_valid;
-        double base_z = isfinite(ground_z) ? ground_z : t->leg[l].liftoff_z_m;
+        /* above both where it lifted off and the lowest stance foot: lifting from a step's top
+         * (hind feet below) it is not an obstacle's height above the ground */
+        double base_z = t->leg[l].liftoff_z_m;
+        base_z = isfinite(ground_z) && ground_z > base_z ? ground_z : base_z;
         ci.rise_m[l] = x->leg[l].foot_body_m[2] - base_z;
+        /* a joint on its stop reads as a force the foot does not feel (the stop's torque is not
+         * in the measured one): no impact from it */
+        ci.at_limit[l] = x->leg[l].at_limit;
     }
     contact_step(&t->contact, &ci, co, dt_s);
 
@@ -436,13 +451,13 @@ static void stance_ref(ctl_t *c, const ctl_sense_t *s, const swing_ctx_t *x, int
 }
 
 /* The foot references of all legs, hip-relative in the horizontal frame. */
-static void foot_refs(ctl_t *c, const ctl_sense_t *s, ctl_status_t *status, ctl_events_t *ev,
-                      double dt_s, double ref[HYQ_N_LEGS][3])
+static void foot_refs(ctl_t *c, const ctl_sense_t *s, const hyq_state_t *in, ctl_status_t *status,
+                      ctl_events_t *ev, double dt_s, double ref[HYQ_N_LEGS][3])
 {
     trot_t *t = &c->trot;
     const double(*org)[3] = (const double(*)[3])t->stand_org_m;
     swing_ctx_t x;
-    ctx_init(c, s, ev, &x);
+    ctx_init(c, s, in, ev, &x);
     contact_out_t co;
     cpg_in_t cin;
     touchdowns(c, &x, &co, &cin, dt_s);
@@ -495,7 +510,7 @@ void ctl_trot_step(ctl_t *c, const ctl_sense_t *s, const hyq_state_t *in, ctl_st
                    double load[HYQ_N_LEGS])
 {
     double ref[HYQ_N_LEGS][3];
-    foot_refs(c, s, status, ev, dt_s, ref);
+    foot_refs(c, s, in, status, ev, dt_s, ref);
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         double p_t[3], rel_t[3];
         kin_h_to_trunk(&s->att, ref[l], rel_t);

@@ -140,10 +140,14 @@ void stepup_step(stepup_t *s, const stepup_config_t *cfg, const stepup_in_t *in,
                 (s->trans && !low && s->hold_travel_m < cfg->hold_m);
     double v_before = stepup_speed_m_s(s, cfg, in->speed_cmd_m_s);
     out->changed = trans != s->trans;
+    int trans_ended = s->trans && !trans;
     s->trans = trans;
     /* Negotiation: refilled while on the step (and by stepup_impact), counted down by the
-     * travel after it. */
-    if (!s->gave_up && (t->one_up || t->front_up || trans)) {
+     * travel after it; over with the transition once the hind feet are up (the operator's
+     * speed again at once: the walk-on after a step-up is at the commanded speed). */
+    if (trans_ended && !low) {
+        s->negot_left_m = 0.0;
+    } else if (!s->gave_up && (t->one_up || t->front_up || trans)) {
         s->negot_left_m = cfg->hold_m > 1e-3 ? cfg->hold_m : 1e-3;
     } else if (s->gave_up && !trans && s->negot_left_m > cfg->hold_m) {
         s->negot_left_m = cfg->hold_m; /* a face's negotiation winds down as after a step */

@@ -62,6 +62,7 @@ typedef struct {
     double vel_h_m_s[3];      /* in: foot velocity relative to the trunk, horizontal frame */
     double grf_h_n[3];        /* in: estimated force on the foot, horizontal frame */
     int grf_valid;            /* in: the estimate is usable */
+    int at_limit;             /* in: a joint of the leg is within 0.02 rad of its range's end */
     int stance;               /* in: in stance (not its first tick) */
     int loaded;               /* in: carries its full share of the trunk (before this tick) */
     double zs_m;              /* in: stance height above the nominal origin */

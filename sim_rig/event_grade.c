@@ -68,8 +68,12 @@ void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8
             /* an impact where the paper's reflex may answer it: a swing before its apex */
             int before_apex = e->have_truth && e->swing[l] && e->alpha_rad[l] > EVG_PI_2;
             int low = foot_z_m[l] - e->stood_z_m[l] < EVG_RISE_M;
+            double rate = e->alpha_rate_rad_s[l];
+            int late = rate > 0.0 && (e->alpha_rad[l] - EVG_PI_2) / rate < EVG_LEAD_US * 1e-6;
             if (onset && before_apex && low) {
                 e->brushes++;
+            } else if (onset && before_apex && late) {
+                e->apex_contacts++;
             } else if (onset && before_apex && e->pending_us[l] < 0) {
                 e->pending_us[l] = t_us;
                 e->pending_peak_n[l] = foot_f_n[l];
@@ -86,10 +90,15 @@ void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8
 void evg_status(evg_t *e, int64_t t_us, const int8_t swing[HYQ_N_LEGS],
                 const double alpha_rad[HYQ_N_LEGS], const int8_t reflex_active[HYQ_N_LEGS])
 {
+    double dt_s =
+        e->status_us > 0 && t_us > e->status_us ? (double)(t_us - e->status_us) * 1e-6 : 0.0;
+    e->status_us = t_us;
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         if (swing[l] && !e->swing[l]) {
             e->swing_start_us[l] = t_us;
         }
+        e->alpha_rate_rad_s[l] =
+            dt_s > 0.0 && swing[l] ? (e->alpha_rad[l] - alpha_rad[l]) / dt_s : 0.0;
         e->swing[l] = swing[l] != 0;
         e->alpha_rad[l] = alpha_rad[l];
         e->rfx_active[l] = reflex_active[l] != 0;
@@ -182,6 +191,7 @@ void evg_json(const evg_t *e, jw_t *w)
     jw_int(w, "impacts_missed", e->impacts_missed);
     jw_int(w, "face_brushes", e->brushes);
     jw_int(w, "face_grazes", e->grazes);
+    jw_int(w, "apex_contacts", e->apex_contacts);
     jw_int(w, "touchdowns_false", e->touchdowns_false);
     jw_int(w, "touchdowns_dragged", e->touchdowns_dragged);
     jw_num(w, "touchdown_latency_median_ms", "%.0f", evg_td_latency_ms(e, 0.5));

@@ -12,7 +12,10 @@
  *             after; else missed. Lower, the foot brushes a face it stood beside as it lifts
  *             off: counted as a brush, not an impact (it is not in the way of the swing); a
  *             contact whose force stays under EVG_IMPACT_N through the window and that no
- *             reflex answered is a graze (the foot slides past an edge), not an impact either.
+ *             reflex answered is a graze (the foot slides past an edge), not an impact either;
+ *             nor is one that starts less than EVG_LEAD_US before the controller's apex (at
+ *             the phase rate of its last ticks): it cannot be sensed and answered before the
+ *             CPG turns down (an apex contact: the foot lands on the edge).
  *   touchdown a TOUCHDOWN of leg l at t: its latency is t minus the start of foot l's contact
  *             with ground to stand on (not a face or an edge; gaps shorter than EVG_GAP_US
  *             joined); false if foot l touched nothing in [t - EVG_GAP_US, t]; dragged if that
@@ -35,6 +38,7 @@ extern "C" {
 #define EVG_GAP_US    10000 /* contacts closer than this are one */
 #define EVG_RISE_M    0.02  /* an impact's foot above where it stood */
 #define EVG_IMPACT_N  30.0  /* an unanswered face contact weaker than this is a graze */
+#define EVG_LEAD_US   10000 /* an impact starts at least this before the apex */
 enum { EVG_LIST = 64, EVG_HIST_MS = 256 };
 
 typedef struct {
@@ -55,13 +59,15 @@ typedef struct {
     /* the controller's latest status */
     uint8_t swing[HYQ_N_LEGS], rfx_active[HYQ_N_LEGS];
     double alpha_rad[HYQ_N_LEGS];
+    double alpha_rate_rad_s[HYQ_N_LEGS]; /* -d alpha / dt over the last tick (swing: > 0) */
+    int64_t status_us;
     /* impacts waiting for their answer */
     int64_t pending_us[HYQ_N_LEGS]; /* -1: none */
     double pending_peak_n[HYQ_N_LEGS];
     int64_t last_trigger_us[HYQ_N_LEGS];
     /* results */
     int triggers, triggers_true, triggers_false;
-    int impacts, impacts_missed, brushes, grazes;
+    int impacts, impacts_missed, brushes, grazes, apex_contacts;
     int touchdowns, touchdowns_false, touchdowns_dragged;
     int td_latency_hist[EVG_HIST_MS]; /* 1 ms bins; the last bin takes everything beyond */
     int n_trig, n_impact;

@@ -100,7 +100,8 @@ class Binner:
 
 
 EVENT_KEYS = ("reflex_true", "reflex_false", "impacts", "impacts_missed", "touchdowns",
-              "touchdowns_false", "touchdowns_dragged", "face_brushes", "face_grazes")
+              "touchdowns_false", "touchdowns_dragged", "face_brushes", "face_grazes",
+              "apex_contacts")
 
 
 class Events:
