@@ -15,7 +15,7 @@
 #     --run CMD       how to run the tree's programs (qemu-aarch64 ... for the aarch64 tree): the
 #                     config is `hyqctl --print-config`, the man pages are made from --help
 # Installed (P = prefix, L = P/lib, S = sysconfdir):
-#   P/bin/          hyqctl hyq-gait hyq-log hyq-canmon hyq-canrec can-up
+#   P/bin/          hyqctl hyq-gait hyq-log hyq-grade hyq-canmon hyq-canrec can-up
 #   S/hyqctl.conf   hyqctl --print-config (every key documented, the defaults); an existing one
 #                   is kept and the new one written beside it as hyqctl.conf.new
 #   P/share/hyqctl/python/   hyq-log (hyqlog) and the generated LCM types (hyq, with the .lcm)
@@ -52,7 +52,7 @@ bin=$tree/bin
 datadir=$prefix/share/hyqctl
 libdir=$prefix/lib
 
-progs=(hyqctl hyq-gait hyq-canmon)
+progs=(hyqctl hyq-gait hyq-canmon hyq-grade)
 (( deb )) || progs+=(hyq-canrec)
 for p in "${progs[@]}" can-up; do
   [[ -x $bin/$p ]] || die "$bin/$p is not built (make$([[ $tree == */aarch64 ]] && echo ' cross'))"
@@ -83,6 +83,7 @@ cat >"$D$prefix/bin/hyq-log" <<EOF
 # hyq-log: watch and analyse the HyQ controller's LCM traffic (hyq-log --help).
 # HYQ_LOG_PYTHON: the Python to run it with (default /usr/bin/python3).
 export HYQ_LOG_VERSION="$version"
+export HYQ_GRADE="$prefix/bin/hyq-grade"
 export PYTHONDONTWRITEBYTECODE=1
 PYTHONPATH="$datadir/python\${PYTHONPATH:+:\$PYTHONPATH}" exec "\${HYQ_LOG_PYTHON:-/usr/bin/python3}" -m hyqlog "\$@"
 EOF

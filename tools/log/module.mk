@@ -13,7 +13,7 @@ $(PY_STAMP): $(LCM_DEFS) $(TOP)/tools/log/module.mk | $(DEPS_STAMP)
 	$(Q)cp $(LCM_DEFS) $(PY_DIR)/hyq/lcm/
 	$(Q)touch $@
 
-$(O)/bin/hyq-log: $(TOP)/tools/log/module.mk $(PY_STAMP) $(VERSION_STAMP)
+$(O)/bin/hyq-log: $(TOP)/tools/log/module.mk $(PY_STAMP) $(VERSION_STAMP) $(O)/bin/hyq-grade
 	@mkdir -p $(@D)
 	@echo "  GEN   $@"
 	$(Q)printf '%s\n' '#!/bin/sh' \
@@ -21,6 +21,7 @@ $(O)/bin/hyq-log: $(TOP)/tools/log/module.mk $(PY_STAMP) $(VERSION_STAMP)
 	  'py="$(TOP)/build/venv/bin/python"; [ -x "$$py" ] || py=/usr/bin/python3' \
 	  'export PYTHONPYCACHEPREFIX="$(TOP)/build/pycache"  # no __pycache__ in tools/log' \
 	  'export HYQ_LOG_VERSION="$(HYQ_VERSION)"  # hyq-log --version' \
+	  'export HYQ_GRADE="$(O)/bin/hyq-grade"  # hyq-log events grades a log with the truth' \
 	  'PYTHONPATH="$(PY_DIR):$(TOP)/tools/log$${PYTHONPATH:+:$$PYTHONPATH}" exec "$$py" -m hyqlog "$$@"' \
 	  > $@.tmp && chmod +x $@.tmp && mv $@.tmp $@
 
@@ -73,3 +74,9 @@ viewer: $(VIEWER_JS) $(O)/bin/hyq-log
 clean: log-clean
 log-clean:
 	rm -rf $(PY_DIR) $(TOP)/build/pycache $(VIEWER_DIR)
+
+# hyq-grade: a log's reflexes and touchdowns against the simulator's truth, with the sim rig's
+# own grader (sim_rig/event_grade.c: pure C, no ODE), for hyq-log events and by hand.
+HYQ_GRADE_SRC := tools/log/hyq_grade.c sim_rig/event_grade.c sim_rig/jw.c
+$(foreach s,$(HYQ_GRADE_SRC),$(eval $(s)_FLAGS += $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)))
+$(eval $(call hyq_bin,hyq-grade,$(HYQ_GRADE_SRC),hyqmodel hyqlcm,$(LCM_LIBS)))

@@ -17,10 +17,22 @@ d = json.loads(open(sys.argv[1]).read())
 print("demo: trot %.2f m/s, Hs %.3f m, %.2f Hz onto a %.3f m platform (seed %d)" % (
     d["speed_m_s"], d["step_height_m"], d["frequency_hz"], d["obstacle_height_m"], d["seed"]))
 print("  reflex triggers per leg LF RF LH RH: %s (total %d)" % (d["reflex_per_leg"], d["reflex_triggers"]))
+false = [x for x in d["reflex_list"] if not x["true"]]
+print("  against the simulator's truth: %d of %d triggers true (a foot on a face or an edge in "
+      "the 60 ms before)%s; %d impacts before the apex, %d missed (and %d lighter face contacts: "
+      "brushes at lift-off, grazes, at the apex); touchdown latency median %s ms, p95 %s ms" % (
+          d["reflex_true"], d["reflex_triggers"],
+          "" if not false else ", FALSE: " + ", ".join("%s at %.3f s" % (x["leg"], x["t_s"]) for x in false),
+          d["impacts"], d["impacts_missed"], d["face_brushes"] + d["face_grazes"] + d["apex_contacts"],
+          d["touchdown_latency_median_ms"], d["touchdown_latency_p95_ms"]))
 for line in open(sys.argv[2]):
-    if "reflex:" in line or "step-up" in line or "front feet up" in line:
+    if "reflex:" in line or "step-up" in line or "front feet up" in line or "transition" in line:
         print("   ", line.rstrip())
 print("  feet on the platform %d/4, first on the top at %s s" % (d["feet_on_platform"], d["up_time_s"]))
+w = d["walk_on"]
+print("  walked on: %s (%.1f s, %.2f m at %.3f m/s past the fourth foot up; the operator's trot "
+      "back: %s)" % (w["done"], w["duration_s"] or 0.0, w["distance_m"] or 0.0, w["speed_m_s"] or 0.0,
+                     w["trot_back"]))
 print("  success %s, fell %s, max |pitch| %.1f deg, max |roll| %.1f deg, %.2f m walked" % (
     d["success"], d["fell"], d["max_abs_pitch_deg"], d["max_abs_roll_deg"], d["distance_m"]))
 print("  %.1f s simulated in %.1f s wall" % (d["sim_time_s"], d["wall_time_s"]))

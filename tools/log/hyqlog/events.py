@@ -127,8 +127,19 @@ def event_json(ev, kind_names):
         "code": ev["code"], "value": list(ev["value"]), "text": ev["text"]})
 
 
-def _show(msg, flt, colour):
-    _out(event_json(msg, flt.kind_names) if flt.json else format_event(msg, flt.kind_names, colour))
+def _show(msg, flt, colour, truth=None):
+    if flt.json:
+        d = json.loads(event_json(msg, flt.kind_names))
+        if truth is not None:
+            d["truth"] = truth
+        _out(json.dumps(d))
+        return
+    line = format_event(msg, flt.kind_names, colour)
+    if truth is not None:
+        name = flt.kind_names.get(msg["kind"])
+        line += (" [true]" if truth else " [FALSE]") if name == "REFLEX_START" else \
+            ("" if truth else " [no contact]")
+    _out(line)
 
 
 def _out(line):
@@ -147,10 +158,52 @@ def _summary(flt, extra="", bad=0):
     print(msg + extra, file=sys.stderr)
 
 
+def truth_grades(path):
+    """The log's reflexes and touchdowns against the simulator's truth, by hyq-grade (the sim
+    rig's grader, docs/grading.md): ({(utime, leg, kind): ok}, summary), or None if the log has
+    no truth channel or hyq-grade is not there."""
+    import subprocess
+    prog = os.environ.get("HYQ_GRADE") or "hyq-grade"
+    try:
+        p = subprocess.run([prog, path], capture_output=True, text=True, timeout=600)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    if p.returncode != 0:
+        return None
+    marks, summary = {}, None
+    for line in p.stdout.splitlines():
+        d = json.loads(line)
+        if "summary" in d:
+            summary = d["summary"]
+        else:
+            marks[(d["utime"], LEGS.index(d["leg"]), d["kind"])] = d["ok"]
+    return marks, summary
+
+
+def truth_text(s):
+    """The summary line of the truth grading."""
+    t, f = s["reflex_true"], s["reflex_false"]
+    lat = "-" if s["touchdown_latency_median_ms"] is None else \
+        f"{s['touchdown_latency_median_ms']}/{s['touchdown_latency_p95_ms']} ms"
+    return (f"against the truth: reflexes {t} true, {f} false; impacts before the apex "
+            f"{s['impacts']}, {s['impacts_missed']} missed; touchdown latency median/p95 {lat}, "
+            f"{s['touchdowns_false']} without contact")
+
+
+def _mark(ev, flt, grades):
+    """' [true]' / ' [FALSE]' for a graded reflex, ' [no contact]' for a false touchdown."""
+    if not grades:
+        return None
+    name = flt.kind_names.get(ev["kind"])
+    return grades[0].get((ev["utime"], ev["leg"], name))
+
+
 def from_log(reg, path, channel_re, flt, colour, max_count):
-    """Print the matching events of a log; returns the exit status."""
+    """Print the matching events of a log (graded against the truth if it has it); returns the
+    exit status."""
     event_type = reg.by_name["event_t"][0]
     bad = 0
+    grades = truth_grades(path)
     with lcmlog.Reader(path) as rd:
         for e in rd:
             if not channel_re.fullmatch(e.channel):
@@ -163,12 +216,17 @@ def from_log(reg, path, channel_re, flt, colour, max_count):
                           f"({msg})", file=sys.stderr)
                 continue
             if flt.wants(msg):
-                _show(msg, flt, colour)
+                _show(msg, flt, colour, _mark(msg, flt, grades))
                 flt.shown += 1
                 if max_count and flt.shown >= max_count:
                     break
         for w in rd.warnings:
             print("hyq-log: " + w, file=sys.stderr)
+    if grades and grades[1]:
+        if flt.json:
+            _out(json.dumps({"truth": grades[1]}))
+        else:
+            _out(truth_text(grades[1]))
     _summary(flt, f", {bad} undecodable messages" if bad else "", bad)
     return 0
 
