@@ -274,11 +274,10 @@ static void touchdowns(ctl_t *c, swing_ctx_t *x, contact_out_t *co, cpg_in_t *ci
             ci.grf_n[l][i] = x->leg[l].grf_h_n[i];
         }
         ci.grf_valid[l] = x->leg[l].grf_valid;
-        /* above both where it lifted off and the lowest stance foot: lifting from a step's top
-         * (hind feet below) it is not an obstacle's height above the ground */
-        double base_z = t->leg[l].liftoff_z_m;
-        base_z = isfinite(ground_z) && ground_z > base_z ? ground_z : base_z;
-        ci.rise_m[l] = x->leg[l].foot_body_m[2] - base_z;
+        /* above the lowest stance foot, at the same instant (a heaving trunk moves both alike);
+         * a foot that lifted off from a step's top (hind feet below) above that level */
+        double up = t->leg[l].liftoff_z_m > 0.04 ? t->leg[l].liftoff_z_m : 0.0;
+        ci.rise_m[l] = isfinite(ground_z) ? x->leg[l].foot_body_m[2] - ground_z - up : 0.0;
         /* a joint on its stop reads as a force the foot does not feel (the stop's torque is not
          * in the measured one): no impact from it */
         ci.at_limit[l] = x->leg[l].at_limit;
@@ -317,6 +316,19 @@ static void touchdowns(ctl_t *c, swing_ctx_t *x, contact_out_t *co, cpg_in_t *ci
     }
 }
 
+/* How far a foot lifting off stands above the lowest other stance foot (trunk origin, horizontal
+ * frame: differences at one instant, so the trunk's heave and pitch drop out). */
+static double lift_above_ground(const ctl_t *c, const swing_ctx_t *x, int leg)
+{
+    double low = INFINITY;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        if (l != leg && !c->trot.cpg_out.leg[l].swing && x->leg[l].foot_body_m[2] < low) {
+            low = x->leg[l].foot_body_m[2];
+        }
+    }
+    return isfinite(low) ? x->leg[leg].foot_body_m[2] - low : 0.0;
+}
+
 /* Stance starts where the foot was held; a swing's ellipse is centred on the terrain target,
  * the gap from the stance height (and the held x) fading out over the first half of it. */
 static void phase_changes(ctl_t *c, swing_ctx_t *x, ctl_events_t *ev)
@@ -350,7 +362,7 @@ static void phase_changes(ctl_t *c, swing_ctx_t *x, ctl_events_t *ev)
             lg->hold_fade_m[1] = lg->zs_m - (lg->shift_z_m - body_z + o->z_m);
             lg->hold_m[0] = 0.0;
             lg->swing_t_s = 0.0;
-            lg->liftoff_z_m = g->foot_body_m[2];
+            lg->liftoff_z_m = lift_above_ground(c, x, l);
             lg->load = 0.0;
             ctx_legs(c, x);
             for (int i = 0; i < N_MODS; i++) {

@@ -24,9 +24,10 @@ const param_t grf_params[] = {
             "the estimate subtracts the leg's own inverse dynamics (inertia, Coriolis, gravity; "
             "1), not gravity alone (0, the paper: a swinging foot then reads 40-100 N of its own "
             "motion as force)"),
-    PARAM_D(grf_config_t, "grf.accel_tau_s", accel_tau_s, 0.002, 0.0, 0.05, "s",
+    PARAM_D(grf_config_t, "grf.accel_tau_s", accel_tau_s, 0.001, 0.0, 0.05, "s",
             "grf.leg_dynamics: the joint accelerations are the measured rates' differences "
-            "low-passed with this time constant"),
+            "low-passed with this time constant (1 ms: 2 ms lagged a fast lift-off into 30-45 N "
+            "in the air, 0.5 ms and 0 let the rates' noise through; docs/grading.md)"),
     PARAM_END,
 };
 

@@ -33,7 +33,7 @@ typedef struct {
     double zs_m;           /* stance foot height above the nominal origin */
     double shift_z_m;      /* swing ellipse origin shift (terrain), set at lift-off */
     double swing_t_s;      /* time since lift-off */
-    double liftoff_z_m;    /* the foot's measured height (from the trunk origin) at lift-off */
+    double liftoff_z_m;    /* at lift-off: the foot's height above the lowest other stance foot */
     int td_pending;        /* touchdown felt, not yet passed to the CPG */
     double td_ref_m[3];    /* where that foot is held meanwhile (hip-relative) */
     double load;           /* stance load factor of the virtual model, 0..1 */

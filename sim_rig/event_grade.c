@@ -13,7 +13,7 @@ void evg_init(evg_t *e)
     memset(e, 0, sizeof *e);
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         e->foot_start_us[l] = e->foot_last_us[l] = e->face_last_us[l] = -1;
-        e->ground_last_us[l] = e->swing_start_us[l] = -1;
+        e->ground_last_us[l] = e->swing_start_us[l] = e->wall_last_us[l] = -1;
         e->pending_us[l] = -1;
         e->last_trigger_us[l] = -1;
     }
@@ -29,7 +29,8 @@ static void add(evg_item_t *list, int *n, int64_t t_us, int leg, int ok)
 
 static void resolve(evg_t *e, int leg, int answered)
 {
-    if (!answered && e->pending_peak_n[leg] < EVG_IMPACT_N) {
+    if (!answered && (e->pending_peak_n[leg] < EVG_IMPACT_N ||
+                      e->pending_last_us[leg] - e->pending_us[leg] < EVG_TAP_US)) {
         e->grazes++;
         e->pending_us[leg] = -1;
         return;
@@ -41,11 +42,15 @@ static void resolve(evg_t *e, int leg, int answered)
 }
 
 void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8_t face[HYQ_N_LEGS],
-               const double foot_z_m[HYQ_N_LEGS], const double foot_f_n[HYQ_N_LEGS])
+               const int8_t wall[HYQ_N_LEGS], const double foot_z_m[HYQ_N_LEGS],
+               const double foot_f_n[HYQ_N_LEGS])
 {
     for (int l = 0; l < HYQ_N_LEGS; l++) {
-        if (e->pending_us[l] >= 0 && face[l] && foot_f_n[l] > e->pending_peak_n[l]) {
-            e->pending_peak_n[l] = foot_f_n[l];
+        if (e->pending_us[l] >= 0 && wall[l] && foot_f_n[l] > EVG_LOADED_N) {
+            e->pending_last_us[l] = t_us; /* a contact that bears: ODE's touching at 0 N is not */
+            if (foot_f_n[l] > e->pending_peak_n[l]) {
+                e->pending_peak_n[l] = foot_f_n[l];
+            }
         }
         if (e->pending_us[l] >= 0 && t_us > e->pending_us[l] + EVG_WINDOW_US) {
             resolve(e, l, 0);
@@ -63,8 +68,11 @@ void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8
             e->ground_last_us[l] = t_us;
         }
         if (face[l]) {
-            int onset = e->face_last_us[l] < 0 || t_us - e->face_last_us[l] > EVG_GAP_US;
             e->face_last_us[l] = t_us;
+        }
+        if (wall[l]) {
+            int onset = e->wall_last_us[l] < 0 || t_us - e->wall_last_us[l] > EVG_GAP_US;
+            e->wall_last_us[l] = t_us;
             /* an impact where the paper's reflex may answer it: a swing before its apex */
             int before_apex = e->have_truth && e->swing[l] && e->alpha_rad[l] > EVG_PI_2;
             int low = foot_z_m[l] - e->stood_z_m[l] < EVG_RISE_M;
@@ -76,6 +84,7 @@ void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8
                 e->apex_contacts++;
             } else if (onset && before_apex && e->pending_us[l] < 0) {
                 e->pending_us[l] = t_us;
+                e->pending_last_us[l] = t_us;
                 e->pending_peak_n[l] = foot_f_n[l];
                 if (e->rfx_active[l]) {
                     resolve(e, l, 1); /* the running reflex is the answer */

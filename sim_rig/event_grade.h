@@ -5,14 +5,17 @@
  *
  *   trigger   a REFLEX_START of leg l at t: true if foot l touched a face or an edge at a sample
  *             in [t - EVG_WINDOW_US, t], else false.
- *   impact    the start of a face or edge contact of foot l (after EVG_GAP_US without one) while
+ *   impact    the start of a contact of foot l on a face itself (the wall flag: the normal within
+ *             17 deg of horizontal, the foot's centre no higher than the edge; after EVG_GAP_US
+ *             without one) while
  *             the controller had l in swing before the apex (alpha > 90 deg, where the paper's
  *             reflex may fire), with the foot centre at least EVG_RISE_M above where it last
  *             stood. Answered if l's reflex was running then or starts within EVG_WINDOW_US
  *             after; else missed. Lower, the foot brushes a face it stood beside as it lifts
  *             off: counted as a brush, not an impact (it is not in the way of the swing); a
- *             contact whose force stays under EVG_IMPACT_N through the window and that no
- *             reflex answered is a graze (the foot slides past an edge), not an impact either;
+ *             contact that no reflex answered and whose force stayed under EVG_IMPACT_N, or
+ *             that lasted less than EVG_TAP_US of the window, is a graze (the foot slides past
+ *             or taps an edge on its way over: it is not held), not an impact either;
  *             nor is one that starts less than EVG_LEAD_US before the controller's apex (at
  *             the phase rate of its last ticks): it cannot be sensed and answered before the
  *             CPG turns down (an apex contact: the foot lands on the edge).
@@ -38,6 +41,8 @@ extern "C" {
 #define EVG_GAP_US    10000 /* contacts closer than this are one */
 #define EVG_RISE_M    0.02  /* an impact's foot above where it stood */
 #define EVG_IMPACT_N  30.0  /* an unanswered face contact weaker than this is a graze */
+#define EVG_TAP_US    5000  /* ... or shorter than this (samples bearing EVG_LOADED_N) */
+#define EVG_LOADED_N  5.0
 #define EVG_LEAD_US   10000 /* an impact starts at least this before the apex */
 enum { EVG_LIST = 64, EVG_HIST_MS = 256 };
 
@@ -55,6 +60,7 @@ typedef struct {
     int64_t foot_last_us[HYQ_N_LEGS];   /* the latest sample with a contact (-1: none) */
     int64_t ground_last_us[HYQ_N_LEGS]; /* ... with ground to stand on, not a face (-1: none) */
     int64_t face_last_us[HYQ_N_LEGS];   /* the latest sample on a face or an edge (-1: none) */
+    int64_t wall_last_us[HYQ_N_LEGS];   /* the latest sample on the face itself (-1: none) */
     double stood_z_m[HYQ_N_LEGS];       /* foot centre height at its latest ground contact */
     /* the controller's latest status */
     uint8_t swing[HYQ_N_LEGS], rfx_active[HYQ_N_LEGS];
@@ -64,6 +70,7 @@ typedef struct {
     /* impacts waiting for their answer */
     int64_t pending_us[HYQ_N_LEGS]; /* -1: none */
     double pending_peak_n[HYQ_N_LEGS];
+    int64_t pending_last_us[HYQ_N_LEGS];
     int64_t last_trigger_us[HYQ_N_LEGS];
     /* results */
     int triggers, triggers_true, triggers_false;
@@ -76,10 +83,11 @@ typedef struct {
 } evg_t;
 
 void evg_init(evg_t *e);
-/* One truth sample: per foot, a contact, a contact on a face or an edge, the centre's height,
- * the contact force's magnitude. */
+/* One truth sample: per foot, a contact, a contact on a face or an edge, on the face itself, the
+ * centre's height, the contact force's magnitude. */
 void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8_t face[HYQ_N_LEGS],
-               const double foot_z_m[HYQ_N_LEGS], const double foot_f_n[HYQ_N_LEGS]);
+               const int8_t wall[HYQ_N_LEGS], const double foot_z_m[HYQ_N_LEGS],
+               const double foot_f_n[HYQ_N_LEGS]);
 /* The controller's status of a tick. */
 void evg_status(evg_t *e, int64_t t_us, const int8_t swing[HYQ_N_LEGS],
                 const double alpha_rad[HYQ_N_LEGS], const int8_t reflex_active[HYQ_N_LEGS]);

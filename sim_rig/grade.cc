@@ -69,7 +69,7 @@ extern "C" void hyq_grade_init(hyq_grade_t *g, const hyq_sim_t *sim)
         fz[leg] = t.foot_pos_m[3 * leg + 2];
         ff[leg] = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
     }
-    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face, fz, ff);
+    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face, t.foot_wall, fz, ff);
 }
 
 namespace
@@ -286,7 +286,7 @@ extern "C" void hyq_grade_update(hyq_grade_t *g, const hyq_sim_t *sim)
         fz[leg] = t.foot_pos_m[3 * leg + 2];
         ff[leg] = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
     }
-    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face, fz, ff);
+    evg_truth(&g->evg, t.utime, t.foot_contact, t.foot_face, t.foot_wall, fz, ff);
 }
 
 extern "C" int hyq_grade_feet_on_platform(const hyq_grade_t *g)

@@ -699,6 +699,9 @@ void near_callback(void *data, dGeomID a, dGeomID b)
             if (cg[i].normal[2] < HYQ_SIM_FACE_NORMAL_Z) {
                 s->contacts_acc.foot_face[rt->leg] = 1;
             }
+            if (cg[i].normal[2] < HYQ_SIM_WALL_NORMAL_Z) {
+                s->contacts_acc.foot_wall[rt->leg] = 1;
+            }
             s->foot_pen_m = std::max(s->foot_pen_m, cg[i].depth);
             break;
         default: break;
@@ -893,6 +896,7 @@ extern "C" void hyq_sim_get_truth(const hyq_sim_t *s, hyq_sim_truth_t *t)
         }
         t->foot_contact[leg] = s->contacts.foot[leg] != 0;
         t->foot_face[leg] = static_cast<int8_t>(s->contacts.foot_face[leg]);
+        t->foot_wall[leg] = static_cast<int8_t>(s->contacts.foot_wall[leg]);
         t->shank_contact[leg] = s->contacts.shank[leg] != 0;
         if (s->contacts.hip[leg] || s->contacts.upper_leg[leg]) {
             t->body_contact = 1;

@@ -99,12 +99,16 @@ typedef struct {
 enum { HYQ_SIM_TOUCH_GROUND = 1, HYQ_SIM_TOUCH_PLATFORM = 2 };
 
 /* A foot contact whose surface normal (out of the terrain) is this far from vertical, z below
- * it, is on a face or an edge (a step's riser or corner, a bar), not on ground to stand on. */
+ * it, is on a face or an edge (a step's riser or corner, a bar), not on ground to stand on; below
+ * HYQ_SIM_WALL_NORMAL_Z it is on the face itself, the foot's centre no higher than the edge
+ * (an impact in the way of the swing, not a foot on the corner). */
 #define HYQ_SIM_FACE_NORMAL_Z 0.7
+#define HYQ_SIM_WALL_NORMAL_Z 0.3
 
 typedef struct {
     uint8_t foot[HYQ_N_LEGS];
     uint8_t foot_face[HYQ_N_LEGS]; /* 1: a contact point of the foot is on a face or an edge */
+    uint8_t foot_wall[HYQ_N_LEGS]; /* 1: ... on the face itself (HYQ_SIM_WALL_NORMAL_Z) */
     uint8_t shank[HYQ_N_LEGS];     /* lower leg except the foot sphere */
     uint8_t upper_leg[HYQ_N_LEGS];
     uint8_t hip[HYQ_N_LEGS];

@@ -16,16 +16,17 @@
 
 static void usage(FILE *f)
 {
-    fputs("usage: hyq-grade [--summary-only] LOG\n"
-          "The controller's reflexes and touchdowns in an LCM log (hyq-trial --log, or a\n"
-          "simulator run recorded with lcm-logger) graded against the simulator's truth\n"
-          "(HYQ_SIM_TRUTH), as hyq-trial grades them (docs/grading.md): one JSON line per\n"
-          "REFLEX_START and TOUCHDOWN event, {\"utime\", \"t_s\", \"leg\", \"kind\", \"ok\"} (ok: a\n"
-          "true trigger, a touchdown with ground contact), then one {\"summary\": {...}} line.\n"
-          "  --summary-only   only the summary line\n"
-          "  -h, --help       this help    --version   the version\n"
-          "Exit status: 0 graded, 1 the log cannot be read, 2 a bad option, 3 no truth in it.\n",
-          f);
+    fputs(
+        "usage: hyq-grade [--summary-only] LOG\n"
+        "The controller's reflexes and touchdowns in an LCM log (hyq-trial --log, or a\n"
+        "simulator run recorded with lcm-logger) graded against the simulator's truth\n"
+        "(HYQ_SIM_TRUTH), as hyq-trial grades them (docs/grading.md): one JSON line per\n"
+        "REFLEX_START and TOUCHDOWN event, {\"utime\", \"t_s\", \"leg\", \"kind\", \"ok\"} (ok: a\n"
+        "true trigger, a touchdown with ground contact), then one {\"summary\": {...}} line.\n"
+        "  --summary-only   only the summary line\n"
+        "  -h, --help       this help    --version   the version\n"
+        "Exit status: 0 graded, 1 the log cannot be read, 2 a bad option, 3 no truth in it.\n",
+        f);
 }
 
 /* A message of the log as its type, or 0 if it does not decode whole. */
@@ -56,7 +57,7 @@ static void one_truth(evg_t *g, const hyq_sim_truth_t *t)
         z[l] = t->foot_pos_m[3 * l + 2];
         f[l] = __builtin_sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     }
-    evg_truth(g, t->utime, t->foot_contact, t->foot_face, z, f);
+    evg_truth(g, t->utime, t->foot_contact, t->foot_face, t->foot_wall, z, f);
 }
 
 /* Feeds the log to the grader in its order (the order the trial fed it). -1: unreadable. */
