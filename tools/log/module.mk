@@ -45,7 +45,7 @@ ifeq ($(ARCH),native)
 BIN_TARGETS += $(O)/bin/hyq-log $(O)/tests/helpers/lcmlog-tool
 INTEG_CHECKS += $(TOP)/tools/log/check_export.sh $(TOP)/tools/log/check_events.sh \
                 $(TOP)/tools/log/check_stats.sh $(TOP)/tools/log/check_fig4.sh \
-                $(TOP)/tools/log/check_view.sh
+                $(TOP)/tools/log/check_view.sh $(TOP)/tools/log/check_contacts.sh
 integ: viewer
 endif
 

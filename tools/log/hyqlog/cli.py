@@ -13,6 +13,8 @@ USAGE = """hyq-log COMMAND ...  (hyq-log COMMAND -h for each)
   export LOG --format csv --out DIR      one CSV per channel
   export LOG --format mcap --out FILE    MCAP (JSON Schema + JSON) for Foxglove and the mcap library
   fig4 LOG --out PNG [--leg auto|LF|RF|LH|RH]   the paper's Fig. 4 from the status channel
+  contacts LOG --out PNG [--at T] [--leg L]     one foot: what the controller felt, what the
+                                                simulator says (a reflex true or false)
   view LOG --out DIR            a 3D replay: DIR/index.html, self-contained (three.js inside)
   video LOG --out FILE.mp4|.gif the same scene rendered in headless Chromium, encoded by ffmpeg"""
 
@@ -81,6 +83,23 @@ def _parser():
                    "reflexes of the plotted legs)")
     f.add_argument("--data", metavar="JSON", help="also write the plotted series as JSON")
 
+    c = sub.add_parser("contacts", help="one foot against the simulator's truth",
+                       description="One foot around one instant: its height, the controller's "
+                       "force estimate beside the simulator's contact force, the controller's "
+                       "swing and reflex beside the simulator's contacts (with anything, a face "
+                       "or an edge, the face itself, the shank), reflex starts labelled true or "
+                       "FALSE by hyq-grade (docs/grading.md). Needs HYQ_STATUS and "
+                       "HYQ_SIM_TRUTH (a hyq-trial --log).")
+    c.add_argument("log", metavar="LOG")
+    c.add_argument("--out", required=True, metavar="PNG")
+    c.add_argument("--at", type=float, metavar="T", help="the instant in s (default: the first "
+                   "reflex start, of --leg if given)")
+    c.add_argument("--leg", metavar="LF|RF|LH|RH", help="the foot (default: the leg of the "
+                   "reflex start nearest --at)")
+    c.add_argument("--span", default="0.4:0.3", metavar="BEFORE:AFTER",
+                   help="seconds before and after the instant (default 0.4:0.3)")
+    c.add_argument("--data", metavar="JSON", help="also write the plotted series as JSON")
+
     desc = ("A 3D replay of the run: the robot posed from the joint angles (HYQ_STATE) and the "
             "trunk pose of the simulator's truth (HYQ_SIM_TRUTH; without it, a robot log, from "
             "the IMU at a fixed height), the feet's contact forces, the ground and the platform, "
@@ -139,6 +158,9 @@ def main(argv=None):
         if a.cmd == "fig4":
             from . import fig4
             return fig4.run(reg, a)
+        if a.cmd == "contacts":
+            from . import contacts
+            return contacts.run(reg, a)
         if a.cmd in ("view", "video"):
             from . import view
             return (view.run_view if a.cmd == "view" else view.run_video)(reg, a)
