@@ -56,7 +56,7 @@ extern "C" void hyq_grade_init(hyq_grade_t *g, const hyq_sim_t *sim)
     hyq_sim_get_contacts(sim, &g->prev);
     g->min_trunk_z_m = 1e9;
     g->fell_t_s = -1.0;
-    g->up4_t_s = g->walk_t_s = -1.0;
+    g->up4_t_s = g->back_t_s = g->walk_t_s = -1.0;
     for (int leg = 0; leg < HYQ_N_LEGS; ++leg) {
         g->up_t_s[leg] = -1.0;
     }
@@ -86,7 +86,18 @@ bool on_top_sample(const hyq_grade_t *g, const double *world)
            p[0] < g->obstacle_x_m + g->obstacle_length_m && p[2] > g->obstacle_height_m - 0.005;
 }
 
-/* The walk-on after the fourth foot was first on the top (see HYQ_GRADE_WALK_S). */
+/* The operator's trot is in use: no step-up, the commanded gait within 2 %. */
+bool trot_is_back(const hyq_grade_t *g)
+{
+    const hyq_ctl_status_t &m = g->ctl;
+    auto near = [](double a, double b) { return std::fabs(a - b) <= 0.02 * std::fabs(b); };
+    return g->have_ctl && !m.stepup_active && near(m.freq_in_use_hz, m.frequency_hz) &&
+           near(m.speed_in_use_m_s, m.speed_m_s);
+}
+
+/* The walk-on: from the fourth foot first on the top, then from the operator's trot back (the
+ * negotiation walks at its own speed, stepup.speed_min/max), 10 s and 1 m in that trot (see
+ * HYQ_GRADE_WALK_S). */
 void walk_on(hyq_grade_t *g, double t_s, const hyq_sim_truth_t *t)
 {
     if (g->obstacle_height_m <= 0.0 || g->walk_t_s >= 0.0) {
@@ -99,18 +110,19 @@ void walk_on(hyq_grade_t *g, double t_s, const hyq_sim_truth_t *t)
             }
         }
         g->up4_t_s = t_s;
-        g->up4_x_m = t->trunk_pos_m[0];
-        return;
     }
-    if (t_s - g->up4_t_s >= HYQ_GRADE_WALK_S &&
-        t->trunk_pos_m[0] - g->up4_x_m >= HYQ_GRADE_WALK_M) {
+    if (g->back_t_s < 0.0) {
+        if (!trot_is_back(g)) {
+            return;
+        }
+        g->back_t_s = t_s;
+        g->back_x_m = t->trunk_pos_m[0];
+    }
+    if (t_s - g->back_t_s >= HYQ_GRADE_WALK_S &&
+        t->trunk_pos_m[0] - g->back_x_m >= HYQ_GRADE_WALK_M) {
         g->walk_t_s = t_s;
         g->walk_x_m = t->trunk_pos_m[0];
-        const hyq_ctl_status_t &m = g->ctl;
-        auto near = [](double a, double b) { return std::fabs(a - b) <= 0.02 * std::fabs(b); };
-        g->walk_trot_back = g->have_ctl && !m.stepup_active &&
-                            near(m.freq_in_use_hz, m.frequency_hz) &&
-                            near(m.speed_in_use_m_s, m.speed_m_s);
+        g->walk_trot_back = trot_is_back(g); /* and still in it at the end */
     }
 }
 
@@ -323,8 +335,8 @@ namespace
 {
 double walk_speed(const hyq_grade_t *g)
 {
-    double dt = g->walk_t_s - g->up4_t_s;
-    return g->walk_t_s >= 0.0 && dt > 0.0 ? (g->walk_x_m - g->up4_x_m) / dt : std::nan("");
+    double dt = g->walk_t_s - g->back_t_s;
+    return g->walk_t_s >= 0.0 && dt > 0.0 ? (g->walk_x_m - g->back_x_m) / dt : std::nan("");
 }
 
 bool walk_speed_ok(const hyq_grade_t *g)
@@ -444,9 +456,10 @@ extern "C" void hyq_grade_json(const hyq_grade_t *g, double wall_time_s, jw_t *w
     jw_bool(w, "stepped_up", hyq_grade_stepped_up(g));
     jw_obj(w, "walk_on");
     jw_num(w, "up4_t_s", "%.3f", g->up4_t_s);
+    jw_num(w, "back_t_s", "%.3f", g->back_t_s);
     jw_bool(w, "done", hyq_grade_walked_on(g));
-    jw_num(w, "duration_s", "%.3f", g->walk_t_s >= 0.0 ? g->walk_t_s - g->up4_t_s : std::nan(""));
-    jw_num(w, "distance_m", "%.4f", g->walk_t_s >= 0.0 ? g->walk_x_m - g->up4_x_m : std::nan(""));
+    jw_num(w, "duration_s", "%.3f", g->walk_t_s >= 0.0 ? g->walk_t_s - g->back_t_s : std::nan(""));
+    jw_num(w, "distance_m", "%.4f", g->walk_t_s >= 0.0 ? g->walk_x_m - g->back_x_m : std::nan(""));
     jw_num(w, "speed_m_s", "%.4f", walk_speed(g));
     jw_num(w, "speed_cmd_m_s", "%.4f", g->have_ctl ? g->ctl.speed_m_s : std::nan(""));
     jw_bool(w, "speed_ok", walk_speed_ok(g));

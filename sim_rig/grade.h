@@ -6,8 +6,9 @@
  * stepped_up: obstacle height > 0: all four feet end on the platform top (the surface each foot
  * touched last is the platform), the trunk never passed 30 deg of roll or pitch and never
  * touched the ground or the platform, and the robot did not fall. success: stepped up and
- * walked on (HYQ_GRADE_WALK_*: 10 s and 1 m past the fourth foot up, at the commanded speed,
- * the operator's trot back, no false reflex there, no safe state). Obstacle height 0: did not
+ * walked on (HYQ_GRADE_WALK_*: after the fourth foot up, once the operator's trot is back, 10 s
+ * and 1 m in it at the commanded speed, no false reflex since the fourth foot up, no safe
+ * state). Obstacle height 0: did not
  * fall. fell: the trunk touched anything, a hip or upper leg touched the ground, |roll| or
  * |pitch| passed 30 deg, or the robot collapsed: the trunk origin came closer than 0.35 m to
  * the terrain below it (standing: 0.596 m; folded onto the joint stops in safe mode: 0.32 m).
@@ -36,10 +37,11 @@ extern "C" {
 #define HYQ_GRADE_MIN_TRUNK_HEIGHT_M 0.35
 /* A foot is "passing" the edge while its centre is within this x distance of the face. */
 #define HYQ_GRADE_EDGE_WINDOW_M 0.15
-/* Walk-on: a step-up succeeds only once the robot has walked on this long and this far past
- * the moment its fourth foot was first on the top, at the commanded speed within
- * HYQ_GRADE_SPEED_TOL (or 1 cm/s), in the operator's trot again at the end (no step-up gait),
- * with no false reflex on the way. */
+/* Walk-on: a step-up succeeds only once, after its fourth foot was first on the top, the
+ * operator's trot is back (no step-up gait: the negotiation walks at its own speed) and the
+ * robot has walked on in it this long and this far, at the commanded speed within
+ * HYQ_GRADE_SPEED_TOL (or 1 cm/s), still in that trot at the end, with no false reflex since
+ * the fourth foot up. */
 #define HYQ_GRADE_WALK_S    10.0
 #define HYQ_GRADE_WALK_M    1.0
 #define HYQ_GRADE_SPEED_TOL 0.2
@@ -101,7 +103,8 @@ typedef struct {
     double fell_t_s;
     evg_t evg; /* reflexes and touchdowns against the truth */
     /* walk-on (step-ups) */
-    double up4_t_s, up4_x_m;   /* when all four feet had been on the top (-1: not yet), trunk x */
+    double up4_t_s;            /* when all four feet had been on the top (-1: not yet) */
+    double back_t_s, back_x_m; /* then the operator's trot back (-1: not yet), trunk x */
     double walk_t_s, walk_x_m; /* the walk-on's end: its time and trunk x (-1: not yet) */
     int walk_false;            /* false reflexes since up4 */
     uint8_t walk_trot_back;    /* at the walk-on's end the gait in use was the operator's */

@@ -26,13 +26,13 @@ json_expect "transport recorded: mem" "$mem" 'd["transport"] == "mem"'
 json_expect "transport recorded: lcm" "$lcm" 'd["transport"] == "lcm"'
 trial_same "mem and LCM transports: the same trial" "$mem" "$lcm" wall_time_s transport || rc=1
 # --stop-settled: the same verdict as a run of the whole --duration, sooner: S s after the
-# verdict became success (which, with the walk-on, is 10 s past the fourth foot up).
+# verdict became success (which, with the walk-on, is 10 s into the operator's trot back).
 full=$($RUN "$TRIAL" --quiet --seed 4 --duration 40 | tail -n 1)
 early=$($RUN "$TRIAL" --quiet --seed 4 --duration 40 --stop-settled 2 | tail -n 1)
 python3 - "$full" "$early" <<'PY' || rc=1
 import json, sys
 f, e = json.loads(sys.argv[1]), json.loads(sys.argv[2])
-walk_end = e["walk_on"]["up4_t_s"] + e["walk_on"]["duration_s"]
+walk_end = e["walk_on"]["back_t_s"] + e["walk_on"]["duration_s"]
 ok = (f["success"] and e["success"] and e["stopped_settled"] and "stopped_settled" not in f
       and f["sim_time_s"] >= 39.9 and e["sim_time_s"] < f["sim_time_s"] - 2.0
       and abs(e["sim_time_s"] - (walk_end + 2.0)) < 0.05)
@@ -43,7 +43,7 @@ PY
 # The default: a step-up ends with its verdict (the walk-on).
 dflt=$($RUN "$TRIAL" --quiet --seed 4 | tail -n 1)
 json_expect "default: ends when it has walked on" "$dflt" \
-  'd["walk_on"]["done"] and abs(d["sim_time_s"] - d["walk_on"]["up4_t_s"] - d["walk_on"]["duration_s"]) < 0.01'
+  'd["walk_on"]["done"] and abs(d["sim_time_s"] - d["walk_on"]["back_t_s"] - d["walk_on"]["duration_s"]) < 0.01'
 log=$tmp/trial.lcmlog
 $RUN "$TRIAL" --quiet --obstacle-height 0 --duration 1.5 --log "$log" > /dev/null || rc=1
 # messages per channel, by liblcm's own eventlog reader

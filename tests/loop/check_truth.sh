@@ -3,8 +3,8 @@
 # by the sim rig against the simulator's truth (docs/grading.md):
 #  - the demo (seed 6, the paper's 11 cm): every trigger true, and it walks on;
 #  - fixed seeds at the paper's two settings: no false trigger, every impact before the apex
-#    answered, walked on 10 s and 1 m past the fourth foot up at the commanded speed, the
-#    operator's trot back;
+#    answered, the operator's trot back after the fourth foot up and walked on in it 10 s and
+#    1 m at the commanded speed;
 #  - flat ground, 20 s: no trigger at all, touchdowns felt within 5 ms of the first contact.
 # TRUTH_CONFIG=FILE runs every trial with that controller config: with
 # tests/loop/old_detector.conf (the detector as it was: no leg dynamics in the force, the paper's

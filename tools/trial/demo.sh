@@ -30,9 +30,10 @@ for line in open(sys.argv[2]):
         print("   ", line.rstrip())
 print("  feet on the platform %d/4, first on the top at %s s" % (d["feet_on_platform"], d["up_time_s"]))
 w = d["walk_on"]
-print("  walked on: %s (%.1f s, %.2f m at %.3f m/s past the fourth foot up; the operator's trot "
-      "back: %s)" % (w["done"], w["duration_s"] or 0.0, w["distance_m"] or 0.0, w["speed_m_s"] or 0.0,
-                     w["trot_back"]))
+print("  walked on: %s (the operator's trot back %.1f s after the fourth foot up, then %.1f s, "
+      "%.2f m at %.3f m/s in it)" % (w["done"], (w["back_t_s"] or 0.0) - (w["up4_t_s"] or 0.0),
+                                      w["duration_s"] or 0.0, w["distance_m"] or 0.0,
+                                      w["speed_m_s"] or 0.0))
 print("  success %s, fell %s, max |pitch| %.1f deg, max |roll| %.1f deg, %.2f m walked" % (
     d["success"], d["fell"], d["max_abs_pitch_deg"], d["max_abs_roll_deg"], d["distance_m"]))
 print("  %.1f s simulated in %.1f s wall" % (d["sim_time_s"], d["wall_time_s"]))

@@ -37,8 +37,8 @@ static const sim_opt_t trial_opts[] = {
     {"adapt", SIM_OPT_ONOFF, T(adapt), NAN, 0.0, 0.0, 0, "on|off",
      "ellipse origins follow the terrain (default: the config's)", NULL, 0},
     {"duration", SIM_OPT_NUMBER, T(duration_s), NAN, 0.0, 3600.0, SIM_OPT_MIN_OPEN, "S",
-     "simulated time (default: a step-up runs until it has walked on 10 s and 1 m past the "
-     "fourth foot up, the verdict's end; flat ground 1 m)",
+     "simulated time (default: a step-up runs until it has walked on 10 s and 1 m in the "
+     "operator's trot after the fourth foot up, the verdict's end; flat ground 1 m)",
      NULL, 0},
     {"settle", SIM_OPT_NUMBER, T(settle_s), 1.0, 0.2, 60.0, 0, "S",
      "stand time before the trot starts", NULL, 0},
@@ -210,11 +210,14 @@ static double default_duration_s(const trial_setup_t *t)
         vn = t->cfg.stepup.speed_min_m_s;
     }
     double to_face_m = o->obstacle_distance_m - 0.37;
-    /* and the walk-on after the fourth foot up (sim_rig/grade.h); the trial ends when it is
-     * complete, so this is a bound, not the usual length */
+    /* the negotiation's end (stepup.hold_m past the hind feet up), then the walk-on in the
+     * operator's trot (sim_rig/grade.h); the trial ends when it is complete, so this is a
+     * bound, not the usual length */
+    double hold_s = 1.6 * t->cfg.stepup.hold_m / vn;
     double walk_s =
         HYQ_GRADE_WALK_M / v > HYQ_GRADE_WALK_S ? HYQ_GRADE_WALK_M / v : HYQ_GRADE_WALK_S;
-    return o->settle_s + 1.6 * (to_face_m / v + (0.37 + 0.37 + 0.25) / vn) + 2.0 + 1.5 * walk_s;
+    return o->settle_s + 1.6 * (to_face_m / v + (0.37 + 0.37 + 0.25) / vn) + hold_s + 2.0 +
+           1.5 * walk_s;
 }
 
 int trial_setup(int argc, char **argv, const char *version, trial_setup_t *t, int *status)

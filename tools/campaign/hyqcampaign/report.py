@@ -33,6 +33,9 @@ def classify(result):
         # up and standing, but the walk-on after it failed (sim_rig/grade.h)
         if safe is True:
             return "walkon-safe-state"
+        back = walk.get("back_t_s")
+        if not walk.get("done") and isinstance(back, (int, float)) and back < 0:
+            return "walkon-trot-never-back"
         if not walk.get("done"):
             return "walkon-incomplete"
         if walk.get("false_reflexes", 0) > 0:
