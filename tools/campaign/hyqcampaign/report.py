@@ -115,12 +115,20 @@ class Events:
     def __init__(self):
         self.n = {k: 0 for k in EVENT_KEYS}
         self.hist = {}
+        # impacts by leg pair, from each trial's impact_list (the front legs' reflex answers
+        # them; the hind legs' high swings carry none, firmware/stepup.c)
+        self.pair = {k: 0 for k in ("front", "front_missed", "hind", "hind_missed")}
 
     def add(self, res):
         for k in EVENT_KEYS:
             v = res.get(k)
             if isinstance(v, int):
                 self.n[k] += v
+        for item in res.get("impact_list") or []:
+            if isinstance(item, dict) and item.get("leg") in LEGS:
+                pair = "front" if item["leg"] in ("LF", "RF") else "hind"
+                self.pair[pair] += 1
+                self.pair[pair + "_missed"] += not item.get("answered")
         for pair in res.get("touchdown_latency_ms_hist") or []:
             if isinstance(pair, list) and len(pair) == 2:
                 self.hist[pair[0]] = self.hist.get(pair[0], 0) + pair[1]
@@ -139,7 +147,11 @@ class Events:
     def summary(self):
         t, f = self.n["reflex_true"], self.n["reflex_false"]
         i, m = self.n["impacts"], self.n["impacts_missed"]
+        fr, fm = self.pair["front"], self.pair["front_missed"]
         return dict(self.n,
+                    impacts_front=fr, impacts_front_missed=fm, impacts_hind=self.pair["hind"],
+                    impacts_hind_missed=self.pair["hind_missed"],
+                    recall_front_wilson95=wilson(fr - fm, fr),
                     precision=t / (t + f) if t + f else None, precision_wilson95=wilson(t, t + f),
                     recall=(i - m) / i if i else None, recall_wilson95=wilson(i - m, i),
                     touchdown_latency_median_ms=self.percentile(0.5),
@@ -156,8 +168,14 @@ def events_text(e):
     i, m = e["impacts"], e["impacts_missed"]
     lat = "-" if e["touchdown_latency_median_ms"] is None else \
         f"{e['touchdown_latency_median_ms']}/{e['touchdown_latency_p95_ms']} ms"
+    pairs = ""
+    if e.get("impacts_front", 0) + e.get("impacts_hind", 0):
+        fr, fm = e["impacts_front"], e["impacts_front_missed"]
+        h, hm = e["impacts_hind"], e["impacts_hind_missed"]
+        pairs = (f" (front legs {frac(fr - fm, fr, e['recall_front_wilson95'])}, hind "
+                 f"{h - hm}/{h})")
     return (f"reflex precision {frac(t, t + f, e['precision_wilson95'])}, recall "
-            f"{frac(i - m, i, e['recall_wilson95'])}, touchdown latency median/p95 {lat} "
+            f"{frac(i - m, i, e['recall_wilson95'])}{pairs}, touchdown latency median/p95 {lat} "
             f"({e['touchdowns']} touchdowns, {e['touchdowns_false']} false, "
             f"{e['touchdowns_dragged']} of feet that never left the ground)")
 
