@@ -25,7 +25,7 @@
 #include <stddef.h>
 
 #include "firmware/param.h"
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 /* The first group's keys, defaults and ranges: contact_params (contact.c; docs/hyqctl.conf).
  * beta_lo's default is -90 deg, not the paper's -150 (see there). */

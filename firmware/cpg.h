@@ -59,7 +59,7 @@
 #include <stddef.h>
 
 #include "firmware/param.h"
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 /* The swing height Hs the oscillator takes: the one range of Hs. The controller's start-up value
  * (gait.step_height_m), the operator's limits (limits.step_height_*) and hyq-trial's

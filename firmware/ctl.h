@@ -25,7 +25,7 @@
 #include "firmware/plaus.h"
 #include "firmware/trot.h"
 #include "firmware/trunk.h"
-#include "hal/hyq_io.h"
+#include "robot/hyq_io.h"
 
 enum ctl_state { CTL_IDLE = 0, CTL_TROT = 1, CTL_SAFE = 2 }; /* as hyq_ctl_status_t STATE_* */
 enum ctl_action { CTL_ACTION_NONE = 0, CTL_ACTION_START = 1, CTL_ACTION_STOP = 2 };

@@ -25,7 +25,7 @@
 
 #include "firmware/kin.h"
 #include "firmware/param.h"
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 /* Keys, defaults and ranges: grf_params (grf.c; docs/hyqctl.conf). */
 typedef struct {

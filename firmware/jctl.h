@@ -31,7 +31,7 @@
 #include <stdint.h>
 
 #include "firmware/param.h"
-#include "hal/hyq_io.h"
+#include "robot/hyq_io.h"
 
 /* Keys, defaults and ranges: jctl_params (jctl.c; docs/hyqctl.conf). The gains are per joint
  * kind: joint i is HAA, HFE or KFE as i % 3. */

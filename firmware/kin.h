@@ -14,7 +14,7 @@
 #ifndef KIN_H
 #define KIN_H
 
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 /* URDF numbers (locosim hyq.urdf; lower leg 0.341 m, not DLS's 0.346 m). */
 #define KIN_HAA_X_M       0.3735 /* |x| of the HAA origins in the trunk frame */

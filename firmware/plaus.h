@@ -33,7 +33,7 @@
 #include <stdint.h>
 
 #include "firmware/param.h"
-#include "hal/hyq_io.h"
+#include "robot/hyq_io.h"
 
 typedef struct {
     double q_margin_rad;    /* plaus.* keys: ranges and defaults in plaus_params */

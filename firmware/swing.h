@@ -27,7 +27,7 @@
 
 #include "firmware/cpg.h"
 #include "firmware/ctl_event.h"
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 struct terrain_est; /* firmware/terrain.h */
 

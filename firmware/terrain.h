@@ -38,7 +38,7 @@
 
 #include "firmware/param.h"
 #include "firmware/swing.h"
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 typedef struct {
     double min_lift_m;    /* adapt off: keep at least this lift above the last foothold */

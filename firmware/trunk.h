@@ -27,7 +27,7 @@
 
 #include "firmware/kin.h"
 #include "firmware/param.h"
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 /* Keys, defaults and ranges of the first group: trunk_params (trunk.c; docs/hyqctl.conf). */
 typedef struct {

@@ -31,17 +31,13 @@ static const hal_ops_t *find_backend(const char *url, const char **rest, int *rc
     return NULL;
 }
 
-int hal_open_env(hal_t *h, const char *url, hal_env_t *env)
+int hal_open(hal_t *h, const char *url)
 {
     if (h == NULL || url == NULL) {
         return -EINVAL;
     }
     h->ops = NULL;
     h->ctx = NULL;
-    if (env != NULL) {
-        env->lcm_shared = 0;
-        env->lcm_io = 0;
-    }
     const char *rest = NULL;
     int rc = 0;
     const hal_ops_t *ops = find_backend(url, &rest, &rc);
@@ -49,22 +45,13 @@ int hal_open_env(hal_t *h, const char *url, hal_env_t *env)
         return rc;
     }
     void *ctx = NULL;
-    rc = ops->open(&ctx, rest, env);
+    rc = ops->open(&ctx, rest);
     if (rc < 0) {
-        if (env != NULL) {
-            env->lcm_shared = 0;
-            env->lcm_io = 0;
-        }
         return rc;
     }
     h->ops = ops;
     h->ctx = ctx;
     return rc;
-}
-
-int hal_open(hal_t *h, const char *url)
-{
-    return hal_open_env(h, url, NULL);
 }
 
 int hal_wait(hal_t *h, int64_t timeout_us)
@@ -125,38 +112,28 @@ int hal_stats(const hal_t *h, hal_stats_t *out)
     return h->ops->stats(h->ctx, out);
 }
 
-int hal_stats_find(const hal_stats_t *st, const char *name, int64_t *value)
-{
-    for (int i = 0; i < st->n && i < HAL_STATS_MAX; i++) {
-        if (st->c[i].name != NULL && strcmp(st->c[i].name, name) == 0) {
-            *value = st->c[i].value;
-            return 0;
-        }
-    }
-    return -ENOENT;
-}
-
-void hal_stats_add(hal_stats_t *st, const char *name, int64_t value)
+void hal_stats_show(hal_stats_t *st, const char *name, int64_t value)
 {
     if (st->n >= 0 && st->n < HAL_STATS_MAX) {
-        st->c[st->n].name = name;
-        st->c[st->n].value = value;
+        st->shown[st->n].name = name;
+        st->shown[st->n].value = value;
         st->n++;
     }
 }
 
-int hal_lcm_url(const char *url, char *out, size_t n)
+int hal_lcm_url(const char *url, hal_lcm_info_t *out)
 {
+    if (out == NULL) {
+        return -EINVAL;
+    }
+    memset(out, 0, sizeof *out);
     const char *rest = NULL;
     int rc = 0;
     const hal_ops_t *ops = find_backend(url, &rest, &rc);
     if (ops == NULL) {
         return rc;
     }
-    if (out == NULL || n == 0) {
-        return -EINVAL;
-    }
-    return ops->lcm_url != NULL ? ops->lcm_url(rest, out, n) : -ENOSYS;
+    return ops->lcm_url != NULL ? ops->lcm_url(rest, out) : -ENOSYS;
 }
 
 int hal_all_finite(const double *v, int n)

@@ -1,4 +1,4 @@
-/* hyq_msg: the HAL's I/O types (hal/hyq_io.h) to and from their LCM messages, in one place for
+/* hyq_msg: the robot's I/O types (robot/hyq_io.h) to and from their LCM messages, in one place for
  * the sim backend, the controller's echo, the in-process trial and hyq-sim. Pure copies: no
  * checks (the receiver checks what it takes in: hal/sim/), no I/O, no allocation.
  * hyq_joint_cmd_t carries a utime that hyq_cmd_t has not: the caller gives it (the time of the
@@ -8,7 +8,7 @@
 
 #include <stdint.h>
 
-#include "hal/hyq_io.h"
+#include "robot/hyq_io.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 

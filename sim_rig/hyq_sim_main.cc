@@ -20,7 +20,7 @@
 
 #include <lcm/lcm.h>
 
-#include "hal/valve_emu/valve_emu.h"
+#include "sim_rig/valve_emu/valve_emu.h"
 #include "hyq_event_t.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
@@ -429,7 +429,7 @@ void run_realtime(server *s)
     }
 }
 
-/* --bus: the valve-board emulator (hal/valve_emu/valve_emu.h) drives the loop. On each SYNC it
+/* --bus: the valve-board emulator (sim_rig/valve_emu/valve_emu.h) drives the loop. On each SYNC it
  * hands over what the boards apply (their watchdogs included) and sends back this state; the
  * controller's HAL reads it from the bus. HYQ_STATE is not published (the controller is not
  * listening on LCM for it), ground truth and grading are as in lockstep. */

@@ -1,5 +1,7 @@
 # Simulation rig: HyQ in ODE (library hyqsim, C API in sim_rig/sim.h and sim_rig/grade.h) and
-# hyq-sim, the LCM server. See sim_rig/README.md.
+# hyq-sim, the LCM server. See sim_rig/README.md. The emulated valve boards (library hyqcan):
+# sim_rig/valve_emu/module.mk.
+include $(TOP)/sim_rig/valve_emu/module.mk
 # In the aarch64 tree pkg-config names the sysroot's include folder with -I, so the warnings
 # of LCM's own headers (lcm_coretypes.h: casts away const, size_t to int) would fail -Werror;
 # -isystem on the same folder makes it a system folder again, as /usr/include is natively.

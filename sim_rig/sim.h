@@ -1,7 +1,7 @@
 /* HyQ simulation rig: ODE model of the robot, its valves and sensors, and the terrain.
  *
  * C API over a C++ implementation (sim_rig/sim.cc). The controller side of the rig is exactly
- * hal/hyq_io.h: hyq_sim_step() takes a hyq_cmd_t for one control period, and
+ * robot/hyq_io.h: hyq_sim_step() takes a hyq_cmd_t for one control period, and
  * hyq_sim_get_state() gives the hyq_state_t the controller may see. Ground truth (for
  * monitoring and grading only) comes from hyq_sim_get_truth() and hyq_sim_get_contacts().
  * Same config (seed included) and same commands give bit-identical results.
@@ -13,10 +13,10 @@
 #include <stdint.h>
 
 #ifdef __cplusplus
-extern "C" { /* hal/hyq_model.h has no C++ guards of its own */
+extern "C" { /* robot/hyq_model.h has no C++ guards of its own */
 #endif
 
-#include "hal/hyq_io.h"
+#include "robot/hyq_io.h"
 #include "hyq_sim_truth_t.h"
 
 typedef struct hyq_sim hyq_sim_t;

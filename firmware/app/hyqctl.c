@@ -234,17 +234,15 @@ static int install_signals(void)
 
 /* The LCM for status, events and gait commands: --lcm, else the one the HAL URL names
  * (sim://URL: hyq-sim's, so that simulator, controller and lcm-spy share it), else the default.
- * NULL (a message said why) if the HAL URL is malformed. */
-static const char *lcm_url(const app_t *a, char *buf, size_t n)
+ * hal: what the HAL URL says about LCM (hal_lcm_url), rc its answer. NULL (a message said why)
+ * if the HAL URL is malformed. */
+static const char *lcm_url(const app_t *a, const hal_lcm_info_t *hal, int rc)
 {
     if (a->opt.lcm_url != NULL) {
-        return a->opt.lcm_url; /* checked with the options */
+        return a->opt.lcm_url; /* checked with the options; a bad --hal: hal_open says so */
     }
-    int rc = hal_lcm_url(a->opt.hal_url, buf, n);
-    char why[320];
-    if (rc == -EINVAL && strncmp(a->opt.hal_url, "sim://", 6) == 0 &&
-        hyq_lcm_url(a->opt.hal_url + 6, 0, why, sizeof why) == NULL) {
-        fprintf(stderr, "hyqctl: --hal: %s\n", why); /* the LCM URL's own reason */
+    if (rc == -EINVAL && hal->why[0] != '\0') {
+        fprintf(stderr, "hyqctl: --hal: %s\n", hal->why); /* the LCM URL's own reason */
         return NULL;
     }
     if (rc == -EINVAL || rc == -ENAMETOOLONG) {
@@ -252,7 +250,8 @@ static const char *lcm_url(const app_t *a, char *buf, size_t n)
                 a->opt.hal_url);
         return NULL;
     }
-    const char *url = hyq_lcm_url(rc == 0 ? buf : NULL, 0, why, sizeof why);
+    char why[320];
+    const char *url = hyq_lcm_url(rc == 0 ? hal->url : NULL, 0, why, sizeof why);
     if (url == NULL) {
         fprintf(stderr, "hyqctl: %s\n", why);
     }
@@ -286,8 +285,9 @@ static int setup(app_t *a, int argc, char **argv)
      * the loop waits on must not run below it), and their memory gets locked too. */
     char why[128];
     const char *mode = try_realtime(a->opt.no_rt, why, sizeof why);
-    char url_buf[256];
-    const char *url = lcm_url(a, url_buf, sizeof url_buf);
+    hal_lcm_info_t hal_lcm;
+    int lcm_rc = hal_lcm_url(a->opt.hal_url, &hal_lcm);
+    const char *url = lcm_url(a, &hal_lcm, lcm_rc);
     if (url == NULL) {
         return EXIT_USAGE;
     }
@@ -299,19 +299,12 @@ static int setup(app_t *a, int argc, char **argv)
                 url);
         return 1;
     }
-    /* The HAL gets an LCM of its own even on the same URL: operator input (a flood of gait
+    /* The HAL has an LCM of its own even on the same URL: operator input (a flood of gait
      * commands, issue 13) then queues on ours, drained a few per period after the tick, and
      * never delays a state (liblcm drops channels without a handler in the HAL's receive
-     * thread). Only memq://, in-process, must be one LCM to be one bus. The echo is for a HAL
-     * whose traffic is not on our URL (the joint bus). */
-    hal_env_t env = {.lcm = strncmp(url, "memq://", 7) == 0 ? a->lcm : NULL, .lcm_url = url};
-    int rc = hal_open_env(&a->hal, a->opt.hal_url, &env);
-    char hal_lcm[256];
-    const char *hal_url = strncmp(a->opt.hal_url, "sim://", 6) == 0 &&
-                                  hal_lcm_url(a->opt.hal_url, hal_lcm, sizeof hal_lcm) == 0
-                              ? hyq_lcm_url(hal_lcm, 0, NULL, 0)
-                              : NULL;
-    int same_bus = env.lcm_io || (hal_url != NULL && strcmp(hal_url, url) == 0);
+     * thread). The echo is for a HAL whose traffic is not on our URL (the joint bus). */
+    int rc = hal_open(&a->hal, a->opt.hal_url);
+    int same_bus = lcm_rc == 0 && hal_lcm.carries_io && strcmp(hal_lcm.url, url) == 0;
     if (rc < 0) {
         fprintf(stderr, "hyqctl: hal_open(%s): %s%s\n", a->opt.hal_url, strerror(-rc),
                 rc == -ENOENT ? " (unknown scheme: sim:// or socketcan://)" : "");
@@ -323,8 +316,8 @@ static int setup(app_t *a, int argc, char **argv)
         .period_us = PERIOD_US,
         .stale_timeout_us = (int64_t)(a->opt.lost_after_s * 1e6),
         .echo = !same_bus,
-        .drain_lcm = !env.lcm_io,
-        .rx_time = 1, /* the HAL's arrival times are on our clock (CLOCK_MONOTONIC) */
+        .drain_lcm = 1, /* the HAL's wait never handles our LCM */
+        .rx_time = 1,   /* the HAL's arrival times are on our clock (CLOCK_MONOTONIC) */
         .print_faults = 1,
         .clock_us = mono_us,
     };
@@ -339,8 +332,7 @@ static int setup(app_t *a, int argc, char **argv)
             return 1;
         }
     }
-    fprintf(stderr, "hyqctl: %s (%s); hal %s, %s%s; %s\n", mode, why, a->opt.hal_url,
-            env.lcm_io ? "LCM shared with the HAL's traffic, " : "LCM ", url,
+    fprintf(stderr, "hyqctl: %s (%s); hal %s, LCM %s; %s\n", mode, why, a->opt.hal_url, url,
             a->opt.autostart ? "autostart" : "idle until hyq-gait start");
     return 0;
 }

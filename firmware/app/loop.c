@@ -128,29 +128,13 @@ static int32_t clamp32(int64_t v)
     return (int32_t)(v > INT32_MAX ? INT32_MAX : v < 0 ? 0 : v);
 }
 
-static int64_t hal_counter(const hal_stats_t *st, const char *const names[], int n_names)
-{
-    int64_t sum = 0;
-    for (int i = 0; i < st->n; i++) {
-        for (int k = 0; k < n_names; k++) {
-            if (strcmp(st->c[i].name, names[k]) == 0) {
-                sum += st->c[i].value;
-            }
-        }
-    }
-    return sum;
-}
-
 /* What was lost or dropped, for the status message (lcm-spy, hyq-log stats). */
 static void status_counters(loop_t *lp)
 {
     hal_stats_t st;
     if (lp->n.ticks % LOOP_HAL_STATS_EVERY == 1 && hal_stats(lp->hal, &st) == 0) {
-        static const char *const lost[] = {"seq_lost"};
-        static const char *const dropped[] = {"malformed", "stale", "foreign", "jumps",
-                                              "conflicts"};
-        lp->n.hal_states_lost = hal_counter(&st, lost, 1);
-        lp->n.hal_states_dropped = hal_counter(&st, dropped, 5);
+        lp->n.hal_states_lost = st.c.states_lost;
+        lp->n.hal_states_dropped = st.c.states_dropped;
     }
     hyq_ctl_status_t *m = &lp->status_msg;
     m->late_wakeups = clamp32(lp->n.late_wakeups);
@@ -353,7 +337,7 @@ void loop_print_counters(const loop_t *lp, FILE *f)
     if (hal_stats(lp->hal, &st) == 0) {
         fprintf(f, "%s: hal %s:", lp->cfg.name, st.backend);
         for (int i = 0; i < st.n; i++) {
-            fprintf(f, "%s %s %lld", i ? "," : "", st.c[i].name, (long long)st.c[i].value);
+            fprintf(f, "%s %s %lld", i ? "," : "", st.shown[i].name, (long long)st.shown[i].value);
         }
         fputc('\n', f);
     }

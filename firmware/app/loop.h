@@ -80,8 +80,8 @@ typedef struct {
     int64_t gait_refused;     /* gait commands refused by ctl (an event says why) */
     int64_t gait_malformed;   /* HYQ_GAIT_CMD messages that did not decode exactly */
     int64_t events_dropped;   /* ctl events beyond CTL_MAX_EVENTS in one tick */
-    int64_t hal_states_lost;  /* the HAL's seq_lost (refreshed every LOOP_HAL_STATS_EVERY) */
-    int64_t hal_states_dropped; /* the HAL's dropped states (malformed, stale, foreign, ...) */
+    int64_t hal_states_lost;  /* the HAL's states_lost (refreshed every LOOP_HAL_STATS_EVERY) */
+    int64_t hal_states_dropped; /* the HAL's states_dropped (malformed, stale, foreign, ...) */
     int64_t publish_errors;     /* encode or lcm_publish failed */
     int64_t lcm_errors;         /* lcm_handle_timeout failed in the loop's drain */
 } loop_counters_t;
@@ -134,7 +134,7 @@ __attribute__((format(printf, 4, 5))) void loop_event(loop_t *lp, int kind, int3
 int loop_finish(loop_t *lp);
 /* Unsubscribes from the LCM. The HAL, ctl and LCM are the caller's to close. */
 void loop_close(loop_t *lp);
-/* The counters, and the HAL's (hal_stats), as two lines on f. */
+/* The counters, and the HAL's (hal_stats: every counter it shows), as two lines on f. */
 void loop_print_counters(const loop_t *lp, FILE *f);
 
 #endif

@@ -1,7 +1,7 @@
 /* The HyQ joint bus codec: pure encode/decode of every frame on the valve-board buses.
  *
  * Shared by the SocketCAN HAL backend (hal/socketcan/), the valve-board emulator
- * (hal/valve_emu/valve_emu.h) and the bus monitor (tools/can/). No I/O, no allocation, no
+ * (sim_rig/valve_emu/valve_emu.h) and the bus monitor (tools/can/). No I/O, no allocation, no
  * globals: a frame in, a message out (or the reverse). The protocol is documented in
  * docs/can-bus.md and described for other tools in hal/canbus/hyq.dbc; the two and this file
  * must agree (tests/can/ checks the DBC against this codec on recorded traffic).

@@ -12,18 +12,29 @@ typedef struct {
     int64_t states_read, cmds_sent, cmds_refused, cmd_seq_mismatch;
 } mem_ctx_t;
 
-static int mem_open(void **ctx, const char *rest, hal_env_t *env)
+/* By URL there is no mailbox to hand over: mem:// is only for hal_mem_open. */
+static int mem_open(void **ctx, const char *rest)
 {
-    if (ctx == NULL || rest == NULL || rest[0] != '\0' || env == NULL || env->mem_box == NULL) {
-        return -EINVAL; /* mem:// alone, and only with a mailbox on offer */
+    (void)ctx;
+    (void)rest;
+    return -EINVAL;
+}
+
+int hal_mem_open(hal_t *h, hal_mem_box_t *box)
+{
+    if (h == NULL || box == NULL) {
+        return -EINVAL;
     }
+    h->ops = NULL;
+    h->ctx = NULL;
     mem_ctx_t *c = calloc(1, sizeof *c);
     if (c == NULL) {
         return -ENOMEM;
     }
-    c->box = env->mem_box;
+    c->box = box;
     c->read_seq = -1;
-    *ctx = c;
+    h->ops = &hal_mem_ops;
+    h->ctx = c;
     return 0;
 }
 
@@ -94,10 +105,15 @@ static void mem_close(void *ctx)
 static int mem_stats(void *ctx, hal_stats_t *out)
 {
     const mem_ctx_t *c = ctx;
-    hal_stats_add(out, "states_read", c->states_read);
-    hal_stats_add(out, "cmds_sent", c->cmds_sent);
-    hal_stats_add(out, "cmds_refused", c->cmds_refused);
-    hal_stats_add(out, "cmd_seq_mismatch", c->cmd_seq_mismatch);
+    /* nothing is decoded or can go missing in a mailbox: no lost, dropped or malformed states */
+    out->c.states_read = c->states_read;
+    out->c.cmds_sent = c->cmds_sent;
+    out->c.cmds_refused = c->cmds_refused;
+    out->c.cmd_seq_mismatch = c->cmd_seq_mismatch;
+    hal_stats_show(out, "states_read", c->states_read);
+    hal_stats_show(out, "cmds_sent", c->cmds_sent);
+    hal_stats_show(out, "cmds_refused", c->cmds_refused);
+    hal_stats_show(out, "cmd_seq_mismatch", c->cmd_seq_mismatch);
     return 0;
 }
 

@@ -3,14 +3,15 @@
  * and the command are handed over as they are, nothing is encoded, copied through LCM or
  * signalled through a pipe (issue 15: that was about 5 us of a 35 us tick).
  *
- * URL (hal_open_env only): mem://   env->mem_box: the hal_mem_box_t, owned by the caller.
+ * Opened with hal_mem_open(h, box) only: box is the caller's and must outlive h (hal_open of
+ * mem:// answers -EINVAL: a URL cannot name a mailbox).
  * The simulator side, each period: box->state = the state, box->state_fresh = 1; after the
  * controller's tick: if box->cmd_fresh, box->cmd answers it (cmd.state_seq = that state's seq).
  * hal_wait never blocks (lockstep in one thread): 1 if a state is fresh, else 0 at once.
  * hal_write refuses what the sim backend refuses (an unknown mode, a number not finite:
  * hal_cmd_ok), and hands nothing over then. hal_safe hands over the all-zero safe command.
- * Counters (hal_stats) under the sim backend's names: states_read, cmds_sent, cmds_refused,
- * cmd_seq_mismatch. */
+ * Counters (hal_stats): states_read, cmds_sent, cmds_refused, cmd_seq_mismatch; nothing is
+ * lost, dropped or malformed in a mailbox. */
 #ifndef HAL_MEM_H
 #define HAL_MEM_H
 
@@ -24,5 +25,8 @@ typedef struct {
 } hal_mem_box_t;
 
 extern const hal_ops_t hal_mem_ops;
+
+/* The backend on box. 0, -EINVAL (NULL), -ENOMEM. */
+int hal_mem_open(hal_t *h, hal_mem_box_t *box);
 
 #endif

@@ -31,26 +31,6 @@ enum { SIM_DRAIN_MAX = 64 };
 #define SIM_SWITCH_AFTER_US 100000
 enum { SIM_EVENTS_MAX = 4 };
 
-/* Non-fatal events since open; never reset (hal_stats names them). */
-typedef struct {
-    int64_t states_accepted;  /* states taken in (the latest one wins until read) */
-    int64_t states_read;      /* states handed out by hal_read */
-    int64_t states_skipped;   /* accepted but replaced by a newer one before hal_read */
-    int64_t malformed;        /* dropped: bad size or fingerprint, NaN/Inf, not a unit quaternion */
-    int64_t stale;            /* dropped: seq or utime not greater than the last accepted one */
-    int64_t foreign;          /* dropped: another stream id while the current one is alive */
-    int64_t jumps;            /* dropped: seq or utime jumped too far ahead (forged, corrupt) */
-    int64_t conflicts;        /* dropped: the same seq and utime as the last, other content */
-    int64_t resends;          /* the last state again (lockstep resend): answered again */
-    int64_t switches;         /* times the HAL followed a new stream (restart, resync) */
-    int64_t seq_lost;         /* seq gaps between accepted states: states never received */
-    int64_t cmds_sent;        /* HYQ_CMD published (commands and safe commands) */
-    int64_t cmds_refused;     /* hal_write refused: NaN/Inf field or unknown mode (nothing sent) */
-    int64_t cmd_seq_mismatch; /* hal_write with a state_seq other than the state last read */
-    int64_t publish_errors;   /* lcm_publish failed */
-    int64_t lcm_errors;       /* lcm_handle_timeout failed */
-} sim_counters_t;
-
 typedef struct {
     lcm_t *lcm;
     int own_lcm; /* 1: created by open, destroyed by close */
@@ -68,7 +48,7 @@ typedef struct {
     int64_t bad_report_t_us;
     hal_event_t ev[SIM_EVENTS_MAX]; /* stream changes, said at the next hal_events */
     int n_ev;
-    sim_counters_t n;
+    hal_sim_counters_t n;
 } sim_ctx_t;
 
 static int64_t mono_us(void)
@@ -99,7 +79,8 @@ __attribute__((format(printf, 3, 4))) static void queue_event(sim_ctx_t *c, int 
                                                               const char *fmt, ...)
 {
     if (c->n_ev >= SIM_EVENTS_MAX) {
-        return; /* the counters still say it */
+        c->n.events_dropped++; /* the other counters still say what happened */
+        return;
     }
     hal_event_t *e = &c->ev[c->n_ev++];
     memset(e, 0, sizeof *e);
@@ -230,9 +211,7 @@ static int sim_attach(sim_ctx_t *c, lcm_t *lcm, int own)
     return 0;
 }
 
-/* "" -> the default URL; NULL if rest is not an LCM URL. */
-
-static int sim_open(void **ctx, const char *rest, hal_env_t *env)
+static int sim_open(void **ctx, const char *rest)
 {
     if (ctx == NULL || rest == NULL) {
         return -EINVAL;
@@ -248,41 +227,64 @@ static int sim_open(void **ctx, const char *rest, hal_env_t *env)
         fprintf(stderr, "hal_sim: malloc: out of memory\n");
         return -ENOMEM;
     }
-    /* The caller's LCM when it is on our URL (borrowed: close leaves it open). */
-    int borrow =
-        env != NULL && env->lcm != NULL && env->lcm_url != NULL && strcmp(env->lcm_url, url) == 0;
-    lcm_t *lcm = borrow ? env->lcm : lcm_create(url);
+    lcm_t *lcm = lcm_create(url);
     if (lcm == NULL) {
         fprintf(stderr, "hal_sim: lcm_create(%s) failed (no multicast route?)\n", url);
         free(c);
         return -EIO;
     }
-    int rc = sim_attach(c, lcm, !borrow);
+    int rc = sim_attach(c, lcm, 1);
     if (rc < 0) {
-        if (!borrow) {
-            lcm_destroy(lcm);
-        }
+        lcm_destroy(lcm);
         free(c);
         return rc;
-    }
-    if (borrow) {
-        env->lcm_shared = 1;
-        env->lcm_io = 1;
     }
     *ctx = c;
     return 0;
 }
 
-static int sim_lcm_url(const char *rest, char *out, size_t n)
+int hal_sim_open_shared(hal_t *h, lcm_t *lcm)
 {
-    const char *url = hyq_lcm_url(rest, 0, NULL, 0); /* "": the default */
+    if (h == NULL || lcm == NULL) {
+        return -EINVAL;
+    }
+    h->ops = NULL;
+    h->ctx = NULL;
+    sim_ctx_t *c = malloc(sizeof *c);
+    if (c == NULL) {
+        fprintf(stderr, "hal_sim: malloc: out of memory\n");
+        return -ENOMEM;
+    }
+    int rc = sim_attach(c, lcm, 0); /* borrowed: close leaves it open */
+    if (rc < 0) {
+        free(c);
+        return rc;
+    }
+    h->ops = &hal_sim_ops;
+    h->ctx = c;
+    return 0;
+}
+
+int hal_sim_counters(const hal_t *h, hal_sim_counters_t *out)
+{
+    if (h == NULL || h->ops != &hal_sim_ops || out == NULL) {
+        return -EINVAL;
+    }
+    *out = ((const sim_ctx_t *)h->ctx)->n;
+    return 0;
+}
+
+static int sim_lcm_url(const char *rest, hal_lcm_info_t *out)
+{
+    const char *url = hyq_lcm_url(rest, 0, out->why, sizeof out->why); /* "": the default */
     if (url == NULL) {
         return -EINVAL;
     }
-    if (strlen(url) >= n) {
+    if (strlen(url) >= sizeof out->url) {
         return -ENAMETOOLONG;
     }
-    memcpy(out, url, strlen(url) + 1);
+    memcpy(out->url, url, strlen(url) + 1);
+    out->carries_io = 1;
     return 0;
 }
 
@@ -400,23 +402,33 @@ static void sim_close(void *ctx)
 
 static int sim_stats(void *ctx, hal_stats_t *out)
 {
-    const sim_counters_t *n = &((const sim_ctx_t *)ctx)->n;
-    hal_stats_add(out, "states_accepted", n->states_accepted);
-    hal_stats_add(out, "states_read", n->states_read);
-    hal_stats_add(out, "states_skipped", n->states_skipped);
-    hal_stats_add(out, "malformed", n->malformed);
-    hal_stats_add(out, "stale", n->stale);
-    hal_stats_add(out, "foreign", n->foreign);
-    hal_stats_add(out, "jumps", n->jumps);
-    hal_stats_add(out, "conflicts", n->conflicts);
-    hal_stats_add(out, "resends", n->resends);
-    hal_stats_add(out, "switches", n->switches);
-    hal_stats_add(out, "seq_lost", n->seq_lost);
-    hal_stats_add(out, "cmds_sent", n->cmds_sent);
-    hal_stats_add(out, "cmds_refused", n->cmds_refused);
-    hal_stats_add(out, "cmd_seq_mismatch", n->cmd_seq_mismatch);
-    hal_stats_add(out, "publish_errors", n->publish_errors);
-    hal_stats_add(out, "lcm_errors", n->lcm_errors);
+    const hal_sim_counters_t *n = &((const sim_ctx_t *)ctx)->n;
+    out->c = (hal_counters_t){
+        .states_read = n->states_read,
+        .states_lost = n->seq_lost,
+        .states_dropped = n->malformed + n->stale + n->foreign + n->jumps + n->conflicts,
+        .malformed = n->malformed,
+        .cmds_sent = n->cmds_sent,
+        .cmds_refused = n->cmds_refused,
+        .cmd_seq_mismatch = n->cmd_seq_mismatch,
+        .events_dropped = n->events_dropped,
+    };
+    hal_stats_show(out, "states_accepted", n->states_accepted);
+    hal_stats_show(out, "states_read", n->states_read);
+    hal_stats_show(out, "states_skipped", n->states_skipped);
+    hal_stats_show(out, "malformed", n->malformed);
+    hal_stats_show(out, "stale", n->stale);
+    hal_stats_show(out, "foreign", n->foreign);
+    hal_stats_show(out, "jumps", n->jumps);
+    hal_stats_show(out, "conflicts", n->conflicts);
+    hal_stats_show(out, "resends", n->resends);
+    hal_stats_show(out, "switches", n->switches);
+    hal_stats_show(out, "seq_lost", n->seq_lost);
+    hal_stats_show(out, "cmds_sent", n->cmds_sent);
+    hal_stats_show(out, "cmds_refused", n->cmds_refused);
+    hal_stats_show(out, "cmd_seq_mismatch", n->cmd_seq_mismatch);
+    hal_stats_show(out, "publish_errors", n->publish_errors);
+    hal_stats_show(out, "lcm_errors", n->lcm_errors);
     return 0;
 }
 
@@ -431,7 +443,7 @@ static int sim_events(void *ctx, hal_event_t *out, int max)
     }
     memmove(c->ev, c->ev + k, (size_t)(c->n_ev - k) * sizeof c->ev[0]);
     c->n_ev -= k;
-    const sim_counters_t *n = &c->n;
+    const hal_sim_counters_t *n = &c->n;
     int64_t bad = n->malformed + n->stale + n->foreign + n->jumps + n->conflicts;
     if (k >= max || bad == c->bad_reported ||
         (c->bad_report_t_us != INT64_MIN &&

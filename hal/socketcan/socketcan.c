@@ -37,8 +37,7 @@ typedef struct {
     int8_t imu_state;
     uint8_t imu_status;
     can_sock_t bus[CANBUS_MAX_BUSES + 1];
-    lcm_t *lcm;
-    bool own_lcm;                      /* false: the caller's (hal_env_t), left open by close */
+    lcm_t *lcm;                        /* the bus statistics' (lcm=), NULL: none */
     hal_event_t events[SC_EVENTS_MAX]; /* ring: oldest at ev_head */
     int ev_head, ev_n;
     int64_t events_dropped;
@@ -76,6 +75,10 @@ typedef struct {
     int64_t window_cycles;
     double load_pct[CANBUS_MAX_BUSES + 1];
     hal_socketcan_info_t info;
+    bool fresh;               /* the last hal_wait's state not yet read */
+    int64_t states_read;      /* for hal_stats' typed counters (not shown: cycles says it) */
+    int64_t cmds_sent;        /* hal_write calls that sent the command (not shown) */
+    int64_t cmd_seq_mismatch; /* hal_write answering another state than the last (not shown) */
 } sc_t;
 
 static int64_t mono_us(void)
@@ -440,13 +443,13 @@ static void sc_close(void *ctx)
         }
         can_sock_close(&sc->bus[b]);
     }
-    if (sc->lcm && sc->own_lcm) {
+    if (sc->lcm) {
         lcm_destroy(sc->lcm);
     }
     free(sc);
 }
 
-static int sc_open(void **ctx, const char *rest, hal_env_t *env)
+static int sc_open(void **ctx, const char *rest)
 {
     *ctx = NULL;
     sc_t *sc = calloc(1, sizeof *sc);
@@ -469,12 +472,7 @@ static int sc_open(void **ctx, const char *rest, hal_env_t *env)
             return -EINVAL;
         }
     }
-    if (sc->url.lcm_url[0] != '\0' && env != NULL && env->lcm != NULL && env->lcm_url != NULL &&
-        strcmp(env->lcm_url, sc->url.lcm_url) == 0) {
-        sc->lcm = env->lcm; /* the caller's: the bus statistics go beside its status */
-        env->lcm_shared = 1;
-    } else if (sc->url.lcm_url[0] != '\0') {
-        sc->own_lcm = true;
+    if (sc->url.lcm_url[0] != '\0') {
         sc->lcm = lcm_create(sc->url.lcm_url);
         if (sc->lcm == NULL) {
             fprintf(stderr, "hal_socketcan: lcm_create(%s) failed (multicast route?)\n",
@@ -777,19 +775,27 @@ static int sc_wait(void *ctx, int64_t timeout_us)
     if (sc->info.cycles % SC_STATS_EVERY_CYCLES == 0) {
         publish_stats(sc);
     }
+    sc->fresh = answered > 0;
     return answered > 0 ? 1 : 0;
 }
 
 static int sc_read(void *ctx, hyq_state_t *out)
 {
-    const sc_t *sc = ctx;
+    sc_t *sc = ctx;
     *out = sc->state;
+    if (sc->fresh) {
+        sc->fresh = false;
+        sc->states_read++;
+    }
     return 0;
 }
 
 static int sc_write(void *ctx, const hyq_cmd_t *cmd)
 {
     sc_t *sc = ctx;
+    if (cmd->state_seq != sc->state.seq) {
+        sc->cmd_seq_mismatch++;
+    }
     canbus_frame_t f[CANBUS_N_NODES];
     int refused = 0;
     int nsat = 0;
@@ -842,6 +848,7 @@ static int sc_write(void *ctx, const hyq_cmd_t *cmd)
     for (int j = 0; j < CANBUS_N_NODES; j++) {
         (void)send_frame(sc, bus_of(sc, j), &f[j]);
     }
+    sc->cmds_sent++;
     return 0;
 }
 
@@ -851,12 +858,8 @@ static int sc_safe(void *ctx)
     return 0;
 }
 
-int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out)
+static void sc_info(const sc_t *sc, hal_socketcan_info_t *out)
 {
-    const sc_t *sc = ctx;
-    if (sc == NULL || out == NULL) {
-        return -EINVAL;
-    }
     *out = sc->info;
     memset(&out->decode, 0, sizeof out->decode);
     for (int b = 0; b < sc->n_socks; b++) {
@@ -873,6 +876,14 @@ int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out)
     }
     out->mean_latency_us =
         sc->latency_n > 0 ? (double)sc->latency_sum_us / (double)sc->latency_n : 0.0;
+}
+
+int hal_socketcan_info(const hal_t *h, hal_socketcan_info_t *out)
+{
+    if (h == NULL || h->ops != &hal_socketcan_ops || h->ctx == NULL || out == NULL) {
+        return -EINVAL;
+    }
+    sc_info(h->ctx, out);
     return 0;
 }
 
@@ -892,35 +903,45 @@ static int sc_stats(void *ctx, hal_stats_t *out)
 {
     const sc_t *sc = ctx;
     hal_socketcan_info_t i;
-    (void)hal_socketcan_info(ctx, &i);
-    hal_stats_add(out, "cycles", i.cycles);
-    hal_stats_add(out, "missed_cycles", i.missed_cycles);
-    hal_stats_add(out, "overruns", i.overruns);
-    hal_stats_add(out, "cmd_refused", i.cmd_refused);
-    hal_stats_add(out, "cmd_saturated", i.cmd_saturated);
-    hal_stats_add(out, "seq_errors", i.seq_errors);
-    hal_stats_add(out, "foreign", i.foreign);
-    hal_stats_add(out, "rx_overflow", i.rx_overflow);
-    hal_stats_add(out, "decode_ok", (int64_t)i.decode.ok);
-    hal_stats_add(out, "decode_unknown_id", (int64_t)i.decode.unknown_id);
-    hal_stats_add(out, "decode_bad_len", (int64_t)i.decode.bad_len);
-    hal_stats_add(out, "decode_bad_value", (int64_t)i.decode.bad_value);
-    hal_stats_add(out, "latency_last_us", i.last_latency_us);
-    hal_stats_add(out, "latency_max_us", i.max_latency_us);
-    hal_stats_add(out, "latency_mean_us", (int64_t)i.mean_latency_us);
-    hal_stats_add(out, "safe_latched", i.safe_latched ? 1 : 0);
-    hal_stats_add(out, "lost_mask", (int64_t)i.lost_mask);
-    hal_stats_add(out, "tx_errors", i.tx_errors);
-    hal_stats_add(out, "tx_retry_ok", i.tx_retry_ok);
-    hal_stats_add(out, "tx_dropped", i.tx_dropped);
-    hal_stats_add(out, "tx_missed_cycles", i.tx_missed_cycles);
-    hal_stats_add(out, "passive_cycles", i.passive_cycles);
-    hal_stats_add(out, "socket_errors", i.socket_errors);
-    hal_stats_add(out, "events_dropped", sc->events_dropped);
+    sc_info(sc, &i);
+    out->c = (hal_counters_t){
+        .states_read = sc->states_read,
+        .states_lost = 0, /* no stream seq to lose: a board that misses a cycle is missed_cycles */
+        .states_dropped = i.foreign,
+        .malformed = (int64_t)(i.decode.unknown_id + i.decode.bad_len + i.decode.bad_value),
+        .cmds_sent = sc->cmds_sent,
+        .cmds_refused = i.cmd_refused,
+        .cmd_seq_mismatch = sc->cmd_seq_mismatch,
+        .events_dropped = sc->events_dropped,
+    };
+    hal_stats_show(out, "cycles", i.cycles);
+    hal_stats_show(out, "missed_cycles", i.missed_cycles);
+    hal_stats_show(out, "overruns", i.overruns);
+    hal_stats_show(out, "cmd_refused", i.cmd_refused);
+    hal_stats_show(out, "cmd_saturated", i.cmd_saturated);
+    hal_stats_show(out, "seq_errors", i.seq_errors);
+    hal_stats_show(out, "foreign", i.foreign);
+    hal_stats_show(out, "rx_overflow", i.rx_overflow);
+    hal_stats_show(out, "decode_ok", (int64_t)i.decode.ok);
+    hal_stats_show(out, "decode_unknown_id", (int64_t)i.decode.unknown_id);
+    hal_stats_show(out, "decode_bad_len", (int64_t)i.decode.bad_len);
+    hal_stats_show(out, "decode_bad_value", (int64_t)i.decode.bad_value);
+    hal_stats_show(out, "latency_last_us", i.last_latency_us);
+    hal_stats_show(out, "latency_max_us", i.max_latency_us);
+    hal_stats_show(out, "latency_mean_us", (int64_t)i.mean_latency_us);
+    hal_stats_show(out, "safe_latched", i.safe_latched ? 1 : 0);
+    hal_stats_show(out, "lost_mask", (int64_t)i.lost_mask);
+    hal_stats_show(out, "tx_errors", i.tx_errors);
+    hal_stats_show(out, "tx_retry_ok", i.tx_retry_ok);
+    hal_stats_show(out, "tx_dropped", i.tx_dropped);
+    hal_stats_show(out, "tx_missed_cycles", i.tx_missed_cycles);
+    hal_stats_show(out, "passive_cycles", i.passive_cycles);
+    hal_stats_show(out, "socket_errors", i.socket_errors);
+    hal_stats_show(out, "events_dropped", sc->events_dropped);
     return 0;
 }
 
-static int sc_lcm_url(const char *rest, char *out, size_t n)
+static int sc_lcm_url(const char *rest, hal_lcm_info_t *out)
 {
     sc_url_t u;
     int rc = sc_url_parse(rest, &u);
@@ -930,10 +951,11 @@ static int sc_lcm_url(const char *rest, char *out, size_t n)
     if (u.lcm_url[0] == '\0') {
         return -ENOENT;
     }
-    if (strlen(u.lcm_url) >= n) {
+    if (strlen(u.lcm_url) >= sizeof out->url) {
         return -ENAMETOOLONG;
     }
-    memcpy(out, u.lcm_url, strlen(u.lcm_url) + 1);
+    memcpy(out->url, u.lcm_url, strlen(u.lcm_url) + 1);
+    out->carries_io = 0; /* the bus statistics only: states and commands are on the bus */
     return 0;
 }
 

@@ -22,9 +22,8 @@
  * until closed, also when a bus that was down is back (a HAL_EV_INFO says so). The nodes of a
  * bus that is down, or whose SYNC could not be sent, are not waited for. docs/can-bus.md
  * section 6 has the policies and their reasons. Bus statistics (hyq_bus_stats_t)
- * go on HYQ_BUS_STATS every 100 cycles, on the LCM of the URL's lcm= option (the caller's, if
- * it offers one on that URL with hal_open_env). hal_stats: the counters of
- * hal_socketcan_info by name.
+ * go on HYQ_BUS_STATS every 100 cycles, on an LCM of the backend's own on the URL's lcm=
+ * option. hal_stats: the typed counters, and those of hal_socketcan_info shown by name.
  * The joint bus carries no IMU: the state's IMU fields read identity / +9.81 z. */
 #ifndef HAL_SOCKETCAN_H
 #define HAL_SOCKETCAN_H
@@ -37,7 +36,7 @@
 
 extern const hal_ops_t hal_socketcan_ops;
 
-/* What the bus tools and HIL checks read beyond the HAL interface (hyq-canhal). */
+/* What the bus tools and tests read beyond the HAL interface (hyqctl prints it by name). */
 typedef struct {
     int64_t cycles;           /* hal_wait calls that sent a SYNC */
     int64_t missed_cycles;    /* cycles in which some live node did not answer in time */
@@ -63,7 +62,7 @@ typedef struct {
     char safe_reason[96];
 } hal_socketcan_info_t;
 
-/* ctx: the hal_t's ctx of a socketcan backend. 0 or -EINVAL. */
-int hal_socketcan_info(void *ctx, hal_socketcan_info_t *out);
+/* h: open on the socketcan backend. 0, or -EINVAL (another backend). */
+int hal_socketcan_info(const hal_t *h, hal_socketcan_info_t *out);
 
 #endif

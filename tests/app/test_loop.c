@@ -29,6 +29,7 @@ typedef struct {
     hyq_cmd_t last_cmd;
     hal_event_t ev[4];
     int n_ev;
+    hal_counters_t counters; /* what stats reports */
 } fake_t;
 
 static int fake_wait(void *ctx, int64_t timeout_us)
@@ -72,12 +73,21 @@ static int fake_events(void *ctx, hal_event_t *out, int max)
     return n;
 }
 
+static int fake_stats(void *ctx, hal_stats_t *out)
+{
+    const fake_t *f = ctx;
+    out->c = f->counters;
+    hal_stats_show(out, "lost_here", f->counters.states_lost);
+    return 0;
+}
+
 static const hal_ops_t fake_ops = {
     .scheme = "fake",
     .wait = fake_wait,
     .read = fake_read,
     .write = fake_write,
     .safe = fake_safe,
+    .stats = fake_stats,
     .events = fake_events,
 };
 
@@ -522,6 +532,41 @@ static void test_init_refusals(void **unused)
     fx_close(f);
 }
 
+/* The status carries the HAL's typed counters (states_lost, states_dropped), read every
+ * LOOP_HAL_STATS_EVERY ticks; the counter lines show the backend's own by name. */
+static void test_hal_counters_in_status(void **unused)
+{
+    (void)unused;
+    fx_t *f = &fx;
+    fx_open(f, 0, 0);
+    f->fake.counters.states_lost = 7;
+    f->fake.counters.states_dropped = 11;
+    f->fake.counters.malformed = 1000; /* not in the status: only its share in states_dropped */
+    assert_int_equal(cycle_with_state(f, 1, 1000), 1);
+    pump(f);
+    assert_int_equal(f->seen.last_status.states_lost, 7);
+    assert_int_equal(f->seen.last_status.states_dropped, 11);
+    f->fake.counters.states_lost = 8;
+    f->fake.counters.states_dropped = 12;
+    for (int64_t k = 2; k <= LOOP_HAL_STATS_EVERY; k++) {
+        assert_int_equal(cycle_with_state(f, k, 1000 * k), 1);
+    }
+    pump(f);
+    assert_int_equal(f->seen.last_status.states_lost, 7); /* not read again yet */
+    assert_int_equal(
+        cycle_with_state(f, LOOP_HAL_STATS_EVERY + 1, 1000 * (LOOP_HAL_STATS_EVERY + 1)), 1);
+    pump(f);
+    assert_int_equal(f->seen.last_status.states_lost, 8);
+    assert_int_equal(f->seen.last_status.states_dropped, 12);
+    char buf[1024] = "";
+    FILE *m = fmemopen(buf, sizeof buf - 1, "w");
+    assert_non_null(m);
+    loop_print_counters(&f->loop, m);
+    fclose(m);
+    assert_non_null(strstr(buf, "test: hal fake: lost_here 8\n"));
+    fx_close(f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -532,6 +577,7 @@ int main(void)
         cmocka_unit_test(test_gait_commands_from_lcm),
         cmocka_unit_test(test_echo_and_safe_end),
         cmocka_unit_test(test_hal_errors),
+        cmocka_unit_test(test_hal_counters_in_status),
         cmocka_unit_test(test_init_refusals),
     };
     return cmocka_run_group_tests_name("loop", tests, NULL, NULL);

@@ -9,7 +9,7 @@ out=$O/can-fuzz
 mkdir -p "$out/corpus"
 bin=$out/fuzz_canbus
 clang -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-  -I. -D_DEFAULT_SOURCE tests/can/fuzz_canbus.c hal/canbus/canbus.c hal/valve_emu/valve_node.c \
+  -I. -D_DEFAULT_SOURCE tests/can/fuzz_canbus.c hal/canbus/canbus.c sim_rig/valve_emu/valve_node.c \
   -o "$bin" -lm 2>"$out/build.log" || {
   if grep -q "libclang_rt.fuzzer\|cannot find.*fuzzer" "$out/build.log"; then
     echo "SKIP: libFuzzer runtime missing (libclang-rt-14-dev)"; exit 77; fi

@@ -9,7 +9,7 @@
 #include <string.h>
 
 #include "hal/canbus/canbus.h"
-#include "hal/valve_emu/valve_node.h"
+#include "sim_rig/valve_emu/valve_node.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 

@@ -12,7 +12,7 @@
 #include <cmocka.h>
 
 #include "hal/canbus/can_sock.h"
-#include "hal/valve_emu/valve_node.h"
+#include "sim_rig/valve_emu/valve_node.h"
 #include "hal/socketcan/sc_url.h"
 
 static const vnode_config_t cfg = {.wd_cycles = 20, .wd_us = 50000, .hb_us = 100000};

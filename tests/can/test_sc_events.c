@@ -1,5 +1,6 @@
 /* SocketCAN backend, without a bus: its events go through the HAL (hal_events, oldest first, a
- * full queue counted as dropped) rather than onto LCM, its counters by name (hal_stats), and the
+ * full queue counted as dropped) rather than onto LCM, its counters (hal_stats, typed and shown;
+ * hal_socketcan_info), and the
  * LCM URL of its URL (hal_lcm_url). Intrusive (includes the .c) to feed it a bus-off error frame
  * and a refused command on sockets that are not open (their sends fail and are counted). */
 #include <errno.h>
@@ -101,12 +102,17 @@ static void test_queue_order_and_drops(void **unused)
     hal_stats_t st;
     assert_int_equal(hal_stats(&h, &st), 0);
     assert_string_equal(st.backend, "socketcan");
-    int64_t v = -1;
-    assert_int_equal(hal_stats_find(&st, "events_dropped", &v), 0);
-    assert_int_equal(v, 8);
-    assert_int_equal(hal_stats_find(&st, "safe_latched", &v), 0);
-    assert_int_equal(v, 0);
-    assert_int_equal(hal_stats_find(&st, "cycles", &v), 0);
+    assert_int_equal(st.c.events_dropped, 8);
+    /* shown as hyqctl prints them: cycles first, events_dropped last */
+    assert_string_equal(st.shown[0].name, "cycles");
+    assert_string_equal(st.shown[st.n - 1].name, "events_dropped");
+    assert_int_equal(st.shown[st.n - 1].value, 8);
+    hal_socketcan_info_t info;
+    assert_int_equal(hal_socketcan_info(&h, &info), 0);
+    assert_false(info.safe_latched);
+    static const hal_ops_t not_sc = {.scheme = "other"};
+    hal_t other = {&not_sc, sc};
+    assert_int_equal(hal_socketcan_info(&other, &info), -EINVAL);
     free(sc);
 }
 
@@ -145,29 +151,30 @@ static void test_passive_and_emcy_kinds(void **unused)
     assert_int_equal(ev[0].kind, HAL_EV_INFO);
     assert_int_equal(ev[1].kind, HAL_EV_FAULT);
     assert_int_equal(ev[1].code, CANBUS_EMCY_CMD_TIMEOUT);
+    /* a foreign frame (a SYNC: another master) is a dropped input; junk is malformed */
+    canbus_frame_t sync;
+    assert_int_equal(canbus_encode_sync(3, &sync), 0);
+    handle_frame(sc, 0, &sync, 0);
+    canbus_frame_t junk = {.id = 0x7ff, .len = 3};
+    handle_frame(sc, 0, &junk, 0);
     hal_stats_t st;
     assert_int_equal(hal_stats(&h, &st), 0);
-    int64_t v = -1;
-    const char *names[] = {"tx_errors",        "tx_retry_ok",    "tx_dropped",
-                           "tx_missed_cycles", "passive_cycles", "socket_errors"};
-    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
-        if (hal_stats_find(&st, names[i], &v) != 0) {
-            fail_msg("hal_stats has no %s", names[i]);
-        }
-    }
+    assert_int_equal(st.c.states_dropped, 1);
+    assert_int_equal(st.c.malformed, 1);
+    assert_int_equal(st.c.states_lost, 0);
     free(sc);
 }
 
 static void test_lcm_url(void **unused)
 {
     (void)unused;
-    char url[128];
-    assert_int_equal(hal_lcm_url("socketcan://can0,can1?pace=0&lcm=udpm://239.255.76.67:7700?ttl=0",
-                                 url, sizeof url),
-                     0);
-    assert_string_equal(url, "udpm://239.255.76.67:7700?ttl=0");
-    assert_int_equal(hal_lcm_url("socketcan://can0?lcm=none", url, sizeof url), -ENOENT);
-    assert_int_equal(hal_lcm_url("socketcan://", url, sizeof url), -EINVAL);
+    hal_lcm_info_t li;
+    assert_int_equal(
+        hal_lcm_url("socketcan://can0,can1?pace=0&lcm=udpm://239.255.76.67:7700?ttl=0", &li), 0);
+    assert_string_equal(li.url, "udpm://239.255.76.67:7700?ttl=0");
+    assert_int_equal(li.carries_io, 0); /* the bus statistics only */
+    assert_int_equal(hal_lcm_url("socketcan://can0?lcm=none", &li), -ENOENT);
+    assert_int_equal(hal_lcm_url("socketcan://", &li), -EINVAL);
 }
 
 int main(void)

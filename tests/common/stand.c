@@ -4,7 +4,7 @@
 
 #include "firmware/grf.h"
 #include "firmware/kin.h"
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 /* uniform in [-1, 1) */
 static double draw(uint64_t *x)

@@ -6,7 +6,7 @@
 
 #include <stdint.h>
 
-#include "hal/hyq_io.h"
+#include "robot/hyq_io.h"
 
 /* State number seq at t = seq ms. noise NULL: exact values. Else sensor noise drawn from that
  * xorshift64 state (a real sensor never repeats itself, and plaus_ takes exact repeats for a

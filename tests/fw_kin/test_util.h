@@ -5,7 +5,7 @@
 #include <math.h>
 #include <stdint.h>
 
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 static inline double tu_rand(uint64_t *s)
 {

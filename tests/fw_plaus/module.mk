@@ -1,2 +1,2 @@
 # plaus_: state plausibility (firmware/plaus.c), linked on its own with the robot description.
-$(eval $(call hyq_test,test_plaus,tests/fw_plaus/test_plaus.c firmware/plaus.c hal/hyq_model.c,,))
+$(eval $(call hyq_test,test_plaus,tests/fw_plaus/test_plaus.c firmware/plaus.c robot/hyq_model.c,,))

@@ -23,7 +23,7 @@
 
 #include <lcm/lcm.h>
 
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 #include "hyq_ctl_status_t.h"
 #include "hyq_event_t.h"
 #include "hyq_gait_cmd_t.h"

@@ -1,6 +1,6 @@
 /* HAL mem backend (hal/mem/hal_mem.h) through the generic HAL: it opens only with a mailbox,
  * hands states and commands over unchanged, pairs each command with the state read, refuses
- * what the sim backend refuses (and hands nothing over), safe commands, counters by name. */
+ * what the sim backend refuses (and hands nothing over), safe commands, typed counters. */
 #include <errno.h>
 #include <math.h>
 #include <setjmp.h>
@@ -46,38 +46,36 @@ static hyq_cmd_t command(int64_t seq)
     return c;
 }
 
-static int64_t counter(const hal_t *h, const char *name)
+/* The typed counters; a mailbox loses, drops and garbles nothing. */
+static hal_counters_t counters(const hal_t *h)
 {
     hal_stats_t st;
     memset(&st, 0, sizeof st);
     assert_int_equal(hal_stats(h, &st), 0);
     assert_string_equal(st.backend, "mem");
-    int64_t v = -1;
-    assert_int_equal(hal_stats_find(&st, name, &v), 0);
-    return v;
+    assert_int_equal(st.c.states_lost + st.c.states_dropped + st.c.malformed, 0);
+    assert_int_equal(st.n, 4); /* shown: the four it has */
+    return st.c;
 }
 
 /* An empty mailbox and the backend open on it. */
 static void open_mem(hal_t *h, hal_mem_box_t *box)
 {
     memset(box, 0, sizeof *box);
-    hal_env_t env = {.mem_box = box};
-    assert_int_equal(hal_open_env(h, "mem://", &env), 0);
-    assert_int_equal(env.lcm_io, 0);
+    assert_int_equal(hal_mem_open(h, box), 0);
+    assert_ptr_equal(h->ops, &hal_mem_ops);
 }
 
 static void test_open_needs_box(void **unused)
 {
     (void)unused;
     hal_t h;
-    hal_env_t none = {0};
-    assert_int_equal(hal_open(&h, "mem://"), -EINVAL);
-    assert_int_equal(hal_open_env(&h, "mem://", &none), -EINVAL);
+    assert_int_equal(hal_open(&h, "mem://"), -EINVAL); /* a URL cannot name a mailbox */
+    assert_null(h.ops);
+    assert_int_equal(hal_mem_open(&h, NULL), -EINVAL);
     hal_mem_box_t box;
     memset(&box, 0, sizeof box);
-    hal_env_t env = {.mem_box = &box};
-    assert_int_equal(hal_open_env(&h, "mem://x", &env), -EINVAL); /* nothing after :// */
-    assert_int_equal(hal_open_env(&h, "mem://", &env), 0);
+    assert_int_equal(hal_mem_open(&h, &box), 0);
     hyq_state_t s;
     assert_int_equal(hal_wait(&h, 1000), 0);     /* nothing handed over: no wait */
     assert_int_equal(hal_read(&h, &s), -EAGAIN); /* and nothing to read */
@@ -110,9 +108,10 @@ static void test_state_and_cmd_handed_over(void **unused)
         assert_memory_equal(&box.cmd, &c, sizeof c);
         box.cmd_fresh = 0;
     }
-    assert_int_equal(counter(&h, "states_read"), 3);
-    assert_int_equal(counter(&h, "cmds_sent"), 3);
-    assert_int_equal(counter(&h, "cmd_seq_mismatch"), 3);
+    hal_counters_t n = counters(&h);
+    assert_int_equal(n.states_read, 3);
+    assert_int_equal(n.cmds_sent, 3);
+    assert_int_equal(n.cmd_seq_mismatch, 3);
     hal_close(&h);
 }
 
@@ -137,7 +136,7 @@ static void test_bad_cmd_refused_and_safe(void **unused)
     assert_int_equal(hal_write(&h, &bad), -EINVAL);
     assert_int_equal(hal_write(&h, NULL), -EINVAL);
     assert_int_equal(box.cmd_fresh, 0); /* nothing handed over */
-    assert_int_equal(counter(&h, "cmds_refused"), 4);
+    assert_int_equal(counters(&h).cmds_refused, 4);
     hyq_cmd_t good = command(7);
     assert_int_equal(hal_write(&h, &good), 0);
     box.cmd_fresh = 0;
@@ -149,7 +148,7 @@ static void test_bad_cmd_refused_and_safe(void **unused)
         assert_int_equal(box.cmd.mode[j], HYQ_MODE_SAFE);
         assert_true(box.cmd.kp_nm_rad[j] == 0.0 && box.cmd.tau_ff_nm[j] == 0.0);
     }
-    assert_int_equal(counter(&h, "cmds_sent"), 2);
+    assert_int_equal(counters(&h).cmds_sent, 2);
     hal_close(&h);
 }
 

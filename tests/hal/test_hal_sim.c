@@ -1,8 +1,8 @@
-/* HAL sim backend on memq://, through the generic HAL (hal_open_env with the test's LCM, as the
- * in-process trial opens it): the state conversion, malformed and stale states counted, dropped
- * and reported as an event, commands paired with the state read, safe commands, bad commands
- * refused, timeout, the counters by name, the LCM URL a HAL URL names, and the borrowed-LCM
- * lockstep of the in-process trial. */
+/* HAL sim backend on memq://, through the generic HAL (opened with hal_sim_open_shared on the
+ * test's LCM, as the in-process trial opens it): the state conversion, malformed and stale
+ * states counted, dropped and reported as an event, commands paired with the state read, safe
+ * commands, bad commands refused, timeout, the backend's counters and the typed ones hal_stats
+ * makes of them, the LCM URL a HAL URL names, and the borrowed-LCM lockstep of the trial. */
 #include <errno.h>
 #include <math.h>
 #include <setjmp.h>
@@ -16,6 +16,7 @@
 #include <lcm/lcm.h>
 
 #include "hal/hal.h"
+#include "hal/sim/hal_sim.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "lcm_types/hyq_channels.h"
@@ -46,8 +47,7 @@ static int setup(void **state)
     if (f.lcm == NULL) {
         return -1;
     }
-    hal_env_t env = {.lcm = f.lcm, .lcm_url = "memq://"};
-    if (hal_open_env(&f.h, "sim://memq://", &env) != 0 || !env.lcm_shared || !env.lcm_io) {
+    if (hal_sim_open_shared(&f.h, f.lcm) != 0) {
         return -1;
     }
     f.sub = hyq_joint_cmd_t_subscribe(f.lcm, HYQ_CH_CMD, on_cmd, &f);
@@ -82,35 +82,31 @@ static hyq_robot_state_t make_state(int64_t seq)
     return s;
 }
 
-/* The backend's counters, looked up by their names (hal_stats). */
-typedef struct {
-    int64_t states_accepted, states_read, states_skipped, malformed, stale;
-    int64_t cmds_sent, cmds_refused, cmd_seq_mismatch;
-} counters_t;
-
-static int64_t stat(hal_t *h, const char *name)
+/* The backend's own counters (hal_sim_counters); the typed ones of hal_stats agree with them. */
+static hal_sim_counters_t sim_counters(const hal_t *h)
 {
+    hal_sim_counters_t n;
+    assert_int_equal(hal_sim_counters(h, &n), 0);
     hal_stats_t st;
     assert_int_equal(hal_stats(h, &st), 0);
     assert_string_equal(st.backend, "sim");
-    int64_t v = -1;
-    assert_int_equal(hal_stats_find(&st, name, &v), 0);
-    return v;
+    assert_int_equal(st.c.states_read, n.states_read);
+    assert_int_equal(st.c.states_lost, n.seq_lost);
+    assert_int_equal(st.c.states_dropped,
+                     n.malformed + n.stale + n.foreign + n.jumps + n.conflicts);
+    assert_int_equal(st.c.malformed, n.malformed);
+    assert_int_equal(st.c.cmds_sent, n.cmds_sent);
+    assert_int_equal(st.c.cmds_refused, n.cmds_refused);
+    assert_int_equal(st.c.cmd_seq_mismatch, n.cmd_seq_mismatch);
+    assert_int_equal(st.n, 16); /* every counter shown (hyqctl's line), first states_accepted */
+    assert_string_equal(st.shown[0].name, "states_accepted");
+    assert_int_equal(st.shown[0].value, n.states_accepted);
+    return n;
 }
 
-static counters_t counters(fixture_t *f)
+static hal_sim_counters_t counters(fixture_t *f)
 {
-    counters_t n = {
-        .states_accepted = stat(&f->h, "states_accepted"),
-        .states_read = stat(&f->h, "states_read"),
-        .states_skipped = stat(&f->h, "states_skipped"),
-        .malformed = stat(&f->h, "malformed"),
-        .stale = stat(&f->h, "stale"),
-        .cmds_sent = stat(&f->h, "cmds_sent"),
-        .cmds_refused = stat(&f->h, "cmds_refused"),
-        .cmd_seq_mismatch = stat(&f->h, "cmd_seq_mismatch"),
-    };
-    return n;
+    return sim_counters(&f->h);
 }
 
 static void test_state_conversion(void **state)
@@ -171,7 +167,7 @@ static void test_malformed_dropped(void **state)
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &old);
 
     assert_int_equal(hal_wait(&f->h, 2000), 0);
-    counters_t c = counters(f);
+    hal_sim_counters_t c = counters(f);
     assert_int_equal(c.malformed, 6);
     assert_int_equal(c.stale, 2);
     assert_int_equal(c.states_accepted, 1);
@@ -226,12 +222,12 @@ static void test_resend_and_conflict(void **state)
     assert_int_equal(hal_wait(&f->h, 10000), 1);
     assert_int_equal(hal_read(&f->h, &s), 0);
     assert_int_equal(s.seq, 20);
-    assert_int_equal(stat(&f->h, "resends"), 1);
+    assert_int_equal(counters(f).resends, 1);
     hyq_robot_state_t forged = m;
     forged.q_rad[2] += 0.3;
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &forged);
     assert_int_equal(hal_wait(&f->h, 2000), 0);
-    assert_int_equal(stat(&f->h, "conflicts"), 1);
+    assert_int_equal(counters(f).conflicts, 1);
     assert_int_equal(hal_read(&f->h, &s), 0);
     assert_true(s.q_rad[2] == m.q_rad[2]);
 }
@@ -257,8 +253,8 @@ static void test_forged_jump_and_gaps(void **state)
     assert_int_equal(hal_wait(&f->h, 10000), 1);
     assert_int_equal(hal_read(&f->h, &s), 0);
     assert_int_equal(s.seq, 34);
-    assert_int_equal(stat(&f->h, "jumps"), 2);
-    assert_int_equal(stat(&f->h, "seq_lost"), 3);
+    assert_int_equal(counters(f).jumps, 2);
+    assert_int_equal(counters(f).seq_lost, 3);
 }
 
 static void sleep_ms(int ms)
@@ -282,7 +278,7 @@ static void test_second_publisher_and_restart(void **state)
     other.stream_id = 222;
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &other);
     assert_int_equal(hal_wait(&f->h, 2000), 0);
-    assert_int_equal(stat(&f->h, "foreign"), 1);
+    assert_int_equal(counters(f).foreign, 1);
     sleep_ms(120);
     other = make_state(2);
     other.stream_id = 222;
@@ -290,7 +286,7 @@ static void test_second_publisher_and_restart(void **state)
     assert_int_equal(hal_wait(&f->h, 10000), 1);
     assert_int_equal(hal_read(&f->h, &s), 0);
     assert_int_equal(s.seq, 2);
-    assert_int_equal(stat(&f->h, "switches"), 1);
+    assert_int_equal(counters(f).switches, 1);
     hal_event_t ev[4];
     int n = hal_events(&f->h, ev, 4);
     assert_true(n >= 1);
@@ -299,7 +295,7 @@ static void test_second_publisher_and_restart(void **state)
     /* and the old stream, back, is now the foreign one */
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
     assert_int_equal(hal_wait(&f->h, 2000), 0);
-    assert_int_equal(stat(&f->h, "foreign"), 2);
+    assert_int_equal(counters(f).foreign, 2);
 }
 
 static hyq_cmd_t make_cmd(int64_t seq, int64_t state_seq)
@@ -433,10 +429,7 @@ static void test_borrowed_lcm_lockstep(void **unused)
     lcm_t *lcm = lcm_create("memq://");
     assert_non_null(lcm);
     hal_t h;
-    hal_env_t env = {.lcm = lcm, .lcm_url = "memq://"};
-    assert_int_equal(hal_open_env(&h, "sim://memq://", &env), 0);
-    assert_int_equal(env.lcm_shared, 1);
-    assert_int_equal(env.lcm_io, 1);
+    assert_int_equal(hal_sim_open_shared(&h, lcm), 0);
     fake_sim_t sim = {lcm, 1, 0};
     hyq_joint_cmd_t_subscription_t *sub =
         hyq_joint_cmd_t_subscribe(lcm, HYQ_CH_CMD, fake_sim_on_cmd, &sim);
@@ -455,8 +448,8 @@ static void test_borrowed_lcm_lockstep(void **unused)
     while (lcm_handle_timeout(lcm, 0) > 0) {
     }
     assert_int_equal(sim.answered, 100);
-    assert_int_equal(stat(&h, "states_skipped"), 0);
-    assert_int_equal(stat(&h, "cmds_sent"), 100);
+    assert_int_equal(sim_counters(&h).states_skipped, 0);
+    assert_int_equal(sim_counters(&h).cmds_sent, 100);
     hal_event_t ev;
     assert_int_equal(hal_events(&h, &ev, 1), 0); /* nothing dropped, nothing to say */
     hal_close(&h);
@@ -466,17 +459,17 @@ static void test_borrowed_lcm_lockstep(void **unused)
     lcm_destroy(lcm);
 }
 
-/* An LCM offered on another URL is not taken: the backend opens its own. */
-static void test_other_url_not_shared(void **unused)
+/* By URL the backend opens an LCM of its own, even on memq://: another memq:// LCM of this
+ * process is another bus. */
+static void test_url_opens_own_lcm(void **unused)
 {
     (void)unused;
     lcm_t *lcm = lcm_create("memq://");
     assert_non_null(lcm);
     hal_t h;
-    hal_env_t env = {.lcm = lcm, .lcm_url = "udpm://239.255.76.67:7999?ttl=0"};
-    assert_int_equal(hal_open_env(&h, "sim://memq://", &env), 0);
-    assert_int_equal(env.lcm_shared, 0);
-    assert_int_equal(env.lcm_io, 0);
+    assert_int_equal(hal_sim_open_shared(&h, NULL), -EINVAL);
+    assert_null(h.ops);
+    assert_int_equal(hal_open(&h, "sim://memq://"), 0);
     hyq_robot_state_t m = make_state(1);
     hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
     assert_int_equal(hal_wait(&h, 2000), 0); /* not on the backend's LCM */
@@ -503,30 +496,36 @@ static void test_bad_urls_and_handles(void **unused)
     assert_int_equal(hal_stats(&closed, &st), -ENOSYS);
     assert_int_equal(hal_events(&closed, &ev, 1), -ENOSYS);
     assert_int_equal(hal_wait(&closed, 0), -ENOSYS);
-    /* The LCM URL a HAL URL names, without opening anything. */
-    char url[64];
-    assert_int_equal(hal_lcm_url("sim://", url, sizeof url), 0);
-    assert_string_equal(url, HYQ_LCM_DEFAULT_URL);
-    assert_int_equal(hal_lcm_url("sim://memq://", url, sizeof url), 0);
-    assert_string_equal(url, "memq://");
-    assert_int_equal(hal_lcm_url("sim://can0", url, sizeof url), -EINVAL);
-    assert_int_equal(hal_lcm_url("sim://memq://", url, 4), -ENAMETOOLONG);
-    assert_int_equal(hal_lcm_url("socketcan://vcan0?lcm=memq://", url, sizeof url), 0);
-    assert_string_equal(url, "memq://");
-    assert_int_equal(hal_lcm_url("socketcan://vcan0?lcm=none", url, sizeof url), -ENOENT);
-    assert_int_equal(hal_lcm_url("socketcan://vcan0", url, sizeof url), 0);
-    assert_string_equal(url, HYQ_LCM_DEFAULT_URL);
-    assert_int_equal(hal_lcm_url("nosuch://x", url, sizeof url), -ENOENT);
-    /* Named counters: a missing name is -ENOENT, and more than HAL_STATS_MAX are ignored. */
+    hal_sim_counters_t n;
+    assert_int_equal(hal_sim_counters(&closed, &n), -EINVAL);
+    /* The LCM a HAL URL names, without opening anything: the sim backend's carries its traffic,
+     * the joint bus's only the bus statistics; a bad LCM URL says why. */
+    hal_lcm_info_t li;
+    assert_int_equal(hal_lcm_url("sim://", &li), 0);
+    assert_string_equal(li.url, HYQ_LCM_DEFAULT_URL);
+    assert_int_equal(li.carries_io, 1);
+    assert_int_equal(hal_lcm_url("sim://memq://", &li), 0);
+    assert_string_equal(li.url, "memq://");
+    assert_int_equal(hal_lcm_url("sim://can0", &li), -EINVAL);
+    assert_non_null(strstr(li.why, "can0"));
+    assert_int_equal(hal_lcm_url("sim://tcpq://127.0.0.1:1", &li), -EINVAL);
+    assert_non_null(strstr(li.why, "scheme 'tcpq://' is not supported"));
+    assert_int_equal(hal_lcm_url("socketcan://vcan0?lcm=memq://", &li), 0);
+    assert_string_equal(li.url, "memq://");
+    assert_int_equal(li.carries_io, 0);
+    assert_int_equal(hal_lcm_url("socketcan://vcan0?lcm=none", &li), -ENOENT);
+    assert_int_equal(hal_lcm_url("socketcan://vcan0", &li), 0);
+    assert_string_equal(li.url, HYQ_LCM_DEFAULT_URL);
+    assert_int_equal(hal_lcm_url("nosuch://x", &li), -ENOENT);
+    assert_int_equal(hal_lcm_url("sim://", NULL), -EINVAL);
+    /* Shown counters: more than HAL_STATS_MAX are ignored. */
     memset(&st, 0, sizeof st);
     for (int i = 0; i < HAL_STATS_MAX + 3; i++) {
-        hal_stats_add(&st, i == 0 ? "first" : "other", i);
+        hal_stats_show(&st, i == 0 ? "first" : "other", i);
     }
     assert_int_equal(st.n, HAL_STATS_MAX);
-    int64_t v = -1;
-    assert_int_equal(hal_stats_find(&st, "first", &v), 0);
-    assert_int_equal(v, 0);
-    assert_int_equal(hal_stats_find(&st, "absent", &v), -ENOENT);
+    assert_string_equal(st.shown[0].name, "first");
+    assert_int_equal(st.shown[HAL_STATS_MAX - 1].value, HAL_STATS_MAX - 1);
 }
 
 int main(void)
@@ -538,7 +537,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_bad_cmd_refused, setup, teardown),
         cmocka_unit_test_setup_teardown(test_wait_timeout, setup, teardown),
         cmocka_unit_test(test_borrowed_lcm_lockstep),
-        cmocka_unit_test(test_other_url_not_shared),
+        cmocka_unit_test(test_url_opens_own_lcm),
         cmocka_unit_test(test_bad_urls_and_handles),
         cmocka_unit_test_setup_teardown(test_resend_and_conflict, setup, teardown),
         cmocka_unit_test_setup_teardown(test_forged_jump_and_gaps, setup, teardown),

@@ -13,7 +13,7 @@
 
 #include <lcm/lcm.h>
 
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 #include "hyq_event_t.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"

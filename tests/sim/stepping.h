@@ -6,7 +6,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "hal/hyq_io.h"
+#include "robot/hyq_io.h"
 
 static inline void stepping_cmd(const hyq_state_t *s, hyq_cmd_t *cmd)
 {

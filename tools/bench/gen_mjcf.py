@@ -7,7 +7,7 @@ Every number comes from the tree, nothing is typed in twice:
   - primitive collision shapes, gravity: the constants of sim_rig/sim.cc (foot and hip spheres,
     shank and upper-leg capsules, trunk box), placed as sim.cc places them;
   - friction, joint viscous damping, the torque limit: sim_rig/sim.cc's hyq_sim_config_default
-    and hal/hyq_model.h.
+    and robot/hyq_model.h.
 
 usage: gen_mjcf.py [--top DIR] [--actuators position|motor] [--kp N] [--kd N]
                    [--obstacle-height M] [--obstacle-distance M] [--solref "T D"] > hyq.xml
@@ -124,7 +124,7 @@ def main():
     ob_l = float(c_default(sim, "obstacle_length_m", "sim.cc"))
     m = re.search(r"#define HYQ_TORQUE_LIMIT_NM\s+([0-9.eE+-]+)", model_h)
     if not m:
-        die("hal/hyq_model.h: no HYQ_TORQUE_LIMIT_NM")
+        die("robot/hyq_model.h: no HYQ_TORQUE_LIMIT_NM")
     tau_max = float(m.group(1))
 
     leg_names = ("lf", "rf", "lh", "rh")

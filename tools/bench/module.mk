@@ -19,7 +19,7 @@ profile: $(O)/bin/hyq-trial
 # and reports the hinge error (tools/bench/ode_opts.c).
 ODE_WRAP := $(call wrap,hyq_sim_config_default hyq_sim_step hyq_sim_destroy)
 $(eval $(call hyq_link,hyq-trial-odeopts,$(O)/bench/hyq-trial-odeopts,tools/trial/hyq_trial.c tools/trial/grade.c tools/bench/ode_opts.c,hyqsim hyqapp hyqhal hyqfw hyqmodel hyqlcm,$(ODE_LIBS) $(LCM_LIBS) $(ODE_WRAP)))
-$(eval $(call hyq_link,bench_sim-odeopts,$(O)/bench/bench_sim-odeopts,tests/sim/bench_sim.c hal/hyq_model.c tools/bench/ode_opts.c,hyqsim,$(ODE_LIBS) $(ODE_WRAP)))
+$(eval $(call hyq_link,bench_sim-odeopts,$(O)/bench/bench_sim-odeopts,tests/sim/bench_sim.c robot/hyq_model.c tools/bench/ode_opts.c,hyqsim,$(ODE_LIBS) $(ODE_WRAP)))
 # In $(O)/bench, not $(O)/bin: they are measuring tools, not programs (check_cli checks bin/).
 ODE_EVAL_BINS := $(O)/bench/hyq-trial-odeopts $(O)/bench/bench_sim-odeopts
 

@@ -32,7 +32,7 @@
 #include <unistd.h>
 
 #include "hal/canbus/can_sock.h"
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 #include "hal/socketcan/socketcan.h"
 #include "hal/socketcan/sc_url.h"
 #include "hyq_bus_stats_t.h"
@@ -185,7 +185,7 @@ int main(int argc, char **argv)
         rc = hal_wait(&h, timeout_us);
         if (!lost_seen && rc >= 0) {
             hal_socketcan_info_t now;
-            hal_socketcan_info(h.ctx, &now);
+            hal_socketcan_info(&h, &now);
             if (now.lost_mask != 0) {
                 at_loss = now;
                 lost_seen = true;
@@ -239,7 +239,7 @@ int main(int argc, char **argv)
                         c);
             }
             hal_socketcan_info_t now;
-            hal_socketcan_info(h.ctx, &now);
+            hal_socketcan_info(&h, &now);
             /* the SYNC counter of this cycle is cycles mod 256 (the first SYNC carries 1) */
             canbus_cmd_t sc = {.mode = CANBUS_MODE_TORQUE,
                                .seq6 = (uint8_t)((now.cycles - 1) & 0x3f)};
@@ -271,7 +271,7 @@ int main(int argc, char **argv)
     drain_events(&h, lcm);
     double wall_us = (double)(mono_us() - t0);
     hal_socketcan_info_t info;
-    hal_socketcan_info(h.ctx, &info);
+    hal_socketcan_info(&h, &info);
     long long after_cycles = -1, after_min = -1;
     if (lost_seen) {
         after_cycles = (long long)(info.cycles - at_loss.cycles);

@@ -17,7 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 #include "hal/canbus/can_sock.h"
 #include "hal/canbus/canbus.h"
 #include "tools/can/iflist.h"

@@ -19,7 +19,7 @@ ALL_BOARDS = ",".join(NODES + ["IMU"])
 STATES = '0 "boot" 1 "preop" 2 "operational" 3 "fault"'
 
 # What a positive angle means and where the zero is (docs/conventions.md; the URDF's zeros and
-# signs), with the stand pose of hal/hyq_model.c, per joint type and leg.
+# signs), with the stand pose of robot/hyq_model.c, per joint type and leg.
 ANGLE = {
     "HAA": "positive = adduction, the foot moves towards the body's midline (every leg); zero = "
            "the leg hanging straight down in the trunk's y-z plane; standing -0.2 (feet out)",

@@ -31,8 +31,8 @@
 #include <string.h>
 #include <time.h>
 
-#include "hal/hyq_model.h"
-#include "hal/valve_emu/valve_emu.h"
+#include "robot/hyq_model.h"
+#include "sim_rig/valve_emu/valve_emu.h"
 #include "tools/can/iflist.h"
 
 enum { MAX_MUTES = 16 };

@@ -20,6 +20,7 @@
 #include "firmware/app/loop.h"
 #include "hal/hal.h"
 #include "hal/mem/hal_mem.h"
+#include "hal/sim/hal_sim.h"
 #include "hyq_joint_cmd_t.h"
 #include "hyq_robot_state_t.h"
 #include "hyq_sim_truth_t.h"
@@ -164,12 +165,11 @@ static int open_sim_side(run_t *r)
 static int open_ctl_side(run_t *r, ctl_t *ctl, loop_t *loop)
 {
     const trial_setup_t *t = r->t;
-    hal_env_t env = {.lcm = r->lcm, .lcm_url = "memq://", .mem_box = &r->box};
-    const char *hal_url = r->lcm ? "sim://memq://" : "mem://";
-    int rc = hal_open_env(&r->hal, hal_url, &env);
-    if (rc || (r->lcm && !env.lcm_io)) {
-        fprintf(stderr, "hyq-trial: hal_open(%s): %s\n", hal_url,
-                rc ? strerror(-rc) : "the LCM is not shared");
+    /* The backends' own opens: a URL can name neither this process's LCM nor its mailbox. */
+    int rc = r->lcm ? hal_sim_open_shared(&r->hal, r->lcm) : hal_mem_open(&r->hal, &r->box);
+    if (rc) {
+        fprintf(stderr, "hyq-trial: hal_open(%s): %s\n", r->lcm ? "sim://memq://" : "mem://",
+                strerror(-rc));
         return 1;
     }
     r->hal_open = 1;
@@ -316,9 +316,9 @@ static void close_run(run_t *r, loop_t *loop, int loop_open, trial_result_t *res
     if (r->hal_open) {
         hal_stats_t hs;
         if (hal_stats(&r->hal, &hs) == 0) {
-            (void)hal_stats_find(&hs, "states_read", &res->hal_read);
-            (void)hal_stats_find(&hs, "malformed", &res->hal_malformed);
-            (void)hal_stats_find(&hs, "cmds_refused", &res->hal_refused);
+            res->hal_read = hs.c.states_read;
+            res->hal_malformed = hs.c.malformed;
+            res->hal_refused = hs.c.cmds_refused;
         }
         hal_close(&r->hal);
     }

@@ -1,4 +1,4 @@
-#include "hal/valve_emu/valve_emu.h"
+#include "sim_rig/valve_emu/valve_emu.h"
 
 #include <errno.h>
 #include <math.h>

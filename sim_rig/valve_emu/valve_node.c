@@ -1,4 +1,4 @@
-#include "hal/valve_emu/valve_node.h"
+#include "sim_rig/valve_emu/valve_node.h"
 
 #include <math.h>
 #include <string.h>

@@ -1,6 +1,6 @@
 /* The controller's joint-level input and output, independent of any transport.
  * The HAL backends fill hyq_state_t from LCM or CAN and send hyq_cmd_t on; the firmware
- * modules never see LCM or SocketCAN. Joint order and signs: hal/hyq_model.h. */
+ * modules never see LCM or SocketCAN. Joint order and signs: robot/hyq_model.h. */
 #ifndef HYQ_IO_H
 #define HYQ_IO_H
 
@@ -10,7 +10,7 @@ extern "C" {
 
 #include <stdint.h>
 
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 /* One sample of everything the controller may see: joints and IMU, nothing else (blind). */
 typedef struct {

@@ -18,9 +18,9 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "hal/hyq_io.h"
+#include "robot/hyq_io.h"
 #include "hal/canbus/canbus.h"
-#include "hal/valve_emu/valve_node.h"
+#include "sim_rig/valve_emu/valve_node.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -1,4 +1,4 @@
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 #include <stddef.h>
 

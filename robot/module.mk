@@ -1,0 +1,3 @@
+# The robot description (joint names, ranges, stand pose) and the I/O types (robot/hyq_io.h):
+# pure C, no LCM, shared by every layer (firmware, HAL backends, LCM types, sim rig, tools).
+$(eval $(call hyq_lib,hyqmodel,robot/hyq_model.c))
