@@ -53,6 +53,18 @@ echo "(1.000000) vcan0 080#07" >"$tmp/one.log"
 "$BIN/hyq-canmon" --dump -p 0 -I "$tmp/one.log" | grep -q "SYNC counter=7" &&
   echo "ok: hyq-canmon -I reads a candump log" || bad "hyq-canmon -I did not decode the SYNC"
 
+# hyqctl's run length: --cycles N (ticks on a new state) is documented, a bad count refused; with
+# no state at all a --duration still ends the run.
+"$BIN/hyqctl" --help | grep -q -- "--cycles N " && echo "ok: hyqctl --help documents --cycles" ||
+  bad "hyqctl --help does not document --cycles"
+for v in 0 -3 1.5 x ""; do
+  refused "hyqctl --cycles '$v' refused" "--cycles '$v': expected a count" "$BIN/hyqctl" --hal sim://memq:// --cycles "$v"
+done
+rc=0; "$BIN/hyqctl" --hal sim://memq:// --no-rt --cycles 5 --duration 0.1 >/dev/null 2>"$tmp/err" || rc=$?
+[[ $rc == 0 ]] && grep -q "duration 0.1 s reached: safe state" "$tmp/err" &&
+  echo "ok: hyqctl --cycles without states: --duration ends the run" ||
+  bad "hyqctl --cycles 5 --duration 0.1 without states: exit $rc: $(head -c 300 "$tmp/err")"
+
 # Test helpers are not beside the user's programs.
 for h in "$HELPERS"/*; do
   [[ -e $BIN/$(basename "$h") ]] && bad "test helper $(basename "$h") is in $BIN"

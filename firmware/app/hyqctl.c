@@ -48,6 +48,7 @@ typedef struct {
     int print_config;
     int no_rt;
     double duration_s;   /* 0: until a signal */
+    long long cycles;    /* 0: no limit; else the ticks on a new state to run */
     double lost_after_s; /* wall time without a state before the stream counts as lost */
 } opts_t;
 
@@ -58,12 +59,13 @@ typedef struct {
     hal_t hal;
     lcm_t *lcm;
     loop_t loop;
+    int cycles_done; /* the run ended at --cycles */
 } app_t;
 
 static void usage(FILE *f)
 {
     fputs("usage: hyqctl --hal URL [--config FILE] [--lcm URL] [--autostart] [--duration S]\n"
-          "              [--no-rt]\n"
+          "              [--cycles N] [--lost-after S] [--no-rt]\n"
           "       hyqctl [--config FILE] --print-config\n"
           "       hyqctl -h|--help | --version\n"
           "The HyQ controller: the 1 kHz loop between the robot (or hyq-sim) and LCM.\n"
@@ -76,6 +78,11 @@ static void usage(FILE *f)
           "                   " HYQ_LCM_DEFAULT_URL ")\n"
           "  --autostart      start the trot at once (tests, demos); else wait for hyq-gait start\n"
           "  --duration S     stop (safe state, exit 0) after S seconds of wall time\n"
+          "  --cycles N       stop (safe state, exit 0) after N ticks on a new state (periods\n"
+          "                   without one do not count): N ms of the robot's time, so with a\n"
+          "                   lockstep robot (hyq-sim --lockstep, the bus with pace=0) a run of\n"
+          "                   fixed simulated length however slow the host; with --duration,\n"
+          "                   whichever comes first\n"
           "  --lost-after S   wall time without a new state before the stream counts as lost\n"
           "                   (default 0.3: above the longest pause of a simulator on a busy\n"
           "                   2-core host, 0.24 s measured; docs/reliability.md). A gap in the\n"
@@ -102,6 +109,19 @@ static int parse_double(const char *s, double *out)
     return 0;
 }
 
+/* Strict count: the whole string, decimal, in [1, 1e12]. */
+static int parse_count(const char *s, long long *out)
+{
+    char *end = NULL;
+    errno = 0;
+    long long v = strtoll(s, &end, 10);
+    if (errno != 0 || end == s || *end != '\0' || v < 1 || v > 1000000000000LL) {
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
 static int parse_opts(int argc, char **argv, opts_t *o)
 {
     static const struct option longopts[] = {
@@ -110,6 +130,7 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         {"lcm", required_argument, NULL, 'l'},
         {"autostart", no_argument, NULL, 'a'},
         {"duration", required_argument, NULL, 'd'},
+        {"cycles", required_argument, NULL, 'C'},
         {"lost-after", required_argument, NULL, 'L'},
         {"print-config", no_argument, NULL, 'p'},
         {"no-rt", no_argument, NULL, 'n'},
@@ -143,6 +164,12 @@ static int parse_opts(int argc, char **argv, opts_t *o)
             if (parse_double(optarg, &o->duration_s) != 0 || o->duration_s <= 0.0 ||
                 o->duration_s > 1e9) {
                 fprintf(stderr, "hyqctl: --duration '%s': expected seconds in (0, 1e9]\n", optarg);
+                return -1;
+            }
+            break;
+        case 'C':
+            if (parse_count(optarg, &o->cycles) != 0) {
+                fprintf(stderr, "hyqctl: --cycles '%s': expected a count in [1, 1e12]\n", optarg);
                 return -1;
             }
             break;
@@ -204,13 +231,20 @@ static int64_t mono_us(void *unused)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
-/* The wall-clock wait around the loop: until a signal or --duration. */
+/* The wall-clock wait around the loop: until a signal, --duration or --cycles (ticks on a new
+ * state: the robot's time, which a lockstep robot advances only as we answer). */
 static void run(app_t *a)
 {
     const int64_t t_end_us =
         a->opt.duration_s > 0.0 ? mono_us(NULL) + (int64_t)(a->opt.duration_s * 1e6) : INT64_MAX;
+    long long ticks = 0;
     while (!stop_signal && mono_us(NULL) < t_end_us) {
+        if (a->opt.cycles > 0 && ticks >= a->opt.cycles) {
+            a->cycles_done = 1;
+            break;
+        }
         int rc = loop_cycle(&a->loop);
+        ticks += rc == 1;
         if (rc < 0 && rc != -EINTR) {
             /* Do not spin (SCHED_FIFO) on a persistent HAL error: pause one period. */
             struct timespec ts = {0, PERIOD_US * 1000L};
@@ -355,6 +389,9 @@ int main(int argc, char **argv)
         if (stop_signal) {
             loop_event(&a->loop, CTL_EV_SAFE_STATE, (int32_t)stop_signal, "%s: safe state, exiting",
                        stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+        } else if (a->cycles_done) {
+            loop_event(&a->loop, CTL_EV_SAFE_STATE, 0, "--cycles %lld done: safe state, exiting",
+                       a->opt.cycles);
         } else {
             loop_event(&a->loop, CTL_EV_SAFE_STATE, 0,
                        "--duration %.3g s reached: safe state, exiting", a->opt.duration_s);

@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # HIL on vcan: the boards' command watchdog at its default, 20 SYNCs / 50 ms (valve-emu started
-# without --wd-*; docs/can-bus.md section 3), against three controller faults from cycle 300:
-#   stop   commands stop, SYNC goes on (a controller whose command path hangs)
-#   stale  commands go on with the previous cycle's counter (out of sequence)
-#   hang   the controller hangs right after a SYNC: no command, no SYNC (the clock path)
+# without --wd-*; docs/can-bus.md section 3), against three controller faults:
+#   stop   commands stop from cycle 300, SYNC goes on (a controller whose command path hangs)
+#   stale  commands go on from cycle 300 with the previous cycle's counter (out of sequence)
+#   hang   hyqctl stops (SIGSTOP) 2 s into its run, wherever it is: no command, no SYNC (the
+#          clock path)
+# stop and stale are faults hyqctl cannot make: hyq-canfault (hyqctl's loop with the fault in the
+# HAL's write) runs them.
 # and the cycle path alone (stop-cycles, stale-cycles: the clock's limit raised to 10 s, so that
 # a slow guest cannot hide the count behind the 50 ms). Graded from the candump log by
 # tests/can/wd_grade.py: every board's EMCY 0x8250 at whichever limit comes first (the 21st
@@ -24,23 +27,24 @@ run() { # -> grades every case of one guest run; 3: inconclusive
   expect "the default watchdog is the documented one (20 SYNCs / 50 ms)" \
     'grep -q "watchdog 20 cycles / 50 ms" "$dir/stop/emu.out"'
   for sub in stop stale hang stop-cycles stale-cycles; do
-    local d=$dir/$sub mode=limit wd_ms=50
-    [[ $sub == hang ]] && mode=clock
+    local d=$dir/$sub mode=limit wd_ms=50 last=300
+    [[ $sub == hang ]] && mode=clock last=last # when it stopped: the log's last valid command
     [[ $sub == *-cycles ]] && mode=cycles wd_ms=10000
     echo "== $sub"
     "$BIN/hyq-canmon" --dump -p 0 -I "$d/bus.log" >"$d/canmon.dump"
-    python3 tests/can/wd_grade.py "$d/canmon.dump" "$mode" 300 20 "$wd_ms"; g=$?
+    python3 tests/can/wd_grade.py "$d/canmon.dump" "$mode" "$last" 20 "$wd_ms"; g=$?
     (( g > worst )) && worst=$g
     if [[ $sub == hang ]]; then # a hung controller cannot put a board safe: every one trips
       expect "$sub: all 12 boards end in fault" \
         'grep -q "node states fault fault fault fault fault fault fault fault fault fault fault fault" "$d/emu.out"'
     else # or pre-operational where the HAL's safe state came first (wd_grade.py checks when)
+      # (the 13th: the IMU board, no command watchdog; the HAL's NMT puts it pre-operational)
       expect "$sub: all 12 boards end in fault or, put there by the HAL, pre-operational" \
-        'grep -Eq "node states( (fault|preop)){12}\$" "$d/emu.out" && grep -q "node states.* fault" "$d/emu.out"'
+        'grep -Eq "node states( (fault|preop)){12} preop\$" "$d/emu.out" && grep -q "node states.* fault" "$d/emu.out"'
     fi
     if [[ $sub != hang ]]; then
       expect "$sub: the HAL saw it and latched its safe state" \
-        '[[ $(tail -n1 "$d/hal.out" | tr " " "\n" | sed -n "s/^safe=//p") == 1 ]] && grep -q "in fault" "$d/hal.out"'
+        '(( $(hal_val safe_latched "$d/hal.out") == 1 )) && grep -q "event 5: node [0-9]* (.*) in fault" "$d/hal.out"'
     fi
     if [[ $sub == stale* ]]; then
       expect "$sub: the boards counted the stale commands" \

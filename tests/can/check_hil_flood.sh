@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# HIL on vcan: junk floods the joint buses while the HAL cycles against the emulator
+# HIL on vcan: junk floods the joint buses while hyqctl (standing, --cycles 3000) cycles against
+# the emulator
 # (tests/can/flood_gen.py, replayed by canplayer; docs/can-bus.md, section 10): random ids,
 # lengths and data on vcan0; the protocol's ids of vcan0's boards (NMT, SYNC, EMCY, state,
 # command, heartbeat) with random length and data; node 2's state id on its own bus with
@@ -35,15 +36,16 @@ expect "flood: >= 400 well-formed stale state frames of node 2" \
   '(( $(grep -c "vcan0 STATE node=2 " "$dir/flood.dump") >= 400 ))'
 hil_run flood; rc=$?
 (( rc == 77 )) && exit 77
-(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
-tail -n1 "$dir/hal.out"
+(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/ctl.out" "$dir/emu.out"; exit 1; }
+grep "ticks\|hal socketcan" "$dir/ctl.out"
 grep "valve-emu: cycles" "$dir/emu.out"
 expect "canplayer sent the flood" 'grep -q "canplayer exit 0" "$dir/guest.out"'
-expect "all 3000 cycles, none missed, no timeout" \
-  '(( $(hal_val cycles) == 3000 && $(hal_val missed) == 0 && $(hal_val timeouts) == 0 ))'
-expect "no safe state" '(( $(hal_val safe) == 0 ))'
+expect "all 3000 cycles, none missed, a tick on each (no timeout)" \
+  '(( $(hal_val cycles) == 3000 && $(hal_val missed_cycles) == 0 && $(ticks) == 3000 ))'
+expect "no safe state: not the backend's, not ctl's (the only one is the end's)" \
+  '(( $(hal_val safe_latched) == 0 )) && [[ $(grep "event 7:" "$dir/ctl.out") == *"--cycles 3000 done"* ]] && (( $(grep -c "event 7:" "$dir/ctl.out") == 1 ))'
 expect "junk counted by the backend" \
-  '(( $(hal_val unknown) + $(hal_val bad_len) + $(hal_val bad_value) > 100 && $(hal_val foreign) > 100 && $(hal_val seq_errors) > 100 ))'
+  '(( $(hal_val decode_unknown_id) + $(hal_val decode_bad_len) + $(hal_val decode_bad_value) > 100 && $(hal_val foreign) > 100 && $(hal_val seq_errors) > 100 ))'
 expect "junk counted by the emulator, bad commands refused" \
   'grep -q "unknown [1-9][0-9]* bad_len [1-9][0-9]* .* refused [1-9][0-9]* " "$dir/emu.out"'
 expect "emulator stepped 3000 cycles, none split, no watchdog trip" \

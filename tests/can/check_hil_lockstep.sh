@@ -1,32 +1,41 @@
 #!/usr/bin/env bash
-# HIL on vcan: the SocketCAN HAL backend against valve-emu, 4 joint buses and the IMU board
-# on a fifth, HIL_CYCLES (3000) cycles in lockstep: no missed cycle, no timeout, PD holds the stand pose, bus statistics
-# arrive on LCM; a NaN command (cycle 1500) is refused and the bus carries SAFE instead; the
-# candump log decodes with the DBC (cantools) to the same values as the C codec.
+# HIL on vcan: hyqctl on the SocketCAN HAL backend against valve-emu, 4 joint buses and the IMU
+# board on a fifth, HIL_CYCLES (3000) ticks in lockstep (hyqctl --cycles; ctl idle: its stand):
+# no missed cycle, no timeout, the stand holds the stand pose, the states come back echoed on
+# LCM with the IMU's sample, bus statistics arrive on LCM; the candump log decodes with the DBC
+# (cantools) to the same values as the C codec. Then a NaN command (hyq-canfault, cycle 200:
+# hyqctl never makes one) is refused as a whole and the bus carries SAFE instead.
 set -u
 . tests/can/hil_common.sh
 hil_run lockstep; rc=$?
 (( rc == 77 )) && exit 77
-(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
+(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/ctl.out" "$dir/emu.out"; exit 1; }
 failed=0
 n=${HIL_CYCLES:-3000}
-tail -n1 "$dir/hal.out"
-expect "all $n cycles" '(( $(hal_val cycles) == n ))'
-expect "no missed cycle" '(( $(hal_val missed) == 0 && $(hal_val timeouts) == 0 ))'
+grep "ticks\|hal socketcan" "$dir/ctl.out"
+grep "^bus_stats\|^last_state" "$dir/probe.out"
+expect "hyqctl ran its $n ticks and stopped by itself, exit 0" \
+  '(( $(ticks) == n && $(stale_ticks) == 0 )) && grep -q "hyqctl exit 0" "$dir/guest.out" && grep -q "event 7: --cycles $n done" "$dir/ctl.out"'
+expect "all $n cycles, no missed cycle (a tick on every SYNC: no timeout)" \
+  '(( $(hal_val cycles) == n && $(hal_val missed_cycles) == 0 ))'
 expect "no stale or foreign frame, no kernel drop" \
   '(( $(hal_val seq_errors) == 0 && $(hal_val foreign) == 0 && $(hal_val rx_overflow) == 0 ))'
-expect "no safe state" '(( $(hal_val safe) == 0 ))'
-expect "NaN command refused once" '(( $(hal_val refused) == 1 && $(hal_val hal_refused) == 1 ))'
-expect "PD holds the stand pose within 0.05 rad" \
-  'awk -v e="$(hal_val q_err_max_rad)" "BEGIN {exit !(e < 0.05)}"'
-expect "bus statistics on LCM (10 per 1000 cycles)" '(( $(hal_val lcm_stats) >= n / 100 - 2 ))'
+expect "no safe state, nothing refused" \
+  '(( $(hal_val safe_latched) == 0 && $(hal_val cmd_refused) == 0 )) && ! grep -q "event 5:" "$dir/ctl.out"'
+# The toy model has no gravity: the stand's gravity feed-forward holds it off the pose by
+# tau_g / kp (0.12 rad measured), where it comes to rest slowly (|qd| 0.02 rad/s at 3 s); a loop
+# closed on wrong or stale states would oscillate or run into a stop.
+expect "the stand holds: at rest (|qd| < 0.05 rad/s) within 0.2 rad of the stand pose (the last state, echoed on LCM)" \
+  'awk -v e="$(probe_val last_state q_err_max_rad)" -v v="$(probe_val last_state qd_max_rad_s)" "BEGIN {exit !(e != \"\" && e < 0.2 && v < 0.05)}"'
+expect "bus statistics on LCM (10 per 1000 cycles)" '(( $(probe_val bus_stats n) >= n / 100 - 2 ))'
 expect "measured load <= worst-case budget 72.7 %" \
-  'awk -v l="$(hal_val max_load_pct)" "BEGIN {exit !(l > 30 && l <= 72.7)}"'
+  'awk -v l="$(probe_val bus_stats max_load_pct)" "BEGIN {exit !(l > 30 && l <= 72.7)}"'
 expect "IMU sample arrives: roll 0.05 sin(1.3 t), its rate, gravity in the trunk frame" \
-  'awk -v t="$(hal_val t_s)" -v r="$(hal_val imu_roll_rad)" -v g="$(hal_val imu_gyro_x)" \
-       -v ay="$(hal_val imu_acc_y)" -v az="$(hal_val imu_acc_z)" "BEGIN {
+  'awk -v t="$(probe_val last_state t_s)" -v r="$(probe_val last_state imu_roll_rad)" \
+       -v g="$(probe_val last_state imu_gyro_x)" -v ay="$(probe_val last_state imu_acc_y)" \
+       -v az="$(probe_val last_state imu_acc_z)" -v n=$n "BEGIN {
      rr = 0.05 * sin(1.3 * t); e1 = r - rr; e2 = g - 0.065 * cos(1.3 * t); e3 = ay - 9.81 * sin(rr)
-     exit !(t > 2.9 && e1 * e1 < 4e-8 && e2 * e2 < 1e-6 && e3 * e3 < 1e-4 && az > 9.7 && az < 9.82)}"'
+     exit !(t > n / 1000 - 0.1 && e1 * e1 < 4e-8 && e2 * e2 < 1e-6 && e3 * e3 < 1e-4 && az > 9.7 && az < 9.82)}"'
 expect "emulator stepped $n cycles, none partial, no watchdog trip" \
   'grep -q "cycles $n partial 0 .* wd_trips 0" "$dir/emu.out"'
 # The log, decoded by the C codec and by the DBC.
@@ -37,9 +46,10 @@ expect "SYNC on 5 buses every cycle" \
 expect "12 state frames per cycle" '(( $(grep -c " STATE " "$dir/canmon.dump") == 12 * n ))'
 expect "3 IMU frames per cycle" '(( $(grep -c " IMU_" "$dir/canmon.dump") == 3 * n ))'
 expect "nothing dropped" 'grep -q "dropped: unknown 0 bad_len 0 bad_value 0" "$dir/canmon.dump"'
-# the refused NaN cycle: its 12 commands SAFE, and 12 more from hal_close; the rest torque
-expect "the NaN cycle went out as 12 SAFE commands (+12 at close)" \
-  '(( $(grep -c " CMD .* mode=0 " "$dir/canmon.dump") == 24 ))'
+# every cycle's 12 commands torque (ctl's stand); SAFE only at the end: loop_finish's hal_safe
+# and hal_close's
+expect "12 torque commands a cycle, SAFE only at the end (12 + 12)" \
+  '(( $(grep -c " CMD .* mode=1 " "$dir/canmon.dump") == 12 * n && $(grep -c " CMD .* mode=0 " "$dir/canmon.dump") == 24 ))'
 py=build/venv/bin/python
 if [[ -x $py ]] && $py -c "import cantools" 2>/dev/null; then
   expect "DBC agrees with the C codec on every frame, each on the bus its HyqBus names" \
@@ -50,5 +60,16 @@ if [[ -x $py ]] && $py -c "import cantools" 2>/dev/null; then
 else
   echo "note: cantools not in build/venv; DBC not checked (tools/deps.sh installs it)"
 fi
-grep -h "open took\|guest up\|ran " "$dir/hal.out" "$dir/guest.out.console" 2>/dev/null
+# The NaN command: refused whole by the backend (SAFE for that cycle), then hal_safe by the loop
+# (a failed write), so 24 SAFE commands in the NaN cycle, 24 more at the end; no safe state.
+d=$dir/nan
+"$BIN/hyq-canmon" --dump -p 0 -I "$d/bus.log" >"$d/canmon.dump"
+grep "a NaN command\|hal socketcan\|ticks" "$d/hal.out"
+expect "nan: said, refused once by the backend, the loop's write failed once" \
+  'grep -q "a NaN command (tau_ff of joint 4) from cycle 200" "$d/hal.out" && (( $(hal_val cmd_refused "$d/hal.out") == 1 )) && grep -q "write 1," "$d/hal.out"'
+expect "nan: its cycle went out as 24 SAFE commands (+24 at the end), no safe state" \
+  'awk "/ SYNC / && \$2 == \"vcan0\" { c = \$4 } / CMD .* mode=0 / { n[c]++; all++ } END { for (k in n) if (k != c) { cyc++; if (n[k] != 24) bad = 1 } exit !(cyc == 1 && !bad && all == 48) }" "$d/canmon.dump" && (( $(hal_val safe_latched "$d/hal.out") == 0 ))'
+expect "nan: the refused cycle was cycle 200 (SYNC counter 201)" \
+  'awk "/ SYNC / && \$2 == \"vcan0\" { c = \$4 } / CMD .* mode=0 / && !f { f = c } END { exit !(f == \"counter=201\") }" "$d/canmon.dump"'
+grep -h "open took\|guest up\|ran " "$dir/guest.out.console" 2>/dev/null
 exit "$failed"

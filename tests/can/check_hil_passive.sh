@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# HIL on vcan: error-passive on a joint bus (docs/can-bus.md section 6: a FAULT event at once,
+# HIL on vcan: error-passive on a joint bus under hyqctl (standing; docs/can-bus.md section 6: a FAULT event at once,
 # the safe state if the bus is still passive 100 cycles later, URL option passive=). The error
 # frame a CAN controller's driver sends on the transition (CAN_ERR_CRTL, TX_PASSIVE) is
 # injected on vcan1 mid-run:
@@ -14,7 +14,7 @@ hil_run passive; rc=$?
 (( rc == 77 )) && exit 77
 (( rc == 0 )) || { echo "FAIL: scenario exit $rc"; exit 1; }
 failed=0
-val() { tail -n1 "$dir/$1/hal.out" | tr ' ' '\n' | sed -n "s/^$2=//p"; }
+val() { hal_val "$2" "$dir/$1/ctl.out"; }
 for sub in stay recover; do
   "$BIN/hyq-canmon" --dump -p 0 -I "$dir/$sub/bus.log" >"$dir/$sub/canmon.dump"
   # SYNCs on vcan1 from the error frame to the enter-preop NMT, and the time between
@@ -27,21 +27,21 @@ for sub in stay recover; do
   expect "$sub: the error frame was injected and recorded" \
     'grep -q "passive $sub: cansend passive exit 0" "$dir/guest.out" && grep -q " ERROR class=0x004" "$dir/$sub/canmon.dump"'
   expect "$sub: said at once (a FAULT event naming the bus)" \
-    'grep -q "event 5: bus vcan1: passive" "$dir/$sub/hal.out"'
-  expect "$sub: all its cycles ran, nothing lost" '(( $(val $sub missed) == 0 )) && [[ $(val $sub lost_mask) == 0x000 ]]'
+    'grep -q "event 5: bus vcan1: passive" "$dir/$sub/ctl.out"'
+  expect "$sub: all its cycles ran, nothing lost" '(( $(val $sub missed_cycles) == 0 && $(val $sub lost_mask) == 0 ))'
 done
 expect "stay: the safe state after 100 cycles of error-passive, naming the bus" \
-  '(( $(val stay safe) == 1 )) && grep -q "event 7: safe state: bus vcan1: error-passive for 100 cycles" "$dir/stay/hal.out"'
+  '(( $(val stay safe_latched) == 1 )) && [[ $(hal_safe_events "$dir/stay/ctl.out" | head -n1) == *"safe state: bus vcan1: error-passive for 100 cycles"* ]]'
 read -r n_sync _ < <(awk '$2 == "vcan1"' "$dir/stay/canmon.dump" | awk '/ ERROR class=0x004/ && !e {e = 1} e && / SYNC / {n++} e && / NMT cmd=0x80 / {print n; exit}')
 expect "stay: 99-100 SYNCs from the error frame to the safe state (got ${n_sync:-none})" \
   '(( ${n_sync:-0} >= 99 && ${n_sync:-0} <= 100 ))'
 expect "stay: the HAL counted the passive cycles" '(( $(val stay passive_cycles) >= 100 ))'
 expect "stay: no torque command after the NMT" \
   '! awk "/ NMT cmd=0x80 /{p=1} p && / CMD / && !/ mode=0 /{bad=1} END{exit !bad}" "$dir/stay/canmon.dump"'
-expect "recover: back to error-active said (INFO), no safe state" \
-  'grep -q "event 9: bus vcan1: active" "$dir/recover/hal.out" && (( $(val recover safe) == 0 ))'
+expect "recover: back to error-active said (INFO, on LCM), no safe state" \
+  '(( $(probe_events 9 "bus vcan1: active" "$dir/recover/probe.out") == 1 && $(val recover safe_latched) == 0 ))'
 expect "recover: passive for some cycles, fewer than its 1000 ($(val recover passive_cycles))" \
   '(( $(val recover passive_cycles) >= 1 && $(val recover passive_cycles) < 1000 ))'
-expect "recover: no enter-preop NMT before the HAL closed" \
-  '(( $(grep -c " NMT cmd=0x80 " "$dir/recover/canmon.dump") == 4 ))'
+expect "recover: no enter-preop NMT before the HAL closed (one per bus at close, IMU's too)" \
+  '(( $(grep -c " NMT cmd=0x80 " "$dir/recover/canmon.dump") == 5 ))'
 exit "$failed"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# HIL on vcan: transmit errors. 2 s into a run the controller's transmit queue on vcan1 fills as
-# a saturated bus fills it (tc: its frames, classified by CAN id, leave at 62 a second, 4 may
-# wait, the rest is refused with ENOBUFS; the boards' frames pass). The backend must retry each
+# HIL on vcan: transmit errors. 2 s into a run of hyqctl (standing) its transmit queue on vcan1
+# fills as a saturated bus fills it (tc: its frames, classified by CAN id, leave at 62 a second,
+# 4 may wait, the rest is refused with ENOBUFS; the boards' frames pass). The backend must retry each
 # refused frame once, count what it could not send (hal stats tx_errors, tx_dropped,
 # tx_missed_cycles), not wait for the answers to a SYNC that did not go out, and after 3 cycles
 # with unsent frames on the bus within 100 (txfail=3; the queue trickles, so they need not be in
@@ -11,16 +11,16 @@ set -u
 . tests/can/hil_common.sh
 hil_run txerr; rc=$?
 (( rc == 77 )) && exit 77
-(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/hal.out" "$dir/emu.out"; exit 1; }
+(( rc == 0 )) || { echo "FAIL: scenario exit $rc"; cat "$dir/ctl.out" "$dir/emu.out"; exit 1; }
 failed=0
-tail -n1 "$dir/hal.out"
+grep "event\|hal socketcan" "$dir/ctl.out"
 expect "the queue was throttled" 'grep -q "queue on vcan1 throttled, exit 0" "$dir/guest.out"'
 expect "send errors counted (tx_errors, tx_dropped, tx_missed_cycles)" \
   '(( $(hal_val tx_errors) > 0 && $(hal_val tx_dropped) > 0 && $(hal_val tx_missed_cycles) > 0 ))'
 echo "note: $(hal_val tx_errors) failed writes, $(hal_val tx_retry_ok) frames out on the retry, $(hal_val tx_dropped) dropped, $(hal_val tx_missed_cycles) cycles with unsent frames"
-expect "the safe state for the transmit fault, first (before the lost nodes)" \
-  '[[ $(grep -m1 "event 7:" "$dir/hal.out") == *"safe state: bus vcan1: frames not sent in 3 of "*" cycles (No buffer space available)"* ]] && (( $(hal_val safe) == 1 ))'
-expect "said once" '(( $(grep -c "event 5: bus vcan1: frames not sent" "$dir/hal.out") == 1 ))'
+expect "the backend's safe state for the transmit fault, first (before the lost nodes)" \
+  '[[ $(hal_safe_events | head -n1) == *"safe state: bus vcan1: frames not sent in 3 of "*" cycles (No buffer space available)"* ]] && (( $(hal_val safe_latched) == 1 ))'
+expect "said once" '(( $(grep -c "event 5: bus vcan1: frames not sent" "$dir/ctl.out") == 1 ))'
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 # From the first SYNC that did not reach vcan1 (a vcan0 SYNC without a vcan1 twin within 0.5 s;
 # refused ones never reach the bus, queued ones arrive late) to the safe state's NMT on vcan0.

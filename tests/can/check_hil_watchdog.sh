@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# HIL on vcan: the controller side (hyq-canhal) is killed with SIGKILL mid-run, so nothing
+# HIL on vcan: the controller (hyqctl, standing) is killed with SIGKILL mid-run, so nothing
 # says goodbye. Every emulated board must take its valve safe by itself within its watchdog
 # (250 ms here: the busy host stalls the guest for 100+ ms, which must not trip it early): an EMCY 0x8250 and a FAULT heartbeat from all 12 nodes in the candump log,
 # the board's own figure (EMCY detail, ms since the last valid command) within 250 + 20 ms,

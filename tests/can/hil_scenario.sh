@@ -1,27 +1,36 @@
 #!/usr/bin/env bash
-# Guest side of the HIL checks: runs one scenario on vcan0..3 (+ vcan4: IMU, lockstep only) (inside User-mode Linux or on a
-# kernel with vcan; tools/can/uml-run.sh provides the interfaces). Writes into OUTDIR:
-#   bus.log   candump -L of all buses     emu.out  valve-emu stdout+stderr
-#   hal.out   hyq-canhal stdout+stderr         the check scripts grade these on the host.
+# Guest side of the HIL checks: runs one scenario on vcan0..3, the IMU board on vcan4 (inside
+# User-mode Linux or on a kernel with vcan; tools/can/uml-run.sh provides the interfaces). The
+# controller is hyqctl itself, as a user runs it (ctl idle: its stand; --cycles N: N ticks on
+# a new state, the lockstep's simulated time), except where a controller fault is the point
+# (hyq-canfault: hyqctl's loop with a fault in the HAL's write). Writes into OUTDIR:
+#   bus.log    candump -L of all buses       emu.out    valve-emu stdout+stderr
+#   ctl.out    hyqctl's stderr (its events, the loop's and the backend's counters at exit)
+#   probe.out  hyq-lcm-probe on the guest's LCM: events, bus statistics, the last echoed state
+#   hal.out    hyq-canfault's stderr (cmdwd stop/stale, lockstep's nan/)
+# The check scripts grade these on the host.
 #   hil_scenario.sh lockstep|watchdog|lostnode|flood|busoff|cmdwd|ifdown|passive|txerr|frozen OUTDIR
 # flood replays OUTDIR/flood.log (tests/can/flood_gen.py; check_hil_flood.sh writes it).
-# cmdwd and passive run several controllers one after the other, each in OUTDIR/CASE/; ifdown
-# and frozen run hyqctl (the real controller; ctl.out) against valve-emu, with the IMU board.
+# lockstep, cmdwd and passive run several controllers one after the other, each in
+# OUTDIR/CASE/ with its own emulator and log (lockstep: hyqctl in OUTDIR, the NaN command in
+# OUTDIR/nan/).
+# The IMU board is on in every scenario: with the legs moving and the IMU reading the same
+# identity forever, ctl would rightly take the IMU for frozen and go safe (plaus_).
 set -u
 name=$1 outdir=$2
 BIN=${BIN:-${O:-build}/bin}
-HELPERS=${O:-build}/tests/helpers # hyq-canhal: a test helper
+HELPERS=${O:-build}/tests/helpers # hyq-canfault, hyq-lcm-probe: test helpers
 buses=vcan0,vcan1,vcan2,vcan3
-url="socketcan://$buses?pace=0"
-imu=()
-if [[ $name == lockstep || $name == ifdown || $name == frozen ]]; then # the IMU board, vcan4
-  url="socketcan://$buses?pace=0&imu=vcan4"
-  imu=(--imu vcan4)
-fi
+lcm="udpm://239.255.76.67:7667?ttl=0" # the guest's: hyqctl's and the backend's default
+imu=(--imu vcan4)
+# url WAIT_US: the HAL URL; lockstep with the emulator (pace=0), hal_wait's timeout at least
+# WAIT_US (a loaded guest answers in 1-10 ms, later than a 1 kHz controller's own timeout)
+url() { echo "socketcan://$buses?pace=0&wait_us=$1&imu=vcan4"; }
 mkdir -p "$outdir"
-rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
+rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/ctl.out "$outdir"/hal.out "$outdir"/probe.out
 
-for b in "$BIN/valve-emu" "$HELPERS/hyq-canhal" "$(command -v candump)"; do
+for b in "$BIN/valve-emu" "$BIN/hyqctl" "$HELPERS/hyq-canfault" "$HELPERS/hyq-lcm-probe" \
+  "$(command -v candump)"; do
   [[ -x $b ]] || { echo "hil: missing $b"; exit 1; }
 done
 
@@ -40,6 +49,14 @@ start_candump() { # a large receive buffer: UML stalls when the host is busy
   fi
   dump_pid=$!
 }
+start_probe() { # SECONDS: what hyqctl and the backend say on LCM (stopped by stop_probe)
+  "$HELPERS/hyq-lcm-probe" --lcm "$lcm" --duration "$1" >"$outdir/probe.out" 2>&1 &
+  probe_pid=$!
+}
+stop_probe() {
+  sleep 0.2 # the last messages (the exit's event, the echoed safe command)
+  kill -TERM "$probe_pid" 2>/dev/null; wait "$probe_pid"
+}
 finish() { # waits for the emulator (idle exit), stops candump
   wait "$emu_pid"; emu_rc=$?
   sleep 0.2
@@ -49,6 +66,16 @@ finish() { # waits for the emulator (idle exit), stops candump
   grep -h "dropped by the kernel" "$outdir/candump.err" 2>/dev/null | sed 's/^/hil: recorder: /' 
   return "$emu_rc"
 }
+# hyqctl on the bus: the user's program, as a user runs it (--no-rt: the guest has one CPU). An
+# array, not a function: a function in the background would be a subshell, and $! its pid.
+hyqctl=("$BIN/hyqctl" --no-rt)
+# sub-case CASE: OUTDIR/CASE/ for what follows, emptied (back with end_case)
+sub_case() {
+  base=$outdir outdir=$outdir/$1
+  mkdir -p "$outdir"
+  rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/ctl.out "$outdir"/hal.out "$outdir"/probe.out
+}
+end_case() { outdir=$base; }
 
 # Without forking (a fork and exec costs 10-20 ms of the guest's one CPU, long enough to stall
 # the loop under test): CPU time (user + system, clock ticks) of a process so far into $ticks,
@@ -64,62 +91,54 @@ ctx_sw() {
   done <"/proc/$1/status"
 }
 
-# The boards' command watchdog: one controller fault per run, from cycle 300 (the SYNC with
-# counter 301). stop, stale, hang: the default watchdog (no --wd-* option: 20 SYNCs / 50 ms);
-# stop-cycles, stale-cycles: the cycle count alone (the clock's limit 10 s), which a slow
-# guest (5-8 ms cycles seen here) would otherwise hide behind the 50 ms.
+# The boards' command watchdog: one controller fault per run. stop, stale (hyq-canfault, from
+# cycle 300: the SYNC with counter 301), hang (hyqctl stopped with SIGSTOP wherever it is, 2 s
+# into the run): the default watchdog (no --wd-* option: 20 SYNCs / 50 ms); stop-cycles,
+# stale-cycles: the cycle count alone (the clock's limit 10 s), which a slow guest (5-8 ms
+# cycles seen here) would otherwise hide behind the 50 ms.
 cmdwd_case() { # stop|stale|hang|stop-cycles|stale-cycles
-  local sub=$1 base=$outdir
+  local sub=$1
   local fault=${sub%-cycles} wd=()
   [[ $sub == *-cycles ]] && wd=(--wd-ms 10000)
-  outdir=$base/$sub
-  mkdir -p "$outdir"
-  rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
+  sub_case "$sub"
   start_candump
   start_emu --gather-ms 1000 --idle-exit-ms 600 "${wd[@]}"
   sleep 0.3
   case $fault in
     stop | stale)
-      "$HELPERS/hyq-canhal" --cycles 400 --timeout-us 2000000 "--$fault-cmds-at" 300 "$url" \
+      "$HELPERS/hyq-canfault" --cycles 400 "--$fault-cmds-at" 300 "$(url 2000000)" \
         >"$outdir/hal.out" 2>&1
-      echo "hil: cmdwd $sub: hyq-canhal exit $?";;
+      echo "hil: cmdwd $sub: hyq-canfault exit $?";;
     hang)
-      # emptied first: the loop below polls it, and the shell may open it for the background
-      # program only after the first poll (the last run's "hanging at cycle" would end it)
-      : >"$outdir/hal.out"
-      "$HELPERS/hyq-canhal" --cycles 1000000000 --timeout-us 2000000 --hang-at 300 "$url" \
-        >"$outdir/hal.out" 2>&1 &
-      local pid=$! k
-      for ((k = 0; k < 200; k++)); do # until it hangs (300 cycles: 0.3-2.5 s here), 20 s at most
-        grep -q "hanging at cycle" "$outdir/hal.out" 2>/dev/null && break
-        sleep 0.1
-      done
+      "${hyqctl[@]}" --hal "$(url 2000000)" >"$outdir/ctl.out" 2>&1 &
+      local pid=$!
+      sleep 2 # 250-2000 cycles here
+      kill -STOP "$pid"; echo "hil: cmdwd hang: hyqctl stopped (SIGSTOP) at $EPOCHREALTIME"
       sleep 0.5 # the boards' 50 ms, and time for the EMCYs to be recorded
       kill -KILL "$pid"; wait "$pid" 2>/dev/null
-      echo "hil: cmdwd hang: hyq-canhal killed (SIGKILL) 0.5 s after it hung";;
+      echo "hil: cmdwd hang: hyqctl killed (SIGKILL) 0.5 s after it hung";;
     *) echo "hil: unknown cmdwd case $sub"; return 2;;
   esac
   finish; local rc=$?
-  outdir=$base
+  end_case
   return "$rc"
 }
 
 # Error-passive on vcan1 (the error frame a CAN controller's driver sends, injected): it stays
 # (stay), or error-active follows at once (recover).
 passive_case() { # stay|recover
-  local sub=$1 base=$outdir
-  outdir=$base/$sub
-  mkdir -p "$outdir"
-  rm -f "$outdir"/bus.log "$outdir"/emu.out "$outdir"/hal.out
+  local sub=$1
+  sub_case "$sub"
   start_candump
   start_emu --wd-ms 5000 --gather-ms 1000
+  start_probe 30
   sleep 0.3
   # 1.5 s before and 2 s after the error frame: 100 cycles even at 20 ms a cycle
   # recover: passive=1000, so that starting cansend twice (30-200 ms here) stays well inside
-  local u=$url
-  [[ $sub == recover ]] && u="$url&passive=1000"
-  "$HELPERS/hyq-canhal" --cycles 1000000 --seconds 3.5 --timeout-us 2000000 "$u" \
-    >"$outdir/hal.out" 2>&1 &
+  local u
+  u=$(url 2000000)
+  [[ $sub == recover ]] && u="$u&passive=1000"
+  "${hyqctl[@]}" --hal "$u" --duration 3.5 >"$outdir/ctl.out" 2>&1 &
   local pid=$!
   sleep 1.5
   # CAN_ERR_FLAG | CAN_ERR_CRTL, data[1] CAN_ERR_CRTL_TX_PASSIVE
@@ -128,9 +147,23 @@ passive_case() { # stay|recover
     sleep 0.05 # a few cycles (3-50 here) in error-passive
     cansend vcan1 20000004#0040000000000000; echo "hil: passive $sub: cansend active exit $?"
   fi
-  wait "$pid"; echo "hil: passive $sub: hyq-canhal exit $?"
+  wait "$pid"; echo "hil: passive $sub: hyqctl exit $?"
+  stop_probe
   finish; local rc=$?
-  outdir=$base
+  end_case
+  return "$rc"
+}
+
+# lockstep's second run: the NaN command, refused by the backend as a whole (OUTDIR/nan/).
+nan_case() {
+  sub_case nan
+  start_candump
+  start_emu --wd-ms 5000 --gather-ms 1000
+  sleep 0.3
+  "$HELPERS/hyq-canfault" --cycles 400 --nan-at 200 "$(url 2000000)" >"$outdir/hal.out" 2>&1
+  echo "hil: nan: hyq-canfault exit $?"
+  finish; local rc=$?
+  end_case
   return "$rc"
 }
 
@@ -162,50 +195,56 @@ case $name in
   *) start_emu --wd-ms 5000 --gather-ms 1000;;
 esac
 sleep 0.3 # both sockets bound before the first NMT
-ctl_url="socketcan://$buses?pace=0&wait_us=500000&imu=vcan4"
 case $name in
   lockstep)
-    "$HELPERS/hyq-canhal" --cycles "${HIL_CYCLES:-3000}" --timeout-us 2000000 --nan-at 1500 "$url" >"$outdir/hal.out" 2>&1
-    echo "hil: hyq-canhal exit $?"
+    start_probe 600
+    "${hyqctl[@]}" --hal "$(url 2000000)" --cycles "${HIL_CYCLES:-3000}" >"$outdir/ctl.out" 2>&1
+    echo "hil: hyqctl exit $?"
+    stop_probe
+    finish || exit 1
+    nan_case
+    exit
     ;;
   watchdog)
-    "$HELPERS/hyq-canhal" --cycles 1000000000 "$url" >"$outdir/hal.out" 2>&1 &
-    hal_pid=$!
+    "${hyqctl[@]}" --hal "$(url 200000)" >"$outdir/ctl.out" 2>&1 &
+    ctl_pid=$!
     sleep 1.5
-    kill -KILL "$hal_pid"; wait "$hal_pid" 2>/dev/null
-    echo "hil: hyq-canhal killed (SIGKILL) after 1.5 s"
+    kill -KILL "$ctl_pid"; wait "$ctl_pid" 2>/dev/null
+    echo "hil: hyqctl killed (SIGKILL) after 1.5 s"
     ;;
   lostnode)
-    "$HELPERS/hyq-canhal" --cycles 2000 --timeout-us 200000 "$url" >"$outdir/hal.out" 2>&1
-    echo "hil: hyq-canhal exit $?"
+    start_probe 600
+    "${hyqctl[@]}" --hal "$(url 200000)" --cycles 2000 >"$outdir/ctl.out" 2>&1
+    echo "hil: hyqctl exit $?"
+    stop_probe
     ;;
   flood)
-    "$HELPERS/hyq-canhal" --cycles 3000 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
-    hal_pid=$!
+    "${hyqctl[@]}" --hal "$(url 2000000)" --cycles 3000 >"$outdir/ctl.out" 2>&1 &
+    ctl_pid=$!
     sleep 0.3
     # the junk of tests/can/flood_gen.py (written by check_hil_flood.sh), at its own pace:
     # random ids, lengths and data on vcan0 (no valid NMT/SYNC, no valid fault report of a
     # node on its own bus), node 2's state id on its bus, node 1's state id on vcan2
     canplayer -I "$outdir/flood.log" &
     g1=$!
-    wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
+    wait "$ctl_pid"; echo "hil: hyqctl exit $?"
     wait "$g1"; echo "hil: canplayer exit $?"
     ;;
   busoff) # 2 s before the error frame, 2 s after (1500 cycles took 1.8 s here: done before it)
-    "$HELPERS/hyq-canhal" --cycles 1000000 --seconds 4 --timeout-us 2000000 "$url" \
-      >"$outdir/hal.out" 2>&1 &
-    hal_pid=$!
+    start_probe 30
+    "${hyqctl[@]}" --hal "$(url 2000000)" --duration 4 >"$outdir/ctl.out" 2>&1 &
+    ctl_pid=$!
     sleep 2
     # what a controller's driver reports on bus-off (CAN_ERR_FLAG | CAN_ERR_BUSOFF), injected
     cansend vcan1 20000040#0000000000000000; echo "hil: cansend bus-off exit $?"
-    wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
+    wait "$ctl_pid"; echo "hil: hyqctl exit $?"
+    stop_probe
     ;;
   ifdown)
-    "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 30 >"$outdir/ctl.out" 2>&1 &
+    ctl_url=$(url 500000)
+    "${hyqctl[@]}" --hal "$ctl_url" --autostart --duration 30 >"$outdir/ctl.out" 2>&1 &
     ctl_pid=$!
-    "$HELPERS/hyq-lcm-probe" --lcm "udpm://239.255.76.67:7667?ttl=0" --duration 40 \
-      >"$outdir/probe.out" 2>&1 &
-    probe_pid=$!
+    start_probe 40
     sleep 1 # trotting
     cpu_ticks "$ctl_pid"; cp=$ticks; cpu_ticks "$emu_pid"; ep=$ticks; tp=$EPOCHREALTIME
     sleep 2
@@ -233,21 +272,19 @@ case $name in
     kill -TERM "$ctl_pid"; wait "$ctl_pid"; echo "hil: hyqctl exit $? (SIGTERM)"
     # the documented way out: a new hyqctl (hal_open resets and starts every node)
     echo "hil: restart at $EPOCHREALTIME"
-    "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 3 >"$outdir/ctl2.out" 2>&1
+    "${hyqctl[@]}" --hal "$ctl_url" --autostart --duration 3 >"$outdir/ctl2.out" 2>&1
     echo "hil: second hyqctl exit $?"
     kill -TERM "$probe_pid"; wait "$probe_pid"
     ;;
   frozen)
-    "$HELPERS/hyq-lcm-probe" --lcm "udpm://239.255.76.67:7667?ttl=0" --duration 60 \
-      >"$outdir/probe.out" 2>&1 &
-    probe_pid=$!
+    start_probe 60
     sleep 0.2
     # trotting from the start; the board freezes at cycle 600 and stays frozen. The run ends
     # 1 s after the first safe state (or after 60 s: the guest cycles at 1-12 ms here). ctl.out
     # emptied first: the loop polls it before the background hyqctl may have truncated it, and
     # the last run's "event 7:" ended the run at once (2 of 3 reruns failed so).
     : >"$outdir/ctl.out"
-    "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 60 >"$outdir/ctl.out" 2>&1 &
+    "${hyqctl[@]}" --hal "$(url 500000)" --autostart --duration 60 >"$outdir/ctl.out" 2>&1 &
     ctl_pid=$!
     for ((k = 0; k < 600; k++)); do
       grep -q "event 7:" "$outdir/ctl.out" 2>/dev/null && break
@@ -258,9 +295,8 @@ case $name in
     kill -TERM "$probe_pid"; wait "$probe_pid"
     ;;
   txerr)
-    "$HELPERS/hyq-canhal" --cycles 100000 --seconds 4 --timeout-us 2000000 "$url" \
-      >"$outdir/hal.out" 2>&1 &
-    hal_pid=$!
+    "${hyqctl[@]}" --hal "$(url 2000000)" --duration 4 >"$outdir/ctl.out" 2>&1 &
+    ctl_pid=$!
     sleep 2
     # The controller's transmit queue on vcan1 as a saturated bus leaves it: its frames (NMT
     # 0x000, SYNC 0x080, CMD 0x200-0x27f, classified by CAN id) leave at 62 a second (8 kbit/s
@@ -275,7 +311,7 @@ case $name in
       tc filter add dev vcan1 parent 1: basic \
         match 'canid(sff 0x000:0x7ff sff 0x080:0x7ff sff 0x200:0x780)' flowid 1:2
     echo "hil: tc: controller's queue on vcan1 throttled, exit $? at $EPOCHREALTIME"
-    wait "$hal_pid"; echo "hil: hyq-canhal exit $?"
+    wait "$ctl_pid"; echo "hil: hyqctl exit $?"
     tc -s qdisc show dev vcan1 | sed 's/^/hil: /'
     tc qdisc del dev vcan1 root
     ;;

@@ -7,7 +7,10 @@ For every joint node: its last valid command (a CMD whose seq6 is the last SYNC 
 bus, mod 64), the first EMCY 0x8250 after it, the SYNCs on its bus in between, the time between
 the two in the log (kernel receive stamps) and the board's own figure (EMCY detail: ms since its
 last valid command). LAST_SYNC: the counter (mod 256) the last valid command must answer (the
-controller fault begins with the next SYNC). MODE:
+controller fault begins with the next SYNC), or "last": the counter the log's last valid command
+answers (a controller stopped by a signal, wherever it was; a node whose last valid command
+answers the SYNC before, the stop having come between two commands of a cycle, is fine too).
+MODE:
   limit   the board trips at whichever limit comes first: the (WD_CYCLES + 1)-th SYNC after the
           last valid command (WD_CYCLES SYNCs went unanswered; the next one shows it) or WD_MS of
           its clock (the figure in [WD_MS, WD_MS + 10]: the emulator's wake-up, late under load)
@@ -32,7 +35,7 @@ LOG_SLACK_MS = 100  # scheduling in User-mode Linux between the board's clock an
 
 
 def main():
-    dump, mode, last_sync, wd_cycles, wd_ms = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(
+    dump, mode, last_arg, wd_cycles, wd_ms = sys.argv[1], sys.argv[2], sys.argv[3], int(
         sys.argv[4]), int(sys.argv[5])
     counter = {}  # bus -> last SYNC counter
     nsync = {}  # bus -> SYNCs so far
@@ -62,6 +65,12 @@ def main():
             n = int(kv["node"])
             if n not in emcy:
                 emcy[n] = (t, int(kv["detail"]), nsync.get(bus, 0))
+    if last_arg == "last":
+        last_sync = max(last_cmd.values(), default=(0, 0, 0))[1]
+        # the stop between two commands of its cycle: the rest answer the SYNC before
+        partial = {(last_sync - 1) % 256}
+    else:
+        last_sync, partial = int(last_arg), set()
     bad, stalled, rows, by_hal = 0, 0, [], []
     limit_ms = max(wd_ms, 0) + CLOCK_SLACK_MS + LOG_SLACK_MS
     first_emcy = min((e[0] for e in emcy.values()), default=float("inf"))
@@ -82,7 +91,7 @@ def main():
         te, detail, ie = emcy[n]
         syncs, dt_ms = ie - ic, (te - tc) * 1e3
         rows.append((n, syncs, dt_ms, detail))
-        if answered != last_sync % 256:
+        if answered != last_sync % 256 and answered not in partial:
             print(f"note: node {n}: last valid command answered SYNC {answered}, not {last_sync % 256}:"
                   f" tripped {detail} ms after it while commands flowed (a guest pause)")
             stalled += 1

@@ -47,3 +47,26 @@ read_n=$(sed -n 's/.* states_read \([0-9]*\), states_skipped \([0-9]*\),.*/\1 \2
 grep -q "^event kind=7 .*SIGTERM" "$s" || fail "no SAFE_STATE event on SIGTERM"
 [[ $(field cmd last_all_safe "$s") == 1 ]] || fail "last command not MODE_SAFE"
 echo "ok: 5 s lockstep over LCM, no fall, $(field status n "$s") status messages, safe at the end"
+
+# --cycles: hyqctl first (a lockstep simulator waits for it), then hyq-sim; hyqctl's count is
+# of ticks on new states, so the waits before the simulator's first state do not count.
+url=$(pick_url)
+$RUN "$BIN/hyqctl" --hal "sim://$url" --autostart --config "$conf" --no-rt --cycles 1500 \
+  >"$tmp/cycles.log" 2>&1 &
+ctl=$!; pids+=("$ctl")
+wait_grep "$tmp/cycles.log" "loop" 10 || fail "hyqctl --cycles did not start"
+sleep 0.2
+timeout 120 $RUN "$BIN/hyq-sim" --lockstep --duration 3 --lcm "$url" --quiet \
+  >"$tmp/hyq-sim2.log" 2>&1 &
+sim=$!; pids+=("$sim")
+for ((i = 0; i < 1200; i++)); do kill -0 "$ctl" 2>/dev/null || break; sleep 0.1; done
+kill -0 "$ctl" 2>/dev/null && fail "hyqctl --cycles 1500 still running after 120 s"
+wait "$ctl"; rc=$?
+[[ $rc == 0 ]] || fail "hyqctl --cycles 1500: exit $rc"
+grep -q "event 7: --cycles 1500 done: safe state, exiting" "$tmp/cycles.log" ||
+  fail "hyqctl --cycles 1500: no safe state at the end"
+grep -q "^hyqctl: 1500 ticks (0 stale)" "$tmp/cycles.log" || fail "hyqctl --cycles 1500: $(grep ticks "$tmp/cycles.log")"
+grep -q " states_read 1500, states_skipped 0," "$tmp/cycles.log" ||
+  fail "hyqctl --cycles 1500: $(grep 'hal sim' "$tmp/cycles.log")"
+stop TERM "$sim"
+echo "ok: --cycles 1500 in lockstep: 1500 states read and answered, then the safe state, exit 0"

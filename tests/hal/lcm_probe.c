@@ -2,10 +2,14 @@
  *
  *   hyq-lcm-probe --lcm URL --duration S [--feed] [--feed-for S] [--junk CHANNEL]
  *
- * Listens to HYQ_EVENT, HYQ_STATUS and HYQ_CMD for S seconds of wall time (or until SIGTERM).
- * Prints each event as it comes ("event kind=K code=C leg=L text=..."), then a summary: status n=N
- * ctl_state=S running=R speed=V step_height=H reflex=X adapt=A cmd n=N active_seen=P
- * last_all_safe=Z last_state_seq=Q state n=N
+ * Listens to HYQ_EVENT, HYQ_STATUS, HYQ_CMD, HYQ_STATE and HYQ_BUS_STATS for S seconds of wall
+ * time (or until SIGTERM). Prints each event as it comes ("event kind=K code=C leg=L text=..."),
+ * then a summary: status n=N ctl_state=S running=R speed=V step_height=H reflex=X adapt=A
+ * cmd n=N active_seen=P last_all_safe=Z last_state_seq=Q state n=N ...; bus_stats n=N
+ * max_load_pct=L (the bus statistics of the SocketCAN backend); last_state t_s=T
+ * q_err_max_rad=E qd_max_rad_s=V imu_roll_rad=R imu_gyro_x=G imu_acc_y=Y imu_acc_z=Z (the last
+ * HYQ_STATE heard, e.g. hyqctl's echo of the joint bus: E the largest |q - stand pose|, V the
+ * largest |qd|; only if one was heard)
  * --feed: be a lockstep robot standing still at the stand pose: publish state k+1 when the
  * command answering state k has arrived and 1 ms has passed, or after 20 ms without one (so a
  * controller that starts late, or misses a message, still gets a stream). --feed-for S: stop
@@ -24,6 +28,7 @@
 #include <lcm/lcm.h>
 
 #include "robot/hyq_model.h"
+#include "hyq_bus_stats_t.h"
 #include "hyq_ctl_status_t.h"
 #include "hyq_event_t.h"
 #include "hyq_gait_cmd_t.h"
@@ -55,6 +60,10 @@ typedef struct {
     int last_all_safe;
     int64_t last_state_seq;
     hyq_ctl_status_t last_status;
+    int64_t n_bus_stats;
+    double max_load_pct;
+    int have_state;
+    hyq_robot_state_t last_state;
 } probe_t;
 
 static int64_t mono_us(void)
@@ -196,10 +205,46 @@ static void on_cmd(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
 
 static void on_state(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
 {
-    (void)rbuf;
     (void)ch;
     probe_t *p = user;
     p->n_state++;
+    int len = exact_len(rbuf);
+    if (len >= 0 && hyq_robot_state_t_decode(rbuf->data, 0, len, &p->last_state) == len) {
+        p->have_state = 1;
+    }
+}
+
+static void on_bus_stats(const lcm_recv_buf_t *rbuf, const char *ch, void *user)
+{
+    (void)ch;
+    probe_t *p = user;
+    hyq_bus_stats_t m;
+    int len = exact_len(rbuf);
+    if (len < 0 || hyq_bus_stats_t_decode(rbuf->data, 0, len, &m) != len) {
+        p->malformed++;
+        return;
+    }
+    p->n_bus_stats++;
+    for (int b = 0; b < m.n_buses && b < 8; b++) {
+        p->max_load_pct = m.load_pct[b] > p->max_load_pct ? m.load_pct[b] : p->max_load_pct;
+    }
+}
+
+/* The last state heard, as the HIL checks grade it. */
+static void print_last_state(const probe_t *p)
+{
+    const hyq_robot_state_t *m = &p->last_state;
+    double q_err = 0.0, qd_max = 0.0;
+    for (int j = 0; j < HYQ_N_JOINTS; j++) {
+        double e = fabs(m->q_rad[j] - hyq_stand_pose_rad(j));
+        q_err = e > q_err ? e : q_err;
+        qd_max = fabs(m->qd_rad_s[j]) > qd_max ? fabs(m->qd_rad_s[j]) : qd_max;
+    }
+    printf("last_state t_s=%.3f q_err_max_rad=%.4f qd_max_rad_s=%.4f imu_roll_rad=%.5f "
+           "imu_gyro_x=%.4f imu_acc_y=%.3f imu_acc_z=%.3f\n",
+           (double)m->utime * 1e-6, q_err, qd_max,
+           2.0 * atan2(m->imu_quat_wxyz[1], m->imu_quat_wxyz[0]), m->imu_gyro_rad_s[0],
+           m->imu_acc_m_s2[1], m->imu_acc_m_s2[2]);
 }
 
 int main(int argc, char **argv)
@@ -247,7 +292,8 @@ int main(int argc, char **argv)
     if (!lcm_subscribe(p.lcm, HYQ_CH_EVENT, on_event, &p) ||
         !lcm_subscribe(p.lcm, HYQ_CH_STATUS, on_status, &p) ||
         !lcm_subscribe(p.lcm, HYQ_CH_CMD, on_cmd, &p) ||
-        !lcm_subscribe(p.lcm, HYQ_CH_STATE, on_state, &p)) {
+        !lcm_subscribe(p.lcm, HYQ_CH_STATE, on_state, &p) ||
+        !lcm_subscribe(p.lcm, HYQ_CH_BUS_STATS, on_bus_stats, &p)) {
         fprintf(stderr, "hyq-lcm-probe: lcm_subscribe failed\n");
         return 1;
     }
@@ -298,6 +344,10 @@ int main(int argc, char **argv)
            p.active_seen, p.last_all_safe, (long long)p.last_state_seq);
     printf("state n=%lld fed=%lld malformed=%lld events=%lld\n", (long long)p.n_state,
            (long long)p.seq, (long long)p.malformed, (long long)p.n_event);
+    printf("bus_stats n=%lld max_load_pct=%.1f\n", (long long)p.n_bus_stats, p.max_load_pct);
+    if (p.have_state) {
+        print_last_state(&p);
+    }
     lcm_destroy(p.lcm);
     return 0;
 }

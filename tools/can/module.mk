@@ -1,11 +1,12 @@
 # Joint-bus tools (docs/can-bus.md): the valve-board emulator with a toy model, the bus
-# monitor, and the HAL driver the HIL checks use (a test helper). Scripts: can-up.sh (real
+# monitor, and the faulty controller of the HIL checks (hyq-canfault, a test helper: hyqctl's
+# loop with a fault in the HAL's write; every other HIL run is hyqctl itself). Scripts: can-up.sh (real
 # interfaces; make writes it as $(O)/bin/can-up with the version), uml-run.sh (vcan inside
 # User-mode Linux when this kernel has none). Interface lists: tools/can/iflist.h.
 $(eval $(call hyq_bin,valve-emu,tools/can/valve_emu_main.c tools/can/iflist.c,hyqcan hyqmodel,))
 $(eval $(call hyq_bin,hyq-canmon,tools/can/canmon.c tools/can/iflist.c,hyqcan hyqmodel,))
-tools/can/can_hal_loop.c_FLAGS := $(LCM_CFLAGS)
-$(eval $(call hyq_helper,hyq-canhal,tools/can/can_hal_loop.c,hyqhal hyqmodel hyqlcm,$(LCM_LIBS)))
+tools/can/can_fault.c_FLAGS := $(LCM_CFLAGS)
+$(eval $(call hyq_helper,hyq-canfault,tools/can/can_fault.c,hyqapp hyqhal hyqfw hyqmodel hyqlcm,$(LCM_LIBS)))
 # candump -L format recorder that batches (recvmmsg): the HIL trot's log at a fraction of
 # candump's cost under User-mode Linux.
 $(eval $(call hyq_bin,hyq-canrec,tools/can/canrec.c tools/can/iflist.c,,))
