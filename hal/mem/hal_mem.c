@@ -22,11 +22,14 @@ static int mem_open(void **ctx, const char *rest)
 
 int hal_mem_open(hal_t *h, hal_mem_box_t *box)
 {
-    if (h == NULL || box == NULL) {
+    if (h == NULL) {
         return -EINVAL;
     }
-    h->ops = NULL;
+    h->ops = NULL; /* closed on failure, as hal_open leaves it */
     h->ctx = NULL;
+    if (box == NULL) {
+        return -EINVAL;
+    }
     mem_ctx_t *c = calloc(1, sizeof *c);
     if (c == NULL) {
         return -ENOMEM;

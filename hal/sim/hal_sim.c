@@ -245,11 +245,14 @@ static int sim_open(void **ctx, const char *rest)
 
 int hal_sim_open_shared(hal_t *h, lcm_t *lcm)
 {
-    if (h == NULL || lcm == NULL) {
+    if (h == NULL) {
         return -EINVAL;
     }
-    h->ops = NULL;
+    h->ops = NULL; /* closed on failure, as hal_open leaves it */
     h->ctx = NULL;
+    if (lcm == NULL) {
+        return -EINVAL;
+    }
     sim_ctx_t *c = malloc(sizeof *c);
     if (c == NULL) {
         fprintf(stderr, "hal_sim: malloc: out of memory\n");

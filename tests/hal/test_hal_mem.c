@@ -72,7 +72,9 @@ static void test_open_needs_box(void **unused)
     hal_t h;
     assert_int_equal(hal_open(&h, "mem://"), -EINVAL); /* a URL cannot name a mailbox */
     assert_null(h.ops);
+    h.ops = &hal_mem_ops;
     assert_int_equal(hal_mem_open(&h, NULL), -EINVAL);
+    assert_null(h.ops); /* left closed */
     hal_mem_box_t box;
     memset(&box, 0, sizeof box);
     assert_int_equal(hal_mem_open(&h, &box), 0);

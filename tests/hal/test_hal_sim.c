@@ -467,6 +467,7 @@ static void test_url_opens_own_lcm(void **unused)
     lcm_t *lcm = lcm_create("memq://");
     assert_non_null(lcm);
     hal_t h;
+    h.ops = &hal_sim_ops; /* whatever it held: left closed */
     assert_int_equal(hal_sim_open_shared(&h, NULL), -EINVAL);
     assert_null(h.ops);
     assert_int_equal(hal_open(&h, "sim://memq://"), 0);

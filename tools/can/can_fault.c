@@ -142,9 +142,9 @@ static int64_t mono_us(void *unused)
 static int parse_args(int argc, char **argv, long *cycles, fault_t *f, const char **url)
 {
     for (int i = 1; i < argc; i++) {
-        long *v = strcmp(argv[i], "--cycles") == 0         ? cycles
-                  : strcmp(argv[i], "--nan-at") == 0       ? &f->nan_at
-                  : strcmp(argv[i], "--stop-cmds-at") == 0 ? &f->stop_at
+        long *v = strcmp(argv[i], "--cycles") == 0          ? cycles
+                  : strcmp(argv[i], "--nan-at") == 0        ? &f->nan_at
+                  : strcmp(argv[i], "--stop-cmds-at") == 0  ? &f->stop_at
                   : strcmp(argv[i], "--stale-cmds-at") == 0 ? &f->stale_at
                                                             : NULL;
         char *end = NULL;
