@@ -15,8 +15,10 @@
 # HAL in its safe state. Where the first EMCYs bring the HAL's safe state (NMT pre-operational
 # to every bus) to a board before its own limit is up, that board passes so (wd_grade.py). A
 # board that tripped while commands still flowed (a guest paused for more than 50 ms by the busy
-# host: 5 of 11 runs on one machine had one) makes the run inconclusive: it runs again, at most
-# three times in all.
+# host: 5 of 11 runs on one machine had one), or boards with deadlines within 2 ms whose clock
+# figures spread over more than the 10 ms slack while others tripped in time (the emulator paused
+# between them: 61-68 ms figures beside 50 ms ones, 2 of 4 runs at a load of 4 on 2 cores), make
+# the run inconclusive: it runs again, at most three times in all (three inconclusive: a fail).
 set -u
 . tests/can/hil_common.sh
 failed=0

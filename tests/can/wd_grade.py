@@ -23,7 +23,9 @@ when each got its last command). Such a board passes if that NMT came within its
 last valid command and at least one board tripped by its own watchdog.
 Exit 0 pass, 1 fail, 3 inconclusive: a node's last valid command answered an earlier SYNC than
 LAST_SYNC (it tripped while commands still flowed: the guest was paused longer than WD_MS by a
-busy host), so the run says nothing about the fault.
+busy host), or boards with deadlines within a few ms of each other have clock figures spread
+wider than that and the slack while others tripped in time (the emulator was paused between
+them), so the run says nothing about the fault.
 """
 import re
 import sys
@@ -71,7 +73,7 @@ def main():
         partial = {(last_sync - 1) % 256}
     else:
         last_sync, partial = int(last_arg), set()
-    bad, stalled, rows, by_hal = 0, 0, [], []
+    bad, stalled, rows, by_hal, late = 0, 0, [], [], []
     limit_ms = max(wd_ms, 0) + CLOCK_SLACK_MS + LOG_SLACK_MS
     first_emcy = min((e[0] for e in emcy.values()), default=float("inf"))
     for n in range(1, 13):
@@ -102,11 +104,37 @@ def main():
               "clock": by_clock and syncs <= 1}[mode]
         if dt_ms > limit_ms or dt_ms < 0:
             ok = False
-        if not ok:
+        late_clock = (mode != "cycles" and detail > wd_ms + CLOCK_SLACK_MS and 0 <= dt_ms <= limit_ms
+                      and syncs <= (1 if mode == "clock" else wd_cycles + 1))
+        if not ok and late_clock:
+            late.append((n, syncs, dt_ms, detail))  # a stall, or late: decided below
+        elif not ok:
             print(f"FAIL: node {n}: EMCY {syncs} SYNCs and {dt_ms:.1f} ms (log) after its last valid"
                   f" command, board figure {detail} ms; want {mode}: {wd_cycles + 1} SYNCs or"
                   f" {wd_ms} ms")
             bad += 1
+    # Boards whose clock figure is late: all got their last command within a few ms of each
+    # other, so their deadlines are that close; if other boards tripped in time and the figures
+    # spread wider than the commands did (plus the slack), the emulator stopped between
+    # tripping them: the guest was paused (a busy host), which says nothing about the watchdog.
+    # Late all together is a late watchdog: a failure.
+    if late:
+        t_cmd = [last_cmd[r[0]][0] for r in rows]  # rows: every board graded, the late ones too
+        figures = [r[3] for r in rows]
+        cmd_spread_ms = (max(t_cmd) - min(t_cmd)) * 1e3
+        in_time = min(figures) <= wd_ms + CLOCK_SLACK_MS
+        if in_time and max(figures) - min(figures) > cmd_spread_ms + CLOCK_SLACK_MS:
+            print(f"note: nodes {' '.join(str(r[0]) for r in late)}: board figures up to"
+                  f" {max(figures)} ms, others {min(figures)} ms, their last commands within"
+                  f" {cmd_spread_ms:.1f} ms of each other: the emulator stalled while tripping them"
+                  " (a guest pause)")
+            stalled += len(late)
+        else:
+            for n, syncs, dt_ms, detail in late:
+                print(f"FAIL: node {n}: EMCY {syncs} SYNCs and {dt_ms:.1f} ms (log) after its last"
+                      f" valid command, board figure {detail} ms; want {mode}: {wd_cycles + 1}"
+                      f" SYNCs or {wd_ms} ms")
+                bad += 1
     if rows:
         path = ["cycles" if s == wd_cycles + 1 else "clock" for _, s, _, _ in rows]
         print(f"watchdog {mode}: EMCY after {min(r[1] for r in rows)}-{max(r[1] for r in rows)} SYNCs,"
