@@ -4,7 +4,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "hal/hyq_urdf.h"
+#include "robot/hyq_urdf.h"
 
 static void cross(const double a[3], const double b[3], double out[3])
 {

@@ -1,4 +1,4 @@
-/* dyn: rigid-body dynamics of HyQ's legs from the URDF table (hal/hyq_urdf.h): the recursive
+/* dyn: rigid-body dynamics of HyQ's legs from the URDF table (robot/hyq_urdf.h): the recursive
  * Newton-Euler algorithm over each leg's chain trunk -> hip assembly -> upper leg -> lower leg.
  *
  * dyn_leg_id gives the joint torques that move a leg with (q, qd, qdd) on a trunk that turns at
@@ -13,7 +13,7 @@
 #ifndef DYN_H
 #define DYN_H
 
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 
 typedef struct {
     double m[3][3];

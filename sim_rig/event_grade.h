@@ -30,7 +30,7 @@
 
 #include <stdint.h>
 
-#include "hal/hyq_model.h"
+#include "robot/hyq_model.h"
 #include "sim_rig/jw.h"
 
 #ifdef __cplusplus

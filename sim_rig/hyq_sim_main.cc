@@ -20,7 +20,6 @@
 
 #include <lcm/lcm.h>
 
-#include "hal/valve_emu/valve_emu.h"
 #include "hyq_ctl_status_t.h"
 #include "hyq_event_t.h"
 #include "hyq_joint_cmd_t.h"
@@ -32,6 +31,7 @@
 #include "sim_rig/grade.h"
 #include "sim_rig/sim.h"
 #include "sim_rig/sim_opts.h"
+#include "sim_rig/valve_emu/valve_emu.h"
 
 namespace
 {
@@ -447,7 +447,7 @@ void run_realtime(server *s)
     }
 }
 
-/* --bus: the valve-board emulator (hal/valve_emu/valve_emu.h) drives the loop. On each SYNC it
+/* --bus: the valve-board emulator (sim_rig/valve_emu/valve_emu.h) drives the loop. On each SYNC it
  * hands over what the boards apply (their watchdogs included) and sends back this state; the
  * controller's HAL reads it from the bus. HYQ_STATE is not published (the controller is not
  * listening on LCM for it), ground truth and grading are as in lockstep. */

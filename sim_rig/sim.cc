@@ -2,7 +2,7 @@
  * See sim_rig/README.md for the choices and the measured figures. */
 #include "sim_rig/sim.h"
 
-#include "hal/hyq_urdf.h"
+#include "robot/hyq_urdf.h"
 
 #include <ode/ode.h>
 
@@ -20,7 +20,7 @@ using Eigen::Matrix3d;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
-/* ---- The URDF, as a table (hal/hyq_urdf.h) ---------------------------------------------- */
+/* ---- The URDF, as a table (robot/hyq_urdf.h) ---------------------------------------------- */
 using urdf_inertial_t = hyq_urdf_inertial_t;
 using urdf_joint_t = hyq_urdf_joint_t;
 using urdf_leg_t = hyq_urdf_leg_t;

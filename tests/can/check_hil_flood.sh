@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# HIL on vcan: junk floods the joint buses while the HAL cycles against the emulator
-# (tests/can/flood_gen.py, replayed by canplayer; docs/can-bus.md, section 10): random ids,
-# lengths and data on vcan0; the protocol's ids of vcan0's boards (NMT, SYNC, EMCY, state,
-# command, heartbeat) with random length and data; node 2's state id on its own bus with
+# HIL on vcan: junk floods the joint buses while hyqctl (standing, --cycles 3000) cycles against
+# the emulator (tests/can/flood_gen.py, replayed by canplayer; docs/can-bus.md, section 10):
+# random ids, lengths and data on vcan0; the protocol's ids of vcan0's boards (NMT, SYNC, EMCY,
+# state, command, heartbeat) with random length and data; node 2's state id on its own bus with
 # random frames and with well-formed stale ones; node 1's state id on a bus it is not on.
 # Junk is what a third party can send without being the master or the node itself: no
 # valid NMT or SYNC, no valid fault report of a node on its own bus (those would be obeyed,
@@ -15,15 +15,15 @@ hil_guest() {
   start_candump
   start_emu --wd-ms 5000 --gather-ms 1000
   sleep 0.3 # both sockets bound before the first NMT
-  "$HELPERS/hyq-canhal" --cycles 3000 --timeout-us 2000000 "$url" >"$outdir/hal.out" 2>&1 &
-  local hal_pid=$! g1
+  "${hyqctl[@]}" --hal "$(hil_url 2000000)" --cycles 3000 >"$outdir/ctl.out" 2>&1 &
+  local ctl_pid=$! g1
   sleep 0.3
   # the junk of tests/can/flood_gen.py (written below, on the host, before the guest starts), at
   # its own pace: random ids, lengths and data on vcan0 (no valid NMT/SYNC, no valid fault
   # report of a node on its own bus), node 2's state id on its bus, node 1's state id on vcan2
   canplayer -I "$outdir/flood.log" &
   g1=$!
-  wait "$hal_pid"; echo "hil: hyq_canhal_exit=$?"
+  wait "$ctl_pid"; echo "hil: hyqctl_exit=$?"
   wait "$g1"; echo "hil: canplayer_exit=$?"
   finish
 }
@@ -52,15 +52,19 @@ expect "flood: >= 400 well-formed stale state frames of node 2" \
   '(( $(grep -c "vcan0 STATE node=2 " "$dir/flood.dump") >= 400 ))'
 hil_run; rc=$?
 (( rc == 77 )) && exit 77 # uml-run said SKIP: why
-(( rc == 0 )) || { cat "$dir/hal.out" "$dir/emu.out"; fail "scenario exit $rc"; }
-tail -n1 "$dir/hal.out"
+(( rc == 0 )) || { cat "$dir/ctl.out" "$dir/emu.out"; fail "scenario exit $rc"; }
+grep "^hyqctl: result" "$dir/ctl.out"
 grep "valve-emu: cycles" "$dir/emu.out"
+r=$dir/ctl.out
 expect "canplayer sent the flood" '[[ $(guest_val canplayer_exit) == 0 ]]'
-expect "all 3000 cycles, none missed, no timeout" \
-  '(( $(hal_val cycles) == 3000 && $(hal_val missed) == 0 && $(hal_val timeouts) == 0 ))'
-expect "no safe state" '(( $(hal_val safe) == 0 ))'
-expect "junk counted by the backend" \
-  '(( $(hal_val unknown) + $(hal_val bad_len) + $(hal_val bad_value) > 100 && $(hal_val foreign) > 100 && $(hal_val seq_errors) > 100 ))'
+expect "all 3000 cycles, none missed, a tick on each (no timeout)" \
+  '(( $(sc_val cycles) == 3000 && $(sc_val missed_cycles) == 0 && $(ctl_result "$r" ticks) == 3000 ))'
+expect "hyqctl stopped by itself at --cycles 3000, exit 0" \
+  '[[ $(guest_val hyqctl_exit) == 0 && $(ctl_result "$r" stop) == cycles ]]'
+expect "no safe state: not the backend's, not ctl's (the only one is the end's)" \
+  '(( $(sc_val safe_latched) == 0 )) && [[ $(grep "event 7:" "$r") == *"--cycles 3000 done"* ]] && (( $(grep -c "event 7:" "$r") == 1 ))'
+expect "junk counted by the backend (malformed: unknown id, bad length, bad value; foreign; stale seq)" \
+  '(( $(ctl_result "$r" hal.malformed) > 100 && $(ctl_result "$r" hal.states_dropped) > 100 && $(sc_val seq_errors) > 100 ))'
 expect "junk counted by the emulator, bad commands refused" \
   '(( $(emu_val unknown) > 0 && $(emu_val bad_len) > 0 && $(emu_val refused) > 0 ))'
 expect "emulator stepped 3000 cycles, none split, no watchdog trip" \

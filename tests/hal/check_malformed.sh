@@ -24,8 +24,8 @@ l=$tmp/hyqctl.log s=$tmp/probe.log
 # (the one accepted command is --autostart's start)
 [[ $(ctl_val gait_accepted) == 1 && $(ctl_val gait_refused) == 0 && $(ctl_val gait_malformed) == 3 ]] ||
   fail "gait junk not counted as 3 malformed: $(grep '^hyqctl: result ' "$l")"
-[[ $(ctl_val hal) == sim && $(ctl_val hal.states_accepted) -gt 0 && $(ctl_val hal.states_read) -gt 0 &&
-   $(ctl_val hal.states_skipped) == 0 && $(ctl_val hal.malformed) == 4 && $(ctl_val hal.stale) == 0 ]] ||
+[[ $(ctl_val hal) == sim && $(ctl_val hal.sim.states_accepted) -gt 0 && $(ctl_val hal.states_read) -gt 0 &&
+   $(ctl_val hal.sim.states_skipped) == 0 && $(ctl_val hal.malformed) == 4 && $(ctl_val hal.sim.stale) == 0 ]] ||
   fail "state junk not counted as 4 malformed (or stale states: the NaN state was taken): $(grep '^hyqctl: result ' "$l")"
 ! grep -q "^event kind=5 .*state stream lost" "$s" || fail "the stream was lost"
 [[ $(kv "$s" running status) == 1 ]] || fail "the trot stopped (junk stop applied?)"

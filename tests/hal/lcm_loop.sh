@@ -38,5 +38,6 @@ start_loop() {
 }
 
 # ctl_val KEY [LOG]: a counter of hyqctl's "hyqctl: result KEY=VALUE ..." line at exit (its
-# --help), in LOG (default $tmp/hyqctl.log); the HAL's as hal.NAME
+# --help), in LOG (default $tmp/hyqctl.log); the HAL's typed counters as hal.NAME
+# (hal.states_read, hal.malformed, ...), the sim backend's own as hal.sim.NAME
 ctl_val() { kv "${2:-$tmp/hyqctl.log}" "$1" "hyqctl: result"; }

@@ -1,0 +1,4 @@
+/* The URDF table (robot/hyq_urdf.h). */
+#include "robot/hyq_urdf.h"
+
+#include "robot/hyq_urdf.inc"
