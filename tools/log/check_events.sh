@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # hyq-log events. From a hyq-trial log (--json: one object per event): the REFLEX_START events,
 # per leg, are the reflexes the trial's JSON counts; touchdown/lift-off are hidden by default
-# and --all shows exactly the hidden ones (the counts on stderr); a bad --kind is refused
-# (exit 2, the kind named). Live over UDP multicast (a private port): a C publisher
+# and --all shows exactly the hidden ones (the counts on stderr); the log has the simulator's
+# truth, so each reflex is graded (hyq-grade: "truth") and the last line is the summary, which
+# grades every reflex; a bad --kind is refused (exit 2, the kind named). Live over UDP multicast (a private port): a C publisher
 # (lcm-samples, Debian's liblcm) and a Python one (reflex and fault events) are received by a
 # listener given --lcm URL (--json: the fields checked) and by one given only LCM_DEFAULT_URL
 # (the table: its exact lines, the display format).
@@ -19,7 +20,11 @@ PY3=/usr/bin/python3
 "$PY3" - "$out" <<'PY' || bad "the events of the log (above)"
 import json, os, sys
 d = sys.argv[1]
-ev = {n: [json.loads(l) for l in open(os.path.join(d, n))] for n in ("rfx", "default", "all", "tdlo")}
+lines = {n: [json.loads(l) for l in open(os.path.join(d, n))] for n in ("rfx", "default", "all", "tdlo")}
+# the events, and after them the grading against the simulator's truth (hyq-grade: the log has
+# HYQ_SIM_TRUTH), one {"truth": summary} line
+ev = {n: [x for x in v if "truth" not in x or "kind" in x] for n, v in lines.items()}
+truth = {n: [x["truth"] for x in v if "truth" in x and "kind" not in x] for n, v in lines.items()}
 trial = json.load(open(os.path.join(d, "trial.json")))
 summary = json.loads(open(os.path.join(d, "default.err")).read().splitlines()[-1])
 legs = ["LF", "RF", "LH", "RH"]
@@ -33,6 +38,11 @@ if any(e["kind"] != "REFLEX_START" for e in ev["rfx"]):
     fail.append("--kind REFLEX_START shows other kinds")
 if len(ev["rfx"]) != trial["reflex_triggers"] or per_leg != trial["reflex_per_leg"]:
     fail.append("reflex events differ from the trial's count")
+t = truth["rfx"][0] if len(truth["rfx"]) == 1 and lines["rfx"][-1].get("truth") is not None else None
+print(f"against the truth: {t and (t['reflex_true'], t['reflex_false'])} (true, false)")
+if t is None or t["reflex_true"] + t["reflex_false"] != trial["reflex_triggers"] or \
+        any("truth" not in e for e in ev["rfx"]):
+    fail.append("no truth summary as the last line, or it does not grade every reflex")
 tdlo = ("TOUCHDOWN", "LIFTOFF")
 n_def, n_all, n_tdlo = len(ev["default"]), len(ev["all"]), len(ev["tdlo"])
 print(f"default {n_def} events, {summary['hidden']} hidden; --all {n_all}; touchdown+lift-off {n_tdlo}")
