@@ -40,7 +40,7 @@ def read(path):
 
 def c_initializer(text, name):
     """The brace initializer of `name` in a C table, as nested Python lists."""
-    m = re.search(r"\b%s(?:\[\d+\])?\s*=\s*(\{.*?\});" % re.escape(name), text, re.S)
+    m = re.search(r"\b%s(?:\[\w+\])?\s*=\s*(\{.*?\});" % re.escape(name), text, re.S)
     if not m:
         die("robot/hyq_urdf.inc: no initializer for %s" % name)
     body = re.sub(r"/\*.*?\*/", "", m.group(1), flags=re.S)
