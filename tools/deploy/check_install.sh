@@ -12,7 +12,7 @@ version=$(cat "$O/version.txt") || fail "$O/version.txt missing"
 make --no-print-directory -s O="$O" HYQ_VERSION="$version" install PREFIX=/opt/hyq DESTDIR="$tmp/dest" >"$tmp/make.log" 2>&1 ||
   { cat "$tmp/make.log"; fail "make install DESTDIR=... failed"; }
 d=$tmp/dest/opt/hyq
-for p in hyqctl hyq-gait hyq-log hyq-canmon hyq-canrec can-up; do
+for p in hyqctl hyq-gait hyq-log hyq-grade hyq-canmon hyq-canrec can-up; do
   [[ -x $d/bin/$p ]] || bad "$p not installed in $d/bin"
 done
 [[ -f $d/etc/hyqctl.conf ]] && cmp -s "$d/etc/hyqctl.conf" <("$BIN/hyqctl" --print-config) &&
@@ -20,7 +20,7 @@ done
 grep -q '^prefix=/opt/hyq$' "$d/lib/pkgconfig/hyq-lcm.pc" && ok "hyq-lcm.pc names PREFIX, not DESTDIR" ||
   bad "hyq-lcm.pc: $(head -3 "$d/lib/pkgconfig/hyq-lcm.pc" 2>&1)"
 n_man=$(ls "$d/share/man/man1" 2>/dev/null | wc -l)
-(( n_man == 6 )) && ok "6 man pages" || bad "$n_man man pages, want 6"
+(( n_man == 7 )) && ok "7 man pages" || bad "$n_man man pages, want 7"
 [[ -z $(find "$tmp/dest" -path "$tmp/dest/opt" -prune -o -print | grep -v "^$tmp/dest$") ]] &&
   ok "nothing outside DESTDIR/PREFIX" || bad "files outside PREFIX: $(find "$tmp/dest" -maxdepth 2)"
 
@@ -28,7 +28,7 @@ n_man=$(ls "$d/share/man/man1" 2>/dev/null | wc -l)
 p=$tmp/prefix
 make --no-print-directory -s O="$O" HYQ_VERSION="$version" install PREFIX="$p" >"$tmp/make2.log" 2>&1 ||
   { cat "$tmp/make2.log"; fail "make install PREFIX=$p failed"; }
-for prog in hyqctl hyq-gait hyq-log hyq-canmon can-up; do
+for prog in hyqctl hyq-gait hyq-log hyq-grade hyq-canmon can-up; do
   out=$("$p/bin/$prog" --version 2>&1)
   [[ $out == "$prog $version" ]] || bad "installed $prog --version: '$out'"
 done
