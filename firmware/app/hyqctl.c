@@ -48,6 +48,7 @@ typedef struct {
     int print_config;
     int no_rt;
     double duration_s;   /* 0: until a signal */
+    long long cycles;    /* 0: no limit; else the ticks on a new state to run */
     double lost_after_s; /* wall time without a state before the stream counts as lost */
 } opts_t;
 
@@ -60,12 +61,13 @@ typedef struct {
     loop_t loop;
     int rt_priority; /* SCHED_FIFO priority got, 0: none */
     int mem_locked;  /* mlockall succeeded */
+    int cycles_done; /* the run ended at --cycles */
 } app_t;
 
 static void usage(FILE *f)
 {
     fputs("usage: hyqctl --hal URL [--config FILE] [--lcm URL] [--autostart] [--duration S]\n"
-          "              [--no-rt]\n"
+          "              [--cycles N] [--lost-after S] [--no-rt]\n"
           "       hyqctl [--config FILE] --print-config\n"
           "       hyqctl -h|--help | --version\n"
           "The HyQ controller: the 1 kHz loop between the robot (or hyq-sim) and LCM.\n"
@@ -78,6 +80,11 @@ static void usage(FILE *f)
           "                   " HYQ_LCM_DEFAULT_URL ")\n"
           "  --autostart      start the trot at once (tests, demos); else wait for hyq-gait start\n"
           "  --duration S     stop (safe state, exit 0) after S seconds of wall time\n"
+          "  --cycles N       stop (safe state, exit 0) after N ticks on a new state (periods\n"
+          "                   without one do not count): N ms of the robot's time, so with a\n"
+          "                   lockstep robot (hyq-sim --lockstep, the bus with pace=0) a run of\n"
+          "                   fixed simulated length however slow the host; with --duration,\n"
+          "                   whichever comes first\n"
           "  --lost-after S   wall time without a new state before the stream counts as lost\n"
           "                   (default 0.3: above the longest pause of a simulator on a busy\n"
           "                   2-core host, 0.24 s measured; docs/reliability.md). A gap in the\n"
@@ -89,9 +96,11 @@ static void usage(FILE *f)
           "SIGINT or SIGTERM: every valve to its safe state, exit 0. Exit status 2: a bad\n"
           "option, URL or config; 1: the HAL or LCM could not be opened.\n"
           "At exit stderr ends with the counters, and a line of them for scripts:\n"
-          "  hyqctl: result stop=SIGTERM|SIGINT|duration|error safe=1|0 sched_fifo=PRIO|0\n"
-          "  mem_locked=0|1 ticks=N stale_ticks=N overruns=N late_wakeups=N lost_episodes=N\n"
-          "  gait_accepted=N gait_refused=N gait_malformed=N ... hal=BACKEND hal.COUNTER=N ...\n",
+          "  hyqctl: result stop=SIGTERM|SIGINT|duration|cycles|error safe=1|0\n"
+          "  sched_fifo=PRIO|0 mem_locked=0|1 ticks=N stale_ticks=N overruns=N late_wakeups=N\n"
+          "  lost_episodes=N gait_accepted=N gait_refused=N gait_malformed=N ... hal=BACKEND\n"
+          "  hal.states_read=N hal.states_lost=N ... (every backend's typed counters)\n"
+          "  hal.BACKEND.NAME=N ... (the backend's own, as it shows them)\n",
           f);
 }
 
@@ -108,6 +117,19 @@ static int parse_double(const char *s, double *out)
     return 0;
 }
 
+/* Strict count: the whole string, decimal, in [1, 1e12]. */
+static int parse_count(const char *s, long long *out)
+{
+    char *end = NULL;
+    errno = 0;
+    long long v = strtoll(s, &end, 10);
+    if (errno != 0 || end == s || *end != '\0' || v < 1 || v > 1000000000000LL) {
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
 static int parse_opts(int argc, char **argv, opts_t *o)
 {
     static const struct option longopts[] = {
@@ -116,6 +138,7 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         {"lcm", required_argument, NULL, 'l'},
         {"autostart", no_argument, NULL, 'a'},
         {"duration", required_argument, NULL, 'd'},
+        {"cycles", required_argument, NULL, 'C'},
         {"lost-after", required_argument, NULL, 'L'},
         {"print-config", no_argument, NULL, 'p'},
         {"no-rt", no_argument, NULL, 'n'},
@@ -149,6 +172,12 @@ static int parse_opts(int argc, char **argv, opts_t *o)
             if (parse_double(optarg, &o->duration_s) != 0 || o->duration_s <= 0.0 ||
                 o->duration_s > 1e9) {
                 fprintf(stderr, "hyqctl: --duration '%s': expected seconds in (0, 1e9]\n", optarg);
+                return -1;
+            }
+            break;
+        case 'C':
+            if (parse_count(optarg, &o->cycles) != 0) {
+                fprintf(stderr, "hyqctl: --cycles '%s': expected a count in [1, 1e12]\n", optarg);
                 return -1;
             }
             break;
@@ -213,13 +242,20 @@ static int64_t mono_us(void *unused)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
-/* The wall-clock wait around the loop: until a signal or --duration. */
+/* The wall-clock wait around the loop: until a signal, --duration or --cycles (ticks on a new
+ * state: the robot's time, which a lockstep robot advances only as we answer). */
 static void run(app_t *a)
 {
     const int64_t t_end_us =
         a->opt.duration_s > 0.0 ? mono_us(NULL) + (int64_t)(a->opt.duration_s * 1e6) : INT64_MAX;
+    long long ticks = 0;
     while (!stop_signal && mono_us(NULL) < t_end_us) {
+        if (a->opt.cycles > 0 && ticks >= a->opt.cycles) {
+            a->cycles_done = 1;
+            break;
+        }
         int rc = loop_cycle(&a->loop);
+        ticks += rc == 1;
         if (rc < 0 && rc != -EINTR) {
             /* Do not spin (SCHED_FIFO) on a persistent HAL error: pause one period. */
             struct timespec ts = {0, PERIOD_US * 1000L};
@@ -243,17 +279,15 @@ static int install_signals(void)
 
 /* The LCM for status, events and gait commands: --lcm, else the one the HAL URL names
  * (sim://URL: hyq-sim's, so that simulator, controller and lcm-spy share it), else the default.
- * NULL (a message said why) if the HAL URL is malformed. */
-static const char *lcm_url(const app_t *a, char *buf, size_t n)
+ * hal: what the HAL URL says about LCM (hal_lcm_url), rc its answer. NULL (a message said why)
+ * if the HAL URL is malformed. */
+static const char *lcm_url(const app_t *a, const hal_lcm_info_t *hal, int rc)
 {
     if (a->opt.lcm_url != NULL) {
-        return a->opt.lcm_url; /* checked with the options */
+        return a->opt.lcm_url; /* checked with the options; a bad --hal: hal_open says so */
     }
-    int rc = hal_lcm_url(a->opt.hal_url, buf, n);
-    char why[320];
-    if (rc == -EINVAL && strncmp(a->opt.hal_url, "sim://", 6) == 0 &&
-        hyq_lcm_url(a->opt.hal_url + 6, 0, why, sizeof why) == NULL) {
-        fprintf(stderr, "hyqctl: --hal: %s\n", why); /* the LCM URL's own reason */
+    if (rc == -EINVAL && hal->why[0] != '\0') {
+        fprintf(stderr, "hyqctl: --hal: %s\n", hal->why); /* the LCM URL's own reason */
         return NULL;
     }
     if (rc == -EINVAL || rc == -ENAMETOOLONG) {
@@ -261,7 +295,8 @@ static const char *lcm_url(const app_t *a, char *buf, size_t n)
                 a->opt.hal_url);
         return NULL;
     }
-    const char *url = hyq_lcm_url(rc == 0 ? buf : NULL, 0, why, sizeof why);
+    char why[320];
+    const char *url = hyq_lcm_url(rc == 0 ? hal->url : NULL, 0, why, sizeof why);
     if (url == NULL) {
         fprintf(stderr, "hyqctl: %s\n", why);
     }
@@ -295,8 +330,9 @@ static int setup(app_t *a, int argc, char **argv)
      * the loop waits on must not run below it), and their memory gets locked too. */
     char why[128];
     const char *mode = try_realtime(a, why, sizeof why);
-    char url_buf[256];
-    const char *url = lcm_url(a, url_buf, sizeof url_buf);
+    hal_lcm_info_t hal_lcm;
+    int lcm_rc = hal_lcm_url(a->opt.hal_url, &hal_lcm);
+    const char *url = lcm_url(a, &hal_lcm, lcm_rc);
     if (url == NULL) {
         return EXIT_USAGE;
     }
@@ -308,19 +344,12 @@ static int setup(app_t *a, int argc, char **argv)
                 url);
         return 1;
     }
-    /* The HAL gets an LCM of its own even on the same URL: operator input (a flood of gait
+    /* The HAL has an LCM of its own even on the same URL: operator input (a flood of gait
      * commands, issue 13) then queues on ours, drained a few per period after the tick, and
      * never delays a state (liblcm drops channels without a handler in the HAL's receive
-     * thread). Only memq://, in-process, must be one LCM to be one bus. The echo is for a HAL
-     * whose traffic is not on our URL (the joint bus). */
-    hal_env_t env = {.lcm = strncmp(url, "memq://", 7) == 0 ? a->lcm : NULL, .lcm_url = url};
-    int rc = hal_open_env(&a->hal, a->opt.hal_url, &env);
-    char hal_lcm[256];
-    const char *hal_url = strncmp(a->opt.hal_url, "sim://", 6) == 0 &&
-                                  hal_lcm_url(a->opt.hal_url, hal_lcm, sizeof hal_lcm) == 0
-                              ? hyq_lcm_url(hal_lcm, 0, NULL, 0)
-                              : NULL;
-    int same_bus = env.lcm_io || (hal_url != NULL && strcmp(hal_url, url) == 0);
+     * thread). The echo is for a HAL whose traffic is not on our URL (the joint bus). */
+    int rc = hal_open(&a->hal, a->opt.hal_url);
+    int same_bus = lcm_rc == 0 && hal_lcm.carries_io && strcmp(hal_lcm.url, url) == 0;
     if (rc < 0) {
         fprintf(stderr, "hyqctl: hal_open(%s): %s%s\n", a->opt.hal_url, strerror(-rc),
                 rc == -ENOENT ? " (unknown scheme: sim:// or socketcan://)" : "");
@@ -332,8 +361,8 @@ static int setup(app_t *a, int argc, char **argv)
         .period_us = PERIOD_US,
         .stale_timeout_us = (int64_t)(a->opt.lost_after_s * 1e6),
         .echo = !same_bus,
-        .drain_lcm = !env.lcm_io,
-        .rx_time = 1, /* the HAL's arrival times are on our clock (CLOCK_MONOTONIC) */
+        .drain_lcm = 1, /* the HAL's wait never handles our LCM */
+        .rx_time = 1,   /* the HAL's arrival times are on our clock (CLOCK_MONOTONIC) */
         .print_faults = 1,
         .clock_us = mono_us,
     };
@@ -348,8 +377,7 @@ static int setup(app_t *a, int argc, char **argv)
             return 1;
         }
     }
-    fprintf(stderr, "hyqctl: %s (%s); hal %s, %s%s; %s\n", mode, why, a->opt.hal_url,
-            env.lcm_io ? "LCM shared with the HAL's traffic, " : "LCM ", url,
+    fprintf(stderr, "hyqctl: %s (%s); hal %s, LCM %s; %s\n", mode, why, a->opt.hal_url, url,
             a->opt.autostart ? "autostart" : "idle until hyq-gait start");
     return 0;
 }
@@ -375,6 +403,9 @@ int main(int argc, char **argv)
         if (stop_signal) {
             loop_event(&a->loop, CTL_EV_SAFE_STATE, (int32_t)stop_signal, "%s: safe state, exiting",
                        stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+        } else if (a->cycles_done) {
+            loop_event(&a->loop, CTL_EV_SAFE_STATE, 0, "--cycles %lld done: safe state, exiting",
+                       a->opt.cycles);
         } else {
             loop_event(&a->loop, CTL_EV_SAFE_STATE, 0,
                        "--duration %.3g s reached: safe state, exiting", a->opt.duration_s);
@@ -384,7 +415,7 @@ int main(int argc, char **argv)
         loop_print_counters(&a->loop, stderr);
         fprintf(stderr, "hyqctl: result stop=%s safe=%d sched_fifo=%d mem_locked=%d",
                 status != 0             ? "error"
-                : !stop_signal          ? "duration"
+                : !stop_signal          ? (a->cycles_done ? "cycles" : "duration")
                 : stop_signal == SIGINT ? "SIGINT"
                                         : "SIGTERM",
                 safe, a->rt_priority, a->mem_locked);

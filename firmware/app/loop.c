@@ -128,29 +128,13 @@ static int32_t clamp32(int64_t v)
     return (int32_t)(v > INT32_MAX ? INT32_MAX : v < 0 ? 0 : v);
 }
 
-static int64_t hal_counter(const hal_stats_t *st, const char *const names[], int n_names)
-{
-    int64_t sum = 0;
-    for (int i = 0; i < st->n; i++) {
-        for (int k = 0; k < n_names; k++) {
-            if (strcmp(st->c[i].name, names[k]) == 0) {
-                sum += st->c[i].value;
-            }
-        }
-    }
-    return sum;
-}
-
 /* What was lost or dropped, for the status message (lcm-spy, hyq-log stats). */
 static void status_counters(loop_t *lp)
 {
     hal_stats_t st;
     if (lp->n.ticks % LOOP_HAL_STATS_EVERY == 1 && hal_stats(lp->hal, &st) == 0) {
-        static const char *const lost[] = {"seq_lost"};
-        static const char *const dropped[] = {"malformed", "stale", "foreign", "jumps",
-                                              "conflicts"};
-        lp->n.hal_states_lost = hal_counter(&st, lost, 1);
-        lp->n.hal_states_dropped = hal_counter(&st, dropped, 5);
+        lp->n.hal_states_lost = st.c.states_lost;
+        lp->n.hal_states_dropped = st.c.states_dropped;
     }
     hyq_ctl_status_t *m = &lp->status_msg;
     m->late_wakeups = clamp32(lp->n.late_wakeups);
@@ -353,7 +337,7 @@ void loop_print_counters(const loop_t *lp, FILE *f)
     if (hal_stats(lp->hal, &st) == 0) {
         fprintf(f, "%s: hal %s:", lp->cfg.name, st.backend);
         for (int i = 0; i < st.n; i++) {
-            fprintf(f, "%s %s %lld", i ? "," : "", st.c[i].name, (long long)st.c[i].value);
+            fprintf(f, "%s %s %lld", i ? "," : "", st.shown[i].name, (long long)st.shown[i].value);
         }
         fputc('\n', f);
     }
@@ -374,9 +358,18 @@ void loop_print_counters_kv(const loop_t *lp, FILE *f)
             (long long)n->publish_errors, (long long)n->lcm_errors, (long long)n->events_dropped);
     hal_stats_t st;
     if (hal_stats(lp->hal, &st) == 0) {
-        fprintf(f, " hal=%s", st.backend);
-        for (int i = 0; i < st.n; i++) {
-            fprintf(f, " hal.%s=%lld", st.c[i].name, (long long)st.c[i].value);
+        const hal_counters_t *c = &st.c; /* what every backend counts, by type */
+        fprintf(f,
+                " hal=%s hal.states_read=%lld hal.states_lost=%lld hal.states_dropped=%lld "
+                "hal.malformed=%lld hal.cmds_sent=%lld hal.cmds_refused=%lld "
+                "hal.cmd_seq_mismatch=%lld hal.events_dropped=%lld",
+                st.backend, (long long)c->states_read, (long long)c->states_lost,
+                (long long)c->states_dropped, (long long)c->malformed, (long long)c->cmds_sent,
+                (long long)c->cmds_refused, (long long)c->cmd_seq_mismatch,
+                (long long)c->events_dropped);
+        for (int i = 0; i < st.n; i++) { /* the backend's own, as shown: its name first */
+            fprintf(f, " hal.%s.%s=%lld", st.backend, st.shown[i].name,
+                    (long long)st.shown[i].value);
         }
     }
 }

@@ -9,23 +9,20 @@
 # (plaus.stuck_ticks = 50), no torque command after it.
 . "$(dirname "$0")/../lib/check.sh"
 . "$(dirname "$0")/hil_lib.sh"
-hil_imu=1
 hil_guest() {
   start_candump
   # joint 4 (rf_hfe) freezes 600 cycles into the run (0.6 s of trot: a step of the 1.7 Hz gait)
   start_emu --wd-ms 5000 --gather-ms 1000 --freeze 4@600
   sleep 0.3 # both sockets bound before the first NMT
-  local ctl_url="socketcan://$buses?pace=0&wait_us=500000&imu=vcan4" ctl_pid probe_pid k
-  "$HELPERS/hyq-lcm-probe" --lcm "udpm://239.255.76.67:7667?ttl=0" --duration 60 \
-    >"$outdir/probe.out" 2>&1 &
-  probe_pid=$!
+  local ctl_pid k
+  start_probe 60
   sleep 0.2
   # trotting from the start; the board freezes at cycle 600 and stays frozen. The run ends
   # 1 s after the first safe state (or after 60 s: the guest cycles at 1-12 ms here). ctl.out
   # emptied first: the loop polls it before the background hyqctl may have truncated it, and
   # the last run's "event 7:" ended the run at once (2 of 3 reruns failed so).
   : >"$outdir/ctl.out"
-  "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 60 >"$outdir/ctl.out" 2>&1 &
+  "${hyqctl[@]}" --hal "$(hil_url 500000)" --autostart --duration 60 >"$outdir/ctl.out" 2>&1 &
   ctl_pid=$!
   for ((k = 0; k < 600; k++)); do
     grep -q "event 7:" "$outdir/ctl.out" 2>/dev/null && break
@@ -48,7 +45,7 @@ expect "flagged: the safe state names the frozen joint (stderr)" \
 expect "and on LCM (HYQ_EVENT, kind SAFE_STATE)" \
   'grep -q "event kind=7 .*text=safe state: implausible state: joint values frozen (rf_hfe)" "$dir/probe.out"'
 expect "the frozen frames were valid (no seq error, no drop at the HAL)" \
-  '[[ $(ctl_result "$dir/ctl.out" hal.seq_errors) == 0 && $(ctl_result "$dir/ctl.out" hal.decode_bad_value) == 0 ]]'
+  '[[ $(sc_val seq_errors) == 0 && $(ctl_result "$dir/ctl.out" hal.malformed) == 0 && $(ctl_result "$dir/ctl.out" hal.states_dropped) == 0 ]]'
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 python3 - "$dir/canmon.dump" <<'PY' || failed=1
 import sys

@@ -12,7 +12,6 @@
 # again, vcan2's boards included.
 . "$(dirname "$0")/../lib/check.sh"
 . "$(dirname "$0")/hil_lib.sh"
-hil_imu=1
 hil_guest() {
   start_candump
   # vcan2 goes down: the emulator stops waiting for its SYNC once its socket says so (as the
@@ -21,13 +20,11 @@ hil_guest() {
   # boards of the bus last written tripped at 50 ms before anything was injected).
   start_emu --wd-ms 250 --gather-ms 1000
   sleep 0.3 # both sockets bound before the first NMT
-  local ctl_url="socketcan://$buses?pace=0&wait_us=500000&imu=vcan4"
-  local ctl_pid probe_pid cp ep tp c0 e0 t0 cv0 ci0 ev0 ei0 c1 e1 t1 cv1 ci1 ev1 ei1
-  "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 30 >"$outdir/ctl.out" 2>&1 &
+  local ctl_url ctl_pid cp ep tp c0 e0 t0 cv0 ci0 ev0 ei0 c1 e1 t1 cv1 ci1 ev1 ei1
+  ctl_url=$(hil_url 500000)
+  "${hyqctl[@]}" --hal "$ctl_url" --autostart --duration 30 >"$outdir/ctl.out" 2>&1 &
   ctl_pid=$!
-  "$HELPERS/hyq-lcm-probe" --lcm "udpm://239.255.76.67:7667?ttl=0" --duration 40 \
-    >"$outdir/probe.out" 2>&1 &
-  probe_pid=$!
+  start_probe 40
   sleep 1 # trotting
   cpu_ticks "$ctl_pid"; cp=$ticks; cpu_ticks "$emu_pid"; ep=$ticks; tp=$EPOCHREALTIME
   sleep 2
@@ -61,7 +58,7 @@ hil_guest() {
   kill -TERM "$ctl_pid"; wait "$ctl_pid"; echo "hil: ctl_sigterm_exit=$?"
   # the documented way out: a new hyqctl (hal_open resets and starts every node)
   echo "hil: t_restart=$EPOCHREALTIME"
-  "$BIN/hyqctl" --no-rt --hal "$ctl_url" --autostart --duration 3 >"$outdir/ctl2.out" 2>&1
+  "${hyqctl[@]}" --hal "$ctl_url" --autostart --duration 3 >"$outdir/ctl2.out" 2>&1
   echo "hil: ctl2_exit=$?"
   kill -TERM "$probe_pid"; wait "$probe_pid"
   finish
@@ -82,7 +79,7 @@ expect "said as a FAULT naming the bus, then the safe state" \
   'grep -q "event 5: bus vcan2 down" "$dir/ctl.out" && grep -q "event 7: safe state: bus vcan2 down" "$dir/ctl.out"'
 # (the error reaches the HAL as POLLERR, socket_errors, or on its next write, which takes it)
 expect "the HAL counted the failed sends (hal stats)" \
-  '[[ $(ctl_result "$dir/ctl.out" hal.safe_latched) == 1 ]] && (( $(ctl_result "$dir/ctl.out" hal.tx_errors) > 0 ))'
+  '[[ $(sc_val safe_latched) == 1 ]] && (( $(sc_val tx_errors) > 0 ))'
 # No busy loop: CPU per cycle (SYNCs on vcan0 in the log) while vcan2 was down against the 2 s
 # before; a process spinning on the dead socket burns CPU without cycles.
 tck=$(guest_val clk_tck) tb0=$(guest_val before_t0) tb1=$(guest_val before_t1)
@@ -161,5 +158,5 @@ if not bad:
 sys.exit(bad)
 PY
 expect "the restarted hyqctl trotted and stopped only at its --duration" \
-  '[[ $(guest_val ctl2_exit) == 0 ]] && grep -c "event 7:" "$dir/ctl2.out" | grep -qx 1 && [[ $(ctl_result "$dir/ctl2.out" stop) == duration && $(ctl_result "$dir/ctl2.out" hal.safe_latched) == 0 ]]'
+  '[[ $(guest_val ctl2_exit) == 0 ]] && grep -c "event 7:" "$dir/ctl2.out" | grep -qx 1 && [[ $(ctl_result "$dir/ctl2.out" stop) == duration && $(sc_val safe_latched "$dir/ctl2.out") == 0 ]]'
 exit "$failed"

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# HIL on vcan: transmit errors. 2 s into a run the controller's transmit queue on vcan1 fills as
-# a saturated bus fills it (tc: its frames, classified by CAN id, leave at 62 a second, 4 may
-# wait, the rest is refused with ENOBUFS; the boards' frames pass). The backend must retry each
-# refused frame once, count what it could not send (hal stats tx_errors, tx_dropped,
+# HIL on vcan: transmit errors. 2 s into a run of hyqctl (standing) its transmit queue on vcan1
+# fills as a saturated bus fills it (tc: its frames, classified by CAN id, leave at 62 a second,
+# 4 may wait, the rest is refused with ENOBUFS; the boards' frames pass). The backend must retry
+# each refused frame once, count what it could not send (hal stats tx_errors, tx_dropped,
 # tx_missed_cycles), not wait for the answers to a SYNC that did not go out, and after 3 cycles
 # with unsent frames on the bus within 100 (txfail=3; the queue trickles, so they need not be in
 # a row) latch the safe state naming the bus and the error, before the lost-node rule would;
@@ -14,9 +14,8 @@ hil_guest() {
   # vcan1's queue fills: the emulator's cycle then waits 50 ms for a SYNC that does not come
   start_emu --wd-ms 5000 --gather-ms 50
   sleep 0.3 # both sockets bound before the first NMT
-  "$HELPERS/hyq-canhal" --cycles 100000 --seconds 4 --timeout-us 2000000 "$url" \
-    >"$outdir/hal.out" 2>&1 &
-  local hal_pid=$! m moddir
+  "${hyqctl[@]}" --hal "$(hil_url 2000000)" --duration 4 >"$outdir/ctl.out" 2>&1 &
+  local ctl_pid=$! m moddir
   sleep 2
   # The controller's transmit queue on vcan1 as a saturated bus leaves it: its frames (NMT
   # 0x000, SYNC 0x080, CMD 0x200-0x27f, classified by CAN id) leave at 62 a second (8 kbit/s
@@ -32,7 +31,7 @@ hil_guest() {
       match 'canid(sff 0x000:0x7ff sff 0x080:0x7ff sff 0x200:0x780)' flowid 1:2
   echo "hil: tc_throttle_exit=$?"
   echo "hil: tc: controller's queue on vcan1 throttled at $EPOCHREALTIME"
-  wait "$hal_pid"; echo "hil: hyq_canhal_exit=$?"
+  wait "$ctl_pid"; echo "hil: hyqctl_exit=$?"
   tc -s qdisc show dev vcan1 | sed 's/^/hil: /'
   tc qdisc del dev vcan1 root
   finish
@@ -40,16 +39,18 @@ hil_guest() {
 hil_scenario txerr "$@"
 hil_run; rc=$?
 (( rc == 77 )) && exit 77 # uml-run said SKIP: why
-(( rc == 0 )) || { cat "$dir/hal.out" "$dir/emu.out"; fail "scenario exit $rc"; }
+(( rc == 0 )) || { cat "$dir/ctl.out" "$dir/emu.out"; fail "scenario exit $rc"; }
 failed=0
-tail -n1 "$dir/hal.out"
+grep "event\|^hyqctl: result" "$dir/ctl.out"
 expect "the queue was throttled" '[[ $(guest_val tc_throttle_exit) == 0 ]]'
+expect "hyqctl ran to its --duration, exit 0" \
+  '[[ $(guest_val hyqctl_exit) == 0 && $(ctl_result "$dir/ctl.out" stop) == duration ]]'
 expect "send errors counted (tx_errors, tx_dropped, tx_missed_cycles)" \
-  '(( $(hal_val tx_errors) > 0 && $(hal_val tx_dropped) > 0 && $(hal_val tx_missed_cycles) > 0 ))'
-echo "note: $(hal_val tx_errors) failed writes, $(hal_val tx_retry_ok) frames out on the retry, $(hal_val tx_dropped) dropped, $(hal_val tx_missed_cycles) cycles with unsent frames"
-expect "the safe state for the transmit fault, first (before the lost nodes)" \
-  '[[ $(grep -m1 "event 7:" "$dir/hal.out") == *"safe state: bus vcan1: frames not sent in 3 of "*" cycles (No buffer space available)"* ]] && (( $(hal_val safe) == 1 ))'
-expect "said once" '(( $(grep -c "event 5: bus vcan1: frames not sent" "$dir/hal.out") == 1 ))'
+  '(( $(sc_val tx_errors) > 0 && $(sc_val tx_dropped) > 0 && $(sc_val tx_missed_cycles) > 0 ))'
+echo "note: $(sc_val tx_errors) failed writes, $(sc_val tx_retry_ok) frames out on the retry, $(sc_val tx_dropped) dropped, $(sc_val tx_missed_cycles) cycles with unsent frames"
+expect "the backend's safe state for the transmit fault, first (before the lost nodes)" \
+  '[[ $(hal_safe_events | head -n1) == *"safe state: bus vcan1: frames not sent in 3 of "*" cycles (No buffer space available)"* ]] && (( $(sc_val safe_latched) == 1 ))'
+expect "said once" '(( $(grep -c "event 5: bus vcan1: frames not sent" "$dir/ctl.out") == 1 ))'
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/bus.log" >"$dir/canmon.dump"
 # From the first SYNC that did not reach vcan1 (a vcan0 SYNC without a vcan1 twin within 0.5 s;
 # refused ones never reach the bus, queued ones arrive late) to the safe state's NMT on vcan0.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# HIL on vcan: the controller side (hyq-canhal) is killed with SIGKILL mid-run, so nothing
+# HIL on vcan: the controller (hyqctl, standing) is killed with SIGKILL mid-run, so nothing
 # says goodbye. Every emulated board must take its valve safe by itself within its watchdog
 # (250 ms here: the busy host stalls the guest for 100+ ms, which must not trip it early): an EMCY 0x8250 and a FAULT heartbeat from all 12 nodes in the candump log,
 # the board's own figure (EMCY detail, ms since the last valid command) within 250 + 20 ms,
@@ -11,11 +11,11 @@ hil_guest() {
   # the boards' watchdog at 250 ms: a busy host stalls the guest for 100+ ms (measured)
   start_emu --wd-ms 250 --gather-ms 1000
   sleep 0.3 # both sockets bound before the first NMT
-  "$HELPERS/hyq-canhal" --cycles 1000000000 "$url" >"$outdir/hal.out" 2>&1 &
-  local hal_pid=$!
+  "${hyqctl[@]}" --hal "$(hil_url 200000)" >"$outdir/ctl.out" 2>&1 &
+  local ctl_pid=$!
   sleep 1.5
-  kill -KILL "$hal_pid"; wait "$hal_pid" 2>/dev/null
-  echo "hil: hyq-canhal killed (SIGKILL) after 1.5 s"
+  kill -KILL "$ctl_pid"; wait "$ctl_pid" 2>/dev/null
+  echo "hil: hyqctl killed (SIGKILL) after 1.5 s"
   finish
 }
 hil_scenario watchdog "$@"

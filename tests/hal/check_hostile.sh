@@ -50,7 +50,7 @@ finish() {
 not_fallen() {
   [[ $(json_get "@$tmp/sim.json" 'd["fell"]') == false ]] || fail "$1: the robot fell ($(head -c 200 "$tmp/sim.json"))"
 }
-hal_count() { ctl_val "hal.$1"; } # the sim backend's counter NAME at hyqctl's exit
+hal_count() { ctl_val "hal.sim.$1"; } # the sim backend's own counter NAME at hyqctl's exit
 sim_link() { json_get "@$tmp/sim.json" "d['link']['$1']"; } # hyq-sim's count of the commands
 CTL_ARGS=()
 

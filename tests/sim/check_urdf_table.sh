@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The URDF table (hal/hyq_urdf.inc) is what hal/gen_urdf_table.py makes of the
+# The URDF table (robot/hyq_urdf.inc) is what robot/gen_urdf_table.py makes of the
 # URDF: regenerate it from shared/data/hyq/hyq.urdf and compare. Skips if the URDF is absent.
 . "$(dirname "$0")/../lib/check.sh"
 # The URDF is not in this repository (no licence to copy it): it sits in ../shared beside the
@@ -10,6 +10,6 @@ if [[ ! -r $urdf ]]; then
   skip "$urdf not readable (set HYQ_URDF)"
 fi
 need_cmd "Debian: python3" python3
-python3 hal/gen_urdf_table.py "$urdf" >"$tmp/table.inc" || fail "generator"
-diff -u hal/hyq_urdf.inc "$tmp/table.inc" || fail "hal/hyq_urdf.inc differs from the URDF (regenerate it)"
+python3 robot/gen_urdf_table.py "$urdf" >"$tmp/table.inc" || fail "generator"
+diff -u robot/hyq_urdf.inc "$tmp/table.inc" || fail "robot/hyq_urdf.inc differs from the URDF (regenerate it)"
 ok "urdf table: matches $urdf"

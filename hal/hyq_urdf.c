@@ -1,4 +1,0 @@
-/* The URDF table (hal/hyq_urdf.h). */
-#include "hal/hyq_urdf.h"
-
-#include "hal/hyq_urdf.inc"
