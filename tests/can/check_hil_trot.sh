@@ -11,11 +11,12 @@
 # the recorder hyq-canrec (candump -L format, batched reads), 7-11 ms with candump itself
 # (TROT_CANDUMP=1), which reads once per frame. The platform face is at TROT_DISTANCE (0.55 m:
 # at 0.45 m the front feet start against it; closer than the trials' 0.65 m, so that the hind
-# feet get there in time) and the run is TROT_DURATION_S (24) simulated seconds: success includes
-# the walk-on, 10 s and 1 m past the fourth foot up (up at 10.9-11.1 s in the three runs here),
-# so 20 s could not succeed any more; truth is published every 100 periods (nothing here reads
-# it). TROT_SEED (1). About 65-90 s of wall time here at 20 s, 135 s with two more HIL checks
-# running at once; 145 s at 24 s on the loaded 2-core machine.
+# feet get there in time) and the run is TROT_DURATION_S (28) simulated seconds: success includes
+# the walk-on, 10 s and 1 m in the operator's trot once it is back after the fourth foot up
+# (hyq-trial, seed 1: up at 14.1 s, the trot back at 16.9 s, the walk-on done at 26.9 s; 24 s
+# fails); truth is published every 100 periods (nothing here reads it). TROT_SEED (1). About
+# 65-90 s of wall time here at 20 s, 135 s with two more HIL checks running at once; 145 s at
+# 24 s on the loaded 2-core machine.
 # The boards' clock watchdog is 10 s here (--cmd-timeout): a loaded host stalls the whole guest
 # for a second at times (seen: a 1 s gap tripped all 12 boards at 1 s), which is not the
 # controller's fault; the cycle watchdog (20 SYNCs) still runs in simulated time.
@@ -26,7 +27,7 @@ sim=${HYQ_SIM:-$BIN/hyq-sim}
   skip "$sim, $BIN/hyqctl or $BIN/hyq-canmon not built"
 json_get "$("$sim" --list-options)" '"bus" in [o["name"] for o in d]' | grep -qx true ||
   fail "$sim has no --bus (its --list-options)"
-seed=${TROT_SEED:-1} dur=${TROT_DURATION_S:-24} dist=${TROT_DISTANCE:-0.55}
+seed=${TROT_SEED:-1} dur=${TROT_DURATION_S:-28} dist=${TROT_DISTANCE:-0.55}
 rec=("$BIN/hyq-canrec" vcan0,vcan1,vcan2,vcan3,vcan4)
 [[ ${TROT_CANDUMP:-0} == 1 || ! -x $BIN/hyq-canrec ]] && rec=(candump -L -r 16777216 vcan0 vcan1 vcan2 vcan3 vcan4)
 hil_progs="hyq-canmon" # hyq-sim --bus is the boards
