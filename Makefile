@@ -273,6 +273,7 @@ format:
 format-check:
 	$(Q)clang-format --dry-run -Werror $$(git -C $(TOP) ls-files '*.c' '*.h' '*.cc' '*.hh') \
 	  && echo "format-check: clean"
+	$(Q)python3 $(TOP)/tools/fn_length.py --max 80 $(TOP) && echo "fn-length: no function over 80 lines"
 
 clean:
 	rm -rf $(TOP)/build/san $(TOP)/build/aarch64 $(TOP)/build/obj $(TOP)/build/lib \
