@@ -113,8 +113,11 @@ void stepup_step(stepup_t *s, const stepup_config_t *cfg, const stepup_in_t *in,
     const terrain_est_t *t = in->ter;
     out->gave_up = 0;
     /* Commanded travel since the first front foot stood a step above the hind feet; the
-     * odometry's x then. */
-    if (t->one_up || s->trans) {
+     * odometry's x then. Kept while the terrain still has the front feet up: a hind foot read
+     * low after the step was given up (terrain_'s step band: up at min_step_m, down at half of
+     * it) had otherwise re-armed the negotiation on the next tick and held it for good (seen:
+     * 0.15 m/s of a commanded 0.25 for 17 s, walk-on never in the operator's trot). */
+    if (t->one_up || t->front_up || s->trans) {
         if (s->fup_travel_m == 0.0) {
             s->fup_odom0_m = t->odom_x_m;
         }

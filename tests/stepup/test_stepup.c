@@ -188,6 +188,51 @@ static void test_negotiation_speed(void **st)
     assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.25);
 }
 
+/* Given up (walked max_m past the first front foot up, the hind feet taken as past it): the
+ * transition and the negotiation end and stay ended while terrain_ still has the front feet up
+ * over a hind foot read low (front_up kept in its band, one_up not). Before, the next tick
+ * re-armed the negotiation for good: 0.15 m/s of a commanded 0.25. */
+static void test_given_up_stays_off(void **st)
+{
+    (void)st;
+    stepup_config_t cfg;
+    stepup_default_config(&cfg); /* max_m 1.5, hold 0.2, 0.08 .. 0.15 m/s */
+    stepup_t s;
+    stepup_init(&s);
+    terrain_est_t e;
+    front_up(&e);
+    e.elev_m[HYQ_LF] = e.elev_m[HYQ_RF] = 0.078;
+    e.elev_m[HYQ_LH] = 0.077;
+    e.elev_m[HYQ_RH] = 0.010; /* read low, never measured up again */
+    stepup_in_t in = {.ter = &e, .speed_m_s = 0.15, .speed_cmd_m_s = 0.25};
+    stepup_out_t out;
+    int gave_up = 0;
+    for (int k = 0; k < 20000 && !gave_up; k++) {
+        e.odom_x_m += in.speed_m_s * 0.001;
+        stepup_step(&s, &cfg, &in, &out, 0.001);
+        gave_up = out.gave_up;
+    }
+    assert_true(gave_up && s.trans && s.negot);
+    /* the transition's hold, then off; the step band: front_up kept, one_up gone */
+    for (int k = 0; k < 3000 && s.trans; k++) {
+        e.odom_x_m += in.speed_m_s * 0.001;
+        stepup_step(&s, &cfg, &in, &out, 0.001);
+    }
+    assert_false(s.trans);
+    e.one_up = 0;
+    in.speed_m_s = 0.25;
+    for (int k = 0; k < 10000; k++) {
+        e.odom_x_m += in.speed_m_s * 0.001;
+        stepup_step(&s, &cfg, &in, &out, 0.001);
+        assert_false(s.trans || s.negot);
+    }
+    assert_true(stepup_speed_m_s(&s, &cfg, 0.25) == 0.25);
+    /* the terrain leaves the step (all up): the next step is a new one */
+    e.front_up = 0;
+    stepup_step(&s, &cfg, &in, &out, 0.001);
+    assert_false(s.gave_up);
+}
+
 static void test_high_swing_plan(void **st)
 {
     (void)st;
@@ -411,6 +456,7 @@ int main(void)
         cmocka_unit_test(test_transition_on_and_off),
         cmocka_unit_test(test_freq_and_duty),
         cmocka_unit_test(test_negotiation_speed),
+        cmocka_unit_test(test_given_up_stays_off),
         cmocka_unit_test(test_high_swing_plan),
         cmocka_unit_test(test_high_swing_profile),
         cmocka_unit_test(test_odometry_plan_and_profile),
