@@ -20,10 +20,15 @@ static int refuse(char *err, size_t n, const char *what)
 const param_t contact_params[] = {
     P("contact.td_force_n", td_force_n, 50.0, 5.0, 1000.0, "N",
       "estimated normal foot force that means touchdown (locosim's 50 N)"),
-    P("contact.impact_force_n", impact_force_n, 25.0, 5.0, 1000.0, "N",
-      "estimated foot force magnitude that counts as an impact in the reflex area (with the "
-      "legs' own dynamics out of the estimate, grf.leg_dynamics, a free foot reads under 24 N "
-      "at p99; a foot sliding up a face 25-60 N)"),
+    P("contact.impact_force_n", impact_force_n, 18.0, 5.0, 1000.0, "N",
+      "front legs: estimated foot force magnitude that counts as an impact in the reflex area "
+      "(with the legs' own dynamics out of the estimate, grf.leg_dynamics, a free front foot "
+      "reads under 18 N at p99 and over it with a frontal direction 1-2 samples in 1000; a "
+      "foot sliding up a face 10-60 N: at 25 N 3 % of the front impacts were missed)"),
+    P("contact.impact_force_hind_n", impact_force_hind_n, 25.0, 5.0, 1000.0, "N",
+      "hind legs: the same (a free hind foot in a high swing reads over 18 N with a frontal "
+      "direction 4-5 times as often as a front one: at 18 N every false reflex of the "
+      "envelope was a hind one, 7 in 500 trials, 0 at 25 N)"),
     PARAM_DEG(contact_config_t, "contact.beta_lo_deg", beta_lo_rad, -90.0, -180.0, -1.0,
               "frontal impact if the force direction beta = atan2(Fz, Fx) < beta_lo (the paper: "
               "-150; -90 here: a front foot that starts its swing against the face slides up "
@@ -166,8 +171,9 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
             a > c->impact_alpha_min_rad && s->swing_time_s[i] >= c->liftoff_blank_s - 1e-9;
         out->impact_window[i] = imp_win;
         int hit = 0;
+        double f_imp = hyq_is_front(i) ? c->impact_force_n : c->impact_force_hind_n;
         if (imp_win && s->was_free[i] && !in->at_limit[i] && in->rise_m[i] > c->impact_rise_m &&
-            f2 > c->impact_force_n * c->impact_force_n) {
+            f2 > f_imp * f_imp) {
             double beta = atan2(fz, fx); /* only here: atan2 is most of this module's cost */
             out->beta_rad[i] = beta;
             hit = beta > c->beta_hi_rad || beta < c->beta_lo_rad;

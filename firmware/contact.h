@@ -8,7 +8,8 @@
  * about the ellipse centre from +x; the swing runs from about pi over the apex pi/2 to 0).
  *   touchdown: td_alpha_min < alpha < td_alpha_max (the descending side) and Fz > td_force_n
  *   impact:    alpha > impact_alpha_min (the ascending swing, before the apex),
- *              |(Fx, Fz)| > impact_force_n and beta = atan2(Fz, Fx) > beta_hi or < beta_lo,
+ *              |(Fx, Fz)| > impact_force_n (hind legs: impact_force_hind_n) and
+ *              beta = atan2(Fz, Fx) > beta_hi or < beta_lo,
  *              and at least liftoff_blank_s since the swing started (the lift-off transient
  *              reads 75-108 N in swing and gave false reflexes in the prototype), and only
  *              once the foot has been free in this swing (|F| below free_force_n for
@@ -38,9 +39,10 @@
 /* The first group's keys, defaults and ranges: contact_params (contact.c; docs/hyqctl.conf).
  * beta_lo's default is -90 deg, not the paper's -150 (see there). */
 typedef struct {
-    double td_force_n;     /* touchdown force                                         */
-    double impact_force_n; /* impact force                                            */
-    double beta_hi_rad;    /* impact direction limits                                 */
+    double td_force_n;          /* touchdown force                                         */
+    double impact_force_n;      /* impact force, front legs                                */
+    double impact_force_hind_n; /* impact force, hind legs                                 */
+    double beta_hi_rad;         /* impact direction limits                                 */
     double beta_lo_rad;
     double liftoff_blank_s; /* no impact this long after lift-off                      */
     double free_force_n;    /* a foot reads less than this when free in the air        */

@@ -232,6 +232,32 @@ static void test_impact_force_threshold(void **unused)
     assert_false(impact_at(135 * DEG, g * cos(b), g * sin(b)));
 }
 
+/* The hind legs' threshold is their own: a force between the two is an impact of a front foot
+ * only. */
+static void test_impact_force_hind(void **unused)
+{
+    (void)unused;
+    contact_config_t c = cfg_with(1, 1, 0.0);
+    assert_true(c.impact_force_hind_n > c.impact_force_n);
+    double g = 0.5 * (c.impact_force_n + c.impact_force_hind_n), b = 160 * DEG;
+    for (int leg = 0; leg < HYQ_N_LEGS; leg++) {
+        contact_t s = make(&c);
+        contact_in_t in;
+        memset(&in, 0, sizeof in);
+        contact_out_t o;
+        for (int k = 0; k < 2; k++) { /* free, then the force */
+            in.alpha_rad[leg] = 135 * DEG;
+            in.swing[leg] = 1;
+            in.rise_m[leg] = 0.1;
+            in.grf_valid[leg] = 1;
+            in.grf_n[leg][0] = k ? g * cos(b) : 0.0;
+            in.grf_n[leg][2] = k ? g * sin(b) : 0.0;
+            assert_int_equal(contact_step(&s, &in, &o, DT), 0);
+        }
+        assert_int_equal(o.impact[leg], hyq_is_front(leg));
+    }
+}
+
 static void test_liftoff_blanking_and_rearm(void **unused)
 {
     (void)unused;
@@ -450,6 +476,7 @@ int main(void)
         cmocka_unit_test(test_impact_alpha_boundaries),
         cmocka_unit_test(test_impact_beta_boundaries),
         cmocka_unit_test(test_impact_force_threshold),
+        cmocka_unit_test(test_impact_force_hind),
         cmocka_unit_test(test_liftoff_blanking_and_rearm),
         cmocka_unit_test(test_free_foot_rule),
         cmocka_unit_test(test_height_rule),
