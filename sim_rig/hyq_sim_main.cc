@@ -199,6 +199,10 @@ options parse_options(int argc, char **argv)
     return o;
 }
 
+/* A command may answer a state at most this far past the last one published (none can, but
+ * this is no race to lose). */
+constexpr int64_t kCmdAheadMax = 2;
+
 struct server {
     options opt;
     int64_t stream_id = 0; /* robot_state_t.stream_id: new at every start (hal/sim follows it) */
@@ -214,6 +218,7 @@ struct server {
     int64_t cmds_received = 0;
     int64_t cmds_lost = 0;       /* seq gaps between the commands taken */
     int64_t cmds_old = 0;        /* answering an older state than the command in use: ignored */
+    int64_t cmds_future = 0;     /* answering a state not published yet: dropped */
     int64_t cmds_stale = 0;      /* periods stepped without a fresh command (joints safe) */
     int64_t cmds_dropped = 0;    /* --drop-cmd */
     bool was_fresh = false;      /* realtime: the last step had a fresh command */
@@ -239,6 +244,13 @@ void on_cmd(const lcm_recv_buf_t *, const char *, const hyq_joint_cmd_t *m, void
      * from 1 again) is taken at once. */
     if (s->have_cmd && m->state_seq < s->cmd.state_seq) {
         ++s->cmds_old;
+        return;
+    }
+    /* Nor one that answers a state not published yet (forged, or another sim's): taken as the
+     * newest, one such command (state_seq 2^62) had every genuine one after it ignored as late,
+     * and the robot collapsed while the controller trotted on. */
+    if (m->state_seq > s->state.seq + kCmdAheadMax) {
+        ++s->cmds_future;
         return;
     }
     if (s->have_cmd && m->seq > s->cmd.seq + 1 && m->seq - s->cmd.seq <= 1000) {
@@ -530,6 +542,7 @@ int write_json(const server *s, double wall_s)
     jw_int(&w, "cmds", s->cmds_received);
     jw_int(&w, "cmds_lost", s->cmds_lost);
     jw_int(&w, "cmds_late", s->cmds_old);
+    jw_int(&w, "cmds_future", s->cmds_future);
     jw_int(&w, "cmds_dropped", s->cmds_dropped);
     jw_int(&w, "periods_stale", s->cmds_stale);
     jw_int(&w, "safe_episodes", s->safe_episodes);
@@ -603,11 +616,13 @@ void print_summary(const server *s, double wall_s)
     if (!s->opt.quiet) {
         std::fprintf(stderr,
                      "hyq-sim: %.3f s simulated in %.3f s wall, %lld commands (%lld lost, %lld "
-                     "late ignored, %lld dropped on purpose), %lld periods without a fresh one, "
+                     "late ignored, %lld ahead of the states dropped, %lld dropped on purpose), "
+                     "%lld periods without a fresh one, "
                      "%lld joint commands refused; valves safe %lld times, at most %.1f ms of "
                      "simulated time after the last answered state\n",
                      st.sim_time_s, wall_s, static_cast<long long>(s->cmds_received),
                      static_cast<long long>(s->cmds_lost), static_cast<long long>(s->cmds_old),
+                     static_cast<long long>(s->cmds_future),
                      static_cast<long long>(s->cmds_dropped), static_cast<long long>(s->cmds_stale),
                      static_cast<long long>(st.refused_joint_cmds),
                      static_cast<long long>(s->safe_episodes), s->max_safe_lag_s * 1e3);

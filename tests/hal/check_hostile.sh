@@ -16,6 +16,9 @@
 #   interleave realtime, 3000 forged states of another stream at 1 kHz: dropped, said, no
 #              fall (probe 9)
 #   torque     realtime, joint commands of 1e6 N m to hyq-sim: applied at most 150 N m (13)
+#   cmd-future realtime, 3 joint commands answering state 2^62 to hyq-sim: dropped as ahead of
+#              what it published, the genuine commands after them taken (issue 27: one such
+#              command had hyq-sim ignore every later one as late; the robot collapsed)
 #   sigstop    realtime, hyqctl stopped for 80 ms: late wake-ups and overruns counted (12);
 #              the simulated valves safe within 20 ms of simulated time of the last answer
 # HOSTILE_CASES="lost-cmd flood" runs a subset.
@@ -24,7 +27,7 @@
 need hyqctl hyq-sim hyq-lcm-probe hyq-gait
 attack=$HELPERS/hyq-lcm-attack
 [[ -x $attack ]] || fail "$attack is not built"
-cases=${HOSTILE_CASES:-lost-cmd seq-max restart flood interleave torque sigstop}
+cases=${HOSTILE_CASES:-lost-cmd seq-max restart flood interleave torque cmd-future sigstop}
 
 # start URL MODE DURATION [hyq-sim args]: hyq-sim (json in $tmp/sim.json), a probe, hyqctl
 # --autostart. Sets sim, probe, ctl.
@@ -151,6 +154,18 @@ PY
     max=$(sed -n 's/^max_tau_nm=//p' "$tmp/attack.log" | tail -n 1)
     awk -v m="$max" 'BEGIN {exit !(m != "" && m <= 152)}' || fail "torque: measured |tau| $max N m > the valve's 150"
     echo "ok: torque: 300 commands of 1e6 N m, the valves gave at most $max N m"
+    ;;
+  cmd-future)
+    start "$url" realtime 4
+    wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "cmd-future: no trot"
+    sleep 0.3
+    $attack --lcm "$url" cmd-future --count 3 --rate 100 >"$tmp/attack.log" 2>&1 || fail "cmd-future: attack failed"
+    finish
+    [[ $(sim_link cmds_future) == 3 ]] || fail "cmd-future: hyq-sim did not drop the 3 commands ahead of its states ($(sim_link cmds_future))"
+    late=$(sim_link cmds_late)
+    (( late < 100 )) || fail "cmd-future: $late genuine commands ignored as late after the forged ones"
+    not_fallen cmd-future
+    echo "ok: cmd-future: 3 commands answering state 2^62 dropped, $(sim_link cmds) genuine ones taken ($late late), no fall"
     ;;
   sigstop)
     start "$url" realtime 3

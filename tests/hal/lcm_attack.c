@@ -12,6 +12,8 @@
  *                    with every joint angle shifted by X rad (default 0.5) and seq + 1
  *     torque         N joint commands answering the live state, every joint HYQ_MODE_TORQUE
  *                    with tau X N m (default 1e6), R per second
+ *     cmd-future     N joint commands (safe mode) answering a state far ahead of the live one:
+ *                    state_seq X (default 2^62), R per second
  * Prints "sent N" (and what it learned) on stdout. Exit 0, 2 on usage, 1 if no live state
  * was heard within 2 s for the modes that need one. */
 #include <math.h>
@@ -107,7 +109,7 @@ int main(int argc, char **argv)
     const char *u = url ? hyq_lcm_url(url, 0, why, sizeof why) : NULL;
     if (u == NULL || mode == NULL || count < 0) {
         fprintf(stderr, "usage: hyq-lcm-attack --lcm URL flood-gait|seq-max|time-extreme|"
-                        "interleave|torque [--count N] [--rate R] [--value X]\n");
+                        "interleave|torque|cmd-future [--count N] [--rate R] [--value X]\n");
         return 2;
     }
     lcm_t *lcm = lcm_create(u);
@@ -194,6 +196,20 @@ int main(int argc, char **argv)
             for (int j = 0; j < 12; j++) {
                 c.mode[j] = HYQ_JOINT_CMD_T_MODE_TORQUE;
                 c.tau_ff_nm[j] = tau;
+            }
+            hyq_joint_cmd_t_publish(lcm, HYQ_CH_CMD, &c);
+            sent++;
+            pace(lcm, rate, i, t0);
+        }
+    } else if (!strcmp(mode, "cmd-future")) {
+        for (long i = 0; i < count; i++) {
+            hyq_joint_cmd_t c;
+            memset(&c, 0, sizeof c);
+            c.utime = l.live.utime;
+            c.seq = 1000000000 + i;
+            c.state_seq = isnan(value) ? (int64_t)1 << 62 : (int64_t)value;
+            for (int j = 0; j < 12; j++) {
+                c.mode[j] = HYQ_JOINT_CMD_T_MODE_SAFE;
             }
             hyq_joint_cmd_t_publish(lcm, HYQ_CH_CMD, &c);
             sent++;
