@@ -29,6 +29,13 @@ enum { SIM_DRAIN_MAX = 64 };
  * silent this long: a restarted simulator (a new stream id, seq from 0) is followed, a second
  * publisher beside a live one is not. */
 #define SIM_SWITCH_AFTER_US 100000
+/* A state more than SIM_SEQ_GAP_NOW past the last accepted one (states lost, or one forged with
+ * the stream's id and a seq ahead) is taken only once SIM_CONFIRM_N states in order, each at most
+ * SIM_SEQ_GAP_NOW past the one before, have come with it and the current stream has not gone on
+ * meanwhile: one forged datagram at seq + 500 was taken, the genuine states after it dropped as
+ * stale, and the controller went safe at the gap it made (issue 27). */
+#define SIM_SEQ_GAP_NOW 5
+enum { SIM_CONFIRM_N = 3 };
 enum { SIM_EVENTS_MAX = 4 };
 
 typedef struct {
@@ -46,6 +53,8 @@ typedef struct {
     int64_t last_accept_us; /* monotonic clock of the last accepted state */
     int64_t bad_reported;   /* dropped states already said in an event */
     int64_t bad_report_t_us;
+    hyq_robot_state_t ahead;        /* the last of a run of states ahead of the stream, held */
+    int ahead_n;                    /* how many in that run (0: none held) */
     hal_event_t ev[SIM_EVENTS_MAX]; /* stream changes, said at the next hal_events */
     int n_ev;
     hal_sim_counters_t n;
@@ -150,6 +159,29 @@ static void accept_state(sim_ctx_t *c, const hyq_robot_state_t *m, int64_t rx_us
     c->n.states_accepted++;
 }
 
+/* The current stream's next state, or one of a run ahead of it (SIM_SEQ_GAP_NOW). */
+static void take_next(sim_ctx_t *c, const hyq_robot_state_t *m, int64_t rx_us)
+{
+    if (!c->have_state || m->seq - c->latest.seq <= SIM_SEQ_GAP_NOW) {
+        c->n.jumps += c->ahead_n; /* the stream went on: what was ahead of it was not its own */
+        c->ahead_n = 0;
+        accept_state(c, m, rx_us);
+        return;
+    }
+    const hyq_robot_state_t *a = &c->ahead;
+    int follows = c->ahead_n > 0 && m->seq > a->seq && m->seq - a->seq <= SIM_SEQ_GAP_NOW &&
+                  m->utime > a->utime && m->utime - a->utime <= SIM_TIME_STEP_MAX;
+    if (!follows) {
+        c->n.jumps += c->ahead_n;
+        c->ahead_n = 0;
+    }
+    c->ahead = *m;
+    if (++c->ahead_n >= SIM_CONFIRM_N) {
+        c->ahead_n = 0;
+        accept_state(c, m, rx_us); /* states really were lost: the gap is counted */
+    }
+}
+
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     (void)channel;
@@ -168,7 +200,7 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     int64_t rx_us = rx_mono(rbuf);
     int k = c->have_state ? classify(c, &m) : ST_NEXT;
     switch (k) {
-    case ST_NEXT: accept_state(c, &m, rx_us); return;
+    case ST_NEXT: take_next(c, &m, rx_us); return;
     case ST_RESEND:
         /* lockstep: our answer to it was lost; answer it again (the same sample) */
         if (!c->fresh && c->read_seq == m.seq) {
@@ -192,6 +224,7 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
                     (double)(rx_us - c->last_accept_us) * 1e-3);
         c->n.switches++;
         c->have_state = 0; /* no gap counted across streams */
+        c->ahead_n = 0;
         accept_state(c, &m, rx_us);
     }
 }

@@ -7,6 +7,9 @@
 #              simulator resends that state, the HAL answers it again; no lost stream (probe 5)
 #   seq-max    lockstep, forged states of the live stream with seq near INT64_MAX: dropped as
 #              jumps, the real stream goes on (probe 4)
+#   seq-ahead  realtime, one state of the live stream with seq + 500 (and 0.5 s ahead), then
+#              one a second for 2 s: held as ahead of the stream, dropped when it goes on; no
+#              safe state (issue 27: one such datagram had the controller go safe at once)
 #   restart    a second hyq-sim after the first (a new stream): the HAL follows it and says
 #              so, the controller goes safe (the state went back in time), stop then start
 #              is accepted again (probe 4, no lock-out)
@@ -27,7 +30,7 @@
 need hyqctl hyq-sim hyq-lcm-probe hyq-gait
 attack=$HELPERS/hyq-lcm-attack
 [[ -x $attack ]] || fail "$attack is not built"
-cases=${HOSTILE_CASES:-lost-cmd seq-max restart flood interleave torque cmd-future sigstop}
+cases=${HOSTILE_CASES:-lost-cmd seq-max seq-ahead restart flood interleave torque cmd-future sigstop}
 
 # start URL MODE DURATION [hyq-sim args]: hyq-sim (json in $tmp/sim.json), a probe, hyqctl
 # --autostart. Sets sim, probe, ctl.
@@ -87,6 +90,17 @@ for c in $cases; do
     grep -q "^event kind=7 .*safe state:" "$tmp/probe.log" && fail "seq-max: the controller went safe"
     not_fallen seq-max
     echo "ok: seq-max: $(hal_count jumps) forged states far ahead dropped, the real stream went on to the end"
+    ;;
+  seq-ahead)
+    start "$url" realtime 5
+    wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "seq-ahead: no trot"
+    sleep 0.3
+    $attack --lcm "$url" seq-ahead --count 3 --rate 1 >"$tmp/attack.log" 2>&1 || fail "seq-ahead: attack failed: $(cat "$tmp/attack.log")"
+    finish
+    [[ $(hal_count jumps) -ge 3 ]] || fail "seq-ahead: the states ahead were not dropped (jumps $(hal_count jumps))"
+    grep -q "^event kind=7 .*safe state:" "$tmp/probe.log" && fail "seq-ahead: the controller went safe: $(grep '^event kind=7' "$tmp/probe.log" | head -n 1)"
+    not_fallen seq-ahead
+    echo "ok: seq-ahead: 3 states 500 ahead of the live stream dropped ($(hal_count jumps) jumps), no safe state, no fall"
     ;;
   restart)
     CTL_ARGS=(--lost-after 5) # the restart must not look like a lost stream: the HAL decides

@@ -7,6 +7,8 @@
  *                    (0: as fast as it goes)
  *     seq-max        one state of the live stream (its stream id, learned by listening) with
  *                    seq near INT64_MAX, then N more copies of live states shifted far ahead
+ *     seq-ahead      N copies of the live state with seq + X (default 500) and utime + X ms:
+ *                    inside the stream's step limits, far ahead of its next state
  *     time-extreme   states of the live stream with utime INT64_MIN and INT64_MAX
  *     interleave     N forged states from a stream of its own, R per second: the live state
  *                    with every joint angle shifted by X rad (default 0.5) and seq + 1
@@ -108,8 +110,9 @@ int main(int argc, char **argv)
     char why[320];
     const char *u = url ? hyq_lcm_url(url, 0, why, sizeof why) : NULL;
     if (u == NULL || mode == NULL || count < 0) {
-        fprintf(stderr, "usage: hyq-lcm-attack --lcm URL flood-gait|seq-max|time-extreme|"
-                        "interleave|torque|cmd-future [--count N] [--rate R] [--value X]\n");
+        fprintf(stderr,
+                "usage: hyq-lcm-attack --lcm URL flood-gait|seq-max|time-extreme|"
+                "interleave|torque|cmd-future|seq-ahead [--count N] [--rate R] [--value X]\n");
         return 2;
     }
     lcm_t *lcm = lcm_create(u);
@@ -160,6 +163,17 @@ int main(int argc, char **argv)
             m.utime += 1000;
             hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
             sent++;
+        }
+    } else if (!strcmp(mode, "seq-ahead")) {
+        int64_t ahead = isnan(value) ? 500 : (int64_t)value;
+        for (long i = 0; i < count; i++) {
+            hyq_robot_state_t m = l.live;
+            m.seq += ahead;
+            m.utime += ahead * 1000;
+            hyq_robot_state_t_publish(lcm, HYQ_CH_STATE, &m);
+            sent++;
+            pace(lcm, rate, i, t0);
+            pump(lcm, 0.0);
         }
     } else if (!strcmp(mode, "time-extreme")) {
         for (long i = 0; i < count; i++) {

@@ -193,13 +193,18 @@ static void test_malformed_dropped(void **state)
                         "hal sim: dropped 6 malformed, 2 stale, 0 foreign, 0 jumps, 0 forged");
     assert_int_equal(hal_events(&f->h, ev, 4), 0);
     hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &old);
-    good = make_state(500);
-    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
+    for (int64_t q = 500; q <= 502; q++) { /* a gap: taken once a run of 3 came */
+        good = make_state(q);
+        hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
+    }
     assert_int_equal(hal_wait(&f->h, 10000), 1);
     assert_int_equal(hal_read(&f->h, &s), 0);
-    assert_int_equal(hal_events(&f->h, ev, 4), 0); /* 485 ms later */
-    good = make_state(1015);
-    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
+    assert_int_equal(s.seq, 502);
+    assert_int_equal(hal_events(&f->h, ev, 4), 0); /* 487 ms later */
+    for (int64_t q = 1015; q <= 1017; q++) {
+        good = make_state(q);
+        hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &good);
+    }
     assert_int_equal(hal_wait(&f->h, 10000), 1);
     assert_int_equal(hal_read(&f->h, &s), 0);
     assert_int_equal(hal_events(&f->h, ev, 4), 1);
@@ -255,6 +260,38 @@ static void test_forged_jump_and_gaps(void **state)
     assert_int_equal(s.seq, 34);
     assert_int_equal(counters(f).jumps, 2);
     assert_int_equal(counters(f).seq_lost, 3);
+}
+
+/* A state of the live stream far ahead (forged: seq + 500) is held, and dropped as a jump once
+ * the stream goes on; a real gap (states lost) is taken once 3 states in order have come. */
+static void test_one_datagram_ahead(void **state)
+{
+    fixture_t *f = *state;
+    hyq_state_t s;
+    hyq_robot_state_t m = make_state(50);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    hyq_robot_state_t forged = make_state(550);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &forged);
+    assert_int_equal(hal_wait(&f->h, 2000), 0); /* held, not handed out */
+    m = make_state(51);
+    hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+    assert_int_equal(hal_wait(&f->h, 10000), 1);
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    assert_int_equal(s.seq, 51);
+    assert_int_equal(counters(f).jumps, 1);
+    assert_int_equal(counters(f).seq_lost, 0);
+    /* 52..79 lost: 80 and 81 are held, 82 confirms the run */
+    for (int64_t q = 80; q <= 82; q++) {
+        m = make_state(q);
+        hyq_robot_state_t_publish(f->lcm, HYQ_CH_STATE, &m);
+        assert_int_equal(hal_wait(&f->h, q < 82 ? 2000 : 10000), q < 82 ? 0 : 1);
+    }
+    assert_int_equal(hal_read(&f->h, &s), 0);
+    assert_int_equal(s.seq, 82);
+    assert_int_equal(counters(f).seq_lost, 30);
+    assert_int_equal(counters(f).jumps, 1);
 }
 
 static void sleep_ms(int ms)
@@ -542,6 +579,7 @@ int main(void)
         cmocka_unit_test(test_bad_urls_and_handles),
         cmocka_unit_test_setup_teardown(test_resend_and_conflict, setup, teardown),
         cmocka_unit_test_setup_teardown(test_forged_jump_and_gaps, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_one_datagram_ahead, setup, teardown),
         cmocka_unit_test_setup_teardown(test_second_publisher_and_restart, setup, teardown),
     };
     return cmocka_run_group_tests_name("hal_sim", tests, NULL, NULL);
