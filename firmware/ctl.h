@@ -48,6 +48,7 @@ typedef struct {
     double frequency_hz;
     int reflex_enable;
     int adapt_enable;
+    int64_t request_id; /* the sender's, echoed in the answer's value[0] (exact below 2^53) */
 } ctl_gait_cmd_t;
 
 /* ---- Configuration ---------------------------------------------------------------------

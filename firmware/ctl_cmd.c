@@ -5,13 +5,16 @@
 #include "firmware/ctl_mode.h"
 
 /* ---- operator commands ------------------------------------------------------------------- */
-static int refuse(ctl_t *c, uint32_t field, char *err, size_t n, const char *what)
+/* The answer to a command carries its request_id in value[0] (hyq-gait --wait matches it). */
+static int refuse(ctl_t *c, const ctl_gait_cmd_t *cmd, uint32_t field, char *err, size_t n,
+                  const char *what)
 {
     ctl_set_err(err, n, "%s", what);
     ctl_event_t *e =
         ctl_push_event(&c->pending, c->last_t_us, CTL_EV_CMD_REFUSED, -1, "refused: %s", what);
     if (e) {
         e->code = (int32_t)field;
+        e->value[0] = cmd ? (double)cmd->request_id : 0.0;
     }
     return -EINVAL;
 }
@@ -78,11 +81,11 @@ int ctl_gait_command(ctl_t *c, const ctl_gait_cmd_t *cmd, char *err, size_t n)
 {
     char why[CTL_EVENT_TEXT];
     if (!cmd) {
-        return refuse(c, 0, err, n, "no command");
+        return refuse(c, NULL, 0, err, n, "no command");
     }
     int64_t bad = check_fields(c, cmd, why, sizeof why);
     if (bad) {
-        return refuse(c, bad > 0 ? (uint32_t)bad : 0, err, n, why);
+        return refuse(c, cmd, bad > 0 ? (uint32_t)bad : 0, err, n, why);
     }
     /* The resulting CPG parameters must be valid too (e.g. a step length the CPG refuses). */
     ctl_gait_t g = c->gait;
@@ -98,7 +101,7 @@ int ctl_gait_command(ctl_t *c, const ctl_gait_cmd_t *cmd, char *err, size_t n)
     char sub[80];
     if (cpg_check_config(&cc, sub, sizeof sub)) {
         snprintf(why, sizeof why, "gait: %s", sub);
-        return refuse(c, m, err, n, why);
+        return refuse(c, cmd, m, err, n, why);
     }
 
     /* All checked: apply. */
@@ -118,6 +121,7 @@ int ctl_gait_command(ctl_t *c, const ctl_gait_cmd_t *cmd, char *err, size_t n)
                                     g.frequency_hz, g.reflex_enable, g.adapt_enable);
     if (e) {
         e->code = (int32_t)m;
+        e->value[0] = (double)cmd->request_id;
     }
     if (err && n) {
         err[0] = '\0';

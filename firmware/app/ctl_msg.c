@@ -132,4 +132,5 @@ void ctl_msg_to_gait_cmd(const hyq_gait_cmd_t *m, ctl_gait_cmd_t *c)
     c->frequency_hz = m->frequency_hz;
     c->reflex_enable = m->reflex_enable;
     c->adapt_enable = m->adapt_enable;
+    c->request_id = m->request_id;
 }

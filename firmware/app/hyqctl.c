@@ -58,6 +58,7 @@ typedef struct {
     ctl_t ctl;
     hal_t hal;
     lcm_t *lcm;
+    lcm_t *stop_lcm; /* HYQ_STOP alone (loop_attach_stop) */
     loop_t loop;
     int rt_priority; /* SCHED_FIFO priority got, 0: none */
     int mem_locked;  /* mlockall succeeded */
@@ -370,6 +371,12 @@ static int setup(app_t *a, int argc, char **argv)
         fprintf(stderr, "hyqctl: lcm_subscribe(%s) failed\n", HYQ_CH_GAIT_CMD);
         return 1;
     }
+    /* A stop on a socket of its own: a flood of gait commands on ours lost it (issue 27). */
+    a->stop_lcm = lcm_create(url);
+    if (a->stop_lcm == NULL || loop_attach_stop(&a->loop, a->stop_lcm) != 0) {
+        fprintf(stderr, "hyqctl: the stop channel %s on %s failed\n", HYQ_CH_STOP, url);
+        return 1;
+    }
     if (a->opt.autostart) {
         ctl_gait_cmd_t start = {.action = CTL_ACTION_START};
         if (loop_gait_command(&a->loop, &start, err, sizeof err) != 0) {
@@ -424,6 +431,9 @@ int main(int argc, char **argv)
         loop_close(&a->loop);
     }
     hal_close(&a->hal); /* safe state once more, then the backend's resources */
+    if (a->stop_lcm != NULL) {
+        lcm_destroy(a->stop_lcm);
+    }
     if (a->lcm != NULL) {
         lcm_destroy(a->lcm); /* after the HAL: a backend may run on it */
     }

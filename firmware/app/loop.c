@@ -95,6 +95,51 @@ static void on_gait_cmd(const lcm_recv_buf_t *rbuf, const char *channel, void *u
     (void)loop_gait_command(lp, &c, err, sizeof err);
 }
 
+/* HYQ_STOP: a stop and nothing else (any other action there is refused and counted). */
+static void on_stop_cmd(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    loop_t *lp = user;
+    hyq_gait_cmd_t m;
+    int len = rbuf->data_size > INT32_MAX ? -1 : (int)rbuf->data_size;
+    if (len < 0 || hyq_gait_cmd_t_decode(rbuf->data, 0, len, &m) != len ||
+        m.action != HYQ_GAIT_CMD_T_ACTION_STOP || m.set_mask != 0) {
+        lp->n.stops_bad++;
+        return;
+    }
+    ctl_gait_cmd_t c;
+    ctl_msg_to_gait_cmd(&m, &c);
+    char err[CTL_EVENT_TEXT];
+    lp->n.stops++;
+    (void)loop_gait_command(lp, &c, err, sizeof err);
+}
+
+int loop_attach_stop(loop_t *lp, lcm_t *stop_lcm)
+{
+    if (lp == NULL || stop_lcm == NULL || lp->stop_lcm != NULL) {
+        return -EINVAL;
+    }
+    lp->stop_sub = lcm_subscribe(stop_lcm, HYQ_CH_STOP, on_stop_cmd, lp);
+    if (lp->stop_sub == NULL) {
+        return -EIO;
+    }
+    lp->stop_lcm = stop_lcm;
+    return 0;
+}
+
+static void drain(loop_t *lp, lcm_t *lcm, int max)
+{
+    for (int i = 0; i < max; i++) {
+        int h = lcm_handle_timeout(lcm, 0);
+        if (h < 0) {
+            lp->n.lcm_errors++;
+        }
+        if (h <= 0) {
+            break;
+        }
+    }
+}
+
 int loop_init(loop_t *lp, const loop_config_t *cfg, ctl_t *ctl, const ctl_config_t *ctl_cfg,
               hal_t *hal, lcm_t *lcm)
 {
@@ -277,6 +322,9 @@ static void backend_events(loop_t *lp)
 int loop_cycle(loop_t *lp)
 {
     int rc = hal_wait(lp->hal, lp->cfg.period_us);
+    if (lp->stop_lcm != NULL) {
+        drain(lp, lp->stop_lcm, LOOP_STOP_DRAIN_MAX); /* a stop first: this tick takes it */
+    }
     int64_t t_us = now_us(lp);
     int ticked = 0;
     if (rc > 0) {
@@ -289,15 +337,7 @@ int loop_cycle(loop_t *lp)
     }
     backend_events(lp);
     if (lp->cfg.drain_lcm) {
-        for (int i = 0; i < LOOP_DRAIN_MAX; i++) {
-            int h = lcm_handle_timeout(lp->lcm, 0);
-            if (h < 0) {
-                lp->n.lcm_errors++;
-            }
-            if (h <= 0) {
-                break;
-            }
-        }
+        drain(lp, lp->lcm, LOOP_DRAIN_MAX);
     }
     return rc < 0 ? rc : ticked;
 }
@@ -318,6 +358,11 @@ void loop_close(loop_t *lp)
         fprintf(stderr, "%s: lcm_unsubscribe(%s) failed\n", lp->cfg.name, HYQ_CH_GAIT_CMD);
     }
     lp->gait_sub = NULL;
+    if (lp->stop_sub != NULL && lcm_unsubscribe(lp->stop_lcm, lp->stop_sub) != 0) {
+        fprintf(stderr, "%s: lcm_unsubscribe(%s) failed\n", lp->cfg.name, HYQ_CH_STOP);
+    }
+    lp->stop_sub = NULL;
+    lp->stop_lcm = NULL;
 }
 
 void loop_print_counters(const loop_t *lp, FILE *f)
@@ -326,13 +371,14 @@ void loop_print_counters(const loop_t *lp, FILE *f)
     fprintf(f,
             "%s: %lld ticks (%lld stale), %lld overruns, %lld late wake-ups, %lld lost-stream "
             "episodes; gait "
-            "commands %lld accepted, %lld refused, %lld malformed; errors: hal read %lld, wait "
-            "%lld, write %lld, publish %lld, lcm %lld; events dropped %lld\n",
+            "commands %lld accepted, %lld refused, %lld malformed; stops %lld (%lld bad); errors: "
+            "hal read %lld, wait %lld, write %lld, publish %lld, lcm %lld; events dropped %lld\n",
             lp->cfg.name, (long long)n->ticks, (long long)n->stale_ticks, (long long)n->overruns,
             (long long)n->late_wakeups, (long long)n->lost_episodes, (long long)n->gait_cmds,
-            (long long)n->gait_refused, (long long)n->gait_malformed, (long long)n->hal_read_errors,
-            (long long)n->hal_wait_errors, (long long)n->hal_write_errors,
-            (long long)n->publish_errors, (long long)n->lcm_errors, (long long)n->events_dropped);
+            (long long)n->gait_refused, (long long)n->gait_malformed, (long long)n->stops,
+            (long long)n->stops_bad, (long long)n->hal_read_errors, (long long)n->hal_wait_errors,
+            (long long)n->hal_write_errors, (long long)n->publish_errors, (long long)n->lcm_errors,
+            (long long)n->events_dropped);
     hal_stats_t st;
     if (hal_stats(lp->hal, &st) == 0) {
         fprintf(f, "%s: hal %s:", lp->cfg.name, st.backend);
@@ -348,14 +394,15 @@ void loop_print_counters_kv(const loop_t *lp, FILE *f)
     const loop_counters_t *n = &lp->n;
     fprintf(f,
             " ticks=%lld stale_ticks=%lld overruns=%lld late_wakeups=%lld lost_episodes=%lld "
-            "gait_accepted=%lld gait_refused=%lld gait_malformed=%lld hal_read_errors=%lld "
-            "hal_wait_errors=%lld hal_write_errors=%lld publish_errors=%lld lcm_errors=%lld "
-            "events_dropped=%lld",
+            "gait_accepted=%lld gait_refused=%lld gait_malformed=%lld stops=%lld stops_bad=%lld "
+            "hal_read_errors=%lld hal_wait_errors=%lld hal_write_errors=%lld publish_errors=%lld "
+            "lcm_errors=%lld events_dropped=%lld",
             (long long)n->ticks, (long long)n->stale_ticks, (long long)n->overruns,
             (long long)n->late_wakeups, (long long)n->lost_episodes, (long long)n->gait_cmds,
-            (long long)n->gait_refused, (long long)n->gait_malformed, (long long)n->hal_read_errors,
-            (long long)n->hal_wait_errors, (long long)n->hal_write_errors,
-            (long long)n->publish_errors, (long long)n->lcm_errors, (long long)n->events_dropped);
+            (long long)n->gait_refused, (long long)n->gait_malformed, (long long)n->stops,
+            (long long)n->stops_bad, (long long)n->hal_read_errors, (long long)n->hal_wait_errors,
+            (long long)n->hal_write_errors, (long long)n->publish_errors, (long long)n->lcm_errors,
+            (long long)n->events_dropped);
     hal_stats_t st;
     if (hal_stats(lp->hal, &st) == 0) {
         const hal_counters_t *c = &st.c; /* what every backend counts, by type */

@@ -39,6 +39,7 @@
 enum {
     LOOP_DRAIN_MAX = 2,         /* operator messages handled per period, after the tick: a flood of
                                  * them can neither stall the loop nor crowd the events of a tick */
+    LOOP_STOP_DRAIN_MAX = 16,   /* HYQ_STOP messages handled per period, before the gait commands */
     LOOP_HAL_EVENTS = 8,        /* backend events taken per period (the rest wait for the next) */
     LOOP_HAL_STATS_EVERY = 100, /* ticks between reads of the HAL's counters for the status */
     LOOP_ENC_BUF = 2048, /* encoded messages: status 632 B, state 404 B, cmd 524 B, event 154 B */
@@ -79,6 +80,8 @@ typedef struct {
     int64_t gait_cmds;        /* gait commands accepted by ctl */
     int64_t gait_refused;     /* gait commands refused by ctl (an event says why) */
     int64_t gait_malformed;   /* HYQ_GAIT_CMD messages that did not decode exactly */
+    int64_t stops;            /* HYQ_STOP messages taken (a stop) */
+    int64_t stops_bad;        /* HYQ_STOP messages that did not decode, or were not a stop */
     int64_t events_dropped;   /* ctl events beyond CTL_MAX_EVENTS in one tick */
     int64_t hal_states_lost;  /* the HAL's states_lost (refreshed every LOOP_HAL_STATS_EVERY) */
     int64_t hal_states_dropped; /* the HAL's states_dropped (malformed, stale, foreign, ...) */
@@ -93,6 +96,8 @@ typedef struct {
     hal_t *hal;
     lcm_t *lcm;
     lcm_subscription_t *gait_sub;
+    lcm_t *stop_lcm; /* loop_attach_stop: HYQ_STOP on a socket of its own */
+    lcm_subscription_t *stop_sub;
     hyq_state_t last_state;
     int have_state;
     int lost;
@@ -120,6 +125,11 @@ typedef struct {
  * other than lcm, no clock, a period or timeout <= 0) or -EIO (subscribe). */
 int loop_init(loop_t *lp, const loop_config_t *cfg, ctl_t *ctl, const ctl_config_t *ctl_cfg,
               hal_t *hal, lcm_t *lcm);
+/* stop_lcm: a second LCM on the operator's URL for HYQ_STOP alone (liblcm's receive thread
+ * drops the channels a handle has no subscription for, so a flood of gait commands neither
+ * delays a stop nor fills its queue); every period it is drained first, up to
+ * LOOP_STOP_DRAIN_MAX, and a stop is handled before anything else. Borrowed. 0, -EINVAL, -EIO. */
+int loop_attach_stop(loop_t *lp, lcm_t *stop_lcm);
 /* One period (above). 1: ticked on a new state; 0: no tick, or a tick on the last state (the
  * stream is lost); a negative errno: hal_wait failed (counted; the caller should pause a
  * period rather than spin on a persistent error); -EINTR: a signal, the caller looks. */
@@ -138,8 +148,8 @@ void loop_close(loop_t *lp);
 void loop_print_counters(const loop_t *lp, FILE *f);
 /* The same counters as " KEY=VALUE" pairs (a space before each, no newline), for scripts: ticks,
  * stale_ticks, overruns, late_wakeups, lost_episodes, gait_accepted, gait_refused,
- * gait_malformed, hal_read_errors, hal_wait_errors, hal_write_errors, publish_errors,
- * lcm_errors, events_dropped; then hal=BACKEND, the typed counters of every backend
+ * gait_malformed, stops, stops_bad, hal_read_errors, hal_wait_errors, hal_write_errors,
+ * publish_errors, lcm_errors, events_dropped; then hal=BACKEND, the typed counters of every backend
  * (hal_counters_t) as hal.FIELD (states_read, states_lost, states_dropped, malformed, cmds_sent,
  * cmds_refused, cmd_seq_mismatch, events_dropped), and the backend's own, as it shows them, as
  * hal.BACKEND.NAME (hal.socketcan.safe_latched, hal.sim.states_skipped, ...). */

@@ -452,6 +452,43 @@ static void test_gait_commands_from_lcm(void **unused)
 
 /* Echo on: what the controller saw and sent, per tick; the end: hal_safe and the safe command
  * echoed; the caller's SAFE_STATE event. */
+/* HYQ_STOP (loop_attach_stop) is drained first: a stop behind a queue of gait commands is the
+ * period's first command; its answer carries its request_id; anything but a stop there is
+ * counted and dropped. */
+static void test_stop_first(void **unused)
+{
+    (void)unused;
+    fx_t *f = &fx;
+    fx_open(f, 0, 1);
+    lcm_t *stop = lcm_create("memq://"); /* memq: what a handle publishes, it receives */
+    assert_non_null(stop);
+    assert_int_equal(loop_attach_stop(&f->loop, stop), 0);
+    assert_int_equal(loop_attach_stop(&f->loop, stop), -EINVAL); /* once */
+    for (int i = 0; i < 5; i++) {
+        publish_gait(f->lcm, HYQ_GAIT_CMD_T_ACTION_NONE, HYQ_GAIT_CMD_T_SET_SPEED, 0.05 + 0.01 * i);
+    }
+    hyq_gait_cmd_t m;
+    memset(&m, 0, sizeof m);
+    m.action = HYQ_GAIT_CMD_T_ACTION_STOP;
+    m.request_id = 77;
+    assert_int_equal(hyq_gait_cmd_t_publish(stop, HYQ_CH_STOP, &m), 0);
+    m.action = HYQ_GAIT_CMD_T_ACTION_START; /* not a stop: refused there */
+    assert_int_equal(hyq_gait_cmd_t_publish(stop, HYQ_CH_STOP, &m), 0);
+    assert_int_equal(cycle_with_state(f, 1, 1000), 1);
+    assert_int_equal(cycle_with_state(f, 2, 2000), 1);
+    pump(f);
+    assert_int_equal(f->loop.n.stops, 1);
+    assert_int_equal(f->loop.n.stops_bad, 1);
+    int s = find_event(&f->seen, CTL_EV_GAIT_CHANGED, "action 2");
+    int g = find_event(&f->seen, CTL_EV_GAIT_CHANGED, "action 0");
+    assert_true(s >= 0 && g > s);
+    assert_true(f->seen.ev[s].value[0] == 77.0);
+    assert_true(f->seen.ev[g].value[0] == 0.0);
+    loop_close(&f->loop);
+    lcm_destroy(stop);
+    fx_close(f);
+}
+
 static void test_echo_and_safe_end(void **unused)
 {
     (void)unused;
@@ -589,6 +626,7 @@ int main(void)
         cmocka_unit_test(test_overruns_counted_and_published),
         cmocka_unit_test(test_backend_events_published),
         cmocka_unit_test(test_gait_commands_from_lcm),
+        cmocka_unit_test(test_stop_first),
         cmocka_unit_test(test_echo_and_safe_end),
         cmocka_unit_test(test_hal_errors),
         cmocka_unit_test(test_hal_counters_in_status),

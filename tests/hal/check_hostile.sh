@@ -16,6 +16,10 @@
 #   flood      realtime, 10^5 refused gait commands as fast as they go: no fall, no state
 #              stream lost; then a stalled simulator: the controller goes safe and a listener
 #              in the flood hears it (the event, or the status if the flood took the event; 6, 7)
+#   stop-flood realtime, hyq-gait stop --wait during a flood of 10^5 refused gait commands: the
+#              stop arrives (HYQ_STOP, on the loop's socket of its own), the trot stops, and
+#              the answer printed is the stop's own, not a refusal of the flood (issue 27: the
+#              stop was lost 2 of 2, and the flood's "refused" printed as its answer)
 #   interleave realtime, 3000 forged states of another stream at 1 kHz: dropped, said, no
 #              fall (probe 9)
 #   torque     realtime, joint commands of 1e6 N m to hyq-sim: applied at most 150 N m (13)
@@ -30,7 +34,7 @@
 need hyqctl hyq-sim hyq-lcm-probe hyq-gait
 attack=$HELPERS/hyq-lcm-attack
 [[ -x $attack ]] || fail "$attack is not built"
-cases=${HOSTILE_CASES:-lost-cmd seq-max seq-ahead restart flood interleave torque cmd-future sigstop}
+cases=${HOSTILE_CASES:-lost-cmd seq-max seq-ahead restart flood stop-flood interleave torque cmd-future sigstop}
 
 # start URL MODE DURATION [hyq-sim args]: hyq-sim (json in $tmp/sim.json), a probe, hyqctl
 # --autostart. Sets sim, probe, ctl.
@@ -148,6 +152,24 @@ d = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])
 sys.exit(0 if d["sim_time_s"] > 5.9 else 1)
 PY
     echo "ok: flood: $(head -n 1 "$tmp/attack.log"); trotted through it; safe during a second flood: $heard"
+    ;;
+  stop-flood)
+    start "$url" realtime 8
+    wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "stop-flood: no trot"
+    sleep 0.5
+    $attack --lcm "$url" flood-gait --count 100000 >"$tmp/attack.log" 2>&1 &
+    flood=$!
+    sleep 1
+    ans=$("$BIN/hyq-gait" stop --wait --lcm "$url" 2>&1); arc=$?
+    wait "$flood"
+    finish
+    [[ $arc == 0 && $ans == "accepted: gait: action 2"* ]] || fail "stop-flood: hyq-gait stop --wait said '$ans' (exit $arc)"
+    [[ $(ctl_val stops) == 1 ]] || fail "stop-flood: hyqctl took $(ctl_val stops) stops on HYQ_STOP"
+    # the listener is in the flood too: the event, or a status that says idle (0) after it
+    grep -q "^event kind=9 .*stop: standing" "$tmp/probe.log" || grep -q "^status .* ctl_state=0 " "$tmp/probe.log" ||
+      fail "stop-flood: the trot did not stop (no 'stop: standing' event, no idle status)"
+    not_fallen stop-flood
+    echo "ok: stop-flood: the stop arrived in a flood ($(head -n 1 "$tmp/attack.log")), answered '$ans', the trot stopped"
     ;;
   interleave)
     start "$url" realtime 5

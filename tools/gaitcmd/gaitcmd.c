@@ -6,15 +6,19 @@
  * Only the syntax is checked here. The ranges are the controller's (its config sets them), so
  * any number, even nan or 5 m/s, is sent as given: hyqctl refuses what is out of its range with
  * a KIND_CMD_REFUSED event on HYQ_EVENT that names the field, and changes nothing.
- * --wait: listen for that answer (the first GAIT_CHANGED or CMD_REFUSED event within 1 s), print
- * it, and exit 0 (accepted), 1 (refused) or 3 (no answer). Events carry no command id, so with
- * several operators at once the answer may be someone else's. */
+ * --wait: listen for that answer (the GAIT_CHANGED or CMD_REFUSED event within 1 s whose value[0]
+ * is this command's request_id, a random 52-bit number), print it, and exit 0 (accepted), 1
+ * (refused) or 3 (no answer): another operator's answer, or a flood's, is not taken for ours.
+ * A stop without parameters goes on HYQ_STOP, which hyqctl reads first on a socket of its own. */
 #include <errno.h>
+#include <stdint.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/random.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <lcm/lcm.h>
 
@@ -26,7 +30,8 @@
 enum { EXIT_USAGE = 2, EXIT_NO_ANSWER = 3, WAIT_MS = 1000 };
 
 typedef struct {
-    int answered; /* 0 none yet, 1 accepted, 2 refused */
+    int64_t request_id; /* ours: the answer carries it in value[0] */
+    int answered;       /* 0 none yet, 1 accepted, 2 refused */
     char text[sizeof((hyq_event_t *)0)->text + 1];
 } answer_t;
 
@@ -37,7 +42,8 @@ static void on_event(const lcm_recv_buf_t *rbuf, const char *channel, const hyq_
     (void)channel;
     answer_t *a = user;
     if (a->answered ||
-        (m->kind != HYQ_EVENT_T_KIND_GAIT_CHANGED && m->kind != HYQ_EVENT_T_KIND_CMD_REFUSED)) {
+        (m->kind != HYQ_EVENT_T_KIND_GAIT_CHANGED && m->kind != HYQ_EVENT_T_KIND_CMD_REFUSED) ||
+        m->value[0] != (double)a->request_id) {
         return;
     }
     a->answered = m->kind == HYQ_EVENT_T_KIND_GAIT_CHANGED ? 1 : 2;
@@ -58,7 +64,8 @@ static void usage(FILE *f)
           "                [--frequency HZ] [--reflex on|off] [--adapt on|off] [--lcm URL]\n"
           "                [--wait]\n"
           "       hyq-gait -h|--help | --version\n"
-          "Sends one gait command to hyqctl (hyq_gait_cmd_t on HYQ_GAIT_CMD).\n"
+          "Sends one gait command to hyqctl (hyq_gait_cmd_t on HYQ_GAIT_CMD; a stop without\n"
+          "parameters on HYQ_STOP, which hyqctl reads first).\n"
           "  start               begin trotting (from idle)\n"
           "  stop                stand (also the way out of the safe state: stop, then start)\n"
           "  set                 change only the parameters given, keep trotting or standing\n"
@@ -70,8 +77,8 @@ static void usage(FILE *f)
           "  --adapt on|off      the ellipse origins follow the terrain\n"
           "  --lcm URL           default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL "\n"
           "                      (this host only)\n"
-          "  --wait              print the controller's answer (1 s): exit 0 accepted,\n"
-          "                      1 refused, 3 no answer\n"
+          "  --wait              print the controller's answer to this command (matched by\n"
+          "                      its request id; 1 s): exit 0 accepted, 1 refused, 3 no answer\n"
           "  -h, --help          this help, exit 0\n"
           "  --version           the version (git describe at build time), exit 0\n"
           "Numbers are sent as given: hyqctl checks the ranges (its config) and answers on\n"
@@ -240,6 +247,14 @@ int main(int argc, char **argv)
         return 1;
     }
     m.utime = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+    /* 52 bits: the answer's value[0] is a double, exact below 2^53 */
+    uint64_t rnd = 0;
+    if (getrandom(&rnd, sizeof rnd, 0) != (ssize_t)sizeof rnd) {
+        rnd = (uint64_t)ts.tv_nsec * 2654435761u ^ (uint64_t)getpid() << 32;
+    }
+    m.request_id = (int64_t)(rnd & ((UINT64_C(1) << 52) - 1)) | 1;
+    const char *channel =
+        m.action == HYQ_GAIT_CMD_T_ACTION_STOP && m.set_mask == 0 ? HYQ_CH_STOP : HYQ_CH_GAIT_CMD;
     lcm_t *lcm = lcm_create(url);
     if (lcm == NULL) {
         fprintf(stderr, "hyq-gait: lcm_create(%s) failed\n", url);
@@ -247,6 +262,7 @@ int main(int argc, char **argv)
     }
     answer_t ans;
     memset(&ans, 0, sizeof ans);
+    ans.request_id = m.request_id;
     hyq_event_t_subscription_t *sub = NULL;
     if (wait) {
         /* Subscribed before publishing, so a fast answer is not missed. */
@@ -264,9 +280,9 @@ int main(int argc, char **argv)
             return 1;
         }
     }
-    int rc = hyq_gait_cmd_t_publish(lcm, HYQ_CH_GAIT_CMD, &m) == 0 ? 0 : 1;
+    int rc = hyq_gait_cmd_t_publish(lcm, channel, &m) == 0 ? 0 : 1;
     if (rc != 0) {
-        fprintf(stderr, "hyq-gait: publishing on %s failed\n", HYQ_CH_GAIT_CMD);
+        fprintf(stderr, "hyq-gait: publishing on %s failed\n", channel);
     } else if (wait) {
         rc = await_answer(lcm, &ans);
     }
