@@ -197,8 +197,12 @@ static void plan_high(stepup_t *s, const stepup_config_t *cfg, int leg, const st
     }
     su->active = 1;
     su->blind = 1;
-    su->land_m = t->step_full_m;
-    su->bump_m = t->step_full_m + cfg->clearance_m;
+    /* never below the step first found: a hind foot that slid off the corner with its shank on
+     * the edge measures partly up, which raised the lower level and shrank the plan under the
+     * edge for good (paper-11cm seed 1098: apex 4 cm short, 30 s against the face) */
+    double step = fmax(t->step_full_m, t->step_first_m);
+    su->land_m = step;
+    su->bump_m = step + cfg->clearance_m;
     su->ext_m = cfg->reach_m;
     /* heights are taken from where this foot lifted off (its stance height), not from the
      * elevation estimates (relative ones: their common offset may have drifted) */

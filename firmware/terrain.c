@@ -213,6 +213,7 @@ static void detect_step(terrain_t *s, const terrain_config_t *cfg, const terrain
         e->step_h_m = front - hind;
         e->hind_low_m = fmin(el[HYQ_LH], el[HYQ_RH]);
         e->step_full_m = front - e->hind_low_m;
+        e->step_first_m = e->step_full_m;
         if (!isfinite(e->face_x_m)) {
             /* no impact felt (the feet swung over it): the face is behind the front footholds */
             double xf = fmin(in->foot_m[HYQ_LF][0], in->foot_m[HYQ_RF][0]);

@@ -64,6 +64,7 @@ typedef struct terrain_est {
     double face_x_m;           /* odometry x of its face (NAN: not known) */
     double hind_low_m;         /* the hind feet's lower level */
     double step_full_m;        /* the step above hind_low_m */
+    double step_first_m;       /* step_full_m when the front feet were found up */
     int stalled;               /* front feet up and the trunk not advancing */
     double body_z_m;           /* trunk height offset following the terrain (adapt) */
 } terrain_est_t;

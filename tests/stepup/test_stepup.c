@@ -255,6 +255,13 @@ static void test_high_swing_plan(void **st)
     assert_true(su->active && su->blind);
     assert_true(fabs(su->land_m - 0.11) < 1e-12 && fabs(su->bump_m - 0.14) < 1e-12);
     assert_true(su->ext_m == 0.12 && su->base_m == -0.02);
+    /* the lower level raised since (a hind foot partly up, its shank on the edge): the plan
+     * keeps the step first found */
+    e.step_first_m = 0.11;
+    e.step_full_m = 0.05;
+    stepup_liftoff(&s, &cfg, HYQ_LH, &in, &out);
+    assert_true(fabs(su->land_m - 0.11) < 1e-12 && fabs(su->bump_m - 0.14) < 1e-12);
+    e.step_full_m = 0.11;
     /* front legs, a hind foot already up, the front feet not up, disabled: none */
     stepup_liftoff(&s, &cfg, HYQ_RF, &in, &out);
     assert_int_equal(out.plan, STEPUP_NONE);
