@@ -275,8 +275,10 @@ static int parse_line(ctl_config_t *cfg, char *s, int line_no, int seen[MAX_KEYS
     errno = 0;
     char *end = NULL;
     double v = strtod(val, &end);
-    if (errno != 0 || end == val || *end != '\0' || !isfinite(v)) {
-        ctl_set_err(err, n, "line %d: %s: bad value '%s'", line_no, k->key, val);
+    /* decimal only: strtod also reads hex floats ("0x1p4" is 16), which no config means */
+    if (errno != 0 || end == val || *end != '\0' || !isfinite(v) ||
+        val[strspn(val, "0123456789+-.eE")] != '\0') {
+        ctl_set_err(err, n, "line %d: %s: bad value '%s' (a decimal number)", line_no, k->key, val);
         return -EINVAL;
     }
     if (param_valid(k, v)) {

@@ -3,23 +3,32 @@
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 enum { CONF_FILE_MAX = 64 * 1024 };
 
 int conf_file_load(const char *prog, const char *path, ctl_config_t *cfg)
 {
-    FILE *f = fopen(path, "r");
-    if (f == NULL) {
-        fprintf(stderr, "%s: fopen(%s): %s\n", prog, path, strerror(errno));
+    /* O_NONBLOCK: a FIFO would block the open until a writer came (hyqctl hung); it is refused
+     * below like a directory, which opens and then fails to read */
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        fprintf(stderr, "%s: open(%s): %s\n", prog, path, strerror(errno));
         return -1;
     }
-    /* a directory opens, then fails to read ("fread failed" said nothing): say what it is */
     struct stat st;
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
         fprintf(stderr, "%s: %s: not a regular file (a config is a text file of key = value)\n",
                 prog, path);
-        fclose(f);
+        close(fd);
+        return -1;
+    }
+    FILE *f = fdopen(fd, "r");
+    if (f == NULL) {
+        fprintf(stderr, "%s: fdopen(%s): %s\n", prog, path, strerror(errno));
+        close(fd);
         return -1;
     }
     char *text = malloc(CONF_FILE_MAX);

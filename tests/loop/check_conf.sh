@@ -27,3 +27,11 @@ mkdir "$tmp/dir.conf"
 refused "a directory as config" "$tmp/dir.conf:" -- --config "$tmp/dir.conf" --print-config
 printf 'gait.speed_m_s = 0.1\njctl.qd_filter_s = 0.01\ngait.speed_m_s = 0.2\n' >"$tmp/dup.conf"
 refused "a key twice" "$tmp/dup.conf: line 3:" "gait.speed_m_s" "line 1" -- --config "$tmp/dup.conf" --print-config
+# A FIFO: refused at once, not opened for reading (that blocks until a writer comes: hyqctl hung,
+# issue 27); 5 s is plenty.
+mkfifo "$tmp/fifo.conf"
+ctl=timeout
+refused "a FIFO as config" "$tmp/fifo.conf:" "not a regular file" -- 5 "$BIN/hyqctl" --config "$tmp/fifo.conf" --print-config
+ctl=$BIN/hyqctl
+printf 'gait.speed_m_s = 0x1p-3\n' >"$tmp/hex.conf"
+refused "a hex float" "line 1:" "gait.speed_m_s" "a decimal number" -- --config "$tmp/hex.conf" --print-config

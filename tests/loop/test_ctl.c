@@ -350,6 +350,7 @@ static void test_config_refusals(void **st)
         {"reflex.t_rfx_min_s = 1.5\nreflex.t_rfx_max_s = 1.2\n", "reflex.t_rfx_max_s"},
         {"contact.beta_lo_deg = 10\n", "contact.beta_lo_deg"},
         {"stepup.blind = 0.5\n", "stepup.blind"},
+        {"gait.speed_m_s = 0x1p-3\n", "a decimal number"}, /* strtod's hex float: 0.125 */
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         assert_int_equal(ctl_config_parse(&cfg, bad[i].text, err, sizeof err), -EINVAL);
