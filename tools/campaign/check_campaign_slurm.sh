@@ -28,6 +28,12 @@ echo "-- the small campaign through sbatch --array"
 same_results "$TMP/local/results.jsonl" "$TMP/sl/results.jsonl" || fail "slurm and local differ"
 grep 'wall time' "$TMP/sl.txt"
 
+echo "-- an output folder with a '%' in its name (sbatch's filename patterns)"
+"$CAMPAIGN" "$TMP/spec.json" --out "$TMP/pc%j%A" --engine slurm > /dev/null 2> "$TMP/pc.err" \
+  || { cat "$TMP/pc.err"; fail "slurm engine with '%' in --out: exit $?"; }
+same_results "$TMP/local/results.jsonl" "$TMP/pc%j%A/results.jsonl" || fail "slurm with '%' in --out differs"
+echo "  --out $TMP/pc%j%A: the same results"
+
 echo "-- SIGTERM: the array is cancelled"
 setsid "$CAMPAIGN" "$TMP/spec.json" --out "$TMP/term" --engine slurm --jobs 1 > /dev/null 2> "$TMP/term.err" &
 pid=$!

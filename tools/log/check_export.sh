@@ -77,3 +77,33 @@ for f in fail:
     print("FAIL:", f)
 sys.exit(1 if fail else 0)
 PY
+[[ $? == 0 ]] || fail "export check failed"
+# Extreme times (issue 27): the log's first 20 events with the log timestamp and each message's
+# utime at INT64_MAX, INT64_MIN and 0 in turn: MCAP export clamps them (said), no traceback.
+"$py" - "$out/t.lcmlog" "$out/x.lcmlog" <<'PY' || fail "writing the extreme-time log failed"
+import struct, sys
+src, dst = sys.argv[1], sys.argv[2]
+data = open(src, "rb").read()
+out, off, n = bytearray(), 0, 0
+times = [2**63 - 1, -2**63, 0]
+while off < len(data) and n < 20:
+    sync, num, ts, clen, dlen = struct.unpack_from(">IqqII", data, off)
+    assert sync == 0xEDA1DA01
+    body = bytearray(data[off + 28 + clen:off + 28 + clen + dlen])
+    t = times[n % 3]
+    body[8:16] = struct.pack(">q", t)  # utime: the first field after the fingerprint
+    out += struct.pack(">IqqII", sync, num, t, clen, dlen) + data[off + 28:off + 28 + clen] + body
+    off += 28 + clen + dlen
+    n += 1
+open(dst, "wb").write(out)
+PY
+"$BIN/hyq-log" export "$out/x.lcmlog" --format mcap --out "$out/x.mcap" >"$out/x.out" 2>"$out/x.err" ||
+  fail "export mcap of extreme times failed: $(tail -n 3 "$out/x.err")"
+grep -q "Traceback" "$out/x.err" && fail "export mcap of extreme times: a traceback"
+grep -q "outside MCAP's range" "$out/x.err" || fail "export mcap of extreme times: not said ($(cat "$out/x.err"))"
+"$py" -c "
+import sys
+from mcap.reader import make_reader
+n = sum(1 for _ in make_reader(open(sys.argv[1], 'rb')).iter_messages())
+sys.exit(0 if n == 20 else 1)" "$out/x.mcap" || fail "the extreme-time MCAP does not hold the 20 messages"
+echo "ok: MCAP export of 20 messages at INT64_MAX, INT64_MIN and 0: clamped and said ($(head -c 120 "$out/x.err"))"

@@ -181,8 +181,11 @@ class SlurmEngine:
                     f"exec {worker} --chunk \"$SLURM_ARRAY_TASK_ID\" --chunk-size {chunk}\n")
         os.chmod(script, 0o755)
         array = f"0-{n_chunks - 1}" + (f"%{self.jobs}" if self.jobs else "")
+        # sbatch expands %j, %A, ... in the output paths: a '%' of --out is written %% there
+        # (unescaped, the outputs went elsewhere: "0 run, 2 not run", no reason given)
+        pat = run_dir.replace("%", "%%")
         cmd = (["sbatch", "--parsable", f"--array={array}", "--job-name=hyq-campaign",
-                f"--output={run_dir}/%A_%a.out", f"--error={run_dir}/%A_%a.err", "--ntasks=1",
+                f"--output={pat}/%A_%a.out", f"--error={pat}/%A_%a.err", "--ntasks=1",
                 "--cpus-per-task=1", f"--chdir={run_dir}"] + self.opts + [script])
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode != 0:

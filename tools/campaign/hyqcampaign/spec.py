@@ -203,6 +203,8 @@ class Spec:
                 raise SpecError(f"random.{k}: missing")
         if not _is_int(r["n"]) or r["n"] < 1:
             raise SpecError(f"random.n: a positive integer, not {json.dumps(r['n'])}")
+        if r["n"] > MAX_TRIALS:
+            raise SpecError(f"random.n: {r['n']} samples; more than {MAX_TRIALS} is surely a mistake")
         if not _is_int(r["seed"]):
             raise SpecError(f"random.seed: an integer, not {json.dumps(r['seed'])}")
         ranges = r["ranges"]
@@ -246,6 +248,9 @@ class Spec:
                 if not _is_int(s[k]) or s[k] < (1 if k == "count" else 0):
                     raise SpecError(f"seeds.{k}: a {'positive' if k == 'count' else 'non-negative'} "
                                     f"integer, not {json.dumps(s[k])}")
+            if s["count"] > MAX_TRIALS:  # before the list is built: 1e9 seeds was a MemoryError
+                raise SpecError(f"seeds.count: {s['count']} trials; more than {MAX_TRIALS} is surely "
+                                "a mistake")
             self.seeds = list(range(s["from"], s["from"] + s["count"]))
         elif isinstance(s, list):
             if not s:

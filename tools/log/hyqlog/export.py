@@ -112,6 +112,20 @@ def _json_msg(td, msg):
         return json.dumps(clean, separators=(",", ":"), allow_nan=False).encode()
 
 
+_MCAP_NS_MAX = 2**64 - 1
+
+
+def _mcap_ns(t_us):
+    """A microsecond time as MCAP's unsigned 64-bit nanoseconds, clamped; and 1 if it was
+    clamped (a log with utime INT64_MAX made the writer raise: a traceback, no file)."""
+    ns = int(t_us) * 1000
+    if ns < 0:
+        return 0, 1
+    if ns > _MCAP_NS_MAX:
+        return _MCAP_NS_MAX, 1
+    return ns, 0
+
+
 def to_mcap(reg, path, out_file):
     """Write the log as MCAP; returns {channel: messages}."""
     try:
@@ -148,15 +162,17 @@ def to_mcap(reg, path, out_file):
                         cid = w.register_channel(topic=e.channel, message_encoding="json",
                                                  schema_id=sid)
                     chans[key] = cid
-                log_ns = e.timestamp_us * 1000
-                if log_ns < 0:
-                    log_ns, clamped = 0, clamped + 1
+                log_ns, c = _mcap_ns(e.timestamp_us)
+                clamped += c
                 if td is None:
                     data, pub_ns = bytes(e.data), log_ns
                     raw_counts[e.channel] = raw_counts.get(e.channel, 0) + 1
-                else:
+                elif msg.get("utime", -1) >= 0:
                     data = _json_msg(td, msg)
-                    pub_ns = msg["utime"] * 1000 if msg.get("utime", -1) >= 0 else log_ns
+                    pub_ns, c = _mcap_ns(msg["utime"])
+                    clamped += c
+                else:
+                    data, pub_ns = _json_msg(td, msg), log_ns
                 w.add_message(channel_id=cid, log_time=log_ns, data=data, publish_time=pub_ns,
                               sequence=e.eventnum & 0xFFFFFFFF)
                 counts[e.channel] = counts.get(e.channel, 0) + 1
@@ -171,7 +187,8 @@ def to_mcap(reg, path, out_file):
     for ch, n in sorted(raw_counts.items()):
         _warn(f"{ch}: {n} messages of unknown type or bad length kept as raw LCM bytes")
     if clamped:
-        _warn(f"{clamped} negative log timestamps written as 0")
+        _warn(f"{clamped} timestamps outside MCAP's range (negative, or past 2^64 ns) written "
+              "as 0 or its maximum")
     total = sum(counts.values())
     print(f"{out_file}: {total} messages on {len(counts)} channels, {len(schemas)} schemas")
     return counts
