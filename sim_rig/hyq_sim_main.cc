@@ -5,6 +5,8 @@
  * last line of stdout. */
 #include <signal.h>
 #include <sys/select.h>
+#include <sched.h>
+#include <sys/mman.h>
 #include <sys/random.h>
 #include <sys/signalfd.h>
 #include <time.h>
@@ -53,6 +55,7 @@ struct options {
     int truth_every = 1;
     int64_t drop_cmd_seq = -1; /* fault injection: the command answering this state is lost */
     bool quiet = false;
+    bool no_rt = false; /* --realtime without SCHED_FIFO and locked memory */
 };
 
 double now_s()
@@ -60,6 +63,32 @@ double now_s()
     timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+/* --realtime: the robot is a real-time process, as its controller is (hyqctl: SCHED_FIFO 80).
+ * Under `stress-ng --cpu 2` at normal priority it applied commands late or lost them (1 143
+ * lost, the valves safe 57 times) and the robot fell; at SCHED_FIFO 70 it trotted through
+ * (issue 27). What it got goes into why (stderr and the JSON's link.rt). */
+constexpr int kRtPriority = 70;
+
+bool try_realtime(bool no_rt, std::string *why)
+{
+    if (no_rt) {
+        *why = "normal priority (--no-rt)";
+        return false;
+    }
+    sched_param sp{};
+    sp.sched_priority = kRtPriority;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+        *why = std::string("normal priority: sched_setscheduler(SCHED_FIFO): ") + strerror(errno);
+        return false;
+    }
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+        *why = std::string("SCHED_FIFO 70, memory not locked: mlockall: ") + strerror(errno);
+        return true;
+    }
+    *why = "SCHED_FIFO 70, memory locked";
+    return true;
 }
 
 /* hyq-sim's own options (the rig's terrain and start are sim_opt_rig, the physical domain
@@ -78,6 +107,7 @@ struct cli_t {
     int truth_every;
     int64_t drop_cmd_seq; /* -1: none */
     int quiet;
+    int no_rt;
 };
 
 enum { ACT_HELP = 1, ACT_LIST = 2, ACT_VERSION = 3 };
@@ -115,6 +145,10 @@ const sim_opt_t sim_main_opts[] = {
      "(lockstep then resends)",
      nullptr, 0},
     {"quiet", SIM_OPT_FLAG, C(quiet), NAN, 0.0, 0.0, 0, nullptr, "no progress messages on stderr",
+     nullptr, 0},
+    {"no-rt", SIM_OPT_FLAG, C(no_rt), NAN, 0.0, 0.0, 0, nullptr,
+     "realtime: stay a normal process (by default SCHED_FIFO 70, below hyqctl's 80, and memory "
+     "locked, where permitted: at normal priority a loaded machine delayed the robot's steps)",
      nullptr, 0},
     {"list-options", SIM_OPT_ACTION, SIM_OPT_NO_OFFSET, NAN, 0.0, 0.0, 0, nullptr,
      "print every option (name, type, default, range, unit, JSON key) as JSON, exit", nullptr,
@@ -181,6 +215,7 @@ options parse_options(int argc, char **argv)
     o.truth_every = cli.truth_every;
     o.drop_cmd_seq = cli.drop_cmd_seq;
     o.quiet = cli.quiet != 0;
+    o.no_rt = cli.no_rt != 0;
     if (cli.no_noise) {
         c.noise_q_rad = c.noise_qd_rad_s = c.noise_tau_nm = 0.0;
         c.noise_imu_angle_rad = c.noise_gyro_rad_s = c.noise_acc_m_s2 = 0.0;
@@ -227,6 +262,7 @@ struct server {
     int64_t free_runs = 0;       /* lockstep: times it went free-running (no command in time) */
     int64_t rejoins = 0;         /* ... and came back to lockstep */
     bool have_bus_stats = false; /* --bus: the emulated boards' counters at the end */
+    std::string rt = "lockstep (no real-time scheduling)"; /* what --realtime got */
     vemu_stats_t bus_stats{};
     bool stop = false;
 };
@@ -549,6 +585,7 @@ int write_json(const server *s, double wall_s)
     jw_num(&w, "max_safe_lag_ms", "%.3f", s->max_safe_lag_s * 1e3);
     jw_int(&w, "free_runs", s->free_runs);
     jw_int(&w, "rejoins", s->rejoins);
+    jw_str(&w, "rt", s->rt.c_str());
     if (s->have_bus_stats) {
         const vemu_stats_t &b = s->bus_stats;
         jw_obj(&w, "bus");
@@ -667,6 +704,10 @@ int main(int argc, char **argv)
         if (s.opt.lockstep) {
             run_lockstep(&s);
         } else {
+            (void)try_realtime(s.opt.no_rt, &s.rt);
+            if (!s.opt.quiet) {
+                std::fprintf(stderr, "hyq-sim: realtime: %s\n", s.rt.c_str());
+            }
             run_realtime(&s);
         }
     }

@@ -190,6 +190,12 @@ PY
     max=$(sed -n 's/^max_tau_nm=//p' "$tmp/attack.log" | tail -n 1)
     awk -v m="$max" 'BEGIN {exit !(m != "" && m <= 152)}' || fail "torque: measured |tau| $max N m > the valve's 150"
     echo "ok: torque: 300 commands of 1e6 N m, the valves gave at most $max N m"
+    # the robot is a real-time process where permitted (as hyqctl is), and says which
+    rt=$(sim_link rt)
+    [[ $rt == "SCHED_FIFO 70"* || $rt == "normal priority: "* ]] ||
+      fail "torque: hyq-sim --realtime scheduling: '$rt'"
+    grep -q "^hyq-sim: realtime: $rt" "$tmp/sim.err" || fail "hyq-sim did not say its scheduling on stderr"
+    echo "ok: hyq-sim --realtime: $rt"
     ;;
   cmd-future)
     start "$url" realtime 4
