@@ -39,6 +39,7 @@ int ctl_init(ctl_t *c, const ctl_config_t *cfg, char *err, size_t n)
     ctl_trot_reset_mods(c);
     jctl_init(&c->jctl);
     plaus_init(&c->plaus);
+    effect_init(&c->effect);
     dyn_model_init(&c->dyn);
     return 0;
 }
@@ -242,6 +243,34 @@ static void fill_status(const ctl_t *c, const hyq_state_t *in, const ctl_sense_t
     }
 }
 
+/* effect_ on this sample against the trot's last references: why the commands look to have no
+ * effect (NULL: they do, or the trot is not running). */
+static const char *no_effect(ctl_t *c, const hyq_state_t *in, const ctl_sense_t *s, double dt_s,
+                             char *buf, size_t n)
+{
+    double h = 0.0;
+    for (int l = 0; l < HYQ_N_LEGS; l++) {
+        h = fmax(h, -s->foot_body[l][2]);
+    }
+    effect_in_t ei = {.q_des_prev_rad = c->have_q_prev ? c->q_des_prev_rad : NULL,
+                      .q_rad = in->q_rad,
+                      .height_m = h,
+                      .active = c->state == CTL_TROT};
+    effect_out_t eo;
+    effect_step(&c->effect, &c->cfg.effect, &ei, &eo, dt_s);
+    if (!eo.fault) {
+        return NULL;
+    }
+    if (eo.joint >= 0) {
+        snprintf(buf, n, "commands without effect: %s %.2f rad off for %.1f s",
+                 hyq_joint_name(eo.joint), eo.value, eo.held_s);
+    } else {
+        snprintf(buf, n, "commands without effect: trunk %.2f m above its feet for %.1f s",
+                 eo.value, eo.held_s);
+    }
+    return buf;
+}
+
 void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *status,
               ctl_events_t *events, double dt_s)
 {
@@ -270,8 +299,11 @@ void ctl_step(ctl_t *c, const hyq_state_t *in, hyq_cmd_t *out, ctl_status_t *sta
     if (ok && sense(c, in, dt_s, &s) != 0) {
         ok = 0;
     }
-    char buf[64];
+    char buf[96];
     const char *why = fault[0] ? fault : ctl_unsafe(c, in, ok, bits, &s, buf, sizeof buf);
+    if (!why && ok) {
+        why = no_effect(c, in, &s, dt_s, buf, sizeof buf);
+    }
     if (why) {
         ctl_go(c, CTL_GO_SAFE, NULL, why, ev);
     }

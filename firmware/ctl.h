@@ -21,6 +21,7 @@
 #include "firmware/cpg.h"
 #include "firmware/ctl_event.h"
 #include "firmware/dyn.h"
+#include "firmware/effect.h"
 #include "firmware/grf.h"
 #include "firmware/jctl.h"
 #include "firmware/plaus.h"
@@ -86,6 +87,7 @@ typedef struct {
     jctl_config_t jctl; /* safety.stale_timeout_s, safety.max_seq_gap are jctl_'s */
     contact_config_t contact;
     plaus_config_t plaus;
+    effect_config_t effect;
     /* the trot's swing modifiers' (firmware/trot.h): terrain, stepup, reflex */
 #define CTL_MOD_CONFIG(m, type) m##_config_t m;
     TROT_MODS(CTL_MOD_CONFIG)
@@ -139,6 +141,7 @@ typedef struct {
     /* modules (their configs: cfg) */
     jctl_t jctl;
     plaus_t plaus;         /* is the sample physically possible? (before anything uses it) */
+    effect_t effect;       /* do the commands take effect? (the trot's last references) */
     hyq_state_t last_good; /* the last plausible sample: used again in place of a dropped one */
     int have_good;
     int64_t plaus_said_us;                /* the last drop event's time (at most one a second) */

@@ -89,6 +89,7 @@ MODULE(trunk)
 MODULE(jctl)
 MODULE(contact)
 MODULE(plaus)
+MODULE(effect)
 #define MOD_MODULE(m, type) MODULE(m)
 TROT_MODS(MOD_MODULE) /* the trot's swing modifiers (firmware/trot.h) */
 #undef MOD_MODULE
@@ -121,6 +122,7 @@ static const group_t groups[] = {
     GROUP(grf),
     GROUP(jctl),
     GROUP(plaus),
+    GROUP(effect),
 };
 #undef GROUP
 enum { N_GROUPS = (int)(sizeof groups / sizeof groups[0]), MAX_KEYS = 160 };

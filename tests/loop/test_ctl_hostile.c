@@ -159,6 +159,53 @@ static void test_frozen_board_faulted(void **st)
     assert_true(safe_at >= 1500 && safe_at < 1500 + 100);
 }
 
+/* Commands without effect (issue 27: hyq-sim ignored every command after a forged one and the
+ * robot collapsed while ctl trotted on): the states say the knees fold by 0.8 rad over 2 s from
+ * t = 1 s, whatever is commanded. effect_ sends ctl to the safe state, naming why; with
+ * effect.enable 0 it trots on to the end. */
+static int collapse_run(int enable, int *safe_at)
+{
+    ctl_config_t cfg;
+    ctl_default_config(&cfg);
+    cfg.effect.enable = enable;
+    char err[128];
+    assert_int_equal(ctl_init(&ctl, &cfg, err, sizeof err), 0);
+    ctl_gait_cmd_t start = {.action = CTL_ACTION_START};
+    assert_int_equal(ctl_gait_command(&ctl, &start, err, sizeof err), 0);
+    hyq_state_t s;
+    hyq_cmd_t cmd;
+    ctl_events_t ev;
+    *safe_at = -1;
+    int said = 0;
+    for (int64_t seq = 1; seq < 6000 && *safe_at < 0; seq++) {
+        stand_state(&s, seq, &nx);
+        double t = (double)seq * 1e-3, f = t < 1.0 ? 0.0 : t > 3.0 ? 1.0 : (t - 1.0) / 2.0;
+        for (int l = 0; l < HYQ_N_LEGS; l++) {
+            int k = 3 * l + 2;
+            double dir = s.q_rad[k] < 0.0 ? -1.0 : 1.0;
+            s.q_rad[k] += dir * 0.8 * f;
+            s.qd_rad_s[k] += f > 0.0 && f < 1.0 ? dir * 0.4 : 0.0;
+        }
+        ctl_step(&ctl, &s, &cmd, NULL, &ev, 0.001);
+        assert_cmd_sane(&cmd);
+        if (all_safe(&cmd)) {
+            *safe_at = (int)seq;
+            said = has_event(&ev, CTL_EV_SAFE_STATE, "commands without effect");
+        }
+    }
+    return said;
+}
+
+static void test_commands_without_effect(void **st)
+{
+    (void)st;
+    int safe_at;
+    assert_true(collapse_run(1, &safe_at));
+    assert_true(safe_at > 1000 && safe_at < 4500);
+    assert_false(collapse_run(0, &safe_at));
+    assert_int_equal(safe_at, -1);
+}
+
 /* The probe: utime INT64_MIN / INT64_MAX with a large seq, repeated (the old clock overflowed:
  * signed overflow, which the sanitizer build aborts on). */
 static void test_time_extremes(void **st)
@@ -303,6 +350,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_absurd_sample_dropped),
         cmocka_unit_test(test_frozen_board_faulted),
+        cmocka_unit_test(test_commands_without_effect),
         cmocka_unit_test(test_time_extremes),
         cmocka_unit_test(test_safe_state_event_never_crowded_out),
         cmocka_unit_test(test_fuzz_ctl_step),
