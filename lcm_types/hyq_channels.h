@@ -8,7 +8,7 @@
 #define HYQ_CH_STATUS    "HYQ_STATUS"    /* hyq_ctl_status_t, controller, every period */
 #define HYQ_CH_EVENT     "HYQ_EVENT"     /* hyq_event_t, controller and emulator */
 #define HYQ_CH_GAIT_CMD  "HYQ_GAIT_CMD"  /* hyq_gait_cmd_t, operator -> controller */
-#define HYQ_CH_STOP      "HYQ_STOP"      /* hyq_gait_cmd_t (ACTION_STOP only), operator -> controller */
+#define HYQ_CH_STOP      "HYQ_STOP"      /* hyq_gait_cmd_t, a stop alone, operator -> ctl */
 #define HYQ_CH_BUS_STATS "HYQ_BUS_STATS" /* hyq_bus_stats_t, SocketCAN backend */
 #define HYQ_CH_SIM_TRUTH "HYQ_SIM_TRUTH" /* hyq_sim_truth_t, simulator only (grading) */
 
