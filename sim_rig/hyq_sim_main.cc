@@ -632,6 +632,12 @@ int open_server(server *s)
         clock_gettime(CLOCK_REALTIME, &ts);
         s->stream_id = static_cast<int64_t>(ts.tv_nsec) ^ (static_cast<int64_t>(getpid()) << 32);
     }
+    /* realtime: before the LCM exists, so that its receive thread inherits the policy (with
+     * the main thread alone at SCHED_FIFO the stepping preempted its own receiver, and a flood
+     * on the group cost more commands than at normal priority) */
+    if (!s->opt.lockstep && s->opt.bus.empty()) {
+        (void)try_realtime(s->opt.no_rt, &s->rt);
+    }
     s->lcm = lcm_create(url);
     if (!s->lcm) {
         std::fprintf(stderr, "hyq-sim: cannot create LCM for %s\n", s->opt.url.c_str());
@@ -704,7 +710,6 @@ int main(int argc, char **argv)
         if (s.opt.lockstep) {
             run_lockstep(&s);
         } else {
-            (void)try_realtime(s.opt.no_rt, &s.rt);
             if (!s.opt.quiet) {
                 std::fprintf(stderr, "hyq-sim: realtime: %s\n", s.rt.c_str());
             }

@@ -19,7 +19,8 @@
 #   stop-flood realtime, hyq-gait stop --wait during a flood of 10^5 refused gait commands: the
 #              stop arrives (HYQ_STOP, on the loop's socket of its own), the trot stops, and
 #              the answer printed is the stop's own, not a refusal of the flood (issue 27: the
-#              stop was lost 2 of 2, and the flood's "refused" printed as its answer)
+#              stop was lost 2 of 2, and the flood's "refused" printed as its answer); the robot
+#              stands through the rest of the flood
 #   interleave realtime, 3000 forged states of another stream at 1 kHz: dropped, said, no
 #              fall (probe 9)
 #   torque     realtime, joint commands of 1e6 N m to hyq-sim: applied at most 150 N m (13)
@@ -169,7 +170,7 @@ PY
     grep -q "^event kind=9 .*stop: standing" "$tmp/probe.log" || grep -q "^status .* ctl_state=0 " "$tmp/probe.log" ||
       fail "stop-flood: the trot did not stop (no 'stop: standing' event, no idle status)"
     not_fallen stop-flood
-    echo "ok: stop-flood: the stop arrived in a flood ($(head -n 1 "$tmp/attack.log")), answered '$ans', the trot stopped"
+    echo "ok: stop-flood: the stop arrived in a flood ($(head -n 1 "$tmp/attack.log")), answered '$ans', the trot stopped, the robot stood ($(sim_link cmds_lost) commands lost by hyq-sim)"
     ;;
   interleave)
     start "$url" realtime 5

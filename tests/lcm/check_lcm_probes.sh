@@ -19,7 +19,7 @@ url=$(pick_url)
 $RUN "$HELPERS/hyq-lcm-rx" --lcm "$url" --channel HYQ_GAIT_CMD --duration 0.01 >"$tmp/udpm.log" 2>&1 ||
   skip "LCM cannot open $url here (no multicast route?): $(head -n 1 "$tmp/udpm.log")"
 limit_kb=$((20 * 1024))
-valid_size=55 # the encoded hyq_gait_cmd_t hyq-lcm-fuzz --valid sends
+valid_size=63 # the encoded hyq_gait_cmd_t hyq-lcm-fuzz --valid sends (8 B fingerprint + 55 B)
 mapfile -t probes < <("$BIN/hyq-lcm-fuzz" --list)
 
 kb() { awk -v k="$1:" '$1 == k {print $2}' "/proc/$2/status" 2>/dev/null; }

@@ -39,8 +39,15 @@ refused "\$LCM_DEFAULT_URL" "'$tcpq'" -- env LCM_DEFAULT_URL="$tcpq" "$BIN/hyq-g
 "$HELPERS/hyq-lcm-rx" --lcm "$url" --channel HYQ_GAIT_CMD --duration 10 >"$tmp/rx.log" 2>&1 &
 rx=$!; pids+=("$rx")
 wait_grep "$tmp/rx.log" "^listening" 10 || skip "LCM cannot open $url here: $(head -n 1 "$tmp/rx.log")"
-LCM_DEFAULT_URL=$url "$BIN/hyq-gait" stop >"$tmp/gait.log" 2>&1 || fail "hyq-gait on \$LCM_DEFAULT_URL failed"
+LCM_DEFAULT_URL=$url "$BIN/hyq-gait" set --speed 0.1 >"$tmp/gait.log" 2>&1 || fail "hyq-gait on \$LCM_DEFAULT_URL failed"
 wait_grep "$tmp/rx.log" "^recv HYQ_GAIT_CMD" 5 || fail "hyq-gait did not publish on \$LCM_DEFAULT_URL=$url"
+stop TERM "$rx"
+# a stop goes on HYQ_STOP (hyqctl reads it first, on a socket of its own)
+"$HELPERS/hyq-lcm-rx" --lcm "$url" --channel HYQ_STOP --duration 10 >"$tmp/rx2.log" 2>&1 &
+rx=$!; pids+=("$rx")
+wait_grep "$tmp/rx2.log" "^listening" 10 || skip "LCM cannot open $url here: $(head -n 1 "$tmp/rx2.log")"
+LCM_DEFAULT_URL=$url "$BIN/hyq-gait" stop >"$tmp/gait.log" 2>&1 || fail "hyq-gait stop on \$LCM_DEFAULT_URL failed"
+wait_grep "$tmp/rx2.log" "^recv HYQ_STOP" 5 || fail "hyq-gait stop did not publish on HYQ_STOP at \$LCM_DEFAULT_URL=$url"
 stop TERM "$rx"
 
 # The library underneath: lcm_handle_timeout on a tcpq:// LCM without a server.

@@ -2,7 +2,8 @@
 # A stop during a flood of gait commands, N times (STOP_FLOOD_N, default 10): each run is
 # tests/hal/check_hostile.sh's stop-flood case (a realtime trot, 10^5 refused gait commands as
 # fast as one publisher sends them, hyq-gait stop --wait inside the flood). Prints how many
-# stops arrived and were answered as their own; exit 1 if any did not (issue 27). `make bench`
+# stops arrived, were answered as their own and left the robot standing; exit 1 if any did not
+# (issue 27). `make bench`
 # runs it; it needs multicast on lo, as the integration checks do.
 set -u
 n=${STOP_FLOOD_N:-10}
@@ -19,5 +20,5 @@ for ((i = 1; i <= n; i++)); do
     echo "stop-flood run $i: $(grep -E 'FAIL|fail' <<<"$out" | head -n 1)"
   fi
 done
-echo "stop-flood: $ok of $n stops delivered and answered during a 10^5 gait-command flood"
+echo "stop-flood: $ok of $n stops delivered and answered during a 10^5 gait-command flood, the robot standing after it"
 ((ok == n))
