@@ -49,6 +49,11 @@ const param_t contact_params[] = {
       "an impact is detected only on a foot at least this far above where it lifted off "
       "(lower it touches the ground it walks on: a hind foot dragged, a scuff, read 40-50 N "
       "backwards and gave most of the remaining false reflexes)"),
+    P("contact.slide_rise_m", slide_rise_m, 0.025, 0.0, 0.2, "m",
+      "a foot still loaded from its stance but this far above where it lifted off counts as "
+      "free for its swing's first impact: it slides up a face it stood against, or is wedged "
+      "at its foot (150 envelope trials: recall 84 % without, 93 % at 0.04, 97 % at 0.025; "
+      "0.02 gave a false reflex); 0: off"),
     PARAM_END,
 };
 #undef P
@@ -137,7 +142,7 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
         if (swing && !s->was_swing[i]) { /* a new swing: restart the clock */
             s->swing_time_s[i] = 0.0;
             s->td_count[i] = s->impact_count[i] = 0;
-            s->free_count[i] = s->was_free[i] = 0;
+            s->free_count[i] = s->was_free[i] = s->had_impact[i] = 0;
         } else if (swing && ok) {
             s->swing_time_s[i] += dt_s;
         }
@@ -172,8 +177,9 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
         out->impact_window[i] = imp_win;
         int hit = 0;
         double f_imp = hyq_is_front(i) ? c->impact_force_n : c->impact_force_hind_n;
-        if (imp_win && s->was_free[i] && !in->at_limit[i] && in->rise_m[i] > c->impact_rise_m &&
-            f2 > f_imp * f_imp) {
+        int sliding = c->slide_rise_m > 0.0 && !s->had_impact[i] && in->rise_m[i] > c->slide_rise_m;
+        if (imp_win && (s->was_free[i] || sliding) && !in->at_limit[i] &&
+            in->rise_m[i] > c->impact_rise_m && f2 > f_imp * f_imp) {
             double beta = atan2(fz, fx); /* only here: atan2 is most of this module's cost */
             out->beta_rad[i] = beta;
             hit = beta > c->beta_hi_rad || beta < c->beta_lo_rad;
@@ -181,6 +187,7 @@ int contact_step(contact_t *s, const contact_in_t *in, contact_out_t *out, doubl
         s->impact_count[i] = hit ? s->impact_count[i] + 1 : 0;
         if (s->impact_count[i] >= c->impact_min_samples) {
             out->impact[i] = 1;
+            s->had_impact[i] = 1;
             s->was_free[i] = 0; /* the next impact only after the foot is free again */
             s->free_count[i] = 0;
             s->impact_count[i] = 0;

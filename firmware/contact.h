@@ -17,7 +17,9 @@
  *              foot still loaded from its stance (a late lift-off pushing back) is not one;
  *              and with the foot at least impact_rise_m above the ground it stands on: lower, it
  *              touches the ground it walks on (a scuff, a drag) or brushes a wall it stood
- *              beside, not an obstacle in its way.
+ *              beside, not an obstacle in its way. A foot never free but slide_rise_m up (the
+ *              first impact of its swing) counts as free: loaded that high, it is sliding up
+ *              a face it stood against when the swing began, not pushing off the ground.
  * td_alpha_max <= impact_alpha_min is enforced, so the two areas never overlap. Defaults:
  * touchdown in (-pi/2, pi/2), the whole descending semi-ellipse of the paper's Fig. 2, so a
  * foot that finds no ground at z = 0 (step down) still gets a touchdown below the centre line;
@@ -47,6 +49,7 @@ typedef struct {
     double liftoff_blank_s; /* no impact this long after lift-off                      */
     double free_force_n;    /* a foot reads less than this when free in the air        */
     double impact_rise_m;   /* an impact only this far above the foot's lift-off       */
+    double slide_rise_m;    /* ... and a loaded foot this far up counts as free (0: off) */
     /* not in the config file: */
     double td_alpha_min_rad;     /* >= -pi (default -pi/2)                              */
     double td_alpha_max_rad;     /* > min, <= impact_alpha_min_rad (default pi/2)       */
@@ -85,6 +88,7 @@ typedef struct {
     int impact_count[HYQ_N_LEGS];
     int free_count[HYQ_N_LEGS]; /* consecutive samples below free_force_n */
     int was_free[HYQ_N_LEGS];   /* the foot has been free in this swing */
+    int had_impact[HYQ_N_LEGS]; /* an impact was detected in this swing */
 } contact_t;
 
 void contact_default_config(contact_config_t *cfg);

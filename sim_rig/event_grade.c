@@ -14,6 +14,7 @@ void evg_init(evg_t *e)
     for (int l = 0; l < HYQ_N_LEGS; l++) {
         e->foot_start_us[l] = e->foot_last_us[l] = e->face_last_us[l] = -1;
         e->ground_last_us[l] = e->swing_start_us[l] = e->wall_last_us[l] = -1;
+        e->wall_start_us[l] = -1;
         e->pending_us[l] = -1;
         e->last_trigger_us[l] = -1;
     }
@@ -39,6 +40,52 @@ static void resolve(evg_t *e, int leg, int answered)
     e->impacts_missed += !answered;
     add(e->impact, &e->n_impact, e->pending_us[leg], leg, answered);
     e->pending_us[leg] = -1;
+}
+
+/* Opens the impact of leg l at t (a contact on the face itself, classified now). */
+static void open_impact(evg_t *e, int l, int64_t t_us, double f_n)
+{
+    e->pending_us[l] = t_us;
+    e->pending_last_us[l] = t_us;
+    e->pending_peak_n[l] = f_n;
+    int answered_before = e->last_trigger_us[l] >= 0 &&
+                          e->last_trigger_us[l] >= e->swing_start_us[l] &&
+                          e->last_trigger_us[l] >= e->wall_start_us[l];
+    if (e->rfx_active[l] || answered_before) {
+        resolve(e, l, 1); /* the running reflex, or one this swing fired on this contact */
+    }
+}
+
+/* A sample of foot l on the face itself. A contact is classified once, at the first sample where
+ * the foot is in a swing before its apex: at its start (an onset in the swing) or later (a foot
+ * that was against the face when its swing began and slides up it). */
+static void wall_sample(evg_t *e, int l, int64_t t_us, double z_m, double f_n)
+{
+    if (e->wall_last_us[l] < 0 || t_us - e->wall_last_us[l] > EVG_GAP_US) {
+        e->wall_start_us[l] = t_us;
+        e->wall_classified[l] = 0;
+    }
+    int onset = e->wall_start_us[l] == t_us;
+    e->wall_last_us[l] = t_us;
+    /* an impact where the paper's reflex may answer it: a swing before its apex */
+    int before_apex = e->have_truth && e->swing[l] && e->alpha_rad[l] > EVG_PI_2;
+    if (!before_apex || e->wall_classified[l]) {
+        return;
+    }
+    int low = z_m - e->stood_z_m[l] < EVG_RISE_M;
+    double rate = e->alpha_rate_rad_s[l];
+    int late = rate > 0.0 && (e->alpha_rad[l] - EVG_PI_2) / rate < EVG_LEAD_US * 1e-6;
+    if (low) {
+        e->brushes += onset; /* beside where it stood; it may still slide up (then an impact too) */
+        return;
+    }
+    e->wall_classified[l] = 1;
+    if (late) {
+        e->apex_contacts++;
+    } else if (e->pending_us[l] < 0) {
+        e->slides += !onset;
+        open_impact(e, l, t_us, f_n);
+    }
 }
 
 void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8_t face[HYQ_N_LEGS],
@@ -71,25 +118,7 @@ void evg_truth(evg_t *e, int64_t t_us, const int8_t foot[HYQ_N_LEGS], const int8
             e->face_last_us[l] = t_us;
         }
         if (wall[l]) {
-            int onset = e->wall_last_us[l] < 0 || t_us - e->wall_last_us[l] > EVG_GAP_US;
-            e->wall_last_us[l] = t_us;
-            /* an impact where the paper's reflex may answer it: a swing before its apex */
-            int before_apex = e->have_truth && e->swing[l] && e->alpha_rad[l] > EVG_PI_2;
-            int low = foot_z_m[l] - e->stood_z_m[l] < EVG_RISE_M;
-            double rate = e->alpha_rate_rad_s[l];
-            int late = rate > 0.0 && (e->alpha_rad[l] - EVG_PI_2) / rate < EVG_LEAD_US * 1e-6;
-            if (onset && before_apex && low) {
-                e->brushes++;
-            } else if (onset && before_apex && late) {
-                e->apex_contacts++;
-            } else if (onset && before_apex && e->pending_us[l] < 0) {
-                e->pending_us[l] = t_us;
-                e->pending_last_us[l] = t_us;
-                e->pending_peak_n[l] = foot_f_n[l];
-                if (e->rfx_active[l]) {
-                    resolve(e, l, 1); /* the running reflex is the answer */
-                }
-            }
+            wall_sample(e, l, t_us, foot_z_m[l], foot_f_n[l]);
         }
     }
     e->t_us = t_us;
@@ -200,6 +229,7 @@ void evg_json(const evg_t *e, jw_t *w)
     jw_int(w, "impacts_missed", e->impacts_missed);
     jw_int(w, "face_brushes", e->brushes);
     jw_int(w, "face_grazes", e->grazes);
+    jw_int(w, "face_slides", e->slides);
     jw_int(w, "apex_contacts", e->apex_contacts);
     jw_int(w, "touchdowns_false", e->touchdowns_false);
     jw_int(w, "touchdowns_dragged", e->touchdowns_dragged);

@@ -5,16 +5,17 @@
  *
  *   trigger   a REFLEX_START of leg l at t: true if foot l touched a face or an edge at a sample
  *             in [t - EVG_WINDOW_US, t], else false.
- *   impact    the start of a contact of foot l on a face itself (the wall flag: the normal within
- *             17 deg of horizontal, the foot's centre no higher than the edge; after EVG_GAP_US
- *             without one) while
- *             the controller had l in swing before the apex (alpha > 90 deg, where the paper's
- *             reflex may fire), with the foot centre at least EVG_RISE_M above where it last
- *             stood. Answered if l's reflex was running then or starts within EVG_WINDOW_US
- *             after; else missed. Lower, the foot brushes a face it stood beside as it lifts
- *             off: counted as a brush, not an impact (it is not in the way of the swing); a
- *             contact that no reflex answered and whose force stayed under EVG_IMPACT_N, or
- *             that lasted less than EVG_TAP_US of the window, is a graze (the foot slides past
+ *   impact    a contact of foot l on a face itself (the wall flag: the normal within 17 deg of
+ *             horizontal, the foot's centre no higher than the edge; gaps under EVG_GAP_US
+ *             joined), taken at its first sample where the controller has l in swing before the
+ *             apex (alpha > 90 deg, where the paper's reflex may fire) with the foot centre at
+ *             least EVG_RISE_M above where it last stood: the contact's start, or later for a
+ *             foot that was against the face when its swing began, or brushed it low, and
+ *             slides up it (a slide, counted among the impacts and on its own). Answered if l's
+ * reflex was running then or starts within EVG_WINDOW_US after; else missed. Lower, the foot
+ * brushes a face it stood beside as it lifts off: counted as a brush, not an impact (it is not in
+ * the way of the swing); a contact that no reflex answered and whose force stayed under
+ * EVG_IMPACT_N, or that lasted less than EVG_TAP_US of the window, is a graze (the foot slides past
  *             or taps an edge on its way over: it is not held), not an impact either;
  *             nor is one that starts less than EVG_LEAD_US before the controller's apex (at
  *             the phase rate of its last ticks): it cannot be sensed and answered before the
@@ -55,13 +56,15 @@ typedef struct {
 typedef struct {
     int64_t t_us; /* the latest truth sample */
     int have_truth;
-    int64_t foot_start_us[HYQ_N_LEGS];  /* the current ground contact's start (-1: none) */
-    int64_t swing_start_us[HYQ_N_LEGS]; /* the controller's latest lift-off */
-    int64_t foot_last_us[HYQ_N_LEGS];   /* the latest sample with a contact (-1: none) */
-    int64_t ground_last_us[HYQ_N_LEGS]; /* ... with ground to stand on, not a face (-1: none) */
-    int64_t face_last_us[HYQ_N_LEGS];   /* the latest sample on a face or an edge (-1: none) */
-    int64_t wall_last_us[HYQ_N_LEGS];   /* the latest sample on the face itself (-1: none) */
-    double stood_z_m[HYQ_N_LEGS];       /* foot centre height at its latest ground contact */
+    int64_t foot_start_us[HYQ_N_LEGS];   /* the current ground contact's start (-1: none) */
+    int64_t swing_start_us[HYQ_N_LEGS];  /* the controller's latest lift-off */
+    int64_t foot_last_us[HYQ_N_LEGS];    /* the latest sample with a contact (-1: none) */
+    int64_t ground_last_us[HYQ_N_LEGS];  /* ... with ground to stand on, not a face (-1: none) */
+    int64_t face_last_us[HYQ_N_LEGS];    /* the latest sample on a face or an edge (-1: none) */
+    int64_t wall_last_us[HYQ_N_LEGS];    /* the latest sample on the face itself (-1: none) */
+    int64_t wall_start_us[HYQ_N_LEGS];   /* ... the start of that contact */
+    uint8_t wall_classified[HYQ_N_LEGS]; /* that contact was an impact or an apex contact */
+    double stood_z_m[HYQ_N_LEGS];        /* foot centre height at its latest ground contact */
     /* the controller's latest status */
     uint8_t swing[HYQ_N_LEGS], rfx_active[HYQ_N_LEGS];
     double alpha_rad[HYQ_N_LEGS];
@@ -75,6 +78,7 @@ typedef struct {
     /* results */
     int triggers, triggers_true, triggers_false;
     int impacts, impacts_missed, brushes, grazes, apex_contacts;
+    int slides; /* impacts opened on a contact that began before the swing before the apex */
     int touchdowns, touchdowns_false, touchdowns_dragged;
     int td_latency_hist[EVG_HIST_MS]; /* 1 ms bins; the last bin takes everything beyond */
     int n_trig, n_impact;

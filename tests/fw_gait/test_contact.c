@@ -327,8 +327,8 @@ static void test_free_foot_rule(void **unused)
     contact_config_t c;
     contact_default_config(&c);
     contact_t s = make(&c);
-    for (int k = 0; k < 300; k++) {
-        assert_false(tick(&s, 150 * DEG, -60.0, 40.0 + (k % 7)).impact[0]); /* loaded */
+    for (int k = 0; k < 300; k++) { /* loaded, where it lifted off (under slide_rise_m) */
+        assert_false(tick_at(&s, 150 * DEG, -60.0, 40.0 + (k % 7), 0.01).impact[0]);
     }
     int n = 0;
     for (int k = 0; k < c.free_min_samples; k++) {
@@ -338,6 +338,31 @@ static void test_free_foot_rule(void **unused)
         n += tick(&s, 150 * DEG, -100.0, 0.0).impact[0];
     }
     assert_int_equal(n, 1);
+}
+
+/* A foot loaded since its stance that rises slide_rise_m up (sliding up a face it stood
+ * against) has its swing's first impact; not a second one, and none with the rule off. */
+static void test_slide_rule(void **unused)
+{
+    (void)unused;
+    contact_config_t c;
+    contact_default_config(&c);
+    for (int on = 0; on <= 1; on++) {
+        c.slide_rise_m = on ? 0.025 : 0.0;
+        contact_t s = make(&c);
+        int n = 0, first = -1;
+        for (int k = 0; k < 200; k++) { /* 5 mm per tick up the face, pushed back and down */
+            contact_out_t o = tick_at(&s, 150 * DEG, -80.0, -80.0, 0.005 * k);
+            if (o.impact[0] && first < 0) {
+                first = k;
+            }
+            n += o.impact[0];
+        }
+        assert_int_equal(n, on);
+        if (on) { /* rise 0.025 passed at k = 6, blanking over at k = 10, then two samples */
+            assert_int_equal(first, 11);
+        }
+    }
 }
 
 /* A foot within impact_rise_m of the ground it stands on touches that ground (a scuff, a drag),
@@ -480,6 +505,7 @@ int main(void)
         cmocka_unit_test(test_liftoff_blanking_and_rearm),
         cmocka_unit_test(test_free_foot_rule),
         cmocka_unit_test(test_height_rule),
+        cmocka_unit_test(test_slide_rule),
         cmocka_unit_test(test_areas_never_overlap),
         cmocka_unit_test(test_stance_and_invalid_ignored),
         cmocka_unit_test(test_config_refused),

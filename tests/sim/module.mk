@@ -6,6 +6,9 @@ $(eval $(call hyq_test,test_sim,tests/sim/test_sim.c robot/hyq_model.c robot/hyq
 # The option tables of hyq-sim and hyq-trial (sim_rig/sim_opts.h).
 tests/sim/test_sim_opts.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
 $(eval $(call hyq_test,test_sim_opts,tests/sim/test_sim_opts.c robot/hyq_model.c robot/hyq_urdf.c,hyqsim,$(ODE_LIBS)))
+# The truth grader's definitions (sim_rig/event_grade.h).
+tests/sim/test_event_grade.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
+$(eval $(call hyq_test,test_event_grade,tests/sim/test_event_grade.c robot/hyq_model.c robot/hyq_urdf.c,hyqsim,$(ODE_LIBS)))
 
 # A tiny PD controller over LCM, for the hyq-sim checks (a test helper).
 tests/sim/sim_pd_client.c_FLAGS := $(LCM_CFLAGS) $(SIM_SYS_CFLAGS)
