@@ -3,7 +3,7 @@
 #   tools/deps.sh [--check] [PROFILE...]       (default profile: build)
 # Profiles (each includes what it names; docs/build.md says what each make command runs):
 #   build   native build, make demo/trials/figures/bench: compilers, LCM, ODE, Eigen, cmocka,
-#           matplotlib (Debian packages only)
+#           matplotlib, stress-ng (Debian packages only)
 #   spy     make spy: Java, lcm-spy's jars, X11 for its window
 #   cross   make cross: aarch64 compilers, qemu-user, the aarch64 sysroot in build/
 #   hil     HIL checks: can-utils, User-mode Linux that boots on this CPU (system or build/uml/)
@@ -46,7 +46,8 @@ pkgs=(build-essential g++ make pkg-config git ca-certificates   # native build
       liblcm-bin libglib2.0-dev                                 # lcm-gen; glib for our liblcm
       patch                                                     # tools/lcm/build-lcm.sh
       libode-dev libccd-dev libeigen3-dev libcmocka-dev         # physics, oracle, unit tests
-      python3 python3-matplotlib python3-numpy)                 # make demo's fig4, make figures
+      python3 python3-matplotlib python3-numpy                  # make demo's fig4, make figures
+      stress-ng)                                                # make bench's load (rt_load.sh)
 want spy && pkgs+=(liblcm-java libjchart2d-java default-jdk-headless  # lcm-spy, types jar
                    default-jre xvfb xauth)                            # its window; its check
 want cross && pkgs+=(gcc-aarch64-linux-gnu g++-aarch64-linux-gnu qemu-user)

@@ -47,9 +47,8 @@ typedef struct {
     int autostart;
     int print_config;
     int no_rt;
-    double duration_s;   /* 0: until a signal */
-    long long cycles;    /* 0: no limit; else the ticks on a new state to run */
-    double lost_after_s; /* wall time without a state before the stream counts as lost */
+    double duration_s; /* 0: until a signal */
+    long long cycles;  /* 0: no limit; else the ticks on a new state to run */
 } opts_t;
 
 typedef struct {
@@ -68,7 +67,7 @@ typedef struct {
 static void usage(FILE *f)
 {
     fputs("usage: hyqctl --hal URL [--config FILE] [--lcm URL] [--autostart] [--duration S]\n"
-          "              [--cycles N] [--lost-after S] [--no-rt]\n"
+          "              [--cycles N] [--no-rt]\n"
           "       hyqctl [--config FILE] --print-config\n"
           "       hyqctl -h|--help | --version\n"
           "The HyQ controller: the 1 kHz loop between the robot (or hyq-sim) and LCM.\n"
@@ -86,19 +85,18 @@ static void usage(FILE *f)
           "                   lockstep robot (hyq-sim --lockstep, the bus with pace=0) a run of\n"
           "                   fixed simulated length however slow the host; with --duration,\n"
           "                   whichever comes first\n"
-          "  --lost-after S   wall time without a new state before the stream counts as lost\n"
-          "                   (default 0.3: above the longest pause of a simulator on a busy\n"
-          "                   2-core host, 0.24 s measured; docs/reliability.md). A gap in the\n"
-          "                   states' own clock beyond safety.stale_timeout_s is a loss at once\n"
           "  --no-rt          do not try SCHED_FIFO and mlockall\n"
           "  --print-config   print the configuration (defaults, or FILE applied) and exit\n"
           "  -h, --help       this help, exit 0\n"
           "  --version        the version (git describe at build time), exit 0\n"
+          "No new state for safety.stale_timeout_s of the config (0.05 s), with as many empty\n"
+          "periods: the stream is lost, the safe state (stop, then start, leaves it).\n"
           "SIGINT or SIGTERM: every valve to its safe state, exit 0. Exit status 2: a bad\n"
           "option, URL or config; 1: the HAL or LCM could not be opened.\n"
           "At exit stderr ends with the counters, and a line of them for scripts:\n"
           "  hyqctl: result stop=SIGTERM|SIGINT|duration|cycles|error safe=1|0\n"
           "  sched_fifo=PRIO|0 mem_locked=0|1 ticks=N stale_ticks=N overruns=N late_wakeups=N\n"
+          "  latency_p99_us=N latency_max_us=N\n"
           "  lost_episodes=N gait_accepted=N gait_refused=N gait_malformed=N ... hal=BACKEND\n"
           "  hal.states_read=N hal.states_lost=N ... (every backend's typed counters)\n"
           "  hal.BACKEND.NAME=N ... (the backend's own, as it shows them)\n",
@@ -148,7 +146,6 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         {NULL, 0, NULL, 0},
     };
     memset(o, 0, sizeof *o);
-    o->lost_after_s = 0.3;
     int ch;
     opterr = 0; /* our own messages */
     while ((ch = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
@@ -160,14 +157,11 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         case 'p': o->print_config = 1; break;
         case 'n': o->no_rt = 1; break;
         case 'h': usage(stdout); exit(0);
-        case 'L':
-            if (parse_double(optarg, &o->lost_after_s) != 0 || o->lost_after_s < 0.002 ||
-                o->lost_after_s > 10.0) {
-                fprintf(stderr, "hyqctl: --lost-after '%s': expected seconds in [0.002, 10]\n",
-                        optarg);
-                return -1;
-            }
-            break;
+        case 'L': /* one setting with one meaning (issue 27): said, not silently ignored */
+            fprintf(stderr, "hyqctl: --lost-after is gone: the state stream counts as lost after "
+                            "safety.stale_timeout_s of the config (default 0.05 s), the timeout "
+                            "of the safe state; set that key instead\n");
+            return -1;
         case 'V': printf("hyqctl %s\n", HYQ_VERSION); exit(0);
         case 'd':
             if (parse_double(optarg, &o->duration_s) != 0 || o->duration_s <= 0.0 ||
@@ -360,7 +354,7 @@ static int setup(app_t *a, int argc, char **argv)
         .name = "hyqctl",
         .source = a->opt.hal_url,
         .period_us = PERIOD_US,
-        .stale_timeout_us = (int64_t)(a->opt.lost_after_s * 1e6),
+        .stale_timeout_us = (int64_t)(a->cfg.jctl.timeout_s * 1e6), /* one timeout, one meaning */
         .echo = !same_bus,
         .drain_lcm = 1, /* the HAL's wait never handles our LCM */
         .rx_time = 1,   /* the HAL's arrival times are on our clock (CLOCK_MONOTONIC) */

@@ -187,6 +187,32 @@ static void status_counters(loop_t *lp)
     m->states_dropped = clamp32(lp->n.hal_states_dropped);
     m->gait_cmds_dropped = clamp32(lp->n.gait_malformed + lp->n.gait_refused);
     m->events_dropped = clamp32(lp->n.events_dropped);
+    m->latency_p99_us = clamp32(lp->n.latency_p99_us);
+    m->latency_max_us = clamp32(lp->n.latency_max_us);
+}
+
+/* One tick's latency into the histogram; the p99 every LOOP_LAT_EVERY ticks (a scan of the
+ * bins, not of the ticks: constant time, no allocation). */
+static void latency_add(loop_t *lp, int64_t lat_us)
+{
+    lat_us = lat_us < 0 ? 0 : lat_us;
+    int64_t bin = lat_us / LOOP_LAT_BIN_US;
+    lp->lat_hist[bin >= LOOP_LAT_BINS ? LOOP_LAT_BINS - 1 : bin]++;
+    if (lat_us > lp->n.latency_max_us) {
+        lp->n.latency_max_us = lat_us;
+    }
+    if (lp->n.ticks % LOOP_LAT_EVERY != 1) {
+        return;
+    }
+    int64_t want = lp->n.ticks - lp->n.ticks / 100, sum = 0; /* the p99's rank */
+    for (int i = 0; i < LOOP_LAT_BINS; i++) {
+        sum += lp->lat_hist[i];
+        if (sum >= want) {
+            int64_t edge = (int64_t)(i + 1) * LOOP_LAT_BIN_US; /* the bin's upper edge */
+            lp->n.latency_p99_us = edge < lp->n.latency_max_us ? edge : lp->n.latency_max_us;
+            break;
+        }
+    }
 }
 
 /* One controller tick on state s: command out, status and events published. t_state_us: when
@@ -205,6 +231,7 @@ static void tick(loop_t *lp, const hyq_state_t *s, double dt_s, int64_t t_state_
     if (lp->last_tick_us - t_state_us > lp->cfg.period_us) {
         lp->n.overruns++;
     }
+    latency_add(lp, lp->last_tick_us - t_state_us);
     lp->status.overruns = (int32_t)(lp->n.overruns > INT32_MAX ? INT32_MAX : lp->n.overruns);
     lp->status.step_time_us = (double)(t1 - t0);
     lp->n.events_dropped += lp->events.dropped;
@@ -369,14 +396,15 @@ void loop_print_counters(const loop_t *lp, FILE *f)
 {
     const loop_counters_t *n = &lp->n;
     fprintf(f,
-            "%s: %lld ticks (%lld stale), %lld overruns, %lld late wake-ups, %lld lost-stream "
-            "episodes; gait "
+            "%s: %lld ticks (%lld stale), %lld overruns, %lld late wake-ups, latency p99 %lld us "
+            "max %lld us, %lld lost-stream episodes; gait "
             "commands %lld accepted, %lld refused, %lld malformed; stops %lld (%lld bad); errors: "
             "hal read %lld, wait %lld, write %lld, publish %lld, lcm %lld; events dropped %lld\n",
             lp->cfg.name, (long long)n->ticks, (long long)n->stale_ticks, (long long)n->overruns,
-            (long long)n->late_wakeups, (long long)n->lost_episodes, (long long)n->gait_cmds,
-            (long long)n->gait_refused, (long long)n->gait_malformed, (long long)n->stops,
-            (long long)n->stops_bad, (long long)n->hal_read_errors, (long long)n->hal_wait_errors,
+            (long long)n->late_wakeups, (long long)n->latency_p99_us, (long long)n->latency_max_us,
+            (long long)n->lost_episodes, (long long)n->gait_cmds, (long long)n->gait_refused,
+            (long long)n->gait_malformed, (long long)n->stops, (long long)n->stops_bad,
+            (long long)n->hal_read_errors, (long long)n->hal_wait_errors,
             (long long)n->hal_write_errors, (long long)n->publish_errors, (long long)n->lcm_errors,
             (long long)n->events_dropped);
     hal_stats_t st;
@@ -393,14 +421,16 @@ void loop_print_counters_kv(const loop_t *lp, FILE *f)
 {
     const loop_counters_t *n = &lp->n;
     fprintf(f,
-            " ticks=%lld stale_ticks=%lld overruns=%lld late_wakeups=%lld lost_episodes=%lld "
-            "gait_accepted=%lld gait_refused=%lld gait_malformed=%lld stops=%lld stops_bad=%lld "
+            " ticks=%lld stale_ticks=%lld overruns=%lld late_wakeups=%lld latency_p99_us=%lld "
+            "latency_max_us=%lld lost_episodes=%lld gait_accepted=%lld gait_refused=%lld "
+            "gait_malformed=%lld stops=%lld stops_bad=%lld "
             "hal_read_errors=%lld hal_wait_errors=%lld hal_write_errors=%lld publish_errors=%lld "
             "lcm_errors=%lld events_dropped=%lld",
             (long long)n->ticks, (long long)n->stale_ticks, (long long)n->overruns,
-            (long long)n->late_wakeups, (long long)n->lost_episodes, (long long)n->gait_cmds,
-            (long long)n->gait_refused, (long long)n->gait_malformed, (long long)n->stops,
-            (long long)n->stops_bad, (long long)n->hal_read_errors, (long long)n->hal_wait_errors,
+            (long long)n->late_wakeups, (long long)n->latency_p99_us, (long long)n->latency_max_us,
+            (long long)n->lost_episodes, (long long)n->gait_cmds, (long long)n->gait_refused,
+            (long long)n->gait_malformed, (long long)n->stops, (long long)n->stops_bad,
+            (long long)n->hal_read_errors, (long long)n->hal_wait_errors,
             (long long)n->hal_write_errors, (long long)n->publish_errors, (long long)n->lcm_errors,
             (long long)n->events_dropped);
     hal_stats_t st;

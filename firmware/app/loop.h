@@ -42,7 +42,7 @@ enum {
     LOOP_STOP_DRAIN_MAX = 16,   /* HYQ_STOP messages handled per period, before the gait commands */
     LOOP_HAL_EVENTS = 8,        /* backend events taken per period (the rest wait for the next) */
     LOOP_HAL_STATS_EVERY = 100, /* ticks between reads of the HAL's counters for the status */
-    LOOP_ENC_BUF = 2048, /* encoded messages: status 632 B, state 404 B, cmd 524 B, event 154 B */
+    LOOP_ENC_BUF = 2048, /* encoded messages: status 640 B, state 404 B, cmd 524 B, event 154 B */
 };
 
 typedef int64_t (*loop_clock_fn)(void *user);
@@ -87,7 +87,12 @@ typedef struct {
     int64_t hal_states_dropped; /* the HAL's states_dropped (malformed, stale, foreign, ...) */
     int64_t publish_errors;     /* encode or lcm_publish failed */
     int64_t lcm_errors;         /* lcm_handle_timeout failed in the loop's drain */
+    int64_t latency_p99_us;     /* a state's arrival to its command written (the tick's jitter) */
+    int64_t latency_max_us;     /* ... p99 refreshed every LOOP_LAT_EVERY ticks; max exact */
 } loop_counters_t;
+
+/* The latency histogram: LOOP_LAT_BINS bins of LOOP_LAT_BIN_US, the last one takes the rest. */
+enum { LOOP_LAT_BIN_US = 10, LOOP_LAT_BINS = 2000, LOOP_LAT_EVERY = 100 };
 
 typedef struct {
     loop_config_t cfg;
@@ -116,6 +121,7 @@ typedef struct {
     hyq_joint_cmd_t cmd_msg;
     uint8_t enc[LOOP_ENC_BUF];
     loop_counters_t n;
+    int32_t lat_hist[LOOP_LAT_BINS];
 } loop_t;
 
 /* ctl: initialised (ctl_init) with *ctl_cfg; hal: open; lcm: where status and events go and
@@ -147,7 +153,8 @@ void loop_close(loop_t *lp);
 /* The counters, and the HAL's (hal_stats: every counter it shows), as two lines on f. */
 void loop_print_counters(const loop_t *lp, FILE *f);
 /* The same counters as " KEY=VALUE" pairs (a space before each, no newline), for scripts: ticks,
- * stale_ticks, overruns, late_wakeups, lost_episodes, gait_accepted, gait_refused,
+ * stale_ticks, overruns, late_wakeups, latency_p99_us, latency_max_us, lost_episodes,
+ * gait_accepted, gait_refused,
  * gait_malformed, stops, stops_bad, hal_read_errors, hal_wait_errors, hal_write_errors,
  * publish_errors, lcm_errors, events_dropped; then hal=BACKEND, the typed counters of every backend
  * (hal_counters_t) as hal.FIELD (states_read, states_lost, states_dropped, malformed, cmds_sent,

@@ -29,13 +29,15 @@
 #              command had hyq-sim ignore every later one as late; the robot collapsed)
 #   sigstop    realtime, hyqctl stopped for 80 ms: late wake-ups and overruns counted (12);
 #              the simulated valves safe within 20 ms of simulated time of the last answer
+#   sigkill    realtime, hyq-sim killed: the stream lost after safety.stale_timeout_s (the one
+#              timeout; issue 27: --lost-after made it 0.3 s), then the safe state
 # HOSTILE_CASES="lost-cmd flood" runs a subset.
 . "$(dirname "$0")/../lib/check.sh"
 . "$(dirname "$0")/lcm_loop.sh"
 need hyqctl hyq-sim hyq-lcm-probe hyq-gait
 attack=$HELPERS/hyq-lcm-attack
 [[ -x $attack ]] || fail "$attack is not built"
-cases=${HOSTILE_CASES:-lost-cmd seq-max seq-ahead restart flood stop-flood interleave torque cmd-future sigstop}
+cases=${HOSTILE_CASES:-lost-cmd seq-max seq-ahead restart flood stop-flood interleave torque cmd-future sigstop sigkill}
 
 # start URL MODE DURATION [hyq-sim args]: hyq-sim (json in $tmp/sim.json), a probe, hyqctl
 # --autostart. Sets sim, probe, ctl.
@@ -63,13 +65,20 @@ not_fallen() {
 }
 hal_count() { ctl_val "hal.sim.$1"; } # the sim backend's own counter NAME at hyqctl's exit
 sim_link() { json_get "@$tmp/sim.json" "d['link']['$1']"; } # hyq-sim's count of the commands
-CTL_ARGS=()
+# The controller's defaults where the simulator can run at realtime priority (the stream counts
+# as lost after safety.stale_timeout_s, 50 ms); without it a busy 2-vCPU VM pauses hyq-sim for
+# 100 ms now and then, which is a lost stream, rightly: those runs get lcm_loop.sh's 0.5 s.
+if chrt -f 1 true 2>/dev/null; then RT_ARGS=(); else RT_ARGS=(--config "$conf"); fi
+LOCKSTEP_ARGS=(--config "$conf") # not about a lost stream; a lockstep hyq-sim is a normal process
+CTL_ARGS=("${RT_ARGS[@]}")
 
 for c in $cases; do
+  CTL_ARGS=("${RT_ARGS[@]}")
   url=$(pick_url)
   need_udpm "$url"
   case $c in
   lost-cmd)
+    CTL_ARGS=("${LOCKSTEP_ARGS[@]}")
     start "$url" lockstep 3 --drop-cmd 1500
     finish
     [[ $(sim_link cmds_dropped) == 1 ]] || fail "lost-cmd: hyq-sim did not drop the command ($(sim_link cmds_dropped))"
@@ -83,6 +92,7 @@ for c in $cases; do
     # 30 s (about 5 s of wall time here): lockstep runs faster than real time; with 4 s the
     # real stream once ended before the 0.25 s attack did, and the HAL, 100 ms later, took the
     # forged stream for a restarted one (safe at once, as a restart is)
+    CTL_ARGS=("${LOCKSTEP_ARGS[@]}")
     start "$url" lockstep 30
     wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "seq-max: no trot"
     sleep 0.5
@@ -108,7 +118,9 @@ for c in $cases; do
     echo "ok: seq-ahead: 3 states 500 ahead of the live stream dropped ($(hal_count jumps) jumps), no safe state, no fall"
     ;;
   restart)
-    CTL_ARGS=(--lost-after 5) # the restart must not look like a lost stream: the HAL decides
+    # the restart must not look like a lost stream: the HAL decides
+    printf 'safety.stale_timeout_s = 1\n' >"$tmp/restart.conf"
+    CTL_ARGS=(--config "$tmp/restart.conf")
     start "$url" lockstep 1
     wait "$sim" || fail "restart: first hyq-sim exit status $?"
     $RUN "$BIN/hyq-sim" --lockstep --duration 2 --obstacle-height 0 --lcm "$url" >"$tmp/sim.json" 2>"$tmp/sim.err" &
@@ -122,7 +134,6 @@ for c in $cases; do
     finish
     [[ $(hal_count switches) == 1 ]] || fail "restart: switches $(hal_count switches)"
     echo "ok: restart: the new stream followed and said, safe, then stop and start accepted"
-    CTL_ARGS=()
     ;;
   flood)
     start "$url" realtime 6
@@ -230,6 +241,53 @@ PY
     awk -v l="$lag" 'BEGIN {exit !(l != "" && l > 0 && l <= 20.0)}' ||
       fail "sigstop: the valves went safe $lag ms after the last answered state (limit 20 ms)"
     echo "ok: sigstop: 80 ms stop counted: $over overruns, $late late wake-ups, $lost states lost, $skipped skipped; valves safe $lag ms (simulated) after the last answer"
+    ;;
+  sigkill)
+    start "$url" realtime 30
+    wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "sigkill: no trot"
+    sleep 1
+    kill -KILL "$sim"; wait "$sim" 2>/dev/null
+    wait_grep "$tmp/hyqctl.log" "^hyqctl: event 7: safe state" 5 || fail "sigkill: no safe state"
+    ms=$(sed -n 's/^hyqctl: event 5: state stream lost: no state for \([0-9.]*\) ms.*/\1/p' "$tmp/hyqctl.log" | head -n 1)
+    # the stream is lost after safety.stale_timeout_s (50 ms) and as many empty periods; the
+    # bound only tells that one timeout rules (the old --lost-after made it 305-310 ms); the
+    # figure under load is tools/bench/rt_load.sh's
+    limit=$(( ${#RT_ARGS[@]} ? 800 : 250 ))
+    awk -v m="$ms" -v l="$limit" 'BEGIN {exit !(m != "" && m >= 50 && m < l)}' ||
+      fail "sigkill: the stream lost after '$ms' ms (expected 50 to $limit): $(grep 'event' "$tmp/hyqctl.log" | head -n 3)"
+    stop TERM "$ctl"
+    [[ $rc == 0 ]] || fail "sigkill: hyqctl exit status $rc after SIGTERM"
+    stop TERM "$probe"
+    echo "ok: sigkill: hyq-sim killed; the stream lost after $ms ms without a state, then the safe state"
+    ;;
+  stress-trot) # not in make test: tools/bench/rt_load.sh runs it (60 s, three times)
+    command -v stress-ng >/dev/null || skip "stress-ng is not installed (tools/deps.sh build)"
+    stress-ng --cpu "$(nproc)" --timeout $(( ${STRESS_S:-60} + 15 ))s >/dev/null 2>&1 &
+    load=$!; pids+=("$load")
+    sleep 1
+    start "$url" realtime "${STRESS_S:-60}"
+    finish
+    stop TERM "$load"
+    not_fallen stress-trot
+    [[ $(ctl_val lost_episodes) == 0 ]] || fail "stress-trot: the stream was lost $(ctl_val lost_episodes) times"
+    grep -q "^event kind=7 .*safe state:" "$tmp/probe.log" && fail "stress-trot: the controller went safe: $(grep -m1 '^event kind=7' "$tmp/probe.log")"
+    echo "ok: stress-trot: ${STRESS_S:-60} s realtime trot under stress-ng --cpu $(nproc): no fall, no lost stream, no safe state; latency p99 $(ctl_val latency_p99_us) us, max $(ctl_val latency_max_us) us; overruns $(ctl_val overruns), late wake-ups $(ctl_val late_wakeups); hyq-sim: $(sim_link rt), commands late $(sim_link cmds_late), valves safe $(sim_link safe_episodes) times"
+    ;;
+  stress-kill) # not in make test: tools/bench/rt_load.sh runs it (ten times)
+    command -v stress-ng >/dev/null || skip "stress-ng is not installed (tools/deps.sh build)"
+    stress-ng --cpu "$(nproc)" --timeout 30s >/dev/null 2>&1 &
+    load=$!; pids+=("$load")
+    sleep 1
+    start "$url" realtime 30
+    wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "stress-kill: no trot"
+    sleep 2
+    kill -KILL "$sim"; wait "$sim" 2>/dev/null
+    wait_grep "$tmp/hyqctl.log" "^hyqctl: event 7: safe state" 5 || fail "stress-kill: no safe state"
+    ms=$(sed -n 's/^hyqctl: event 5: state stream lost: no state for \([0-9.]*\) ms.*/\1/p' "$tmp/hyqctl.log" | head -n 1)
+    stop TERM "$ctl"; stop TERM "$probe"; stop TERM "$load"
+    awk -v m="$ms" 'BEGIN {exit !(m != "" && m <= 60)}' ||
+      fail "stress-kill: safe $ms ms after the last state (limit 60 ms)"
+    echo "ok: stress-kill: hyq-sim killed under stress-ng --cpu $(nproc): safe $ms ms after the last state"
     ;;
   *) fail "unknown case $c";;
   esac

@@ -21,4 +21,12 @@ stop TERM "$ctl"
 [[ $rc == 0 ]] || fail "hyqctl exit status $rc"
 (( $(ctl_val stale_ticks) > 0 && $(ctl_val lost_episodes) >= 1 )) ||
   fail "hyqctl did not count the stale ticks and the lost stream: $(grep '^hyqctl: result ' "$tmp/hyqctl.log")"
-ok "stream lost -> FAULT event, STATE_SAFE, MODE_SAFE commands; $(ctl_val ticks) ticks ($(ctl_val stale_ticks) stale)"
+# one timeout (safety.stale_timeout_s, 50 ms; issue 27: a --lost-after of 0.3 s came first)
+ms=$(sed -n 's/^hyqctl: event 5: state stream lost: no state for \([0-9.]*\) ms.*/\1/p' "$tmp/hyqctl.log" | head -n 1)
+awk -v m="$ms" 'BEGIN {exit !(m != "" && m >= 50 && m < 250)}' ||
+  fail "the stream lost after '$ms' ms without a state (expected safety.stale_timeout_s, 50 ms)"
+# the tick's latency (a state's arrival to its command): counted, p99 <= max
+p99=$(ctl_val latency_p99_us) max=$(ctl_val latency_max_us)
+(( p99 > 0 && p99 <= max )) || fail "latency p99 '$p99' us, max '$max' us"
+[[ $(kv "$s" latency_max_us status) -gt 0 ]] || fail "the status carries no latency: $(grep -m1 '^status' "$s")"
+ok "stream lost after $ms ms -> FAULT event, STATE_SAFE, MODE_SAFE commands; $(ctl_val ticks) ticks ($(ctl_val stale_ticks) stale); latency p99 $p99 us, max $max us"

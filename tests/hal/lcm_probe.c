@@ -5,6 +5,7 @@
  * Listens to HYQ_EVENT, HYQ_STATUS, HYQ_CMD, HYQ_STATE and HYQ_BUS_STATS for S seconds of wall
  * time (or until SIGTERM). Prints each event as it comes ("event kind=K code=C leg=L text=..."),
  * then a summary: status n=N ctl_state=S running=R speed=V step_height=H reflex=X adapt=A
+ * latency_p99_us=P latency_max_us=M (the controller's tick latency)
  * cmd n=N active_seen=P last_all_safe=Z last_state_seq=Q state n=N ...; bus_stats n=N
  * max_load_pct=L (the bus statistics of the SocketCAN backend); last_state t_s=T
  * q_err_max_rad=E qd_max_rad_s=V imu_roll_rad=R imu_gyro_x=G imu_acc_y=Y imu_acc_z=Z (the last
@@ -337,9 +338,9 @@ int main(int argc, char **argv)
     }
     const hyq_ctl_status_t *s = &p.last_status;
     printf("status n=%lld ctl_state=%d running=%d speed=%.6g step_height=%.6g reflex=%d "
-           "adapt=%d\n",
+           "adapt=%d latency_p99_us=%d latency_max_us=%d\n",
            (long long)p.n_status, s->ctl_state, s->gait_running, s->speed_m_s, s->step_height_m,
-           s->reflex_enabled, s->adapt_enabled);
+           s->reflex_enabled, s->adapt_enabled, s->latency_p99_us, s->latency_max_us);
     printf("cmd n=%lld active_seen=%d last_all_safe=%d last_state_seq=%lld\n", (long long)p.n_cmd,
            p.active_seen, p.last_all_safe, (long long)p.last_state_seq);
     printf("state n=%lld fed=%lld malformed=%lld events=%lld\n", (long long)p.n_state,

@@ -41,13 +41,13 @@ static evg_t slide_run(int trigger_ms, double top_m)
         feed(&e, t, (sample_t){0, 0, 180.0, 1, k >= 50, k >= 50, 0.02, 300.0});
     }
     for (int k = 0; k < 150; k++, t += 1000) { /* swing: alpha 180 -> 105 deg */
-        double z = 0.0205 + 0.001 * k; /* off the 2 cm boundary */
+        double z = 0.0205 + 0.001 * k;         /* off the 2 cm boundary */
         z = z > top_m ? top_m : z;
         if (k == trigger_ms) {
             evg_event(&e, t, HYQ_EVENT_T_KIND_REFLEX_START, 0);
         }
-        feed(&e, t, (sample_t){1, trigger_ms >= 0 && k >= trigger_ms, 180.0 - 0.5 * k, 1, 1, 1, z,
-                                80.0});
+        feed(&e, t,
+             (sample_t){1, trigger_ms >= 0 && k >= trigger_ms, 180.0 - 0.5 * k, 1, 1, 1, z, 80.0});
     }
     evg_finish(&e);
     return e;
@@ -94,8 +94,9 @@ static void test_onset_impact_and_triggers(void **unused)
         if (k == 42 || k == 160) {
             evg_event(&e, t, HYQ_EVENT_T_KIND_REFLEX_START, 0);
         }
-        feed(&e, t, (sample_t){1, k >= 42 && k < 100, 180.0 - 0.4 * k, on, on, on,
-                                0.02 + 0.001 * k, on ? 80.0 : 0.0});
+        feed(&e, t,
+             (sample_t){1, k >= 42 && k < 100, 180.0 - 0.4 * k, on, on, on, 0.02 + 0.001 * k,
+                        on ? 80.0 : 0.0});
     }
     evg_finish(&e);
     assert_int_equal(e.impacts, 1);

@@ -3,11 +3,12 @@
 #    by part, and perf's wall-time split where perf can sample); also `make profile`;
 #  - tools/bench/peer_bench.sh: our closed-loop and physics-only real-time factors beside
 #    MuJoCo's (pip, venv build/venv-mujoco), interleaved runs, medians, ratios;
-#  - tools/bench/stop_flood.sh: a stop during a gait-command flood, 10 times (docs/reliability.md).
+#  - tools/bench/stop_flood.sh: a stop during a gait-command flood, 10 times (docs/reliability.md);
+#  - tools/bench/rt_load.sh: realtime trots and SIGKILLs of hyq-sim under stress-ng (the same).
 # See docs/performance.md.
 ifeq ($(ARCH),native)
 BENCH_SCRIPTS += $(TOP)/tools/bench/profile.sh $(TOP)/tools/bench/peer_bench.sh \
-                 $(TOP)/tools/bench/stop_flood.sh
+                 $(TOP)/tools/bench/stop_flood.sh $(TOP)/tools/bench/rt_load.sh
 BENCH_DEPS += $(O)/bin/hyq-trial $(O)/bench/bench_sim $(O)/bin/hyqctl $(O)/bin/hyq-sim \
               $(O)/bin/hyq-gait $(O)/tests/helpers/hyq-lcm-attack $(O)/tests/helpers/hyq-lcm-probe
 endif

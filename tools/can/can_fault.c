@@ -214,7 +214,7 @@ int main(int argc, char **argv)
         .name = "hyq-canfault",
         .source = url,
         .period_us = 1000,
-        .stale_timeout_us = 300000, /* hyqctl's --lost-after default */
+        .stale_timeout_us = (int64_t)(cfg.jctl.timeout_s * 1e6), /* as hyqctl */
         .print_faults = 1,
         .rx_time = 1,
         .clock_us = mono_us,

@@ -64,6 +64,12 @@ expect("HYQ_EVENT loss", cut["HYQ_EVENT"]["loss_from"], None)
 table = open(os.path.join(d, "table")).read()
 if "longest loss 50 msgs" not in table:
     fail.append("the table does not say 'longest loss 50 msgs'")
+# the controller's tick latency, from its last status message (issue 27; hyq-trial's clock is
+# the simulated one, so 0 here: tests/hal/check_stream_lost.sh sees real ones)
+k = orig["HYQ_STATUS"].get("controller")
+print(f"  HYQ_STATUS controller: {k}")
+if not k or not 0 <= k["latency_p99_us"] <= k["latency_max_us"] or "latency from a state" not in table:
+    fail.append(f"the status's tick latency not reported: {k}")
 short = json.load(open(os.path.join(d, "short.json")))
 if short["cut_short_at_byte"] is None or not short["warnings"] or short["bad_events"] != 0:
     fail.append(f"a log cut short: cut_short_at_byte {short['cut_short_at_byte']}, "

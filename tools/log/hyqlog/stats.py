@@ -70,6 +70,7 @@ class Channel:
         self.longest_us = 0
         self.longest_at_us = None
         self.seq = None
+        self.loop = None  # the controller's own counters, from its last status message
 
     def add(self, t_us):
         if self.first_us is None:
@@ -104,6 +105,9 @@ def analyse(reg, path):
                 continue
             ch.types.add(td.name)
             ch.add(msg["utime"] if "utime" in msg else e.timestamp_us)
+            if "latency_p99_us" in msg:
+                ch.loop = {k: msg[k] for k in ("latency_p99_us", "latency_max_us", "overruns",
+                                                "late_wakeups")}
             if "seq" in msg:
                 if ch.seq is None:
                     ch.seq = SeqTracker()
@@ -119,6 +123,8 @@ def analyse(reg, path):
              "first_s": c.first_us / 1e6, "last_s": c.last_us / 1e6,
              "longest_gap_ms": c.longest_us / 1e3,
              "longest_gap_at_s": None if c.longest_at_us is None else c.longest_at_us / 1e6}
+        if c.loop is not None:
+            r["controller"] = c.loop
         if c.seq is not None:
             s = c.seq
             expected = c.count - s.dups + s.lost
@@ -177,6 +183,12 @@ def print_table(res, out=sys.stdout):
                          "without a message (lost, or never sent)")
         else:
             lost, pct = "-", "-"
+        if "controller" in r:
+            k = r["controller"]
+            notes.append(f"  {r['channel']}: the controller's tick (its last status): latency "
+                         f"from a state's arrival to its command p99 {k['latency_p99_us']} us, "
+                         f"max {k['latency_max_us']} us; {k['overruns']} overruns, "
+                         f"{k['late_wakeups']} late wake-ups")
         if r["undecodable"]:
             notes.append(f"  {r['channel']}: {r['undecodable']} undecodable messages")
         at = "-" if r["longest_gap_at_s"] is None else _t(r["longest_gap_at_s"])
