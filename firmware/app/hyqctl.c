@@ -21,6 +21,7 @@
 
 #include "firmware/app/conf_file.h"
 #include "firmware/app/loop.h"
+#include "firmware/app/sd_notify.h"
 #include "firmware/ctl.h"
 #include "hal/hal.h"
 #include "lcm_types/hyq_channels.h"
@@ -62,6 +63,7 @@ typedef struct {
     int rt_priority; /* SCHED_FIFO priority got, 0: none */
     int mem_locked;  /* mlockall succeeded */
     int cycles_done; /* the run ended at --cycles */
+    sdn_t sdn;       /* systemd's READY and WATCHDOG (nothing outside systemd) */
 } app_t;
 
 static void usage(FILE *f)
@@ -251,6 +253,7 @@ static void run(app_t *a)
         }
         int rc = loop_cycle(&a->loop);
         ticks += rc == 1;
+        sdn_tick(&a->sdn, mono_us(NULL)); /* fed by the loop: a hung loop is killed */
         if (rc < 0 && rc != -EINTR) {
             /* Do not spin (SCHED_FIFO) on a persistent HAL error: pause one period. */
             struct timespec ts = {0, PERIOD_US * 1000L};
@@ -318,6 +321,10 @@ static int setup(app_t *a, int argc, char **argv)
         fprintf(stderr, "hyqctl: config: %s\n", err);
         return EXIT_USAGE;
     }
+    if (sdn_init(&a->sdn, err, sizeof err) != 0) {
+        fprintf(stderr, "hyqctl: systemd notification: %s\n", err);
+        return EXIT_USAGE;
+    }
     if (install_signals() != 0) {
         return 1;
     }
@@ -380,6 +387,11 @@ static int setup(app_t *a, int argc, char **argv)
     }
     fprintf(stderr, "hyqctl: %s (%s); hal %s, LCM %s; %s\n", mode, why, a->opt.hal_url, url,
             a->opt.autostart ? "autostart" : "idle until hyq-gait start");
+    if (a->sdn.fd >= 0) {
+        int r = sdn_send(&a->sdn, "READY=1");
+        fprintf(stderr, "hyqctl: systemd: READY%s, watchdog %s\n", r == 0 ? "" : " not sent",
+                a->sdn.watchdog_us > 0 ? "fed from the loop" : "off");
+    }
     return 0;
 }
 
@@ -391,10 +403,12 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyqctl: calloc: out of memory\n");
         return 1;
     }
+    a->sdn.fd = -1; /* before setup, which may stop before sdn_init */
     int status = setup(a, argc, argv);
     int safe = 0; /* the valves commanded safe at the end (hal_safe succeeded) */
     if (status == 0) {
         run(a);
+        (void)sdn_send(&a->sdn, "STOPPING=1");
         /* Out of the loop (signal or --duration): valves to their safe state, then say so. */
         if (loop_finish(&a->loop) < 0) {
             fprintf(stderr, "hyqctl: hal_safe failed\n");
@@ -431,6 +445,7 @@ int main(int argc, char **argv)
     if (a->lcm != NULL) {
         lcm_destroy(a->lcm); /* after the HAL: a backend may run on it */
     }
+    sdn_close(&a->sdn);
     free(a);
     return status < 0 ? 0 : status; /* -1: --print-config done */
 }

@@ -7,7 +7,8 @@
 #   dpkg-deb --contents: the same files in both; the programs, the unit, the config; the ELF
 #     programs stripped and of the package's architecture;
 #   lintian: no error (warnings printed);
-#   the unit: systemd-analyze verify without a complaint; LimitRTPRIO at least hyqctl's
+#   the unit: systemd-analyze verify without a complaint, security exposure <= 3.0, Type=notify
+#   with WatchdogSec, no capabilities; LimitRTPRIO at least hyqctl's
 #     SCHED_FIFO priority (firmware/app/hyqctl.c), unlimited locked memory, SIGTERM, no restart;
 #     where this machine lets root raise RLIMIT_RTPRIO, the packaged hyqctl run as an
 #     unprivileged user with exactly the unit's limits gets its real-time loop;
@@ -89,6 +90,13 @@ sed "s|/usr/bin/|$x/usr/bin/|g; s|^EnvironmentFile=/etc|EnvironmentFile=$x/etc|"
 systemd-analyze verify --man=no "$tmp/hyqctl.service" >"$tmp/verify" 2>&1
 grep -v "sysinit.target\|^$" "$tmp/verify" | grep . && bad "systemd-analyze verify complains" ||
   ok "systemd-analyze verify: the unit is clean"
+# hardened (issue 27: 8.4 EXPOSED before), notify with the loop's watchdog
+systemd-analyze security --offline=yes "$tmp/hyqctl.service" >"$tmp/security" 2>&1
+score=$(sed -n 's/.*Overall exposure level for hyqctl.service: \([0-9.]*\).*/\1/p' "$tmp/security")
+awk -v s="$score" 'BEGIN {exit !(s != "" && s <= 3.0)}' &&
+  ok "systemd-analyze security: exposure $score (<= 3.0)" || bad "systemd-analyze security: '$score' ($(tail -n 1 "$tmp/security"))"
+grep -q '^Type=notify$' "$unit" && grep -q '^WatchdogSec=' "$unit" && grep -q '^CapabilityBoundingSet=$' "$unit" &&
+  ok "Type=notify, $(grep '^WatchdogSec=' "$unit"), no capabilities" || bad "no notify watchdog or capabilities left in the unit"
 if prlimit --rtprio="$rtprio" true 2>/dev/null && id nobody >/dev/null 2>&1; then
   lim=(prlimit --rtprio="$rtprio" --memlock=unlimited setpriv --reuid=nobody --regid=nogroup --clear-groups)
   "${lim[@]}" "$x/usr/bin/hyqctl" --hal sim://memq:// --duration 0.2 >/dev/null 2>"$tmp/rt.err"

@@ -30,6 +30,8 @@ deb:
 # tools/deploy/check_deb.sh after the aarch64 build (tools/test-all.sh).
 ifeq ($(ARCH),native)
 INTEG_CHECKS += $(TOP)/tools/deploy/check_install.sh
+# hyqctl's systemd readiness and watchdog pings (the unit's Type=notify, WatchdogSec=)
+INTEG_CHECKS += $(TOP)/tools/deploy/check_sd_notify.sh
 endif
 
 .PHONY: deploy-clean
