@@ -303,6 +303,41 @@ static const char *lcm_url(const app_t *a, const hal_lcm_info_t *hal, int rc)
 
 /* Config, ctl, LCM, HAL, loop. 0: run; -1: nothing to run (--print-config done); else the
  * exit status (a message said why). */
+/* The loop on the open HAL and LCM, the stop channel, --autostart. 0 or an exit status. */
+static int start_loop(app_t *a, const char *url, int same_bus)
+{
+    char err[160];
+    loop_config_t lc = {
+        .name = "hyqctl",
+        .source = a->opt.hal_url,
+        .period_us = PERIOD_US,
+        .stale_timeout_us = (int64_t)(a->cfg.jctl.timeout_s * 1e6), /* one timeout, one meaning */
+        .echo = !same_bus,
+        .drain_lcm = 1, /* the HAL's wait never handles our LCM */
+        .rx_time = 1,   /* the HAL's arrival times are on our clock (CLOCK_MONOTONIC) */
+        .print_faults = 1,
+        .clock_us = mono_us,
+    };
+    if (loop_init(&a->loop, &lc, &a->ctl, &a->cfg, &a->hal, a->lcm) != 0) {
+        fprintf(stderr, "hyqctl: lcm_subscribe(%s) failed\n", HYQ_CH_GAIT_CMD);
+        return 1;
+    }
+    /* A stop on a socket of its own: a flood of gait commands on ours lost it (issue 27). */
+    a->stop_lcm = lcm_create(url);
+    if (a->stop_lcm == NULL || loop_attach_stop(&a->loop, a->stop_lcm) != 0) {
+        fprintf(stderr, "hyqctl: the stop channel %s on %s failed\n", HYQ_CH_STOP, url);
+        return 1;
+    }
+    if (a->opt.autostart) {
+        ctl_gait_cmd_t start = {.action = CTL_ACTION_START};
+        if (loop_gait_command(&a->loop, &start, err, sizeof err) != 0) {
+            fprintf(stderr, "hyqctl: --autostart refused: %s\n", err);
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static int setup(app_t *a, int argc, char **argv)
 {
     if (parse_opts(argc, argv, &a->opt) != 0) {
@@ -357,33 +392,9 @@ static int setup(app_t *a, int argc, char **argv)
                 rc == -ENOENT ? " (unknown scheme: sim:// or socketcan://)" : "");
         return rc == -EINVAL || rc == -ENOENT ? EXIT_USAGE : 1;
     }
-    loop_config_t lc = {
-        .name = "hyqctl",
-        .source = a->opt.hal_url,
-        .period_us = PERIOD_US,
-        .stale_timeout_us = (int64_t)(a->cfg.jctl.timeout_s * 1e6), /* one timeout, one meaning */
-        .echo = !same_bus,
-        .drain_lcm = 1, /* the HAL's wait never handles our LCM */
-        .rx_time = 1,   /* the HAL's arrival times are on our clock (CLOCK_MONOTONIC) */
-        .print_faults = 1,
-        .clock_us = mono_us,
-    };
-    if (loop_init(&a->loop, &lc, &a->ctl, &a->cfg, &a->hal, a->lcm) != 0) {
-        fprintf(stderr, "hyqctl: lcm_subscribe(%s) failed\n", HYQ_CH_GAIT_CMD);
-        return 1;
-    }
-    /* A stop on a socket of its own: a flood of gait commands on ours lost it (issue 27). */
-    a->stop_lcm = lcm_create(url);
-    if (a->stop_lcm == NULL || loop_attach_stop(&a->loop, a->stop_lcm) != 0) {
-        fprintf(stderr, "hyqctl: the stop channel %s on %s failed\n", HYQ_CH_STOP, url);
-        return 1;
-    }
-    if (a->opt.autostart) {
-        ctl_gait_cmd_t start = {.action = CTL_ACTION_START};
-        if (loop_gait_command(&a->loop, &start, err, sizeof err) != 0) {
-            fprintf(stderr, "hyqctl: --autostart refused: %s\n", err);
-            return 1;
-        }
+    rc = start_loop(a, url, same_bus);
+    if (rc != 0) {
+        return rc;
     }
     fprintf(stderr, "hyqctl: %s (%s); hal %s, LCM %s; %s\n", mode, why, a->opt.hal_url, url,
             a->opt.autostart ? "autostart" : "idle until hyq-gait start");
