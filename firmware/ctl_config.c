@@ -230,6 +230,49 @@ static const param_t *find_key(const char *name, size_t len, int *g, int *idx)
     return NULL;
 }
 
+/* Edit distance of a[0..la) and b (at most 63 characters each; longer: "far"). */
+static int edit_distance(const char *a, size_t la, const char *b)
+{
+    enum { W = 64 };
+    size_t lb = strlen(b);
+    if (la >= W || lb >= W) {
+        return W;
+    }
+    int row[W], prev[W];
+    for (size_t j = 0; j <= lb; j++) {
+        prev[j] = (int)j;
+    }
+    for (size_t i = 1; i <= la; i++) {
+        row[0] = (int)i;
+        for (size_t j = 1; j <= lb; j++) {
+            int sub = prev[j - 1] + (a[i - 1] != b[j - 1]);
+            int del = prev[j] + 1, ins = row[j - 1] + 1;
+            row[j] = sub < del ? (sub < ins ? sub : ins) : (del < ins ? del : ins);
+        }
+        memcpy(prev, row, sizeof(int) * (lb + 1));
+    }
+    return prev[lb];
+}
+
+/* The known key nearest to name[0..len) if it is a likely typo (a quarter of it, at least 2
+ * edits), else NULL. */
+static const char *nearest_key(const char *name, size_t len)
+{
+    const char *best = NULL;
+    int best_d = 1 << 20;
+    for (int i = 0; i < N_GROUPS; i++) {
+        for (const param_t *p = groups[i].params; p->key; p++) {
+            int d = edit_distance(name, len, p->key);
+            if (d < best_d) {
+                best_d = d;
+                best = p->key;
+            }
+        }
+    }
+    int limit = (int)len / 4 > 2 ? (int)len / 4 : 2;
+    return best_d <= limit ? best : NULL;
+}
+
 static int is_space(char ch)
 {
     return ch == ' ' || ch == '\t' || ch == '\r';
@@ -256,8 +299,13 @@ static int parse_line(ctl_config_t *cfg, char *s, int line_no, int seen[MAX_KEYS
     int g = 0, idx = 0;
     const param_t *k = find_key(s, (size_t)(kend - s), &g, &idx);
     if (!k) {
+        const char *near = nearest_key(s, (size_t)(kend - s));
         *kend = '\0';
-        ctl_set_err(err, n, "line %d: unknown key '%s'", line_no, s);
+        if (near) {
+            ctl_set_err(err, n, "line %d: unknown key '%s' (did you mean '%s'?)", line_no, s, near);
+        } else {
+            ctl_set_err(err, n, "line %d: unknown key '%s'", line_no, s);
+        }
         return -EINVAL;
     }
     if (idx >= MAX_KEYS) { /* a table grew past MAX_KEYS: raise it */

@@ -115,7 +115,8 @@ enum { ACT_HELP = 1, ACT_LIST = 2, ACT_VERSION = 3 };
 #define C(f) offsetof(cli_t, f)
 const sim_opt_t sim_main_opts[] = {
     {"lcm", SIM_OPT_STRING, C(lcm), NAN, 0.0, 0.0, 0, "URL",
-     "LCM URL (default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL ")", nullptr, 0},
+     "LCM URL (also -l, --lcm-url; default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL ")",
+     nullptr, 0},
     {"bus", SIM_OPT_STRING, C(bus), NAN, 0.0, 0.0, 0, "URL",
      "pose as the 12 valve boards (and the IMU with ?imu=IF) on SocketCAN, URL "
      "socketcan://IF[,IF...][?imu=IF], the controller's HAL URL; steps on each SYNC (lockstep)",

@@ -341,7 +341,7 @@ int sim_opt_parse(const char *prog, const sim_opt_group_t *groups, size_t n_grou
         fprintf(stderr, "%s: %s\n", prog, msg);
         return -1;
     }
-    struct option lo[SIM_OPT_MAX + 1];
+    struct option lo[SIM_OPT_MAX + 2];
     size_t grp[SIM_OPT_MAX], ent[SIM_OPT_MAX];
     size_t n = 0;
     for (size_t g = 0; g < n_groups; g++) {
@@ -354,14 +354,24 @@ int sim_opt_parse(const char *prog, const sim_opt_group_t *groups, size_t n_grou
             n++;
         }
     }
-    lo[n] = (struct option){NULL, 0, NULL, 0};
-    /* -h is --help, when a group has an action called help (the one short option). */
-    int help_k = -1;
+    /* -h is --help, when a group has an action called help; --lcm is also LCM's own tools'
+     * -l/--lcm-url (the two short options). */
+    int help_k = -1, lcm_k = -1;
     for (size_t k = 0; k < n; k++) {
         if (!strcmp(lo[k].name, "help") && groups[grp[k]].opts[ent[k]].type == SIM_OPT_ACTION) {
             help_k = (int)k;
         }
+        if (!strcmp(lo[k].name, "lcm") && has_value(&groups[grp[k]].opts[ent[k]])) {
+            lcm_k = (int)k;
+        }
     }
+    size_t n_lo = n;
+    if (lcm_k >= 0) {
+        lo[n_lo++] = (struct option){"lcm-url", required_argument, NULL, 1000 + lcm_k};
+    }
+    lo[n_lo] = (struct option){NULL, 0, NULL, 0};
+    char shorts[8] = "";
+    snprintf(shorts, sizeof shorts, "%s%s", help_k >= 0 ? "h" : "", lcm_k >= 0 ? "l:" : "");
     for (size_t g = 0; g < n_groups; g++) {
         if (groups[g].given) {
             memset(groups[g].given, 0, groups[g].n);
@@ -370,12 +380,15 @@ int sim_opt_parse(const char *prog, const sim_opt_group_t *groups, size_t n_grou
     opterr = 0;
     optind = 0; /* glibc: start over (a second parse in one process) */
     for (;;) {
-        int ch = getopt_long(argc, argv, help_k >= 0 ? "h" : "", lo, NULL);
+        int ch = getopt_long(argc, argv, shorts, lo, NULL);
         if (ch == -1) {
             break;
         }
         if (ch == 'h' && help_k >= 0) {
             ch = 1000 + help_k;
+        }
+        if (ch == 'l' && lcm_k >= 0) {
+            ch = 1000 + lcm_k;
         }
         if (ch < 1000 || ch >= 1000 + (int)n) {
             if (optopt >= 1000 && optopt < 1000 + (int)n) {

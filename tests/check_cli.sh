@@ -60,6 +60,25 @@ rc=0; "$BIN/hyqctl" --hal sim://memq:// --no-rt --cycles 5 --duration 0.1 >/dev/
   echo "ok: hyqctl --cycles without states: --duration ends the run" ||
   bad "hyqctl --cycles 5 --duration 0.1 without states: exit $rc: $(head -c 300 "$tmp/err")"
 
+# LCM's own tools' spelling of the URL option, -l/--lcm-url, beside --lcm (issue 26): the URL
+# reaches the one URL check (a tcpq:// URL refused by name).
+for spell in -l --lcm-url; do
+  refused "hyqctl $spell" "tcpq://x" "$BIN/hyqctl" --hal sim:// "$spell" tcpq://x
+  refused "hyq-gait $spell" "tcpq://x" "$BIN/hyq-gait" stop "$spell" tcpq://x
+  refused "hyq-sim $spell" "tcpq://x" "$BIN/hyq-sim" --duration 0.1 "$spell" tcpq://x
+done
+rc=0; "$BIN/hyq-log" events --lcm-url memq:// --timeout 0.2 >/dev/null 2>"$tmp/err" || rc=$?
+grep -q "unrecognized arguments" "$tmp/err" && bad "hyq-log events --lcm-url: $(head -c 200 "$tmp/err")" ||
+  ok "hyq-log events --lcm-url taken"
+# a subcommand's help is its own, not the top-level usage first
+"$BIN/hyq-log" events -h 2>&1 | head -n 1 | grep -q "^usage: hyq-log events " &&
+  ok "hyq-log events -h: its own usage" || bad "hyq-log events -h: $("$BIN/hyq-log" events -h 2>&1 | head -n 2)"
+# hyq-gait without --wait says what it did, not silence
+"$BIN/hyq-gait" start --speed 5 --lcm memq:// >/dev/null 2>"$tmp/err" &&
+  grep -q "sent on HYQ_GAIT_CMD (request [0-9]*); .*--wait" "$tmp/err" &&
+  ok "hyq-gait without --wait: says it sent, and how to see the answer" ||
+  bad "hyq-gait start without --wait: $(head -c 200 "$tmp/err")"
+
 # Test helpers are not beside the user's programs.
 for h in "$HELPERS"/*; do
   [[ -e $BIN/$(basename "$h") ]] && bad "test helper $(basename "$h") is in $BIN"

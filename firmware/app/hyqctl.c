@@ -77,7 +77,8 @@ static void usage(FILE *f)
           "                   | sim://udpm://ADDR:PORT?ttl=0 | sim://memq://\n"
           "                   | socketcan://can0,can1,can2,can3[?imu=can4&...] (one bus per leg)\n"
           "  --config FILE    key = value config (hyqctl --print-config documents every key)\n"
-          "  --lcm URL        LCM for status, events and gait commands (default: the one\n"
+          "  --lcm URL        (-l, --lcm-url) LCM for status, events and gait commands (default: "
+          "the one\n"
           "                   the HAL URL names, else $LCM_DEFAULT_URL, else\n"
           "                   " HYQ_LCM_DEFAULT_URL ")\n"
           "  --autostart      start the trot at once (tests, demos); else wait for hyq-gait start\n"
@@ -137,6 +138,7 @@ static int parse_opts(int argc, char **argv, opts_t *o)
         {"hal", required_argument, NULL, 'H'},
         {"config", required_argument, NULL, 'c'},
         {"lcm", required_argument, NULL, 'l'},
+        {"lcm-url", required_argument, NULL, 'l'}, /* LCM's own tools' spelling, and -l */
         {"autostart", no_argument, NULL, 'a'},
         {"duration", required_argument, NULL, 'd'},
         {"cycles", required_argument, NULL, 'C'},
@@ -150,7 +152,7 @@ static int parse_opts(int argc, char **argv, opts_t *o)
     memset(o, 0, sizeof *o);
     int ch;
     opterr = 0; /* our own messages */
-    while ((ch = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
+    while ((ch = getopt_long(argc, argv, ":hl:", longopts, NULL)) != -1) {
         switch (ch) {
         case 'H': o->hal_url = optarg; break;
         case 'c': o->config_path = optarg; break;

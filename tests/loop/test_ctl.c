@@ -55,7 +55,12 @@ static void test_parse_refusals_name_the_key(void **st)
     assert_int_equal(
         ctl_config_parse(&cfg, "gait.speed_m_s = 0.2\nbogus.key = 1\n", err, sizeof err), -EINVAL);
     assert_non_null(strstr(err, "bogus.key"));
+    assert_null(strstr(err, "did you mean"));     /* nothing near it */
     assert_memory_equal(&cfg, &orig, sizeof cfg); /* all or nothing */
+    /* a typo names the key it is near (issue 26) */
+    assert_int_equal(ctl_config_parse(&cfg, "contact.impact_forse_n = 20\n", err, sizeof err),
+                     -EINVAL);
+    assert_non_null(strstr(err, "did you mean 'contact.impact_force_n'?"));
     assert_int_equal(ctl_config_parse(&cfg, "gait.frequency_hz = fast\n", err, sizeof err),
                      -EINVAL);
     assert_non_null(strstr(err, "gait.frequency_hz"));

@@ -60,30 +60,32 @@ static int64_t mono_ms(void)
 
 static void usage(FILE *f)
 {
-    fputs("usage: hyq-gait start|stop|set [--speed M/S] [--step-height M] [--step-length M]\n"
-          "                [--frequency HZ] [--reflex on|off] [--adapt on|off] [--lcm URL]\n"
-          "                [--wait]\n"
-          "       hyq-gait -h|--help | --version\n"
-          "Sends one gait command to hyqctl (hyq_gait_cmd_t on HYQ_GAIT_CMD; a stop without\n"
-          "parameters on HYQ_STOP, which hyqctl reads first).\n"
-          "  start               begin trotting (from idle)\n"
-          "  stop                stand (also the way out of the safe state: stop, then start)\n"
-          "  set                 change only the parameters given, keep trotting or standing\n"
-          "  --speed M/S         forward speed\n"
-          "  --step-height M     swing height of the foot (CPG Hs)\n"
-          "  --step-length M     step length (CPG Ls); 0: derived from the speed\n"
-          "  --frequency HZ      step frequency\n"
-          "  --reflex on|off     the elevator reflex\n"
-          "  --adapt on|off      the ellipse origins follow the terrain\n"
-          "  --lcm URL           default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL "\n"
-          "                      (this host only)\n"
-          "  --wait              print the controller's answer to this command (matched by\n"
-          "                      its request id; 1 s): exit 0 accepted, 1 refused, 3 no answer\n"
-          "  -h, --help          this help, exit 0\n"
-          "  --version           the version (git describe at build time), exit 0\n"
-          "Numbers are sent as given: hyqctl checks the ranges (its config) and answers on\n"
-          "HYQ_EVENT with GAIT_CHANGED or CMD_REFUSED (naming the field). Exit 2: bad usage.\n",
-          f);
+    fputs(
+        "usage: hyq-gait start|stop|set [--speed M/S] [--step-height M] [--step-length M]\n"
+        "                [--frequency HZ] [--reflex on|off] [--adapt on|off] [--lcm URL]\n"
+        "                [--wait]\n"
+        "       hyq-gait -h|--help | --version\n"
+        "Sends one gait command to hyqctl (hyq_gait_cmd_t on HYQ_GAIT_CMD; a stop without\n"
+        "parameters on HYQ_STOP, which hyqctl reads first).\n"
+        "  start               begin trotting (from idle)\n"
+        "  stop                stand (also the way out of the safe state: stop, then start)\n"
+        "  set                 change only the parameters given, keep trotting or standing\n"
+        "  --speed M/S         forward speed\n"
+        "  --step-height M     swing height of the foot (CPG Hs)\n"
+        "  --step-length M     step length (CPG Ls); 0: derived from the speed\n"
+        "  --frequency HZ      step frequency\n"
+        "  --reflex on|off     the elevator reflex\n"
+        "  --adapt on|off      the ellipse origins follow the terrain\n"
+        "  --lcm URL           (-l, --lcm-url) default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL
+        "\n"
+        "                      (this host only)\n"
+        "  --wait              print the controller's answer to this command (matched by\n"
+        "                      its request id; 1 s): exit 0 accepted, 1 refused, 3 no answer\n"
+        "  -h, --help          this help, exit 0\n"
+        "  --version           the version (git describe at build time), exit 0\n"
+        "Numbers are sent as given: hyqctl checks the ranges (its config) and answers on\n"
+        "HYQ_EVENT with GAIT_CHANGED or CMD_REFUSED (naming the field). Exit 2: bad usage.\n",
+        f);
 }
 
 /* Any number strtod reads, the whole argument (nan and inf included: the controller judges). */
@@ -126,6 +128,7 @@ static int parse_opts(int argc, char **argv, hyq_gait_cmd_t *m, const char **url
         {"reflex", required_argument, NULL, 'r'},
         {"adapt", required_argument, NULL, 'a'},
         {"lcm", required_argument, NULL, 'l'},
+        {"lcm-url", required_argument, NULL, 'l'}, /* LCM's own tools' spelling, and -l */
         {"help", no_argument, NULL, 'h'},
         {"wait", no_argument, NULL, 'w'},
         {"version", no_argument, NULL, 'V'},
@@ -133,7 +136,7 @@ static int parse_opts(int argc, char **argv, hyq_gait_cmd_t *m, const char **url
     };
     int ch;
     opterr = 0;
-    while ((ch = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
+    while ((ch = getopt_long(argc, argv, ":hl:", longopts, NULL)) != -1) {
         const char *opt = argv[optind - 1];
         switch (ch) {
         case 's':
@@ -285,6 +288,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "hyq-gait: publishing on %s failed\n", channel);
     } else if (wait) {
         rc = await_answer(lcm, &ans);
+    } else { /* not silent: sent is not accepted, and only hyqctl knows its limits */
+        fprintf(stderr,
+                "hyq-gait: sent on %s (request %lld); hyqctl answers on %s: --wait "
+                "prints that answer\n",
+                channel, (long long)m.request_id, HYQ_CH_EVENT);
     }
     if (sub != NULL) {
         hyq_event_t_unsubscribe(lcm, sub);

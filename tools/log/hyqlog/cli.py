@@ -25,7 +25,7 @@ def _parser():
     p.add_argument("--version", action="version",
                    version="hyq-log " + os.environ.get("HYQ_LOG_VERSION", "unknown"),
                    help="the version (git describe at build time), exit 0")
-    sub = p.add_subparsers(dest="cmd", metavar="COMMAND")
+    sub = p.add_subparsers(dest="cmd", metavar="COMMAND", prog="hyq-log")  # not USAGE as prefix
 
     e = sub.add_parser("events", help="event tail",
                        description="Print HYQ_EVENT messages: time, leg, kind, values, text. "
@@ -34,7 +34,8 @@ def _parser():
                        "hidden unless --all or --kind asks for them. Reflex events are marked *, "
                        "faults, safe state and refused commands !, in colour on a terminal.")
     e.add_argument("log", nargs="?", metavar="LOG", help="LCM log (lcm-logger, hyq-trial --log)")
-    e.add_argument("--lcm", metavar="URL", help="LCM URL to listen on (live)")
+    e.add_argument("--lcm", "--lcm-url", "-l", dest="lcm", metavar="URL",
+                   help="LCM URL to listen on (live; -l/--lcm-url as LCM's own tools)")
     e.add_argument("--channel", default="HYQ_EVENT", metavar="REGEX",
                    help="channel(s) carrying event_t (default HYQ_EVENT)")
     e.add_argument("--kind", metavar="K,...", help="only these kinds (names as in event_t.lcm "
