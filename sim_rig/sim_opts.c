@@ -333,6 +333,43 @@ void sim_opt_set_defaults(const sim_opt_group_t *g)
     }
 }
 
+/* getopt's table over every group's options: long option k is groups[grp[k]].opts[ent[k]],
+ * returned as 1000 + k. -h is --help, when a group has an action called help; --lcm is also LCM's
+ * own tools' -l/--lcm-url (the two short options). */
+typedef struct {
+    struct option lo[SIM_OPT_MAX + 2];
+    size_t grp[SIM_OPT_MAX], ent[SIM_OPT_MAX];
+    size_t n;
+    int help_k, lcm_k;
+    char shorts[8];
+} getopt_table_t;
+
+static void build_table(getopt_table_t *t, const sim_opt_group_t *groups, size_t n_groups)
+{
+    t->n = 0;
+    t->help_k = t->lcm_k = -1;
+    for (size_t g = 0; g < n_groups; g++) {
+        for (size_t i = 0; i < groups[g].n; i++) {
+            const sim_opt_t *o = &groups[g].opts[i];
+            const int k = (int)t->n;
+            t->lo[k] = (struct option){o->name, has_value(o) ? required_argument : no_argument,
+                                       NULL, 1000 + k};
+            t->grp[k] = g;
+            t->ent[k] = i;
+            t->help_k = !strcmp(o->name, "help") && o->type == SIM_OPT_ACTION ? k : t->help_k;
+            t->lcm_k = !strcmp(o->name, "lcm") && has_value(o) ? k : t->lcm_k;
+            t->n++;
+        }
+    }
+    size_t n_lo = t->n;
+    if (t->lcm_k >= 0) {
+        t->lo[n_lo++] = (struct option){"lcm-url", required_argument, NULL, 1000 + t->lcm_k};
+    }
+    t->lo[n_lo] = (struct option){NULL, 0, NULL, 0};
+    snprintf(t->shorts, sizeof t->shorts, "%s%s", t->help_k >= 0 ? "h" : "",
+             t->lcm_k >= 0 ? "l:" : "");
+}
+
 int sim_opt_parse(const char *prog, const sim_opt_group_t *groups, size_t n_groups, int argc,
                   char **argv)
 {
@@ -341,37 +378,13 @@ int sim_opt_parse(const char *prog, const sim_opt_group_t *groups, size_t n_grou
         fprintf(stderr, "%s: %s\n", prog, msg);
         return -1;
     }
-    struct option lo[SIM_OPT_MAX + 2];
-    size_t grp[SIM_OPT_MAX], ent[SIM_OPT_MAX];
-    size_t n = 0;
-    for (size_t g = 0; g < n_groups; g++) {
-        for (size_t i = 0; i < groups[g].n; i++) {
-            const sim_opt_t *o = &groups[g].opts[i];
-            lo[n] = (struct option){o->name, has_value(o) ? required_argument : no_argument, NULL,
-                                    1000 + (int)n};
-            grp[n] = g;
-            ent[n] = i;
-            n++;
-        }
-    }
-    /* -h is --help, when a group has an action called help; --lcm is also LCM's own tools'
-     * -l/--lcm-url (the two short options). */
-    int help_k = -1, lcm_k = -1;
-    for (size_t k = 0; k < n; k++) {
-        if (!strcmp(lo[k].name, "help") && groups[grp[k]].opts[ent[k]].type == SIM_OPT_ACTION) {
-            help_k = (int)k;
-        }
-        if (!strcmp(lo[k].name, "lcm") && has_value(&groups[grp[k]].opts[ent[k]])) {
-            lcm_k = (int)k;
-        }
-    }
-    size_t n_lo = n;
-    if (lcm_k >= 0) {
-        lo[n_lo++] = (struct option){"lcm-url", required_argument, NULL, 1000 + lcm_k};
-    }
-    lo[n_lo] = (struct option){NULL, 0, NULL, 0};
-    char shorts[8] = "";
-    snprintf(shorts, sizeof shorts, "%s%s", help_k >= 0 ? "h" : "", lcm_k >= 0 ? "l:" : "");
+    getopt_table_t t;
+    build_table(&t, groups, n_groups);
+    struct option *lo = t.lo;
+    size_t *grp = t.grp, *ent = t.ent;
+    const size_t n = t.n;
+    const int help_k = t.help_k, lcm_k = t.lcm_k;
+    const char *shorts = t.shorts;
     for (size_t g = 0; g < n_groups; g++) {
         if (groups[g].given) {
             memset(groups[g].given, 0, groups[g].n);
