@@ -5,6 +5,8 @@
 #  - fixed seeds at the paper's two settings: no false trigger, every impact before the apex
 #    answered, the operator's trot back after the fourth foot up and walked on in it 10 s and
 #    1 m at the commanded speed;
+#  - a foot sliding up the face it landed against (seed 1): answered, and missed without the
+#    detector's slide rule;
 #  - flat ground, 20 s: no trigger at all, touchdowns felt within 5 ms of the first contact.
 # TRUTH_CONFIG=FILE runs every trial with that controller config: with
 # tests/loop/old_detector.conf (the detector as it was: no leg dynamics in the force, the paper's
@@ -26,6 +28,16 @@ for seed in 3 12; do
     "d['reflex_false'] == 0 and d['impacts_missed'] == 0 and d['success'] and $walked" \
     --obstacle-height 0.08 --step-height 0.07 --seed $seed "${conf[@]}" || rc=1
 done
+# a front foot that landed against the face slides up it when its swing starts (a slide, seed
+# 1's LF): answered with the detector's slide rule, missed without it (contact.slide_rise_m 0)
+trial_check "11 cm seed 1, a slide" \
+  "d['face_slides'] >= 1 and d['impacts_missed'] == 0 and d['reflex_false'] == 0 and d['success']" \
+  --seed 1 "${conf[@]}" || rc=1
+if [[ -z ${TRUTH_CONFIG:-} ]]; then
+  printf 'contact.slide_rise_m = 0\n' >"$tmp/noslide.conf"
+  trial_check "11 cm seed 1 without the slide rule: the slide missed" \
+    "d['face_slides'] >= 1 and d['impacts_missed'] >= 1" --seed 1 --config "$tmp/noslide.conf" || rc=1
+fi
 trial_check "flat 20 s" \
   "d['reflex_triggers'] == 0 and d['touchdown_latency_p95_ms'] <= 5 and not d['fell']" \
   --obstacle-height 0 --duration 20 --seed 7 "${conf[@]}" || rc=1
