@@ -60,32 +60,30 @@ static int64_t mono_ms(void)
 
 static void usage(FILE *f)
 {
-    fputs(
-        "usage: hyq-gait start|stop|set [--speed M/S] [--step-height M] [--step-length M]\n"
-        "                [--frequency HZ] [--reflex on|off] [--adapt on|off] [--lcm URL]\n"
-        "                [--wait]\n"
-        "       hyq-gait -h|--help | --version\n"
-        "Sends one gait command to hyqctl (hyq_gait_cmd_t on HYQ_GAIT_CMD; a stop without\n"
-        "parameters on HYQ_STOP, which hyqctl reads first).\n"
-        "  start               begin trotting (from idle)\n"
-        "  stop                stand (also the way out of the safe state: stop, then start)\n"
-        "  set                 change only the parameters given, keep trotting or standing\n"
-        "  --speed M/S         forward speed\n"
-        "  --step-height M     swing height of the foot (CPG Hs)\n"
-        "  --step-length M     step length (CPG Ls); 0: derived from the speed\n"
-        "  --frequency HZ      step frequency\n"
-        "  --reflex on|off     the elevator reflex\n"
-        "  --adapt on|off      the ellipse origins follow the terrain\n"
-        "  --lcm URL           (-l, --lcm-url) default $LCM_DEFAULT_URL, else " HYQ_LCM_DEFAULT_URL
-        "\n"
-        "                      (this host only)\n"
-        "  --wait              print the controller's answer to this command (matched by\n"
-        "                      its request id; 1 s): exit 0 accepted, 1 refused, 3 no answer\n"
-        "  -h, --help          this help, exit 0\n"
-        "  --version           the version (git describe at build time), exit 0\n"
-        "Numbers are sent as given: hyqctl checks the ranges (its config) and answers on\n"
-        "HYQ_EVENT with GAIT_CHANGED or CMD_REFUSED (naming the field). Exit 2: bad usage.\n",
-        f);
+    fputs("usage: hyq-gait start|stop|set [--speed M/S] [--step-height M] [--step-length M]\n"
+          "                [--frequency HZ] [--reflex on|off] [--adapt on|off] [--lcm URL]\n"
+          "                [--wait]\n"
+          "       hyq-gait -h|--help | --version\n"
+          "Sends one gait command to hyqctl (hyq_gait_cmd_t on HYQ_GAIT_CMD; a stop without\n"
+          "parameters on HYQ_STOP, which hyqctl reads first).\n"
+          "  start               begin trotting (from idle)\n"
+          "  stop                stand (also the way out of the safe state: stop, then start)\n"
+          "  set                 change only the parameters given, keep trotting or standing\n"
+          "  --speed M/S         forward speed\n"
+          "  --step-height M     swing height of the foot (CPG Hs)\n"
+          "  --step-length M     step length (CPG Ls); 0: derived from the speed\n"
+          "  --frequency HZ      step frequency\n"
+          "  --reflex on|off     the elevator reflex\n"
+          "  --adapt on|off      the ellipse origins follow the terrain\n"
+          "  --lcm URL           (also -l, --lcm-url) default $LCM_DEFAULT_URL, else\n"
+          "                      " HYQ_LCM_DEFAULT_URL " (this host only)\n"
+          "  --wait              print the controller's answer to this command (matched by\n"
+          "                      its request id; 1 s): exit 0 accepted, 1 refused, 3 no answer\n"
+          "  -h, --help          this help, exit 0\n"
+          "  --version           the version (git describe at build time), exit 0\n"
+          "Numbers are sent as given: hyqctl checks the ranges (its config) and answers on\n"
+          "HYQ_EVENT with GAIT_CHANGED or CMD_REFUSED (naming the field). Exit 2: bad usage.\n",
+          f);
 }
 
 /* Any number strtod reads, the whole argument (nan and inf included: the controller judges). */
