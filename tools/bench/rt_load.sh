@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Realtime under load (issue 27; docs/reliability.md rows 15c, 17): tests/hal/check_hostile.sh's
+# Realtime under load (issue 27; docs/reliability.md rows 15b, 15c): tests/hal/check_hostile.sh's
 #   stress-trot  a 60 s realtime trot (hyq-sim --realtime, hyqctl) under stress-ng --cpu N
 #                (N = cores), RT_LOAD_TROTS times (default 3): no fall, no lost stream, no safe
 #                state; the controller's tick latency p99 and max;

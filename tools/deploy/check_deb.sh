@@ -15,7 +15,7 @@
 #   arm64 unpacked: its hyqctl under qemu (the sysroot's libraries): --version, --print-config
 #     = the packaged /etc/hyqctl.conf, a short run on memq:// ending in the safe state;
 #   amd64 unpacked (dpkg -x): the same natively, SIGTERM -> safe state, exit 0; hyq-log from the
-#     package's own Python files reads a trial's log.
+#     package's own Python files reads a trial's log and draws its 3D replay (hyq-log view).
 # About 15 s (lintian most of it).
 . "$(dirname "$0")/../../tests/lib/check.sh"
 top=$PWD
@@ -135,5 +135,10 @@ sleep 0.5; kill -TERM "$pid"; rc=0; wait "$pid" || rc=$?
    python3 -m hyqlog stats --json t.lcmlog >"$tmp/stats" 2>&1) &&
   [[ $(json_get "$(tr -d '\n' <"$tmp/stats")" '[c["messages"] > 0 for c in d["channels"] if c["channel"] == "HYQ_STATUS"]') == "[true]" ]] &&
   ok "the package's hyq-log reads a trial's log" || { bad "the package's hyq-log"; cat "$tmp/stats"; }
+# its view from the package's own files (the page, the bundle, the robot's dimensions)
+(cd "$tmp" && env -i PATH=/usr/bin:/bin PYTHONPATH="$x/usr/share/hyqctl/python" \
+   python3 -m hyqlog view t.lcmlog --out view >"$tmp/view.out" 2>&1) &&
+  grep -q "frames at 100 Hz" "$tmp/view.out" && [[ -s $tmp/view/index.html ]] &&
+  ok "the package's hyq-log view: $(head -c 120 "$tmp/view.out")" || { bad "the package's hyq-log view"; cat "$tmp/view.out"; }
 grep -q "/usr/share/hyqctl/python" "$x/usr/bin/hyq-log" || bad "hyq-log's launcher does not point at /usr/share/hyqctl/python"
 check_done

@@ -2,7 +2,8 @@
 # make install, native: with DESTDIR the files land under it (programs, the config as hyqctl
 # --print-config writes it, the pkg-config file naming the final PREFIX, man pages); installed
 # into a PREFIX of its own the programs run from there (--version, hyq-log stats of a trial's
-# log with the installed Python copy, not the tree's); a user's C program built only with
+# log with the installed Python copy, not the tree's; hyq-log view from the installed page,
+# bundle and dimensions, the same page as the tree's); a user's C program built only with
 # `pkg-config hyq-lcm` publishes and receives an event over memq:// and links no liblcm.so; a
 # second install keeps an edited config and writes hyqctl.conf.new. About 3 s.
 . "$(dirname "$0")/../../tests/lib/check.sh"
@@ -41,6 +42,18 @@ ok "the installed programs run (--version $version)"
   ok "installed hyq-log stats reads a trial's log" ||
   { bad "installed hyq-log stats"; cat "$tmp/stats.out"; }
 grep -rq "$PWD" "$p/bin/hyq-log" && bad "installed hyq-log refers to the source tree"
+# hyq-log view from the installed files only (issue 26: it read firmware/kin.h of the tree): the
+# same page as the tree's hyq-log makes of the same log
+if [[ -f $(dirname "$0")/../../build/viewer/viewer.js ]]; then
+  (cd "$tmp" && env -i PATH=/usr/bin:/bin "$p/bin/hyq-log" view trial.lcmlog --out inst-view >"$tmp/view.out" 2>&1) &&
+    (tree_log=$(readlink -f "$BIN/hyq-log") && cd "$tmp" &&
+      "$tree_log" view trial.lcmlog --out tree-view >>"$tmp/view.out" 2>&1) &&
+    cmp -s "$tmp/inst-view/index.html" "$tmp/tree-view/index.html" &&
+    ok "installed hyq-log view: the same page as the tree's ($(stat -c %s "$tmp/inst-view/index.html") bytes)" ||
+    { bad "installed hyq-log view"; cat "$tmp/view.out"; }
+else
+  echo "note: no viewer bundle (make viewer): the installed hyq-log view not checked"
+fi
 
 # A user's own program, built only with what pkg-config says.
 cat >"$tmp/user.c" <<'EOF'

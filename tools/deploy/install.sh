@@ -19,6 +19,7 @@
 #   S/hyqctl.conf   hyqctl --print-config (every key documented, the defaults); an existing one
 #                   is kept and the new one written beside it as hyqctl.conf.new
 #   P/share/hyqctl/python/   hyq-log (hyqlog) and the generated LCM types (hyq, with the .lcm)
+#   P/share/hyqctl/viewer/   hyq-log view's page, its bundle (if make viewer ran), the robot's dimensions
 #   P/share/man/man1/        a page per program, from its --help
 #   development: P/include/hyq/ (the generated C types, lcm_types/hyq_channels.h,
 #   lcm_types/hyq_lcm_url.h, LCM's headers), L/hyq/libhyqlcm.a and the project's patched
@@ -78,6 +79,19 @@ install -m 0755 "$bin/can-up" "$D$prefix/bin/can-up"
 install -m 0644 "$top"/tools/log/hyqlog/*.py "$D$datadir/python/hyqlog/"
 install -m 0644 "$pydir"/*.py "$D$datadir/python/hyq/"
 install -m 0644 "$pydir"/lcm/*.lcm "$D$datadir/python/hyq/lcm/"
+# hyq-log view: the page, its bundle (make viewer; three.js inside) and the robot's dimensions
+# as the source tree has them (the installed viewer reads no source file). video needs the
+# source tree's playwright-core and is not installed.
+mkdir -p "$D$datadir/viewer"
+install -m 0644 "$top/tools/log/viewer/page.html" "$D$datadir/viewer/"
+PYTHONPATH=$top/tools/log PYTHONDONTWRITEBYTECODE=1 /usr/bin/python3 -c \
+  'import json, hyqlog.view as v; print(json.dumps(v.geometry_from_source(), indent=1))' \
+  >"$D$datadir/viewer/geometry.json" || die "the robot's dimensions for the viewer failed"
+if [[ -f $top/build/viewer/viewer.js ]]; then
+  install -m 0644 "$top/build/viewer/viewer.js" "$D$datadir/viewer/"
+else
+  echo "install: no $top/build/viewer/viewer.js (make viewer): the installed hyq-log view will say so" >&2
+fi
 cat >"$D$prefix/bin/hyq-log" <<EOF
 #!/bin/sh
 # hyq-log: watch and analyse the HyQ controller's LCM traffic (hyq-log --help).

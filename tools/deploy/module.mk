@@ -20,8 +20,9 @@ deb-tree: $(DEPLOY_IN)
 	$(Q)$(TOP)/tools/deploy/deb.sh --tree $(O) --arch $(DEB_ARCH) --version "$(HYQ_VERSION)" \
 	  --out $(DEB_DIR) --run "$(RUN)"
 
-# Both packages: the native tree here, the aarch64 tree as make cross builds it.
-deb:
+# Both packages: the native tree here, the aarch64 tree as make cross builds it; hyq-log view's
+# bundle first (tools/log/module.mk: npm, three.js), which both packages carry.
+deb: viewer
 	$(Q)$(MAKE) --no-print-directory O=$(TOP)/build deb-tree
 	$(Q)$(MAKE) --no-print-directory O=$(TOP)/build/aarch64 ARCH=aarch64 deb-tree
 

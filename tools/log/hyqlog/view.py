@@ -26,10 +26,24 @@ from .lcmdef import LEGS
 
 CH_STATE, CH_TRUTH, CH_EVENT = "HYQ_STATE", "HYQ_SIM_TRUTH", "HYQ_EVENT"
 TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
-VIEWER_BUILD = os.path.join(TOP, "build", "viewer")
+# Installed (tools/deploy/install.sh): P/share/hyqctl/viewer beside P/share/hyqctl/python, with
+# the page, the bundle and the robot's dimensions (geometry.json, written from the source tree
+# at install time); else the source tree's files.
+INSTALLED = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", "viewer"))
+if os.path.isfile(os.path.join(INSTALLED, "geometry.json")):
+    VIEWER_BUILD = INSTALLED
+    TEMPLATE = os.path.join(INSTALLED, "page.html")
+    RENDER_JS = os.path.join(INSTALLED, "render.cjs")
+    GEOMETRY_JSON = os.path.join(INSTALLED, "geometry.json")
+else:
+    VIEWER_BUILD = os.path.join(TOP, "build", "viewer")
+    TEMPLATE = os.path.join(TOP, "tools", "log", "viewer", "page.html")
+    RENDER_JS = os.path.join(TOP, "tools", "log", "viewer", "render.cjs")
+    GEOMETRY_JSON = None
 BUNDLE = os.path.join(VIEWER_BUILD, "viewer.js")
-TEMPLATE = os.path.join(TOP, "tools", "log", "viewer", "page.html")
-RENDER_JS = os.path.join(TOP, "tools", "log", "viewer", "render.cjs")
+GEOMETRY_KEYS = ("haa_x_m", "haa_y_m", "hip_len_m", "upper_len_m", "lower_len_m", "foot_radius_m",
+                 "trunk_box_m", "trunk_box_z_m", "shank_radius_m", "upper_radius_m",
+                 "hip_radius_m")
 WALL_CLOCK_US = 10 ** 15  # as hyq-log events: larger utimes are us since 1970
 MAX_FRAMES = 400_000      # ~67 min at 100 Hz: beyond it the page gets too big to load
 # The trial's platform (tools/trial/hyq_trial.c: length 6 m, width at least 3 m): the truth
@@ -59,7 +73,21 @@ def _defines(path, names, pattern):
 
 def geometry():
     """The robot's dimensions, from the numbers the controller (firmware/kin.h) and the
-    simulator (sim_rig/sim.cc: collision shapes) are built with."""
+    simulator (sim_rig/sim.cc: collision shapes) are built with; installed, from the
+    geometry.json made of them at install time."""
+    if GEOMETRY_JSON is not None:
+        try:
+            with open(GEOMETRY_JSON, encoding="utf-8") as fh:
+                g = json.load(fh)
+        except (OSError, ValueError) as e:
+            raise ViewError(f"cannot read {GEOMETRY_JSON}: {e}") from None
+        if not isinstance(g, dict) or set(g) != set(GEOMETRY_KEYS):
+            raise ViewError(f"{GEOMETRY_JSON}: not the robot's dimensions ({sorted(g)})")
+        return g
+    return geometry_from_source()
+
+
+def geometry_from_source():
     kin = _defines(os.path.join(TOP, "firmware", "kin.h"),
                    ("KIN_HAA_X_M", "KIN_HAA_Y_M", "KIN_HIP_LEN_M", "KIN_UPPER_LEN_M",
                     "KIN_LOWER_LEN_M", "KIN_FOOT_RADIUS_M"),
