@@ -38,12 +38,12 @@ failed=0
 "$BIN/hyq-canmon" --dump -p 0 -I "$dir/flood.log" >"$dir/flood.dump"
 expect "flood: $(wc -l <"$dir/flood.log") frames, no valid NMT or SYNC" \
   '(( $(wc -l <"$dir/flood.log") == 6500 )) && ! grep -q " NMT \| SYNC " "$dir/flood.dump"'
-expect "flood: no valid fault report of a node on its own bus (EMCY, FAULT heartbeat, faulty state)" \
+expect "flood: no valid fault report of a node on its own bus (EMCY, a heartbeat or state that is not OPERATIONAL, fault bits)" \
   '! awk "{ n = \$4; sub(/node=/, \"\", n); own = (\$2 == \"vcan\" int((n - 1) * 4 / 12)) }
           own && \$3 == \"EMCY\" { bad = 1 }
-          own && \$3 == \"HB\" && \$5 == \"state=3\" { bad = 1 }
+          own && \$3 == \"HB\" && \$5 != \"state=2\" { bad = 1 }
           own && \$3 == \"STATE\" { s = \$8; sub(/status=/, \"\", s); s += 0
-                                    if (s % 4 == 3 || int(s / 8) % 8 != 0) bad = 1 }
+                                    if (s % 4 != 2 || int(s / 8) % 8 != 0) bad = 1 }
           END { exit !bad }" "$dir/flood.dump"'
 expect "flood: >= 80 undecodable frames at each of the NMT, SYNC, EMCY, state, cmd, heartbeat ids of vcan0" \
   '( for p in "0x000" "0x080" "0x08[123]" "0x18[123]" "0x20[123]" "0x70[123]"; do

@@ -6,8 +6,8 @@
 Three streams, interleaved by time (docs/can-bus.md, section 10):
   A  vcan0, 3000 frames 2 ms apart: random id (0x000..0x7ff), length 0..8 and data;
   B  vcan0, 1000 frames 3 ms apart: node 2's state id 0x182; every other one random length
-     and data, the rest well-formed state frames (random q, qd, tau and seq, a status that
-     reports no fault): stale unless the seq happens to be the current one (1 in 256);
+     and data, the rest well-formed state frames (random q, qd, tau and seq, the OPERATIONAL
+     state without fault bits): stale unless the seq happens to be the current one (1 in 256);
   C  vcan2, 1000 frames 3 ms apart: node 1's state id 0x181 (its bus is vcan0), length 8,
      random data (foreign: the backend must never take it);
   D  vcan0, 1500 frames 2 ms apart at the protocol's ids of vcan0's boards (nodes 1-3): NMT,
@@ -16,7 +16,8 @@ Junk, not impersonation: a frame is drawn again when it would decode (hal/canbus
 rules) as a message only the master sends (a valid NMT or SYNC: on the robot only the
 controller sends those, and every board must obey them) or as a node's own fault report on
 that node's bus (a valid EMCY, a FAULT heartbeat, a state frame with the FAULT state or a
-fault bit: by the protocol that is the node speaking, and the robot must go safe). Everything
+fault bit, or a state frame of node 2 that is not OPERATIONAL: by the protocol that is the node
+speaking, and the robot must go safe). Everything
 else stays: frames at every id that do not decode (NMT and SYNC ids included), random
 commands, heartbeats, and state frames that decode but are stale (their seq is random).
 check_hil_flood.sh checks the result with the C codec (hyq-canmon --dump) before using it.
@@ -34,7 +35,8 @@ def i16(d, k):
 
 
 def forbidden(can_id, d, bus):
-    """True if the frame decodes as a master frame, or as a fault report of a node on bus."""
+    """True if the frame decodes as a master frame, or as a node on bus reporting a fault or
+    that it is not OPERATIONAL."""
     n = len(d)
     if can_id == NMT:
         return n == 2 and d[0] in (0x01, 0x80, 0x81) and d[1] <= IMU_NODE
@@ -45,11 +47,11 @@ def forbidden(can_id, d, bus):
         return False  # unknown node, the IMU (not on a joint bus), or foreign: never obeyed
     if fn == EMCY:
         return n == 8 and d[3] <= 3 and not d[2] & 0x80
-    if fn == HB:
-        return n == 1 and d[0] == 3
+    if fn == HB:  # FAULT, or a node saying it is not OPERATIONAL (INIT, PRE-OPERATIONAL)
+        return n == 1 and d[0] <= 3 and d[0] != 2
     if fn == STATE:
         valid = n == 8 and -32768 not in (i16(d, 0), i16(d, 2), i16(d, 4)) and not d[6] & 0x80
-        return valid and ((d[6] & 3) == 3 or (d[6] & 0x38) != 0)
+        return valid and ((d[6] & 3) != 2 or (d[6] & 0x38) != 0)
     return False
 
 
@@ -68,7 +70,10 @@ def healthy_state(rng):
     for k in (0, 2, 4):
         if d[k] == 0 and d[k + 1] == 0x80:  # raw -32768 is "invalid"
             d[k + 1] = 0x7F
-    d[6] = rng.choice((0, 1, 2)) | rng.choice((0, 0x04)) | rng.choice((0, 0x40))
+    # OPERATIONAL: a state frame whose seq happens to be the cycle's (1 in 256) is taken as the
+    # node's, and one saying INIT or PRE-OPERATIONAL is the node reporting it left
+    # OPERATIONAL, which rightly sends the robot safe (seen: 1 run in about 10 failed on it)
+    d[6] = 2 | rng.choice((0, 0x04)) | rng.choice((0, 0x40))
     return bytes(d)
 
 
