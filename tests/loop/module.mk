@@ -10,3 +10,6 @@ $(eval $(call hyq_bench,hyq_bench,tests/loop/bench_ctl.c tests/common/alloc_coun
 INTEG_CHECKS += $(TOP)/tests/loop/check_conf.sh $(TOP)/tests/loop/check_trial_options.sh $(TOP)/tests/loop/check_flat.sh \
                 $(TOP)/tests/loop/check_step8.sh $(TOP)/tests/loop/check_step11.sh \
                 $(TOP)/tests/loop/check_reflex_matters.sh
+# Reflexes against the simulator's truth (issue 22): fixed seeds with every trigger true, every
+# impact answered, the walk-on; a slide answered, and missed without the slide rule.
+INTEG_CHECKS += $(TOP)/tests/loop/check_truth.sh
