@@ -65,6 +65,23 @@ not_fallen() {
 }
 hal_count() { ctl_val "hal.sim.$1"; } # the sim backend's own counter NAME at hyqctl's exit
 sim_link() { json_get "@$tmp/sim.json" "d['link']['$1']"; } # hyq-sim's count of the commands
+# with_load CASE SECONDS: stress-ng on every core for SECONDS (sets load), or a skip.
+with_load() {
+  command -v stress-ng >/dev/null || skip "$1: stress-ng is not installed (tools/deps.sh build)"
+  stress-ng --cpu "$(nproc)" --timeout "$2s" >/dev/null 2>&1 &
+  load=$!; pids+=("$load")
+  sleep 1
+}
+# kill_sim CASE: a realtime trot, hyq-sim SIGKILLed in it; sets ms, hyqctl's "no state for MS ms"
+# when it took the stream for lost (the safe state follows in the same tick).
+kill_sim() {
+  start "$url" realtime 30
+  wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "$1: no trot"
+  sleep 1
+  kill -KILL "$sim"; wait "$sim" 2>/dev/null
+  wait_grep "$tmp/hyqctl.log" "^hyqctl: event 7: safe state" 5 || fail "$1: no safe state"
+  ms=$(sed -n 's/^hyqctl: event 5: state stream lost: no state for \([0-9.]*\) ms.*/\1/p' "$tmp/hyqctl.log" | head -n 1)
+}
 # The controller's defaults where the simulator can run at realtime priority (the stream counts
 # as lost after safety.stale_timeout_s, 50 ms); without it a busy 2-vCPU VM pauses hyq-sim for
 # 100 ms now and then, which is a lost stream, rightly: those runs get lcm_loop.sh's 0.5 s.
@@ -243,12 +260,7 @@ PY
     echo "ok: sigstop: 80 ms stop counted: $over overruns, $late late wake-ups, $lost states lost, $skipped skipped; valves safe $lag ms (simulated) after the last answer"
     ;;
   sigkill)
-    start "$url" realtime 30
-    wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "sigkill: no trot"
-    sleep 1
-    kill -KILL "$sim"; wait "$sim" 2>/dev/null
-    wait_grep "$tmp/hyqctl.log" "^hyqctl: event 7: safe state" 5 || fail "sigkill: no safe state"
-    ms=$(sed -n 's/^hyqctl: event 5: state stream lost: no state for \([0-9.]*\) ms.*/\1/p' "$tmp/hyqctl.log" | head -n 1)
+    kill_sim sigkill
     # the stream is lost after safety.stale_timeout_s (50 ms) and as many empty periods; the
     # bound only tells that one timeout rules (the old --lost-after made it 305-310 ms); the
     # figure under load is tools/bench/rt_load.sh's
@@ -261,10 +273,7 @@ PY
     echo "ok: sigkill: hyq-sim killed; the stream lost after $ms ms without a state, then the safe state"
     ;;
   stress-trot) # not in make test: tools/bench/rt_load.sh runs it (60 s, three times)
-    command -v stress-ng >/dev/null || skip "stress-ng is not installed (tools/deps.sh build)"
-    stress-ng --cpu "$(nproc)" --timeout $(( ${STRESS_S:-60} + 15 ))s >/dev/null 2>&1 &
-    load=$!; pids+=("$load")
-    sleep 1
+    with_load stress-trot $(( ${STRESS_S:-60} + 15 ))
     start "$url" realtime "${STRESS_S:-60}"
     finish
     stop TERM "$load"
@@ -274,16 +283,8 @@ PY
     echo "ok: stress-trot: ${STRESS_S:-60} s realtime trot under stress-ng --cpu $(nproc): no fall, no lost stream, no safe state; latency p99 $(ctl_val latency_p99_us) us, max $(ctl_val latency_max_us) us; overruns $(ctl_val overruns), late wake-ups $(ctl_val late_wakeups); hyq-sim: $(sim_link rt), commands late $(sim_link cmds_late), valves safe $(sim_link safe_episodes) times"
     ;;
   stress-kill) # not in make test: tools/bench/rt_load.sh runs it (ten times)
-    command -v stress-ng >/dev/null || skip "stress-ng is not installed (tools/deps.sh build)"
-    stress-ng --cpu "$(nproc)" --timeout 30s >/dev/null 2>&1 &
-    load=$!; pids+=("$load")
-    sleep 1
-    start "$url" realtime 30
-    wait_grep "$tmp/probe.log" "^event kind=9 .*trot started" 10 || fail "stress-kill: no trot"
-    sleep 2
-    kill -KILL "$sim"; wait "$sim" 2>/dev/null
-    wait_grep "$tmp/hyqctl.log" "^hyqctl: event 7: safe state" 5 || fail "stress-kill: no safe state"
-    ms=$(sed -n 's/^hyqctl: event 5: state stream lost: no state for \([0-9.]*\) ms.*/\1/p' "$tmp/hyqctl.log" | head -n 1)
+    with_load stress-kill 30
+    kill_sim stress-kill
     stop TERM "$ctl"; stop TERM "$probe"; stop TERM "$load"
     awk -v m="$ms" 'BEGIN {exit !(m != "" && m <= 60)}' ||
       fail "stress-kill: safe $ms ms after the last state (limit 60 ms)"
